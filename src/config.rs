@@ -1,0 +1,665 @@
+//! The TOML configuration shared by `gyrofix run`, `replay`, `fit` and `check-config`.
+//!
+//! Every key has a default (the same values as the commented `config/gyrofix.toml`), so a bare
+//! log replays with no file at all. Unknown keys are errors, and every error names the file, the
+//! line and the key, because the person reading it is at sea with no one to ask.
+
+use serde::{Deserialize, Deserializer};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// A duration written as a string (`"60s"`, `"15min"`, `"1h 30min"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Dur(pub Duration);
+
+impl Dur {
+    pub const fn secs(s: u64) -> Dur {
+        Dur(Duration::from_secs(s))
+    }
+    pub const fn millis(ms: u64) -> Dur {
+        Dur(Duration::from_millis(ms))
+    }
+    /// In microseconds, the engine's unit.
+    pub fn micros(&self) -> i64 {
+        self.0.as_micros().min(i64::MAX as u128) as i64
+    }
+    pub fn as_secs_f64(&self) -> f64 {
+        self.0.as_secs_f64()
+    }
+}
+
+impl<'de> Deserialize<'de> for Dur {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        humantime::parse_duration(s.trim())
+            .map(Dur)
+            .map_err(|e| serde::de::Error::custom(format!("`{s}` is not a duration ({e}); write e.g. \"60s\" or \"15min\"")))
+    }
+}
+
+impl fmt::Display for Dur {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", humantime::format_duration(self.0))
+    }
+}
+
+/// Which GPS attitude format the attitude input carries.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum AttitudeFormat {
+    /// Whatever arrives; when several families arrive the one with quality figures wins.
+    #[default]
+    Auto,
+    Ashtech,
+    Posmv,
+    Seapath,
+    Hdt,
+}
+
+/// Form of the heading-dependent error model (paper eq. 2).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelForm {
+    /// `(Θm − Θi)·|cos(h/2)| + Θi`, cusp at 180°.
+    Cos,
+    /// `(Θi − Θm)·|sin(h/2)| + Θm`, cusp at 0° (after the paper's power failure).
+    Sin,
+    /// Picks the form that fits the recent good steps better.
+    #[default]
+    Auto,
+}
+
+/// Lag of the gyro behind the GPS attitude: estimated, or fixed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Lag {
+    Auto,
+    Fixed(f64),
+}
+
+impl<'de> Deserialize<'de> for Lag {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Num(f64),
+            Str(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Num(x) if x.is_finite() => Ok(Lag::Fixed(x)),
+            Raw::Num(_) => Err(serde::de::Error::custom("lag must be finite")),
+            Raw::Str(s) if s.trim() == "auto" => Ok(Lag::Auto),
+            Raw::Str(s) => {
+                let t = s.trim();
+                let (neg, t) = t.strip_prefix('-').map_or((false, t), |r| (true, r));
+                let d = humantime::parse_duration(t).map_err(|_| {
+                    serde::de::Error::custom(format!("`{s}` is neither \"auto\" nor a duration like \"1.2s\" or \"-300ms\""))
+                })?;
+                let v = d.as_secs_f64();
+                Ok(Lag::Fixed(if neg { -v } else { v }))
+            }
+        }
+    }
+}
+
+/// What the daemon emits before any correction exists.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartupPolicy {
+    /// Pass the gyro heading through uncorrected (THS mode E when emitting THS; source `none`).
+    #[default]
+    PassThrough,
+    /// Emit nothing until a correction exists.
+    Silent,
+}
+
+/// The sentence type of an output.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum OutputSentence {
+    /// The same type as the gyro's sentence.
+    #[default]
+    Mirror,
+    Hdt,
+    Ths,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum OutputKind {
+    Serial,
+    Udp,
+    Stdout,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GyroConfig {
+    /// Serial device; prefer `/dev/serial/by-id/...` (ttyUSBn numbers move).
+    pub port: Option<PathBuf>,
+    pub baud: u32,
+    pub allow_missing_checksum: bool,
+    /// A line silent this long is reopened.
+    pub timeout: Dur,
+    /// Fail at start if the port does not exist (otherwise wait for it).
+    pub required: bool,
+}
+
+impl Default for GyroConfig {
+    fn default() -> Self {
+        GyroConfig { port: None, baud: 4800, allow_missing_checksum: false, timeout: Dur::secs(5), required: false }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct AttitudeConfig {
+    pub port: Option<PathBuf>,
+    pub baud: u32,
+    pub format: AttitudeFormat,
+    pub allow_missing_checksum: bool,
+    pub timeout: Dur,
+    pub required: bool,
+}
+
+impl Default for AttitudeConfig {
+    fn default() -> Self {
+        AttitudeConfig {
+            port: None,
+            baud: 19200,
+            format: AttitudeFormat::Auto,
+            allow_missing_checksum: false,
+            timeout: Dur::secs(30),
+            required: false,
+        }
+    }
+}
+
+/// Limits a GPS attitude record must meet to be paired with the gyro.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScreeningConfig {
+    /// Ashtech measurement RMS, metres (UHDAS: 0.015).
+    pub mrms_max: f64,
+    /// Ashtech baseline RMS, metres (UHDAS: 0.2).
+    pub brms_max: f64,
+    /// POS MV heading standard deviation, degrees (UHDAS: 0.018–0.02).
+    pub heading_sd_max: f64,
+    /// POS MV aiding status at least this (0 = do not check).
+    pub aiding_min: u8,
+    /// Seapath `$PSXN,20` heading quality at most this (0 normal, 1 reduced, 2 invalid).
+    pub seapath_quality_max: u8,
+    /// A Seapath quality record older than this no longer gates.
+    pub seapath_quality_age: Dur,
+    pub pitch_max: f64,
+    pub roll_max: f64,
+    /// Reject a-ghdg further than this from the recent median, degrees.
+    pub outlier: f64,
+    /// How many recent a-ghdg values the median is taken over.
+    pub outlier_window: usize,
+    /// Do not pair while the gyro turns faster than this, degrees per second.
+    pub max_turn_rate: f64,
+    /// Do not interpolate the gyro across a gap longer than this.
+    pub max_gyro_gap: Dur,
+}
+
+impl Default for ScreeningConfig {
+    fn default() -> Self {
+        ScreeningConfig {
+            mrms_max: 0.015,
+            brms_max: 0.2,
+            heading_sd_max: 0.02,
+            aiding_min: 0,
+            seapath_quality_max: 0,
+            seapath_quality_age: Dur::secs(5),
+            pitch_max: 20.0,
+            roll_max: 30.0,
+            outlier: 3.0,
+            outlier_window: 31,
+            max_turn_rate: 3.0,
+            max_gyro_gap: Dur::secs(2),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CorrectionConfig {
+    /// Step length (the paper: 15 min; real time wants about a minute).
+    pub step: Dur,
+    /// Good pairs a step needs to be a good step.
+    pub min_pairs: u32,
+    pub model: ModelForm,
+    /// Nominal Θm (correction at heading 0°), degrees, until the data say otherwise.
+    pub theta_m: Option<f64>,
+    /// Nominal Θi (correction at heading 180°), degrees.
+    pub theta_i: Option<f64>,
+    /// Rolling window of good steps the model is refitted over.
+    pub fit_window: Dur,
+    /// A parameter is constrained only by steps within this many degrees of its heading.
+    pub coverage: f64,
+    /// ... and only by at least this many such steps.
+    pub coverage_steps: usize,
+    /// Real-time GPS correction: mean of the good pairs in this trailing window.
+    pub gps_window: Dur,
+    /// GPS counts as absent when no good pair is younger than this.
+    pub gps_timeout: Dur,
+    /// Lag of the gyro behind the attitude receiver: "auto" or a duration ("0.8s", "-200ms").
+    pub lag: Lag,
+    /// Largest lag the estimate searches.
+    pub lag_max: Dur,
+    /// A gyro silence this long is taken as a restart: the model is refitted from new steps only.
+    pub restart_gap: Dur,
+    /// A new good step further than this from the model (degrees) counts towards a curve change.
+    pub change_threshold: f64,
+    /// ... and this many in a row declare one.
+    pub change_steps: usize,
+    /// Add the gyro speed error of paper eq. 1 (only when the gyro's own compensation is off).
+    pub apply_speed_error: bool,
+    /// Never emit a correction larger than this, degrees.
+    pub max_correction: f64,
+}
+
+impl Default for CorrectionConfig {
+    fn default() -> Self {
+        CorrectionConfig {
+            step: Dur::secs(60),
+            min_pairs: 10,
+            model: ModelForm::Auto,
+            theta_m: None,
+            theta_i: None,
+            fit_window: Dur::secs(24 * 3600),
+            coverage: 45.0,
+            coverage_steps: 3,
+            gps_window: Dur::secs(60),
+            gps_timeout: Dur::secs(10),
+            lag: Lag::Auto,
+            lag_max: Dur::secs(3),
+            restart_gap: Dur::secs(300),
+            change_threshold: 0.75,
+            change_steps: 5,
+            apply_speed_error: false,
+            max_correction: 10.0,
+        }
+    }
+}
+
+/// Growth of the correction's uncertainty away from good GPS.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct UncertaintyConfig {
+    /// Standard deviation of one GPS heading, degrees.
+    pub gps_sd: f64,
+    /// Drift of the gyro error with time, degrees per hour (Fig. 2: ~0.8° over days).
+    pub drift_per_hour: f64,
+    /// Error of the model where it stands in for data, degrees (used until a fit gives its RMS).
+    pub model_sd: f64,
+}
+
+impl Default for UncertaintyConfig {
+    fn default() -> Self {
+        UncertaintyConfig { gps_sd: 0.05, drift_per_hour: 0.2, model_sd: 0.3 }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    pub kind: OutputKind,
+    pub port: Option<PathBuf>,
+    #[serde(default = "default_out_baud")]
+    pub baud: u32,
+    /// `host:port` (unicast or multicast) for `udp`.
+    pub addr: Option<String>,
+    #[serde(default)]
+    pub sentence: OutputSentence,
+    /// Two-letter talker, or "mirror" (the gyro's).
+    #[serde(default = "default_talker")]
+    pub talker: String,
+    #[serde(default = "default_decimals")]
+    pub decimals: u8,
+    /// Sentences held for a slow output before the oldest is dropped.
+    #[serde(default = "default_queue")]
+    pub queue: usize,
+}
+
+fn default_out_baud() -> u32 {
+    4800
+}
+fn default_talker() -> String {
+    "mirror".into()
+}
+fn default_decimals() -> u8 {
+    2
+}
+fn default_queue() -> usize {
+    64
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputPolicy {
+    /// No gyro sentence for this long: emit nothing (never repeat a stale heading).
+    pub stale_after: Dur,
+    pub startup: StartupPolicy,
+}
+
+impl Default for OutputPolicy {
+    fn default() -> Self {
+        OutputPolicy { stale_after: Dur::secs(2), startup: StartupPolicy::PassThrough }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogConfig {
+    pub dir: PathBuf,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        LogConfig { dir: PathBuf::from("/var/log/gyrofix") }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct StateConfig {
+    pub path: PathBuf,
+    /// A saved state older than this is not restored.
+    pub max_age: Dur,
+    pub interval: Dur,
+}
+
+impl Default for StateConfig {
+    fn default() -> Self {
+        StateConfig {
+            path: PathBuf::from("/var/lib/gyrofix/state.toml"),
+            max_age: Dur::secs(7 * 24 * 3600),
+            interval: Dur::secs(60),
+        }
+    }
+}
+
+/// The whole file.
+#[derive(Clone, Debug, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub gyro: GyroConfig,
+    pub attitude: AttitudeConfig,
+    pub screening: ScreeningConfig,
+    pub correction: CorrectionConfig,
+    pub uncertainty: UncertaintyConfig,
+    pub output: Vec<OutputConfig>,
+    pub policy: OutputPolicy,
+    pub log: LogConfig,
+    pub state: StateConfig,
+}
+
+/// A configuration error that names where it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError {
+    pub file: PathBuf,
+    pub line: Option<usize>,
+    pub key: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        if let Some(k) = &self.key {
+            write!(f, ": key `{k}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+impl Config {
+    /// Reads and validates a file.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            file: path.to_owned(),
+            line: None,
+            key: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        Config::parse(&text, path)
+    }
+
+    /// Parses and validates `text`, reporting errors against `path`.
+    pub fn parse(text: &str, path: &Path) -> Result<Config, ConfigError> {
+        let de = toml::Deserializer::new(text);
+        let cfg: Config = serde_path_to_error::deserialize(de).map_err(|e| {
+            let key = e.path().to_string();
+            let inner = e.into_inner();
+            let line = inner.span().map(|s| line_of(text, s.start));
+            let mut message = inner.message().to_string();
+            // serde names an unknown field in the message; the path then stops at its table.
+            let key = match (unknown_field(&message), key.as_str()) {
+                (Some(f), ".") | (Some(f), "") => Some(f),
+                (Some(f), k) => Some(format!("{k}.{f}")),
+                (None, "." | "") => None,
+                (None, k) => Some(k.to_string()),
+            };
+            if message.is_empty() {
+                message = "invalid".into();
+            }
+            ConfigError { file: path.to_owned(), line, key, message }
+        })?;
+        cfg.validate(text, path)?;
+        Ok(cfg)
+    }
+
+    fn validate(&self, text: &str, path: &Path) -> Result<(), ConfigError> {
+        let err = |key: &str, message: String| ConfigError {
+            file: path.to_owned(),
+            line: find_key_line(text, key),
+            key: Some(key.to_string()),
+            message,
+        };
+        let c = &self.correction;
+        if c.step.0 < Duration::from_secs(1) {
+            return Err(err("correction.step", format!("step {} is shorter than 1s", c.step)));
+        }
+        if c.min_pairs == 0 {
+            return Err(err("correction.min_pairs", "must be at least 1".into()));
+        }
+        for (k, v) in [("correction.theta_m", c.theta_m), ("correction.theta_i", c.theta_i)] {
+            if let Some(v) = v {
+                if !v.is_finite() || v.abs() > c.max_correction {
+                    return Err(err(k, format!("{v} is outside ±max_correction ({})", c.max_correction)));
+                }
+            }
+        }
+        if !(c.max_correction > 0.0 && c.max_correction <= 45.0) {
+            return Err(err("correction.max_correction", "must be in (0, 45] degrees".into()));
+        }
+        if !(c.coverage > 0.0 && c.coverage <= 90.0) {
+            return Err(err("correction.coverage", "must be in (0, 90] degrees".into()));
+        }
+        if c.lag_max.0 > Duration::from_secs(30) {
+            return Err(err("correction.lag_max", "at most 30s".into()));
+        }
+        if let Lag::Fixed(l) = c.lag {
+            if l.abs() > c.lag_max.as_secs_f64() {
+                return Err(err("correction.lag", format!("{l}s is beyond lag_max ({})", c.lag_max)));
+            }
+        }
+        let s = &self.screening;
+        for (k, v) in [
+            ("screening.mrms_max", s.mrms_max),
+            ("screening.brms_max", s.brms_max),
+            ("screening.heading_sd_max", s.heading_sd_max),
+            ("screening.pitch_max", s.pitch_max),
+            ("screening.roll_max", s.roll_max),
+            ("screening.outlier", s.outlier),
+            ("screening.max_turn_rate", s.max_turn_rate),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(k, format!("{v} must be a positive number")));
+            }
+        }
+        if s.outlier_window < 3 || s.outlier_window > 1001 {
+            return Err(err("screening.outlier_window", "must be between 3 and 1001".into()));
+        }
+        for (i, o) in self.output.iter().enumerate() {
+            let key = |k: &str| format!("output[{i}].{k}");
+            let e = |k: &str, m: String| ConfigError {
+                file: path.to_owned(),
+                line: find_array_key_line(text, "output", i, k),
+                key: Some(key(k)),
+                message: m,
+            };
+            match o.kind {
+                OutputKind::Serial if o.port.is_none() => return Err(e("port", "a serial output needs a port".into())),
+                OutputKind::Udp => match &o.addr {
+                    None => return Err(e("addr", "a udp output needs addr = \"host:port\"".into())),
+                    Some(a) if a.parse::<std::net::SocketAddr>().is_err() => {
+                        return Err(e("addr", format!("`{a}` is not an address like \"127.0.0.1:10110\"")))
+                    }
+                    _ => {}
+                },
+                _ => {}
+            }
+            if o.talker != "mirror" && !(o.talker.len() == 2 && o.talker.bytes().all(|b| b.is_ascii_uppercase())) {
+                return Err(e("talker", format!("`{}` is neither \"mirror\" nor two capital letters", o.talker)));
+            }
+            if o.decimals > crate::sentence::format::MAX_DECIMALS {
+                return Err(e("decimals", format!("at most {}", crate::sentence::format::MAX_DECIMALS)));
+            }
+            if o.queue == 0 {
+                return Err(e("queue", "must be at least 1".into()));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn unknown_field(message: &str) -> Option<String> {
+    let rest = message.strip_prefix("unknown field `")?;
+    Some(rest[..rest.find('`')?].to_string())
+}
+
+/// 1-based line of a byte offset.
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+fn strip_comment(line: &str) -> &str {
+    line.split('#').next().unwrap_or("").trim()
+}
+
+/// Line of `table.key` in the text, for errors found after parsing.
+fn find_key_line(text: &str, dotted: &str) -> Option<usize> {
+    let (table, key) = dotted.rsplit_once('.')?;
+    let mut current = String::new();
+    let mut table_line = None;
+    for (i, raw) in text.lines().enumerate() {
+        let l = strip_comment(raw);
+        if l.starts_with('[') {
+            current = l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            if current == table {
+                table_line = Some(i + 1);
+            }
+        } else if current == table && l.split('=').next().map(str::trim) == Some(key) {
+            return Some(i + 1);
+        }
+    }
+    table_line
+}
+
+/// Line of `key` in the `index`-th `[[array]]` table.
+fn find_array_key_line(text: &str, array: &str, index: usize, key: &str) -> Option<usize> {
+    let header = format!("[[{array}]]");
+    let mut seen: isize = -1;
+    let mut header_line = None;
+    for (i, raw) in text.lines().enumerate() {
+        let l = strip_comment(raw);
+        if l.starts_with('[') {
+            if l.replace(' ', "") == header {
+                seen += 1;
+                if seen == index as isize {
+                    header_line = Some(i + 1);
+                }
+            } else if seen == index as isize {
+                break;
+            }
+        } else if seen == index as isize && l.split('=').next().map(str::trim) == Some(key) {
+            return Some(i + 1);
+        }
+    }
+    header_line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Result<Config, ConfigError> {
+        Config::parse(s, Path::new("test.toml"))
+    }
+
+    #[test]
+    fn empty_file_is_the_defaults() {
+        assert_eq!(parse("").unwrap(), Config::default());
+    }
+
+    #[test]
+    fn unknown_key_names_file_line_and_key() {
+        let e = parse("[correction]\nstep = \"60s\"\nstpe = \"15min\"\n").unwrap_err();
+        assert_eq!(e.line, Some(3));
+        assert_eq!(e.key.as_deref(), Some("correction.stpe"));
+        let s = e.to_string();
+        assert!(s.starts_with("test.toml:3: key `correction.stpe`"), "{s}");
+    }
+
+    #[test]
+    fn bad_duration_names_the_key() {
+        let e = parse("\n[correction]\nstep = \"soon\"\n").unwrap_err();
+        assert_eq!(e.line, Some(3));
+        assert_eq!(e.key.as_deref(), Some("correction.step"));
+        assert!(e.message.contains("not a duration"), "{}", e.message);
+    }
+
+    #[test]
+    fn wrong_type_names_the_key() {
+        let e = parse("[attitude]\nbaud = \"fast\"\n").unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert_eq!(e.key.as_deref(), Some("attitude.baud"));
+    }
+
+    #[test]
+    fn semantic_errors_find_their_line() {
+        let e = parse("[correction]\n# comment\nmin_pairs = 0\n").unwrap_err();
+        assert_eq!((e.line, e.key.as_deref()), (Some(3), Some("correction.min_pairs")));
+        let e = parse("[[output]]\nkind = \"stdout\"\n[[output]]\nkind = \"udp\"\naddr = \"nowhere\"\n").unwrap_err();
+        assert_eq!((e.line, e.key.as_deref()), (Some(5), Some("output[1].addr")));
+    }
+
+    #[test]
+    fn lag_and_enums() {
+        let c = parse("[correction]\nlag = \"-300ms\"\nmodel = \"sin\"\n[attitude]\nformat = \"seapath\"\n").unwrap();
+        assert_eq!(c.correction.lag, Lag::Fixed(-0.3));
+        assert_eq!(c.correction.model, ModelForm::Sin);
+        assert_eq!(c.attitude.format, AttitudeFormat::Seapath);
+        let e = parse("[attitude]\nformat = \"garmin\"\n").unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("attitude.format"));
+    }
+
+    #[test]
+    fn the_example_config_is_valid_and_is_the_defaults() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gyrofix.toml");
+        let c = Config::load(&path).unwrap();
+        let mut expect = Config::default();
+        expect.output = c.output.clone();
+        expect.gyro.port = c.gyro.port.clone();
+        expect.attitude.port = c.attitude.port.clone();
+        assert_eq!(c, expect, "config/gyrofix.toml must show the built-in defaults");
+    }
+}

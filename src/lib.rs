@@ -1,0 +1,13 @@
+//! gyrofix: a ship's gyrocompass heading corrected against a multi-antenna GPS attitude receiver
+//! with the heading-dependent error model and estimator of Griffiths (1994), re-emitted as NMEA.
+//!
+//! - [`sentence`]: framing and parsing of the NMEA input, formatting of the output;
+//! - [`engine`]: the pure correction engine (events with timestamps in, sentences out, no I/O);
+//! - [`config`]: the TOML configuration shared by the daemon and the replay;
+//! - [`replay`]: raw logs through the engine, as CSV.
+
+pub mod angle;
+pub mod config;
+pub mod engine;
+pub mod sentence;
+pub mod time;

@@ -1,0 +1,188 @@
+//! UTC timestamps as integer microseconds since the Unix epoch, and the log's ISO 8601 form.
+//!
+//! The raw-log format (`2014-08-01T00:00:00.183000Z $HEHDT,...`) is parsed on the replay hot path,
+//! millions of times a second, so the fixed layout is parsed by hand here; other layouts that
+//! OpenRVDAS and friends write (no fraction, fewer digits, `+00:00`) are accepted too.
+
+/// Microseconds since 1970-01-01T00:00:00Z. Integer, so that a replay reproduces the daemon exactly.
+pub type Micros = i64;
+
+pub const MICROS_PER_SEC: i64 = 1_000_000;
+pub const MICROS_PER_DAY: i64 = 86_400 * MICROS_PER_SEC;
+
+/// Seconds (possibly fractional) to microseconds, rounded.
+pub fn secs(s: f64) -> Micros {
+    (s * 1e6).round() as Micros
+}
+
+/// Microseconds to seconds.
+pub fn to_secs(t: Micros) -> f64 {
+    t as f64 * 1e-6
+}
+
+/// Days since the epoch for a proleptic Gregorian date (H. Hinnant's `days_from_civil`).
+pub fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = if y >= 0 { y } else { y - 399 } / 400;
+    let yoe = y - era * 400;
+    let m = m as i64;
+    let doy = (153 * (if m > 2 { m - 3 } else { m + 9 }) + 2) / 5 + d as i64 - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// The civil date (year, month, day) of a day number since the epoch.
+pub fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = if z >= 0 { z } else { z - 146_096 } / 146_097;
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    (y, m, d)
+}
+
+/// Day number (since the epoch) of a timestamp.
+pub fn day_of(t: Micros) -> i64 {
+    t.div_euclid(MICROS_PER_DAY)
+}
+
+/// Day of the year, 1-based, as the paper's "Julian day" column.
+pub fn day_of_year(t: Micros) -> u32 {
+    let day = day_of(t);
+    let (y, _, _) = civil_from_days(day);
+    (day - days_from_civil(y, 1, 1) + 1) as u32
+}
+
+fn digits(b: &[u8]) -> Option<u32> {
+    if b.is_empty() {
+        return None;
+    }
+    let mut v: u32 = 0;
+    for &c in b {
+        if !c.is_ascii_digit() {
+            return None;
+        }
+        v = v * 10 + (c - b'0') as u32;
+    }
+    Some(v)
+}
+
+/// Parses `YYYY-MM-DDTHH:MM:SS[.ffffff](Z|+00:00)` (also with a space for `T`).
+/// Returns `None` for anything else; a bad timestamp is a bad line, never a panic.
+pub fn parse_iso(s: &[u8]) -> Option<Micros> {
+    if s.len() < 19 {
+        return None;
+    }
+    if s[4] != b'-' || s[7] != b'-' || !(s[10] == b'T' || s[10] == b' ') || s[13] != b':' || s[16] != b':' {
+        return None;
+    }
+    let y = digits(&s[0..4])? as i64;
+    let mo = digits(&s[5..7])?;
+    let d = digits(&s[8..10])?;
+    let h = digits(&s[11..13])? as i64;
+    let mi = digits(&s[14..16])? as i64;
+    let se = digits(&s[17..19])? as i64;
+    if !(1..=12).contains(&mo) || !(1..=31).contains(&d) || h > 23 || mi > 59 || se > 60 {
+        return None;
+    }
+    let mut rest = &s[19..];
+    let mut frac: i64 = 0;
+    if let Some((&b'.', tail)) = rest.split_first() {
+        let n = tail.iter().take_while(|c| c.is_ascii_digit()).count();
+        if n == 0 || n > 9 {
+            return None;
+        }
+        let mut scale = 100_000i64;
+        for &c in &tail[..n.min(6)] {
+            frac += (c - b'0') as i64 * scale;
+            scale /= 10;
+        }
+        rest = &tail[n..];
+    }
+    match rest {
+        b"Z" | b"z" | b"" | b"+00:00" | b"+0000" => {}
+        _ => return None,
+    }
+    let days = days_from_civil(y, mo, d);
+    Some(((days * 86_400 + h * 3600 + mi * 60 + se) * MICROS_PER_SEC) + frac)
+}
+
+/// Formats a timestamp as the raw log writes it: `2026-12-13T09:17:54.123456Z` (27 bytes).
+pub fn format_iso(t: Micros, out: &mut [u8; 27]) {
+    let day = day_of(t);
+    let (y, mo, d) = civil_from_days(day);
+    let us = t.rem_euclid(MICROS_PER_DAY);
+    let secs = us / MICROS_PER_SEC;
+    let frac = us % MICROS_PER_SEC;
+    let put = |out: &mut [u8; 27], at: usize, width: usize, mut v: i64| {
+        for i in (0..width).rev() {
+            out[at + i] = b'0' + (v % 10) as u8;
+            v /= 10;
+        }
+    };
+    put(out, 0, 4, y.rem_euclid(10_000));
+    out[4] = b'-';
+    put(out, 5, 2, mo as i64);
+    out[7] = b'-';
+    put(out, 8, 2, d as i64);
+    out[10] = b'T';
+    put(out, 11, 2, secs / 3600);
+    out[13] = b':';
+    put(out, 14, 2, (secs / 60) % 60);
+    out[16] = b':';
+    put(out, 17, 2, secs % 60);
+    out[19] = b'.';
+    put(out, 20, 6, frac);
+    out[26] = b'Z';
+}
+
+/// Formats a timestamp as an owned string (`2026-12-13T09:17:54.123456Z`).
+pub fn iso_string(t: Micros) -> String {
+    let mut b = [0u8; 27];
+    format_iso(t, &mut b);
+    String::from_utf8_lossy(&b).into_owned()
+}
+
+/// `YYYY-MM-DD` of a day number, for file names and the fit table.
+pub fn date_string(day: i64) -> String {
+    let (y, m, d) = civil_from_days(day);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_nbp1406_layout() {
+        let t = parse_iso(b"2014-08-01T00:00:00.183000Z").unwrap();
+        assert_eq!(t, 1_406_851_200_183_000);
+        assert_eq!(iso_string(t), "2014-08-01T00:00:00.183000Z");
+    }
+
+    #[test]
+    fn accepts_other_fraction_widths_and_offsets() {
+        assert_eq!(parse_iso(b"2014-08-01T00:00:00Z"), Some(1_406_851_200_000_000));
+        assert_eq!(parse_iso(b"2014-08-01T00:00:00.5+00:00"), Some(1_406_851_200_500_000));
+        assert_eq!(parse_iso(b"2014-08-01 00:00:00.123456789Z"), Some(1_406_851_200_123_456));
+    }
+
+    #[test]
+    fn rejects_garbage() {
+        for s in [&b""[..], b"2014-08-01", b"2014-13-01T00:00:00Z", b"2014-08-01T00:00:00.Z", b"2014-08-01T00:00:00Q", b"xxxx-08-01T00:00:00Z"] {
+            assert_eq!(parse_iso(s), None, "{:?}", String::from_utf8_lossy(s));
+        }
+    }
+
+    #[test]
+    fn day_of_year_matches_the_paper_calendar() {
+        // 30 November 1992 is the paper's day 335.
+        let t = days_from_civil(1992, 11, 30) * MICROS_PER_DAY;
+        assert_eq!(day_of_year(t), 335);
+        assert_eq!(date_string(day_of(t)), "1992-11-30");
+    }
+}
