@@ -97,3 +97,72 @@ impl Corrected {
         unimplemented!()
     }
 }
+
+/// What the engine has counted since it started.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Stats {
+    pub gyro_lines: u64,
+    pub attitude_lines: u64,
+    /// Gyro sentences accepted (one corrected heading each).
+    pub gyro_accepted: u64,
+    /// Attitude records with a usable heading (before pairing).
+    pub attitude_records: u64,
+    /// Attitude records paired with the interpolated gyro.
+    pub pairs: u64,
+    /// Pairs that passed every screen and feed the correction.
+    pub accepted: u64,
+    /// Lines or records dropped, by reason (`checksum`, `brms`, `outlier`, `turn rate`, ...).
+    pub rejected: std::collections::BTreeMap<&'static str, u64>,
+    pub ignored: u64,
+}
+
+/// A snapshot for the periodic status line and `gyrofix status`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Status {
+    pub source: Source,
+    pub correction: Option<f64>,
+    pub uncertainty: Option<f64>,
+    /// Age of the last good GPS pair at the last event, seconds.
+    pub gps_age_s: Option<f64>,
+    pub lag_s: f64,
+    pub form: &'static str,
+    pub theta_m: Option<f64>,
+    pub theta_i: Option<f64>,
+    /// Time of the last refit.
+    pub fitted_at: Option<Micros>,
+}
+
+/// What survives a restart: saved by the daemon every minute, restored at start.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EngineState {
+    pub version: u32,
+    pub saved_at: Micros,
+    /// Last committed step correction and the gyro heading it was observed at.
+    pub correction: Option<f64>,
+    pub correction_heading: Option<f64>,
+    pub correction_source: Source,
+    pub correction_time: Option<Micros>,
+    pub uncertainty: f64,
+    pub form: String,
+    pub theta_m: Option<f64>,
+    pub theta_i: Option<f64>,
+    pub lag_s: f64,
+}
+
+impl Engine {
+    pub fn stats(&self) -> &Stats {
+        unimplemented!()
+    }
+    pub fn status(&self) -> Status {
+        unimplemented!()
+    }
+    pub fn state(&self, now: Micros) -> EngineState {
+        let _ = now;
+        unimplemented!()
+    }
+    /// Restores a saved state; a state that does not fit (version, values out of range) is refused.
+    pub fn restore(&mut self, state: &EngineState) -> Result<(), String> {
+        let _ = state;
+        unimplemented!()
+    }
+}
