@@ -32,9 +32,11 @@ impl Dur {
 impl<'de> Deserialize<'de> for Dur {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let s = String::deserialize(d)?;
-        humantime::parse_duration(s.trim())
-            .map(Dur)
-            .map_err(|e| serde::de::Error::custom(format!("`{s}` is not a duration ({e}); write e.g. \"60s\" or \"15min\"")))
+        humantime::parse_duration(s.trim()).map(Dur).map_err(|e| {
+            serde::de::Error::custom(format!(
+                "`{s}` is not a duration ({e}); write e.g. \"60s\" or \"15min\""
+            ))
+        })
     }
 }
 
@@ -93,7 +95,9 @@ impl<'de> Deserialize<'de> for Lag {
                 let t = s.trim();
                 let (neg, t) = t.strip_prefix('-').map_or((false, t), |r| (true, r));
                 let d = humantime::parse_duration(t).map_err(|_| {
-                    serde::de::Error::custom(format!("`{s}` is neither \"auto\" nor a duration like \"1.2s\" or \"-300ms\""))
+                    serde::de::Error::custom(format!(
+                        "`{s}` is neither \"auto\" nor a duration like \"1.2s\" or \"-300ms\""
+                    ))
                 })?;
                 let v = d.as_secs_f64();
                 Ok(Lag::Fixed(if neg { -v } else { v }))
@@ -147,7 +151,13 @@ pub struct GyroConfig {
 
 impl Default for GyroConfig {
     fn default() -> Self {
-        GyroConfig { port: None, baud: 4800, allow_missing_checksum: false, timeout: Dur::secs(5), required: false }
+        GyroConfig {
+            port: None,
+            baud: 4800,
+            allow_missing_checksum: false,
+            timeout: Dur::secs(5),
+            required: false,
+        }
     }
 }
 
@@ -298,7 +308,11 @@ pub struct UncertaintyConfig {
 
 impl Default for UncertaintyConfig {
     fn default() -> Self {
-        UncertaintyConfig { gps_sd: 0.05, drift_per_hour: 0.2, model_sd: 0.3 }
+        UncertaintyConfig {
+            gps_sd: 0.05,
+            drift_per_hour: 0.2,
+            model_sd: 0.3,
+        }
     }
 }
 
@@ -346,7 +360,10 @@ pub struct OutputPolicy {
 
 impl Default for OutputPolicy {
     fn default() -> Self {
-        OutputPolicy { stale_after: Dur::secs(2), startup: StartupPolicy::PassThrough }
+        OutputPolicy {
+            stale_after: Dur::secs(2),
+            startup: StartupPolicy::PassThrough,
+        }
     }
 }
 
@@ -358,7 +375,9 @@ pub struct LogConfig {
 
 impl Default for LogConfig {
     fn default() -> Self {
-        LogConfig { dir: PathBuf::from("/var/log/gyrofix") }
+        LogConfig {
+            dir: PathBuf::from("/var/log/gyrofix"),
+        }
     }
 }
 
@@ -440,17 +459,21 @@ impl Config {
             let inner = e.into_inner();
             let line = inner.span().map(|s| line_of(text, s.start));
             let mut message = inner.message().to_string();
-            // serde names an unknown field in the message; the path then stops at its table.
-            let key = match (unknown_field(&message), key.as_str()) {
-                (Some(f), ".") | (Some(f), "") => Some(f),
-                (Some(f), k) => Some(format!("{k}.{f}")),
-                (None, "." | "") => None,
-                (None, k) => Some(k.to_string()),
+            // The path already ends at an unknown field; at the top level serde names it only
+            // in the message.
+            let key = match key.as_str() {
+                "." | "" => unknown_field(&message),
+                k => Some(k.to_string()),
             };
             if message.is_empty() {
                 message = "invalid".into();
             }
-            ConfigError { file: path.to_owned(), line, key, message }
+            ConfigError {
+                file: path.to_owned(),
+                line,
+                key,
+                message,
+            }
         })?;
         cfg.validate(text, path)?;
         Ok(cfg)
@@ -465,30 +488,48 @@ impl Config {
         };
         let c = &self.correction;
         if c.step.0 < Duration::from_secs(1) {
-            return Err(err("correction.step", format!("step {} is shorter than 1s", c.step)));
+            return Err(err(
+                "correction.step",
+                format!("step {} is shorter than 1s", c.step),
+            ));
         }
         if c.min_pairs == 0 {
             return Err(err("correction.min_pairs", "must be at least 1".into()));
         }
-        for (k, v) in [("correction.theta_m", c.theta_m), ("correction.theta_i", c.theta_i)] {
+        for (k, v) in [
+            ("correction.theta_m", c.theta_m),
+            ("correction.theta_i", c.theta_i),
+        ] {
             if let Some(v) = v {
                 if !v.is_finite() || v.abs() > c.max_correction {
-                    return Err(err(k, format!("{v} is outside ±max_correction ({})", c.max_correction)));
+                    return Err(err(
+                        k,
+                        format!("{v} is outside ±max_correction ({})", c.max_correction),
+                    ));
                 }
             }
         }
         if !(c.max_correction > 0.0 && c.max_correction <= 45.0) {
-            return Err(err("correction.max_correction", "must be in (0, 45] degrees".into()));
+            return Err(err(
+                "correction.max_correction",
+                "must be in (0, 45] degrees".into(),
+            ));
         }
         if !(c.coverage > 0.0 && c.coverage <= 90.0) {
-            return Err(err("correction.coverage", "must be in (0, 90] degrees".into()));
+            return Err(err(
+                "correction.coverage",
+                "must be in (0, 90] degrees".into(),
+            ));
         }
         if c.lag_max.0 > Duration::from_secs(30) {
             return Err(err("correction.lag_max", "at most 30s".into()));
         }
         if let Lag::Fixed(l) = c.lag {
             if l.abs() > c.lag_max.as_secs_f64() {
-                return Err(err("correction.lag", format!("{l}s is beyond lag_max ({})", c.lag_max)));
+                return Err(err(
+                    "correction.lag",
+                    format!("{l}s is beyond lag_max ({})", c.lag_max),
+                ));
             }
         }
         let s = &self.screening;
@@ -506,7 +547,10 @@ impl Config {
             }
         }
         if s.outlier_window < 3 || s.outlier_window > 1001 {
-            return Err(err("screening.outlier_window", "must be between 3 and 1001".into()));
+            return Err(err(
+                "screening.outlier_window",
+                "must be between 3 and 1001".into(),
+            ));
         }
         for (i, o) in self.output.iter().enumerate() {
             let key = |k: &str| format!("output[{i}].{k}");
@@ -517,21 +561,39 @@ impl Config {
                 message: m,
             };
             match o.kind {
-                OutputKind::Serial if o.port.is_none() => return Err(e("port", "a serial output needs a port".into())),
+                OutputKind::Serial if o.port.is_none() => {
+                    return Err(e("port", "a serial output needs a port".into()))
+                }
                 OutputKind::Udp => match &o.addr {
-                    None => return Err(e("addr", "a udp output needs addr = \"host:port\"".into())),
+                    None => {
+                        return Err(e("addr", "a udp output needs addr = \"host:port\"".into()))
+                    }
                     Some(a) if a.parse::<std::net::SocketAddr>().is_err() => {
-                        return Err(e("addr", format!("`{a}` is not an address like \"127.0.0.1:10110\"")))
+                        return Err(e(
+                            "addr",
+                            format!("`{a}` is not an address like \"127.0.0.1:10110\""),
+                        ))
                     }
                     _ => {}
                 },
                 _ => {}
             }
-            if o.talker != "mirror" && !(o.talker.len() == 2 && o.talker.bytes().all(|b| b.is_ascii_uppercase())) {
-                return Err(e("talker", format!("`{}` is neither \"mirror\" nor two capital letters", o.talker)));
+            if o.talker != "mirror"
+                && !(o.talker.len() == 2 && o.talker.bytes().all(|b| b.is_ascii_uppercase()))
+            {
+                return Err(e(
+                    "talker",
+                    format!(
+                        "`{}` is neither \"mirror\" nor two capital letters",
+                        o.talker
+                    ),
+                ));
             }
             if o.decimals > crate::sentence::format::MAX_DECIMALS {
-                return Err(e("decimals", format!("at most {}", crate::sentence::format::MAX_DECIMALS)));
+                return Err(e(
+                    "decimals",
+                    format!("at most {}", crate::sentence::format::MAX_DECIMALS),
+                ));
             }
             if o.queue == 0 {
                 return Err(e("queue", "must be at least 1".into()));
@@ -548,7 +610,11 @@ fn unknown_field(message: &str) -> Option<String> {
 
 /// 1-based line of a byte offset.
 fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 fn strip_comment(line: &str) -> &str {
@@ -637,14 +703,26 @@ mod tests {
     #[test]
     fn semantic_errors_find_their_line() {
         let e = parse("[correction]\n# comment\nmin_pairs = 0\n").unwrap_err();
-        assert_eq!((e.line, e.key.as_deref()), (Some(3), Some("correction.min_pairs")));
-        let e = parse("[[output]]\nkind = \"stdout\"\n[[output]]\nkind = \"udp\"\naddr = \"nowhere\"\n").unwrap_err();
-        assert_eq!((e.line, e.key.as_deref()), (Some(5), Some("output[1].addr")));
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(3), Some("correction.min_pairs"))
+        );
+        let e = parse(
+            "[[output]]\nkind = \"stdout\"\n[[output]]\nkind = \"udp\"\naddr = \"nowhere\"\n",
+        )
+        .unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(5), Some("output[1].addr"))
+        );
     }
 
     #[test]
     fn lag_and_enums() {
-        let c = parse("[correction]\nlag = \"-300ms\"\nmodel = \"sin\"\n[attitude]\nformat = \"seapath\"\n").unwrap();
+        let c = parse(
+            "[correction]\nlag = \"-300ms\"\nmodel = \"sin\"\n[attitude]\nformat = \"seapath\"\n",
+        )
+        .unwrap();
         assert_eq!(c.correction.lag, Lag::Fixed(-0.3));
         assert_eq!(c.correction.model, ModelForm::Sin);
         assert_eq!(c.attitude.format, AttitudeFormat::Seapath);
@@ -660,6 +738,9 @@ mod tests {
         expect.output = c.output.clone();
         expect.gyro.port = c.gyro.port.clone();
         expect.attitude.port = c.attitude.port.clone();
-        assert_eq!(c, expect, "config/gyrofix.toml must show the built-in defaults");
+        assert_eq!(
+            c, expect,
+            "config/gyrofix.toml must show the built-in defaults"
+        );
     }
 }

@@ -7,7 +7,9 @@
 //! - [`replay`]: raw logs through the engine, as CSV.
 
 pub mod angle;
+pub mod cli;
 pub mod config;
 pub mod engine;
+pub mod replay;
 pub mod sentence;
 pub mod time;

@@ -1,1 +1,33 @@
-fn main() {}
+//! The `gyrofix` binary: a thin dispatcher over the library's subcommands.
+
+use clap::{Parser, Subcommand};
+use gyrofix::cli;
+
+/// Corrects a ship's gyrocompass heading against a multi-antenna GPS (Griffiths 1994) and
+/// re-emits it as NMEA for the ADCP.
+#[derive(Parser, Debug)]
+#[command(name = "gyrofix", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    Replay(cli::replay::ReplayArgs),
+    Fit(cli::fit::FitArgs),
+    CheckConfig(cli::check_config::CheckConfigArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Replay(a) => cli::replay::run(a),
+        Command::Fit(a) => cli::fit::run(a),
+        Command::CheckConfig(a) => cli::check_config::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("gyrofix: {e}");
+        std::process::exit(1);
+    }
+}

@@ -77,7 +77,12 @@ pub fn parse_iso(s: &[u8]) -> Option<Micros> {
     if s.len() < 19 {
         return None;
     }
-    if s[4] != b'-' || s[7] != b'-' || !(s[10] == b'T' || s[10] == b' ') || s[13] != b':' || s[16] != b':' {
+    if s[4] != b'-'
+        || s[7] != b'-'
+        || !(s[10] == b'T' || s[10] == b' ')
+        || s[13] != b':'
+        || s[16] != b':'
+    {
         return None;
     }
     let y = digits(&s[0..4])? as i64;
@@ -166,14 +171,30 @@ mod tests {
 
     #[test]
     fn accepts_other_fraction_widths_and_offsets() {
-        assert_eq!(parse_iso(b"2014-08-01T00:00:00Z"), Some(1_406_851_200_000_000));
-        assert_eq!(parse_iso(b"2014-08-01T00:00:00.5+00:00"), Some(1_406_851_200_500_000));
-        assert_eq!(parse_iso(b"2014-08-01 00:00:00.123456789Z"), Some(1_406_851_200_123_456));
+        assert_eq!(
+            parse_iso(b"2014-08-01T00:00:00Z"),
+            Some(1_406_851_200_000_000)
+        );
+        assert_eq!(
+            parse_iso(b"2014-08-01T00:00:00.5+00:00"),
+            Some(1_406_851_200_500_000)
+        );
+        assert_eq!(
+            parse_iso(b"2014-08-01 00:00:00.123456789Z"),
+            Some(1_406_851_200_123_456)
+        );
     }
 
     #[test]
     fn rejects_garbage() {
-        for s in [&b""[..], b"2014-08-01", b"2014-13-01T00:00:00Z", b"2014-08-01T00:00:00.Z", b"2014-08-01T00:00:00Q", b"xxxx-08-01T00:00:00Z"] {
+        for s in [
+            &b""[..],
+            b"2014-08-01",
+            b"2014-13-01T00:00:00Z",
+            b"2014-08-01T00:00:00.Z",
+            b"2014-08-01T00:00:00Q",
+            b"xxxx-08-01T00:00:00Z",
+        ] {
             assert_eq!(parse_iso(s), None, "{:?}", String::from_utf8_lossy(s));
         }
     }

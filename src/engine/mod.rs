@@ -2,7 +2,18 @@
 //! every accepted gyro sentence a corrected heading comes out. No clock, no port, no file: the
 //! daemon, the replay, the simulator and the tests all drive this same state machine.
 
-use crate::config::Config;
+mod core;
+pub mod estimator;
+pub mod fit;
+pub mod gyro_track;
+pub mod lag;
+pub mod model;
+pub mod robust;
+pub mod screen;
+pub mod speed;
+
+pub use self::core::{Engine, StepRecord};
+
 use crate::sentence::format::SentenceBuf;
 use crate::sentence::{HeadingKind, Talker};
 use crate::time::Micros;
@@ -75,29 +86,6 @@ pub enum SentenceChoice {
     Ths,
 }
 
-pub struct Engine {}
-
-impl Engine {
-    pub fn new(cfg: &Config) -> Engine {
-        let _ = cfg;
-        Engine {}
-    }
-
-    /// Feeds one line. Returns the corrected heading when the line is an accepted gyro sentence.
-    pub fn handle(&mut self, t: Micros, input: Input, line: &[u8]) -> Option<Corrected> {
-        let _ = (t, input, line);
-        unimplemented!()
-    }
-}
-
-impl Corrected {
-    /// Formats the corrected sentence for one output.
-    pub fn format(&self, fmt: &OutputFormat, out: &mut SentenceBuf) {
-        let _ = (fmt, out);
-        unimplemented!()
-    }
-}
-
 /// What the engine has counted since it started.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Stats {
@@ -135,34 +123,100 @@ pub struct Status {
 /// What survives a restart: saved by the daemon every minute, restored at start.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EngineState {
+    /// [`STATE_VERSION`]; a state of another version is refused.
     pub version: u32,
     pub saved_at: Micros,
-    /// Last committed step correction and the gyro heading it was observed at.
-    pub correction: Option<f64>,
-    pub correction_heading: Option<f64>,
-    pub correction_source: Source,
-    pub correction_time: Option<Micros>,
-    pub uncertainty: f64,
-    pub form: String,
-    pub theta_m: Option<f64>,
-    pub theta_i: Option<f64>,
-    pub lag_s: f64,
+    /// The correction the estimator carries on from.
+    pub anchor: Option<Anchor>,
+    /// The tuned error model.
+    pub model: Option<model::ErrorModel>,
+    /// Estimated lag of the gyro behind the GPS, seconds.
+    pub lag_s: Option<f64>,
+    /// The last fit of each UTC day, newest last.
+    #[serde(default)]
+    pub fits: Vec<FitRecord>,
 }
 
-impl Engine {
-    pub fn stats(&self) -> &Stats {
-        unimplemented!()
+pub const STATE_VERSION: u32 = 1;
+
+/// The correction the estimator carries on from when GPS is absent.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Anchor {
+    /// Correction, degrees (without the speed-error term when that is applied).
+    pub correction: f64,
+    /// The gyro heading it holds at.
+    pub heading: f64,
+    pub source: Source,
+    /// Time of the last good GPS pair behind it.
+    pub gps_time: Micros,
+    /// Weight still on the GPS data (1 at GPS, the product of datafracs since).
+    pub data_weight: f64,
+    /// One-sigma uncertainty of the GPS correction itself.
+    pub gps_sigma: f64,
+}
+
+/// A refit of the model, kept as fit history.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FitRecord {
+    pub at: Micros,
+    pub fit: fit::Fit,
+}
+
+impl Corrected {
+    /// Formats the corrected sentence for one output. THS carries mode A only when the
+    /// correction comes from GPS and the gyro itself did not say "estimated"; otherwise E.
+    pub fn format(&self, fmt: &OutputFormat, out: &mut SentenceBuf) {
+        use crate::sentence::ThsMode;
+        let gyro_estimated = self.gyro_kind == HeadingKind::Ths(ThsMode::Estimated);
+        let mode = if self.source == Source::Gps && !gyro_estimated {
+            ThsMode::Autonomous
+        } else {
+            ThsMode::Estimated
+        };
+        let kind = match fmt.sentence {
+            None => match self.gyro_kind {
+                HeadingKind::Hdt => HeadingKind::Hdt,
+                HeadingKind::Ths(_) => HeadingKind::Ths(mode),
+            },
+            Some(SentenceChoice::Hdt) => HeadingKind::Hdt,
+            Some(SentenceChoice::Ths) => HeadingKind::Ths(mode),
+        };
+        let talker = fmt.talker.unwrap_or(self.gyro_talker);
+        crate::sentence::format::format_heading(
+            out,
+            kind,
+            talker,
+            self.corrected_heading,
+            fmt.decimals,
+        );
     }
-    pub fn status(&self) -> Status {
-        unimplemented!()
+}
+
+impl OutputFormat {
+    /// The format an `[[output]]` table asks for.
+    pub fn from_config(o: &crate::config::OutputConfig) -> OutputFormat {
+        use crate::config::OutputSentence;
+        OutputFormat {
+            sentence: match o.sentence {
+                OutputSentence::Mirror => None,
+                OutputSentence::Hdt => Some(SentenceChoice::Hdt),
+                OutputSentence::Ths => Some(SentenceChoice::Ths),
+            },
+            talker: match o.talker.as_bytes() {
+                [a, b] => Some(Talker([*a, *b])),
+                _ => None,
+            },
+            decimals: o.decimals,
+        }
     }
-    pub fn state(&self, now: Micros) -> EngineState {
-        let _ = now;
-        unimplemented!()
-    }
-    /// Restores a saved state; a state that does not fit (version, values out of range) is refused.
-    pub fn restore(&mut self, state: &EngineState) -> Result<(), String> {
-        let _ = state;
-        unimplemented!()
+}
+
+impl Default for OutputFormat {
+    fn default() -> Self {
+        OutputFormat {
+            sentence: None,
+            talker: None,
+            decimals: 2,
+        }
     }
 }

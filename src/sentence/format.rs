@@ -12,7 +12,10 @@ pub struct SentenceBuf {
 
 impl Default for SentenceBuf {
     fn default() -> Self {
-        SentenceBuf { buf: [0; 96], len: 0 }
+        SentenceBuf {
+            buf: [0; 96],
+            len: 0,
+        }
     }
 }
 
@@ -45,7 +48,13 @@ impl SentenceBuf {
 pub const MAX_DECIMALS: u8 = 6;
 
 /// Formats a heading sentence into `out`. `decimals` above [`MAX_DECIMALS`] are clamped.
-pub fn format_heading(out: &mut SentenceBuf, kind: HeadingKind, talker: Talker, heading: f64, decimals: u8) {
+pub fn format_heading(
+    out: &mut SentenceBuf,
+    kind: HeadingKind,
+    talker: Talker,
+    heading: f64,
+    decimals: u8,
+) {
     let _ = (out, kind, talker, heading, decimals);
     unimplemented!("format_heading")
 }

@@ -121,9 +121,16 @@ pub struct Navigation {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Sentence {
     /// `$--HDT` heading true.
-    Hdt { talker: Talker, heading: f64 },
+    Hdt {
+        talker: Talker,
+        heading: f64,
+    },
     /// `$--THS` heading true with mode A or E (M, S, V are rejections).
-    Ths { talker: Talker, heading: f64, mode: ThsMode },
+    Ths {
+        talker: Talker,
+        heading: f64,
+        mode: ThsMode,
+    },
     Ashtech(AshtechAttitude),
     PosMv(PosMvAttitude),
     SeapathQuality(SeapathQuality),

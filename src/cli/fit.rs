@@ -1,0 +1,201 @@
+//! `gyrofix fit`: the Θm/Θi table per UTC day from raw logs, like the paper's Table 2.
+
+use crate::config::{Config, ModelForm};
+use crate::engine::fit::{fit, fit_auto, Coverage, Fit, StepObs};
+use crate::engine::model::{ErrorModel, Form};
+use crate::engine::{Engine, StepRecord};
+use crate::replay::LogMerge;
+use crate::time::{date_string, day_of, day_of_year, Micros, MICROS_PER_DAY};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Fit the gyro's heading-dependent error model per UTC day (the paper's Table 2).
+///
+/// Columns: day of year, date, noon latitude (when position is logged), Θm (correction at 0°),
+/// Θi (at 180°), form (cos | sin), good steps, residual RMS (degrees), comment (which parameter
+/// was held and why). A parameter the day's headings do not constrain keeps the previous day's
+/// value.
+#[derive(clap::Args, Debug)]
+pub struct FitArgs {
+    #[arg(long, num_args = 1.., required = true)]
+    pub gyro: Vec<PathBuf>,
+    #[arg(long, num_args = 1.., required = true)]
+    pub attitude: Vec<PathBuf>,
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Comma-separated values instead of an aligned table.
+    #[arg(long)]
+    pub csv: bool,
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DayFit {
+    pub day: i64,
+    pub noon_latitude: Option<f64>,
+    pub fit: Option<Fit>,
+}
+
+struct DayAcc {
+    day: i64,
+    steps: Vec<StepObs>,
+    noon: Option<(Micros, f64)>,
+}
+
+/// Fits each UTC day of the logs in turn, the previous day's model as the prior.
+pub fn fit_days(
+    cfg: &Config,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+) -> Result<Vec<DayFit>, String> {
+    let mut engine = Engine::new(cfg);
+    engine.record_steps(true);
+    let mut merge = LogMerge::open(gyro, attitude)?;
+    let cov = Coverage {
+        within: cfg.correction.coverage,
+        steps: cfg.correction.coverage_steps,
+    };
+    let mut prior: Option<ErrorModel> = engine.model();
+    let mut rows = Vec::new();
+    let mut acc: Option<DayAcc> = None;
+    let finish = |acc: DayAcc, prior: &mut Option<ErrorModel>, rows: &mut Vec<DayFit>| {
+        let f = match cfg.correction.model {
+            ModelForm::Auto => {
+                fit_auto(&acc.steps, prior.map_or(Form::Cos, |p| p.form), *prior, cov)
+            }
+            ModelForm::Cos => fit(&acc.steps, Form::Cos, *prior, cov),
+            ModelForm::Sin => fit(&acc.steps, Form::Sin, *prior, cov),
+        };
+        if let Some(f) = &f {
+            *prior = Some(f.model);
+        }
+        rows.push(DayFit {
+            day: acc.day,
+            noon_latitude: acc.noon.map(|n| n.1),
+            fit: f,
+        });
+    };
+    let take = |engine: &mut Engine,
+                acc: &mut Option<DayAcc>,
+                rows: &mut Vec<DayFit>,
+                prior: &mut Option<ErrorModel>| {
+        for s in engine.take_steps() {
+            let day = day_of(s.start);
+            if acc.as_ref().is_some_and(|a| a.day != day) {
+                finish(acc.take().expect("present"), prior, rows);
+            }
+            let a = acc.get_or_insert_with(|| DayAcc {
+                day,
+                steps: Vec::new(),
+                noon: None,
+            });
+            note_step(a, &s);
+        }
+    };
+    merge.for_each(|t, input, _, line| {
+        engine.handle(t, input, line);
+        take(&mut engine, &mut acc, &mut rows, &mut prior);
+    });
+    engine.finish();
+    take(&mut engine, &mut acc, &mut rows, &mut prior);
+    if let Some(a) = acc.take() {
+        finish(a, &mut prior, &mut rows);
+    }
+    Ok(rows)
+}
+
+fn note_step(a: &mut DayAcc, s: &StepRecord) {
+    if s.fitted {
+        if let (Some(h), Some(c)) = (s.pair_heading, s.observed) {
+            a.steps.push(StepObs {
+                t: (s.start + s.end) / 2,
+                heading: h,
+                correction: c,
+            });
+        }
+    }
+    if let Some(lat) = s.latitude {
+        let noon = a.day * MICROS_PER_DAY + MICROS_PER_DAY / 2;
+        let d = (s.start - noon).abs();
+        if a.noon.is_none_or(|(bd, _)| d < bd) {
+            a.noon = Some((d, lat));
+        }
+    }
+}
+
+/// `67°05'S`, as the paper writes latitudes.
+pub fn format_latitude(lat: f64) -> String {
+    let hemi = if lat < 0.0 { 'S' } else { 'N' };
+    let total_min = (lat.abs() * 60.0).round() as i64;
+    format!("{}°{:02}'{}", total_min / 60, total_min % 60, hemi)
+}
+
+pub fn write_table(rows: &[DayFit], csv: bool, out: &mut dyn Write) -> std::io::Result<()> {
+    if csv {
+        writeln!(
+            out,
+            "day,date,noon_latitude,theta_m,theta_i,form,good_steps,rms,comment"
+        )?;
+    } else {
+        writeln!(
+            out,
+            "{:>4}  {:10}  {:>9}  {:>7}  {:>7}  {:4}  {:>10}  {:>6}  comment",
+            "day", "date", "noon lat", "Θm", "Θi", "form", "good steps", "rms"
+        )?;
+    }
+    for r in rows {
+        let doy = day_of_year(r.day * MICROS_PER_DAY);
+        let date = date_string(r.day);
+        let lat = r.noon_latitude.map(format_latitude).unwrap_or_default();
+        let (m, i, form, n, rms, comment) = match &r.fit {
+            Some(f) => (
+                format!("{:.2}", f.model.theta_m),
+                format!("{:.2}", f.model.theta_i),
+                f.model.form.as_str().to_string(),
+                f.steps.to_string(),
+                format!("{:.3}", f.rms),
+                f.comment.clone(),
+            ),
+            None => (
+                String::new(),
+                String::new(),
+                String::new(),
+                "0".into(),
+                String::new(),
+                "no good steps".into(),
+            ),
+        };
+        if csv {
+            let lat_csv = r
+                .noon_latitude
+                .map(|l| format!("{l:.4}"))
+                .unwrap_or_default();
+            writeln!(
+                out,
+                "{doy},{date},{lat_csv},{m},{i},{form},{n},{rms},\"{comment}\""
+            )?;
+        } else {
+            writeln!(out, "{doy:>4}  {date:10}  {lat:>9}  {m:>7}  {i:>7}  {form:4}  {n:>10}  {rms:>6}  {comment}")?;
+        }
+    }
+    Ok(())
+}
+
+pub fn run(args: &FitArgs) -> Result<(), String> {
+    let cfg = super::load_config(args.config.as_deref())?;
+    let rows = fit_days(&cfg, &args.gyro, &args.attitude)?;
+    let stdout = std::io::stdout();
+    write_table(&rows, args.csv, &mut stdout.lock()).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn latitudes_as_the_paper_writes_them() {
+        assert_eq!(format_latitude(-(67.0 + 5.0 / 60.0)), "67°05'S");
+        assert_eq!(format_latitude(-22.0018), "22°00'S");
+        assert_eq!(format_latitude(51.5), "51°30'N");
+    }
+}

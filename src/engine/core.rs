@@ -1,0 +1,913 @@
+//! The engine's state machine: parsing and screening each line, pairing attitude records with the
+//! gyro, the real-time GPS correction, steps, the estimator in GPS gaps, refitting the model,
+//! the lag estimate and the uncertainty. See `engine/mod.rs` for the contract.
+//!
+//! Real time, per gyro sentence (the paper post-processed; a daemon cannot wait for a step):
+//! - GPS fresh (a good pair within `gps_timeout`): the mean a-ghdg of the good pairs of the last
+//!   `gps_window`;
+//! - GPS absent: the paper's estimator applied between the *anchor* (the last GPS correction, or
+//!   the last step's estimate) and the current, lightly smoothed gyro heading, so a course change
+//!   inside a gap moves the correction towards the model at once, not at the end of a step. At each
+//!   step end inside a gap the estimate becomes the new anchor, which is the paper's recursion
+//!   `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
+
+use super::estimator::datafrac;
+use super::fit::{fit, fit_auto, Coverage, StepObs};
+use super::gyro_track::GyroTrack;
+use super::lag::LagEstimator;
+use super::model::{ErrorModel, Form};
+use super::robust::{robust_mean, RecentRing};
+use super::screen::{attitude_heading, screen, Family};
+use super::speed::speed_error;
+use super::{
+    Anchor, Corrected, EngineState, FitRecord, Input, Source, Stats, Status, STATE_VERSION,
+};
+use crate::angle::{diff, wrap360, CircularMean};
+use crate::config::{Config, Lag, ModelForm};
+use crate::sentence::{self, HeadingKind, Navigation, ParseOptions, SeapathQuality, Sentence};
+use crate::time::{day_of, Micros, MICROS_PER_SEC};
+use std::collections::VecDeque;
+
+/// Time constant of the heading smoothing the real-time estimator uses: long enough that wave
+/// yaw does not jitter the correction, short against any course change.
+const HEADING_SMOOTHING_S: f64 = 10.0;
+/// A gyro timestamp this far behind the last one is a clock step back, not jitter.
+const CLOCK_BACK: Micros = MICROS_PER_SEC;
+/// Candidates the outlier median needs before it can judge.
+const OUTLIER_MIN: usize = 5;
+/// How long a higher-quality attitude family seen on the input suppresses lower ones.
+const FAMILY_HOLD: Micros = 5 * MICROS_PER_SEC;
+/// A step whose paired headings spread wider than this (mean resultant length below) does not
+/// feed the fit: its mean heading does not say where on the curve it was.
+const FIT_MIN_RESULTANT: f64 = 0.99;
+/// Fit history kept in the state (one per UTC day).
+const FIT_HISTORY: usize = 400;
+/// Attitude records waiting for the gyro to reach their paired instant.
+const PENDING_MAX: usize = 512;
+/// Pairs held for a step's robust mean (a step of 15 min at 20 Hz fits).
+const STEP_PAIRS_MAX: usize = 20_000;
+/// Closed steps held for a caller that records them (`fit`, `report`).
+const STEP_LOG_MAX: usize = 4096;
+/// Uncertainty with no correction at all: a gyro is off by 2–3°.
+const NO_CORRECTION_SD: f64 = 3.0;
+
+/// A closed step, for `gyrofix fit` and reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRecord {
+    pub start: Micros,
+    pub end: Micros,
+    /// Circular mean of the gyro over the step.
+    pub gyro_heading: Option<f64>,
+    /// Circular mean of the gyro at the good pairs.
+    pub pair_heading: Option<f64>,
+    pub pairs: usize,
+    /// The robust mean a-ghdg when the step is good.
+    pub observed: Option<f64>,
+    /// Whether it fed the model fit.
+    pub fitted: bool,
+    /// What the engine carries at the step's end.
+    pub correction: Option<f64>,
+    pub source: Source,
+    pub latitude: Option<f64>,
+}
+
+struct StepAcc {
+    index: i64,
+    pairs: Vec<f64>,
+    pair_heading: CircularMean,
+    gyro_heading: CircularMean,
+}
+
+impl StepAcc {
+    fn new(index: i64) -> Self {
+        StepAcc {
+            index,
+            pairs: Vec::new(),
+            pair_heading: CircularMean::default(),
+            gyro_heading: CircularMean::default(),
+        }
+    }
+    fn reset(&mut self, index: i64) {
+        self.index = index;
+        self.pairs.clear();
+        self.pair_heading = CircularMean::default();
+        self.gyro_heading = CircularMean::default();
+    }
+}
+
+/// Good pairs of the trailing `gps_window`, with running sums.
+struct GpsWindow {
+    pairs: VecDeque<(Micros, f64, f64)>,
+    sum: f64,
+    heading: (f64, f64),
+    span: Micros,
+}
+
+impl GpsWindow {
+    fn push(&mut self, t: Micros, a: f64, h: f64) {
+        self.pairs.push_back((t, a, h));
+        self.sum += a;
+        let (s, c) = h.to_radians().sin_cos();
+        self.heading.0 += s;
+        self.heading.1 += c;
+        while let Some(&(t0, a0, h0)) = self.pairs.front() {
+            if t - t0 <= self.span {
+                break;
+            }
+            self.pairs.pop_front();
+            self.sum -= a0;
+            let (s, c) = h0.to_radians().sin_cos();
+            self.heading.0 -= s;
+            self.heading.1 -= c;
+        }
+    }
+    fn clear(&mut self) {
+        self.pairs.clear();
+        self.sum = 0.0;
+        self.heading = (0.0, 0.0);
+    }
+    fn mean(&self) -> Option<(f64, f64, usize)> {
+        let n = self.pairs.len();
+        (n > 0).then(|| {
+            (
+                self.sum / n as f64,
+                wrap360(self.heading.0.atan2(self.heading.1).to_degrees()),
+                n,
+            )
+        })
+    }
+}
+
+pub struct Engine {
+    cfg: Config,
+    gyro_opts: ParseOptions,
+    att_opts: ParseOptions,
+    step_len: Micros,
+    max_gap: Micros,
+    gps_timeout: Micros,
+    restart_gap: Micros,
+    quality_age: Micros,
+    coverage: Coverage,
+    fixed_lag: Option<f64>,
+
+    stats: Stats,
+    gyro: GyroTrack,
+    last_gyro_t: Option<Micros>,
+    smooth: Option<(f64, f64)>,
+    smooth_t: Micros,
+    pending: VecDeque<(Micros, f64)>,
+    lag_pending: VecDeque<(Micros, f64)>,
+    lag: LagEstimator,
+    candidates: RecentRing,
+    scratch: Vec<f64>,
+    window: GpsWindow,
+    last_pair_t: Option<Micros>,
+    anchor: Option<Anchor>,
+    model: Option<ErrorModel>,
+    model_rms: Option<f64>,
+    form: Form,
+    fits: VecDeque<FitRecord>,
+    fitted_at: Option<Micros>,
+    steps: VecDeque<StepObs>,
+    change_run: Vec<StepObs>,
+    acc: Option<StepAcc>,
+    gate: Option<(Micros, SeapathQuality)>,
+    family_seen: [Option<Micros>; 4],
+    nav: Navigation,
+    last_t: Micros,
+    welford: (u64, f64, f64),
+    step_log: Option<Vec<StepRecord>>,
+    last_source: Source,
+    last_correction: Option<f64>,
+    last_uncertainty: Option<f64>,
+}
+
+impl Engine {
+    pub fn new(cfg: &Config) -> Engine {
+        let c = &cfg.correction;
+        let lag_max = c.lag_max.as_secs_f64();
+        let form = match c.model {
+            ModelForm::Sin => Form::Sin,
+            ModelForm::Cos | ModelForm::Auto => Form::Cos,
+        };
+        let model = match (c.theta_m, c.theta_i) {
+            (Some(m), Some(i)) => Some(ErrorModel {
+                form,
+                theta_m: m,
+                theta_i: i,
+            }),
+            (Some(v), None) | (None, Some(v)) => Some(ErrorModel {
+                form,
+                theta_m: v,
+                theta_i: v,
+            }),
+            (None, None) => None,
+        };
+        Engine {
+            gyro_opts: ParseOptions {
+                allow_missing_checksum: cfg.gyro.allow_missing_checksum,
+            },
+            att_opts: ParseOptions {
+                allow_missing_checksum: cfg.attitude.allow_missing_checksum,
+            },
+            step_len: c.step.micros().max(MICROS_PER_SEC),
+            max_gap: cfg.screening.max_gyro_gap.micros(),
+            gps_timeout: c.gps_timeout.micros(),
+            restart_gap: c.restart_gap.micros(),
+            quality_age: cfg.screening.seapath_quality_age.micros(),
+            coverage: Coverage {
+                within: c.coverage,
+                steps: c.coverage_steps,
+            },
+            fixed_lag: match c.lag {
+                Lag::Fixed(l) => Some(l),
+                Lag::Auto => None,
+            },
+            stats: Stats::default(),
+            gyro: GyroTrack::new(((2.0 * lag_max + 6.0) * 1e6) as Micros),
+            last_gyro_t: None,
+            smooth: None,
+            smooth_t: 0,
+            pending: VecDeque::with_capacity(64),
+            lag_pending: VecDeque::with_capacity(64),
+            lag: LagEstimator::new(lag_max, 3600.0),
+            candidates: RecentRing::new(cfg.screening.outlier_window),
+            scratch: Vec::with_capacity(cfg.screening.outlier_window),
+            window: GpsWindow {
+                pairs: VecDeque::new(),
+                sum: 0.0,
+                heading: (0.0, 0.0),
+                span: c.gps_window.micros(),
+            },
+            last_pair_t: None,
+            anchor: None,
+            model,
+            model_rms: None,
+            form,
+            fits: VecDeque::new(),
+            fitted_at: None,
+            steps: VecDeque::new(),
+            change_run: Vec::new(),
+            acc: None,
+            gate: None,
+            family_seen: [None; 4],
+            nav: Navigation::default(),
+            last_t: i64::MIN,
+            welford: (0, 0.0, 0.0),
+            step_log: None,
+            last_source: Source::None,
+            last_correction: None,
+            last_uncertainty: None,
+            cfg: cfg.clone(),
+        }
+    }
+
+    fn reject(&mut self, why: &'static str) {
+        *self.stats.rejected.entry(why).or_insert(0) += 1;
+    }
+
+    /// Keeps closed steps for [`Engine::take_steps`] (off by default: the daemon has no use).
+    pub fn record_steps(&mut self, on: bool) {
+        self.step_log = on.then(Vec::new);
+    }
+
+    /// The steps closed since the last call.
+    pub fn take_steps(&mut self) -> Vec<StepRecord> {
+        self.step_log
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
+    }
+
+    /// Lag in use for pairing, seconds.
+    pub fn lag_s(&self) -> f64 {
+        self.fixed_lag.or(self.lag.estimate()).unwrap_or(0.0)
+    }
+
+    /// Mean and standard deviation of the accepted a-ghdg so far.
+    pub fn accepted_mean_sd(&self) -> Option<(f64, f64)> {
+        let (n, mean, m2) = self.welford;
+        (n > 0).then(|| {
+            (
+                mean,
+                if n > 1 {
+                    (m2 / (n - 1) as f64).sqrt()
+                } else {
+                    0.0
+                },
+            )
+        })
+    }
+
+    /// The model in force, if any.
+    pub fn model(&self) -> Option<ErrorModel> {
+        self.model
+    }
+
+    /// The latest position and motion seen on either input.
+    pub fn navigation(&self) -> Navigation {
+        self.nav
+    }
+
+    /// Feeds one line. Returns the corrected heading when the line is an accepted gyro sentence.
+    pub fn handle(&mut self, t: Micros, input: Input, line: &[u8]) -> Option<Corrected> {
+        match input {
+            Input::Gyro => {
+                self.stats.gyro_lines += 1;
+                match sentence::parse(line, self.gyro_opts) {
+                    Ok(Sentence::Hdt { talker, heading }) => {
+                        self.on_gyro(t, heading, HeadingKind::Hdt, talker)
+                    }
+                    Ok(Sentence::Ths {
+                        talker,
+                        heading,
+                        mode,
+                    }) => self.on_gyro(t, heading, HeadingKind::Ths(mode), talker),
+                    Ok(Sentence::Navigation(n)) => {
+                        self.on_navigation(n);
+                        None
+                    }
+                    Ok(_) => {
+                        self.stats.ignored += 1;
+                        None
+                    }
+                    Err(r) => {
+                        self.reject(r.as_str());
+                        None
+                    }
+                }
+            }
+            Input::Attitude => {
+                self.stats.attitude_lines += 1;
+                match sentence::parse(line, self.att_opts) {
+                    Ok(s) => self.on_attitude(t, &s),
+                    Err(r) => self.reject(r.as_str()),
+                }
+                None
+            }
+        }
+    }
+
+    fn on_navigation(&mut self, n: Navigation) {
+        if n.latitude.is_some() {
+            self.nav.latitude = n.latitude;
+            self.nav.longitude = n.longitude;
+        }
+        if n.speed_kn.is_some() {
+            self.nav.speed_kn = n.speed_kn;
+        }
+        if n.course.is_some() {
+            self.nav.course = n.course;
+        }
+    }
+
+    fn speed_term(&self) -> Option<f64> {
+        speed_error(self.nav.speed_kn?, self.nav.course?, self.nav.latitude?)
+    }
+
+    fn applied_speed_term(&self) -> f64 {
+        if self.cfg.correction.apply_speed_error {
+            self.speed_term().unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    fn on_attitude(&mut self, t: Micros, s: &Sentence) {
+        match s {
+            Sentence::Navigation(n) => {
+                self.on_navigation(*n);
+                return;
+            }
+            Sentence::SeapathQuality(q) => {
+                self.gate = Some((t, *q));
+                self.stats.ignored += 1;
+                return;
+            }
+            _ => {}
+        }
+        let Some((heading, family)) = attitude_heading(s) else {
+            self.stats.ignored += 1;
+            return;
+        };
+        if !family.allowed(self.cfg.attitude.format) {
+            self.reject("other format");
+            return;
+        }
+        self.family_seen[family as usize] = Some(t);
+        let superseded = self.family_seen.iter().enumerate().any(|(i, seen)| {
+            let other = [Family::Hdt, Family::Seapath, Family::Ashtech, Family::PosMv][i];
+            other.priority() > family.priority()
+                && seen.is_some_and(|st| t - st <= FAMILY_HOLD && t >= st)
+        });
+        if superseded {
+            self.stats.ignored += 1;
+            return;
+        }
+        let gate = self
+            .gate
+            .filter(|(gt, _)| t - *gt <= self.quality_age && t >= *gt)
+            .map(|g| g.1);
+        let reasons = screen(s, &self.cfg.screening, gate.as_ref());
+        if !reasons.is_empty() {
+            for n in reasons.names() {
+                *self.stats.rejected.entry(n).or_insert(0) += 1;
+            }
+            return;
+        }
+        self.stats.attitude_records += 1;
+        self.advance(t);
+        if self.pending.len() >= PENDING_MAX {
+            self.pending.pop_front();
+            self.reject("no gyro");
+        }
+        self.pending.push_back((t, heading));
+        if self.fixed_lag.is_none() {
+            if self.lag_pending.len() >= PENDING_MAX {
+                self.lag_pending.pop_front();
+            }
+            self.lag_pending.push_back((t, heading));
+        }
+        // With a negative lag the gyro may already be there.
+        if let Some(newest) = self.gyro.newest() {
+            self.process_pending(newest);
+        }
+    }
+
+    fn on_gyro(
+        &mut self,
+        t: Micros,
+        heading: f64,
+        kind: HeadingKind,
+        talker: sentence::Talker,
+    ) -> Option<Corrected> {
+        if let Some(last) = self.last_gyro_t {
+            if t < last - CLOCK_BACK {
+                self.clock_stepped_back(t);
+            } else if t - last >= self.restart_gap {
+                self.gyro_restarted(t);
+            }
+        }
+        self.last_gyro_t = Some(t);
+        self.stats.gyro_accepted += 1;
+        self.advance(t);
+        self.gyro.push(t, heading);
+        if let Some(acc) = self.acc.as_mut() {
+            acc.gyro_heading.add(heading);
+        }
+        self.smooth_heading(t, heading);
+        self.process_pending(t);
+        Some(self.correct(t, heading, kind, talker))
+    }
+
+    fn smooth_heading(&mut self, t: Micros, h: f64) {
+        let (s, c) = h.to_radians().sin_cos();
+        let dt = ((t - self.smooth_t) as f64 * 1e-6).max(0.0);
+        self.smooth = Some(match self.smooth {
+            Some((ps, pc)) if dt < HEADING_SMOOTHING_S * 3.0 => {
+                let a = 1.0 - (-dt / HEADING_SMOOTHING_S).exp();
+                (ps + a * (s - ps), pc + a * (c - pc))
+            }
+            _ => (s, c),
+        });
+        self.smooth_t = t;
+    }
+
+    fn smoothed(&self, fallback: f64) -> f64 {
+        match self.smooth {
+            Some((s, c)) if s.hypot(c) > 1e-6 => wrap360(s.atan2(c).to_degrees()),
+            _ => fallback,
+        }
+    }
+
+    /// The clock stepped back: pairing state and steps no longer line up in time. The correction
+    /// and the model carry on; only what relates instants to each other is dropped.
+    fn clock_stepped_back(&mut self, t: Micros) {
+        self.reject("clock step");
+        self.gyro.clear();
+        self.pending.clear();
+        self.lag_pending.clear();
+        self.lag.reset_interval();
+        self.window.clear();
+        self.last_pair_t = None;
+        self.gate = None;
+        self.family_seen = [None; 4];
+        self.acc = None;
+        self.last_t = t;
+        if let Some(a) = self.anchor.as_mut() {
+            // Keep the age of the GPS behind it as it was, measured from the new clock.
+            a.gps_time = t;
+        }
+    }
+
+    /// A long gyro silence: taken as a restart (power cut), after which the error curve may be a
+    /// new one. Fit only from steps after it; the old values stay as the prior until then.
+    fn gyro_restarted(&mut self, _t: Micros) {
+        self.reject("gyro restart");
+        self.steps.clear();
+        self.change_run.clear();
+        self.gyro.clear();
+        self.smooth = None;
+    }
+
+    /// Closes the step when `t` has moved past it.
+    fn advance(&mut self, t: Micros) {
+        if t > self.last_t {
+            self.last_t = t;
+        }
+        let idx = t.div_euclid(self.step_len);
+        match self.acc.as_ref().map(|a| a.index) {
+            None => self.acc = Some(StepAcc::new(idx)),
+            Some(cur) if idx > cur => {
+                let mut acc = self.acc.take().expect("present");
+                self.close_step(&acc);
+                acc.reset(idx);
+                self.acc = Some(acc);
+            }
+            _ => {}
+        }
+    }
+
+    fn process_pending(&mut self, gyro_newest: Micros) {
+        let lag_us = (self.lag_s() * 1e6).round() as Micros;
+        while let Some(&(ta, g)) = self.pending.front() {
+            if ta + lag_us > gyro_newest {
+                break;
+            }
+            self.pending.pop_front();
+            self.pair(ta, ta + lag_us, g);
+        }
+        let reach = self.lag.reach();
+        while let Some(&(ta, g)) = self.lag_pending.front() {
+            if ta + reach > gyro_newest {
+                break;
+            }
+            self.lag_pending.pop_front();
+            self.lag.update(ta, g, &self.gyro, self.max_gap);
+        }
+    }
+
+    fn pair(&mut self, t_att: Micros, t_gyro: Micros, gps: f64) {
+        let gyro_h = match self.gyro.at(t_gyro, self.max_gap) {
+            Ok(h) => h,
+            Err(m) => return self.reject(m.as_str()),
+        };
+        if self
+            .gyro
+            .rate(t_gyro)
+            .is_some_and(|r| r.abs() > self.cfg.screening.max_turn_rate)
+        {
+            return self.reject("turn rate");
+        }
+        self.stats.pairs += 1;
+        let a = diff(gps, gyro_h) - self.applied_speed_term();
+        if !(a.abs() <= self.cfg.correction.max_correction) {
+            return self.reject("too large");
+        }
+        self.candidates.push(a);
+        if self.candidates.len() < OUTLIER_MIN.min(self.cfg.screening.outlier_window) {
+            return self.reject("warming up");
+        }
+        let med = self.candidates.median(&mut self.scratch).unwrap_or(a);
+        if (a - med).abs() > self.cfg.screening.outlier {
+            return self.reject("outlier");
+        }
+        self.stats.accepted += 1;
+        let (n, mean, m2) = &mut self.welford;
+        *n += 1;
+        let d = a - *mean;
+        *mean += d / *n as f64;
+        *m2 += d * (a - *mean);
+        if let Some(acc) = self.acc.as_mut() {
+            if acc.pairs.len() < STEP_PAIRS_MAX {
+                acc.pairs.push(a);
+                acc.pair_heading.add(gyro_h);
+            }
+        }
+        self.window.push(t_att, a, gyro_h);
+        self.last_pair_t = Some(t_att);
+        if let Some((c, h, n)) = self.window.mean() {
+            let sigma = self.cfg.uncertainty.gps_sd / (n as f64).sqrt();
+            self.anchor = Some(Anchor {
+                correction: c,
+                heading: h,
+                source: Source::Gps,
+                gps_time: t_att,
+                data_weight: 1.0,
+                gps_sigma: sigma,
+            });
+        }
+    }
+
+    fn gps_fresh(&self, t: Micros) -> bool {
+        self.last_pair_t
+            .is_some_and(|lp| t - lp <= self.gps_timeout)
+            && !self.window.pairs.is_empty()
+    }
+
+    fn model_sd(&self) -> f64 {
+        self.model_rms
+            .unwrap_or(self.cfg.uncertainty.model_sd)
+            .max(0.05)
+    }
+
+    /// The correction at `t` for gyro heading `h`: value, source, weight left on GPS data.
+    fn estimate(&self, t: Micros, h: f64) -> Option<(f64, Source, f64, f64)> {
+        if self.gps_fresh(t) {
+            let (c, _, n) = self.window.mean()?;
+            let sigma = self.cfg.uncertainty.gps_sd / (n as f64).sqrt();
+            return Some((c, Source::Gps, 1.0, sigma));
+        }
+        let u = &self.cfg.uncertainty;
+        let drift = |a: &Anchor| u.drift_per_hour * ((t - a.gps_time).max(0) as f64 / 3.6e9);
+        match (self.anchor, self.model) {
+            (Some(a), Some(m)) => {
+                let f = datafrac(diff(h, a.heading));
+                let w = a.data_weight * f;
+                let c = f * a.correction + (1.0 - f) * m.value(h);
+                let src = if f == 0.0 {
+                    Source::Model
+                } else {
+                    Source::Estimator
+                };
+                let sd = (a.gps_sigma.powi(2)
+                    + drift(&a).powi(2)
+                    + ((1.0 - w) * self.model_sd()).powi(2))
+                .sqrt();
+                Some((c, src, w, sd))
+            }
+            (Some(a), None) => {
+                // No model yet: hold the last GPS value; a course change makes it less certain.
+                let w = a.data_weight * datafrac(diff(h, a.heading));
+                let sd =
+                    (a.gps_sigma.powi(2) + drift(&a).powi(2) + ((1.0 - w) * u.model_sd).powi(2))
+                        .sqrt();
+                Some((a.correction, Source::Estimator, w, sd))
+            }
+            (None, Some(m)) => Some((
+                m.value(h),
+                Source::Model,
+                0.0,
+                (self.model_sd().powi(2) + 0.5f64.powi(2)).sqrt(),
+            )),
+            (None, None) => None,
+        }
+    }
+
+    fn correct(
+        &mut self,
+        t: Micros,
+        gyro: f64,
+        kind: HeadingKind,
+        talker: sentence::Talker,
+    ) -> Corrected {
+        let h = self.smoothed(gyro);
+        let speed = self.speed_term();
+        let (correction, source, uncertainty) = match self.estimate(t, h) {
+            Some((c, src, _, sd)) => {
+                let bound = self.cfg.correction.max_correction;
+                (
+                    (c + self.applied_speed_term()).clamp(-bound, bound),
+                    src,
+                    sd,
+                )
+            }
+            None => (0.0, Source::None, NO_CORRECTION_SD),
+        };
+        self.last_source = source;
+        self.last_correction = (source != Source::None).then_some(correction);
+        self.last_uncertainty = Some(uncertainty);
+        Corrected {
+            t,
+            gyro_heading: gyro,
+            correction,
+            corrected_heading: wrap360(gyro + correction),
+            source,
+            uncertainty,
+            speed_error: speed,
+            gyro_kind: kind,
+            gyro_talker: talker,
+        }
+    }
+
+    fn close_step(&mut self, acc: &StepAcc) {
+        let start = acc.index * self.step_len;
+        let end = start + self.step_len;
+        let mid = start + self.step_len / 2;
+        let mut observed = None;
+        let mut fitted = false;
+        if acc.pairs.len() >= self.cfg.correction.min_pairs as usize {
+            let mut v = acc.pairs.clone();
+            if let (Some((mean, _, _)), Some(h)) =
+                (robust_mean(&mut v, 0.2), acc.pair_heading.mean())
+            {
+                observed = Some(mean);
+                if acc.pair_heading.resultant() >= FIT_MIN_RESULTANT {
+                    fitted = true;
+                    self.good_step(StepObs {
+                        t: mid,
+                        heading: h,
+                        correction: mean,
+                    });
+                }
+            }
+        } else if !self.gps_fresh(end) {
+            // A step without GPS: the paper's recursion moves the anchor.
+            if let (Some(a), Some(h)) = (self.anchor, acc.gyro_heading.mean()) {
+                if let Some((c, src, w, _)) = self.estimate(end, h) {
+                    self.anchor = Some(Anchor {
+                        correction: c,
+                        heading: h,
+                        source: src,
+                        data_weight: w,
+                        ..a
+                    });
+                }
+            }
+        }
+        if self.step_log.is_some() {
+            let rec = StepRecord {
+                start,
+                end,
+                gyro_heading: acc.gyro_heading.mean(),
+                pair_heading: acc.pair_heading.mean(),
+                pairs: acc.pairs.len(),
+                observed,
+                fitted,
+                correction: self.anchor.map(|a| a.correction),
+                source: self.anchor.map_or(Source::None, |a| a.source),
+                latitude: self.nav.latitude,
+            };
+            let log = self.step_log.as_mut().expect("checked");
+            if log.len() >= STEP_LOG_MAX {
+                log.remove(0);
+            }
+            log.push(rec);
+        }
+    }
+
+    fn good_step(&mut self, obs: StepObs) {
+        // A run of steps far from the model is a change of the gyro's curve (the paper's power
+        // failure, day 334 → 335): fit from the run alone from then on.
+        if let Some(m) = self.model.filter(|_| !self.steps.is_empty()) {
+            if (obs.correction - m.value(obs.heading)).abs() > self.cfg.correction.change_threshold
+            {
+                self.change_run.push(obs);
+            } else {
+                self.change_run.clear();
+            }
+            if self.change_run.len() >= self.cfg.correction.change_steps {
+                self.reject("curve change");
+                self.steps.clear();
+                self.steps.extend(self.change_run.drain(..));
+            } else {
+                self.steps.push_back(obs);
+            }
+        } else {
+            self.steps.push_back(obs);
+        }
+        let horizon = obs.t - self.cfg.correction.fit_window.micros();
+        while self.steps.front().is_some_and(|s| s.t < horizon) {
+            self.steps.pop_front();
+        }
+        self.refit(obs.t);
+    }
+
+    fn refit(&mut self, t: Micros) {
+        if self.steps.len() < self.coverage.steps {
+            return;
+        }
+        let steps = self.steps.make_contiguous();
+        let result = match self.cfg.correction.model {
+            ModelForm::Auto => fit_auto(steps, self.form, self.model, self.coverage),
+            ModelForm::Cos => fit(steps, Form::Cos, self.model, self.coverage),
+            ModelForm::Sin => fit(steps, Form::Sin, self.model, self.coverage),
+        };
+        let Some(f) = result else { return };
+        let bound = self.cfg.correction.max_correction;
+        if !(f.model.theta_m.abs() <= bound && f.model.theta_i.abs() <= bound) {
+            return self.reject("fit out of bounds");
+        }
+        self.form = f.model.form;
+        self.model = Some(f.model);
+        self.model_rms = (f.steps >= 2 * self.coverage.steps).then_some(f.rms);
+        self.fitted_at = Some(t);
+        let rec = FitRecord { at: t, fit: f };
+        match self.fits.back_mut() {
+            Some(last) if day_of(last.at) == day_of(t) => *last = rec,
+            _ => {
+                if self.fits.len() >= FIT_HISTORY {
+                    self.fits.pop_front();
+                }
+                self.fits.push_back(rec);
+            }
+        }
+    }
+
+    /// Closes the open step: the end of the input (a replay's last line).
+    pub fn finish(&mut self) {
+        if let Some(acc) = self.acc.take() {
+            self.close_step(&acc);
+        }
+    }
+
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
+    pub fn status(&self) -> Status {
+        Status {
+            source: self.last_source,
+            correction: self.last_correction,
+            uncertainty: self.last_uncertainty,
+            gps_age_s: self
+                .last_pair_t
+                .map(|lp| (self.last_t - lp).max(0) as f64 * 1e-6),
+            lag_s: self.lag_s(),
+            form: self.model.map_or(self.form.as_str(), |m| m.form.as_str()),
+            theta_m: self.model.map(|m| m.theta_m),
+            theta_i: self.model.map(|m| m.theta_i),
+            fitted_at: self.fitted_at,
+        }
+    }
+
+    /// The fit history, newest last.
+    pub fn fits(&self) -> impl Iterator<Item = &FitRecord> {
+        self.fits.iter()
+    }
+
+    pub fn state(&self, now: Micros) -> EngineState {
+        EngineState {
+            version: STATE_VERSION,
+            saved_at: now,
+            anchor: self.anchor,
+            model: self.model,
+            lag_s: self
+                .fixed_lag
+                .is_none()
+                .then(|| self.lag.estimate())
+                .flatten(),
+            fits: self.fits.iter().cloned().collect(),
+        }
+    }
+
+    /// Restores a saved state; a state that does not fit (version, values out of range) is refused.
+    pub fn restore(&mut self, state: &EngineState) -> Result<(), String> {
+        if state.version != STATE_VERSION {
+            return Err(format!(
+                "state version {} (this gyrofix writes {STATE_VERSION})",
+                state.version
+            ));
+        }
+        let bound = self.cfg.correction.max_correction;
+        let ok = |v: f64| v.is_finite() && v.abs() <= bound;
+        if let Some(a) = &state.anchor {
+            if !(ok(a.correction)
+                && a.heading.is_finite()
+                && (0.0..=1.0).contains(&a.data_weight)
+                && a.gps_sigma.is_finite())
+            {
+                return Err("anchor correction out of range".into());
+            }
+        }
+        if let Some(m) = &state.model {
+            if !(ok(m.theta_m) && ok(m.theta_i)) {
+                return Err("model parameters out of range".into());
+            }
+        }
+        if let Some(l) = state.lag_s {
+            if !(l.is_finite() && l.abs() <= self.cfg.correction.lag_max.as_secs_f64()) {
+                return Err("lag out of range".into());
+            }
+        }
+        self.anchor = state.anchor.map(|a| Anchor {
+            heading: wrap360(a.heading),
+            ..a
+        });
+        if let Some(m) = state.model {
+            // A form fixed by the configuration wins over a saved one.
+            let form = match self.cfg.correction.model {
+                ModelForm::Cos => Form::Cos,
+                ModelForm::Sin => Form::Sin,
+                ModelForm::Auto => m.form,
+            };
+            self.model = Some(ErrorModel { form, ..m });
+            self.form = form;
+        }
+        if let Some(l) = state.lag_s {
+            if self.fixed_lag.is_none() {
+                self.lag.seed(l);
+            }
+        }
+        self.fits = state
+            .fits
+            .iter()
+            .rev()
+            .take(FIT_HISTORY)
+            .rev()
+            .cloned()
+            .collect();
+        self.fitted_at = self.fits.back().map(|f| f.at);
+        Ok(())
+    }
+}

@@ -1,0 +1,153 @@
+//! The last few seconds of gyro headings, for pairing: the gyro interpolated (angle-aware) to
+//! any instant, never across a gap, and the rate of turn there.
+
+use crate::angle::{diff, lerp};
+use crate::time::{Micros, MICROS_PER_SEC};
+use std::collections::VecDeque;
+
+/// Why the gyro could not be read at an instant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Miss {
+    /// The instant is outside the samples held.
+    NoGyro,
+    /// The samples either side are further apart than allowed.
+    GyroGap,
+}
+
+impl Miss {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Miss::NoGyro => "no gyro",
+            Miss::GyroGap => "gyro gap",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct GyroTrack {
+    samples: VecDeque<(Micros, f64)>,
+    retain: Micros,
+}
+
+impl GyroTrack {
+    /// Holds samples for `retain` microseconds behind the newest.
+    pub fn new(retain: Micros) -> Self {
+        GyroTrack {
+            samples: VecDeque::with_capacity(256),
+            retain,
+        }
+    }
+
+    pub fn clear(&mut self) {
+        self.samples.clear();
+    }
+
+    pub fn newest(&self) -> Option<Micros> {
+        self.samples.back().map(|s| s.0)
+    }
+
+    /// Adds a sample. Samples arrive in time order; one that is not later than the newest is
+    /// dropped (two lines stamped within the same microsecond, or a clock that stepped back,
+    /// which the engine handles before calling this).
+    pub fn push(&mut self, t: Micros, heading: f64) {
+        if let Some(&(last, _)) = self.samples.back() {
+            if t <= last {
+                return;
+            }
+        }
+        self.samples.push_back((t, heading));
+        while let Some(&(first, _)) = self.samples.front() {
+            if t - first > self.retain && self.samples.len() > 2 {
+                self.samples.pop_front();
+            } else {
+                break;
+            }
+        }
+    }
+
+    /// Index of the first sample at or after `t`.
+    fn after(&self, t: Micros) -> usize {
+        self.samples.partition_point(|s| s.0 < t)
+    }
+
+    /// The heading at `t`, interpolated between the samples either side.
+    pub fn at(&self, t: Micros, max_gap: Micros) -> Result<f64, Miss> {
+        let i = self.after(t);
+        if i >= self.samples.len() {
+            return Err(Miss::NoGyro);
+        }
+        let (t1, h1) = self.samples[i];
+        if t1 == t {
+            return Ok(h1);
+        }
+        if i == 0 {
+            return Err(Miss::NoGyro);
+        }
+        let (t0, h0) = self.samples[i - 1];
+        if t1 - t0 > max_gap {
+            return Err(Miss::GyroGap);
+        }
+        Ok(lerp(h0, h1, (t - t0) as f64 / (t1 - t0) as f64))
+    }
+
+    /// Rate of turn at `t`, degrees per second, over the samples bracketing `t ± half a second`
+    /// (one sample's quantisation step must not read as a turn).
+    pub fn rate(&self, t: Micros) -> Option<f64> {
+        let half = MICROS_PER_SEC / 2;
+        let lo = self.after(t - half).saturating_sub(1);
+        let hi = self.after(t + half).min(self.samples.len().checked_sub(1)?);
+        if hi <= lo {
+            return None;
+        }
+        let (ta, ha) = self.samples[lo];
+        let (tb, hb) = self.samples[hi];
+        Some(diff(hb, ha) / ((tb - ta) as f64 * 1e-6))
+    }
+
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const S: Micros = MICROS_PER_SEC;
+
+    #[test]
+    fn interpolates_across_north() {
+        let mut g = GyroTrack::new(10 * S);
+        g.push(0, 359.0);
+        g.push(S, 1.0);
+        assert!((g.at(S / 2, 2 * S).unwrap() - 0.0).abs() < 1e-9);
+        assert!((g.at(S / 4, 2 * S).unwrap() - 359.5).abs() < 1e-9);
+        assert_eq!(g.at(S, 2 * S), Ok(1.0));
+        assert!((g.rate(S / 2).unwrap() - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn refuses_gaps_and_the_future() {
+        let mut g = GyroTrack::new(10 * S);
+        g.push(0, 10.0);
+        g.push(5 * S, 20.0);
+        assert_eq!(g.at(S, 2 * S), Err(Miss::GyroGap));
+        assert_eq!(g.at(6 * S, 2 * S), Err(Miss::NoGyro));
+        assert_eq!(g.at(-S, 2 * S), Err(Miss::NoGyro));
+    }
+
+    #[test]
+    fn forgets_old_samples() {
+        let mut g = GyroTrack::new(2 * S);
+        for i in 0..100 {
+            g.push(i * S / 10, 0.0);
+        }
+        assert!(g.len() <= 22, "{}", g.len());
+        g.push(S, 5.0); // out of order: dropped
+        assert_eq!(g.newest(), Some(99 * S / 10));
+    }
+}

@@ -1,0 +1,219 @@
+//! Estimates the time lag of the gyro behind the GPS attitude receiver (beyond the paper).
+//!
+//! Two lines stamped at arrival carry different latencies: the gyro's own filtering, the
+//! receiver's solution and output delay, serial buffering. Paired at the wrong lag, every yaw of
+//! the ship turns into false a-ghdg. The lag is found by cross-correlating heading *changes*:
+//! over each ~1 s interval between attitude records, the GPS heading change is correlated with
+//! the gyro heading change over the same interval shifted by each candidate lag. The peak (with
+//! parabolic refinement) is the lag. Sums decay with a time constant so the estimate follows
+//! slow changes, and an estimate is only given once the ship has moved enough to tell.
+//!
+//! Sign: a positive lag means the gyro lags (the GPS leads), so a GPS record at `t` pairs with
+//! the gyro at `t + lag`.
+
+use super::gyro_track::GyroTrack;
+use crate::angle::diff;
+use crate::time::Micros;
+
+/// Grid of candidate lags, seconds.
+const GRID_S: f64 = 0.05;
+/// Heading-change intervals shorter than this are skipped (too little motion in them).
+const MIN_BASELINE: Micros = 900_000;
+/// Longer than this and the previous record is too old to difference against.
+const MAX_BASELINE: Micros = 3_000_000;
+/// Energy of GPS heading changes (deg²) needed before an estimate is given.
+const MIN_ENERGY: f64 = 2.0;
+/// Correlation the peak must reach.
+const MIN_CORRELATION: f64 = 0.6;
+
+pub struct LagEstimator {
+    lags: Vec<Micros>,
+    sxy: Vec<f64>,
+    syy: Vec<f64>,
+    sxx: f64,
+    prev_t: Option<Micros>,
+    prev_gps: f64,
+    prev_gyro: Vec<f64>,
+    cur_gyro: Vec<f64>,
+    decay_s: f64,
+    estimate: Option<f64>,
+    peak: f64,
+}
+
+impl LagEstimator {
+    /// Searches lags in ±`max_s` seconds; sums decay with `decay_s`.
+    pub fn new(max_s: f64, decay_s: f64) -> Self {
+        let n = (max_s / GRID_S).round() as i64;
+        let lags: Vec<Micros> = (-n..=n)
+            .map(|k| (k as f64 * GRID_S * 1e6).round() as Micros)
+            .collect();
+        let m = lags.len();
+        LagEstimator {
+            lags,
+            sxy: vec![0.0; m],
+            syy: vec![0.0; m],
+            sxx: 0.0,
+            prev_t: None,
+            prev_gps: 0.0,
+            prev_gyro: vec![0.0; m],
+            cur_gyro: vec![0.0; m],
+            decay_s,
+            estimate: None,
+            peak: 0.0,
+        }
+    }
+
+    /// The largest lag searched, microseconds.
+    pub fn reach(&self) -> Micros {
+        *self.lags.last().unwrap_or(&0)
+    }
+
+    /// Current estimate, seconds.
+    pub fn estimate(&self) -> Option<f64> {
+        self.estimate
+    }
+
+    /// Correlation at the peak of the current estimate.
+    pub fn peak_correlation(&self) -> f64 {
+        self.peak
+    }
+
+    /// Starts from a saved estimate until the data give their own.
+    pub fn seed(&mut self, lag_s: f64) {
+        self.estimate = Some(lag_s);
+    }
+
+    /// Starts over (after a clock step: the intervals no longer mean anything).
+    pub fn reset_interval(&mut self) {
+        self.prev_t = None;
+    }
+
+    /// Feeds one screened attitude record. The gyro track must already cover `t + reach()`.
+    pub fn update(&mut self, t: Micros, gps: f64, gyro: &GyroTrack, max_gap: Micros) {
+        if let Some(pt) = self.prev_t {
+            let dt = t - pt;
+            if (0..MIN_BASELINE).contains(&dt) {
+                return;
+            }
+            if dt < 0 || dt > MAX_BASELINE {
+                self.prev_t = None;
+            }
+        }
+        for (k, &lag) in self.lags.iter().enumerate() {
+            match gyro.at(t + lag, max_gap) {
+                Ok(h) => self.cur_gyro[k] = h,
+                Err(_) => {
+                    self.prev_t = None;
+                    return;
+                }
+            }
+        }
+        if let Some(pt) = self.prev_t {
+            let lambda = (-((t - pt) as f64 * 1e-6) / self.decay_s).exp();
+            let dx = diff(gps, self.prev_gps);
+            self.sxx = lambda * self.sxx + dx * dx;
+            for k in 0..self.lags.len() {
+                let dy = diff(self.cur_gyro[k], self.prev_gyro[k]);
+                self.sxy[k] = lambda * self.sxy[k] + dx * dy;
+                self.syy[k] = lambda * self.syy[k] + dy * dy;
+            }
+            self.refresh();
+        }
+        self.prev_t = Some(t);
+        self.prev_gps = gps;
+        std::mem::swap(&mut self.prev_gyro, &mut self.cur_gyro);
+    }
+
+    fn refresh(&mut self) {
+        if self.sxx < MIN_ENERGY {
+            return;
+        }
+        let r = |k: usize| {
+            let d = (self.sxx * self.syy[k]).sqrt();
+            if d > 0.0 {
+                self.sxy[k] / d
+            } else {
+                0.0
+            }
+        };
+        let (mut best, mut best_r) = (0, f64::NEG_INFINITY);
+        for k in 0..self.lags.len() {
+            let v = r(k);
+            if v > best_r {
+                best = k;
+                best_r = v;
+            }
+        }
+        if best_r < MIN_CORRELATION {
+            return;
+        }
+        let mut lag = self.lags[best] as f64 * 1e-6;
+        if best > 0 && best + 1 < self.lags.len() {
+            let (a, b, c) = (r(best - 1), best_r, r(best + 1));
+            let den = a - 2.0 * b + c;
+            if den < 0.0 {
+                lag += (0.5 * (a - c) / den).clamp(-0.5, 0.5) * GRID_S;
+            }
+        }
+        self.estimate = Some(lag);
+        self.peak = best_r;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::time::MICROS_PER_SEC;
+
+    /// A yawing ship: the gyro sees the heading `lag` seconds late.
+    fn run(lag: f64) -> LagEstimator {
+        let heading = |t: f64| 200.0 + 2.0 * (t * 0.6).sin() + 0.7 * (t * 1.3 + 1.0).sin();
+        let mut track = GyroTrack::new(20 * MICROS_PER_SEC);
+        let mut est = LagEstimator::new(3.0, 1800.0);
+        let mut pending = std::collections::VecDeque::new();
+        for i in 0..(600 * 10) {
+            let t = i as f64 / 10.0; // gyro at 10 Hz
+            let tu = (t * 1e6) as Micros;
+            track.push(tu, (heading(t - lag) * 100.0).round() / 100.0);
+            if i % 10 == 3 {
+                pending.push_back((tu, heading(t)));
+            }
+            while let Some(&(ta, g)) = pending.front() {
+                if ta + est.reach() > tu {
+                    break;
+                }
+                est.update(ta, g, &track, 2 * MICROS_PER_SEC);
+                pending.pop_front();
+            }
+        }
+        est
+    }
+
+    #[test]
+    fn finds_a_one_second_lag() {
+        let e = run(1.0);
+        let l = e.estimate().unwrap();
+        assert!((l - 1.0).abs() < 0.03, "{l}");
+        assert!(e.peak_correlation() > 0.95);
+    }
+
+    #[test]
+    fn finds_a_negative_lag_and_none() {
+        assert!((run(-0.4).estimate().unwrap() + 0.4).abs() < 0.03);
+        assert!(run(0.0).estimate().unwrap().abs() < 0.03);
+    }
+
+    #[test]
+    fn gives_nothing_on_a_dead_steady_heading() {
+        let mut track = GyroTrack::new(20 * MICROS_PER_SEC);
+        let mut est = LagEstimator::new(3.0, 1800.0);
+        for i in 0..3000 {
+            let tu = i * MICROS_PER_SEC / 10;
+            track.push(tu, 90.0);
+            if i % 10 == 0 && tu > 4 * MICROS_PER_SEC {
+                est.update(tu - 4 * MICROS_PER_SEC, 90.0, &track, 2 * MICROS_PER_SEC);
+            }
+        }
+        assert_eq!(est.estimate(), None);
+    }
+}

@@ -1,0 +1,153 @@
+//! Screening of GPS attitude records on their own quality figures, before pairing: the Ashtech
+//! reset flag and mrms/brms, POS MV heading standard deviation and aiding, the Seapath heading
+//! quality of the latest `$PSXN,20`, and pitch/roll limits. (The outlier screen against the
+//! recent median needs the gyro, so it happens after pairing, in the engine.)
+
+use crate::config::{AttitudeFormat, ScreeningConfig};
+use crate::sentence::{SeapathQuality, Sentence};
+
+/// Set of reasons a record failed; a record can fail several at once and each is counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Reasons(u16);
+
+const NAMES: [&str; 8] = [
+    "reacquisition flag",
+    "mrms",
+    "brms",
+    "heading accuracy",
+    "aiding",
+    "heading quality",
+    "pitch",
+    "roll",
+];
+
+impl Reasons {
+    pub const FLAG: Reasons = Reasons(1);
+    pub const MRMS: Reasons = Reasons(2);
+    pub const BRMS: Reasons = Reasons(4);
+    pub const HEADING_SD: Reasons = Reasons(8);
+    pub const AIDING: Reasons = Reasons(16);
+    pub const SEAPATH_QUALITY: Reasons = Reasons(32);
+    pub const PITCH: Reasons = Reasons(64);
+    pub const ROLL: Reasons = Reasons(128);
+
+    fn add(&mut self, r: Reasons) {
+        self.0 |= r.0;
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0 == 0
+    }
+
+    pub fn contains(&self, r: Reasons) -> bool {
+        self.0 & r.0 == r.0
+    }
+
+    /// The names of the reasons, as used in counters and `tests/data/sentences.tsv`.
+    pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        NAMES
+            .iter()
+            .enumerate()
+            .filter(move |(i, _)| self.0 & (1 << i) != 0)
+            .map(|(_, n)| *n)
+    }
+}
+
+/// The family an attitude record belongs to. When one input carries several (a Seapath sends
+/// `$PSXN,23` and `$INHDT` with the same heading), the family with quality figures wins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Family {
+    Hdt = 0,
+    Seapath = 1,
+    Ashtech = 2,
+    PosMv = 3,
+}
+
+impl Family {
+    /// Higher is preferred.
+    pub fn priority(&self) -> u8 {
+        match self {
+            Family::Hdt => 0,
+            Family::Seapath => 1,
+            Family::Ashtech | Family::PosMv => 2,
+        }
+    }
+
+    /// Whether an input configured for `format` takes this family.
+    pub fn allowed(&self, format: AttitudeFormat) -> bool {
+        matches!(
+            (format, self),
+            (AttitudeFormat::Auto, _)
+                | (AttitudeFormat::Ashtech, Family::Ashtech)
+                | (AttitudeFormat::Posmv, Family::PosMv)
+                | (AttitudeFormat::Seapath, Family::Seapath | Family::Hdt)
+                | (AttitudeFormat::Hdt, Family::Hdt)
+        )
+    }
+}
+
+/// An attitude record's heading and family, if the sentence is one.
+pub fn attitude_heading(s: &Sentence) -> Option<(f64, Family)> {
+    match s {
+        Sentence::Ashtech(a) => Some((a.heading, Family::Ashtech)),
+        Sentence::PosMv(p) => Some((p.heading, Family::PosMv)),
+        Sentence::SeapathAttitude(p) => Some((p.heading, Family::Seapath)),
+        Sentence::Hdt { heading, .. } | Sentence::Ths { heading, .. } => {
+            Some((*heading, Family::Hdt))
+        }
+        _ => None,
+    }
+}
+
+fn over(v: Option<f64>, max: f64) -> bool {
+    v.is_some_and(|v| !(v.abs() <= max))
+}
+
+/// Checks a record's own quality figures. `gate` is the latest Seapath quality record still
+/// young enough to apply; it gates Seapath `$PSXN,23` and the plain HDT of the same input.
+pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>) -> Reasons {
+    let mut r = Reasons::default();
+    let (pitch, roll) = match s {
+        Sentence::Ashtech(a) => {
+            if a.flag != 0 {
+                r.add(Reasons::FLAG);
+            }
+            if over(a.mrms, cfg.mrms_max) {
+                r.add(Reasons::MRMS);
+            }
+            if over(a.brms, cfg.brms_max) {
+                r.add(Reasons::BRMS);
+            }
+            (a.pitch, a.roll)
+        }
+        Sentence::PosMv(p) => {
+            // A POS MV that gives no heading standard deviation gives no reason to trust it.
+            if p.heading_sd.is_none_or(|sd| !(sd <= cfg.heading_sd_max)) {
+                r.add(Reasons::HEADING_SD);
+            }
+            if cfg.aiding_min > 0 && p.aiding.is_none_or(|a| a < cfg.aiding_min) {
+                r.add(Reasons::AIDING);
+            }
+            (p.pitch, p.roll)
+        }
+        Sentence::SeapathAttitude(p) => (p.pitch, p.roll),
+        _ => (None, None),
+    };
+    if matches!(
+        s,
+        Sentence::SeapathAttitude(_) | Sentence::Hdt { .. } | Sentence::Ths { .. }
+    ) {
+        if let Some(q) = gate {
+            if q.heading > cfg.seapath_quality_max {
+                r.add(Reasons::SEAPATH_QUALITY);
+            }
+        }
+    }
+    if over(pitch, cfg.pitch_max) {
+        r.add(Reasons::PITCH);
+    }
+    if over(roll, cfg.roll_max) {
+        r.add(Reasons::ROLL);
+    }
+    r
+}
