@@ -734,8 +734,10 @@ mod tests {
     fn the_example_config_is_valid_and_is_the_defaults() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gyrofix.toml");
         let c = Config::load(&path).unwrap();
-        let mut expect = Config::default();
-        expect.output = c.output.clone();
+        let mut expect = Config {
+            output: c.output.clone(),
+            ..Config::default()
+        };
         expect.gyro.port = c.gyro.port.clone();
         expect.attitude.port = c.attitude.port.clone();
         assert_eq!(

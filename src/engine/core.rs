@@ -561,7 +561,7 @@ impl Engine {
         }
         self.stats.pairs += 1;
         let a = diff(gps, gyro_h) - self.applied_speed_term();
-        if !(a.abs() <= self.cfg.correction.max_correction) {
+        if a.is_nan() || a.abs() > self.cfg.correction.max_correction {
             return self.reject("too large");
         }
         self.candidates.push(a);
@@ -725,7 +725,7 @@ impl Engine {
                 }
             }
         }
-        if self.step_log.is_some() {
+        if let Some(log) = self.step_log.as_mut() {
             let rec = StepRecord {
                 start,
                 end,
@@ -738,7 +738,6 @@ impl Engine {
                 source: self.anchor.map_or(Source::None, |a| a.source),
                 latitude: self.nav.latitude,
             };
-            let log = self.step_log.as_mut().expect("checked");
             if log.len() >= STEP_LOG_MAX {
                 log.remove(0);
             }

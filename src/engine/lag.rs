@@ -95,7 +95,7 @@ impl LagEstimator {
             if (0..MIN_BASELINE).contains(&dt) {
                 return;
             }
-            if dt < 0 || dt > MAX_BASELINE {
+            if !(0..=MAX_BASELINE).contains(&dt) {
                 self.prev_t = None;
             }
         }

@@ -100,7 +100,7 @@ pub fn attitude_heading(s: &Sentence) -> Option<(f64, Family)> {
 }
 
 fn over(v: Option<f64>, max: f64) -> bool {
-    v.is_some_and(|v| !(v.abs() <= max))
+    v.is_some_and(|v| v.is_nan() || v.abs() > max)
 }
 
 /// Checks a record's own quality figures. `gate` is the latest Seapath quality record still
@@ -122,7 +122,9 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
         }
         Sentence::PosMv(p) => {
             // A POS MV that gives no heading standard deviation gives no reason to trust it.
-            if p.heading_sd.is_none_or(|sd| !(sd <= cfg.heading_sd_max)) {
+            if p.heading_sd
+                .is_none_or(|sd| sd.is_nan() || sd > cfg.heading_sd_max)
+            {
                 r.add(Reasons::HEADING_SD);
             }
             if cfg.aiding_min > 0 && p.aiding.is_none_or(|a| a < cfg.aiding_min) {

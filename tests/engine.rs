@@ -1,0 +1,341 @@
+//! The engine's behaviour on synthetic ships whose truth is known: GPS present, GPS gaps with
+//! and without course changes, the real-time reaction inside a gap, outliers, turns, gyro gaps,
+//! the clock stepping, a change of the gyro's curve, the lag, and the state across a restart.
+
+mod common;
+
+use common::*;
+use gyrofix::angle::{diff, wrap360};
+use gyrofix::config::{Config, Lag, ModelForm};
+use gyrofix::engine::estimator::datafrac;
+use gyrofix::engine::model::{ErrorModel, Form};
+use gyrofix::engine::{Engine, EngineState, Input, Source};
+
+const CURVE334: ErrorModel = ErrorModel {
+    form: Form::Cos,
+    theta_m: -1.11,
+    theta_i: -2.89,
+};
+
+fn fixed_lag_cfg() -> Config {
+    let mut c = Config::default();
+    c.correction.lag = Lag::Fixed(0.0);
+    c
+}
+
+/// The gyro's error (gyro − true) is minus the correction.
+fn err_of(m: ErrorModel) -> impl Fn(f64) -> f64 {
+    move |h| -m.value(h)
+}
+
+#[test]
+fn with_gps_the_correction_is_the_gps_minus_gyro() {
+    let mut d = Drive::new(&fixed_lag_cfg());
+    let end = sail(&mut d, DAY334, 300.0, &|_| 123.4, &|_| 2.5, &|_| true);
+    let c = d.last();
+    assert_eq!(c.source, Source::Gps);
+    assert!((c.correction - -2.5).abs() < 0.02, "{c:?}");
+    assert!(diff(c.corrected_heading, 123.4).abs() < 0.02);
+    assert!(c.uncertainty < 0.05, "{}", c.uncertainty);
+    assert!(end > DAY334);
+}
+
+#[test]
+fn before_any_correction_the_gyro_passes_through_flagged() {
+    let mut d = Drive::new(&Config::default());
+    let c = d.gyro(DAY334, &hdt("HE", 10.0)).unwrap();
+    assert_eq!(c.source, Source::None);
+    assert_eq!(c.correction, 0.0);
+    assert_eq!(c.corrected_heading, 10.0);
+}
+
+#[test]
+fn a_nominal_model_applies_from_the_start() {
+    let mut cfg = Config::default();
+    cfg.correction.theta_m = Some(-1.11);
+    cfg.correction.theta_i = Some(-2.89);
+    let mut d = Drive::new(&cfg);
+    let c = d.gyro(DAY334, &hdt("HE", 180.0)).unwrap();
+    assert_eq!(c.source, Source::Model);
+    assert!((c.correction - -2.89).abs() < 1e-9);
+}
+
+#[test]
+fn a_gap_on_a_steady_course_holds_the_last_gps_value() {
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.theta_m = Some(-1.11);
+    cfg.correction.theta_i = Some(-2.89);
+    let mut d = Drive::new(&cfg);
+    // The gyro's real error on this course is 0.6° off the model: the data must win.
+    let t = sail(&mut d, DAY334, 600.0, &|_| 90.0, &|_| 1.0, &|_| true);
+    let t = sail(&mut d, t, 1800.0, &|_| 90.0, &|_| 1.0, &|_| false);
+    let c = d.last();
+    assert_eq!(c.source, Source::Estimator);
+    assert!((c.correction - -1.0).abs() < 0.02, "{c:?}");
+    // The uncertainty grew with the time since GPS.
+    assert!(
+        c.uncertainty > 0.05 && c.uncertainty < 0.2,
+        "{}",
+        c.uncertainty
+    );
+    assert!(t > DAY334);
+}
+
+#[test]
+fn a_course_change_inside_a_gap_moves_to_the_model_at_once() {
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.theta_m = Some(CURVE334.theta_m);
+    cfg.correction.theta_i = Some(CURVE334.theta_i);
+    let mut d = Drive::new(&cfg);
+    let err = err_of(CURVE334);
+    let t = sail(&mut d, DAY334, 600.0, &|_| 0.0, &err, &|_| true);
+    assert!((d.last().correction - CURVE334.value(0.0)).abs() < 0.03);
+    // GPS gone; the ship turns from 000° to 180° at 1°/s, then holds.
+    let course = |s: f64| if s < 30.0 { 0.0 } else { (s - 30.0).min(180.0) };
+    let before = d.out.len();
+    let _ = sail(&mut d, t, 400.0, &course, &err, &|_| false);
+    let after: Vec<_> = d.out[before..].to_vec();
+    // 30 s after the turn ends (well inside the 60-s step), the correction is the model's.
+    let at = after.iter().find(|c| c.t >= t + 240 * S).unwrap();
+    assert_eq!(at.source, Source::Model, "{at:?}");
+    assert!(
+        (at.correction - CURVE334.value(180.0)).abs() < 0.05,
+        "{at:?}"
+    );
+    // Mid-turn (at 90° of heading change the estimator is all model too, earlier it blends).
+    let mid = after.iter().find(|c| c.t >= t + 75 * S).unwrap();
+    assert!(
+        mid.correction < CURVE334.value(0.0) - 0.1,
+        "mid-turn {mid:?}"
+    );
+    // The corrected heading tracked the truth through the whole gap within the model's error.
+    for c in &after {
+        let truth = course((c.t - t) as f64 / 1e6);
+        assert!(
+            diff(c.corrected_heading, truth).abs() < 0.4,
+            "{c:?} vs {truth}"
+        );
+    }
+    // Uncertainty grows with heading change.
+    assert!(at.uncertainty > after[0].uncertainty);
+}
+
+#[test]
+fn the_estimator_follows_the_paper_recursion_step_by_step() {
+    // 15-minute steps, gyro error of the model but 1° off, GPS then a gap with a 25° change per
+    // step: each step's anchor must be datafrac·previous + (1 − datafrac)·model.
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.step = gyrofix::config::Dur::secs(900);
+    cfg.correction.theta_m = Some(CURVE334.theta_m);
+    cfg.correction.theta_i = Some(CURVE334.theta_i);
+    let mut d = Drive::new(&cfg);
+    let t = sail(&mut d, DAY334, 900.0, &|_| 10.0, &|_| 0.0, &|_| true);
+    let c0 = d.last().correction;
+    assert!(c0.abs() < 0.02);
+    let mut expect = c0;
+    let mut prev_h = 10.0;
+    let mut t = t;
+    for k in 1..=3 {
+        let h = 10.0 + 25.0 * k as f64;
+        t = sail(&mut d, t, 900.0, &|_| h, &|_| 0.0, &|_| false);
+        expect = datafrac(h - prev_h) * expect + (1.0 - datafrac(h - prev_h)) * CURVE334.value(h);
+        prev_h = h;
+    }
+    // One more gyro sentence on the same heading, right after the last step closed.
+    let c = d.gyro(t, &hdt("HE", prev_h)).unwrap();
+    assert!(
+        (c.correction - expect).abs() < 0.01,
+        "{} vs {expect}",
+        c.correction
+    );
+}
+
+#[test]
+fn ambiguity_errors_are_screened_out() {
+    let mut d = Drive::new(&fixed_lag_cfg());
+    let mut t = DAY334;
+    for i in 0..2000 {
+        t = DAY334 + i * S / 10;
+        d.gyro(t, &hdt("HE", 200.0));
+        if i % 5 == 0 {
+            // Every 7th record is 40° off but flagged good; every 11th has the reset flag.
+            let h = if i % 35 == 0 { 241.5 } else { 201.5 };
+            d.attitude(t, &if i % 55 == 0 { att_bad(h) } else { att(h) });
+        }
+    }
+    let s = d.engine.stats();
+    assert!(
+        s.rejected.get("outlier").copied().unwrap_or(0) >= 10,
+        "{:?}",
+        s.rejected
+    );
+    assert!(
+        s.rejected.get("reacquisition flag").copied().unwrap_or(0) >= 5,
+        "{:?}",
+        s.rejected
+    );
+    assert!((d.last().correction - 1.5).abs() < 0.01, "{:?}", d.last());
+    assert!(t > DAY334);
+}
+
+#[test]
+fn no_pairing_while_turning_fast_or_across_gyro_gaps() {
+    let mut d = Drive::new(&fixed_lag_cfg());
+    // 5°/s turn.
+    for i in 0..600 {
+        let t = DAY334 + i * S / 10;
+        let h = wrap360(i as f64 * 0.5);
+        d.gyro(t, &hdt("HE", h));
+        if i % 5 == 0 {
+            d.attitude(t, &att(h + 1.0));
+        }
+    }
+    assert!(
+        d.engine
+            .stats()
+            .rejected
+            .get("turn rate")
+            .copied()
+            .unwrap_or(0)
+            > 50
+    );
+    assert_eq!(d.engine.stats().accepted, 0);
+    // Gyro every 5 s only: attitude between samples is not paired.
+    let mut d = Drive::new(&fixed_lag_cfg());
+    for i in 0..100 {
+        let t = DAY334 + i * 5 * S;
+        d.gyro(t, &hdt("HE", 45.0));
+        d.attitude(t + 2 * S, &att(46.0));
+    }
+    assert!(
+        d.engine
+            .stats()
+            .rejected
+            .get("gyro gap")
+            .copied()
+            .unwrap_or(0)
+            > 90
+    );
+    assert_eq!(d.engine.stats().accepted, 0);
+}
+
+#[test]
+fn the_clock_stepping_back_or_forward_does_not_corrupt_the_correction() {
+    let mut d = Drive::new(&fixed_lag_cfg());
+    let t = sail(&mut d, DAY334, 300.0, &|_| 30.0, &|_| -1.7, &|_| true);
+    let before = d.last().correction;
+    // Back an hour, then carry on with GPS.
+    let t2 = sail(&mut d, t - 3600 * S, 120.0, &|_| 30.0, &|_| -1.7, &|_| true);
+    assert!((d.last().correction - before).abs() < 0.02);
+    assert!(d.engine.stats().rejected.get("clock step").copied() == Some(1));
+    // Forward a day, without GPS: still the same correction, on the estimator.
+    let _ = sail(&mut d, t2 + 86_400 * S, 60.0, &|_| 30.0, &|_| -1.7, &|_| {
+        false
+    });
+    let c = d.last();
+    assert!((c.correction - before).abs() < 0.02, "{c:?}");
+    assert!(c.corrected_heading.is_finite() && (0.0..360.0).contains(&c.corrected_heading));
+}
+
+#[test]
+fn the_lag_of_the_gyro_is_found_and_used() {
+    // A yawing ship; the gyro reports the heading 0.9 s late.
+    let yaw = |s: f64| 250.0 + 2.0 * (s * 0.7).sin() + 0.8 * (s * 1.9).sin();
+    let mut d = Drive::new(&Config::default());
+    for i in 0..(1200 * 10) {
+        let ts = i as f64 / 10.0;
+        let t = DAY334 + i * S / 10;
+        d.gyro(
+            t,
+            &hdt("HE", ((yaw(ts - 0.9) + 1.2) * 100.0).round() / 100.0),
+        );
+        if i % 5 == 0 {
+            d.attitude(t, &att(yaw(ts)));
+        }
+    }
+    let lag = d.engine.lag_s();
+    assert!((lag - 0.9).abs() < 0.05, "lag {lag}");
+    let (mean, sd) = d.engine.accepted_mean_sd().unwrap();
+    assert!((mean - -1.2).abs() < 0.02, "{mean}");
+    assert!(
+        sd < 0.15,
+        "sd {sd} (the early pairs, before the lag was known, widen it)"
+    );
+}
+
+#[test]
+fn auto_notices_the_power_failure_change_of_curve() {
+    // The box survey: legs of 30 min at 0°, 90°, 180°, 90° with the day-334 cos curve, then the
+    // gyro's curve becomes day 335's sin curve.
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.model = ModelForm::Auto;
+    let mut d = Drive::new(&cfg);
+    let legs = [0.0, 90.0, 180.0, 90.0];
+    let mut t = DAY334;
+    let day335 = ErrorModel {
+        form: Form::Sin,
+        theta_m: -2.77,
+        theta_i: -1.34,
+    };
+    for (curve, n) in [(CURVE334, 8), (day335, 12)] {
+        for k in 0..n {
+            let h = legs[k % 4];
+            t = sail(&mut d, t, 1800.0, &|_| h, &err_of(curve), &|_| true);
+        }
+        let m = d.engine.model().unwrap();
+        assert_eq!(m.form, curve.form, "{m:?}");
+        assert!(
+            (m.theta_m - curve.theta_m).abs() < 0.1 && (m.theta_i - curve.theta_i).abs() < 0.1,
+            "{m:?} vs {curve:?}"
+        );
+    }
+    assert!(d.engine.stats().rejected.contains_key("curve change"));
+}
+
+#[test]
+fn the_state_survives_a_restart_through_toml() {
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.theta_m = Some(-1.0);
+    cfg.correction.theta_i = Some(-2.0);
+    let mut d = Drive::new(&cfg);
+    let t = sail(&mut d, DAY334, 300.0, &|_| 45.0, &|_| 0.8, &|_| true);
+    let state = d.engine.state(t);
+    let text = toml::to_string(&state).unwrap();
+    let back: EngineState = toml::from_str(&text).unwrap();
+    assert_eq!(back, state);
+    let mut e = Engine::new(&cfg);
+    e.restore(&back).unwrap();
+    let c = e
+        .handle(t + 5 * S, Input::Gyro, hdt("HE", 45.0).as_bytes())
+        .unwrap();
+    assert_eq!(c.source, Source::Estimator);
+    assert!((c.correction - -0.8).abs() < 0.02, "{c:?}");
+    // A foreign state is refused, not half-applied.
+    let mut bad = state.clone();
+    bad.version = 99;
+    assert!(Engine::new(&cfg).restore(&bad).is_err());
+    let mut wild = state;
+    wild.anchor.as_mut().unwrap().correction = 1e9;
+    assert!(Engine::new(&cfg).restore(&wild).is_err());
+}
+
+#[test]
+fn mirrored_output_keeps_the_gyros_sentence_and_talker() {
+    use gyrofix::engine::{OutputFormat, SentenceChoice};
+    use gyrofix::sentence::format::SentenceBuf;
+    let mut d = Drive::new(&Config::default());
+    let c = d.gyro(DAY334, &nmea("INTHS,359.996,A")).unwrap();
+    let mut out = SentenceBuf::default();
+    c.format(&OutputFormat::default(), &mut out);
+    // No correction yet: pass-through, flagged E, rounded into [0, 360).
+    assert_eq!(out.as_str(), format!("{}\r\n", nmea("INTHS,0.00,E")));
+    c.format(
+        &OutputFormat {
+            sentence: Some(SentenceChoice::Hdt),
+            talker: Some(gyrofix::sentence::Talker::GP),
+            decimals: 1,
+        },
+        &mut out,
+    );
+    assert_eq!(out.as_str(), format!("{}\r\n", nmea("GPHDT,0.0,T")));
+}
