@@ -6,6 +6,7 @@
 
 pub mod ashtech;
 pub mod checksum;
+mod field;
 pub mod format;
 pub mod framer;
 pub mod hdt;
@@ -121,9 +122,16 @@ pub struct Navigation {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Sentence {
     /// `$--HDT` heading true.
-    Hdt { talker: Talker, heading: f64 },
+    Hdt {
+        talker: Talker,
+        heading: f64,
+    },
     /// `$--THS` heading true with mode A or E (M, S, V are rejections).
-    Ths { talker: Talker, heading: f64, mode: ThsMode },
+    Ths {
+        talker: Talker,
+        heading: f64,
+        mode: ThsMode,
+    },
     Ashtech(AshtechAttitude),
     PosMv(PosMvAttitude),
     SeapathQuality(SeapathQuality),
@@ -187,7 +195,515 @@ pub struct ParseOptions {
 /// checksum being looked at (some proprietary gyro sentences compute it over the `$`, wrongly);
 /// every type that gyrofix reads, or recognises as a heading it must not use (HDG, HDM), has its
 /// checksum checked first.
+///
+/// In order:
+/// 1. `Malformed`: no `$`/`!` first; a byte that is not printable ASCII; no `,` after the address;
+///    an address that is not letters and digits, or is shorter than 5 (standard `ttSSS`) or 4
+///    (proprietary `Pmmm...`). An address longer than 5 that is not proprietary is no type we
+///    know: `Ignored` (`$HEHRC09476,-004*79`).
+/// 2. Types we neither read nor recognise: `Ok(Ignored)`, checksum unread.
+/// 3. Types we read or recognise (HDT, THS, HDG, HDM, ROT, GGA, RMC, VTG, ZDA, PAT, `$PASHR`,
+///    `$PSXN`): a `*` not followed by exactly two hex digits is `Malformed`; a wrong checksum
+///    `Checksum`; none at all `MissingChecksum` unless [`ParseOptions::allow_missing_checksum`].
+/// 4. HDG, HDM, ROT, ZDA, `$PASHR` subtypes other than ATT/3DF/AT2 or a time (POS, LTN, ...) and
+///    `$PSXN` other than 20 and 23: `Ok(Ignored)`.
+/// 5. The sentence's own parser (see each module): `EmptyHeading`, `EmptyFields`, `BadField`,
+///    `ManualMode`, `SimulatorMode`, `NotValid`, or `Malformed` for a record with too few fields.
+///
+/// Headings come out in [0, 360) (360 is returned as 0). Never panics, never allocates.
 pub fn parse(line: &[u8], opts: ParseOptions) -> Result<Sentence, Reject> {
-    let _ = (line, opts);
-    unimplemented!("sentence::parse")
+    let line = checksum::trim_end(line);
+    let rest = match line.split_first() {
+        Some((b'$' | b'!', rest)) => rest,
+        _ => return Err(Reject::Malformed),
+    };
+    if !rest.iter().all(|&b| (0x20..=0x7e).contains(&b)) {
+        return Err(Reject::Malformed);
+    }
+    let comma = rest
+        .iter()
+        .position(|&b| b == b',')
+        .ok_or(Reject::Malformed)?;
+    let address = &rest[..comma];
+    let Some(family) = family(address)? else {
+        return Ok(Sentence::Ignored);
+    };
+
+    // The address is letters and digits, so the first `*` (if any) lies after its comma.
+    let (body, transmitted) = match rest.iter().position(|&b| b == b'*') {
+        Some(star) => (
+            &rest[..star],
+            Some(checksum::hex_pair(&rest[star + 1..]).ok_or(Reject::Malformed)?),
+        ),
+        None => (rest, None),
+    };
+    match transmitted {
+        Some(cs) if cs == checksum::xor(body) => {}
+        Some(_) => return Err(Reject::Checksum),
+        None if opts.allow_missing_checksum => {}
+        None => return Err(Reject::MissingChecksum),
+    }
+
+    let data = &body[comma + 1..];
+    let talker = || Talker([address[0], address[1]]);
+    match family {
+        Family::Hdt => hdt::parse(data).map(|heading| Sentence::Hdt {
+            talker: talker(),
+            heading,
+        }),
+        Family::Ths => ths::parse(data).map(|(heading, mode)| Sentence::Ths {
+            talker: talker(),
+            heading,
+            mode,
+        }),
+        Family::Pat => ashtech::parse_pat(data).map(Sentence::Ashtech),
+        Family::Pashr => pashr(data),
+        Family::Psxn => seapath::parse(data),
+        Family::Gga => position::parse_gga(data).map(Sentence::Navigation),
+        Family::Rmc => position::parse_rmc(data).map(Sentence::Navigation),
+        Family::Vtg => position::parse_vtg(data).map(Sentence::Navigation),
+        Family::NoTrueHeading => Ok(Sentence::Ignored),
+    }
+}
+
+/// The sentence types whose checksum `parse` checks.
+#[derive(Clone, Copy)]
+enum Family {
+    Hdt,
+    Ths,
+    Pat,
+    Pashr,
+    Psxn,
+    Gga,
+    Rmc,
+    Vtg,
+    /// Recognised, checked, and skipped: magnetic headings (HDG, HDM), rate of turn, time.
+    NoTrueHeading,
+}
+
+/// `Ok(None)` for a well-formed address of a type we do not use.
+fn family(address: &[u8]) -> Result<Option<Family>, Reject> {
+    if !address.iter().all(u8::is_ascii_alphanumeric) {
+        return Err(Reject::Malformed);
+    }
+    if address.first() == Some(&b'P') {
+        if address.len() < 4 {
+            return Err(Reject::Malformed);
+        }
+        return Ok(match address {
+            b"PASHR" => Some(Family::Pashr),
+            b"PSXN" => Some(Family::Psxn),
+            _ => None,
+        });
+    }
+    if address.len() < 5 {
+        return Err(Reject::Malformed);
+    }
+    if address.len() > 5 {
+        return Ok(None);
+    }
+    Ok(match &address[2..] {
+        b"HDT" => Some(Family::Hdt),
+        b"THS" => Some(Family::Ths),
+        b"PAT" => Some(Family::Pat),
+        b"GGA" => Some(Family::Gga),
+        b"RMC" => Some(Family::Rmc),
+        b"VTG" => Some(Family::Vtg),
+        b"HDG" | b"HDM" | b"ROT" | b"ZDA" => Some(Family::NoTrueHeading),
+        _ => None,
+    })
+}
+
+/// The two `$PASHR` families share an address; field 1 tells them apart.
+fn pashr(data: &[u8]) -> Result<Sentence, Reject> {
+    let subtype = data.split(|&b| b == b',').next().unwrap_or_default();
+    let kind = match subtype {
+        b"ATT" => AshtechKind::Att,
+        b"3DF" => AshtechKind::ThreeDf,
+        b"AT2" => AshtechKind::At2,
+        t if posmv::is_time(t) => return posmv::parse(data).map(Sentence::PosMv),
+        _ => return Ok(Sentence::Ignored),
+    };
+    ashtech::parse_att(kind, data).map(Sentence::Ashtech)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::path::Path;
+
+    fn p(line: &str) -> Result<Sentence, Reject> {
+        parse(line.as_bytes(), ParseOptions::default())
+    }
+
+    fn heading_of(s: &Sentence) -> Option<f64> {
+        match s {
+            Sentence::Hdt { heading, .. } | Sentence::Ths { heading, .. } => Some(*heading),
+            Sentence::Ashtech(a) => Some(a.heading),
+            Sentence::PosMv(a) => Some(a.heading),
+            Sentence::SeapathAttitude(a) => Some(a.heading),
+            Sentence::SeapathQuality(_) | Sentence::Navigation(_) | Sentence::Ignored => None,
+        }
+    }
+
+    fn data(path: &str) -> String {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(path);
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    }
+
+    const PARSE_LEVEL: [Reject; 9] = [
+        Reject::Malformed,
+        Reject::Checksum,
+        Reject::MissingChecksum,
+        Reject::EmptyHeading,
+        Reject::EmptyFields,
+        Reject::BadField,
+        Reject::ManualMode,
+        Reject::SimulatorMode,
+        Reject::NotValid,
+    ];
+
+    /// Every row of sentences.tsv: the heading it names, or the parse-level rejection it names.
+    /// Quality rejections (flag, brms, heading accuracy) are the engine's: there the parse must
+    /// succeed and carry what the engine needs to reject it.
+    #[test]
+    fn sentence_vectors() {
+        let text = data("sentences.tsv");
+        let mut rows = 0;
+        for row in text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        {
+            let cols: Vec<&str> = row.split('\t').collect();
+            let (line, role, expect) = (cols[0], cols[1], cols[2]);
+            assert!(["gyro", "attitude", "other"].contains(&role), "{row}");
+            rows += 1;
+            let opts = if line.contains('*') {
+                ParseOptions::default()
+            } else {
+                // The one row without a checksum: rejected unless the input allows it.
+                assert_eq!(p(line), Err(Reject::MissingChecksum), "{line}");
+                ParseOptions {
+                    allow_missing_checksum: true,
+                }
+            };
+            let got = parse(line.as_bytes(), opts);
+            if let Some(h) = expect.strip_prefix("heading=") {
+                let want: f64 = h.parse().unwrap();
+                let s = got.unwrap_or_else(|e| panic!("{line}: {e:?}"));
+                assert_eq!(heading_of(&s), Some(want), "{line}: {s:?}");
+            } else if let Some(why) = expect.strip_prefix("reject:") {
+                let reasons: Vec<&str> = why.split(", ").collect();
+                if let Some(r) = PARSE_LEVEL.iter().find(|r| reasons.contains(&r.as_str())) {
+                    assert_eq!(got, Err(*r), "{line}");
+                    continue;
+                }
+                let s = got.unwrap_or_else(|e| {
+                    panic!("{line}: the engine screens {why:?}, the parse must not: {e:?}")
+                });
+                assert!(heading_of(&s).is_some(), "{line}: {s:?}");
+                for reason in reasons {
+                    let carried = match (reason, s) {
+                        ("reacquisition flag", Sentence::Ashtech(a)) => a.flag != 0,
+                        ("brms", Sentence::Ashtech(a)) => a.brms.is_some_and(|b| b > 0.2),
+                        ("heading accuracy", Sentence::PosMv(a)) => {
+                            a.heading_sd.is_some_and(|sd| sd > 0.02)
+                        }
+                        _ => false,
+                    };
+                    assert!(carried, "{line}: {reason} not carried in {s:?}");
+                }
+            } else {
+                assert_eq!(expect, "ignore", "{row}");
+                let s = got.unwrap_or_else(|e| panic!("{line}: {e:?}"));
+                assert_eq!(heading_of(&s), None, "{line}: {s:?}");
+            }
+        }
+        assert!(rows >= 50, "{rows} rows");
+    }
+
+    #[test]
+    fn ignore_rows_that_still_carry_something() {
+        assert_eq!(
+            p("$PSXN,20,1,0,0,0*3A"),
+            Ok(Sentence::SeapathQuality(SeapathQuality {
+                horizontal: 1,
+                height: 0,
+                heading: 0,
+                roll_pitch: 0
+            }))
+        );
+        assert!(matches!(
+            p("$INGGA,000000.16,2200.110899,S,01756.359432,W,1,12,0.7,-2.76,M,4.67,M,,*6C"),
+            Ok(Sentence::Navigation(_))
+        ));
+        assert!(matches!(
+            p("$INVTG,215.11,T,239.79,M,9.1,N,16.9,K,A*05"),
+            Ok(Sentence::Navigation(_))
+        ));
+    }
+
+    /// Every line of the NBP1406 logs, as logged (`<time>Z <sentence>`), parses without rejection.
+    #[test]
+    fn nbp1406_round_trip() {
+        let mut count = std::collections::BTreeMap::new();
+        for name in [
+            "NBP1406_gyr1-2014-08-01",
+            "NBP1406_s330-2014-08-01",
+            "NBP1406_seap-2014-08-01",
+            "NBP1406_adcp-2014-08-01",
+        ] {
+            let text = data(&format!("nbp1406/{name}"));
+            for (n, logged) in text.lines().enumerate() {
+                let (time, line) = logged.split_once("Z ").unwrap();
+                assert!(time.starts_with("2014-08-01T"), "{name}:{}", n + 1);
+                let s = p(line).unwrap_or_else(|e| panic!("{name}:{}: {line}: {e:?}", n + 1));
+                if let Some(h) = heading_of(&s) {
+                    assert!((200.0..230.0).contains(&h), "{name}:{}: {line}: {h}", n + 1);
+                }
+                let kind = match s {
+                    Sentence::Hdt { .. } => "hdt",
+                    Sentence::SeapathQuality(q) => {
+                        assert_eq!(q.heading, 0, "{line}");
+                        "psxn20"
+                    }
+                    Sentence::SeapathAttitude(_) => "psxn23",
+                    Sentence::Navigation(nav) => {
+                        if let Some(lat) = nav.latitude {
+                            assert!((-22.1..-21.9).contains(&lat), "{line}: {lat}");
+                        }
+                        "navigation"
+                    }
+                    Sentence::Ignored => "ignored",
+                    other => panic!("{line}: {other:?}"),
+                };
+                *count.entry((name, kind)).or_insert(0) += 1;
+            }
+        }
+        assert_eq!(count[&("NBP1406_gyr1-2014-08-01", "hdt")], 5000);
+        assert_eq!(count[&("NBP1406_s330-2014-08-01", "hdt")], 625);
+        assert_eq!(count[&("NBP1406_s330-2014-08-01", "navigation")], 625 * 3);
+        assert_eq!(count[&("NBP1406_s330-2014-08-01", "ignored")], 625 * 2);
+        assert_eq!(count[&("NBP1406_seap-2014-08-01", "psxn23")], 714);
+        assert_eq!(count[&("NBP1406_adcp-2014-08-01", "ignored")], 5000);
+    }
+
+    #[test]
+    fn malformed_framing() {
+        for line in [
+            "",
+            "HEHDT,274.07,T*19",
+            "$",
+            "$HEHDT",
+            "$HEHDT*19",
+            "$,274.07",
+            "$HE HDT,274.07,T*19",
+            "$HE-DT,274.07,T*19",
+            "$HEHD,274.07,T*19",
+            "$PSX,1",
+            "$HEHDT,274.07,\tT*19",
+            "$HEHDT,274.07,T*19\u{e9}",
+            "\u{1}$HEHDT,274.07,T*19",
+            "$HEHDT,274.07,T*1",
+            "$HEHDT,274.07,T*19x",
+            "$HEHDT,274.07,T*1g",
+        ] {
+            assert_eq!(p(line), Err(Reject::Malformed), "{line:?}");
+        }
+        assert_eq!(
+            parse(b"$HEHDT,274.07,T*19\x00", ParseOptions::default()),
+            Err(Reject::Malformed)
+        );
+        assert_eq!(
+            parse(b"$HEHDT,2\xff4.07,T*19", ParseOptions::default()),
+            Err(Reject::Malformed)
+        );
+    }
+
+    #[test]
+    fn trailing_whitespace_and_lowercase_hex() {
+        assert_eq!(
+            p("$HEHDT,218.19,T*1c \r"),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 218.19
+            })
+        );
+        assert_eq!(
+            p("$HEHDT,218.19,T*1C\r\n"),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 218.19
+            })
+        );
+    }
+
+    #[test]
+    fn missing_checksum() {
+        assert_eq!(p("$HEHDT,274.07,T"), Err(Reject::MissingChecksum));
+        let allow = ParseOptions {
+            allow_missing_checksum: true,
+        };
+        assert_eq!(
+            parse(b"$HEHDT,274.07,T", allow),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 274.07
+            })
+        );
+        // Allowing a missing checksum does not excuse a wrong one.
+        assert_eq!(parse(b"$HEHDT,274.07,T*03", allow), Err(Reject::Checksum));
+    }
+
+    #[test]
+    fn types_we_do_not_use_are_ignored_unread() {
+        // Proprietary gyro sentence whose checksum includes the '$' (0x79; without it, 0x5D).
+        assert_eq!(p("$HEHRC09476,-004*79"), Ok(Sentence::Ignored));
+        assert_eq!(p("$PRDID,-1.31,7.81,47.31*68"), Ok(Sentence::Ignored));
+        assert_eq!(p("$PRDID,-1.31,7.81,47.31*00"), Ok(Sentence::Ignored));
+        assert_eq!(p("$PRDID,-1.31,7.81,47.31"), Ok(Sentence::Ignored));
+        assert_eq!(p("$PUHAW,UVH,-4.87,-6.04,219.2"), Ok(Sentence::Ignored));
+        assert_eq!(
+            p("$GPGSV,3,1,11,03,03,111,00,04,15,270,00,06,01,010,00,13,06,292,00*FF"),
+            Ok(Sentence::Ignored)
+        );
+        assert_eq!(
+            p("!AIVDM,1,1,,B,15MgK45P3@G?fl0E`JbR0OwT0@MS,0*00"),
+            Ok(Sentence::Ignored)
+        );
+        // Lowercase addresses are no type we know.
+        assert_eq!(p("$hehdt,274.07,T*19"), Ok(Sentence::Ignored));
+    }
+
+    #[test]
+    fn types_we_recognise_are_checked_then_ignored() {
+        assert_eq!(p("$SDHDG,234.6,,,1.3,E*34"), Ok(Sentence::Ignored));
+        assert_eq!(p("$HEHDG,311.2,1.7,W,0.0,E*50"), Err(Reject::Checksum));
+        assert_eq!(p("$HEHDG,311.2,1.7,W,0.0,E*51"), Ok(Sentence::Ignored));
+        assert_eq!(p("$APHDM,218.634,M*39"), Ok(Sentence::Ignored));
+        assert_eq!(p("$APHDM,218.634,M*38"), Err(Reject::Checksum));
+        assert_eq!(p("$HEROT,0.0,A*2B"), Ok(Sentence::Ignored));
+        assert_eq!(p("$HEROT,0.0,A"), Err(Reject::MissingChecksum));
+        assert_eq!(p("$INZDA,000000.17,01,08,2014,,*7E"), Ok(Sentence::Ignored));
+        assert_eq!(p("$INZDA,000000.17,01,08,2014,,*7F"), Err(Reject::Checksum));
+    }
+
+    #[test]
+    fn pashr_families() {
+        let pos = "$PASHR,POS,0,03,183530.00,2037.76012,N,08704.07373,W,058.48,,359.4,000.0,+000.0,2.2,2.2,0.0,1.0,BQ00*20";
+        assert_eq!(p(pos), Ok(Sentence::Ignored));
+        assert_eq!(p(&pos.replace("*20", "*21")), Err(Reject::Checksum));
+        assert_eq!(p("$PASHR,LTN,3*3D"), Ok(Sentence::Ignored));
+        assert_eq!(p("$PASHR,LTN,3*3E"), Err(Reject::Checksum));
+        assert!(matches!(
+            p("$PASHR,ATT,88536.0000,345.9640,0.0390,-0.9052,0.0024,0.0144,0*0E"),
+            Ok(Sentence::Ashtech(_))
+        ));
+        assert!(matches!(
+            p("$PASHR,183944.821,74.52,T,-1.63,1.51,0.14,0.020,0.020,0.012,2,1*05"),
+            Ok(Sentence::PosMv(_))
+        ));
+    }
+
+    #[test]
+    fn heading_range() {
+        let hdt = |h: &str| {
+            let body = format!("HEHDT,{h},T");
+            p(&format!("${body}*{:02X}", checksum::xor(body.as_bytes())))
+        };
+        assert_eq!(
+            hdt("360"),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 0.0
+            })
+        );
+        assert_eq!(
+            hdt("360.00"),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 0.0
+            })
+        );
+        assert_eq!(
+            hdt("0.00"),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 0.0
+            })
+        );
+        assert_eq!(
+            hdt("359.999"),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 359.999
+            })
+        );
+        assert_eq!(hdt("360.001"), Err(Reject::BadField));
+        assert_eq!(hdt("-0.5"), Err(Reject::BadField));
+        assert_eq!(hdt("1e2"), Err(Reject::BadField));
+        assert_eq!(hdt("nan"), Err(Reject::BadField));
+        assert_eq!(hdt("inf"), Err(Reject::BadField));
+        assert_eq!(
+            hdt("+274.07"),
+            Ok(Sentence::Hdt {
+                talker: Talker::HE,
+                heading: 274.07
+            })
+        );
+    }
+
+    /// Real sentences with one byte changed or cut short: never a panic, and a heading is in range.
+    fn mutated() -> impl Strategy<Value = Vec<u8>> {
+        let lines = vec![
+            "$HEHDT,218.19,T*1c",
+            "$INTHS,304.5,A*25",
+            "$PASHR,ATT,88536.0000,345.9640,0.0390,-0.9052,0.0024,0.0144,0*0E",
+            "$PASHR,AT2,562422.0000,254.6341,0.6977,0.1069,0.0028,0.0263,0,00,0.667,1.7814*65",
+            "$GPPAT,002525.50,4018.48676,N,07108.22871,W,-00029.59,70.4317,000.73,-000.56,0.0030,0.0337,0*54",
+            "$PASHR,183944.821,74.52,T,-1.63,1.51,0.14,0.020,0.020,0.012,2,1*05",
+            "$PSXN,23,0.58,-1.09,218.83,0.78*1F",
+            "$PSXN,20,1,0,0,0*3A",
+            "$INGGA,000000.16,2200.110899,S,01756.359432,W,1,12,0.7,-2.76,M,4.67,M,,*6C",
+            "$INRMC,000000.16,A,2200.110899,S,01756.359432,W,9.1,215.11,010814,24.7,W,A*3B",
+            "$INVTG,215.11,T,239.79,M,9.1,N,16.9,K,A*05",
+        ];
+        (
+            proptest::sample::select(lines),
+            any::<usize>(),
+            any::<u8>(),
+            any::<usize>(),
+        )
+            .prop_map(|(line, at, byte, cut)| {
+                let mut v = line.as_bytes().to_vec();
+                let at = at % v.len();
+                v[at] = byte;
+                v.truncate(cut % (v.len() + 1));
+                v
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4096))]
+
+        #[test]
+        fn never_panics_on_random_bytes(line in proptest::collection::vec(any::<u8>(), 0..120), allow in any::<bool>()) {
+            let _ = parse(&line, ParseOptions { allow_missing_checksum: allow });
+        }
+
+        #[test]
+        fn mutations_never_panic_and_headings_stay_in_range(line in mutated()) {
+            let allow = ParseOptions { allow_missing_checksum: true };
+            for opts in [ParseOptions::default(), allow] {
+                if let Ok(s) = parse(&line, opts) {
+                    if let Some(h) = heading_of(&s) {
+                        prop_assert!((0.0..360.0).contains(&h), "{:?}: {h}", String::from_utf8_lossy(&line));
+                    }
+                }
+            }
+        }
+    }
 }

@@ -1,0 +1,313 @@
+//! Field-level helpers shared by the sentence parsers: splitting a data part on commas and
+//! reading the numbers NMEA carries.
+//!
+//! NMEA numbers are `[+-]digits[.digits]`: no exponent, no `inf`/`nan`, no spaces. Leading zeros
+//! and a `+` sign are common (`+04.22`, `-000.56`, `048.15`). [`f64_field`] reads them without
+//! going through `str::parse` in the usual case, and gives the same `f64`, bit for bit.
+
+use super::Reject;
+
+/// The comma-separated fields of a sentence's data part (what follows `address,` up to `*`).
+/// A field that is absent (the sentence is shorter) is `None`; one that is present but empty is
+/// `Some(b"")`: the parsers tell the two apart where the layout requires a field.
+pub(crate) struct Fields<'a> {
+    rest: Option<&'a [u8]>,
+}
+
+impl<'a> Fields<'a> {
+    pub(crate) fn new(data: &'a [u8]) -> Self {
+        Fields { rest: Some(data) }
+    }
+
+    /// The next field, or `Malformed` when the sentence has no more fields.
+    pub(crate) fn required(&mut self) -> Result<&'a [u8], Reject> {
+        self.next().ok_or(Reject::Malformed)
+    }
+
+    /// The next field, empty when the sentence has no more fields: for trailing optional fields,
+    /// which some units leave off.
+    pub(crate) fn optional(&mut self) -> &'a [u8] {
+        self.next().unwrap_or(b"")
+    }
+
+    /// Skips `n` fields that gyrofix does not read; `Malformed` if the sentence ends first.
+    pub(crate) fn skip_fields(&mut self, n: usize) -> Result<(), Reject> {
+        for _ in 0..n {
+            self.required()?;
+        }
+        Ok(())
+    }
+}
+
+impl<'a> Iterator for Fields<'a> {
+    type Item = &'a [u8];
+
+    fn next(&mut self) -> Option<&'a [u8]> {
+        let rest = self.rest?;
+        match rest.iter().position(|&b| b == b',') {
+            Some(i) => {
+                self.rest = Some(&rest[i + 1..]);
+                Some(&rest[..i])
+            }
+            None => {
+                self.rest = None;
+                Some(rest)
+            }
+        }
+    }
+}
+
+/// Powers of ten that are exact in an `f64` (10^22 is the largest).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Reads an NMEA decimal number. Empty, or anything but `[+-]digits[.digits]` with at least one
+/// digit, is `BadField`.
+///
+/// The fast path is Clinger's: when the digits form an integer of at most 2^53 and at most 22 of
+/// them follow the point, the value is that integer divided by an exact power of ten, and one
+/// IEEE division rounds it correctly, which is what `str::parse` returns. Anything longer (rare
+/// in NMEA) goes to `str::parse` itself; it cannot accept more than we do because the syntax has
+/// been checked already.
+pub(crate) fn f64_field(s: &[u8]) -> Result<f64, Reject> {
+    let (negative, digits) = match s.first() {
+        Some(b'-') => (true, &s[1..]),
+        Some(b'+') => (false, &s[1..]),
+        _ => (false, s),
+    };
+    let mut mantissa: u64 = 0;
+    let mut significant = 0u32;
+    let mut fraction_digits = 0u32;
+    let mut any_digit = false;
+    let mut seen_point = false;
+    let mut too_long = false;
+    for &b in digits {
+        match b {
+            b'0'..=b'9' => {
+                any_digit = true;
+                if seen_point {
+                    fraction_digits += 1;
+                }
+                if mantissa == 0 && b == b'0' {
+                    continue;
+                }
+                if significant < 19 {
+                    mantissa = mantissa * 10 + u64::from(b - b'0');
+                    significant += 1;
+                } else {
+                    too_long = true;
+                }
+            }
+            b'.' if !seen_point => seen_point = true,
+            _ => return Err(Reject::BadField),
+        }
+    }
+    if !any_digit {
+        return Err(Reject::BadField);
+    }
+    if too_long || mantissa > (1 << 53) || fraction_digits as usize >= POW10.len() {
+        return std::str::from_utf8(s)
+            .ok()
+            .and_then(|t| t.parse::<f64>().ok())
+            .ok_or(Reject::BadField);
+    }
+    let magnitude = mantissa as f64 / POW10[fraction_digits as usize];
+    Ok(if negative { -magnitude } else { magnitude })
+}
+
+/// An optional number: empty is `None`.
+pub(crate) fn opt_f64(s: &[u8]) -> Result<Option<f64>, Reject> {
+    if s.is_empty() {
+        Ok(None)
+    } else {
+        f64_field(s).map(Some)
+    }
+}
+
+/// A small unsigned integer (flags, status codes): digits only, at most 255.
+pub(crate) fn u8_field(s: &[u8]) -> Result<u8, Reject> {
+    if s.is_empty() {
+        return Err(Reject::BadField);
+    }
+    let mut v: u32 = 0;
+    for &b in s {
+        if !b.is_ascii_digit() {
+            return Err(Reject::BadField);
+        }
+        v = v * 10 + u32::from(b - b'0');
+        if v > u32::from(u8::MAX) {
+            return Err(Reject::BadField);
+        }
+    }
+    Ok(v as u8)
+}
+
+/// An optional small integer: empty is `None`.
+pub(crate) fn opt_u8(s: &[u8]) -> Result<Option<u8>, Reject> {
+    if s.is_empty() {
+        Ok(None)
+    } else {
+        u8_field(s).map(Some)
+    }
+}
+
+/// A heading (or course) in degrees true. Empty is `EmptyHeading`; outside [0, 360] is
+/// `BadField`. 360 is north, like 0, and is returned as 0 so that callers only ever see
+/// [0, 360); `-0` comes back as `+0` for the same reason.
+pub(crate) fn heading_field(s: &[u8]) -> Result<f64, Reject> {
+    if s.is_empty() {
+        return Err(Reject::EmptyHeading);
+    }
+    angle(s)
+}
+
+/// An optional course over ground: empty is `None`, otherwise as [`heading_field`].
+pub(crate) fn opt_course(s: &[u8]) -> Result<Option<f64>, Reject> {
+    if s.is_empty() {
+        Ok(None)
+    } else {
+        angle(s).map(Some)
+    }
+}
+
+fn angle(s: &[u8]) -> Result<f64, Reject> {
+    let h = f64_field(s)?;
+    if !(0.0..=360.0).contains(&h) {
+        return Err(Reject::BadField);
+    }
+    Ok(if h == 360.0 { 0.0 } else { h + 0.0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn same_as_std(s: &str) {
+        let ours = f64_field(s.as_bytes()).unwrap_or_else(|e| panic!("{s:?}: {e:?}"));
+        let std: f64 = s
+            .parse()
+            .unwrap_or_else(|e| panic!("std rejects {s:?}: {e}"));
+        assert_eq!(
+            ours.to_bits(),
+            std.to_bits(),
+            "{s:?}: ours {ours:e}, std {std:e}"
+        );
+    }
+
+    #[test]
+    fn numbers_seen_in_real_sentences() {
+        for s in [
+            "274.07",
+            "048.15",
+            "+04.22",
+            "-000.56",
+            "-00029.59",
+            "19150.0205",
+            "0.0024",
+            "2200.110899",
+            "01756.359432",
+            "0",
+            "-0",
+            "-0.000",
+            "360",
+            "5.",
+            ".5",
+            "-.5",
+            "+0.0",
+            "333631.0000",
+        ] {
+            same_as_std(s);
+        }
+    }
+
+    #[test]
+    fn long_inputs_take_the_slow_path_and_stay_exact() {
+        for s in [
+            "12345678901234567890.5",
+            "9007199254740993",
+            "0.00000000000000000000000001",
+            "123.4567890123456789012345",
+            "1797693134862315708145274237317043567981",
+        ] {
+            same_as_std(s);
+        }
+    }
+
+    #[test]
+    fn rejects_what_is_not_an_nmea_number() {
+        for s in [
+            "", "+", "-", ".", "-.", "1.2.3", "1e5", "inf", "nan", "1,5", " 1", "1 ", "--1", "+-1",
+            "0x10", "١",
+        ] {
+            assert_eq!(f64_field(s.as_bytes()), Err(Reject::BadField), "{s:?}");
+        }
+    }
+
+    #[test]
+    fn headings_are_in_0_360_and_360_is_north() {
+        assert_eq!(heading_field(b"360"), Ok(0.0));
+        assert_eq!(heading_field(b"360.000"), Ok(0.0));
+        assert_eq!(
+            heading_field(b"-0.0").map(f64::to_bits),
+            Ok(0.0f64.to_bits())
+        );
+        assert_eq!(heading_field(b"359.99"), Ok(359.99));
+        assert_eq!(heading_field(b"360.01"), Err(Reject::BadField));
+        assert_eq!(heading_field(b"-0.01"), Err(Reject::BadField));
+        assert_eq!(heading_field(b""), Err(Reject::EmptyHeading));
+        assert_eq!(opt_course(b""), Ok(None));
+    }
+
+    #[test]
+    fn small_integers() {
+        assert_eq!(u8_field(b"0"), Ok(0));
+        assert_eq!(u8_field(b"00"), Ok(0));
+        assert_eq!(u8_field(b"255"), Ok(255));
+        assert_eq!(u8_field(b"256"), Err(Reject::BadField));
+        assert_eq!(u8_field(b"99999999999"), Err(Reject::BadField));
+        assert_eq!(u8_field(b"+1"), Err(Reject::BadField));
+        assert_eq!(u8_field(b""), Err(Reject::BadField));
+        assert_eq!(opt_u8(b""), Ok(None));
+    }
+
+    #[test]
+    fn fields_tell_absent_from_empty() {
+        let mut f = Fields::new(b"a,,b");
+        assert_eq!(f.required(), Ok(&b"a"[..]));
+        assert_eq!(f.required(), Ok(&b""[..]));
+        assert_eq!(f.required(), Ok(&b"b"[..]));
+        assert_eq!(f.required(), Err(Reject::Malformed));
+        assert_eq!(f.optional(), b"");
+        assert_eq!(Fields::new(b"").count(), 1);
+        assert_eq!(Fields::new(b",").count(), 2);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4096))]
+
+        #[test]
+        fn equals_str_parse_on_nmea_syntax(s in "[+-]?[0-9]{0,24}(\\.[0-9]{0,24})?") {
+            prop_assume!(s.bytes().any(|b| b.is_ascii_digit()));
+            same_as_std(&s);
+        }
+
+        #[test]
+        fn equals_str_parse_on_printed_floats(
+            v in prop_oneof![-1e7..1e7f64, -1.0..1.0f64, proptest::num::f64::NORMAL.prop_map(|v| v % 1e25), Just(-0.0)],
+            d in 0usize..12,
+        ) {
+            same_as_std(&format!("{v:.d$}"));
+            same_as_std(&format!("{v}"));
+        }
+
+        #[test]
+        fn never_panics(s in proptest::collection::vec(any::<u8>(), 0..40)) {
+            let _ = f64_field(&s);
+            let _ = u8_field(&s);
+            let _ = heading_field(&s);
+        }
+    }
+}
