@@ -68,14 +68,15 @@ impl Drive {
     }
 }
 
-/// Runs a ship for `secs` seconds from `t0`: gyro at 10 Hz reading `true − err(h)`, GPS at
-/// 2 Hz reading the true heading while `gps(t)` says it is there.
+/// Runs a ship for `secs` seconds from `t0`: gyro at 10 Hz reading `true − correction(true)`
+/// (so that GPS − gyro is `correction`), GPS at 2 Hz reading the true heading while `gps(t)` says
+/// it is there.
 pub fn sail(
     d: &mut Drive,
     t0: Micros,
     secs: f64,
     heading: &dyn Fn(f64) -> f64,
-    gyro_error: &dyn Fn(f64) -> f64,
+    correction: &dyn Fn(f64) -> f64,
     gps: &dyn Fn(f64) -> bool,
 ) -> Micros {
     let n = (secs * 10.0) as i64;
@@ -83,7 +84,7 @@ pub fn sail(
         let ts = i as f64 / 10.0;
         let t = t0 + i * S / 10;
         let truth = heading(ts);
-        let g = gyrofix::angle::wrap360(truth - gyro_error(truth));
+        let g = gyrofix::angle::wrap360(truth - correction(truth));
         d.gyro(t, &hdt("HE", (g * 100.0).round() / 100.0));
         if i % 5 == 2 && gps(ts) {
             d.attitude(t + 30_000, &att(truth));
