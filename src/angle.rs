@@ -4,10 +4,13 @@
 /// Maps any angle to [-180, 180).
 #[inline]
 pub fn wrap180(x: f64) -> f64 {
-    let r = (x + 180.0).rem_euclid(360.0) - 180.0;
-    // rem_euclid can return 360.0 for tiny negative inputs through rounding.
+    // floor is much cheaper than fmod, and this is on every pair and every gyro sentence.
+    let r = x - 360.0 * ((x + 180.0) * (1.0 / 360.0)).floor();
+    // Rounding can land exactly on the open end for tiny inputs.
     if r >= 180.0 {
         r - 360.0
+    } else if r < -180.0 {
+        r + 360.0
     } else {
         r
     }
@@ -16,11 +19,14 @@ pub fn wrap180(x: f64) -> f64 {
 /// Maps any angle to [0, 360).
 #[inline]
 pub fn wrap360(x: f64) -> f64 {
-    let r = x.rem_euclid(360.0);
-    if r >= 360.0 {
-        0.0
-    } else {
+    if (0.0..360.0).contains(&x) {
+        return x;
+    }
+    let r = x - 360.0 * (x * (1.0 / 360.0)).floor();
+    if (0.0..360.0).contains(&r) {
         r
+    } else {
+        0.0
     }
 }
 

@@ -155,11 +155,11 @@ pub struct Engine {
     last_gyro_t: Option<Micros>,
     smooth: Option<(f64, f64)>,
     smooth_t: Micros,
+    smooth_alpha: (Micros, f64),
     pending: VecDeque<(Micros, f64)>,
     lag_pending: VecDeque<(Micros, f64)>,
     lag: LagEstimator,
     candidates: RecentRing,
-    scratch: Vec<f64>,
     window: GpsWindow,
     last_pair_t: Option<Micros>,
     anchor: Option<Anchor>,
@@ -228,11 +228,11 @@ impl Engine {
             last_gyro_t: None,
             smooth: None,
             smooth_t: 0,
+            smooth_alpha: (0, 1.0),
             pending: VecDeque::with_capacity(64),
             lag_pending: VecDeque::with_capacity(64),
             lag: LagEstimator::new(lag_max, 3600.0),
             candidates: RecentRing::new(cfg.screening.outlier_window),
-            scratch: Vec::with_capacity(cfg.screening.outlier_window),
             window: GpsWindow {
                 pairs: VecDeque::new(),
                 sum: 0.0,
@@ -462,10 +462,15 @@ impl Engine {
 
     fn smooth_heading(&mut self, t: Micros, h: f64) {
         let (s, c) = h.to_radians().sin_cos();
-        let dt = ((t - self.smooth_t) as f64 * 1e-6).max(0.0);
+        let dt_us = (t - self.smooth_t).max(0);
+        let dt = dt_us as f64 * 1e-6;
+        // A gyro sends at a fixed rate: the weight is worked out once per interval length.
+        if self.smooth_alpha.0 != dt_us {
+            self.smooth_alpha = (dt_us, 1.0 - (-dt / HEADING_SMOOTHING_S).exp());
+        }
+        let a = self.smooth_alpha.1;
         self.smooth = Some(match self.smooth {
             Some((ps, pc)) if dt < HEADING_SMOOTHING_S * 3.0 => {
-                let a = 1.0 - (-dt / HEADING_SMOOTHING_S).exp();
                 (ps + a * (s - ps), pc + a * (c - pc))
             }
             _ => (s, c),
@@ -568,7 +573,7 @@ impl Engine {
         if self.candidates.len() < OUTLIER_MIN.min(self.cfg.screening.outlier_window) {
             return self.reject("warming up");
         }
-        let med = self.candidates.median(&mut self.scratch).unwrap_or(a);
+        let med = self.candidates.median().unwrap_or(a);
         if (a - med).abs() > self.cfg.screening.outlier {
             return self.reject("outlier");
         }
@@ -661,7 +666,12 @@ impl Engine {
         kind: HeadingKind,
         talker: sentence::Talker,
     ) -> Corrected {
-        let h = self.smoothed(gyro);
+        // The smoothed heading only matters away from GPS.
+        let h = if self.gps_fresh(t) {
+            gyro
+        } else {
+            self.smoothed(gyro)
+        };
         let speed = self.speed_term();
         let (correction, source, uncertainty) = match self.estimate(t, h) {
             Some((c, src, _, sd)) => {

@@ -90,6 +90,38 @@ impl GyroTrack {
         Ok(lerp(h0, h1, (t - t0) as f64 / (t1 - t0) as f64))
     }
 
+    /// The headings at `t0 + lags[k]` for increasing `lags`, in one pass (the lag estimator asks
+    /// for a hundred instants a few tens of milliseconds apart). `false` if any is missing.
+    pub fn at_many(&self, t0: Micros, lags: &[Micros], max_gap: Micros, out: &mut [f64]) -> bool {
+        let Some(&first) = lags.first() else {
+            return true;
+        };
+        let mut i = self.after(t0 + first);
+        for (k, &lag) in lags.iter().enumerate() {
+            let t = t0 + lag;
+            while i < self.samples.len() && self.samples[i].0 < t {
+                i += 1;
+            }
+            if i >= self.samples.len() {
+                return false;
+            }
+            let (t1, h1) = self.samples[i];
+            if t1 == t {
+                out[k] = h1;
+                continue;
+            }
+            if i == 0 {
+                return false;
+            }
+            let (ta, ha) = self.samples[i - 1];
+            if t1 - ta > max_gap {
+                return false;
+            }
+            out[k] = lerp(ha, h1, (t - ta) as f64 / (t1 - ta) as f64);
+        }
+        true
+    }
+
     /// Rate of turn at `t`, degrees per second, over the samples bracketing `t ± half a second`
     /// (one sample's quantisation step must not read as a turn).
     pub fn rate(&self, t: Micros) -> Option<f64> {
@@ -149,5 +181,31 @@ mod tests {
         assert!(g.len() <= 22, "{}", g.len());
         g.push(S, 5.0); // out of order: dropped
         assert_eq!(g.newest(), Some(99 * S / 10));
+    }
+}
+
+#[cfg(test)]
+mod at_many_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn at_many_agrees_with_at(gaps in proptest::collection::vec(1i64..400_000, 5..60), t0 in 0i64..3_000_000, step in 1i64..200_000) {
+            let mut g = GyroTrack::new(1 << 40);
+            let mut t = 0;
+            for (i, d) in gaps.iter().enumerate() {
+                t += d;
+                g.push(t, (i as f64 * 37.3) % 360.0);
+            }
+            let lags: Vec<Micros> = (0..20).map(|k| k * step).collect();
+            let mut out = vec![0.0; lags.len()];
+            let ok = g.at_many(t0, &lags, 300_000, &mut out);
+            let each: Result<Vec<f64>, Miss> = lags.iter().map(|l| g.at(t0 + l, 300_000)).collect();
+            prop_assert_eq!(ok, each.is_ok());
+            if let Ok(v) = each {
+                prop_assert_eq!(v, out);
+            }
+        }
     }
 }

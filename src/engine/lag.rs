@@ -99,14 +99,9 @@ impl LagEstimator {
                 self.prev_t = None;
             }
         }
-        for (k, &lag) in self.lags.iter().enumerate() {
-            match gyro.at(t + lag, max_gap) {
-                Ok(h) => self.cur_gyro[k] = h,
-                Err(_) => {
-                    self.prev_t = None;
-                    return;
-                }
-            }
+        if !gyro.at_many(t, &self.lags, max_gap, &mut self.cur_gyro) {
+            self.prev_t = None;
+            return;
         }
         if let Some(pt) = self.prev_t {
             let lambda = (-((t - pt) as f64 * 1e-6) / self.decay_s).exp();

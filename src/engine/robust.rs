@@ -40,53 +40,66 @@ pub fn robust_mean(values: &mut [f64], floor: f64) -> Option<(f64, usize, f64)> 
     Some((mean, n, var.sqrt()))
 }
 
-/// A fixed-size ring of the most recent values, for the outlier median.
+/// A fixed-size ring of the most recent values, kept sorted alongside, for the outlier median:
+/// one insertion and one removal per record instead of a selection over the whole window.
 #[derive(Clone, Debug)]
 pub struct RecentRing {
-    buf: Vec<f64>,
+    ring: Vec<f64>,
+    sorted: Vec<f64>,
     next: usize,
-    full: bool,
+    cap: usize,
 }
 
 impl RecentRing {
     pub fn new(capacity: usize) -> Self {
+        let cap = capacity.max(1);
         RecentRing {
-            buf: Vec::with_capacity(capacity.max(1)),
+            ring: Vec::with_capacity(cap),
+            sorted: Vec::with_capacity(cap),
             next: 0,
-            full: false,
+            cap,
         }
     }
 
+    /// Adds a value; NaN is refused (it has no place in an order).
     pub fn push(&mut self, v: f64) {
-        let cap = self.buf.capacity();
-        if self.buf.len() < cap {
-            self.buf.push(v);
-        } else {
-            self.buf[self.next] = v;
-            self.full = true;
+        if v.is_nan() {
+            return;
         }
-        self.next = (self.next + 1) % cap;
+        if self.ring.len() < self.cap {
+            self.ring.push(v);
+        } else {
+            let old = std::mem::replace(&mut self.ring[self.next], v);
+            let at = self.sorted.partition_point(|x| x.total_cmp(&old).is_lt());
+            self.sorted.remove(at);
+        }
+        self.next = (self.next + 1) % self.cap;
+        let at = self.sorted.partition_point(|x| x.total_cmp(&v).is_lt());
+        self.sorted.insert(at, v);
     }
 
     pub fn len(&self) -> usize {
-        self.buf.len()
+        self.ring.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.buf.is_empty()
+        self.ring.is_empty()
     }
 
     pub fn clear(&mut self) {
-        self.buf.clear();
+        self.ring.clear();
+        self.sorted.clear();
         self.next = 0;
-        self.full = false;
     }
 
-    /// Median of what is held, using `scratch` (no allocation once it has grown).
-    pub fn median(&self, scratch: &mut Vec<f64>) -> Option<f64> {
-        scratch.clear();
-        scratch.extend_from_slice(&self.buf);
-        median(scratch)
+    /// Median of what is held.
+    pub fn median(&self) -> Option<f64> {
+        let n = self.sorted.len();
+        match n {
+            0 => None,
+            _ if n % 2 == 1 => Some(self.sorted[n / 2]),
+            _ => Some((self.sorted[n / 2 - 1] + self.sorted[n / 2]) / 2.0),
+        }
     }
 }
 
@@ -113,11 +126,22 @@ mod tests {
     #[test]
     fn ring_keeps_the_latest() {
         let mut r = RecentRing::new(3);
-        let mut s = Vec::new();
         for v in [10.0, 1.0, 2.0, 3.0] {
             r.push(v);
         }
         assert_eq!(r.len(), 3);
-        assert_eq!(r.median(&mut s), Some(2.0));
+        assert_eq!(r.median(), Some(2.0));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn ring_median_is_the_median_of_the_last_values(vals in proptest::collection::vec(-50f64..50.0, 1..200), cap in 1usize..40) {
+            let mut r = RecentRing::new(cap);
+            for &v in &vals {
+                r.push(v);
+            }
+            let mut last: Vec<f64> = vals[vals.len().saturating_sub(cap)..].to_vec();
+            proptest::prop_assert_eq!(r.median(), median(&mut last));
+        }
     }
 }
