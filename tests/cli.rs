@@ -1,0 +1,113 @@
+//! The command line as other tools use it: `replay`'s CSV and summary, `fit`'s table,
+//! `check-config`'s errors — running the real binary.
+
+use std::process::Command;
+
+fn gyrofix() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+}
+
+fn data(name: &str) -> String {
+    format!("{}/tests/data/nbp1406/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn replay_writes_the_csv_and_ends_with_a_summary() {
+    let out = gyrofix()
+        .args([
+            "replay",
+            "--gyro",
+            &data("NBP1406_gyr1-2014-08-01"),
+            "--attitude",
+            &data("NBP1406_seap-2014-08-01"),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("time,gyro_heading,correction,corrected_heading,source"));
+    assert_eq!(lines.clone().count(), 5000);
+    let first = lines.next().unwrap();
+    assert!(
+        first.starts_with("2014-08-01T00:00:00.183000Z,218.530,"),
+        "{first}"
+    );
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    let summary = stderr.lines().last().unwrap();
+    assert!(summary.starts_with("summary: "), "{summary}");
+    for key in [
+        "gyro_lines=5000",
+        "attitude_lines=5000",
+        "pairs=",
+        "accepted=",
+        "lag_s=",
+        "mean_correction=",
+        "sd_correction=",
+    ] {
+        assert!(summary.contains(key), "{key} missing from {summary}");
+    }
+}
+
+#[test]
+fn replay_of_a_missing_file_says_which() {
+    let out = gyrofix()
+        .args([
+            "replay",
+            "--gyro",
+            "/nonexistent/gyro.log",
+            "--attitude",
+            "/dev/null",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/gyro.log"));
+}
+
+#[test]
+fn check_config_accepts_the_example_and_names_file_line_and_key() {
+    let example = format!("{}/config/gyrofix.toml", env!("CARGO_MANIFEST_DIR"));
+    let ok = gyrofix().args(["check-config", &example]).output().unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+
+    let dir = std::env::temp_dir().join(format!("gyrofix-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[gyro]\nbaud = 4800\n\n[correction]\nstep = \"60s\"\nmodle = \"cos\"\n",
+    )
+    .unwrap();
+    let out = gyrofix()
+        .args(["check-config", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let msg = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        msg.contains(&format!("{}:6: key `correction.modle`", bad.display())),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn every_command_has_help() {
+    for cmd in ["replay", "fit", "check-config"] {
+        let out = gyrofix().args([cmd, "--help"]).output().unwrap();
+        assert!(out.status.success());
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
+    }
+}
