@@ -79,7 +79,9 @@ fn the_daily_table_recovers_table_2() {
     }
     let mut cfg = Config::default();
     cfg.correction.lag = Lag::Fixed(0.0);
-    let rows = gyrofix::cli::fit::fit_days(&cfg, &[gp.clone()], &[ap.clone()]).unwrap();
+    let rows =
+        gyrofix::cli::fit::fit_days(&cfg, std::slice::from_ref(&gp), std::slice::from_ref(&ap))
+            .unwrap();
     let mut table = Vec::new();
     gyrofix::cli::fit::write_table(&rows, false, &mut table).unwrap();
     let table = String::from_utf8(table).unwrap();
