@@ -66,54 +66,50 @@ const POW10: [f64; 23] = [
 /// Reads an NMEA decimal number. Empty, or anything but `[+-]digits[.digits]` with at least one
 /// digit, is `BadField`.
 ///
-/// The fast path is Clinger's: when the digits form an integer of at most 2^53 and at most 22 of
-/// them follow the point, the value is that integer divided by an exact power of ten, and one
-/// IEEE division rounds it correctly, which is what `str::parse` returns. Anything longer (rare
-/// in NMEA) goes to `str::parse` itself; it cannot accept more than we do because the syntax has
-/// been checked already.
+/// The fast path is Clinger's: when the digits (at most 19 of them, so they fit a u64) form an
+/// integer of at most 2^53 and at most 22 of them follow the point, the value is that integer
+/// divided by an exact power of ten, and one IEEE division rounds it correctly, which is what
+/// `str::parse` returns. Anything longer (rare in NMEA) goes to `str::parse` itself; it cannot
+/// accept more than we do because the syntax has been checked already.
 pub(crate) fn f64_field(s: &[u8]) -> Result<f64, Reject> {
     let (negative, digits) = match s.first() {
         Some(b'-') => (true, &s[1..]),
         Some(b'+') => (false, &s[1..]),
         _ => (false, s),
     };
+    // Up to 19 digits cannot overflow a u64; more go to the slow path (checked below), so the
+    // wrapping here only ever produces a value that is thrown away.
     let mut mantissa: u64 = 0;
-    let mut significant = 0u32;
-    let mut fraction_digits = 0u32;
-    let mut any_digit = false;
-    let mut seen_point = false;
-    let mut too_long = false;
-    for &b in digits {
-        match b {
-            b'0'..=b'9' => {
-                any_digit = true;
-                if seen_point {
-                    fraction_digits += 1;
-                }
-                if mantissa == 0 && b == b'0' {
-                    continue;
-                }
-                if significant < 19 {
-                    mantissa = mantissa * 10 + u64::from(b - b'0');
-                    significant += 1;
-                } else {
-                    too_long = true;
-                }
-            }
-            b'.' if !seen_point => seen_point = true,
-            _ => return Err(Reject::BadField),
-        }
+    let mut i = 0;
+    while i < digits.len() && digits[i].is_ascii_digit() {
+        mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(digits[i] - b'0'));
+        i += 1;
     }
-    if !any_digit {
+    let int_digits = i;
+    let mut fraction_digits = 0;
+    if i < digits.len() && digits[i] == b'.' {
+        i += 1;
+        let start = i;
+        while i < digits.len() && digits[i].is_ascii_digit() {
+            mantissa = mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(digits[i] - b'0'));
+            i += 1;
+        }
+        fraction_digits = i - start;
+    }
+    if i != digits.len() || int_digits + fraction_digits == 0 {
         return Err(Reject::BadField);
     }
-    if too_long || mantissa > (1 << 53) || fraction_digits as usize >= POW10.len() {
+    if int_digits + fraction_digits > 19 || mantissa > (1 << 53) || fraction_digits >= POW10.len() {
         return std::str::from_utf8(s)
             .ok()
             .and_then(|t| t.parse::<f64>().ok())
             .ok_or(Reject::BadField);
     }
-    let magnitude = mantissa as f64 / POW10[fraction_digits as usize];
+    let magnitude = mantissa as f64 / POW10[fraction_digits];
     Ok(if negative { -magnitude } else { magnitude })
 }
 

@@ -217,31 +217,41 @@ pub fn parse(line: &[u8], opts: ParseOptions) -> Result<Sentence, Reject> {
         Some((b'$' | b'!', rest)) => rest,
         _ => return Err(Reject::Malformed),
     };
-    if !rest.iter().all(|&b| (0x20..=0x7e).contains(&b)) {
+    // One pass over the bytes does the framing checks and the checksum: this is the hot path.
+    let mut xor = 0u8;
+    let mut i = 0;
+    while i < rest.len() && rest[i].is_ascii_alphanumeric() {
+        xor ^= rest[i];
+        i += 1;
+    }
+    if rest.get(i) != Some(&b',') {
         return Err(Reject::Malformed);
     }
-    let comma = rest
-        .iter()
-        .position(|&b| b == b',')
-        .ok_or(Reject::Malformed)?;
-    let address = &rest[..comma];
-    let Some(family) = family(address)? else {
+    let (address, comma) = (&rest[..i], i);
+    let family = family(address)?;
+    while i < rest.len() && rest[i] != b'*' {
+        if !is_printable(rest[i]) {
+            return Err(Reject::Malformed);
+        }
+        xor ^= rest[i];
+        i += 1;
+    }
+    let (body, tail) = rest.split_at(i);
+    if !tail.iter().all(|&b| is_printable(b)) {
+        return Err(Reject::Malformed);
+    }
+    let Some(family) = family else {
         return Ok(Sentence::Ignored);
     };
 
-    // The address is letters and digits, so the first `*` (if any) lies after its comma.
-    let (body, transmitted) = match rest.iter().position(|&b| b == b'*') {
-        Some(star) => (
-            &rest[..star],
-            Some(checksum::hex_pair(&rest[star + 1..]).ok_or(Reject::Malformed)?),
-        ),
-        None => (rest, None),
-    };
-    match transmitted {
-        Some(cs) if cs == checksum::xor(body) => {}
-        Some(_) => return Err(Reject::Checksum),
-        None if opts.allow_missing_checksum => {}
-        None => return Err(Reject::MissingChecksum),
+    match tail {
+        [] if opts.allow_missing_checksum => {}
+        [] => return Err(Reject::MissingChecksum),
+        [_star, hex @ ..] => match checksum::hex_pair(hex) {
+            Some(cs) if cs == xor => {}
+            Some(_) => return Err(Reject::Checksum),
+            None => return Err(Reject::Malformed),
+        },
     }
 
     let data = &body[comma + 1..];
@@ -281,11 +291,13 @@ enum Family {
     NoTrueHeading,
 }
 
-/// `Ok(None)` for a well-formed address of a type we do not use.
+fn is_printable(b: u8) -> bool {
+    (0x20..=0x7e).contains(&b)
+}
+
+/// `Ok(None)` for a well-formed address (letters and digits, checked by the caller) of a type we
+/// do not use.
 fn family(address: &[u8]) -> Result<Option<Family>, Reject> {
-    if !address.iter().all(u8::is_ascii_alphanumeric) {
-        return Err(Reject::Malformed);
-    }
     if address.first() == Some(&b'P') {
         if address.len() < 4 {
             return Err(Reject::Malformed);
