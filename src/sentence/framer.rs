@@ -377,11 +377,17 @@ mod tests {
     }
 
     fn sentence() -> impl Strategy<Value = Vec<u8>> {
+        let random = proptest::collection::vec(0x20u8..0x7f, 0..60).prop_map(|body| {
+            let body = body
+                .into_iter()
+                .map(|b| if b == b'$' || b == b'!' { b'x' } else { b });
+            std::iter::once(b'$').chain(body).collect()
+        });
         prop_oneof![
             Just(b"$HEHDT,218.53,T*12".to_vec()),
             Just(b"$PSXN,23,0.58,-1.09,218.83,0.78*1F".to_vec()),
             Just(b"!AIVDM,1,1,,B,15MgK45P3@G?fl0E`JbR0OwT0@MS,0*4D".to_vec()),
-            "\\$[ -~&&[^$!]]{0,60}".prop_map(String::into_bytes),
+            random,
         ]
     }
 
@@ -390,19 +396,22 @@ mod tests {
     }
 
     /// Bytes that are likely to upset a framer: start characters, line ends, control, high bytes.
+    /// (Mapped from plain bytes rather than drawn from a union per byte: much faster to generate
+    /// in a debug build, and it still shrinks.)
     fn nasty_bytes() -> impl Strategy<Value = Vec<u8>> {
-        proptest::collection::vec(
-            prop_oneof![
-                Just(b'$'),
-                Just(b'!'),
-                Just(b'\r'),
-                Just(b'\n'),
-                Just(b' '),
-                any::<u8>(),
-                0x20u8..0x7f
-            ],
-            0..300,
-        )
+        proptest::collection::vec(any::<u8>(), 0..300).prop_map(|v| {
+            v.into_iter()
+                .map(|b| match b {
+                    0..=9 => b'$',
+                    10..=14 => b'!',
+                    15..=24 => b'\r',
+                    25..=34 => b'\n',
+                    35..=44 => b' ',
+                    45..=160 => 0x20 + b % 95,
+                    _ => b.wrapping_mul(37),
+                })
+                .collect()
+        })
     }
 
     proptest! {
