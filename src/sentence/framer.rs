@@ -37,6 +37,18 @@ pub struct FramerStats {
     pub partial: u64,
 }
 
+/// Bytes that continue a sentence: printable ASCII except the start characters. A table, because
+/// this test runs once per byte of input.
+const IN_BODY: [bool; 256] = {
+    let mut t = [false; 256];
+    let mut b = 0x20;
+    while b <= 0x7e {
+        t[b] = b != b'$' as usize && b != b'!' as usize;
+        b += 1;
+    }
+    t
+};
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum State {
     /// Between sentences.
@@ -56,12 +68,13 @@ pub struct Framer {
 }
 
 impl Framer {
-    /// A sane maximum: the standard says 82 characters with CR LF, but proprietary sentences (a
-    /// `$PASHR,POS` is 100) are longer in the wild.
+    /// A sane maximum: the standard says 82 characters with CR LF, but longer sentences exist in
+    /// the wild (the `$PASHR,POS` in sentences.tsv is 103).
     pub const DEFAULT_MAX_LEN: usize = 160;
 
     /// A framer that accepts sentences of up to `max_len` bytes, from `$` to before the line end
-    /// (at least 1: the start character).
+    /// (at least 1: the start character). Its buffer, `max_len` bytes, is allocated here, once,
+    /// and never grows.
     pub fn new(max_len: usize) -> Self {
         Framer {
             buf: vec![0; max_len.max(1)].into_boxed_slice(),
@@ -103,11 +116,7 @@ impl Framer {
                 }
                 State::InSentence => {
                     let mut j = i;
-                    while j < n
-                        && matches!(bytes[j], 0x20..=0x7e)
-                        && bytes[j] != b'$'
-                        && bytes[j] != b'!'
-                    {
+                    while j < n && IN_BODY[usize::from(bytes[j])] {
                         j += 1;
                     }
                     let total = self.len + (j - seg);
