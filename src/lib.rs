@@ -4,10 +4,12 @@
 //! - [`sentence`]: framing and parsing of the NMEA input, formatting of the output;
 //! - [`engine`]: the pure correction engine (events with timestamps in, sentences out, no I/O);
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
-//! - [`replay`]: raw logs through the engine, as CSV.
+//! - [`replay`]: raw logs through the engine, as CSV;
+//! - [`sim`]: a simulated ship and instruments with known truth, and the score against it.
 
 pub mod angle;
 pub mod config;
 pub mod engine;
 pub mod sentence;
+pub mod sim;
 pub mod time;
