@@ -17,6 +17,7 @@
 //! - [`faults`]: damaged lines, wild headings, stray flags;
 //! - [`score`]: raw and corrected heading errors against the truth.
 
+pub mod gyro;
 pub mod nmea;
 mod rng;
 pub mod ship;
