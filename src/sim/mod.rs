@@ -17,8 +17,10 @@
 //! - [`faults`]: damaged lines, wild headings, stray flags;
 //! - [`score`]: raw and corrected heading errors against the truth.
 
+pub mod coverage;
 pub mod gyro;
 pub mod nmea;
+pub mod outages;
 mod rng;
 pub mod ship;
 
