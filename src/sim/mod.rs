@@ -18,16 +18,25 @@
 //! - [`score`]: raw and corrected heading errors against the truth.
 
 pub mod coverage;
+pub mod faults;
+pub mod gps;
 pub mod gyro;
 pub mod nmea;
 pub mod outages;
 mod rng;
 pub mod ship;
 
+use crate::angle::wrap180;
 use crate::engine::Input;
 use crate::time::{days_from_civil, Micros, MICROS_PER_DAY, MICROS_PER_SEC};
 use std::fmt;
 use std::str::FromStr;
+
+use faults::Faults;
+use gps::Receiver;
+use gyro::Gyro;
+use outages::{GpsState, Outages};
+use ship::Ship;
 
 /// What the simulated ship does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -276,6 +285,148 @@ pub struct SimEvent {
     pub truth: Option<Truth>,
 }
 
+/// The simulated ship and its instruments; an iterator of events in time order.
+#[derive(Debug)]
+pub struct Simulator {
+    cfg: SimConfig,
+    end: Micros,
+    ship: Ship,
+    gyro: Gyro,
+    receiver: Receiver,
+    outages: Outages,
+    faults: Faults,
+    /// Lines of the current attitude epoch not yet handed out, in order.
+    pending: gps::Burst,
+    next_pending: usize,
+    /// The merged stream's latest time: nothing before it is handed out.
+    last_t: Micros,
+}
+
+impl Simulator {
+    pub fn new(cfg: SimConfig) -> Result<Simulator, String> {
+        cfg.validate()?;
+        Ok(Simulator {
+            end: cfg.end(),
+            ship: Ship::new(&cfg),
+            gyro: Gyro::new(&cfg),
+            receiver: Receiver::new(&cfg),
+            outages: Outages::new(cfg.seed, cfg.start, cfg.power_cut()),
+            faults: Faults::new(cfg.seed, cfg.faults),
+            pending: gps::Burst::default(),
+            next_pending: 0,
+            last_t: cfg.start,
+            cfg,
+        })
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// The gyro's error model (curve, latitude, drift and diurnal terms), to compare fits with.
+    pub fn gyro_model(&self) -> &gyro::GyroModel {
+        &self.gyro.model
+    }
+
+    /// The largest |d heading / dt| the true heading can show, degrees per second: the configured
+    /// manoeuvring limit plus the largest rates of autopilot wander and wave yaw.
+    pub fn heading_rate_bound(&self) -> f64 {
+        self.ship.heading_rate_bound()
+    }
+
+    /// The largest rate wave yaw and autopilot wander add to a manoeuvre, degrees per second.
+    pub fn yaw_rate_bound(&self) -> f64 {
+        self.ship.yaw_rate_bound()
+    }
+
+    fn secs(&self, t: Micros) -> f64 {
+        (t - self.cfg.start) as f64 / 1e6
+    }
+
+    fn gyro_event(&mut self, t: Micros) -> SimEvent {
+        self.gyro.advance();
+        let s = self.ship.state(self.secs(t));
+        let r = self.gyro.read(t, s.heading, s.latitude);
+        let (state, _) = self.outages.at(t);
+        let truth = Truth {
+            t,
+            true_heading: s.heading,
+            gyro_heading: r.printed,
+            true_correction: wrap180(s.heading - r.printed),
+            gps_available: state == GpsState::Good,
+            speed_kn: s.speed_kn,
+            latitude: s.latitude,
+        };
+        let mut line = gyro::hdt_line(&r);
+        self.faults.mangle(&mut line, true);
+        SimEvent {
+            t,
+            input: Input::Gyro,
+            line,
+            truth: Some(truth),
+        }
+    }
+
+    fn take_pending(&mut self) -> Option<(Micros, String)> {
+        while self.next_pending < self.pending.lines.len() {
+            let i = self.next_pending;
+            self.next_pending += 1;
+            if let Some(p) = self.pending.lines[i].take() {
+                return Some(p);
+            }
+        }
+        None
+    }
+
+    fn peek_pending(&self) -> Option<Micros> {
+        self.pending.lines[self.next_pending.min(self.pending.lines.len())..]
+            .iter()
+            .flatten()
+            .map(|p| p.0)
+            .next()
+    }
+}
+
+impl Iterator for Simulator {
+    type Item = SimEvent;
+
+    fn next(&mut self) -> Option<SimEvent> {
+        loop {
+            let tg = self.gyro.next_time();
+            // The attitude line: what is waiting, else the arrival of the next epoch.
+            let (ta, waiting) = match self.peek_pending() {
+                Some(t) => (t, true),
+                None => (self.receiver.next_arrival(), false),
+            };
+            let t = tg.min(ta).max(self.last_t);
+            if t >= self.end {
+                return None;
+            }
+            if tg <= ta {
+                self.last_t = t;
+                return Some(self.gyro_event(tg.max(self.last_t)));
+            }
+            if waiting {
+                let (tl, line) = self.take_pending()?;
+                let tl = tl.max(self.last_t);
+                self.last_t = tl;
+                return Some(SimEvent {
+                    t: tl,
+                    input: Input::Attitude,
+                    line,
+                    truth: None,
+                });
+            }
+            // Build the next epoch's lines from the ship at the measurement epoch.
+            let epoch = self.receiver.next_epoch();
+            let ship = self.ship.state(self.secs(epoch));
+            let (state, empty) = self.outages.at(epoch);
+            self.pending = self.receiver.burst(&ship, state, empty, &mut self.faults);
+            self.next_pending = 0;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -317,4 +468,58 @@ mod tests {
         assert_eq!(SimConfig::default().power_cut(), None);
     }
 
+    #[test]
+    fn bad_configurations_are_refused() {
+        for c in [
+            SimConfig {
+                gyro_hz: 0.0,
+                ..SimConfig::default()
+            },
+            SimConfig {
+                attitude_hz: f64::NAN,
+                ..SimConfig::default()
+            },
+            SimConfig {
+                hours: -1.0,
+                ..SimConfig::default()
+            },
+            SimConfig {
+                gyro_lag_s: -0.1,
+                ..SimConfig::default()
+            },
+            SimConfig {
+                start: 0,
+                ..SimConfig::default()
+            },
+        ] {
+            assert!(Simulator::new(c).is_err(), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn an_hour_in_order_with_truth_on_every_gyro_line() {
+        let sim = Simulator::new(SimConfig {
+            hours: 1.0,
+            ..SimConfig::default()
+        })
+        .unwrap();
+        let mut last = 0;
+        let (mut gyro, mut att) = (0, 0);
+        for ev in sim {
+            assert!(ev.t >= last);
+            last = ev.t;
+            match ev.input {
+                Input::Gyro => {
+                    gyro += 1;
+                    assert!(ev.truth.is_some());
+                }
+                Input::Attitude => {
+                    att += 1;
+                    assert!(ev.truth.is_none());
+                }
+            }
+        }
+        assert!((17_990..=18_000).contains(&gyro), "{gyro}");
+        assert!(att > 3600 * 2, "{att}");
+    }
 }
