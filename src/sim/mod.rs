@@ -24,6 +24,7 @@ pub mod gyro;
 pub mod nmea;
 pub mod outages;
 mod rng;
+pub mod score;
 pub mod ship;
 
 use crate::angle::wrap180;
