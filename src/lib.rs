@@ -5,9 +5,11 @@
 //! - [`engine`]: the pure correction engine (events with timestamps in, sentences out, no I/O);
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
 //! - [`replay`]: raw logs through the engine, as CSV;
-//! - [`sim`]: a simulated ship and instruments with known truth, and the score against it.
+//! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
+//! - [`cli`]: the subcommands.
 
 pub mod angle;
+pub mod cli;
 pub mod config;
 pub mod engine;
 pub mod sentence;
