@@ -237,11 +237,17 @@ fn faults_bring_every_kind_of_bad_line() {
     );
 }
 
-/// Coverage of a day's Ashtech records, screened as the paper did (flag) and as UHDAS does
-/// (mrms ≤ 0.015 m, brms ≤ 0.2 m).
-fn ashtech_coverage(events: &[SimEvent], t0: Micros, end: Micros) -> CoverageStats {
-    let mut m = CoverageMeter::new(t0, CoverageMeter::min_good_for(2.0));
-    for ev in events {
+/// Coverage of a run's Ashtech records, screened as the paper did (flag) and as UHDAS does
+/// (mrms ≤ 0.015 m, brms ≤ 0.2 m), and the share of gyro lines with `gps_available`.
+fn ashtech_coverage(c: SimConfig) -> (CoverageStats, f64) {
+    let mut m = CoverageMeter::new(c.start, CoverageMeter::min_good_for(c.attitude_hz));
+    let (mut gyro, mut avail) = (0u64, 0u64);
+    for ev in Simulator::new(c).unwrap() {
+        if let Some(t) = ev.truth {
+            gyro += 1;
+            avail += t.gps_available as u64;
+            continue;
+        }
         let Some(rest) = ev.line.strip_prefix("$PASHR,ATT,") else {
             continue;
         };
@@ -255,7 +261,7 @@ fn ashtech_coverage(events: &[SimEvent], t0: Micros, end: Micros) -> CoverageSta
         let num = |i: usize| f[i].parse::<f64>().unwrap_or(f64::INFINITY);
         m.record(ev.t, f[6] == "0" && num(4) <= 0.015 && num(5) <= 0.2);
     }
-    m.finish(end)
+    (m.finish(c.end()), avail as f64 / gyro as f64)
 }
 
 /// The paper (§2, §5), typical 24 h at 68°S: 29 gaps over a minute, 6 over ten, 43 % of 15-min
@@ -270,8 +276,7 @@ fn a_day_of_box_survey_has_the_papers_coverage() {
             seed,
             ..cfg(Scenario::Box, 24.0)
         };
-        let ev = run(c);
-        let st = ashtech_coverage(&ev, c.start, c.end());
+        let (st, avail) = ashtech_coverage(c);
         eprintln!("seed {seed}: {st}");
         assert!((28..=30).contains(&st.gaps_over_1min), "seed {seed}: {st}");
         assert!((5..=7).contains(&st.gaps_over_10min), "seed {seed}: {st}");
@@ -281,15 +286,8 @@ fn a_day_of_box_survey_has_the_papers_coverage() {
             "seed {seed}: {st}"
         );
         // gps_available is the same pattern seen from the truth.
-        let avail = ev
-            .iter()
-            .filter_map(|e| e.truth)
-            .filter(|t| t.gps_available)
-            .count() as f64;
-        let gyro = ev.iter().filter(|e| e.truth.is_some()).count() as f64;
-        let share = avail / gyro;
         let good_share = st.good_records as f64 / (24.0 * 3600.0 * 2.0);
-        assert!((share - good_share).abs() < 0.02, "{share} {good_share}");
+        assert!((avail - good_share).abs() < 0.02, "{avail} {good_share}");
     }
 }
 

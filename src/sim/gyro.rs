@@ -175,6 +175,8 @@ pub(crate) struct Gyro {
     last: Option<(Micros, f64, f64)>,
     jitter: f64,
     power_cut: Option<(Micros, Micros)>,
+    /// Seeds the per-sentence timing jitter.
+    timing_key: u64,
 }
 
 impl Gyro {
@@ -182,6 +184,7 @@ impl Gyro {
         let mut rng = Rng::new(cfg.seed, Stream::Gyro);
         let model = GyroModel::new(cfg, &mut rng);
         let jitter = JITTER_SD * rng.normal();
+        let timing_key = rng.u64();
         Gyro {
             model,
             rng,
@@ -193,6 +196,7 @@ impl Gyro {
             last: None,
             jitter,
             power_cut: cfg.power_cut(),
+            timing_key,
         }
     }
 
@@ -209,7 +213,7 @@ impl Gyro {
                 }
             }
             // Deterministic jitter from the index, so that peeking twice gives the same time.
-            let j = (splitmix_u64(self.k ^ 0xA5A5) % 2000) as Micros;
+            let j = (splitmix_u64(self.k ^ self.timing_key) % 2000) as Micros;
             return nominal + j;
         }
     }

@@ -428,6 +428,9 @@ impl Iterator for Simulator {
     }
 }
 
+/// Once the run's end is reached, `next` keeps returning `None`.
+impl std::iter::FusedIterator for Simulator {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -522,5 +525,13 @@ mod tests {
         }
         assert!((17_990..=18_000).contains(&gyro), "{gyro}");
         assert!(att > 3600 * 2, "{att}");
+        let mut sim = Simulator::new(SimConfig {
+            hours: 0.001,
+            ..SimConfig::default()
+        })
+        .unwrap();
+        // 3.6 s: 18 gyro lines, 7 records, 4 × GGA + VTG.
+        assert_eq!(sim.by_ref().count(), 33);
+        assert!(sim.next().is_none());
     }
 }
