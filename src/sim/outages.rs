@@ -4,26 +4,33 @@
 //! The paper (§2, §5) gives three figures for a typical 24 h at 68°S: 29 gaps of over a minute in
 //! the records "irrespective of quality", 6 of them over ten minutes, and only 43 % of 15-minute
 //! intervals with acceptable data. Gaps alone cannot make the last figure (29 gaps of a few
-//! minutes spoil far fewer than 57 % of the intervals), so after a silence the receiver spends a
-//! while sending flagged records while it resolves the ambiguities again, long after the long
-//! gaps; it also loses lock without going silent now and then.
+//! minutes spoil far fewer than 57 % of the intervals), and outages spread evenly over the day
+//! would leave good data in most intervals. So the long silences sit in *bad spells*: hours in
+//! which the receiver sends flagged records while it tries to resolve its ambiguities, drops out
+//! again (most of the medium gaps fall here), and comes back flagged. Between the spells it is
+//! mostly good, with isolated short dropouts and losses of lock.
 //!
 //! The process is drawn a day at a time, as a shuffled deck: each 24-h block from the start of
 //! the run holds exactly
 //!
-//! | outage | per day | silence | flagged reacquisition after it |
+//! | what | per day | silence | flagged records after it |
 //! | --- | --- | --- | --- |
-//! | long | 6 | 11–40 min | 20–110 min |
-//! | medium | 23 | 65 s–9.5 min (log-uniform) | 0.5–8 min |
-//! | short | 24 | 3–50 s | 2–20 s |
-//! | lock lost, records flagged | 8 | none | 2–25 min |
+//! | bad spell: one long silence | 6 | 11–40 min | 23–33 min |
+//! | ... and medium silences inside spells | 18 (spread at random over the 6) | 65 s–9.5 min, log-uniform | 23–33 min each |
+//! | isolated medium silence | 5 | 65 s–9.5 min, log-uniform | 0.5–5 min |
+//! | short dropout | 24 | 3–50 s | 2–20 s |
+//! | lock lost without a silence | 8 | none | 2–12 min |
 //!
-//! in random order, with the good periods between them splitting the rest of the day at random
-//! (uniform spacings, at least 10 s each). The silences' ranges keep clear of the 1-min and 10-min
-//! thresholds by more than a record period at 2 Hz, so every 24-h block has exactly 29 gaps of over
-//! a minute and 6 of over ten; the durations of the flagged periods were tuned so that the mean
-//! share of good 15-min intervals is 43 % (the spread over single days is a few percent: see the
-//! tests). The deck is a fixed-size array, refilled in place each day: constant memory.
+//! The spells (about 2.5 h each) and the isolated outages come in random order, with good periods
+//! between them that split the rest of the day at random (uniform spacings, at least 10 s each).
+//! The silences' ranges keep clear of the 1-min and 10-min thresholds by more than a record period
+//! at 2 Hz, and every silence is followed by flagged records, so every 24-h block has exactly 29
+//! gaps of over a minute and 6 of over ten. The flagged durations were tuned so that the mean share
+//! of good 15-min intervals is 43 % (43.2 % over 200 simulated days, sd 2.3 points from day to day;
+//! good records 31 % of the time). With faults off the flagged records are not sent, so the
+//! receiver is silent through the whole spell; `Truth::gps_available` does not change.
+//!
+//! The deck is a fixed-size array, refilled in place each day: constant memory.
 
 use super::rng::{Rng, Stream};
 use crate::time::{Micros, MICROS_PER_DAY, MICROS_PER_SEC};
