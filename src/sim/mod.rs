@@ -282,7 +282,8 @@ pub struct SimEvent {
     pub input: Input,
     /// The sentence without CR LF, exactly as the instrument sends it (damaged lines included).
     pub line: String,
-    /// `Some` for every gyro line, `None` for attitude-line sentences.
+    /// `Some` for every gyro line, `None` for attitude-line sentences. A gyro line damaged by a
+    /// fault (1 in 20 000 with faults on) still carries the truth of what the gyro meant to send.
     pub truth: Option<Truth>,
 }
 
