@@ -4,7 +4,9 @@
 //! - [`sentence`]: framing and parsing of the NMEA input, formatting of the output;
 //! - [`engine`]: the pure correction engine (events with timestamps in, sentences out, no I/O);
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
-//! - [`replay`]: raw logs through the engine, as CSV.
+//! - [`replay`]: raw logs through the engine, as CSV;
+//! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
+//! - [`cli`]: the subcommands.
 
 pub mod angle;
 pub mod cli;
@@ -12,4 +14,5 @@ pub mod config;
 pub mod engine;
 pub mod replay;
 pub mod sentence;
+pub mod sim;
 pub mod time;

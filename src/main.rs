@@ -17,6 +17,7 @@ enum Command {
     Replay(cli::replay::ReplayArgs),
     Fit(cli::fit::FitArgs),
     CheckConfig(cli::check_config::CheckConfigArgs),
+    Simulate(cli::simulate::SimulateArgs),
 }
 
 fn main() {
@@ -25,6 +26,7 @@ fn main() {
         Command::Replay(a) => cli::replay::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::CheckConfig(a) => cli::check_config::run(a),
+        Command::Simulate(a) => cli::simulate::run(a),
     };
     if let Err(e) = result {
         eprintln!("gyrofix: {e}");

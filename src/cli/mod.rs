@@ -4,6 +4,7 @@
 pub mod check_config;
 pub mod fit;
 pub mod replay;
+pub mod simulate;
 
 use crate::config::Config;
 use std::path::Path;
