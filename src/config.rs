@@ -106,6 +106,21 @@ impl<'de> Deserialize<'de> for Lag {
     }
 }
 
+/// How the estimator fills a GPS gap after a change of heading.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum EstimatorKind {
+    /// The paper's: `datafrac·previous + (1 − datafrac)·model(h)`, so after a large turn the
+    /// absolute model value replaces the data.
+    #[default]
+    Paper,
+    /// The paper's weights applied to the model's *change* of heading only:
+    /// `previous + (1 − datafrac)·(model(h) − model(h_previous))`, which keeps the offset the GPS
+    /// last saw (drift with time, latitude and temperature, which the model does not know) across
+    /// a turn. Identical to `paper` while the model matches the data.
+    Offset,
+}
+
 /// What the daemon emits before any correction exists.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -250,6 +265,9 @@ pub struct CorrectionConfig {
     pub coverage: f64,
     /// ... and only by at least this many such steps.
     pub coverage_steps: usize,
+    /// Step of the estimator's recursion inside a GPS gap (the paper's 15 min, for which its
+    /// time constants hold).
+    pub gap_step: Dur,
     /// Real-time GPS correction: mean of the good pairs in this trailing window.
     pub gps_window: Dur,
     /// GPS counts as absent when no good pair is younger than this.
@@ -264,6 +282,8 @@ pub struct CorrectionConfig {
     pub change_threshold: f64,
     /// ... and this many in a row declare one.
     pub change_steps: usize,
+    /// How gaps are filled after a change of heading: "offset" (default) or "paper".
+    pub estimator: EstimatorKind,
     /// Add the gyro speed error of paper eq. 1 (only when the gyro's own compensation is off).
     pub apply_speed_error: bool,
     /// Never emit a correction larger than this, degrees.
@@ -281,6 +301,7 @@ impl Default for CorrectionConfig {
             fit_window: Dur::secs(24 * 3600),
             coverage: 45.0,
             coverage_steps: 3,
+            gap_step: Dur::secs(900),
             gps_window: Dur::secs(60),
             gps_timeout: Dur::secs(10),
             lag: Lag::Auto,
@@ -288,6 +309,7 @@ impl Default for CorrectionConfig {
             restart_gap: Dur::secs(300),
             change_threshold: 0.75,
             change_steps: 5,
+            estimator: EstimatorKind::Paper,
             apply_speed_error: false,
             max_correction: 10.0,
         }
@@ -491,6 +513,12 @@ impl Config {
             return Err(err(
                 "correction.step",
                 format!("step {} is shorter than 1s", c.step),
+            ));
+        }
+        if c.gap_step.0 < Duration::from_secs(1) {
+            return Err(err(
+                "correction.gap_step",
+                format!("{} is shorter than 1s", c.gap_step),
             ));
         }
         if c.min_pairs == 0 {

@@ -354,3 +354,52 @@ fn mirrored_output_keeps_the_gyros_sentence_and_talker() {
     );
     assert_eq!(out.as_str(), format!("{}\r\n", nmea("GPHDT,0.0,T")));
 }
+
+#[test]
+fn wave_yaw_in_a_long_gap_does_not_wear_the_gps_value_away() {
+    // Two hours without GPS on a steady course with ±2° of yaw: the correction must stay with the
+    // last GPS value, 0.6° off the model, not decay to the model step by step.
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.theta_m = Some(CURVE334.theta_m);
+    cfg.correction.theta_i = Some(CURVE334.theta_i);
+    let mut d = Drive::new(&cfg);
+    let yaw = |s: f64| 90.0 + 2.0 * (s * 0.6).sin();
+    let off = |h: f64| CURVE334.value(h) + 0.6;
+    let t = sail(&mut d, DAY334, 600.0, &yaw, &off, &|_| true);
+    let _ = sail(&mut d, t, 7200.0, &yaw, &off, &|_| false);
+    let c = d.last();
+    assert!(
+        (c.correction - off(c.gyro_heading)).abs() < 0.1,
+        "{c:?} vs {}",
+        off(c.gyro_heading)
+    );
+}
+
+#[test]
+fn the_offset_estimator_carries_the_gps_offset_across_a_turn() {
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.estimator = gyrofix::config::EstimatorKind::Offset;
+    // No refit in so short a run: the offset stays a drift the model does not know about.
+    cfg.correction.coverage_steps = 10_000;
+    cfg.correction.theta_m = Some(CURVE334.theta_m);
+    cfg.correction.theta_i = Some(CURVE334.theta_i);
+    let mut d = Drive::new(&cfg);
+    // The gyro is 0.5° off its model (a drift the model does not know about).
+    let off = |h: f64| CURVE334.value(h) + 0.5;
+    let t = sail(&mut d, DAY334, 600.0, &|_| 0.0, &off, &|_| true);
+    let course = |s: f64| (s * 1.0).min(180.0);
+    let _ = sail(&mut d, t, 400.0, &course, &off, &|_| false);
+    let c = d.last();
+    assert!((c.correction - off(180.0)).abs() < 0.05, "{c:?}");
+    // The paper's estimator takes the model's absolute value there instead.
+    let mut cfg = cfg.clone();
+    cfg.correction.estimator = gyrofix::config::EstimatorKind::Paper;
+    let mut d = Drive::new(&cfg);
+    let t = sail(&mut d, DAY334, 600.0, &|_| 0.0, &off, &|_| true);
+    let _ = sail(&mut d, t, 400.0, &course, &off, &|_| false);
+    assert!(
+        (d.last().correction - CURVE334.value(180.0)).abs() < 0.05,
+        "{:?}",
+        d.last()
+    );
+}

@@ -23,7 +23,7 @@ use super::{
     Anchor, Corrected, EngineState, FitRecord, Input, Source, Stats, Status, STATE_VERSION,
 };
 use crate::angle::{diff, wrap360, CircularMean};
-use crate::config::{Config, Lag, ModelForm};
+use crate::config::{Config, EstimatorKind, Lag, ModelForm};
 use crate::sentence::{self, HeadingKind, Navigation, ParseOptions, SeapathQuality, Sentence};
 use crate::time::{day_of, Micros, MICROS_PER_SEC};
 use std::collections::VecDeque;
@@ -143,6 +143,7 @@ pub struct Engine {
     gyro_opts: ParseOptions,
     att_opts: ParseOptions,
     step_len: Micros,
+    gap_step_len: Micros,
     max_gap: Micros,
     gps_timeout: Micros,
     restart_gap: Micros,
@@ -164,6 +165,10 @@ pub struct Engine {
     last_pair_t: Option<Micros>,
     anchor: Option<Anchor>,
     model: Option<ErrorModel>,
+    /// Whether Θm and Θi have each been set by the data or the configuration. Until both have,
+    /// the model is not used to predict: a flat stand-in for a parameter nobody has seen would
+    /// be worse than holding the last GPS value.
+    known: (bool, bool),
     model_rms: Option<f64>,
     form: Form,
     fits: VecDeque<FitRecord>,
@@ -171,6 +176,8 @@ pub struct Engine {
     steps: VecDeque<StepObs>,
     change_run: Vec<StepObs>,
     acc: Option<StepAcc>,
+    gap_start: Option<Micros>,
+    gap_heading: CircularMean,
     gate: Option<(Micros, SeapathQuality)>,
     family_seen: [Option<Micros>; 4],
     nav: Navigation,
@@ -211,6 +218,7 @@ impl Engine {
                 allow_missing_checksum: cfg.attitude.allow_missing_checksum,
             },
             step_len: c.step.micros().max(MICROS_PER_SEC),
+            gap_step_len: c.gap_step.micros().max(MICROS_PER_SEC),
             max_gap: cfg.screening.max_gyro_gap.micros(),
             gps_timeout: c.gps_timeout.micros(),
             restart_gap: c.restart_gap.micros(),
@@ -241,6 +249,7 @@ impl Engine {
             },
             last_pair_t: None,
             anchor: None,
+            known: (model.is_some(), model.is_some()),
             model,
             model_rms: None,
             form,
@@ -249,6 +258,8 @@ impl Engine {
             steps: VecDeque::new(),
             change_run: Vec::new(),
             acc: None,
+            gap_start: None,
+            gap_heading: CircularMean::default(),
             gate: None,
             family_seen: [None; 4],
             nav: Navigation::default(),
@@ -299,9 +310,9 @@ impl Engine {
         })
     }
 
-    /// The model in force, if any.
+    /// The model in force: both parameters known from the data or the configuration.
     pub fn model(&self) -> Option<ErrorModel> {
-        self.model
+        self.usable_model()
     }
 
     /// The latest position and motion seen on either input.
@@ -457,6 +468,7 @@ impl Engine {
         }
         self.smooth_heading(t, heading);
         self.process_pending(t);
+        self.gap_step(t, heading);
         Some(self.correct(t, heading, kind, talker))
     }
 
@@ -498,6 +510,7 @@ impl Engine {
         self.gate = None;
         self.family_seen = [None; 4];
         self.acc = None;
+        self.gap_start = None;
         self.last_t = t;
         if let Some(a) = self.anchor.as_mut() {
             // Keep the age of the GPS behind it as it was, measured from the new clock.
@@ -625,11 +638,16 @@ impl Engine {
         }
         let u = &self.cfg.uncertainty;
         let drift = |a: &Anchor| u.drift_per_hour * ((t - a.gps_time).max(0) as f64 / 3.6e9);
-        match (self.anchor, self.model) {
+        match (self.anchor, self.usable_model()) {
             (Some(a), Some(m)) => {
                 let f = datafrac(diff(h, a.heading));
                 let w = a.data_weight * f;
-                let c = f * a.correction + (1.0 - f) * m.value(h);
+                let c = match self.cfg.correction.estimator {
+                    EstimatorKind::Paper => f * a.correction + (1.0 - f) * m.value(h),
+                    EstimatorKind::Offset => {
+                        a.correction + (1.0 - f) * (m.value(h) - m.value(a.heading))
+                    }
+                };
                 let src = if f == 0.0 {
                     Source::Model
                 } else {
@@ -657,6 +675,41 @@ impl Engine {
             )),
             (None, None) => None,
         }
+    }
+
+    /// Inside a GPS gap, every `gap_step` the estimate at the gap step's mean heading becomes the
+    /// anchor: the paper's recursion `c(n) = datafrac·c(n−1) + (1 − datafrac)·model(h(n))`, at
+    /// the paper's time scale. (Recursing every minute instead would make every small wander of
+    /// heading count as a step and forget the GPS value fifteen times faster.)
+    fn gap_step(&mut self, t: Micros, heading: f64) {
+        if self.gps_fresh(t) || self.anchor.is_none() {
+            self.gap_start = None;
+            self.gap_heading = CircularMean::default();
+            return;
+        }
+        let start = *self.gap_start.get_or_insert(t);
+        self.gap_heading.add(heading);
+        if t - start < self.gap_step_len {
+            return;
+        }
+        if let (Some(a), Some(h)) = (self.anchor, self.gap_heading.mean()) {
+            if let Some((c, source, w, _)) = self.estimate(t, h) {
+                self.anchor = Some(Anchor {
+                    correction: c,
+                    heading: h,
+                    source,
+                    data_weight: w,
+                    ..a
+                });
+            }
+        }
+        self.gap_start = Some(t);
+        self.gap_heading = CircularMean::default();
+    }
+
+    /// The model, once both its parameters are known.
+    fn usable_model(&self) -> Option<ErrorModel> {
+        self.model.filter(|_| self.known.0 && self.known.1)
     }
 
     fn correct(
@@ -721,19 +774,6 @@ impl Engine {
                     });
                 }
             }
-        } else if !self.gps_fresh(end) {
-            // A step without GPS: the paper's recursion moves the anchor.
-            if let (Some(a), Some(h)) = (self.anchor, acc.gyro_heading.mean()) {
-                if let Some((c, src, w, _)) = self.estimate(end, h) {
-                    self.anchor = Some(Anchor {
-                        correction: c,
-                        heading: h,
-                        source: src,
-                        data_weight: w,
-                        ..a
-                    });
-                }
-            }
         }
         if let Some(log) = self.step_log.as_mut() {
             let rec = StepRecord {
@@ -758,7 +798,7 @@ impl Engine {
     fn good_step(&mut self, obs: StepObs) {
         // A run of steps far from the model is a change of the gyro's curve (the paper's power
         // failure, day 334 → 335): fit from the run alone from then on.
-        if let Some(m) = self.model.filter(|_| !self.steps.is_empty()) {
+        if let Some(m) = self.usable_model() {
             if (obs.correction - m.value(obs.heading)).abs() > self.cfg.correction.change_threshold
             {
                 self.change_run.push(obs);
@@ -766,7 +806,10 @@ impl Engine {
                 self.change_run.clear();
             }
             if self.change_run.len() >= self.cfg.correction.change_steps {
+                // A new curve: what the old one said about headings not sailed since is void,
+                // so hold the data there until the new steps cover them.
                 self.reject("curve change");
+                self.known = (false, false);
                 self.steps.clear();
                 self.steps.extend(self.change_run.drain(..));
             } else {
@@ -799,6 +842,8 @@ impl Engine {
         }
         self.form = f.model.form;
         self.model = Some(f.model);
+        self.known.0 |= f.m_fitted;
+        self.known.1 |= f.i_fitted;
         self.model_rms = (f.steps >= 2 * self.coverage.steps).then_some(f.rms);
         self.fitted_at = Some(t);
         let rec = FitRecord { at: t, fit: f };
@@ -850,7 +895,7 @@ impl Engine {
             version: STATE_VERSION,
             saved_at: now,
             anchor: self.anchor,
-            model: self.model,
+            model: self.usable_model(),
             lag_s: self
                 .fixed_lag
                 .is_none()
@@ -901,6 +946,7 @@ impl Engine {
                 ModelForm::Auto => m.form,
             };
             self.model = Some(ErrorModel { form, ..m });
+            self.known = (true, true);
             self.form = form;
         }
         if let Some(l) = state.lag_s {
