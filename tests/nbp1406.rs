@@ -151,3 +151,30 @@ fn the_seapath_leads_the_gyro_by_about_a_second_and_the_lag_halves_the_scatter()
         );
     }
 }
+
+#[test]
+fn files_of_one_input_are_merged_in_time_order() {
+    // The gyro log cut in two, given in the wrong order: the replay must be the same as over the
+    // whole file.
+    let dir = std::env::temp_dir().join(format!("gyrofix-merge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(data(GYRO)).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let (a, b) = lines.split_at(2345);
+    let (pa, pb) = (dir.join("early.log"), dir.join("late.log"));
+    std::fs::write(&pa, a.join("\n") + "\n").unwrap();
+    std::fs::write(&pb, b.join("\n") + "\n").unwrap();
+    let cfg = Config::default();
+    let mut whole = Vec::new();
+    replay(
+        &mut Engine::new(&cfg),
+        &[data(GYRO)],
+        &[data(S330)],
+        &mut whole,
+    )
+    .unwrap();
+    let mut split = Vec::new();
+    replay(&mut Engine::new(&cfg), &[pb, pa], &[data(S330)], &mut split).unwrap();
+    assert!(whole == split, "split replay differs");
+    std::fs::remove_dir_all(&dir).ok();
+}
