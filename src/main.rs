@@ -18,6 +18,11 @@ enum Command {
     Fit(cli::fit::FitArgs),
     CheckConfig(cli::check_config::CheckConfigArgs),
     Simulate(cli::simulate::SimulateArgs),
+    /// Write the man pages.
+    #[command(hide = true)]
+    Man(cli::man::ManArgs),
+    /// Print a shell completion script.
+    Completions(cli::man::CompletionsArgs),
 }
 
 fn main() {
@@ -27,6 +32,8 @@ fn main() {
         Command::Fit(a) => cli::fit::run(a),
         Command::CheckConfig(a) => cli::check_config::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
+        Command::Man(a) => cli::man::run_man::<Cli>(a),
+        Command::Completions(a) => cli::man::run_completions::<Cli>(a),
     };
     if let Err(e) = result {
         eprintln!("gyrofix: {e}");

@@ -3,6 +3,7 @@
 
 pub mod check_config;
 pub mod fit;
+pub mod man;
 pub mod replay;
 pub mod simulate;
 
