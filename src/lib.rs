@@ -4,10 +4,14 @@
 //! - [`sentence`]: framing and parsing of the NMEA input, formatting of the output;
 //! - [`engine`]: the pure correction engine (events with timestamps in, sentences out, no I/O);
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
-//! - [`replay`]: raw logs through the engine, as CSV.
+//! - [`replay`]: raw logs through the engine, as CSV;
+//! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
+//! - [`cli`]: the subcommands behind the thin `main.rs`.
 
 pub mod angle;
+pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod engine;
 pub mod sentence;
 pub mod time;

@@ -1,0 +1,277 @@
+//! The fusion task: owns the [`Engine`], the only place where sentences meet the correction.
+//!
+//! For each event (in timestamp order, see `input.rs`) it asks the engine for the corrected
+//! heading, formats it once per output and pushes it into each output's queue without waiting,
+//! then hands the line to the raw-log writer (`try_send`: the disk never delays the heading).
+//! Nothing is emitted without a fresh gyro sentence, so a stale heading is never repeated; under
+//! `policy.startup = "silent"` nothing is emitted either until a correction exists (source
+//! `none` is suppressed).
+//!
+//! A one-second monotonic tick sends `WATCHDOG=1` (only while this loop really turns), offers the
+//! engine state to the state writer every `state.interval`, notices gyro silence (logged once),
+//! and writes a one-line status every minute. An engine panic on some line is caught, counted and
+//! reported at a limited rate, so one bad line cannot stop the heading.
+
+use super::clock::Clock;
+use super::input::{Event, InputCounters};
+use super::limit::RateLimit;
+use super::notify::Notifier;
+use super::output::OutputQueue;
+use super::rawlog::RawLog;
+use super::state::StateWriter;
+use super::Shutdown;
+use crate::config::{Config, StartupPolicy};
+use crate::engine::{Corrected, Engine, OutputFormat, Source};
+use crate::sentence::format::SentenceBuf;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::mpsc;
+use tokio::time::{Instant, MissedTickBehavior};
+use tracing::{error, info, warn};
+
+/// Whether a corrected heading is emitted at all under the start-up policy. The replay and the
+/// tests use the same rule, so that they reproduce what the daemon wrote.
+pub fn emits(c: &Corrected, startup: StartupPolicy) -> bool {
+    !(startup == StartupPolicy::Silent && c.source == Source::None)
+}
+
+/// One output as the fusion task sees it.
+pub struct OutputSlot {
+    pub name: String,
+    pub format: OutputFormat,
+    pub queue: Arc<OutputQueue>,
+}
+
+pub struct Fusion {
+    pub engine: Engine,
+    pub clock: Arc<dyn Clock>,
+    pub outputs: Vec<OutputSlot>,
+    pub rawlog: Option<RawLog>,
+    pub state: Option<StateWriter>,
+    pub notifier: Notifier,
+    pub startup: StartupPolicy,
+    pub stale_after: Duration,
+    pub state_interval: Duration,
+    pub status_interval: Duration,
+    pub gyro: Arc<InputCounters>,
+    pub attitude: Arc<InputCounters>,
+    pub panics: Arc<AtomicU64>,
+}
+
+impl Fusion {
+    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>) -> Fusion {
+        Fusion {
+            engine,
+            clock,
+            outputs: Vec::new(),
+            rawlog: None,
+            state: None,
+            notifier: Notifier::new(false),
+            startup: cfg.policy.startup,
+            stale_after: cfg.policy.stale_after.0,
+            state_interval: cfg.state.interval.0.max(Duration::from_secs(1)),
+            status_interval: Duration::from_secs(60),
+            gyro: Arc::default(),
+            attitude: Arc::default(),
+            panics: Arc::default(),
+        }
+    }
+
+    /// Runs until shutdown (or until every input is gone); returns the engine for a last look.
+    pub async fn run(mut self, mut rx: mpsc::Receiver<Event>, mut shutdown: Shutdown) -> Fusion {
+        let mut tick = tokio::time::interval(Duration::from_secs(1));
+        tick.set_missed_tick_behavior(MissedTickBehavior::Delay);
+        let mut last_state = Instant::now();
+        let mut last_status = Instant::now();
+        let mut last_gyro: Option<Instant> = None;
+        let mut emitting = false;
+        let mut panic_limit = RateLimit::new(Duration::from_secs(60));
+        let mut drop_limit = RateLimit::new(Duration::from_secs(60));
+        loop {
+            tokio::select! {
+                biased;
+                ev = rx.recv() => match ev {
+                    Some(ev) => {
+                        if self.handle(ev, &mut panic_limit, &mut drop_limit) {
+                            last_gyro = Some(Instant::now());
+                            if !emitting {
+                                info!("gyro heading: emitting");
+                                emitting = true;
+                            }
+                        }
+                    }
+                    None => break,
+                },
+                _ = tick.tick() => {
+                    self.notifier.watchdog();
+                    if emitting && last_gyro.is_some_and(|t| t.elapsed() > self.stale_after) {
+                        warn!(stale_after_s = self.stale_after.as_secs_f64(), "no fresh gyro heading: output stopped (never repeats a stale heading)");
+                        emitting = false;
+                    }
+                    if last_state.elapsed() >= self.state_interval {
+                        last_state = Instant::now();
+                        self.save_state(false).await;
+                    }
+                    if last_status.elapsed() >= self.status_interval {
+                        last_status = Instant::now();
+                        self.log_status();
+                    }
+                }
+                _ = shutdown.wait() => break,
+            }
+        }
+        // What the inputs stamped before the shutdown still goes to the log and the engine.
+        while let Ok(ev) = rx.try_recv() {
+            self.handle(ev, &mut panic_limit, &mut drop_limit);
+        }
+        self
+    }
+
+    /// One event. Returns true when a corrected heading was emitted.
+    fn handle(
+        &mut self,
+        ev: Event,
+        panic_limit: &mut RateLimit,
+        drop_limit: &mut RateLimit,
+    ) -> bool {
+        let Event { t, input, line } = ev;
+        let engine = &mut self.engine;
+        let out = match catch_unwind(AssertUnwindSafe(|| engine.handle(t, input, &line))) {
+            Ok(c) => c,
+            Err(p) => {
+                self.panics.fetch_add(1, Relaxed);
+                if let Some(n) = panic_limit.check() {
+                    error!(?input, line = %String::from_utf8_lossy(&line), panic = panic_message(&p), suppressed = n, "engine panicked on a line; line skipped");
+                }
+                None
+            }
+        };
+        let mut emitted = false;
+        if let Some(c) = out {
+            if emits(&c, self.startup) {
+                emitted = true;
+                let mut buf = SentenceBuf::default();
+                for o in &self.outputs {
+                    let ok =
+                        catch_unwind(AssertUnwindSafe(|| c.format(&o.format, &mut buf))).is_ok();
+                    if !ok || buf.is_empty() {
+                        self.panics.fetch_add(1, Relaxed);
+                        continue;
+                    }
+                    if !o.queue.push(buf) {
+                        if let Some(n) = drop_limit.check() {
+                            warn!(output = %o.name, suppressed = n, "output queue full: oldest sentence dropped");
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(r) = &self.rawlog {
+            r.submit(t, input, line);
+        }
+        emitted
+    }
+
+    /// Hands a snapshot to the state writer; at shutdown waits until it is on disk.
+    pub async fn save_state(&self, last: bool) {
+        let Some(w) = &self.state else { return };
+        let now = self.clock.utc();
+        let s = match catch_unwind(AssertUnwindSafe(|| self.engine.state(now))) {
+            Ok(s) => s,
+            Err(p) => {
+                error!(
+                    panic = panic_message(&p),
+                    "engine state() panicked: state not saved"
+                );
+                return;
+            }
+        };
+        if last {
+            w.save_and_stop(s).await;
+        } else {
+            w.offer(s);
+        }
+    }
+
+    /// The one-line status: source, correction, uncertainty, GPS age, lines read, rejects, drops.
+    pub fn status_line(&self) -> String {
+        let mut s = String::new();
+        match catch_unwind(AssertUnwindSafe(|| {
+            (self.engine.status(), self.engine.stats().clone())
+        })) {
+            Ok((st, stats)) => {
+                let f =
+                    |v: Option<f64>, d: usize| v.map_or("-".to_string(), |x| format!("{x:+.d$}"));
+                s += &format!(
+                    "source={} correction={} uncertainty={} gps_age_s={} form={} theta_m={} theta_i={} ",
+                    st.source.as_str(),
+                    f(st.correction, 3),
+                    st.uncertainty.map_or("-".into(), |x| format!("{x:.3}")),
+                    st.gps_age_s.map_or("-".into(), |x| format!("{x:.1}")),
+                    st.form,
+                    f(st.theta_m, 2),
+                    f(st.theta_i, 2),
+                );
+                s += &format!(
+                    "gyro_lines={} attitude_lines={} gyro_accepted={} pairs={} accepted={} ignored={} rejected={{",
+                    stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.accepted, stats.ignored
+                );
+                let r: Vec<String> = stats
+                    .rejected
+                    .iter()
+                    .map(|(k, v)| format!("{k}: {v}"))
+                    .collect();
+                s += &r.join(", ");
+                s += "} ";
+            }
+            Err(_) => s += "engine status unavailable ",
+        }
+        s += &format!(
+            "gyro_in{{{}}} attitude_in{{{}}} ",
+            self.gyro.summary(),
+            self.attitude.summary()
+        );
+        for (i, o) in self.outputs.iter().enumerate() {
+            s += &format!("out{i}{{{}}} ", o.queue.counters.summary());
+        }
+        if let Some(r) = &self.rawlog {
+            s += &format!(
+                "rawlog{{written={} dropped={}}} ",
+                r.counters.written.load(Relaxed),
+                r.counters.dropped.load(Relaxed)
+            );
+        }
+        s += &format!("engine_panics={}", self.panics.load(Relaxed));
+        s
+    }
+
+    pub fn log_status(&self) {
+        let line = self.status_line();
+        info!("status: {line}");
+        let short = match catch_unwind(AssertUnwindSafe(|| self.engine.status())) {
+            Ok(st) => format!(
+                "{} correction {} ±{}, GPS {} ago; gyro {} attitude {} sentences",
+                st.source.as_str(),
+                st.correction.map_or("-".into(), |x| format!("{x:+.2}°")),
+                st.uncertainty.map_or("-".into(), |x| format!("{x:.2}°")),
+                st.gps_age_s.map_or("never".into(), |x| format!("{x:.0} s")),
+                self.gyro.sentences.load(Relaxed),
+                self.attitude.sentences.load(Relaxed)
+            ),
+            Err(_) => "engine status unavailable".into(),
+        };
+        self.notifier.status(&short);
+    }
+}
+
+fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "?".into()
+    }
+}

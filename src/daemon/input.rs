@@ -1,0 +1,453 @@
+//! One task per input line: open, frame, timestamp, and reopen on loss.
+//!
+//! A line is a serial port (through tokio-serial, no libudev), or, for the demo and tests, any
+//! `AsyncRead` or a channel of byte chunks ([`InputSource`]). Bytes are framed by our own
+//! [`Framer`] (never `LinesCodec`, which ends the stream on one bad byte), so garbage, overlong
+//! lines and partial lines after a reconnect are dropped and counted, never fatal.
+//!
+//! **Timestamps and order.** A sentence is stamped when the read that completes it returns, i.e.
+//! when its last byte has arrived. Stamping and sending into the one channel the fusion task reads
+//! happen together under one lock ([`Inlet`]). Without the lock the gyro task could take stamp
+//! t1, the attitude task t2 > t1 and send first, and the engine would see t2 before t1, while a
+//! replay (which merges the two raw logs by timestamp) would feed t1 first: the replay would no
+//! longer reproduce the live output. Under the lock, channel order is timestamp order. Stamps are
+//! also made strictly increasing across small backward steps (ties within a microsecond, sub-second
+//! slews), so the merge is never ambiguous; a real step of the clock backwards (more than
+//! [`STEP_TOLERANCE`]) is passed on as it is, and logged, because freezing the stamps for the
+//! length of the step would make the engine believe time had stopped.
+//!
+//! **Loss.** A read of 0 bytes is a hang-up; a read error (USB unplugged: EIO) is a loss; a line
+//! silent for its `timeout` is reopened too. Opening retries with backoff (100 ms doubling to
+//! 5 s) for as long as it takes. Each transition (open, lost, cannot open, silent, receiving
+//! again) is logged once, not once per retry. Ports are opened non-exclusive: on a pseudo-terminal
+//! exclusivity is the default and a leftover holder would lock us out; modem-line ioctls that
+//! fail on ptys ("Not a typewriter") are ignored by tokio-serial; the baud rate is set and, on a
+//! pty, ignored.
+
+use super::clock::Clock;
+use super::limit::RateLimit;
+use super::Shutdown;
+use crate::engine::Input;
+use crate::sentence::framer::{Framer, FramerStats};
+use crate::time::Micros;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::io::{AsyncRead, AsyncReadExt};
+use tokio::sync::mpsc;
+use tracing::{debug, info, warn};
+
+/// A backward step of the clock up to this is absorbed (stamps kept strictly increasing).
+pub const STEP_TOLERANCE: Micros = 1_000_000;
+const BACKOFF_START: Duration = Duration::from_millis(100);
+const BACKOFF_MAX: Duration = Duration::from_secs(5);
+
+/// One received sentence, as the fusion task and the raw log see it.
+#[derive(Debug)]
+pub struct Event {
+    pub t: Micros,
+    pub input: Input,
+    /// From `$` up to, not including, CR LF.
+    pub line: Vec<u8>,
+}
+
+/// Where an input line's bytes come from.
+pub enum InputSource {
+    /// A serial device, reopened with backoff whenever it is lost.
+    Serial { path: PathBuf, baud: u32 },
+    /// Any byte stream (a simulator, a socket, a file). Its end is the end of the line: there is
+    /// nothing to reopen.
+    Reader(Box<dyn AsyncRead + Send + Sync + Unpin>),
+    /// Chunks of bytes from a channel; the channel closing ends the line.
+    Bytes(mpsc::Receiver<Vec<u8>>),
+}
+
+impl std::fmt::Debug for InputSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            InputSource::Serial { path, baud } => write!(f, "serial {} @ {baud}", path.display()),
+            InputSource::Reader(_) => write!(f, "reader"),
+            InputSource::Bytes(_) => write!(f, "channel"),
+        }
+    }
+}
+
+/// What an input task has counted, readable at any time by the status line.
+#[derive(Debug, Default)]
+pub struct InputCounters {
+    pub bytes: AtomicU64,
+    pub sentences: AtomicU64,
+    pub garbage_bytes: AtomicU64,
+    pub overlong: AtomicU64,
+    pub bad_bytes: AtomicU64,
+    pub partial: AtomicU64,
+    pub opens: AtomicU64,
+    /// Sentences dropped because the fusion task's queue was full.
+    pub dropped: AtomicU64,
+}
+
+impl InputCounters {
+    fn publish(&self, base: &FramerStats, now: &FramerStats) {
+        self.sentences
+            .store(base.sentences + now.sentences, Relaxed);
+        self.garbage_bytes
+            .store(base.garbage_bytes + now.garbage_bytes, Relaxed);
+        self.overlong.store(base.overlong + now.overlong, Relaxed);
+        self.bad_bytes
+            .store(base.bad_bytes + now.bad_bytes, Relaxed);
+        self.partial.store(base.partial + now.partial, Relaxed);
+    }
+
+    /// `sentences=.. garbage=.. overlong=.. bad_bytes=.. partial=..`
+    pub fn summary(&self) -> String {
+        format!(
+            "sentences={} garbage_bytes={} overlong={} bad_bytes={} partial={} opens={} dropped={}",
+            self.sentences.load(Relaxed),
+            self.garbage_bytes.load(Relaxed),
+            self.overlong.load(Relaxed),
+            self.bad_bytes.load(Relaxed),
+            self.partial.load(Relaxed),
+            self.opens.load(Relaxed),
+            self.dropped.load(Relaxed),
+        )
+    }
+}
+
+fn add(a: &mut FramerStats, b: &FramerStats) {
+    a.sentences += b.sentences;
+    a.garbage_bytes += b.garbage_bytes;
+    a.overlong += b.overlong;
+    a.bad_bytes += b.bad_bytes;
+    a.partial += b.partial;
+}
+
+struct InletState {
+    last: Micros,
+    step_warn: RateLimit,
+    full_warn: RateLimit,
+}
+
+/// The single entrance to the fusion task: stamps a sentence and enqueues it in one step.
+#[derive(Clone)]
+pub struct Inlet {
+    clock: Arc<dyn Clock>,
+    tx: mpsc::Sender<Event>,
+    state: Arc<Mutex<InletState>>,
+}
+
+impl Inlet {
+    pub fn new(clock: Arc<dyn Clock>, tx: mpsc::Sender<Event>) -> Inlet {
+        let state = InletState {
+            last: Micros::MIN,
+            step_warn: RateLimit::new(Duration::from_secs(60)),
+            full_warn: RateLimit::new(Duration::from_secs(60)),
+        };
+        Inlet {
+            clock,
+            tx,
+            state: Arc::new(Mutex::new(state)),
+        }
+    }
+
+    /// Stamps `line` now and sends it to the fusion task. Never blocks on the fusion task: a full
+    /// queue drops the sentence (counted in `counters.dropped`).
+    pub fn submit(&self, input: Input, line: &[u8], counters: &InputCounters) {
+        let mut st = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        let now = self.clock.utc();
+        let t = if now > st.last {
+            now
+        } else if st.last - now <= STEP_TOLERANCE {
+            st.last + 1
+        } else {
+            if let Some(n) = st.step_warn.check() {
+                warn!(
+                    back_s = (st.last - now) as f64 * 1e-6,
+                    suppressed = n,
+                    "system clock stepped back; stamps follow it"
+                );
+            }
+            now
+        };
+        st.last = t;
+        let ev = Event {
+            t,
+            input,
+            line: line.to_vec(),
+        };
+        if self.tx.try_send(ev).is_err() {
+            counters.dropped.fetch_add(1, Relaxed);
+            if let Some(n) = st.full_warn.check() {
+                warn!(
+                    ?input,
+                    suppressed = n,
+                    "fusion queue full or closed: sentence dropped"
+                );
+            }
+        }
+    }
+}
+
+/// One input line's task.
+pub struct InputTask {
+    pub input: Input,
+    pub name: &'static str,
+    pub source: InputSource,
+    /// Silence longer than this reopens the line.
+    pub timeout: Duration,
+    pub max_len: usize,
+    pub inlet: Inlet,
+    pub counters: Arc<InputCounters>,
+}
+
+enum Port {
+    Serial(tokio_serial::SerialStream),
+    Reader(Box<dyn AsyncRead + Send + Sync + Unpin>),
+}
+
+/// Why reading stopped.
+enum End {
+    Shutdown,
+    HangUp,
+    Error(std::io::Error),
+    Silent,
+}
+
+/// Opens a serial port for reading or writing: non-exclusive, raw, at `baud` (ignored on ptys).
+pub fn open_serial(
+    path: &std::path::Path,
+    baud: u32,
+) -> std::io::Result<tokio_serial::SerialStream> {
+    use tokio_serial::SerialPortBuilderExt;
+    tokio_serial::new(path.to_string_lossy(), baud)
+        .exclusive(false)
+        .timeout(Duration::from_secs(1))
+        .open_native_async()
+        .map_err(std::io::Error::from)
+}
+
+impl InputTask {
+    pub async fn run(self, mut shutdown: Shutdown) {
+        let InputTask {
+            input,
+            name,
+            source,
+            timeout,
+            max_len,
+            inlet,
+            counters,
+        } = self;
+        let mut base = FramerStats::default();
+        let mut framer = Framer::new(max_len);
+        let mut buf = vec![0u8; 4096];
+        match source {
+            InputSource::Serial { path, baud } => {
+                let mut backoff = BACKOFF_START;
+                // Log state, so each transition is told once: `missing` while opening fails,
+                // `problem` from a loss or silence until data flows again.
+                let mut missing = false;
+                let mut problem = false;
+                let mut ever_open = false;
+                loop {
+                    if shutdown.is_set() {
+                        return;
+                    }
+                    let port = match open_serial(&path, baud) {
+                        Ok(p) => p,
+                        Err(e) => {
+                            if !missing {
+                                warn!(line = name, port = %path.display(), error = %e, "cannot open; retrying with backoff up to 5s");
+                                missing = true;
+                            } else {
+                                debug!(line = name, error = %e, "still cannot open");
+                            }
+                            if wait_backoff(&path, backoff, &mut shutdown).await {
+                                return;
+                            }
+                            backoff = (backoff * 2).min(BACKOFF_MAX);
+                            continue;
+                        }
+                    };
+                    counters.opens.fetch_add(1, Relaxed);
+                    if missing || !ever_open {
+                        info!(line = name, port = %path.display(), baud, "open");
+                    }
+                    missing = false;
+                    ever_open = true;
+                    // A partial line from before the reopen must not be glued to the next bytes.
+                    add(&mut base, framer.stats());
+                    framer = Framer::new(max_len);
+                    let mut port = Port::Serial(port);
+                    let before = counters.bytes.load(Relaxed);
+                    let end = read_loop(
+                        &mut port,
+                        input,
+                        name,
+                        timeout,
+                        &mut framer,
+                        &base,
+                        &mut buf,
+                        &inlet,
+                        &counters,
+                        &mut shutdown,
+                        &mut problem,
+                    )
+                    .await;
+                    drop(port);
+                    // The backoff starts again only once the line has really delivered data, so a
+                    // port that opens and hangs up at once is not reopened in a tight loop.
+                    if counters.bytes.load(Relaxed) != before {
+                        backoff = BACKOFF_START;
+                    }
+                    let pause = match end {
+                        End::Shutdown => return,
+                        End::Silent => {
+                            if !problem {
+                                warn!(
+                                    line = name,
+                                    timeout_s = timeout.as_secs_f64(),
+                                    "silent; reopening"
+                                );
+                                problem = true;
+                            }
+                            Duration::ZERO
+                        }
+                        End::HangUp => {
+                            if !problem {
+                                warn!(line = name, port = %path.display(), "hang-up (read 0 bytes); reopening");
+                                problem = true;
+                            }
+                            backoff
+                        }
+                        End::Error(e) => {
+                            if !problem {
+                                warn!(line = name, port = %path.display(), error = %e, "lost; reopening");
+                                problem = true;
+                            }
+                            backoff
+                        }
+                    };
+                    if wait_backoff(&path, pause, &mut shutdown).await {
+                        return;
+                    }
+                    if pause > Duration::ZERO {
+                        backoff = (backoff * 2).min(BACKOFF_MAX);
+                    }
+                }
+            }
+            InputSource::Reader(r) => {
+                let mut port = Port::Reader(r);
+                let mut problem = false;
+                loop {
+                    let end = read_loop(
+                        &mut port,
+                        input,
+                        name,
+                        timeout,
+                        &mut framer,
+                        &base,
+                        &mut buf,
+                        &inlet,
+                        &counters,
+                        &mut shutdown,
+                        &mut problem,
+                    )
+                    .await;
+                    match end {
+                        End::Silent => {
+                            if !problem {
+                                warn!(line = name, "silent");
+                                problem = true;
+                            }
+                        }
+                        End::Shutdown => return,
+                        End::HangUp | End::Error(_) => {
+                            info!(line = name, "stream ended");
+                            return;
+                        }
+                    }
+                }
+            }
+            InputSource::Bytes(mut rx) => loop {
+                tokio::select! {
+                    chunk = rx.recv() => match chunk {
+                        Some(c) => {
+                            counters.bytes.fetch_add(c.len() as u64, Relaxed);
+                            framer.push(&c, |s| inlet.submit(input, s, &counters));
+                            counters.publish(&base, framer.stats());
+                        }
+                        None => {
+                            info!(line = name, "channel closed");
+                            return;
+                        }
+                    },
+                    _ = shutdown.wait() => return,
+                }
+            },
+        }
+    }
+}
+
+/// Waits `backoff` before the next open, but comes back as soon as a device path that is missing
+/// appears (a stat every 100 ms costs nothing), so a replugged adapter is read again at once
+/// however long it was gone. Returns true on shutdown.
+async fn wait_backoff(path: &std::path::Path, backoff: Duration, shutdown: &mut Shutdown) -> bool {
+    let deadline = tokio::time::Instant::now() + backoff;
+    let was_missing = !path.exists();
+    loop {
+        let now = tokio::time::Instant::now();
+        if now >= deadline {
+            return shutdown.is_set();
+        }
+        let step = (deadline - now).min(Duration::from_millis(100));
+        if shutdown.sleep(step).await {
+            return true;
+        }
+        if was_missing && path.exists() {
+            return false;
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+async fn read_loop(
+    port: &mut Port,
+    input: Input,
+    name: &str,
+    timeout: Duration,
+    framer: &mut Framer,
+    base: &FramerStats,
+    buf: &mut [u8],
+    inlet: &Inlet,
+    counters: &InputCounters,
+    shutdown: &mut Shutdown,
+    problem: &mut bool,
+) -> End {
+    loop {
+        let read = async {
+            match port {
+                Port::Serial(p) => p.read(buf).await,
+                Port::Reader(r) => r.read(buf).await,
+            }
+        };
+        let r = tokio::select! {
+            r = tokio::time::timeout(timeout, read) => r,
+            _ = shutdown.wait() => return End::Shutdown,
+        };
+        match r {
+            Err(_) => return End::Silent,
+            Ok(Ok(0)) => return End::HangUp,
+            Ok(Ok(n)) => {
+                if *problem {
+                    info!(line = name, "receiving again");
+                    *problem = false;
+                }
+                counters.bytes.fetch_add(n as u64, Relaxed);
+                framer.push(&buf[..n], |s| inlet.submit(input, s, counters));
+                counters.publish(base, framer.stats());
+            }
+            Ok(Err(e)) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Ok(Err(e)) => return End::Error(e),
+        }
+    }
+}

@@ -1,0 +1,400 @@
+//! The daemon, `gyrofix run`: serial lines in, corrected heading out, raw logs, state across
+//! restarts, systemd integration.
+//!
+//! Tasks (one job each, in the modules of the same names):
+//! - [`input`]: one task per input line: open, frame, timestamp, reopen on loss;
+//! - [`fusion`]: owns the engine; formats the corrected sentence for every output;
+//! - [`output`]: one task per output (serial, UDP, stdout) behind its own bounded queue;
+//! - [`rawlog`]: a writer thread for the per-day raw logs;
+//! - [`state`]: a writer thread for the engine state, and its loading at start;
+//! - [`notify`]: sd-notify; [`clock`]: the clock seam; [`limit`]: rate-limited warnings.
+//!
+//! ```text
+//!  gyro line ──┐ stamp+send under one lock          ┌─> queue ─> output task (serial)
+//!              ├──────────────> fusion (Engine) ────┼─> queue ─> output task (udp)
+//!  att. line ──┘                   │   │            └─> queue ─> output task (stdout)
+//!                                  │   └─ try_send ─> raw-log thread (files per day)
+//!                                  └─ every interval ─> state thread (atomic TOML)
+//! ```
+//!
+//! **The seam for the demo and tests.** [`run_with`] takes [`Edges`]: the clock (the system
+//! clock, or [`clock::SimClock`] following tokio's paused, auto-advancing time so hours of ship
+//! time run in seconds), each input (a serial port, any `AsyncRead`, or a channel of bytes), the
+//! outputs (those of the configuration, or writers and channels), and an external stop signal in
+//! place of SIGTERM. The same tasks, channels and engine run either way; [`run`] is the daemon
+//! with everything taken from the configuration.
+//!
+//! **Shutdown** (SIGTERM, SIGINT, or the stop signal): `STOPPING=1`, the inputs stop, the fusion
+//! task handles what was already stamped, the state is saved, the raw logs are flushed and
+//! fsynced; every step has a deadline so the whole takes well under 2 s. SIGHUP reopens the raw
+//! logs (for logrotate).
+
+pub mod clock;
+pub mod fusion;
+pub mod input;
+pub mod limit;
+pub mod notify;
+pub mod output;
+pub mod rawlog;
+pub mod state;
+
+use crate::config::Config;
+use crate::engine::{Engine, Input};
+use crate::sentence::framer::Framer;
+use clock::{Clock, SystemClock};
+use input::{Inlet, InputSource, InputTask};
+use output::{OutputQueue, OutputSpec, OutputTask};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::watch;
+use tracing::{error, info, warn};
+
+/// Events stamped but not yet handled by the fusion task before inputs start dropping.
+pub const EVENT_QUEUE: usize = 4096;
+
+/// A handle on the shutdown signal, cloned into every task.
+#[derive(Clone)]
+pub struct Shutdown(watch::Receiver<bool>);
+
+impl Shutdown {
+    pub fn new(rx: watch::Receiver<bool>) -> Shutdown {
+        Shutdown(rx)
+    }
+
+    pub fn is_set(&self) -> bool {
+        *self.0.borrow()
+    }
+
+    /// Resolves once shutdown is asked for (or the sender is gone).
+    pub async fn wait(&mut self) {
+        let _ = self.0.wait_for(|s| *s).await;
+    }
+
+    /// Sleeps `d`; returns true (early) on shutdown.
+    pub async fn sleep(&mut self, d: Duration) -> bool {
+        if self.is_set() {
+            return true;
+        }
+        tokio::select! {
+            _ = tokio::time::sleep(d) => self.is_set(),
+            _ = self.wait() => true,
+        }
+    }
+}
+
+/// Everything at the edge of the pipeline that the demo or a test may replace.
+pub struct Edges {
+    pub clock: Arc<dyn Clock>,
+    /// `None`: the `[gyro] port` of the configuration.
+    pub gyro: Option<InputSource>,
+    /// `None`: the `[attitude] port` of the configuration (none configured: no attitude line).
+    pub attitude: Option<InputSource>,
+    /// `None`: the `[[output]]`s of the configuration.
+    pub outputs: Option<Vec<OutputSpec>>,
+    /// Listen to SIGTERM, SIGINT and SIGHUP.
+    pub signals: bool,
+    /// Talk to systemd (when `NOTIFY_SOCKET` is set).
+    pub notify: bool,
+    /// Stops the daemon when it becomes true (the demo's end, a test).
+    pub stop: Option<watch::Receiver<bool>>,
+    /// How often the status line is written.
+    pub status_interval: Duration,
+}
+
+impl Default for Edges {
+    fn default() -> Self {
+        Edges {
+            clock: Arc::new(SystemClock),
+            gyro: None,
+            attitude: None,
+            outputs: None,
+            signals: true,
+            notify: true,
+            stop: None,
+            status_interval: Duration::from_secs(60),
+        }
+    }
+}
+
+/// What a run ended with.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The last status line.
+    pub status: String,
+}
+
+/// The daemon as `gyrofix run` runs it: everything from the configuration.
+pub async fn run(cfg: Config) -> Result<(), String> {
+    run_with(cfg, Edges::default()).await.map(|_| ())
+}
+
+fn serial_source(
+    name: &str,
+    port: &Option<std::path::PathBuf>,
+    baud: u32,
+    required: bool,
+) -> Result<Option<InputSource>, String> {
+    let Some(path) = port else { return Ok(None) };
+    if !path.exists() {
+        if required {
+            return Err(format!(
+                "[{name}] port {} does not exist (required = true)",
+                path.display()
+            ));
+        }
+        warn!(line = name, port = %path.display(), "port does not exist yet: waiting for it");
+    }
+    Ok(Some(InputSource::Serial {
+        path: path.clone(),
+        baud,
+    }))
+}
+
+/// The daemon with its edges given: see the module documentation.
+pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
+    let Edges {
+        clock,
+        gyro,
+        attitude,
+        outputs,
+        signals,
+        notify,
+        stop,
+        status_interval,
+    } = edges;
+    let gyro = match gyro {
+        Some(g) => g,
+        None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
+            .ok_or("[gyro] port is not set: there is no heading to correct")?,
+    };
+    let attitude = match attitude {
+        Some(a) => Some(a),
+        None => serial_source(
+            "attitude",
+            &cfg.attitude.port,
+            cfg.attitude.baud,
+            cfg.attitude.required,
+        )?,
+    };
+    if attitude.is_none() {
+        warn!("no [attitude] port: the correction comes from the model alone");
+    }
+    let outputs = match outputs {
+        Some(o) => o,
+        None => cfg
+            .output
+            .iter()
+            .enumerate()
+            .map(|(i, o)| OutputSpec::from_config(i, o))
+            .collect::<Result<_, _>>()?,
+    };
+    if outputs.is_empty() {
+        warn!("no [[output]] configured: the corrected heading goes nowhere (raw logs only)");
+    }
+    let notifier = notify::Notifier::new(notify);
+
+    // The engine, with the state of the last run if it is good.
+    let mut engine = Engine::new(&cfg);
+    if let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) {
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
+            Ok(Ok(())) => info!(
+                saved_at = %crate::time::iso_string(s.saved_at),
+                correction = ?s.correction,
+                source = s.correction_source.as_str(),
+                theta_m = ?s.theta_m,
+                theta_i = ?s.theta_i,
+                "state restored"
+            ),
+            Ok(Err(e)) => {
+                state::set_aside(
+                    &cfg.state.path,
+                    clock.utc(),
+                    &format!("refused by the engine: {e}"),
+                );
+                engine = Engine::new(&cfg);
+            }
+            Err(_) => {
+                state::set_aside(
+                    &cfg.state.path,
+                    clock.utc(),
+                    "the engine panicked restoring it",
+                );
+                engine = Engine::new(&cfg);
+            }
+        }
+    }
+
+    let rawlog = rawlog::RawLog::start(cfg.log.dir.clone());
+    let state_writer = state::StateWriter::start(cfg.state.path.clone());
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let shutdown = Shutdown::new(stop_rx);
+
+    // Outputs first: READY=1 means they are open (or known to be missing and waited for).
+    let mut fusion = fusion::Fusion::new(&cfg, engine, clock.clone());
+    fusion.status_interval = status_interval;
+    let mut readies = Vec::new();
+    let mut output_tasks = Vec::new();
+    for spec in outputs {
+        let queue = OutputQueue::new(spec.queue);
+        let (ready, ready_rx) = tokio::sync::oneshot::channel();
+        readies.push(ready_rx);
+        fusion.outputs.push(fusion::OutputSlot {
+            name: spec.name.clone(),
+            format: spec.format,
+            queue: queue.clone(),
+        });
+        let task = OutputTask {
+            name: spec.name,
+            sink: spec.sink,
+            queue,
+            stale_after: cfg.policy.stale_after.0,
+            ready: Some(ready),
+        };
+        output_tasks.push(tokio::spawn(task.run(shutdown.clone())));
+    }
+    let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
+
+    let (ev_tx, ev_rx) = tokio::sync::mpsc::channel(EVENT_QUEUE);
+    let inlet = Inlet::new(clock.clone(), ev_tx);
+    let mut input_tasks = Vec::new();
+    for (input, name, source, timeout) in [
+        (Input::Gyro, "gyro", Some(gyro), cfg.gyro.timeout.0),
+        (
+            Input::Attitude,
+            "attitude",
+            attitude,
+            cfg.attitude.timeout.0,
+        ),
+    ] {
+        let Some(source) = source else { continue };
+        let counters = match input {
+            Input::Gyro => fusion.gyro.clone(),
+            Input::Attitude => fusion.attitude.clone(),
+        };
+        info!(line = name, source = ?source, "input");
+        let task = InputTask {
+            input,
+            name,
+            source,
+            timeout: timeout.max(Duration::from_millis(100)),
+            max_len: Framer::DEFAULT_MAX_LEN,
+            inlet: inlet.clone(),
+            counters,
+        };
+        input_tasks.push(tokio::spawn(task.run(shutdown.clone())));
+    }
+    drop(inlet);
+
+    fusion.rawlog = Some(rawlog.clone());
+    fusion.state = Some(state_writer);
+    fusion.notifier = notifier;
+    let mut fusion_task = tokio::spawn(fusion.run(ev_rx, shutdown.clone()));
+
+    notifier.ready();
+    notifier.status("running; waiting for the gyro");
+    info!(
+        outputs = output_tasks.len(),
+        inputs = input_tasks.len(),
+        "running"
+    );
+
+    // Wait for a reason to stop.
+    let mut ended_early = None;
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        let sig = |k: SignalKind| if signals { signal(k).ok() } else { None };
+        let (mut term, mut int, mut hup) = (
+            sig(SignalKind::terminate()),
+            sig(SignalKind::interrupt()),
+            sig(SignalKind::hangup()),
+        );
+        async fn recv(s: &mut Option<tokio::signal::unix::Signal>) {
+            match s {
+                Some(s) => {
+                    s.recv().await;
+                }
+                None => std::future::pending().await,
+            }
+        }
+        let mut stop = stop;
+        let stop_wait = async {
+            match &mut stop {
+                Some(s) => {
+                    let _ = s.wait_for(|v| *v).await;
+                }
+                None => std::future::pending().await,
+            }
+        };
+        tokio::pin!(stop_wait);
+        loop {
+            tokio::select! {
+                _ = recv(&mut term) => { info!("SIGTERM: shutting down"); break }
+                _ = recv(&mut int) => { info!("SIGINT: shutting down"); break }
+                _ = recv(&mut hup) => { info!("SIGHUP: reopening the raw logs"); rawlog.reopen(); }
+                _ = &mut stop_wait => { info!("stop requested: shutting down"); break }
+                r = &mut fusion_task => { ended_early = Some(r); info!("every input has ended: shutting down"); break }
+            }
+        }
+    }
+
+    notifier.stopping();
+    let _ = stop_tx.send(true);
+    let fusion = match ended_early {
+        Some(r) => r.ok(),
+        None => tokio::time::timeout(Duration::from_millis(800), fusion_task)
+            .await
+            .ok()
+            .and_then(|r| r.ok()),
+    };
+    let status = match fusion {
+        Some(f) => {
+            let line = f.status_line();
+            info!("final status: {line}");
+            if tokio::time::timeout(Duration::from_millis(500), f.save_state(true))
+                .await
+                .is_err()
+            {
+                error!("saving the state took too long: not saved");
+            }
+            line
+        }
+        None => {
+            error!("the fusion task did not stop in time: state not saved");
+            String::new()
+        }
+    };
+    if tokio::time::timeout(Duration::from_millis(500), rawlog.shutdown())
+        .await
+        .is_err()
+    {
+        error!("flushing the raw logs took too long");
+    }
+    for t in input_tasks.into_iter().chain(output_tasks) {
+        t.abort();
+    }
+    info!("stopped");
+    Ok(Report { status })
+}
+
+async fn futures_join(rxs: Vec<tokio::sync::oneshot::Receiver<()>>) {
+    for r in rxs {
+        let _ = r.await;
+    }
+}
+
+/// A panic hook that reports through tracing at a limited rate: the fusion task catches engine
+/// panics and carries on, and a panic on every sentence must not flood the journal.
+pub fn install_panic_hook() {
+    use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+    static COUNT: AtomicU64 = AtomicU64::new(0);
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let n = COUNT.fetch_add(1, Relaxed);
+        if n < 5 || n.is_power_of_two() {
+            error!(count = n + 1, "panic: {info}");
+            if n == 0 {
+                default(info);
+            }
+        }
+    }));
+}

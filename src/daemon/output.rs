@@ -1,0 +1,382 @@
+//! One task per output: serial line, UDP (unicast or multicast), stdout, or a channel (demo,
+//! tests), each fed by its own bounded queue.
+//!
+//! The fusion task formats the corrected sentence for every output (each with its own
+//! [`OutputFormat`]) and pushes it into that output's [`OutputQueue`] without waiting: a full
+//! queue drops its oldest sentence (counted), so a slow, blocked or missing output never delays
+//! the engine or the other outputs. An output writes a sentence as soon as it is queued; one that
+//! has waited longer than `policy.stale_after` (the port was blocked) is dropped instead of being
+//! written late, since a stale heading is worse than none.
+//!
+//! UDP sends one plain NMEA sentence per datagram (IEC 61162-450 style, without its header); a
+//! send error (unreachable network) is counted and reported at a limited rate, never retried.
+
+use super::input::open_serial;
+use super::limit::RateLimit;
+use super::Shutdown;
+use crate::config::{OutputConfig, OutputKind, OutputSentence};
+use crate::engine::{OutputFormat, SentenceChoice};
+use crate::sentence::format::SentenceBuf;
+use crate::sentence::Talker;
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::io::{AsyncWrite, AsyncWriteExt};
+use tokio::sync::{mpsc, Notify};
+use tokio::time::Instant;
+use tracing::{info, warn};
+
+/// The engine's format for one configured output.
+pub fn output_format(o: &OutputConfig) -> OutputFormat {
+    OutputFormat {
+        sentence: match o.sentence {
+            OutputSentence::Mirror => None,
+            OutputSentence::Hdt => Some(SentenceChoice::Hdt),
+            OutputSentence::Ths => Some(SentenceChoice::Ths),
+        },
+        talker: match o.talker.as_bytes() {
+            [a, b] if o.talker != "mirror" => Some(Talker([*a, *b])),
+            _ => None,
+        },
+        decimals: o.decimals,
+    }
+}
+
+/// Where an output's sentences go.
+pub enum OutputSink {
+    Serial {
+        path: PathBuf,
+        baud: u32,
+    },
+    Udp {
+        addr: std::net::SocketAddr,
+    },
+    Stdout,
+    /// Any writer (a simulator's instrument, a file).
+    Writer(Box<dyn AsyncWrite + Send + Sync + Unpin>),
+    /// Whole sentences (with CR LF) into a channel; a full channel drops.
+    Channel(mpsc::Sender<Vec<u8>>),
+}
+
+impl std::fmt::Debug for OutputSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OutputSink::Serial { path, baud } => write!(f, "serial {} @ {baud}", path.display()),
+            OutputSink::Udp { addr } => write!(f, "udp {addr}"),
+            OutputSink::Stdout => write!(f, "stdout"),
+            OutputSink::Writer(_) => write!(f, "writer"),
+            OutputSink::Channel(_) => write!(f, "channel"),
+        }
+    }
+}
+
+/// One output as the daemon runs it.
+pub struct OutputSpec {
+    pub name: String,
+    pub sink: OutputSink,
+    pub format: OutputFormat,
+    pub queue: usize,
+}
+
+impl OutputSpec {
+    pub fn from_config(i: usize, o: &OutputConfig) -> Result<OutputSpec, String> {
+        let sink = match o.kind {
+            OutputKind::Serial => OutputSink::Serial {
+                path: o
+                    .port
+                    .clone()
+                    .ok_or_else(|| format!("output[{i}]: a serial output needs a port"))?,
+                baud: o.baud,
+            },
+            OutputKind::Udp => {
+                let a = o
+                    .addr
+                    .as_deref()
+                    .ok_or_else(|| format!("output[{i}]: a udp output needs addr"))?;
+                OutputSink::Udp {
+                    addr: a
+                        .parse()
+                        .map_err(|e| format!("output[{i}].addr `{a}`: {e}"))?,
+                }
+            }
+            OutputKind::Stdout => OutputSink::Stdout,
+        };
+        let name = format!("output[{i}] {sink:?}");
+        Ok(OutputSpec {
+            name,
+            sink,
+            format: output_format(o),
+            queue: o.queue,
+        })
+    }
+}
+
+#[derive(Debug, Default)]
+pub struct OutputCounters {
+    pub queued: AtomicU64,
+    pub written: AtomicU64,
+    /// Dropped because the queue was full (the output is slower than the gyro).
+    pub dropped_full: AtomicU64,
+    /// Dropped because they waited longer than `stale_after`.
+    pub dropped_stale: AtomicU64,
+    pub errors: AtomicU64,
+}
+
+impl OutputCounters {
+    pub fn summary(&self) -> String {
+        format!(
+            "written={} dropped_full={} dropped_stale={} errors={}",
+            self.written.load(Relaxed),
+            self.dropped_full.load(Relaxed),
+            self.dropped_stale.load(Relaxed),
+            self.errors.load(Relaxed)
+        )
+    }
+}
+
+/// A bounded queue that drops its oldest entry when full, pushed to without ever waiting.
+pub struct OutputQueue {
+    items: Mutex<VecDeque<(Instant, SentenceBuf)>>,
+    notify: Notify,
+    cap: usize,
+    pub counters: OutputCounters,
+}
+
+impl OutputQueue {
+    pub fn new(cap: usize) -> Arc<OutputQueue> {
+        Arc::new(OutputQueue {
+            items: Mutex::new(VecDeque::with_capacity(cap.max(1))),
+            notify: Notify::new(),
+            cap: cap.max(1),
+            counters: OutputCounters::default(),
+        })
+    }
+
+    /// Returns false when the oldest sentence had to be dropped to make room.
+    pub fn push(&self, s: SentenceBuf) -> bool {
+        let mut q = self.items.lock().unwrap_or_else(|p| p.into_inner());
+        let mut room = true;
+        if q.len() >= self.cap {
+            q.pop_front();
+            self.counters.dropped_full.fetch_add(1, Relaxed);
+            room = false;
+        }
+        q.push_back((Instant::now(), s));
+        drop(q);
+        self.counters.queued.fetch_add(1, Relaxed);
+        self.notify.notify_one();
+        room
+    }
+
+    async fn pop(&self) -> (Instant, SentenceBuf) {
+        loop {
+            if let Some(x) = self
+                .items
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .pop_front()
+            {
+                return x;
+            }
+            self.notify.notified().await;
+        }
+    }
+}
+
+pub struct OutputTask {
+    pub name: String,
+    pub sink: OutputSink,
+    pub queue: Arc<OutputQueue>,
+    pub stale_after: Duration,
+    /// Told once the first attempt to open the output has been made, for `READY=1`.
+    pub ready: Option<tokio::sync::oneshot::Sender<()>>,
+}
+
+enum Writer {
+    Serial(tokio_serial::SerialStream),
+    Stdout(tokio::io::Stdout),
+    Other(Box<dyn AsyncWrite + Send + Sync + Unpin>),
+}
+
+impl OutputTask {
+    pub async fn run(mut self, mut shutdown: Shutdown) {
+        let sink = std::mem::replace(&mut self.sink, OutputSink::Stdout);
+        match sink {
+            OutputSink::Udp { addr } => self.run_udp(addr, &mut shutdown).await,
+            OutputSink::Channel(tx) => {
+                self.ready();
+                loop {
+                    let (_, s) = tokio::select! {
+                        x = self.next() => x,
+                        _ = shutdown.wait() => return,
+                    };
+                    if tx.try_send(s.as_bytes().to_vec()).is_ok() {
+                        self.queue.counters.written.fetch_add(1, Relaxed);
+                    } else {
+                        self.queue.counters.errors.fetch_add(1, Relaxed);
+                    }
+                }
+            }
+            OutputSink::Stdout => {
+                self.ready();
+                self.write_loop(Writer::Stdout(tokio::io::stdout()), &mut shutdown)
+                    .await;
+            }
+            OutputSink::Writer(w) => {
+                self.ready();
+                self.write_loop(Writer::Other(w), &mut shutdown).await;
+            }
+            OutputSink::Serial { path, baud } => {
+                let mut backoff = Duration::from_millis(100);
+                let mut failing = false;
+                loop {
+                    match open_serial(&path, baud) {
+                        Ok(p) => {
+                            if failing {
+                                info!(output = %self.name, "open again");
+                            } else {
+                                info!(output = %self.name, "open");
+                            }
+                            failing = false;
+                            backoff = Duration::from_millis(100);
+                            self.ready();
+                            if self.write_loop(Writer::Serial(p), &mut shutdown).await {
+                                return;
+                            }
+                            warn!(output = %self.name, "write failed; reopening");
+                        }
+                        Err(e) => {
+                            if !failing {
+                                warn!(output = %self.name, error = %e, "cannot open; retrying with backoff up to 5s");
+                                failing = true;
+                            }
+                            self.ready();
+                            // Sentences queued meanwhile would be stale when it comes back.
+                            while let Some(_x) = self
+                                .queue
+                                .items
+                                .lock()
+                                .unwrap_or_else(|p| p.into_inner())
+                                .pop_front()
+                            {
+                                self.queue.counters.dropped_stale.fetch_add(1, Relaxed);
+                            }
+                            if shutdown.sleep(backoff).await {
+                                return;
+                            }
+                            backoff = (backoff * 2).min(Duration::from_secs(5));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn ready(&mut self) {
+        if let Some(r) = self.ready.take() {
+            let _ = r.send(());
+        }
+    }
+
+    /// The next sentence that is still fresh.
+    async fn next(&self) -> (Instant, SentenceBuf) {
+        loop {
+            let (at, s) = self.queue.pop().await;
+            if at.elapsed() <= self.stale_after {
+                return (at, s);
+            }
+            self.queue.counters.dropped_stale.fetch_add(1, Relaxed);
+        }
+    }
+
+    /// Writes until shutdown (true) or a write error (false).
+    async fn write_loop(&self, mut w: Writer, shutdown: &mut Shutdown) -> bool {
+        loop {
+            let (_, s) = tokio::select! {
+                x = self.next() => x,
+                _ = shutdown.wait() => return true,
+            };
+            let bytes = s.as_bytes();
+            let r = tokio::select! {
+                r = async {
+                    match &mut w {
+                        Writer::Serial(p) => p.write_all(bytes).await,
+                        Writer::Stdout(o) => {
+                            o.write_all(bytes).await?;
+                            o.flush().await
+                        }
+                        Writer::Other(o) => {
+                            o.write_all(bytes).await?;
+                            o.flush().await
+                        }
+                    }
+                } => r,
+                _ = shutdown.wait() => return true,
+            };
+            match r {
+                Ok(()) => {
+                    self.queue.counters.written.fetch_add(1, Relaxed);
+                }
+                Err(e) => {
+                    self.queue.counters.errors.fetch_add(1, Relaxed);
+                    warn!(output = %self.name, error = %e, "write failed");
+                    if matches!(w, Writer::Serial(_)) {
+                        return false;
+                    }
+                    // stdout or a writer that failed: nothing to reopen; keep draining the queue.
+                    let _ = shutdown.sleep(Duration::from_secs(1)).await;
+                }
+            }
+        }
+    }
+
+    async fn run_udp(&mut self, addr: std::net::SocketAddr, shutdown: &mut Shutdown) {
+        let bind: std::net::SocketAddr = if addr.is_ipv4() {
+            ([0, 0, 0, 0], 0).into()
+        } else {
+            (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+        };
+        let sock = loop {
+            match tokio::net::UdpSocket::bind(bind).await {
+                Ok(s) => break s,
+                Err(e) => {
+                    warn!(output = %self.name, error = %e, "cannot create socket; retrying");
+                    self.ready();
+                    if shutdown.sleep(Duration::from_secs(5)).await {
+                        return;
+                    }
+                }
+            }
+        };
+        if addr.ip().is_multicast() {
+            // Stay on the ship's network segment; loop back so a listener on this PC hears it.
+            if addr.is_ipv4() {
+                let _ = sock.set_multicast_ttl_v4(1);
+                let _ = sock.set_multicast_loop_v4(true);
+            }
+        }
+        info!(output = %self.name, "open");
+        self.ready();
+        let mut limit = RateLimit::new(Duration::from_secs(60));
+        loop {
+            let (_, s) = tokio::select! {
+                x = self.next() => x,
+                _ = shutdown.wait() => return,
+            };
+            // A datagram socket never blocks for long; a full send buffer is an error (dropped).
+            match sock.try_send_to(s.as_bytes(), addr) {
+                Ok(_) => {
+                    self.queue.counters.written.fetch_add(1, Relaxed);
+                }
+                Err(e) => {
+                    self.queue.counters.errors.fetch_add(1, Relaxed);
+                    if let Some(n) = limit.check() {
+                        warn!(output = %self.name, error = %e, suppressed = n, "send failed; sentence dropped");
+                    }
+                }
+            }
+        }
+    }
+}

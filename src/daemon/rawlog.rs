@@ -1,0 +1,334 @@
+//! The raw-log writer: every received sentence, stamped as the engine saw it, one file per input
+//! per UTC day under `[log] dir` (`gyro-2026-12-13.log`, `attitude-2026-12-13.log`), each line
+//! `2026-12-13T09:17:54.123456Z $HEHDT,274.07,T*19`, the NBP1406 / OpenRVDAS layout that
+//! `gyrofix replay` reads.
+//!
+//! It runs on its own thread with blocking file I/O, fed through a bounded channel that the fusion
+//! task only ever `try_send`s into: a slow, full or read-only disk drops log lines (counted,
+//! reported once, then every minute) and never delays the heading. Lines reach the OS within half
+//! a second (buffered, then flushed on a monotonic deadline), are fsynced every minute, and are
+//! flushed and fsynced on rotation, on SIGHUP (reopen, for logrotate) and at shutdown.
+//!
+//! The day of a line is the UTC day of its own stamp, so the file a line lands in is the one a
+//! replay of that day expects, even if the system clock steps across midnight; files are opened
+//! in append mode, so a step back into a previous day appends to that day's file.
+
+use crate::engine::Input;
+use crate::time::{date_string, day_of, format_iso, Micros};
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::mpsc::{self, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tracing::{error, info, warn};
+
+const FLUSH_WITHIN: Duration = Duration::from_millis(500);
+const FSYNC_EVERY: Duration = Duration::from_secs(60);
+const RETRY_EVERY: Duration = Duration::from_secs(10);
+const REPORT_EVERY: Duration = Duration::from_secs(60);
+/// Lines held for the writer before new ones are dropped (minutes of input at 20 Hz).
+pub const CHANNEL: usize = 16_384;
+
+enum Msg {
+    Line {
+        t: Micros,
+        input: Input,
+        line: Vec<u8>,
+    },
+    Reopen,
+    Shutdown(tokio::sync::oneshot::Sender<()>),
+}
+
+#[derive(Debug, Default)]
+pub struct RawLogCounters {
+    pub written: AtomicU64,
+    /// Lines the writer could not take (channel full) or could not write (disk).
+    pub dropped: AtomicU64,
+}
+
+/// The fusion task's handle on the writer.
+#[derive(Clone)]
+pub struct RawLog {
+    tx: SyncSender<Msg>,
+    pub counters: Arc<RawLogCounters>,
+}
+
+impl RawLog {
+    /// Starts the writer thread.
+    pub fn start(dir: PathBuf) -> RawLog {
+        let (tx, rx) = mpsc::sync_channel(CHANNEL);
+        let counters = Arc::new(RawLogCounters::default());
+        let c = counters.clone();
+        std::thread::Builder::new()
+            .name("gyrofix-rawlog".into())
+            .spawn(move || Writer::new(dir, c).run(rx))
+            .expect("cannot spawn the raw-log thread");
+        RawLog { tx, counters }
+    }
+
+    /// Queues one line; never blocks.
+    pub fn submit(&self, t: Micros, input: Input, line: Vec<u8>) {
+        match self.tx.try_send(Msg::Line { t, input, line }) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+                self.counters.dropped.fetch_add(1, Relaxed);
+            }
+        }
+    }
+
+    /// Closes and reopens the files (SIGHUP, after logrotate moved them).
+    pub fn reopen(&self) {
+        let _ = self.tx.try_send(Msg::Reopen);
+    }
+
+    /// Flushes, fsyncs and stops the writer; resolves when done (or at once if it is gone).
+    pub async fn shutdown(&self) {
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        // Blocking send: the writer drains what is queued first, so nothing is lost.
+        let sender = self.tx.clone();
+        let sent =
+            tokio::task::spawn_blocking(move || sender.send(Msg::Shutdown(tx)).is_ok()).await;
+        if matches!(sent, Ok(true)) {
+            let _ = rx.await;
+        }
+    }
+}
+
+struct Open {
+    day: i64,
+    path: PathBuf,
+    file: BufWriter<File>,
+}
+
+struct Writer {
+    dir: PathBuf,
+    files: [Option<Open>; 2],
+    counters: Arc<RawLogCounters>,
+    dirty: bool,
+    flush_at: Option<Instant>,
+    last_fsync: Instant,
+    /// While the disk refuses: the error, when it was last reported, when to try again.
+    failing: Option<(String, Instant)>,
+    retry_at: Option<Instant>,
+    dropped_at_report: u64,
+}
+
+fn slot(input: Input) -> usize {
+    match input {
+        Input::Gyro => 0,
+        Input::Attitude => 1,
+    }
+}
+
+/// `gyro-2026-12-13.log`.
+pub fn file_name(input: Input, day: i64) -> String {
+    let which = match input {
+        Input::Gyro => "gyro",
+        Input::Attitude => "attitude",
+    };
+    format!("{which}-{}.log", date_string(day))
+}
+
+fn close(o: Open) -> std::io::Result<()> {
+    let Open { mut file, .. } = o;
+    file.flush()?;
+    file.get_ref().sync_all()
+}
+
+impl Writer {
+    fn new(dir: PathBuf, counters: Arc<RawLogCounters>) -> Writer {
+        Writer {
+            dir,
+            files: [None, None],
+            counters,
+            dirty: false,
+            flush_at: None,
+            last_fsync: Instant::now(),
+            failing: None,
+            retry_at: None,
+            dropped_at_report: 0,
+        }
+    }
+
+    fn run(mut self, rx: mpsc::Receiver<Msg>) {
+        loop {
+            let msg = match self.flush_at {
+                Some(at) => match rx.recv_timeout(at.saturating_duration_since(Instant::now())) {
+                    Ok(m) => Some(m),
+                    Err(RecvTimeoutError::Timeout) => None,
+                    Err(RecvTimeoutError::Disconnected) => break,
+                },
+                None => match rx.recv() {
+                    Ok(m) => Some(m),
+                    Err(_) => break,
+                },
+            };
+            match msg {
+                Some(Msg::Line { t, input, line }) => self.write(t, input, &line),
+                Some(Msg::Reopen) => {
+                    self.close_all();
+                    info!("raw logs reopened");
+                }
+                Some(Msg::Shutdown(ack)) => {
+                    // Everything queued before the shutdown is already written (FIFO).
+                    self.close_all();
+                    let _ = ack.send(());
+                    return;
+                }
+                None => {}
+            }
+            if self.flush_at.is_some_and(|at| Instant::now() >= at) {
+                self.flush();
+            }
+        }
+        self.close_all();
+    }
+
+    fn fail(&mut self, what: &str, path: &Path, e: std::io::Error) {
+        let msg = format!("{what} {}: {e}", path.display());
+        match &self.failing {
+            None => {
+                error!(error = %msg, "raw log failing: lines are dropped, the heading keeps going out");
+                self.failing = Some((msg, Instant::now()));
+                self.dropped_at_report = self.counters.dropped.load(Relaxed);
+            }
+            Some((_, at)) if at.elapsed() >= REPORT_EVERY => {
+                let d = self.counters.dropped.load(Relaxed);
+                warn!(error = %msg, dropped = d - self.dropped_at_report, "raw log still failing");
+                self.failing = Some((msg, Instant::now()));
+                self.dropped_at_report = d;
+            }
+            Some(_) => {}
+        }
+        self.retry_at = Some(Instant::now() + RETRY_EVERY);
+    }
+
+    fn recovered(&mut self) {
+        if self.failing.take().is_some() {
+            info!(
+                dropped = self.counters.dropped.load(Relaxed) - self.dropped_at_report,
+                "raw log writing again"
+            );
+        }
+        self.retry_at = None;
+    }
+
+    fn write(&mut self, t: Micros, input: Input, line: &[u8]) {
+        if self.retry_at.is_some_and(|at| Instant::now() < at) {
+            self.counters.dropped.fetch_add(1, Relaxed);
+            return;
+        }
+        let day = day_of(t);
+        let i = slot(input);
+        if self.files[i].as_ref().is_some_and(|o| o.day != day) {
+            if let Some(o) = self.files[i].take() {
+                let path = o.path.clone();
+                if let Err(e) = close(o) {
+                    self.fail("closing", &path, e);
+                }
+            }
+        }
+        if self.files[i].is_none() {
+            let path = self.dir.join(file_name(input, day));
+            let opened = std::fs::create_dir_all(&self.dir)
+                .and_then(|_| OpenOptions::new().create(true).append(true).open(&path));
+            match opened {
+                Ok(f) => {
+                    self.files[i] = Some(Open {
+                        day,
+                        path,
+                        file: BufWriter::with_capacity(64 * 1024, f),
+                    })
+                }
+                Err(e) => {
+                    self.counters.dropped.fetch_add(1, Relaxed);
+                    self.fail("opening", &path, e);
+                    return;
+                }
+            }
+        }
+        let mut stamp = [0u8; 27];
+        format_iso(t, &mut stamp);
+        let line = trim_eol(line);
+        let o = self.files[i].as_mut().expect("opened above");
+        let r = o
+            .file
+            .write_all(&stamp)
+            .and_then(|_| o.file.write_all(b" "))
+            .and_then(|_| o.file.write_all(line))
+            .and_then(|_| o.file.write_all(b"\n"));
+        match r {
+            Ok(()) => {
+                self.counters.written.fetch_add(1, Relaxed);
+                self.dirty = true;
+                if self.flush_at.is_none() {
+                    self.flush_at = Some(Instant::now() + FLUSH_WITHIN);
+                }
+                if self.failing.is_some() {
+                    self.recovered();
+                }
+            }
+            Err(e) => {
+                self.counters.dropped.fetch_add(1, Relaxed);
+                let o = self.files[i].take().expect("opened above");
+                let path = o.path.clone();
+                // The buffer holds lines the disk refused; they are lost with the handle.
+                let (_f, _lost) = o.file.into_parts();
+                self.fail("writing", &path, e);
+            }
+        }
+    }
+
+    fn flush(&mut self) {
+        self.flush_at = None;
+        if !self.dirty {
+            return;
+        }
+        self.dirty = false;
+        let fsync = self.last_fsync.elapsed() >= FSYNC_EVERY;
+        for i in 0..2 {
+            let Some(o) = self.files[i].as_mut() else {
+                continue;
+            };
+            let r = o.file.flush().and_then(|_| {
+                if fsync {
+                    o.file.get_ref().sync_data()
+                } else {
+                    Ok(())
+                }
+            });
+            if let Err(e) = r {
+                let o = self.files[i].take().expect("checked");
+                let path = o.path.clone();
+                let (_f, _lost) = o.file.into_parts();
+                self.fail("flushing", &path, e);
+            }
+        }
+        if fsync {
+            self.last_fsync = Instant::now();
+        }
+    }
+
+    fn close_all(&mut self) {
+        self.flush_at = None;
+        self.dirty = false;
+        for i in 0..2 {
+            if let Some(o) = self.files[i].take() {
+                let path = o.path.clone();
+                if let Err(e) = close(o) {
+                    self.fail("closing", &path, e);
+                }
+            }
+        }
+        self.retry_at = None;
+    }
+}
+
+fn trim_eol(mut l: &[u8]) -> &[u8] {
+    while let [rest @ .., b'\r' | b'\n'] = l {
+        l = rest;
+    }
+    l
+}
