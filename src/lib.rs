@@ -13,5 +13,6 @@ pub mod cli;
 pub mod config;
 pub mod daemon;
 pub mod engine;
+pub mod replay;
 pub mod sentence;
 pub mod time;

@@ -197,14 +197,17 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     let mut engine = Engine::new(&cfg);
     if let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) {
         match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
-            Ok(Ok(())) => info!(
-                saved_at = %crate::time::iso_string(s.saved_at),
-                correction = ?s.correction,
-                source = s.correction_source.as_str(),
-                theta_m = ?s.theta_m,
-                theta_i = ?s.theta_i,
-                "state restored"
-            ),
+            Ok(Ok(())) => {
+                let st = engine.status();
+                info!(
+                    saved_at = %crate::time::iso_string(s.saved_at),
+                    correction = ?st.correction,
+                    form = st.form,
+                    theta_m = ?st.theta_m,
+                    theta_i = ?st.theta_i,
+                    "state restored"
+                )
+            }
             Ok(Err(e)) => {
                 state::set_aside(
                     &cfg.state.path,
