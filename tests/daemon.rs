@@ -1,0 +1,687 @@
+//! The daemon against real pseudo-terminals, the real `gyrofix run` binary, UDP on 127.0.0.1,
+//! gpsd as an independent consumer, and a notify socket. Timeouts are generous: nothing here
+//! measures speed.
+
+mod daemon_support;
+
+use daemon_support::*;
+use gyrofix::config::Config;
+use gyrofix::daemon::fusion::emits;
+use gyrofix::daemon::output::output_format;
+use gyrofix::engine::{Engine, EngineState};
+use gyrofix::replay::LogMerge;
+use gyrofix::sentence::format::SentenceBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering::SeqCst;
+use std::time::{Duration, Instant};
+
+const SERIAL_OUT: &str = "[[output]]\nkind = \"serial\"\nport = \"{d}/out\"\n";
+
+fn serial_out(dir: &Path, name: &str, extra: &str) -> String {
+    format!(
+        "[[output]]\nkind = \"serial\"\nport = \"{}/{name}\"\n{extra}\n",
+        dir.display()
+    )
+}
+
+fn logs(dir: &Path, which: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir.join("log"))
+        .map(|r| r.filter_map(|e| e.ok()).map(|e| e.path()).collect())
+        .unwrap_or_default();
+    v.retain(|p| {
+        p.file_name()
+            .unwrap()
+            .to_string_lossy()
+            .starts_with(&format!("{which}-"))
+    });
+    v.sort();
+    v
+}
+
+fn count_lines(paths: &[PathBuf]) -> usize {
+    paths
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap().lines().count())
+        .sum()
+}
+
+struct Rig {
+    dir: Scratch,
+    gyro: Option<Pty>,
+    att: Option<Pty>,
+    cfg: PathBuf,
+}
+
+impl Rig {
+    fn new(name: &str, outputs: &str) -> Rig {
+        let dir = Scratch::new(name);
+        let gyro = Pty::new(&dir.path("gyro")).nonblocking();
+        let att = Pty::new(&dir.path("att")).nonblocking();
+        let cfg = dir.path("gyrofix.toml");
+        std::fs::write(
+            &cfg,
+            config(
+                &dir.0,
+                &outputs.replace("{d}", &dir.0.display().to_string()),
+            ),
+        )
+        .unwrap();
+        Rig {
+            dir,
+            gyro: Some(gyro),
+            att: Some(att),
+            cfg,
+        }
+    }
+
+    fn feeder(&self) -> Feeder {
+        self.feeder_with(gyro_heading)
+    }
+
+    fn feeder_with(&self, h: fn(f64) -> f64) -> Feeder {
+        Feeder::start_with(
+            self.gyro.as_ref().map(|p| p.master.try_clone().unwrap()),
+            self.att.as_ref().map(|p| p.master.try_clone().unwrap()),
+            h,
+        )
+    }
+
+    fn daemon(&self) -> Daemon {
+        Daemon::start(
+            &self.cfg,
+            &self.dir.path(&format!(
+                "stderr-{}.log",
+                Instant::now().elapsed().as_nanos()
+            )),
+        )
+    }
+}
+
+/// The output sentences a replay of the daemon's own raw logs produces, through the same engine.
+fn replay_sentences(cfg: &Config, dir: &Path) -> (Vec<String>, Option<f64>) {
+    let mut merge = LogMerge::open(&logs(dir, "gyro"), &logs(dir, "attitude")).unwrap();
+    let mut engine = Engine::new(cfg);
+    let fmt = output_format(&cfg.output[0]);
+    let mut out = Vec::new();
+    let mut last = None;
+    merge.for_each(|t, input, _, line| {
+        if let Some(c) = engine.handle(t, input, line) {
+            if emits(&c, cfg.policy.startup) {
+                let mut b = SentenceBuf::default();
+                c.format(&fmt, &mut b);
+                out.push(b.as_str().trim_end().to_string());
+                last = Some(c.correction);
+            }
+        }
+    });
+    (out, last)
+}
+
+#[test]
+fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_logs_and_state() {
+    let rig = Rig::new("replay", SERIAL_OUT);
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let mut feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 160),
+        "no output: {}",
+        d.log()
+    );
+    feeder.stop();
+    // Let the daemon read and write what is in flight.
+    let n = lines.len();
+    wait_until(Duration::from_secs(5), || {
+        std::thread::sleep(Duration::from_millis(300));
+        lines.len() == n
+    });
+    let (status, took) = d.term();
+    let log = d.log();
+    assert!(status.success(), "exit {status:?}: {log}");
+    eprintln!("SIGTERM to exit: {took:?}");
+    assert!(took < Duration::from_secs(4), "took {took:?} to exit");
+
+    // Complete logs: every sentence the instruments sent is in the raw logs.
+    let (g, a) = (logs(&rig.dir.0, "gyro"), logs(&rig.dir.0, "attitude"));
+    assert_eq!(
+        count_lines(&g),
+        feeder.gyro_sent.load(SeqCst) as usize,
+        "gyro log incomplete"
+    );
+    assert_eq!(
+        count_lines(&a),
+        feeder.attitude_sent.load(SeqCst) as usize,
+        "attitude log incomplete"
+    );
+    let first = std::fs::read_to_string(&g[0])
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(
+        first.len() > 28 && first.as_bytes()[26] == b'Z' && first[28..].starts_with("$HEHDT,"),
+        "{first}"
+    );
+    // And the state, which parses.
+    let state: EngineState =
+        toml::from_str(&std::fs::read_to_string(rig.dir.path("state/state.toml")).unwrap())
+            .expect("state file parses");
+    assert!(state.anchor.is_some(), "{state:?}");
+
+    // Replay of the raw logs == live output, sentence for sentence.
+    let cfg = Config::load(&rig.cfg).unwrap();
+    let (expect, last) = replay_sentences(&cfg, &rig.dir.0);
+    let got = lines.all();
+    assert_eq!(
+        got.len(),
+        expect.len(),
+        "live {} vs replay {}",
+        got.len(),
+        expect.len()
+    );
+    for (i, (g, e)) in got.iter().zip(&expect).enumerate() {
+        assert_eq!(g, e, "sentence {i} differs");
+    }
+    let last = last.unwrap();
+    assert!((last - TRUE_CORRECTION).abs() < 0.05, "correction {last}");
+
+    // And `gyrofix replay` itself agrees.
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"));
+    cmd.arg("replay").arg("--config").arg(&rig.cfg);
+    for p in &g {
+        cmd.arg("--gyro").arg(p);
+    }
+    for p in &a {
+        cmd.arg("--attitude").arg(p);
+    }
+    let r = cmd.output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = String::from_utf8(r.stdout).unwrap();
+    let mut rows = csv.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "corrected_heading")
+        .unwrap();
+    let replayed: Vec<f64> = rows
+        .map(|r| r.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    let live = headings(&got);
+    assert_eq!(replayed.len(), live.len());
+    for (r, l) in replayed.iter().zip(&live) {
+        assert!(wrap180(r - l).abs() <= 0.0051, "replay {r} vs live {l}");
+    }
+}
+
+#[test]
+fn unplugged_lines_come_back_without_a_restart() {
+    let mut rig = Rig::new("unplug", SERIAL_OUT);
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 40),
+        "no output: {}",
+        d.log()
+    );
+
+    for round in 0..2 {
+        // The gyro adapter is pulled: output stops (no stale heading), then comes back.
+        *feeder.gyro.lock().unwrap() = None;
+        rig.gyro.take().unwrap().unplug();
+        let gone = Instant::now();
+        std::thread::sleep(Duration::from_millis(1500 + 1000 * round));
+        assert!(
+            lines.since(gone + Duration::from_millis(300)).is_empty(),
+            "output went on without a gyro"
+        );
+        let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
+        let back = Instant::now();
+        *feeder.gyro.lock().unwrap() = Some(p.master.try_clone().unwrap());
+        rig.gyro = Some(p);
+        assert!(
+            wait_until(Duration::from_secs(10), || lines
+                .first_after(back)
+                .is_some()),
+            "{}",
+            d.log()
+        );
+        let after = lines.first_after(back).unwrap() - back;
+        eprintln!("gyro back -> output: {after:?}");
+        assert!(
+            after < Duration::from_secs(2),
+            "output resumed {after:?} after the gyro came back"
+        );
+    }
+
+    // The attitude adapter is pulled: the heading keeps going out; the line is read again after.
+    let before = feeder.attitude_sent.load(SeqCst);
+    *feeder.attitude.lock().unwrap() = None;
+    rig.att.take().unwrap().unplug();
+    let gone = Instant::now();
+    std::thread::sleep(Duration::from_millis(2000));
+    assert!(
+        lines.since(gone + Duration::from_millis(500)).len() > 20,
+        "output stopped with the attitude line"
+    );
+    let p = Pty::new(&rig.dir.path("att")).nonblocking();
+    let back = Instant::now();
+    *feeder.attitude.lock().unwrap() = Some(p.master.try_clone().unwrap());
+    rig.att = Some(p);
+    let att_lines = || count_lines(&logs(&rig.dir.0, "attitude"));
+    let n0 = att_lines();
+    assert!(
+        wait_until(Duration::from_secs(10), || att_lines() > n0 + 3),
+        "attitude not read again: {}",
+        d.log()
+    );
+    eprintln!("attitude back -> logged: {:?}", back.elapsed());
+    assert!(back.elapsed() < Duration::from_secs(3));
+    assert!(feeder.attitude_sent.load(SeqCst) > before);
+
+    assert!(
+        d.child.try_wait().unwrap().is_none(),
+        "the daemon restarted or died"
+    );
+    let (status, _) = d.term();
+    assert!(status.success());
+    let log = d.log();
+    // Each transition once, not once per retry.
+    let gyro_cannot = log
+        .lines()
+        .filter(|l| l.contains("cannot open") && l.contains("line=\"gyro\""))
+        .count();
+    assert_eq!(gyro_cannot, 2, "{log}");
+    let att_cannot = log
+        .lines()
+        .filter(|l| l.contains("cannot open") && l.contains("line=\"attitude\""))
+        .count();
+    assert_eq!(att_cannot, 1, "{log}");
+}
+
+/// A deterministic byte soup.
+fn junk(seed: u64, n: usize) -> Vec<u8> {
+    let mut x = seed | 1;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 24) as u8
+        })
+        .collect()
+}
+
+#[test]
+fn garbage_on_both_inputs_is_dropped_and_counted() {
+    let rig = Rig::new("garbage", SERIAL_OUT);
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 20),
+        "no output: {}",
+        d.log()
+    );
+    for i in 0..10u64 {
+        let mut g = junk(i + 1, 600);
+        g.extend_from_slice(b"\r\n$HEHDT,");
+        g.extend(std::iter::repeat_n(b'7', 400));
+        g.extend_from_slice(
+            b"\r\n$HEHDT,123.00,T*00\r\n\xff\xfe\x80$HEHDT,\xff1.0,T*21\r\n$HEHDT,123.4",
+        );
+        g.extend_from_slice(b"\r\n");
+        *feeder.gyro_extra.lock().unwrap() = g;
+        let mut a = junk(i + 100, 600);
+        a.extend_from_slice(b"\r\n$PASHR,ATT,1.0,10.0,0,0,0.001,0.01,0*00\r\n");
+        a.extend(std::iter::repeat_n(b'$', 500));
+        a.extend_from_slice(b"\r\n");
+        *feeder.attitude_extra.lock().unwrap() = a;
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    let n = lines.len();
+    assert!(
+        wait_until(Duration::from_secs(20), || lines.len() >= n + 20),
+        "output stopped"
+    );
+    let (status, _) = d.term();
+    let log = d.log();
+    assert!(status.success(), "{log}");
+    for l in lines.all() {
+        let (talker, kind, h) =
+            parse_heading(&l).unwrap_or_else(|| panic!("bad output sentence {l:?}"));
+        assert_eq!((talker.as_str(), kind.as_str()), ("HE", "HDT"), "{l}");
+        assert!((90.0..110.0).contains(&h), "{l}");
+    }
+    let fin = log
+        .lines()
+        .find(|l| l.contains("final status"))
+        .unwrap_or_else(|| panic!("{log}"));
+    assert!(fin.contains("checksum: "), "{fin}");
+    let field = |section: &str, key: &str| -> u64 {
+        let s = &fin[fin.find(section).unwrap()..];
+        let s = &s[s.find(&format!("{key}=")).unwrap() + key.len() + 1..];
+        s.split(|c: char| !c.is_ascii_digit())
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    for input in ["gyro_in{", "attitude_in{"] {
+        assert!(
+            field(input, "garbage_bytes") + field(input, "bad_bytes") > 0,
+            "{input}: {fin}"
+        );
+        assert!(field(input, "overlong") > 0, "{input}: {fin}");
+    }
+}
+
+#[test]
+fn a_blocked_or_missing_output_does_not_hold_the_others() {
+    let sink = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    sink.set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let port = sink.local_addr().unwrap().port();
+    // A port nobody listens on (bound, then closed).
+    let nobody = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let outputs = format!(
+        "{}{}{}[[output]]\nkind = \"udp\"\naddr = \"127.0.0.1:{nobody}\"\n\n[[output]]\nkind = \"udp\"\naddr = \"127.0.0.1:{port}\"\nsentence = \"ths\"\ntalker = \"GP\"\n",
+        serial_out(Path::new("{d}"), "blocked", "queue = 4"),
+        serial_out(Path::new("{d}"), "missing", ""),
+        serial_out(Path::new("{d}"), "out", "")
+    );
+    let rig = Rig::new("blocked", &outputs);
+    let blocked = Pty::new(&rig.dir.path("blocked"));
+    blocked.stop_output();
+    let blocked_lines = blocked.reader();
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let udp = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
+    let u = udp.clone();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let s2 = stop.clone();
+    let rx = std::thread::spawn(move || {
+        let mut b = [0u8; 256];
+        while !s2.load(SeqCst) {
+            if let Ok(n) = sink.recv(&mut b) {
+                u.lock()
+                    .unwrap()
+                    .push(String::from_utf8_lossy(&b[..n]).into_owned());
+            }
+        }
+    });
+    let mut d = rig.daemon();
+    let mut feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 200),
+        "no output: {}",
+        d.log()
+    );
+    feeder.stop();
+    std::thread::sleep(Duration::from_millis(700));
+    let (status, _) = d.term();
+    stop.store(true, SeqCst);
+    rx.join().unwrap();
+    assert!(status.success());
+    let gyro = count_lines(&logs(&rig.dir.0, "gyro"));
+    let datagrams = udp.lock().unwrap().clone();
+    let serial = lines.len();
+    eprintln!(
+        "gyro {gyro}, serial {serial}, udp {}, blocked {}",
+        datagrams.len(),
+        blocked_lines.len()
+    );
+    // One sentence out per gyro sentence on every healthy output.
+    assert_eq!(serial, gyro, "{}", d.log());
+    assert_eq!(datagrams.len(), gyro, "{}", d.log());
+    assert!(
+        blocked_lines.len() < 5,
+        "the blocked output was not blocked"
+    );
+    for s in &datagrams {
+        assert!(s.ends_with("\r\n"), "{s:?}");
+        let (talker, kind, _) = parse_heading(s.trim_end()).unwrap();
+        assert_eq!((talker.as_str(), kind.as_str()), ("GP", "THS"));
+    }
+    let log = d.log();
+    let fin = log.lines().find(|l| l.contains("final status")).unwrap();
+    assert!(fin.contains("out0{written=0"), "{fin}");
+}
+
+fn steady(_t: f64) -> f64 {
+    100.0
+}
+
+#[test]
+fn kill_9_and_restart_keeps_the_correction() {
+    let rig = Rig::new("kill9", SERIAL_OUT);
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let feeder = rig.feeder_with(steady);
+    let corrected = format!(
+        "{}",
+        nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION))
+    );
+    assert!(
+        wait_until(Duration::from_secs(30), || lines
+            .all()
+            .iter()
+            .rev()
+            .take(40)
+            .filter(|l| **l == corrected)
+            .count()
+            == 40),
+        "no GPS correction: {:?} {}",
+        lines.all().last(),
+        d.log()
+    );
+    // The state is saved every second.
+    std::thread::sleep(Duration::from_millis(2500));
+    d.kill9();
+    // Back without GPS: only the saved state knows the correction.
+    feeder.attitude_on.store(false, SeqCst);
+    let restart = Instant::now();
+    let mut d = rig.daemon();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.since(restart).len() >= 40),
+        "{}",
+        d.log()
+    );
+    let after = lines.since(restart);
+    assert!(
+        after.iter().all(|l| *l == corrected),
+        "after restart: {:?}\n{}",
+        &after[..5],
+        d.log()
+    );
+    assert!(d.log().contains("state restored"), "{}", d.log());
+    let (status, _) = d.term();
+    assert!(status.success());
+}
+
+#[test]
+fn gpsd_reads_our_corrected_heading() {
+    let dir = Scratch::new("gpsd");
+    let (a, b) = (dir.path("out"), dir.path("gpsd-in"));
+    let mut socat = std::process::Command::new("socat")
+        .arg("-d")
+        .arg(format!("pty,raw,echo=0,link={}", a.display()))
+        .arg(format!("pty,raw,echo=0,link={}", b.display()))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("socat (apt-get install socat)");
+    assert!(wait_until(Duration::from_secs(10), || a.exists() && b.exists()));
+    let gyro = Pty::new(&dir.path("gyro")).nonblocking();
+    let att = Pty::new(&dir.path("att")).nonblocking();
+    let cfg = dir.path("gyrofix.toml");
+    let outputs = format!(
+        "[[output]]\nkind = \"serial\"\nport = \"{}\"\nsentence = \"hdt\"\ntalker = \"GP\"\n",
+        a.display()
+    );
+    std::fs::write(&cfg, config(&dir.0, &outputs)).unwrap();
+    let mut d = Daemon::start(&cfg, &dir.path("stderr.log"));
+    let _feeder = Feeder::start_with(
+        Some(gyro.master.try_clone().unwrap()),
+        Some(att.master.try_clone().unwrap()),
+        steady,
+    );
+    let port = {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        l.local_addr().unwrap().port()
+    };
+    let mut gpsd = std::process::Command::new("gpsd")
+        .args(["-N", "-n", "-b", "-G"])
+        .arg("-S")
+        .arg(port.to_string())
+        .arg("-F")
+        .arg(dir.path("gpsd.sock"))
+        .arg(&b)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(dir.path("gpsd.log")).unwrap())
+        .spawn()
+        .expect("gpsd (apt-get install gpsd)");
+    use std::io::{BufRead, BufReader, Write};
+    let mut conn = None;
+    wait_until(Duration::from_secs(10), || {
+        conn = std::net::TcpStream::connect(("127.0.0.1", port)).ok();
+        conn.is_some()
+    });
+    let mut conn = conn.expect("gpsd does not listen");
+    conn.write_all(b"?WATCH={\"enable\":true,\"json\":true}\n")
+        .unwrap();
+    conn.set_read_timeout(Some(Duration::from_secs(1))).unwrap();
+    let mut r = BufReader::new(conn);
+    let want = 100.0 + TRUE_CORRECTION;
+    let end = Instant::now() + Duration::from_secs(45);
+    let mut seen = Vec::new();
+    let mut found = None;
+    while Instant::now() < end && found.is_none() {
+        let mut l = String::new();
+        if r.read_line(&mut l).is_err() || l.is_empty() {
+            continue;
+        }
+        if l.contains("\"class\":\"ATT\"") || l.contains("\"class\":\"HDT\"") {
+            if let Some(i) = l.find("\"heading\":") {
+                let v: f64 = l[i + 10..]
+                    .split([',', '}'])
+                    .next()
+                    .unwrap()
+                    .parse()
+                    .unwrap();
+                if (v - want).abs() < 0.01 {
+                    found = Some(l.clone());
+                }
+            }
+        }
+        seen.push(l);
+    }
+    let _ = gpsd.kill();
+    let _ = gpsd.wait();
+    let (status, _) = d.term();
+    let _ = socat.kill();
+    let _ = socat.wait();
+    assert!(
+        found.is_some(),
+        "gpsd never reported heading {want}: {:?}\ngpsd: {}\ngyrofix: {}",
+        &seen[seen.len().saturating_sub(5)..],
+        std::fs::read_to_string(dir.path("gpsd.log")).unwrap_or_default(),
+        d.log()
+    );
+    eprintln!("gpsd: {}", found.unwrap().trim());
+    assert!(status.success());
+}
+
+#[test]
+fn a_bad_config_exits_non_zero_naming_file_line_and_key() {
+    let dir = Scratch::new("badcfg");
+    let cfg = dir.path("gyrofix.toml");
+    std::fs::write(&cfg, "[gyro]\nbaud = 4800\nprot = \"/dev/ttyUSB0\"\n").unwrap();
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("run")
+        .arg("--config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success());
+    assert!(
+        err.contains(&format!("{}:3: key `gyro.prot`", cfg.display())),
+        "{err}"
+    );
+
+    // A required port that is not there is an error too; a port that is not required is waited for.
+    std::fs::write(
+        &cfg,
+        format!(
+            "[gyro]\nport = \"{}/nope\"\nrequired = true\n",
+            dir.0.display()
+        ),
+    )
+    .unwrap();
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("run")
+        .arg("--config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success());
+    assert!(err.contains("does not exist (required = true)"), "{err}");
+}
+
+#[test]
+fn sd_notify_ready_watchdog_status_stopping() {
+    let rig = Rig::new("notify", SERIAL_OUT);
+    let _out = Pty::new(&rig.dir.path("out"));
+    let sock_path = rig.dir.path("notify.sock");
+    let sock = std::os::unix::net::UnixDatagram::bind(&sock_path).unwrap();
+    sock.set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let mut d = Daemon::start_with(
+        &rig.cfg,
+        &rig.dir.path("stderr.log"),
+        &[("NOTIFY_SOCKET", sock_path.to_str().unwrap())],
+    );
+    let _feeder = rig.feeder();
+    let mut got = String::new();
+    let mut buf = [0u8; 4096];
+    let mut read = |got: &mut String| {
+        if let Ok(n) = sock.recv(&mut buf) {
+            got.push_str(&String::from_utf8_lossy(&buf[..n]));
+            got.push('\n');
+        }
+    };
+    assert!(
+        wait_until(Duration::from_secs(30), || {
+            read(&mut got);
+            got.contains("READY=1") && got.contains("WATCHDOG=1") && got.contains("STATUS=")
+        }),
+        "{got}\n{}",
+        d.log()
+    );
+    let ready = got.find("READY=1").unwrap();
+    assert!(got[ready..].contains("WATCHDOG=1"), "{got}");
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(d.child.id() as i32),
+        nix::sys::signal::SIGTERM,
+    )
+    .unwrap();
+    assert!(
+        wait_until(Duration::from_secs(10), || {
+            read(&mut got);
+            got.contains("STOPPING=1")
+        }),
+        "{got}"
+    );
+    let st = wait_timeout(&mut d.child, Duration::from_secs(10)).unwrap();
+    assert!(st.success());
+}

@@ -1,0 +1,427 @@
+//! Test harness for the daemon: real pseudo-terminals (openpty) for the serial lines, the real
+//! `gyrofix` binary, a feeder thread that plays a gyro and an Ashtech attitude receiver, and
+//! readers that collect what comes out.
+#![allow(dead_code)]
+
+use nix::fcntl::{fcntl, FcntlArg, OFlag};
+use nix::pty::openpty;
+use nix::sys::termios::{cfmakeraw, tcgetattr, tcsetattr, SetArg};
+use std::fs::File;
+use std::io::{Read, Write};
+use std::os::fd::{AsFd, AsRawFd, OwnedFd};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::SeqCst};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+pub const GYRO_HZ: f64 = 20.0;
+/// GPS heading minus gyro heading that the feeder plays: the correction the daemon must find.
+pub const TRUE_CORRECTION: f64 = 1.5;
+
+/// `$body*hh`.
+pub fn nmea(body: &str) -> String {
+    let cs = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{cs:02X}")
+}
+
+/// A valid heading sentence we emitted: (talker, type, heading).
+pub fn parse_heading(s: &str) -> Option<(String, String, f64)> {
+    let body = s.strip_prefix('$')?;
+    let (body, cs) = body.rsplit_once('*')?;
+    let want = body.bytes().fold(0u8, |a, b| a ^ b);
+    if cs.len() != 2 || u8::from_str_radix(cs, 16).ok()? != want || cs != cs.to_uppercase() {
+        return None;
+    }
+    let mut f = body.split(',');
+    let addr = f.next()?;
+    if addr.len() != 5 {
+        return None;
+    }
+    let h: f64 = f.next()?.parse().ok()?;
+    if !(0.0..360.0).contains(&h) {
+        return None;
+    }
+    Some((addr[..2].to_string(), addr[2..].to_string(), h))
+}
+
+/// The gyro heading the feeder plays at `t` seconds: a slow sinusoidal yaw, well under the
+/// engine's turn-rate limit.
+pub fn gyro_heading(t: f64) -> f64 {
+    (100.0 + 5.0 * (t * std::f64::consts::TAU / 60.0).sin()).rem_euclid(360.0)
+}
+
+/// One pseudo-terminal, its slave reachable through a symlink (like /dev/serial/by-id/...).
+pub struct Pty {
+    pub master: File,
+    _slave: OwnedFd,
+    pub link: PathBuf,
+}
+
+impl Pty {
+    pub fn new(link: &Path) -> Pty {
+        let p = openpty(None, None).expect("openpty");
+        let mut t = tcgetattr(p.slave.as_fd()).expect("tcgetattr");
+        cfmakeraw(&mut t);
+        tcsetattr(p.slave.as_fd(), SetArg::TCSANOW, &t).expect("tcsetattr");
+        let name = nix::unistd::ttyname(p.slave.as_fd()).expect("ttyname");
+        let _ = std::fs::remove_file(link);
+        std::os::unix::fs::symlink(&name, link).expect("symlink");
+        Pty {
+            master: File::from(p.master),
+            _slave: p.slave,
+            link: link.to_owned(),
+        }
+    }
+
+    /// Writes from the test never block (a pty whose reader is gone just refuses).
+    pub fn nonblocking(self) -> Pty {
+        let fd = self.master.as_raw_fd();
+        let fl = OFlag::from_bits_truncate(fcntl(fd, FcntlArg::F_GETFL).unwrap());
+        fcntl(fd, FcntlArg::F_SETFL(fl | OFlag::O_NONBLOCK)).unwrap();
+        self
+    }
+
+    /// Suspends output on the line (as XOFF would): whoever writes to the slave blocks.
+    pub fn stop_output(&self) {
+        nix::sys::termios::tcflow(self._slave.as_fd(), nix::sys::termios::FlowArg::TCOOFF)
+            .expect("tcflow");
+    }
+
+    /// The adapter is pulled: the device path disappears and the line hangs up.
+    pub fn unplug(self) {
+        let _ = std::fs::remove_file(&self.link);
+    }
+
+    /// Collects the lines written to the slave side (what the daemon sends).
+    pub fn reader(&self) -> Lines {
+        Lines::spawn(self.master.try_clone().expect("dup"))
+    }
+}
+
+/// Lines read from a stream, with the instant each arrived.
+#[derive(Clone, Default)]
+pub struct Lines(pub Arc<Mutex<Vec<(Instant, String)>>>);
+
+impl Lines {
+    pub fn spawn(mut r: impl Read + Send + 'static) -> Lines {
+        let lines = Lines::default();
+        let l = lines.clone();
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            let mut cur = Vec::new();
+            loop {
+                match r.read(&mut buf) {
+                    Ok(0) => return,
+                    Ok(n) => {
+                        for &b in &buf[..n] {
+                            if b == b'\n' {
+                                let s = String::from_utf8_lossy(&cur)
+                                    .trim_end_matches('\r')
+                                    .to_string();
+                                l.0.lock().unwrap().push((Instant::now(), s));
+                                cur.clear();
+                            } else {
+                                cur.push(b);
+                            }
+                        }
+                    }
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(_) => std::thread::sleep(Duration::from_millis(20)),
+                }
+            }
+        });
+        lines
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.lock().unwrap().len()
+    }
+
+    pub fn all(&self) -> Vec<String> {
+        self.0
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|(_, s)| s.clone())
+            .collect()
+    }
+
+    pub fn since(&self, t: Instant) -> Vec<String> {
+        self.0
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|(at, _)| *at >= t)
+            .map(|(_, s)| s.clone())
+            .collect()
+    }
+
+    pub fn first_after(&self, t: Instant) -> Option<Instant> {
+        self.0
+            .lock()
+            .unwrap()
+            .iter()
+            .find(|(at, _)| *at >= t)
+            .map(|(at, _)| *at)
+    }
+}
+
+/// Plays a gyro at 20 Hz and an Ashtech ATT receiver at 10 Hz whose heading is the gyro's plus
+/// [`TRUE_CORRECTION`], into pty masters that may be swapped (unplug, replug) at any time.
+pub struct Feeder {
+    pub gyro: Arc<Mutex<Option<File>>>,
+    pub attitude: Arc<Mutex<Option<File>>>,
+    pub gyro_sent: Arc<AtomicU64>,
+    pub attitude_sent: Arc<AtomicU64>,
+    /// Bytes injected before the next gyro / attitude sentence (garbage tests).
+    pub gyro_extra: Arc<Mutex<Vec<u8>>>,
+    pub attitude_extra: Arc<Mutex<Vec<u8>>>,
+    /// While false the attitude receiver is silent (a GPS dropout).
+    pub attitude_on: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Feeder {
+    pub fn start(gyro: Option<File>, attitude: Option<File>) -> Feeder {
+        Feeder::start_with(gyro, attitude, gyro_heading)
+    }
+
+    /// With the gyro heading as a function of seconds since the start.
+    pub fn start_with(
+        gyro: Option<File>,
+        attitude: Option<File>,
+        heading: fn(f64) -> f64,
+    ) -> Feeder {
+        let mut f = Feeder {
+            gyro: Arc::new(Mutex::new(gyro)),
+            attitude: Arc::new(Mutex::new(attitude)),
+            gyro_sent: Arc::default(),
+            attitude_sent: Arc::default(),
+            gyro_extra: Arc::default(),
+            attitude_extra: Arc::default(),
+            attitude_on: Arc::new(AtomicBool::new(true)),
+            stop: Arc::default(),
+            thread: None,
+        };
+        let (g, a, gs, as_, ge, ae, on, stop) = (
+            f.gyro.clone(),
+            f.attitude.clone(),
+            f.gyro_sent.clone(),
+            f.attitude_sent.clone(),
+            f.gyro_extra.clone(),
+            f.attitude_extra.clone(),
+            f.attitude_on.clone(),
+            f.stop.clone(),
+        );
+        let thread = std::thread::spawn(move || {
+            let start = Instant::now();
+            let period = Duration::from_secs_f64(1.0 / GYRO_HZ);
+            let mut n: u64 = 0;
+            while !stop.load(SeqCst) {
+                let t = n as f64 / GYRO_HZ;
+                let h = heading(t);
+                let mut extra = std::mem::take(&mut *ge.lock().unwrap());
+                extra.extend_from_slice(
+                    format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).as_bytes(),
+                );
+                if let Some(m) = g.lock().unwrap().as_mut() {
+                    if m.write_all(&extra).is_ok() {
+                        gs.fetch_add(1, SeqCst);
+                    }
+                }
+                if n % 2 == 0 && on.load(SeqCst) {
+                    let gh = (h + TRUE_CORRECTION).rem_euclid(360.0);
+                    let tow = 300_000.0 + t;
+                    let mut extra = std::mem::take(&mut *ae.lock().unwrap());
+                    let s = nmea(&format!(
+                        "PASHR,ATT,{tow:.4},{gh:.4},0.0390,-0.9052,0.0024,0.0144,0"
+                    ));
+                    extra.extend_from_slice(format!("{s}\r\n").as_bytes());
+                    if let Some(m) = a.lock().unwrap().as_mut() {
+                        if m.write_all(&extra).is_ok() {
+                            as_.fetch_add(1, SeqCst);
+                        }
+                    }
+                }
+                n += 1;
+                let next = start + period * n as u32;
+                if let Some(d) = next.checked_duration_since(Instant::now()) {
+                    std::thread::sleep(d);
+                }
+            }
+        });
+        f.thread = Some(thread);
+        f
+    }
+
+    pub fn stop(&mut self) {
+        self.stop.store(true, SeqCst);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for Feeder {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// A scratch directory removed at the end.
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    pub fn new(name: &str) -> Scratch {
+        let p = std::env::temp_dir().join(format!("gyrofix-test-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        Scratch(p)
+    }
+    pub fn path(&self, s: &str) -> PathBuf {
+        self.0.join(s)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::env::var_os("GYROFIX_KEEP_TEST_DIRS").is_none() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// The test configuration: short steps, so a correction exists within seconds.
+pub fn config(dir: &Path, outputs: &str) -> String {
+    format!(
+        r#"[gyro]
+port = "{d}/gyro"
+timeout = "3s"
+
+[attitude]
+port = "{d}/att"
+format = "ashtech"
+timeout = "3s"
+
+[correction]
+step = "2s"
+min_pairs = 5
+gps_window = "10s"
+lag = "0s"
+
+[policy]
+stale_after = "2s"
+
+[log]
+dir = "{d}/log"
+
+[state]
+path = "{d}/state/state.toml"
+interval = "1s"
+
+{outputs}
+"#,
+        d = dir.display()
+    )
+}
+
+/// The real `gyrofix run` binary.
+pub struct Daemon {
+    pub child: Child,
+    pub stderr: PathBuf,
+}
+
+impl Daemon {
+    pub fn start(config: &Path, stderr: &Path) -> Daemon {
+        Daemon::start_with(config, stderr, &[])
+    }
+
+    pub fn start_with(config: &Path, stderr: &Path, env: &[(&str, &str)]) -> Daemon {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_gyrofix"));
+        c.arg("run").arg("--config").arg(config);
+        c.env_remove("NOTIFY_SOCKET")
+            .env_remove("JOURNAL_STREAM")
+            .env("RUST_LOG", "info");
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        c.stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(File::create(stderr).unwrap());
+        Daemon {
+            child: c.spawn().expect("spawn gyrofix"),
+            stderr: stderr.to_owned(),
+        }
+    }
+
+    pub fn log(&self) -> String {
+        std::fs::read_to_string(&self.stderr).unwrap_or_default()
+    }
+
+    /// SIGTERM; returns the exit status and how long the exit took.
+    pub fn term(&mut self) -> (ExitStatus, Duration) {
+        let t = Instant::now();
+        nix::sys::signal::kill(
+            nix::unistd::Pid::from_raw(self.child.id() as i32),
+            nix::sys::signal::SIGTERM,
+        )
+        .unwrap();
+        let st = wait_timeout(&mut self.child, Duration::from_secs(20))
+            .expect("gyrofix did not exit after SIGTERM");
+        (st, t.elapsed())
+    }
+
+    pub fn kill9(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+pub fn wait_timeout(c: &mut Child, d: Duration) -> Option<ExitStatus> {
+    let end = Instant::now() + d;
+    while Instant::now() < end {
+        if let Ok(Some(s)) = c.try_wait() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    None
+}
+
+/// Polls `f` until it holds or `d` passes (generous: a loaded CI machine is slow).
+pub fn wait_until(d: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let end = Instant::now() + d;
+    while Instant::now() < end {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    f()
+}
+
+/// The corrections (emitted − gyro, wrapped) in a list of our HDT sentences, for a gyro played by
+/// [`gyro_heading`]: we cannot know which gyro sentence each one answers, so this returns the
+/// corrected headings only.
+pub fn headings(lines: &[String]) -> Vec<f64> {
+    lines
+        .iter()
+        .filter_map(|l| parse_heading(l))
+        .map(|(_, _, h)| h)
+        .collect()
+}
+
+pub fn wrap180(x: f64) -> f64 {
+    (x + 180.0).rem_euclid(360.0) - 180.0
+}
