@@ -339,6 +339,8 @@ fn garbage_on_both_inputs_is_dropped_and_counted() {
         let mut a = junk(i + 100, 600);
         a.extend_from_slice(b"\r\n$PASHR,ATT,1.0,10.0,0,0,0.001,0.01,0*00\r\n");
         a.extend(std::iter::repeat_n(b'$', 500));
+        a.extend_from_slice(b"\r\n$PASHR,ATT,");
+        a.extend(std::iter::repeat_n(b'9', 400));
         a.extend_from_slice(b"\r\n");
         *feeder.attitude_extra.lock().unwrap() = a;
         std::thread::sleep(Duration::from_millis(300));
@@ -467,10 +469,7 @@ fn kill_9_and_restart_keeps_the_correction() {
     let lines = out.reader();
     let mut d = rig.daemon();
     let feeder = rig.feeder_with(steady);
-    let corrected = format!(
-        "{}",
-        nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION))
-    );
+    let corrected = nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION));
     assert!(
         wait_until(Duration::from_secs(30), || lines
             .all()
@@ -684,4 +683,106 @@ fn sd_notify_ready_watchdog_status_stopping() {
     );
     let st = wait_timeout(&mut d.child, Duration::from_secs(10)).unwrap();
     assert!(st.success());
+}
+
+/// The system clock stepping forwards a day and back an hour, injected through the clock seam
+/// (in process: faketime would step the monotonic clock too, or not at all, depending on its
+/// settings, and cannot step in the middle of a run without a file it polls; the seam is exactly
+/// what the daemon reads). No crash, one output per gyro sentence throughout, the correction stays
+/// the GPS's, and the raw log rotates to the day of the stamps.
+#[test]
+fn clock_steps_neither_crash_nor_corrupt() {
+    use gyrofix::daemon::clock::{OffsetClock, SystemClock};
+    use gyrofix::daemon::input::InputSource;
+    use gyrofix::daemon::output::{OutputSink, OutputSpec};
+    use gyrofix::daemon::{run_with, Edges};
+    let dir = Scratch::new("clock");
+    let cfg = Config::parse(&config(&dir.0, ""), &dir.path("gyrofix.toml")).unwrap();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let clock = OffsetClock::new(SystemClock);
+        let (gtx, grx) = tokio::sync::mpsc::channel(64);
+        let (atx, arx) = tokio::sync::mpsc::channel(64);
+        let (otx, mut orx) = tokio::sync::mpsc::channel::<Vec<u8>>(4096);
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let fmt = output_format(
+            &Config::parse("[[output]]\nkind = \"stdout\"\n", Path::new("x"))
+                .unwrap()
+                .output[0],
+        );
+        let edges = Edges {
+            clock: std::sync::Arc::new(clock.clone()),
+            gyro: Some(InputSource::Bytes(grx)),
+            attitude: Some(InputSource::Bytes(arx)),
+            outputs: Some(vec![OutputSpec {
+                name: "test".into(),
+                sink: OutputSink::Channel(otx),
+                format: fmt,
+                queue: 64,
+            }]),
+            signals: false,
+            notify: false,
+            stop: Some(stop_rx),
+            ..Edges::default()
+        };
+        let daemon = tokio::spawn(run_with(cfg, edges));
+        let mut sent = 0usize;
+        let mut tick = tokio::time::interval(Duration::from_millis(50));
+        for n in 0..200u64 {
+            tick.tick().await;
+            match n {
+                60 => clock.step(86_400_000_000),
+                120 => clock.step(-3_600_000_000),
+                _ => {}
+            }
+            let t = n as f64 / 20.0;
+            let h = gyro_heading(t);
+            gtx.send(format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).into_bytes())
+                .await
+                .unwrap();
+            sent += 1;
+            if n % 2 == 0 {
+                let s = nmea(&format!(
+                    "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,0",
+                    3e5 + t,
+                    h + TRUE_CORRECTION
+                ));
+                atx.send(format!("{s}\r\n").into_bytes()).await.unwrap();
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        stop_tx.send(true).unwrap();
+        let report = tokio::time::timeout(Duration::from_secs(10), daemon)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap();
+        let mut out = Vec::new();
+        while let Ok(s) = orx.try_recv() {
+            out.push(String::from_utf8(s).unwrap().trim_end().to_string());
+        }
+        assert_eq!(out.len(), sent, "{}", report.status);
+        // Every sentence valid; the last ones carry the GPS correction to the played gyro.
+        for (n, s) in out.iter().enumerate() {
+            let (_, _, h) = parse_heading(s).unwrap_or_else(|| panic!("{s}"));
+            let c = wrap180(h - gyro_heading(n as f64 / 20.0));
+            if n >= 20 && n % 60 > 5 {
+                assert!(
+                    (c - TRUE_CORRECTION).abs() < 0.1,
+                    "sentence {n}: {s} correction {c}: {}",
+                    report.status
+                );
+            }
+        }
+        assert_eq!(
+            logs(&dir.0, "gyro").len(),
+            2,
+            "rotation to the stepped day: {:?}",
+            logs(&dir.0, "gyro")
+        );
+    });
 }

@@ -61,6 +61,11 @@ pub struct Pty {
 impl Pty {
     pub fn new(link: &Path) -> Pty {
         let p = openpty(None, None).expect("openpty");
+        // openpty(3) does not set close-on-exec: without it the daemon we spawn would inherit the
+        // master, and closing ours would never hang the line up.
+        for fd in [p.master.as_raw_fd(), p.slave.as_raw_fd()] {
+            fcntl(fd, FcntlArg::F_SETFD(nix::fcntl::FdFlag::FD_CLOEXEC)).unwrap();
+        }
         let mut t = tcgetattr(p.slave.as_fd()).expect("tcgetattr");
         cfmakeraw(&mut t);
         tcsetattr(p.slave.as_fd(), SetArg::TCSANOW, &t).expect("tcsetattr");
