@@ -1,0 +1,152 @@
+//! Added latency of `gyrofix run`: a gyro sentence's last byte written into a pseudo-terminal ->
+//! the corrected sentence's last byte read from the output pseudo-terminal, at 20 Hz for 30 s
+//! (`GYROFIX_LATENCY_SECS` to change). In the same run, interleaved, the same measurement through
+//! a plain `socat` relay between two ptys: the floor of two pty hops and one relaying process.
+//!
+//! `cargo bench --bench latency`
+
+#[path = "../tests/daemon_support/mod.rs"]
+mod daemon_support;
+
+use daemon_support::*;
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Write};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// Instants at which each line ended on `r`.
+fn line_ends(mut r: File) -> mpsc::Receiver<Instant> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut b = [0u8; 1024];
+        loop {
+            match r.read(&mut b) {
+                Ok(0) | Err(_) => return,
+                Ok(n) => {
+                    let now = Instant::now();
+                    for _ in b[..n].iter().filter(|&&c| c == b'\n') {
+                        if tx.send(now).is_err() {
+                            return;
+                        }
+                    }
+                }
+            }
+        }
+    });
+    rx
+}
+
+fn report(name: &str, mut v: Vec<Duration>) {
+    v.sort();
+    if v.is_empty() {
+        println!("{name}: no samples");
+        return;
+    }
+    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    println!(
+        "{name:<28} n={:<5} p50={:>8.1} us  p99={:>8.1} us  max={:>8.1} us",
+        v.len(),
+        q(0.5).as_secs_f64() * 1e6,
+        q(0.99).as_secs_f64() * 1e6,
+        v[v.len() - 1].as_secs_f64() * 1e6
+    );
+}
+
+fn main() {
+    if std::env::args().any(|a| a == "--list") {
+        println!("latency: bench");
+        return;
+    }
+    let secs: f64 = std::env::var("GYROFIX_LATENCY_SECS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(30.0);
+    let dir = Scratch::new("latency");
+
+    // The daemon: gyro and attitude ptys in, one serial output pty.
+    let gyro = Pty::new(&dir.path("gyro"));
+    let att = Pty::new(&dir.path("att")).nonblocking();
+    let out = Pty::new(&dir.path("out"));
+    let cfg = dir.path("gyrofix.toml");
+    std::fs::write(
+        &cfg,
+        config(
+            &dir.0,
+            &format!(
+                "[[output]]\nkind = \"serial\"\nport = \"{}\"\n",
+                out.link.display()
+            ),
+        ),
+    )
+    .unwrap();
+    let mut daemon = Daemon::start(&cfg, &dir.path("stderr.log"));
+    let daemon_out = line_ends(out.master.try_clone().unwrap());
+
+    // The floor: socat relaying between two ptys.
+    let (a, b) = (dir.path("relay-in"), dir.path("relay-out"));
+    let mut socat = std::process::Command::new("socat")
+        .arg(format!("pty,raw,echo=0,link={}", a.display()))
+        .arg(format!("pty,raw,echo=0,link={}", b.display()))
+        .spawn()
+        .expect("socat");
+    assert!(
+        wait_until(Duration::from_secs(10), || a.exists() && b.exists()),
+        "socat did not start"
+    );
+    let mut relay_in = OpenOptions::new().write(true).open(&a).unwrap();
+    let relay_rx = line_ends(OpenOptions::new().read(true).open(&b).unwrap());
+    std::thread::sleep(Duration::from_millis(1500));
+
+    let mut g = gyro.master.try_clone().unwrap();
+    let mut at = att.master.try_clone().unwrap();
+    let (mut d, mut r) = (Vec::new(), Vec::new());
+    let period = Duration::from_millis(50);
+    let start = Instant::now();
+    let n = (secs * 20.0) as u32;
+    let drain = |rx: &mpsc::Receiver<Instant>| while rx.try_recv().is_ok() {};
+    drain(&daemon_out);
+    for i in 0..n {
+        let t = i as f64 / 20.0;
+        let h = gyro_heading(t);
+        if i % 2 == 0 {
+            let s = nmea(&format!(
+                "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,0",
+                3e5 + t,
+                h + TRUE_CORRECTION
+            ));
+            let _ = at.write_all(format!("{s}\r\n").as_bytes());
+        }
+        let s = format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T")));
+        g.write_all(s.as_bytes()).unwrap();
+        let t0 = Instant::now();
+        if let Ok(t1) = daemon_out.recv_timeout(Duration::from_millis(40)) {
+            d.push(t1.saturating_duration_since(t0));
+        }
+        drain(&daemon_out);
+        // The relay, half a period later so the two never overlap.
+        std::thread::sleep(Duration::from_millis(5));
+        relay_in.write_all(s.as_bytes()).unwrap();
+        let t0 = Instant::now();
+        if let Ok(t1) = relay_rx.recv_timeout(Duration::from_millis(30)) {
+            r.push(t1.saturating_duration_since(t0));
+        }
+        drain(&relay_rx);
+        if let Some(w) = (start + period * (i + 1)).checked_duration_since(Instant::now()) {
+            std::thread::sleep(w);
+        }
+    }
+    println!("gyro sentence last byte written -> corrected sentence last byte read, 20 Hz, {secs} s, ptys:");
+    report("gyrofix run", d.clone());
+    report("socat relay (floor)", r.clone());
+    let med = |mut v: Vec<Duration>| {
+        v.sort();
+        v.get(v.len() / 2).copied().unwrap_or_default()
+    };
+    println!(
+        "added by gyrofix over the floor (p50): {:.1} us",
+        (med(d).as_secs_f64() - med(r).as_secs_f64()) * 1e6
+    );
+    let _ = daemon.term();
+    let _ = socat.kill();
+    let _ = socat.wait();
+}
