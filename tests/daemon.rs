@@ -786,3 +786,143 @@ fn clock_steps_neither_crash_nor_corrupt() {
         );
     });
 }
+
+/// A raw-log directory and a state path that cannot be written (a full or read-only disk looks
+/// the same to the daemon): reported once, and the heading keeps going out, one per gyro sentence.
+#[test]
+fn a_failing_disk_never_stops_the_heading() {
+    let rig = Rig::new("disk", SERIAL_OUT);
+    // Make the log dir and the state dir impossible: their parent is a regular file.
+    let text = std::fs::read_to_string(&rig.cfg).unwrap();
+    let d = rig.dir.0.display().to_string();
+    std::fs::write(rig.dir.path("file"), "not a directory").unwrap();
+    let text = text
+        .replace(
+            &format!("dir = \"{d}/log\""),
+            &format!("dir = \"{d}/file/log\""),
+        )
+        .replace(
+            &format!("path = \"{d}/state/state.toml\""),
+            &format!("path = \"{d}/file/state.toml\""),
+        );
+    std::fs::write(&rig.cfg, text).unwrap();
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let mut feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 100),
+        "no output: {}",
+        d.log()
+    );
+    feeder.stop();
+    std::thread::sleep(Duration::from_millis(700));
+    let (status, _) = d.term();
+    let log = d.log();
+    assert!(status.success(), "{log}");
+    assert_eq!(lines.len() as u64, feeder.gyro_sent.load(SeqCst), "{log}");
+    assert_eq!(log.matches("raw log failing").count(), 1, "{log}");
+    assert_eq!(log.matches("cannot save the state").count(), 1, "{log}");
+}
+
+/// A corrupt state file is set aside and never fatal; under `startup = "silent"` nothing goes
+/// out before a correction exists, then the corrected heading does.
+#[test]
+fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
+    let rig = Rig::new("corrupt", &format!("{SERIAL_OUT}\n"));
+    let text = std::fs::read_to_string(&rig.cfg)
+        .unwrap()
+        .replace("[policy]\n", "[policy]\nstartup = \"silent\"\n");
+    std::fs::write(&rig.cfg, text).unwrap();
+    std::fs::create_dir_all(rig.dir.path("state")).unwrap();
+    std::fs::write(rig.dir.path("state/state.toml"), "this is = not [a state\n").unwrap();
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let feeder = rig.feeder_with(steady);
+    feeder.attitude_on.store(false, SeqCst);
+    assert!(
+        wait_until(Duration::from_secs(30), || count_lines(&logs(
+            &rig.dir.0, "gyro"
+        )) >= 40),
+        "{}",
+        d.log()
+    );
+    assert_eq!(lines.len(), 0, "silent start-up emitted {:?}", lines.all());
+    feeder.attitude_on.store(true, SeqCst);
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 10),
+        "{}",
+        d.log()
+    );
+    let want = nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION));
+    assert!(lines.all().iter().all(|l| *l == want), "{:?}", lines.all());
+    let (status, _) = d.term();
+    assert!(status.success());
+    let aside: Vec<_> = std::fs::read_dir(rig.dir.path("state"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with("state.toml.bad-")
+        })
+        .collect();
+    assert_eq!(aside.len(), 1, "{}", d.log());
+    // And the good state written since parses.
+    let s: EngineState =
+        toml::from_str(&std::fs::read_to_string(rig.dir.path("state/state.toml")).unwrap())
+            .unwrap();
+    assert!(s.anchor.is_some());
+}
+
+/// SIGHUP reopens the raw logs, as logrotate needs: the moved file is closed, a new one is made.
+#[test]
+fn sighup_reopens_the_raw_logs() {
+    let rig = Rig::new("hup", SERIAL_OUT);
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let _feeder = rig.feeder();
+    assert!(wait_until(Duration::from_secs(30), || lines.len() >= 20
+        && !logs(&rig.dir.0, "gyro").is_empty()));
+    let g = logs(&rig.dir.0, "gyro").remove(0);
+    let rotated = rig.dir.path("rotated.log");
+    std::fs::rename(&g, &rotated).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(d.child.id() as i32),
+        nix::sys::signal::SIGHUP,
+    )
+    .unwrap();
+    assert!(
+        wait_until(Duration::from_secs(10), || g.exists()
+            && count_lines(std::slice::from_ref(&g)) > 5),
+        "{}",
+        d.log()
+    );
+    let before = count_lines(std::slice::from_ref(&rotated));
+    std::thread::sleep(Duration::from_millis(1000));
+    assert_eq!(
+        count_lines(std::slice::from_ref(&rotated)),
+        before,
+        "still writing the rotated file"
+    );
+    assert!(d.child.try_wait().unwrap().is_none());
+    let (status, _) = d.term();
+    assert!(status.success());
+}
+
+/// The systemd unit: `systemd-analyze verify` silent, offline security exposure 2.0 or lower.
+#[test]
+fn the_systemd_unit_verifies_and_is_hardened() {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("systemd/verify.sh");
+    let r = std::process::Command::new("sh")
+        .arg(script)
+        .arg(env!("CARGO_BIN_EXE_gyrofix"))
+        .output()
+        .expect("sh systemd/verify.sh (needs systemd-analyze: apt-get install systemd)");
+    let out = String::from_utf8_lossy(&r.stdout).to_string() + &String::from_utf8_lossy(&r.stderr);
+    eprintln!("{out}");
+    assert!(r.status.success(), "{out}");
+}
