@@ -91,19 +91,9 @@ impl Fusion {
         let mut drop_limit = RateLimit::new(Duration::from_secs(60));
         loop {
             tokio::select! {
+                // The tick first: it fires once a second and takes microseconds, and a flood of
+                // input can then never starve the watchdog.
                 biased;
-                ev = rx.recv() => match ev {
-                    Some(ev) => {
-                        if self.handle(ev, &mut panic_limit, &mut drop_limit) {
-                            last_gyro = Some(Instant::now());
-                            if !emitting {
-                                info!("gyro heading: emitting");
-                                emitting = true;
-                            }
-                        }
-                    }
-                    None => break,
-                },
                 _ = tick.tick() => {
                     self.notifier.watchdog();
                     if emitting && last_gyro.is_some_and(|t| t.elapsed() > self.stale_after) {
@@ -119,6 +109,18 @@ impl Fusion {
                         self.log_status();
                     }
                 }
+                ev = rx.recv() => match ev {
+                    Some(ev) => {
+                        if self.handle(ev, &mut panic_limit, &mut drop_limit) {
+                            last_gyro = Some(Instant::now());
+                            if !emitting {
+                                info!("gyro heading: emitting");
+                                emitting = true;
+                            }
+                        }
+                    }
+                    None => break,
+                },
                 _ = shutdown.wait() => break,
             }
         }
