@@ -829,7 +829,10 @@ fn a_failing_disk_never_stops_the_heading() {
 /// out before a correction exists, then the corrected heading does.
 #[test]
 fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
-    let rig = Rig::new("corrupt", &format!("{SERIAL_OUT}\n"));
+    let rig = Rig::new(
+        "corrupt",
+        &format!("{SERIAL_OUT}\n[[output]]\nkind = \"stdout\"\ntalker = \"GP\"\n"),
+    );
     let text = std::fs::read_to_string(&rig.cfg)
         .unwrap()
         .replace("[policy]\n", "[policy]\nstartup = \"silent\"\n");
@@ -859,6 +862,20 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
     assert!(lines.all().iter().all(|l| *l == want), "{:?}", lines.all());
     let (status, _) = d.term();
     assert!(status.success());
+    // The stdout output carried the same sentences, with its own talker.
+    let serial = lines.all();
+    let stdout: Vec<String> = d
+        .stdout()
+        .lines()
+        .map(|l| l.trim_end().to_string())
+        .collect();
+    assert_eq!(stdout.len(), serial.len(), "{stdout:?}");
+    assert!(
+        stdout
+            .iter()
+            .all(|l| *l == nmea(&format!("GPHDT,{:.2},T", 100.0 + TRUE_CORRECTION))),
+        "{stdout:?}"
+    );
     let aside: Vec<_> = std::fs::read_dir(rig.dir.path("state"))
         .unwrap()
         .filter_map(|e| e.ok())
@@ -925,4 +942,104 @@ fn the_systemd_unit_verifies_and_is_hardened() {
     let out = String::from_utf8_lossy(&r.stdout).to_string() + &String::from_utf8_lossy(&r.stderr);
     eprintln!("{out}");
     assert!(r.status.success(), "{out}");
+}
+
+/// The seam the demo uses: simulated instruments on channels, [`SimClock`] on tokio's paused,
+/// auto-advancing clock. Ten minutes of ship time run in a moment, through the same tasks,
+/// channels and engine, with every timer (state interval, staleness) on the simulated clock.
+#[test]
+fn simulated_time_runs_the_same_pipeline_fast() {
+    use gyrofix::daemon::clock::SimClock;
+    use gyrofix::daemon::input::InputSource;
+    use gyrofix::daemon::output::{OutputSink, OutputSpec};
+    use gyrofix::daemon::{run_with, Edges};
+    let dir = Scratch::new("sim");
+    let cfg = Config::parse(&config(&dir.0, ""), &dir.path("gyrofix.toml")).unwrap();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .start_paused(true)
+        .build()
+        .unwrap();
+    let wall = Instant::now();
+    rt.block_on(async {
+        let start_utc = 1_796_000_000_000_000; // 2026-11-30
+        let clock = SimClock::new(start_utc);
+        let (gtx, grx) = tokio::sync::mpsc::channel(64);
+        let (atx, arx) = tokio::sync::mpsc::channel(64);
+        let (otx, mut orx) = tokio::sync::mpsc::channel::<Vec<u8>>(64);
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let fmt = output_format(
+            &Config::parse("[[output]]\nkind = \"stdout\"\n", Path::new("x"))
+                .unwrap()
+                .output[0],
+        );
+        let edges = Edges {
+            clock: std::sync::Arc::new(clock),
+            gyro: Some(InputSource::Bytes(grx)),
+            attitude: Some(InputSource::Bytes(arx)),
+            outputs: Some(vec![OutputSpec {
+                name: "sim".into(),
+                sink: OutputSink::Channel(otx),
+                format: fmt,
+                queue: 64,
+            }]),
+            signals: false,
+            notify: false,
+            stop: Some(stop_rx),
+            ..Edges::default()
+        };
+        let daemon = tokio::spawn(run_with(cfg, edges));
+        let collector = tokio::spawn(async move {
+            let mut v = Vec::new();
+            while let Some(s) = orx.recv().await {
+                v.push(String::from_utf8(s).unwrap().trim_end().to_string());
+            }
+            v
+        });
+        let n_total = 20 * 600;
+        let mut tick = tokio::time::interval(Duration::from_millis(50));
+        for n in 0..n_total {
+            tick.tick().await;
+            let t = n as f64 / 20.0;
+            let h = gyro_heading(t);
+            gtx.send(format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).into_bytes())
+                .await
+                .unwrap();
+            if n % 2 == 0 {
+                let s = nmea(&format!(
+                    "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,0",
+                    3e5 + t,
+                    h + TRUE_CORRECTION
+                ));
+                atx.send(format!("{s}\r\n").into_bytes()).await.unwrap();
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        stop_tx.send(true).unwrap();
+        let report = daemon.await.unwrap().unwrap();
+        let out = collector.await.unwrap();
+        assert_eq!(out.len(), n_total, "{}", report.status);
+        let (_, _, last) = parse_heading(out.last().unwrap()).unwrap();
+        let c = wrap180(last - gyro_heading((n_total - 1) as f64 / 20.0));
+        assert!(
+            (c - TRUE_CORRECTION).abs() < 0.02,
+            "correction {c}: {}",
+            report.status
+        );
+        // The raw log spans the ten simulated minutes; the state was saved on the simulated clock.
+        let g = std::fs::read_to_string(&logs(&dir.0, "gyro")[0]).unwrap();
+        let stamp =
+            |l: &str| gyrofix::time::parse_iso(l.split(' ').next().unwrap().as_bytes()).unwrap();
+        let span = stamp(g.lines().last().unwrap()) - stamp(g.lines().next().unwrap());
+        assert!((span - 600_000_000).abs() < 1_000_000, "span {span}");
+        let s: EngineState =
+            toml::from_str(&std::fs::read_to_string(dir.path("state/state.toml")).unwrap())
+                .unwrap();
+        assert!(
+            s.saved_at >= start_utc + 599_000_000,
+            "saved at {}",
+            s.saved_at
+        );
+    });
+    eprintln!("10 simulated minutes in {:?}", wall.elapsed());
 }

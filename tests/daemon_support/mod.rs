@@ -352,13 +352,19 @@ impl Daemon {
         for (k, v) in env {
             c.env(k, v);
         }
+        let stdout = File::create(stderr.with_extension("stdout")).unwrap();
         c.stdin(Stdio::null())
-            .stdout(Stdio::null())
+            .stdout(stdout)
             .stderr(File::create(stderr).unwrap());
         Daemon {
             child: c.spawn().expect("spawn gyrofix"),
             stderr: stderr.to_owned(),
         }
+    }
+
+    /// What the daemon wrote to its stdout (a `kind = "stdout"` output).
+    pub fn stdout(&self) -> String {
+        std::fs::read_to_string(self.stderr.with_extension("stdout")).unwrap_or_default()
     }
 
     pub fn log(&self) -> String {
