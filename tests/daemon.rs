@@ -1000,6 +1000,12 @@ fn simulated_time_runs_the_same_pipeline_fast() {
         let mut tick = tokio::time::interval(Duration::from_millis(50));
         for n in 0..n_total {
             tick.tick().await;
+            if n % 200 == 0 {
+                // Real time for the raw-log thread, which does not run on the simulated clock: at
+                // this speed it would otherwise fall behind and drop lines (counted, as a full
+                // disk would).
+                std::thread::sleep(Duration::from_millis(3));
+            }
             let t = n as f64 / 20.0;
             let h = gyro_heading(t);
             gtx.send(format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).into_bytes())
@@ -1031,7 +1037,11 @@ fn simulated_time_runs_the_same_pipeline_fast() {
         let stamp =
             |l: &str| gyrofix::time::parse_iso(l.split(' ').next().unwrap().as_bytes()).unwrap();
         let span = stamp(g.lines().last().unwrap()) - stamp(g.lines().next().unwrap());
-        assert!((span - 600_000_000).abs() < 1_000_000, "span {span}");
+        assert!(
+            (span - 600_000_000).abs() < 1_000_000,
+            "span {span}: {}",
+            report.status
+        );
         let s: EngineState =
             toml::from_str(&std::fs::read_to_string(dir.path("state/state.toml")).unwrap())
                 .unwrap();

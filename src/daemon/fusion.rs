@@ -99,10 +99,11 @@ impl Fusion {
                     if emitting && last_gyro.is_some_and(|t| t.elapsed() > self.stale_after) {
                         warn!(stale_after_s = self.stale_after.as_secs_f64(), "no fresh gyro heading: output stopped (never repeats a stale heading)");
                         emitting = false;
+                        self.notifier.status("no fresh gyro heading: output stopped");
                     }
                     if last_state.elapsed() >= self.state_interval {
                         last_state = Instant::now();
-                        self.save_state(false).await;
+                        self.save_state(None).await;
                     }
                     if last_status.elapsed() >= self.status_interval {
                         last_status = Instant::now();
@@ -116,6 +117,7 @@ impl Fusion {
                             if !emitting {
                                 info!("gyro heading: emitting");
                                 emitting = true;
+                                self.notifier.status("emitting the corrected heading");
                             }
                         }
                     }
@@ -176,9 +178,10 @@ impl Fusion {
         emitted
     }
 
-    /// Hands a snapshot to the state writer; at shutdown waits until it is on disk.
-    pub async fn save_state(&self, last: bool) {
-        let Some(w) = &self.state else { return };
+    /// Hands a snapshot to the state writer. The last one (at shutdown) is waited for, at most
+    /// `last` of real time; returns false if it did not reach the disk by then.
+    pub async fn save_state(&self, last: Option<Duration>) -> bool {
+        let Some(w) = &self.state else { return true };
         let now = self.clock.utc();
         let s = match catch_unwind(AssertUnwindSafe(|| self.engine.state(now))) {
             Ok(s) => s,
@@ -187,13 +190,15 @@ impl Fusion {
                     panic = panic_message(&p),
                     "engine state() panicked: state not saved"
                 );
-                return;
+                return false;
             }
         };
-        if last {
-            w.save_and_stop(s).await;
-        } else {
-            w.offer(s);
+        match last {
+            Some(deadline) => w.save_and_stop(s, deadline).await,
+            None => {
+                w.offer(s);
+                true
+            }
         }
     }
 

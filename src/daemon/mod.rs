@@ -83,6 +83,10 @@ impl Shutdown {
 }
 
 /// Everything at the edge of the pipeline that the demo or a test may replace.
+///
+/// With [`clock::SimClock`] on paused tokio time, the tasks run as fast as the CPU allows; the
+/// raw-log and state writers are plain threads on real time, so a simulation much faster than
+/// real time should yield real time now and then, or the raw log drops lines (counted).
 pub struct Edges {
     pub clock: Arc<dyn Clock>,
     /// `None`: the `[gyro] port` of the configuration.
@@ -353,11 +357,8 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         Some(f) => {
             let line = f.status_line();
             info!("final status: {line}");
-            if tokio::time::timeout(Duration::from_millis(500), f.save_state(true))
-                .await
-                .is_err()
-            {
-                error!("saving the state took too long: not saved");
+            if !f.save_state(Some(Duration::from_millis(500))).await {
+                error!("the state did not reach the disk in time");
             }
             line
         }
@@ -366,17 +367,41 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
             String::new()
         }
     };
-    if tokio::time::timeout(Duration::from_millis(500), rawlog.shutdown())
-        .await
-        .is_err()
-    {
-        error!("flushing the raw logs took too long");
+    if !rawlog.shutdown(Duration::from_millis(500)).await {
+        error!("the raw logs were not flushed in time");
     }
     for t in input_tasks.into_iter().chain(output_tasks) {
         t.abort();
     }
     info!("stopped");
     Ok(Report { status })
+}
+
+/// Sends the message `make(ack)` to a writer thread and waits for its ack, all within `deadline`
+/// of real time (the writers are plain threads: tokio's paused time would not wait for them).
+/// Blocking: call it from `spawn_blocking`, which also keeps paused time from auto-advancing.
+pub(crate) fn send_and_wait<M>(
+    tx: &std::sync::mpsc::SyncSender<M>,
+    make: impl FnOnce(std::sync::mpsc::SyncSender<()>) -> M,
+    deadline: Duration,
+) -> bool {
+    use std::sync::mpsc::TrySendError;
+    let end = std::time::Instant::now() + deadline;
+    let (ack_tx, ack_rx) = std::sync::mpsc::sync_channel(1);
+    let mut msg = make(ack_tx);
+    loop {
+        match tx.try_send(msg) {
+            Ok(()) => break,
+            Err(TrySendError::Full(m)) if std::time::Instant::now() < end => {
+                msg = m;
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Err(_) => return false,
+        }
+    }
+    ack_rx
+        .recv_timeout(end.saturating_duration_since(std::time::Instant::now()))
+        .is_ok()
 }
 
 async fn futures_join(rxs: Vec<tokio::sync::oneshot::Receiver<()>>) {

@@ -38,7 +38,7 @@ enum Msg {
         line: Vec<u8>,
     },
     Reopen,
-    Shutdown(tokio::sync::oneshot::Sender<()>),
+    Shutdown(SyncSender<()>),
 }
 
 #[derive(Debug, Default)]
@@ -83,16 +83,13 @@ impl RawLog {
         let _ = self.tx.try_send(Msg::Reopen);
     }
 
-    /// Flushes, fsyncs and stops the writer; resolves when done (or at once if it is gone).
-    pub async fn shutdown(&self) {
-        let (tx, rx) = tokio::sync::oneshot::channel();
-        // Blocking send: the writer drains what is queued first, so nothing is lost.
-        let sender = self.tx.clone();
-        let sent =
-            tokio::task::spawn_blocking(move || sender.send(Msg::Shutdown(tx)).is_ok()).await;
-        if matches!(sent, Ok(true)) {
-            let _ = rx.await;
-        }
+    /// Flushes, fsyncs and stops the writer, after it has written what was queued before.
+    /// Waits at most `deadline` of real time; false if the writer did not finish by then.
+    pub async fn shutdown(&self, deadline: Duration) -> bool {
+        let tx = self.tx.clone();
+        tokio::task::spawn_blocking(move || super::send_and_wait(&tx, Msg::Shutdown, deadline))
+            .await
+            .unwrap_or(false)
     }
 }
 

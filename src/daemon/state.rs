@@ -96,7 +96,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 enum Msg {
     Save(Box<EngineState>),
-    SaveAndStop(Box<EngineState>, tokio::sync::oneshot::Sender<()>),
+    SaveAndStop(Box<EngineState>, SyncSender<()>),
 }
 
 /// The fusion task's handle on the state writer thread.
@@ -152,16 +152,14 @@ impl StateWriter {
         let _ = self.tx.try_send(Msg::Save(Box::new(s)));
     }
 
-    /// Saves a last snapshot and waits until it is on disk.
-    pub async fn save_and_stop(&self, s: EngineState) {
-        let (ack, done) = tokio::sync::oneshot::channel();
+    /// Saves a last snapshot and waits (at most `deadline` of real time) until it is on disk;
+    /// false if it was not.
+    pub async fn save_and_stop(&self, s: EngineState, deadline: Duration) -> bool {
         let tx = self.tx.clone();
-        let sent = tokio::task::spawn_blocking(move || {
-            tx.send(Msg::SaveAndStop(Box::new(s), ack)).is_ok()
+        tokio::task::spawn_blocking(move || {
+            super::send_and_wait(&tx, |ack| Msg::SaveAndStop(Box::new(s), ack), deadline)
         })
-        .await;
-        if matches!(sent, Ok(true)) {
-            let _ = done.await;
-        }
+        .await
+        .unwrap_or(false)
     }
 }
