@@ -6,6 +6,7 @@
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
 //! - [`replay`]: raw logs through the engine, as CSV;
 //! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
+//! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
 //! - [`cli`]: the subcommands behind the thin `main.rs`.
 
 pub mod angle;
@@ -15,4 +16,5 @@ pub mod daemon;
 pub mod engine;
 pub mod replay;
 pub mod sentence;
+pub mod sim;
 pub mod time;

@@ -37,6 +37,18 @@ pub struct FramerStats {
     pub partial: u64,
 }
 
+/// Bytes that continue a sentence: printable ASCII except the start characters. A table, because
+/// this test runs once per byte of input.
+const IN_BODY: [bool; 256] = {
+    let mut t = [false; 256];
+    let mut b = 0x20;
+    while b <= 0x7e {
+        t[b] = b != b'$' as usize && b != b'!' as usize;
+        b += 1;
+    }
+    t
+};
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum State {
     /// Between sentences.
@@ -56,12 +68,13 @@ pub struct Framer {
 }
 
 impl Framer {
-    /// A sane maximum: the standard says 82 characters with CR LF, but proprietary sentences (a
-    /// `$PASHR,POS` is 100) are longer in the wild.
+    /// A sane maximum: the standard says 82 characters with CR LF, but longer sentences exist in
+    /// the wild (the `$PASHR,POS` in sentences.tsv is 103).
     pub const DEFAULT_MAX_LEN: usize = 160;
 
     /// A framer that accepts sentences of up to `max_len` bytes, from `$` to before the line end
-    /// (at least 1: the start character).
+    /// (at least 1: the start character). Its buffer, `max_len` bytes, is allocated here, once,
+    /// and never grows.
     pub fn new(max_len: usize) -> Self {
         Framer {
             buf: vec![0; max_len.max(1)].into_boxed_slice(),
@@ -103,11 +116,7 @@ impl Framer {
                 }
                 State::InSentence => {
                     let mut j = i;
-                    while j < n
-                        && matches!(bytes[j], 0x20..=0x7e)
-                        && bytes[j] != b'$'
-                        && bytes[j] != b'!'
-                    {
+                    while j < n && IN_BODY[usize::from(bytes[j])] {
                         j += 1;
                     }
                     let total = self.len + (j - seg);
@@ -377,11 +386,17 @@ mod tests {
     }
 
     fn sentence() -> impl Strategy<Value = Vec<u8>> {
+        let random = proptest::collection::vec(0x20u8..0x7f, 0..60).prop_map(|body| {
+            let body = body
+                .into_iter()
+                .map(|b| if b == b'$' || b == b'!' { b'x' } else { b });
+            std::iter::once(b'$').chain(body).collect()
+        });
         prop_oneof![
             Just(b"$HEHDT,218.53,T*12".to_vec()),
             Just(b"$PSXN,23,0.58,-1.09,218.83,0.78*1F".to_vec()),
             Just(b"!AIVDM,1,1,,B,15MgK45P3@G?fl0E`JbR0OwT0@MS,0*4D".to_vec()),
-            "\\$[ -~&&[^$!]]{0,60}".prop_map(String::into_bytes),
+            random,
         ]
     }
 
@@ -390,19 +405,22 @@ mod tests {
     }
 
     /// Bytes that are likely to upset a framer: start characters, line ends, control, high bytes.
+    /// (Mapped from plain bytes rather than drawn from a union per byte: much faster to generate
+    /// in a debug build, and it still shrinks.)
     fn nasty_bytes() -> impl Strategy<Value = Vec<u8>> {
-        proptest::collection::vec(
-            prop_oneof![
-                Just(b'$'),
-                Just(b'!'),
-                Just(b'\r'),
-                Just(b'\n'),
-                Just(b' '),
-                any::<u8>(),
-                0x20u8..0x7f
-            ],
-            0..300,
-        )
+        proptest::collection::vec(any::<u8>(), 0..300).prop_map(|v| {
+            v.into_iter()
+                .map(|b| match b {
+                    0..=9 => b'$',
+                    10..=14 => b'!',
+                    15..=24 => b'\r',
+                    25..=34 => b'\n',
+                    35..=44 => b' ',
+                    45..=160 => 0x20 + b % 95,
+                    _ => b.wrapping_mul(37),
+                })
+                .collect()
+        })
     }
 
     proptest! {
