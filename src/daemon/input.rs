@@ -261,10 +261,13 @@ impl InputTask {
                             } else {
                                 debug!(line = name, error = %e, "still cannot open");
                             }
-                            if wait_backoff(&path, backoff, &mut shutdown).await {
-                                return;
+                            match wait_backoff(&path, backoff, &mut shutdown).await {
+                                Waited::Shutdown => return,
+                                // Start the backoff again: udev may still be setting the new
+                                // node's group, and the first open can fail for that alone.
+                                Waited::Appeared => backoff = BACKOFF_START,
+                                Waited::Elapsed => backoff = (backoff * 2).min(BACKOFF_MAX),
                             }
-                            backoff = (backoff * 2).min(BACKOFF_MAX);
                             continue;
                         }
                     };
@@ -327,11 +330,13 @@ impl InputTask {
                             backoff
                         }
                     };
-                    if wait_backoff(&path, pause, &mut shutdown).await {
-                        return;
-                    }
-                    if pause > Duration::ZERO {
-                        backoff = (backoff * 2).min(BACKOFF_MAX);
+                    match wait_backoff(&path, pause, &mut shutdown).await {
+                        Waited::Shutdown => return,
+                        Waited::Appeared => backoff = BACKOFF_START,
+                        Waited::Elapsed if pause > Duration::ZERO => {
+                            backoff = (backoff * 2).min(BACKOFF_MAX)
+                        }
+                        Waited::Elapsed => {}
                     }
                 }
             }
@@ -388,23 +393,39 @@ impl InputTask {
     }
 }
 
+/// How a wait before reopening ended.
+enum Waited {
+    Shutdown,
+    /// The device path was missing and has appeared.
+    Appeared,
+    Elapsed,
+}
+
 /// Waits `backoff` before the next open, but comes back as soon as a device path that is missing
 /// appears (a stat every 100 ms costs nothing), so a replugged adapter is read again at once
-/// however long it was gone. Returns true on shutdown.
-async fn wait_backoff(path: &std::path::Path, backoff: Duration, shutdown: &mut Shutdown) -> bool {
+/// however long it was gone.
+async fn wait_backoff(
+    path: &std::path::Path,
+    backoff: Duration,
+    shutdown: &mut Shutdown,
+) -> Waited {
     let deadline = tokio::time::Instant::now() + backoff;
     let was_missing = !path.exists();
     loop {
         let now = tokio::time::Instant::now();
         if now >= deadline {
-            return shutdown.is_set();
+            return if shutdown.is_set() {
+                Waited::Shutdown
+            } else {
+                Waited::Elapsed
+            };
         }
         let step = (deadline - now).min(Duration::from_millis(100));
         if shutdown.sleep(step).await {
-            return true;
+            return Waited::Shutdown;
         }
         if was_missing && path.exists() {
-            return false;
+            return Waited::Appeared;
         }
     }
 }
