@@ -973,7 +973,9 @@ fn simulated_time_runs_the_same_pipeline_fast() {
                 .unwrap()
                 .output[0],
         );
+        let (ctx, mut crx) = tokio::sync::mpsc::channel(16_384);
         let edges = Edges {
+            corrected: Some(ctx),
             clock: std::sync::Arc::new(clock),
             gyro: Some(InputSource::Bytes(grx)),
             attitude: Some(InputSource::Bytes(arx)),
@@ -1025,6 +1027,12 @@ fn simulated_time_runs_the_same_pipeline_fast() {
         let report = daemon.await.unwrap().unwrap();
         let out = collector.await.unwrap();
         assert_eq!(out.len(), n_total, "{}", report.status);
+        let mut tapped = 0;
+        while let Ok(c) = crx.try_recv() {
+            assert!((0.0..360.0).contains(&c.corrected_heading));
+            tapped += 1;
+        }
+        assert_eq!(tapped, n_total);
         let (_, _, last) = parse_heading(out.last().unwrap()).unwrap();
         let c = wrap180(last - gyro_heading((n_total - 1) as f64 / 20.0));
         assert!(

@@ -55,6 +55,8 @@ pub struct Fusion {
     pub stale_after: Duration,
     pub state_interval: Duration,
     pub status_interval: Duration,
+    /// Every emitted correction, for a scorer (`Edges::corrected`).
+    pub tap: Option<mpsc::Sender<Corrected>>,
     pub gyro: Arc<InputCounters>,
     pub attitude: Arc<InputCounters>,
     pub panics: Arc<AtomicU64>,
@@ -73,6 +75,7 @@ impl Fusion {
             stale_after: cfg.policy.stale_after.0,
             state_interval: cfg.state.interval.0.max(Duration::from_secs(1)),
             status_interval: Duration::from_secs(60),
+            tap: None,
             gyro: Arc::default(),
             attitude: Arc::default(),
             panics: Arc::default(),
@@ -156,6 +159,9 @@ impl Fusion {
         if let Some(c) = out {
             if emits(&c, self.startup) {
                 emitted = true;
+                if let Some(t) = &self.tap {
+                    let _ = t.try_send(c);
+                }
                 let mut buf = SentenceBuf::default();
                 for o in &self.outputs {
                     let ok =

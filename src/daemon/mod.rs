@@ -20,8 +20,8 @@
 //! **The seam for the demo and tests.** [`run_with`] takes [`Edges`]: the clock (the system
 //! clock, or [`clock::SimClock`] following tokio's paused, auto-advancing time so hours of ship
 //! time run in seconds), each input (a serial port, any `AsyncRead`, or a channel of bytes), the
-//! outputs (those of the configuration, or writers and channels), and an external stop signal in
-//! place of SIGTERM. The same tasks, channels and engine run either way; [`run`] is the daemon
+//! outputs (those of the configuration, or writers and channels), an external stop signal in
+//! place of SIGTERM, and a tap of every emitted [`crate::engine::Corrected`] for a scorer. The same tasks, channels and engine run either way; [`run`] is the daemon
 //! with everything taken from the configuration.
 //!
 //! **Shutdown** (SIGTERM, SIGINT, or the stop signal): `STOPPING=1`, the inputs stop, the fusion
@@ -103,6 +103,9 @@ pub struct Edges {
     pub stop: Option<watch::Receiver<bool>>,
     /// How often the status line is written.
     pub status_interval: Duration,
+    /// Every emitted correction, for a scorer (the demo compares them with its truth). A full
+    /// channel drops, never waits.
+    pub corrected: Option<tokio::sync::mpsc::Sender<crate::engine::Corrected>>,
 }
 
 impl Default for Edges {
@@ -116,6 +119,7 @@ impl Default for Edges {
             notify: true,
             stop: None,
             status_interval: Duration::from_secs(60),
+            corrected: None,
         }
     }
 }
@@ -165,6 +169,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         notify,
         stop,
         status_interval,
+        corrected,
     } = edges;
     let gyro = match gyro {
         Some(g) => g,
@@ -239,6 +244,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     // Outputs first: READY=1 means they are open (or known to be missing and waited for).
     let mut fusion = fusion::Fusion::new(&cfg, engine, clock.clone());
     fusion.status_interval = status_interval;
+    fusion.tap = corrected;
     let mut readies = Vec::new();
     let mut output_tasks = Vec::new();
     for spec in outputs {
