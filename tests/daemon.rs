@@ -282,6 +282,24 @@ fn unplugged_lines_come_back_without_a_restart() {
     assert!(back.elapsed() < Duration::from_secs(3));
     assert!(feeder.attitude_sent.load(SeqCst) > before);
 
+    // The output adapter is pulled and put back: the heading goes out on the new one.
+    out.unplug();
+    std::thread::sleep(Duration::from_millis(1500));
+    let out = Pty::new(&rig.dir.path("out"));
+    let back = Instant::now();
+    let lines2 = out.reader();
+    assert!(
+        wait_until(Duration::from_secs(10), || lines2.len() > 3),
+        "output not reopened: {}",
+        d.log()
+    );
+    let after = lines2.first_after(back).unwrap() - back;
+    eprintln!("output back -> first sentence: {after:?}");
+    assert!(
+        after < Duration::from_secs(2),
+        "output resumed {after:?} after the port came back"
+    );
+
     assert!(
         d.child.try_wait().unwrap().is_none(),
         "the daemon restarted or died"

@@ -394,7 +394,7 @@ impl InputTask {
 }
 
 /// How a wait before reopening ended.
-enum Waited {
+pub(crate) enum Waited {
     Shutdown,
     /// The device path was missing and has appeared.
     Appeared,
@@ -404,7 +404,7 @@ enum Waited {
 /// Waits `backoff` before the next open, but comes back as soon as a device path that is missing
 /// appears (a stat every 100 ms costs nothing), so a replugged adapter is read again at once
 /// however long it was gone.
-async fn wait_backoff(
+pub(crate) async fn wait_backoff(
     path: &std::path::Path,
     backoff: Duration,
     shutdown: &mut Shutdown,

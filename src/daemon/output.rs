@@ -11,7 +11,7 @@
 //! UDP sends one plain NMEA sentence per datagram (IEC 61162-450 style, without its header); a
 //! send error (unreachable network) is counted and reported at a limited rate, never retried.
 
-use super::input::open_serial;
+use super::input::{open_serial, wait_backoff, Waited};
 use super::limit::RateLimit;
 use super::Shutdown;
 use crate::config::{OutputConfig, OutputKind, OutputSentence};
@@ -221,31 +221,54 @@ impl OutputTask {
             }
             OutputSink::Stdout => {
                 self.ready();
-                self.write_loop(Writer::Stdout(tokio::io::stdout()), &mut shutdown)
-                    .await;
+                self.write_loop(
+                    Writer::Stdout(tokio::io::stdout()),
+                    &mut shutdown,
+                    &mut RateLimit::new(Duration::from_secs(60)),
+                )
+                .await;
             }
             OutputSink::Writer(w) => {
                 self.ready();
-                self.write_loop(Writer::Other(w), &mut shutdown).await;
+                self.write_loop(
+                    Writer::Other(w),
+                    &mut shutdown,
+                    &mut RateLimit::new(Duration::from_secs(60)),
+                )
+                .await;
             }
             OutputSink::Serial { path, baud } => {
                 let mut backoff = Duration::from_millis(100);
                 let mut failing = false;
+                let mut first = true;
+                let mut limit = RateLimit::new(Duration::from_secs(60));
                 loop {
                     match open_serial(&path, baud) {
                         Ok(p) => {
                             if failing {
                                 info!(output = %self.name, "open again");
-                            } else {
+                            } else if first {
                                 info!(output = %self.name, "open");
                             }
                             failing = false;
-                            backoff = Duration::from_millis(100);
+                            first = false;
                             self.ready();
-                            if self.write_loop(Writer::Serial(p), &mut shutdown).await {
+                            let before = self.queue.counters.written.load(Relaxed);
+                            if self
+                                .write_loop(Writer::Serial(p), &mut shutdown, &mut limit)
+                                .await
+                            {
                                 return;
                             }
-                            warn!(output = %self.name, "write failed; reopening");
+                            // A port that opens but cannot be written is retried ever more slowly;
+                            // one that worked for a while is reopened at once.
+                            if self.queue.counters.written.load(Relaxed) != before {
+                                backoff = Duration::from_millis(100);
+                            }
+                            if shutdown.sleep(backoff).await {
+                                return;
+                            }
+                            backoff = (backoff * 2).min(Duration::from_secs(5));
                         }
                         Err(e) => {
                             if !failing {
@@ -263,10 +286,13 @@ impl OutputTask {
                             {
                                 self.queue.counters.dropped_stale.fetch_add(1, Relaxed);
                             }
-                            if shutdown.sleep(backoff).await {
-                                return;
+                            match wait_backoff(&path, backoff, &mut shutdown).await {
+                                Waited::Shutdown => return,
+                                Waited::Appeared => backoff = Duration::from_millis(100),
+                                Waited::Elapsed => {
+                                    backoff = (backoff * 2).min(Duration::from_secs(5))
+                                }
                             }
-                            backoff = (backoff * 2).min(Duration::from_secs(5));
                         }
                     }
                 }
@@ -291,8 +317,14 @@ impl OutputTask {
         }
     }
 
-    /// Writes until shutdown (true) or a write error (false).
-    async fn write_loop(&self, mut w: Writer, shutdown: &mut Shutdown) -> bool {
+    /// Writes until shutdown (true) or a write error (false). Write errors are warned about at
+    /// most once a minute.
+    async fn write_loop(
+        &self,
+        mut w: Writer,
+        shutdown: &mut Shutdown,
+        limit: &mut RateLimit,
+    ) -> bool {
         loop {
             let (_, s) = tokio::select! {
                 x = self.next() => x,
@@ -321,7 +353,9 @@ impl OutputTask {
                 }
                 Err(e) => {
                     self.queue.counters.errors.fetch_add(1, Relaxed);
-                    warn!(output = %self.name, error = %e, "write failed");
+                    if let Some(n) = limit.check() {
+                        warn!(output = %self.name, error = %e, suppressed = n, "write failed");
+                    }
                     if matches!(w, Writer::Serial(_)) {
                         return false;
                     }

@@ -56,6 +56,8 @@ pub struct Pty {
     pub master: File,
     _slave: OwnedFd,
     pub link: PathBuf,
+    /// Tells this pty's reader threads to close their copies of the master.
+    unplugged: Arc<AtomicBool>,
 }
 
 impl Pty {
@@ -76,6 +78,7 @@ impl Pty {
             master: File::from(p.master),
             _slave: p.slave,
             link: link.to_owned(),
+            unplugged: Arc::default(),
         }
     }
 
@@ -96,11 +99,35 @@ impl Pty {
     /// The adapter is pulled: the device path disappears and the line hangs up.
     pub fn unplug(self) {
         let _ = std::fs::remove_file(&self.link);
+        self.unplugged.store(true, SeqCst);
+        // The readers poll the flag every 100 ms and close their copies of the master.
+        std::thread::sleep(Duration::from_millis(250));
     }
 
     /// Collects the lines written to the slave side (what the daemon sends).
     pub fn reader(&self) -> Lines {
-        Lines::spawn(self.master.try_clone().expect("dup"))
+        let f = self.master.try_clone().expect("dup");
+        let stop = self.unplugged.clone();
+        let lines = Lines::default();
+        let l = lines.clone();
+        std::thread::spawn(move || {
+            use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
+            let mut buf = [0u8; 4096];
+            let mut cur = Vec::new();
+            let mut r = &f;
+            while !stop.load(SeqCst) {
+                let mut fds = [PollFd::new(f.as_fd(), PollFlags::POLLIN)];
+                if !matches!(poll(&mut fds, PollTimeout::from(100u16)), Ok(n) if n > 0) {
+                    continue;
+                }
+                match r.read(&mut buf) {
+                    Ok(0) => return,
+                    Ok(n) => l.push_bytes(&buf[..n], &mut cur),
+                    Err(_) => std::thread::sleep(Duration::from_millis(20)),
+                }
+            }
+        });
+        lines
     }
 }
 
@@ -118,25 +145,27 @@ impl Lines {
             loop {
                 match r.read(&mut buf) {
                     Ok(0) => return,
-                    Ok(n) => {
-                        for &b in &buf[..n] {
-                            if b == b'\n' {
-                                let s = String::from_utf8_lossy(&cur)
-                                    .trim_end_matches('\r')
-                                    .to_string();
-                                l.0.lock().unwrap().push((Instant::now(), s));
-                                cur.clear();
-                            } else {
-                                cur.push(b);
-                            }
-                        }
-                    }
+                    Ok(n) => l.push_bytes(&buf[..n], &mut cur),
                     Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                     Err(_) => std::thread::sleep(Duration::from_millis(20)),
                 }
             }
         });
         lines
+    }
+
+    fn push_bytes(&self, bytes: &[u8], cur: &mut Vec<u8>) {
+        for &b in bytes {
+            if b == b'\n' {
+                let s = String::from_utf8_lossy(cur)
+                    .trim_end_matches('\r')
+                    .to_string();
+                self.0.lock().unwrap().push((Instant::now(), s));
+                cur.clear();
+            } else {
+                cur.push(b);
+            }
+        }
     }
 
     pub fn len(&self) -> usize {
