@@ -171,6 +171,14 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         status_interval,
         corrected,
     } = edges;
+    // Signals first, so a SIGTERM during start-up is a clean stop, not the default death.
+    use tokio::signal::unix::{signal, SignalKind};
+    let sig = |k: SignalKind| if signals { signal(k).ok() } else { None };
+    let (mut term, mut int, mut hup) = (
+        sig(SignalKind::terminate()),
+        sig(SignalKind::interrupt()),
+        sig(SignalKind::hangup()),
+    );
     let gyro = match gyro {
         Some(g) => g,
         None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
@@ -314,13 +322,6 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     // Wait for a reason to stop.
     let mut ended_early = None;
     {
-        use tokio::signal::unix::{signal, SignalKind};
-        let sig = |k: SignalKind| if signals { signal(k).ok() } else { None };
-        let (mut term, mut int, mut hup) = (
-            sig(SignalKind::terminate()),
-            sig(SignalKind::interrupt()),
-            sig(SignalKind::hangup()),
-        );
         async fn recv(s: &mut Option<tokio::signal::unix::Signal>) {
             match s {
                 Some(s) => {
