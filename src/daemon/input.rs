@@ -472,3 +472,48 @@ async fn read_loop(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::clock::OffsetClock;
+
+    /// A clock that stands still unless stepped.
+    #[derive(Clone, Copy)]
+    struct Fixed;
+    impl Clock for Fixed {
+        fn utc(&self) -> Micros {
+            1_000_000_000_000
+        }
+    }
+
+    #[test]
+    fn stamps_increase_through_ties_and_small_steps_and_follow_big_ones() {
+        let clock = OffsetClock::new(Fixed);
+        let (tx, mut rx) = mpsc::channel(16);
+        let inlet = Inlet::new(Arc::new(clock.clone()), tx);
+        let c = InputCounters::default();
+        inlet.submit(Input::Gyro, b"$A", &c);
+        inlet.submit(Input::Attitude, b"$B", &c); // same instant: one microsecond later
+        clock.step(-500_000); // a sub-second step back: absorbed
+        inlet.submit(Input::Gyro, b"$C", &c);
+        clock.step(-3_600_000_000); // an hour back: followed
+        inlet.submit(Input::Gyro, b"$D", &c);
+        let t: Vec<Micros> = std::iter::from_fn(|| rx.try_recv().ok())
+            .map(|e| e.t)
+            .collect();
+        let t0 = 1_000_000_000_000;
+        assert_eq!(t, vec![t0, t0 + 1, t0 + 2, t0 - 3_600_000_000 - 500_000]);
+    }
+
+    #[test]
+    fn a_full_fusion_queue_drops_and_counts_without_blocking() {
+        let (tx, _rx) = mpsc::channel(2);
+        let inlet = Inlet::new(Arc::new(Fixed), tx);
+        let c = InputCounters::default();
+        for _ in 0..5 {
+            inlet.submit(Input::Gyro, b"$X", &c);
+        }
+        assert_eq!(c.dropped.load(Relaxed), 3);
+    }
+}

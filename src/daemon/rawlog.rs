@@ -329,3 +329,51 @@ fn trim_eol(mut l: &[u8]) -> &[u8] {
     }
     l
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_lines() {
+        let t = crate::time::parse_iso(b"2026-12-13T09:17:54.123456Z").unwrap();
+        assert_eq!(file_name(Input::Gyro, day_of(t)), "gyro-2026-12-13.log");
+        assert_eq!(
+            file_name(Input::Attitude, day_of(t)),
+            "attitude-2026-12-13.log"
+        );
+        assert_eq!(trim_eol(b"$HEHDT,274.07,T*19\r\n"), b"$HEHDT,274.07,T*19");
+    }
+
+    #[test]
+    fn writes_one_file_per_input_per_day_and_flushes_on_shutdown() {
+        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        rt.block_on(async {
+            let log = RawLog::start(d.clone());
+            let t = crate::time::parse_iso(b"2026-12-13T23:59:59.900000Z").unwrap();
+            log.submit(t, Input::Gyro, b"$HEHDT,274.07,T*19".to_vec());
+            log.submit(t + 200_000, Input::Gyro, b"$HEHDT,274.08,T*18".to_vec());
+            log.submit(t + 300_000, Input::Attitude, b"$X".to_vec());
+            assert!(log.shutdown(Duration::from_secs(5)).await);
+        });
+        let read = |n: &str| std::fs::read_to_string(d.join(n)).unwrap();
+        assert_eq!(
+            read("gyro-2026-12-13.log"),
+            "2026-12-13T23:59:59.900000Z $HEHDT,274.07,T*19\n"
+        );
+        assert_eq!(
+            read("gyro-2026-12-14.log"),
+            "2026-12-14T00:00:00.100000Z $HEHDT,274.08,T*18\n"
+        );
+        assert_eq!(
+            read("attitude-2026-12-14.log"),
+            "2026-12-14T00:00:00.200000Z $X\n"
+        );
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}

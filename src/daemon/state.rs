@@ -163,3 +163,46 @@ impl StateWriter {
         .unwrap_or(false)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("gyrofix-state-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn atomic_write_replaces_the_file_and_leaves_no_tmp() {
+        let d = scratch("atomic");
+        let p = d.join("sub/state.toml");
+        write_atomic(&p, b"a = 1\n").unwrap();
+        write_atomic(&p, b"a = 2\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "a = 2\n");
+        assert!(!d.join("sub/state.toml.tmp").exists());
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    #[test]
+    fn a_foreign_file_is_set_aside_and_a_missing_one_is_a_cold_start() {
+        let d = scratch("foreign");
+        let p = d.join("state.toml");
+        assert!(load(&p, Duration::from_secs(60), 0).is_none());
+        std::fs::write(&p, "[package]\nname = \"not ours\"\n").unwrap();
+        assert!(load(&p, Duration::from_secs(60), 1_800_000_000_000_000).is_none());
+        assert!(!p.exists());
+        let aside: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .collect();
+        assert_eq!(aside.len(), 1);
+        assert!(aside[0]
+            .file_name()
+            .to_string_lossy()
+            .starts_with("state.toml.bad-20270115T"));
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
