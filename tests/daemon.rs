@@ -1079,3 +1079,28 @@ fn simulated_time_runs_the_same_pipeline_fast() {
     });
     eprintln!("10 simulated minutes in {:?}", wall.elapsed());
 }
+
+/// A port that is not there at start (and not `required`) is waited for, not an error.
+#[test]
+fn a_port_missing_at_start_is_waited_for() {
+    let mut rig = Rig::new("late", SERIAL_OUT);
+    rig.gyro.take().unwrap().unplug();
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let feeder = rig.feeder();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(d.child.try_wait().unwrap().is_none(), "{}", d.log());
+    assert_eq!(lines.len(), 0);
+    let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
+    *feeder.gyro.lock().unwrap() = Some(p.master.try_clone().unwrap());
+    assert!(
+        wait_until(Duration::from_secs(10), || lines.len() > 5),
+        "{}",
+        d.log()
+    );
+    assert!(d.log().contains("port does not exist yet: waiting for it"));
+    let (status, _) = d.term();
+    assert!(status.success());
+    drop(p);
+}
