@@ -52,6 +52,23 @@ fn report(name: &str, mut v: Vec<Duration>) {
     );
 }
 
+/// utime + stime of a process, in clock ticks, and its resident set in kB.
+fn cpu_and_rss(pid: u32) -> (u64, u64) {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    let after = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = f.get(11).and_then(|u| u.parse::<u64>().ok()).unwrap_or(0)
+        + f.get(12).and_then(|s| s.parse::<u64>().ok()).unwrap_or(0);
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    let rss = status
+        .lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    (ticks, rss)
+}
+
 fn main() {
     if std::env::args().any(|a| a == "--list") {
         println!("latency: bench");
@@ -102,6 +119,7 @@ fn main() {
     let (mut d, mut r) = (Vec::new(), Vec::new());
     let period = Duration::from_millis(50);
     let start = Instant::now();
+    let (cpu0, rss0) = cpu_and_rss(daemon.child.id());
     let n = (secs * 20.0) as u32;
     let drain = |rx: &mpsc::Receiver<Instant>| while rx.try_recv().is_ok() {};
     drain(&daemon_out);
@@ -135,6 +153,10 @@ fn main() {
             std::thread::sleep(w);
         }
     }
+    let (cpu1, rss1) = cpu_and_rss(daemon.child.id());
+    let wall = start.elapsed().as_secs_f64();
+    // Linux reports these in USER_HZ, 100 on every architecture gyrofix runs on.
+    let cpu = (cpu1 - cpu0) as f64 / 100.0 / wall * 100.0;
     println!("gyro sentence last byte written -> corrected sentence last byte read, 20 Hz, {secs} s, ptys:");
     report("gyrofix run", d.clone());
     report("socat relay (floor)", r.clone());
@@ -146,6 +168,7 @@ fn main() {
         "added by gyrofix over the floor (p50): {:.1} us",
         (med(d).as_secs_f64() - med(r).as_secs_f64()) * 1e6
     );
+    println!("gyrofix CPU over the run: {cpu:.2} % of a core; RSS {rss0} kB -> {rss1} kB");
     let _ = daemon.term();
     let _ = socat.kill();
     let _ = socat.wait();
