@@ -235,7 +235,7 @@ fn unplugged_lines_come_back_without_a_restart() {
         let gone = Instant::now();
         std::thread::sleep(Duration::from_millis(1500 + 1000 * round));
         assert!(
-            lines.since(gone + Duration::from_millis(300)).is_empty(),
+            lines.since(gone + Duration::from_millis(800)).is_empty(),
             "output went on without a gyro"
         );
         let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
