@@ -274,6 +274,9 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         output_tasks.push(tokio::spawn(task.run(shutdown.clone())));
     }
     let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
+    // READY=1 once the outputs are open, and before the fusion task's first WATCHDOG=1.
+    notifier.ready();
+    notifier.status("running; waiting for the gyro");
 
     let (ev_tx, ev_rx) = tokio::sync::mpsc::channel(EVENT_QUEUE);
     let inlet = Inlet::new(clock.clone(), ev_tx);
@@ -311,8 +314,6 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     fusion.notifier = notifier;
     let mut fusion_task = tokio::spawn(fusion.run(ev_rx, shutdown.clone()));
 
-    notifier.ready();
-    notifier.status("running; waiting for the gyro");
     info!(
         outputs = output_tasks.len(),
         inputs = input_tasks.len(),
