@@ -5,12 +5,14 @@
 //! - [`engine`]: the pure correction engine (events with timestamps in, sentences out, no I/O);
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
 //! - [`replay`]: raw logs through the engine, as CSV;
+//! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
 //! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
-//! - [`cli`]: the subcommands.
+//! - [`cli`]: the subcommands behind the thin `main.rs`.
 
 pub mod angle;
 pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod engine;
 pub mod replay;
 pub mod sentence;

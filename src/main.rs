@@ -14,6 +14,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run the daemon.
+    Run(cli::run::Args),
     Replay(cli::replay::ReplayArgs),
     Fit(cli::fit::FitArgs),
     CheckConfig(cli::check_config::CheckConfigArgs),
@@ -28,6 +30,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Run(a) => cli::run::run(a.clone()),
         Command::Replay(a) => cli::replay::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::CheckConfig(a) => cli::check_config::run(a),

@@ -5,6 +5,7 @@ pub mod check_config;
 pub mod fit;
 pub mod man;
 pub mod replay;
+pub mod run;
 pub mod simulate;
 
 use crate::config::Config;
