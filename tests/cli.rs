@@ -111,3 +111,60 @@ fn every_command_has_help() {
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
     }
 }
+
+#[test]
+fn replay_can_start_from_a_saved_state() {
+    use gyrofix::config::Config;
+    use gyrofix::engine::Engine;
+    // A state from the first run over the Seapath 200; then the gyro log alone, from that state.
+    let mut e = Engine::new(&Config::default());
+    let mut sink = Vec::new();
+    gyrofix::replay::replay(
+        &mut e,
+        &[data("NBP1406_gyr1-2014-08-01").into()],
+        &[data("NBP1406_seap-2014-08-01").into()],
+        &mut sink,
+    )
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("gyrofix-state-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let state = dir.join("state.toml");
+    std::fs::write(&state, toml::to_string(&e.state(0)).unwrap()).unwrap();
+    let out = gyrofix()
+        .args([
+            "replay",
+            "--gyro",
+            &data("NBP1406_gyr1-2014-08-01"),
+            "--attitude",
+            "/dev/null",
+        ])
+        .args(["--state", state.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let first = csv.lines().nth(1).unwrap();
+    assert!(first.contains(",estimator,"), "{first}");
+    let c: f64 = first.split(',').nth(2).unwrap().parse().unwrap();
+    let anchor = e.state(0).anchor.unwrap().correction;
+    assert!((c - anchor).abs() < 0.05, "{first} vs the saved {anchor}");
+    std::fs::write(&state, "not a state").unwrap();
+    let bad = gyrofix()
+        .args([
+            "replay",
+            "--gyro",
+            &data("NBP1406_gyr1-2014-08-01"),
+            "--attitude",
+            "/dev/null",
+        ])
+        .args(["--state", state.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("not a gyrofix state"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -20,11 +20,23 @@ pub struct ReplayArgs {
     /// Configuration (the daemon's file); without it the built-in defaults apply.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Start from a saved daemon state (`[state] path`), as the daemon did when it restored it:
+    /// then the replay of its raw logs reproduces its output from a warm start too.
+    #[arg(long)]
+    pub state: Option<PathBuf>,
 }
 
 pub fn run(args: &ReplayArgs) -> Result<(), String> {
     let cfg = super::load_config(args.config.as_deref())?;
     let mut engine = Engine::new(&cfg);
+    if let Some(p) = &args.state {
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let state: crate::engine::EngineState = toml::from_str(&text)
+            .map_err(|e| format!("{}: not a gyrofix state: {e}", p.display()))?;
+        engine
+            .restore(&state)
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+    }
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
     let counts = crate::replay::replay(&mut engine, &args.gyro, &args.attitude, &mut lock)?;
