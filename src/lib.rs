@@ -6,11 +6,13 @@
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
 //! - [`replay`]: raw logs through the engine, as CSV;
 //! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
-//! - [`cli`]: the subcommands.
+//! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
+//! - [`cli`]: the subcommands behind the thin `main.rs`.
 
 pub mod angle;
 pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod engine;
 pub mod replay;
 pub mod sentence;
