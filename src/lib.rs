@@ -7,12 +7,14 @@
 //! - [`replay`]: raw logs through the engine, as CSV;
 //! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
 //! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
+//! - [`demo`]: `gyrofix demo`, the daemon's pipeline on the simulator, scored against its truth;
 //! - [`cli`]: the subcommands behind the thin `main.rs`.
 
 pub mod angle;
 pub mod cli;
 pub mod config;
 pub mod daemon;
+pub mod demo;
 pub mod engine;
 pub mod replay;
 pub mod sentence;

@@ -20,6 +20,8 @@ enum Command {
     Fit(cli::fit::FitArgs),
     CheckConfig(cli::check_config::CheckConfigArgs),
     Simulate(cli::simulate::SimulateArgs),
+    /// The whole pipeline on simulated instruments, scored against the simulator's truth.
+    Demo(cli::demo::DemoArgs),
 }
 
 fn main() {
@@ -30,6 +32,7 @@ fn main() {
         Command::Fit(a) => cli::fit::run(a),
         Command::CheckConfig(a) => cli::check_config::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
+        Command::Demo(a) => cli::demo::run(a),
     };
     if let Err(e) = result {
         eprintln!("gyrofix: {e}");

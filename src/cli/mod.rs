@@ -2,6 +2,7 @@
 //! `main.rs` only dispatches.
 
 pub mod check_config;
+pub mod demo;
 pub mod fit;
 pub mod replay;
 pub mod run;

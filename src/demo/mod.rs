@@ -1,0 +1,424 @@
+//! `gyrofix demo`: the real pipeline on simulated instruments.
+//!
+//! Two phases, both on the simulator of [`crate::sim`]:
+//! 1. **Warm-up** ([`warm_up`]): the day before the survey runs through the pure [`Engine`] at
+//!    full speed, as a ship's earlier days would have, and its [`EngineState`] is saved where
+//!    `[state] path` points. Without it the engine holds the last GPS correction in gaps until
+//!    courses near 0° and near 180° have constrained both Θm and Θi, which on a box survey takes
+//!    hours; a real ship starts from its saved state. The power cut of `powerfail` belongs to the
+//!    survey day, so its warm-up day is the plain box.
+//! 2. **Survey** ([`run_pipeline`]): the daemon itself ([`crate::daemon::run_with`]: the same input
+//!    tasks, fusion task, engine, output queues, raw logs and state writer as `gyrofix run`) restores
+//!    that state and reads the simulator's lines as byte streams on its two inputs, each line
+//!    sent when the simulated clock reaches its arrival time. The clock is [`SimClock`] on tokio's
+//!    paused, auto-advancing time (a day in seconds) or, for `--live`, the system clock. The
+//!    corrected sentences come back on a channel output, are parsed, and are paired in order
+//!    with the truth of the gyro lines they answer (one sentence per well-formed gyro line, which
+//!    is checked), and scored with [`crate::sim::score::Scorer`].
+//!
+//! [`replay_score`] does the same scoring with the pure engine over the simulator's lines (no
+//! tasks, no clock), for the scenario tests.
+
+use crate::config::Config;
+use crate::daemon::clock::{Clock, SimClock, SystemClock};
+use crate::daemon::input::InputSource;
+use crate::daemon::output::{OutputSink, OutputSpec};
+use crate::daemon::{run_with, Edges};
+use crate::engine::{Engine, EngineState, Input, OutputFormat, Source};
+use crate::sentence::{self, ParseOptions, Sentence};
+use crate::sim::score::{Score, Scorer};
+use crate::sim::{Scenario, SimConfig, Simulator, Truth, PAPER_DAY_334};
+use crate::time::{Micros, MICROS_PER_SEC};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+pub mod progress;
+
+use progress::Progress;
+
+/// What to simulate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plan {
+    pub scenario: Scenario,
+    /// Survey hours (scored).
+    pub hours: f64,
+    /// Hours of the preceding day run through the engine first (not scored); 0: cold start.
+    pub warmup_hours: f64,
+    pub seed: u64,
+    /// The gyro's first-order lag, seconds. The simulator's default 0.8 s turns wave yaw into a
+    /// ±0.5° gyro error no correction can remove; the demo's figures use 0.
+    pub gyro_lag_s: f64,
+    /// Damaged lines, wild headings, stray flags (the simulator's faults).
+    pub faults: bool,
+    /// Start of the survey (UTC). The paper's day 334 by default.
+    pub start: Micros,
+}
+
+impl Default for Plan {
+    fn default() -> Self {
+        Plan {
+            scenario: Scenario::Powerfail,
+            hours: 24.0,
+            warmup_hours: 24.0,
+            seed: 1,
+            gyro_lag_s: 0.0,
+            faults: true,
+            start: PAPER_DAY_334,
+        }
+    }
+}
+
+impl Plan {
+    /// The survey's simulator.
+    pub fn survey(&self) -> SimConfig {
+        SimConfig {
+            scenario: self.scenario,
+            hours: self.hours,
+            seed: self.seed,
+            start: self.start,
+            faults: self.faults,
+            gyro_lag_s: self.gyro_lag_s,
+            ..SimConfig::default()
+        }
+    }
+
+    /// The warm-up's simulator: the hours before the survey, the same ship type (the box for
+    /// `powerfail`, whose power cut is the survey day's event), another seed for its weather.
+    pub fn warmup(&self) -> SimConfig {
+        let scenario = match self.scenario {
+            Scenario::Powerfail => Scenario::Box,
+            s => s,
+        };
+        SimConfig {
+            scenario,
+            hours: self.warmup_hours,
+            seed: self.seed.wrapping_add(1000),
+            start: self.start - (self.warmup_hours * 3600.0 * 1e6).round() as Micros,
+            faults: self.faults,
+            gyro_lag_s: self.gyro_lag_s,
+            ..SimConfig::default()
+        }
+    }
+
+    /// The simulator's name for the warm-up scenario, for the output.
+    pub fn warmup_scenario(&self) -> Scenario {
+        self.warmup().scenario
+    }
+}
+
+/// What the warm-up left.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warmup {
+    pub state: EngineState,
+    pub gyro_lines: u64,
+    pub wall: Duration,
+}
+
+/// Runs the warm-up hours through a fresh engine at full speed and returns the engine and its
+/// state at the end.
+pub fn warm_up(
+    cfg: &Config,
+    plan: &Plan,
+    progress: &mut Progress,
+) -> Result<(Engine, Warmup), String> {
+    let wall = Instant::now();
+    let sim_cfg = plan.warmup();
+    let mut engine = Engine::new(cfg);
+    let end = sim_cfg.end();
+    let mut gyro_lines = 0;
+    for ev in Simulator::new(sim_cfg)? {
+        engine.handle(ev.t, ev.input, ev.line.as_bytes());
+        if ev.input == Input::Gyro {
+            gyro_lines += 1;
+        }
+        progress.update(ev.t);
+    }
+    let state = engine.state(end);
+    Ok((
+        engine,
+        Warmup {
+            state,
+            gyro_lines,
+            wall: wall.elapsed(),
+        },
+    ))
+}
+
+/// True when the engine will accept this gyro line (and so emit one corrected sentence for it):
+/// the simulator damages about one gyro line in 20 000 with faults on.
+pub fn gyro_line_ok(line: &str) -> bool {
+    matches!(
+        sentence::parse(line.as_bytes(), ParseOptions::default()),
+        Ok(Sentence::Hdt { .. } | Sentence::Ths { .. })
+    )
+}
+
+/// The heading of a corrected `$--HDT` or `$--THS` sentence (with or without CR LF).
+pub fn parse_heading(s: &[u8]) -> Option<f64> {
+    match sentence::parse(s, ParseOptions::default()) {
+        Ok(Sentence::Hdt { heading, .. } | Sentence::Ths { heading, .. }) => Some(heading),
+        _ => None,
+    }
+}
+
+/// The pure engine over the survey's lines, scored against the truth.
+pub fn replay_score(engine: &mut Engine, sim_cfg: SimConfig) -> Result<Score, String> {
+    let mut scorer = Scorer::new();
+    for ev in Simulator::new(sim_cfg)? {
+        let out = engine.handle(ev.t, ev.input, ev.line.as_bytes());
+        if let (Some(c), Some(truth)) = (out, &ev.truth) {
+            scorer.add(truth, c.corrected_heading, c.source);
+        }
+    }
+    Ok(scorer.score())
+}
+
+/// How the survey is paced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pace {
+    /// tokio's paused clock, advanced as soon as every task is idle.
+    Simulated,
+    /// Real time; the corrected sentences also go to stdout, as the ADCP would receive them.
+    Live,
+}
+
+/// What the survey through the daemon gave.
+#[derive(Clone, Debug)]
+pub struct SurveyResult {
+    pub score: Score,
+    /// Gyro lines sent, and of them those well formed (each must get one sentence back).
+    pub gyro_lines: u64,
+    pub gyro_expected: u64,
+    pub attitude_lines: u64,
+    /// Corrected sentences received on the scoring output.
+    pub outputs: u64,
+    /// Sentences that would not parse, or came without a gyro line waiting for them.
+    pub unmatched_outputs: u64,
+    /// Well-formed gyro lines that got no sentence.
+    pub missing_outputs: u64,
+    /// Ship time covered, seconds.
+    pub ship_s: f64,
+    pub wall: Duration,
+    /// The daemon's last status line.
+    pub status: String,
+    /// The simulation was stopped early (Ctrl-C in `--live`).
+    pub interrupted: bool,
+}
+
+/// Runs the survey through the daemon. `cfg` must have `[state] path` pointing at the warm-up's
+/// state (or nowhere, for a cold start) and `[log] dir` at a directory of the caller's.
+pub fn run_pipeline(
+    cfg: Config,
+    plan: &Plan,
+    pace: Pace,
+    progress: Progress,
+) -> Result<SurveyResult, String> {
+    let mut builder = match pace {
+        Pace::Simulated => {
+            let mut b = tokio::runtime::Builder::new_current_thread();
+            b.start_paused(true);
+            b
+        }
+        Pace::Live => {
+            let mut b = tokio::runtime::Builder::new_multi_thread();
+            b.worker_threads(2);
+            b
+        }
+    };
+    let rt = builder
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the runtime: {e}"))?;
+    let plan = *plan;
+    let r = rt.block_on(survey(cfg, plan, pace, progress));
+    rt.shutdown_timeout(Duration::from_millis(200));
+    r
+}
+
+/// What the feeder has sent, readable after it is stopped.
+#[derive(Default)]
+struct Fed {
+    gyro_lines: std::sync::atomic::AtomicU64,
+    gyro_expected: std::sync::atomic::AtomicU64,
+    attitude_lines: std::sync::atomic::AtomicU64,
+    last_t: std::sync::atomic::AtomicI64,
+}
+
+/// Lines queued towards each input before the feeder waits (lines, not bytes).
+const INPUT_CHANNEL: usize = 256;
+/// Corrected sentences held for the scorer; it reads them as they come, so this never fills.
+const OUTPUT_CHANNEL: usize = 1 << 16;
+
+async fn survey(
+    cfg: Config,
+    plan: Plan,
+    pace: Pace,
+    mut progress: Progress,
+) -> Result<SurveyResult, String> {
+    use tokio::sync::{mpsc, watch};
+    let wall = Instant::now();
+    let sim_cfg = plan.survey();
+    let sim = Simulator::new(sim_cfg)?;
+    let start = sim_cfg.start;
+    let clock: Arc<dyn Clock> = match pace {
+        Pace::Simulated => Arc::new(SimClock::new(start)),
+        Pace::Live => Arc::new(SystemClock),
+    };
+    let base = tokio::time::Instant::now();
+    let (gtx, grx) = mpsc::channel::<Vec<u8>>(INPUT_CHANNEL);
+    let (atx, arx) = mpsc::channel::<Vec<u8>>(INPUT_CHANNEL);
+    let (otx, mut orx) = mpsc::channel::<Vec<u8>>(OUTPUT_CHANNEL);
+    // The truth of every well-formed gyro line, queued before the line is sent, so that it is
+    // always there when the sentence answering it comes back.
+    let (ttx, mut trx) = mpsc::unbounded_channel::<Truth>();
+    let (stop_tx, stop_rx) = watch::channel(false);
+
+    let mut outputs = vec![OutputSpec {
+        name: "demo scorer".into(),
+        sink: OutputSink::Channel(otx),
+        format: OutputFormat::default(),
+        queue: 4096,
+    }];
+    if pace == Pace::Live {
+        outputs.push(OutputSpec {
+            name: "stdout".into(),
+            sink: OutputSink::Stdout,
+            format: OutputFormat::default(),
+            queue: 64,
+        });
+    }
+    let edges = Edges {
+        clock,
+        gyro: Some(InputSource::Bytes(grx)),
+        attitude: Some(InputSource::Bytes(arx)),
+        outputs: Some(outputs),
+        signals: pace == Pace::Live,
+        notify: false,
+        stop: Some(stop_rx),
+        status_interval: Duration::from_secs(3600),
+    };
+    let daemon = tokio::spawn(run_with(cfg, edges));
+
+    let scorer = tokio::spawn(async move {
+        let mut scorer = Scorer::new();
+        let (mut outputs, mut unmatched) = (0u64, 0u64);
+        while let Some(s) = orx.recv().await {
+            outputs += 1;
+            let truth = trx.try_recv().ok();
+            match (parse_heading(&s), truth) {
+                // The output mirrors the gyro (HDT): the source is not on the wire.
+                (Some(h), Some(t)) => scorer.add(&t, h, Source::None),
+                _ => unmatched += 1,
+            }
+        }
+        let mut missing = 0u64;
+        while trx.try_recv().is_ok() {
+            missing += 1;
+        }
+        (scorer.score(), outputs, unmatched, missing)
+    });
+
+    let fed = Arc::new(Fed::default());
+    let counts = fed.clone();
+    let feeder = tokio::spawn(async move {
+        use std::sync::atomic::Ordering::Relaxed;
+        for ev in sim {
+            let at = base + Duration::from_micros((ev.t - start).max(0) as u64);
+            tokio::time::sleep_until(at).await;
+            let mut bytes = ev.line.into_bytes();
+            let ok = match ev.input {
+                Input::Gyro => {
+                    counts.gyro_lines.fetch_add(1, Relaxed);
+                    if gyro_line_ok(std::str::from_utf8(&bytes).unwrap_or("")) {
+                        if let Some(t) = ev.truth {
+                            counts.gyro_expected.fetch_add(1, Relaxed);
+                            let _ = ttx.send(t);
+                        }
+                    }
+                    bytes.extend_from_slice(b"\r\n");
+                    gtx.send(bytes).await.is_ok()
+                }
+                Input::Attitude => {
+                    counts.attitude_lines.fetch_add(1, Relaxed);
+                    bytes.extend_from_slice(b"\r\n");
+                    atx.send(bytes).await.is_ok()
+                }
+            };
+            counts.last_t.store(ev.t, Relaxed);
+            progress.update(ev.t);
+            if !ok {
+                break;
+            }
+        }
+        progress.finish();
+        // The lines stay open: their end would stop the daemon before the clock is real again.
+        (gtx, atx)
+    });
+
+    // The feeder ends with the simulation; the daemon ends first on Ctrl-C (--live).
+    let mut daemon = daemon;
+    let mut feeder = feeder;
+    let (report, interrupted) = tokio::select! {
+        f = &mut feeder => {
+            let lines = f.map_err(|e| format!("the simulator task failed: {e}"))?;
+            // Let the last sentences through, then stop the daemon as SIGTERM would.
+            tokio::time::sleep(Duration::from_millis(500)).await;
+            // The shutdown waits (with deadlines) for the raw-log and state writer threads.
+            // Those threads are outside tokio, so on paused time the runtime looks idle, the
+            // clock jumps and every deadline passes at once: the last state and the end of the
+            // raw logs would be lost. Real time from here on.
+            if pace == Pace::Simulated {
+                tokio::time::resume();
+            }
+            let _ = stop_tx.send(true);
+            let r = daemon.await.map_err(|e| format!("the daemon task failed: {e}"))??;
+            drop(lines);
+            (r, false)
+        }
+        r = &mut daemon => {
+            let r = r.map_err(|e| format!("the daemon task failed: {e}"))??;
+            feeder.abort();
+            (r, true)
+        }
+    };
+    let (score, outputs, unmatched, missing) = scorer
+        .await
+        .map_err(|e| format!("the scoring task failed: {e}"))?;
+    use std::sync::atomic::Ordering::Relaxed;
+    let last_t = fed.last_t.load(Relaxed).max(start);
+    Ok(SurveyResult {
+        score,
+        gyro_lines: fed.gyro_lines.load(Relaxed),
+        gyro_expected: fed.gyro_expected.load(Relaxed),
+        attitude_lines: fed.attitude_lines.load(Relaxed),
+        outputs,
+        unmatched_outputs: unmatched,
+        missing_outputs: missing,
+        ship_s: (last_t - start) as f64 / MICROS_PER_SEC as f64,
+        wall: wall.elapsed(),
+        status: report.status,
+        interrupted,
+    })
+}
+
+/// The configuration the demo runs with: the built-in defaults, with the raw logs and the state
+/// file in `dir`. On the simulated clock the state is saved every hour of ship time rather than
+/// every minute: at some 15 000× real time a minute is 4 ms, and an fsynced save every 4 ms
+/// would keep the state writer's queue full, so that the last save at shutdown misses its
+/// deadline.
+pub fn demo_config(dir: &Path, pace: Pace) -> Config {
+    let mut cfg = Config::default();
+    cfg.log.dir = dir.join("raw");
+    cfg.state.path = dir.join("state").join("state.toml");
+    if pace == Pace::Simulated {
+        cfg.state.interval = crate::config::Dur(Duration::from_secs(3600));
+    }
+    cfg
+}
+
+/// Whether progress goes to a terminal (a redrawn line) or a log (a line now and then).
+pub fn stderr_is_terminal() -> bool {
+    std::io::stderr().is_terminal()
+}
