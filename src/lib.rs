@@ -7,6 +7,7 @@
 //! - [`replay`]: raw logs through the engine, as CSV;
 //! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
 //! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
+//! - [`report`]: `gyrofix report`, the paper's figures and table from logs, as SVG and HTML;
 //! - [`demo`]: `gyrofix demo`, the daemon's pipeline on the simulator, scored against its truth;
 //! - [`cli`]: the subcommands behind the thin `main.rs`.
 
@@ -17,6 +18,7 @@ pub mod daemon;
 pub mod demo;
 pub mod engine;
 pub mod replay;
+pub mod report;
 pub mod sentence;
 pub mod sim;
 pub mod time;

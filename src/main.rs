@@ -22,6 +22,8 @@ enum Command {
     Simulate(cli::simulate::SimulateArgs),
     /// The whole pipeline on simulated instruments, scored against the simulator's truth.
     Demo(cli::demo::DemoArgs),
+    /// Figures (SVG) and an index.html from logs: the paper's Fig. 4, Fig. 6 and Table 2.
+    Report(cli::report::ReportArgs),
 }
 
 fn main() {
@@ -33,6 +35,7 @@ fn main() {
         Command::CheckConfig(a) => cli::check_config::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
         Command::Demo(a) => cli::demo::run(a),
+        Command::Report(a) => cli::report::run(a),
     };
     if let Err(e) = result {
         eprintln!("gyrofix: {e}");

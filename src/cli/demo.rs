@@ -196,7 +196,8 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
         }
     );
 
-    let mut engine = None;
+    let mut warm_state = None;
+    let mut notes = Vec::new();
     if plan.warmup_hours > 0.0 {
         let w = plan.warmup();
         let mut progress = Progress::new("warm-up", w.start, w.end(), tty);
@@ -214,7 +215,7 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
             ),
             None => "no model yet (Θm and Θi not both constrained)".into(),
         };
-        eprintln!(
+        let note = format!(
             "warm-up (not scored): {} h of {} before the survey ({} to {}), {} gyro lines through the engine at full speed in {:.1} s: {model}; state saved to {}",
             plan.warmup_hours,
             plan.warmup_scenario(),
@@ -224,11 +225,15 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
             warm.wall.as_secs_f64(),
             cfg.state.path.display()
         );
-        engine = Some(e);
+        eprintln!("{note}");
+        notes.push(note);
+        drop(e);
+        warm_state = Some(warm.state);
     } else {
-        eprintln!("no warm-up: the engine starts cold (it holds the last GPS correction in gaps until Θm and Θi are both known)");
+        let note = "no warm-up: the engine starts cold (it holds the last GPS correction in gaps until Θm and Θi are both known)";
+        eprintln!("{note}");
+        notes.push(note.to_string());
     }
-    drop(engine);
 
     let s = plan.survey();
     eprintln!(
@@ -253,7 +258,9 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     }
     let progress = Progress::new("survey", s.start, s.end(), tty);
     let r = demo::run_pipeline(cfg.clone(), &plan, pace, progress)?;
-    eprintln!("{}", survey_lines(&r));
+    let line = survey_lines(&r);
+    eprintln!("{line}");
+    notes.push(line);
     eprintln!("daemon: {}", r.status);
 
     let table = table(&r.score);
@@ -261,7 +268,13 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     std::fs::write(dir.join("summary.txt"), &table)
         .map_err(|e| format!("{}: {e}", dir.join("summary.txt").display()))?;
     if !args.no_report {
-        write_report(&cfg, &dir)?;
+        let title = format!(
+            "gyrofix demo: {} h of {} (seed {}, simulated gyro lag {} s)",
+            plan.hours, plan.scenario, plan.seed, plan.gyro_lag_s
+        );
+        let text = format!("{table}\n{}", notes.join("\n"));
+        let index = write_report(&cfg, &dir, warm_state.as_ref(), title, text)?;
+        eprintln!("report: {}", index.display());
     }
     eprintln!("demo: files in {}", dir.display());
     if !r.interrupted && (r.missing_outputs > 0 || r.unmatched_outputs > 0) {
@@ -277,6 +290,43 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn write_report(_cfg: &crate::config::Config, _dir: &Path) -> Result<(), String> {
-    Ok(())
+/// The report of the survey day from the daemon's own raw logs, the engine starting from the
+/// warm-up's state as the daemon did (so the replay reproduces what the daemon emitted).
+fn write_report(
+    cfg: &crate::config::Config,
+    dir: &Path,
+    warm: Option<&crate::engine::EngineState>,
+    title: String,
+    scored: String,
+) -> Result<PathBuf, String> {
+    let mut engine = crate::engine::Engine::new(cfg);
+    if let Some(s) = warm {
+        engine.restore(s)?;
+    }
+    let logs = |prefix: &str| -> Result<Vec<PathBuf>, String> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(&cfg.log.dir)
+            .map_err(|e| format!("{}: {e}", cfg.log.dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(prefix) && n.ends_with(".log"))
+            })
+            .collect();
+        v.sort();
+        Ok(v)
+    };
+    let extra = crate::report::Extra {
+        title: Some(title),
+        sections: vec![("Scored against the simulator's truth".into(), scored)],
+    };
+    let w = crate::report::build(
+        cfg,
+        engine,
+        &logs("gyro-")?,
+        &logs("attitude-")?,
+        dir,
+        &extra,
+    )?;
+    Ok(w.index)
 }

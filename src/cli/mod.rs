@@ -5,6 +5,7 @@ pub mod check_config;
 pub mod demo;
 pub mod fit;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod simulate;
 

@@ -1,0 +1,183 @@
+//! The page: summary numbers, the figures inline (so `index.html` alone is the report, offline),
+//! and the daily fits as the paper's Table 2.
+
+use super::svg::esc;
+use super::{share, source_colour, Collected, Extra};
+use crate::cli::fit::{format_latitude, DayFit};
+use crate::engine::Source;
+use crate::time::{date_string, day_of_year, iso_string, MICROS_PER_DAY};
+use std::fmt::Write;
+
+const STYLE: &str = "body{font-family:sans-serif;margin:24px;color:#222;max-width:960px}\
+h1{font-size:22px;margin:0 0 6px}h2{font-size:17px;margin:26px 0 8px;border-bottom:1px solid #ccc}\
+table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
+th{background:#eee}td.l,th.l{text-align:left}pre{font-size:12px;background:#f6f6f6;padding:8px;white-space:pre-wrap}\
+.sw{display:inline-block;width:10px;height:10px;margin-right:4px}.note{font-size:12px;color:#555}";
+
+/// Table 2 as an HTML table (a fragment).
+pub fn table2(days: &[DayFit]) -> String {
+    let mut o = String::new();
+    o.push_str("<table><tr><th>day</th><th class=\"l\">date</th><th>noon latitude</th><th>Θm (°)</th><th>Θi (°)</th><th>form</th><th>good steps</th><th>rms (°)</th><th class=\"l\">comment</th></tr>");
+    for r in days {
+        let doy = day_of_year(r.day * MICROS_PER_DAY);
+        let lat = r.noon_latitude.map(format_latitude).unwrap_or_default();
+        let _ = write!(
+            o,
+            "<tr><td>{doy}</td><td class=\"l\">{}</td><td>{}</td>",
+            date_string(r.day),
+            esc(&lat)
+        );
+        match &r.fit {
+            Some(f) => {
+                let _ = write!(
+                    o,
+                    "<td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{:.3}</td><td class=\"l\">{}</td></tr>",
+                    f.model.theta_m,
+                    f.model.theta_i,
+                    f.model.form.as_str(),
+                    f.steps,
+                    f.rms,
+                    esc(&f.comment)
+                );
+            }
+            None => o.push_str("<td></td><td></td><td></td><td>0</td><td></td><td class=\"l\">no good steps</td></tr>"),
+        }
+    }
+    o.push_str("</table>");
+    o
+}
+
+/// A page of its own around a fragment.
+pub fn standalone(title: &str, body: &str) -> String {
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title><style>{STYLE}</style></head><body><h1>{t}</h1>{body}</body></html>\n",
+        t = esc(title)
+    )
+}
+
+pub fn index(
+    c: &Collected,
+    days: &[DayFit],
+    fig4: &str,
+    fig6: &str,
+    xtrack: Option<&str>,
+    table: &str,
+    extra: &Extra,
+) -> String {
+    let mut b = String::new();
+    let title = extra
+        .title
+        .clone()
+        .unwrap_or_else(|| "gyrofix report".into());
+    let _ = write!(b, "<h1>{}</h1>", esc(&title));
+    if let (Some(a), Some(z)) = (c.first, c.last) {
+        let _ = write!(
+            b,
+            "<p class=\"note\">{} to {} UTC, {:.1} h; {} days. Made by gyrofix {}.</p>",
+            &iso_string(a)[..19],
+            &iso_string(z)[..19],
+            (z - a) as f64 / 3.6e9,
+            days.len(),
+            env!("CARGO_PKG_VERSION")
+        );
+    }
+    for (head, text) in &extra.sections {
+        let _ = write!(b, "<h2>{}</h2><pre>{}</pre>", esc(head), esc(text));
+    }
+    b.push_str("<h2>Summary</h2><table>");
+    let row = |b: &mut String, k: &str, v: String| {
+        let _ = write!(
+            b,
+            "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>",
+            esc(k),
+            v
+        );
+    };
+    row(&mut b, "corrected gyro sentences", c.rows.to_string());
+    let mut sources = String::new();
+    for s in [Source::Gps, Source::Estimator, Source::Model, Source::None] {
+        let p = share(c, s);
+        if p > 0.0 {
+            let _ = write!(
+                sources,
+                "<span class=\"sw\" style=\"background:{}\"></span>{} {p:.1} %&nbsp;&nbsp; ",
+                source_colour(s),
+                s.as_str()
+            );
+        }
+    }
+    row(&mut b, "correction from", sources);
+    row(&mut b, "good GPS steps", c.good_steps.to_string());
+    if let Some(m) = c.final_model {
+        row(
+            &mut b,
+            "model at the end",
+            format!(
+                "{} form, Θm {:.2}°, Θi {:.2}°",
+                m.form.as_str(),
+                m.theta_m,
+                m.theta_i
+            ),
+        );
+    } else {
+        row(
+            &mut b,
+            "model at the end",
+            "none (Θm and Θi not both constrained)".into(),
+        );
+    }
+    row(
+        &mut b,
+        "gyro lag behind the GPS",
+        format!("{:.2} s", c.lag_s),
+    );
+    if c.rows_with_speed > 0 {
+        let (mut n, mut s2, mut mx) = (0u64, 0.0, 0.0f64);
+        for (_, bk) in c.series.iter() {
+            if let Some(m) = bk.mean_xtrack() {
+                n += 1;
+                s2 += m * m;
+                mx = mx.max(bk.max_xtrack.abs()).max(bk.min_xtrack.abs());
+            }
+        }
+        if n > 0 {
+            row(
+                &mut b,
+                "raw gyro cross-track error",
+                format!(
+                    "RMS {:.1} cm/s (of the per-point means), largest {:.1} cm/s",
+                    (s2 / n as f64).sqrt(),
+                    mx
+                ),
+            );
+        }
+    }
+    if c.bad_log_lines > 0 {
+        row(
+            &mut b,
+            "log lines without a timestamp",
+            c.bad_log_lines.to_string(),
+        );
+    }
+    b.push_str("</table>");
+    let _ = write!(b, "<p class=\"note\">{}</p>", esc(&c.summary));
+    b.push_str("<h2>Correction against heading (Fig. 4)</h2>");
+    b.push_str(fig4);
+    b.push_str("<h2>Correction against time (Fig. 6)</h2>");
+    b.push_str(fig6);
+    if let Some(x) = xtrack {
+        b.push_str("<h2>Cross-track velocity error</h2>");
+        b.push_str(x);
+    }
+    b.push_str("<h2>Daily fits (Table 2)</h2>");
+    b.push_str(table);
+    b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value.</p>");
+    standalone_body(&title, &b)
+}
+
+fn standalone_body(title: &str, body: &str) -> String {
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>{body}</body></html>\n",
+        esc(title)
+    )
+}

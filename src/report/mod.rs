@@ -1,0 +1,263 @@
+//! `gyrofix report`: raw logs through the engine, drawn as the paper draws them, in a directory
+//! of SVG files and an `index.html` that shows them with the summary numbers (no external
+//! resources: it reads offline).
+//!
+//! - [`heading`]: correction against heading in 30° bins with ±1 sd and each day's fitted model
+//!   curve (the paper's Fig. 4);
+//! - [`timeline`]: correction against time (GPS step means, the engine's correction coloured by
+//!   its source) over the gyro heading (Fig. 6), and the cross-track velocity error the raw gyro
+//!   would have made, speed × sin(correction), when speed is logged (VTG/RMC);
+//! - [`html`]: the daily Θm/Θi table (Table 2) and the page.
+//!
+//! One streaming pass of the engine over the logs feeds [`Collected`]: per-bucket aggregates of
+//! ship time ([`series`], bounded in number) and per-day heading bins, never the rows themselves,
+//! so memory stays flat in the length of the logs. The daily fits come from a second pass,
+//! [`crate::cli::fit::fit_days`], the same rows `gyrofix fit` prints.
+
+pub mod heading;
+pub mod html;
+pub mod series;
+pub mod svg;
+pub mod timeline;
+
+use crate::config::Config;
+use crate::engine::{Engine, Source, StepRecord};
+use crate::replay::LogMerge;
+use crate::time::{day_of, iso_string, Micros};
+use series::{source_index, Series};
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Days whose heading bins are kept (the most recent); Fig. 4 draws these.
+pub const BIN_DAYS: usize = 6;
+/// Width of a heading bin, degrees.
+pub const BIN_DEG: f64 = 30.0;
+
+/// Mean and spread of the observed corrections of good steps in one heading bin.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Bin {
+    pub n: u32,
+    pub sum: f64,
+    pub sum2: f64,
+}
+
+impl Bin {
+    pub fn add(&mut self, v: f64) {
+        self.n += 1;
+        self.sum += v;
+        self.sum2 += v * v;
+    }
+    pub fn mean(&self) -> Option<f64> {
+        (self.n > 0).then(|| self.sum / self.n as f64)
+    }
+    pub fn sd(&self) -> Option<f64> {
+        (self.n > 1).then(|| {
+            let n = self.n as f64;
+            ((self.sum2 - self.sum * self.sum / n) / (n - 1.0))
+                .max(0.0)
+                .sqrt()
+        })
+    }
+}
+
+/// Everything the figures need, gathered in one pass.
+#[derive(Clone, Debug, Default)]
+pub struct Collected {
+    pub series: Series,
+    /// Heading bins of the last [`BIN_DAYS`] UTC days (day number → 12 bins centred on 0°, 30°, …).
+    pub bins: BTreeMap<i64, [Bin; 12]>,
+    pub first: Option<Micros>,
+    pub last: Option<Micros>,
+    pub rows: u64,
+    pub rows_by_source: [u64; 4],
+    pub rows_with_speed: u64,
+    pub good_steps: u64,
+    pub bad_log_lines: u64,
+    /// The engine's summary at the end (`gyrofix replay`'s summary line).
+    pub summary: String,
+    pub final_model: Option<crate::engine::model::ErrorModel>,
+    pub lag_s: f64,
+}
+
+impl Collected {
+    fn step(&mut self, s: &StepRecord) {
+        let (Some(h), Some(c)) = (s.pair_heading, s.observed) else {
+            return;
+        };
+        if !s.fitted {
+            return;
+        }
+        self.good_steps += 1;
+        let mid = (s.start + s.end) / 2;
+        self.series.add_observation(mid, c);
+        let day = day_of(mid);
+        let bins = self.bins.entry(day).or_insert([Bin::default(); 12]);
+        // Bins centred on 0°, 30°, ...: ships steam cardinal courses, which then sit mid-bin.
+        let i = ((crate::angle::wrap360(h) / BIN_DEG).round() as usize) % 12;
+        bins[i].add(c);
+        while self.bins.len() > BIN_DAYS {
+            let first = *self.bins.keys().next().expect("non-empty");
+            self.bins.remove(&first);
+        }
+    }
+}
+
+/// Progress on stderr when it is a terminal: the ship time reached, redrawn.
+struct Ticker {
+    on: bool,
+    calls: u64,
+    last: Instant,
+    wall: Instant,
+    label: &'static str,
+}
+
+impl Ticker {
+    fn new(label: &'static str) -> Ticker {
+        Ticker {
+            on: std::io::stderr().is_terminal(),
+            calls: 0,
+            last: Instant::now(),
+            wall: Instant::now(),
+            label,
+        }
+    }
+    fn tick(&mut self, t: Micros) {
+        self.calls += 1;
+        if !self.on || self.calls % 8192 != 0 || self.last.elapsed() < Duration::from_millis(150) {
+            return;
+        }
+        self.last = Instant::now();
+        eprint!(
+            "\r{}: {} ({} lines, {:.1} s) ",
+            self.label,
+            &iso_string(t)[..19],
+            self.calls,
+            self.wall.elapsed().as_secs_f64()
+        );
+    }
+    fn done(&self) {
+        if self.on && self.calls >= 8192 {
+            eprintln!();
+        }
+    }
+}
+
+/// The engine (fresh, or restored from a saved state) over the logs, gathered for the figures.
+pub fn collect(
+    mut engine: Engine,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+) -> Result<Collected, String> {
+    let mut merge = LogMerge::open(gyro, attitude)?;
+    engine.record_steps(true);
+    let mut c = Collected::default();
+    let mut ticker = Ticker::new("report");
+    let counts = merge.for_each(|t, input, _, line| {
+        ticker.tick(t);
+        if let Some(out) = engine.handle(t, input, line) {
+            c.first.get_or_insert(t);
+            c.last = Some(t);
+            c.rows += 1;
+            c.rows_by_source[source_index(out.source)] += 1;
+            // What the raw gyro would have put across the track: speed × sin(correction).
+            let xtrack = engine
+                .navigation()
+                .speed_kn
+                .map(|kn| kn * crate::sim::ship::KNOT * out.correction.to_radians().sin() * 100.0);
+            if xtrack.is_some() {
+                c.rows_with_speed += 1;
+            }
+            c.series
+                .add_row(t, out.correction, out.source, out.gyro_heading, xtrack);
+        }
+        for s in engine.take_steps() {
+            c.step(&s);
+        }
+    });
+    engine.finish();
+    for s in engine.take_steps() {
+        c.step(&s);
+    }
+    ticker.done();
+    c.bad_log_lines = counts.bad_log_lines;
+    c.summary = crate::replay::summary_line(&engine, &counts);
+    c.final_model = engine.model();
+    c.lag_s = engine.lag_s();
+    Ok(c)
+}
+
+/// What `build` wrote.
+#[derive(Clone, Debug, Default)]
+pub struct Written {
+    pub files: Vec<PathBuf>,
+    pub index: PathBuf,
+}
+
+/// Extra material for the page (the demo's score table).
+#[derive(Clone, Debug, Default)]
+pub struct Extra {
+    pub title: Option<String>,
+    /// Preformatted text shown first, under its heading.
+    pub sections: Vec<(String, String)>,
+}
+
+/// The whole report: collect, fit the days, draw, write `dir` (created if missing).
+pub fn build(
+    cfg: &Config,
+    engine: Engine,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    dir: &Path,
+    extra: &Extra,
+) -> Result<Written, String> {
+    let c = collect(engine, gyro, attitude)?;
+    let days = crate::cli::fit::fit_days(cfg, gyro, attitude)?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let fig4 = heading::figure(&c, &days);
+    let fig6 = timeline::correction_figure(&c);
+    let xtrack = timeline::xtrack_figure(&c);
+    let table = html::table2(&days);
+    let mut files = Vec::new();
+    let mut write = |name: &str, text: &str| -> Result<(), String> {
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
+        files.push(p);
+        Ok(())
+    };
+    write("fig4_correction_vs_heading.svg", &fig4)?;
+    write("fig6_correction_vs_time.svg", &fig6)?;
+    if let Some(x) = &xtrack {
+        write("cross_track_error.svg", x)?;
+    }
+    write(
+        "table2_daily_fits.html",
+        &html::standalone("Daily fits (Table 2)", &table),
+    )?;
+    let page = html::index(&c, &days, &fig4, &fig6, xtrack.as_deref(), &table, extra);
+    write("index.html", &page)?;
+    Ok(Written {
+        index: dir.join("index.html"),
+        files,
+    })
+}
+
+/// Share of rows from one source, percent.
+pub fn share(c: &Collected, s: Source) -> f64 {
+    if c.rows == 0 {
+        0.0
+    } else {
+        100.0 * c.rows_by_source[source_index(s)] as f64 / c.rows as f64
+    }
+}
+
+/// The colour each source is drawn in.
+pub fn source_colour(s: Source) -> &'static str {
+    match s {
+        Source::Gps => "#1a9850",
+        Source::Estimator => "#f46d43",
+        Source::Model => "#7b3294",
+        Source::None => "#999999",
+    }
+}
