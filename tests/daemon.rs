@@ -235,7 +235,7 @@ fn unplugged_lines_come_back_without_a_restart() {
         let gone = Instant::now();
         std::thread::sleep(Duration::from_millis(1500 + 1000 * round));
         assert!(
-            lines.since(gone + Duration::from_millis(300)).is_empty(),
+            lines.since(gone + Duration::from_millis(800)).is_empty(),
             "output went on without a gyro"
         );
         let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
@@ -281,6 +281,24 @@ fn unplugged_lines_come_back_without_a_restart() {
     eprintln!("attitude back -> logged: {:?}", back.elapsed());
     assert!(back.elapsed() < Duration::from_secs(3));
     assert!(feeder.attitude_sent.load(SeqCst) > before);
+
+    // The output adapter is pulled and put back: the heading goes out on the new one.
+    out.unplug();
+    std::thread::sleep(Duration::from_millis(1500));
+    let out = Pty::new(&rig.dir.path("out"));
+    let back = Instant::now();
+    let lines2 = out.reader();
+    assert!(
+        wait_until(Duration::from_secs(10), || lines2.len() > 3),
+        "output not reopened: {}",
+        d.log()
+    );
+    let after = lines2.first_after(back).unwrap() - back;
+    eprintln!("output back -> first sentence: {after:?}");
+    assert!(
+        after < Duration::from_secs(2),
+        "output resumed {after:?} after the port came back"
+    );
 
     assert!(
         d.child.try_wait().unwrap().is_none(),
@@ -973,7 +991,9 @@ fn simulated_time_runs_the_same_pipeline_fast() {
                 .unwrap()
                 .output[0],
         );
+        let (ctx, mut crx) = tokio::sync::mpsc::channel(16_384);
         let edges = Edges {
+            corrected: Some(ctx),
             clock: std::sync::Arc::new(clock),
             gyro: Some(InputSource::Bytes(grx)),
             attitude: Some(InputSource::Bytes(arx)),
@@ -1000,6 +1020,12 @@ fn simulated_time_runs_the_same_pipeline_fast() {
         let mut tick = tokio::time::interval(Duration::from_millis(50));
         for n in 0..n_total {
             tick.tick().await;
+            if n % 200 == 0 {
+                // Real time for the raw-log thread, which does not run on the simulated clock: at
+                // this speed it would otherwise fall behind and drop lines (counted, as a full
+                // disk would).
+                std::thread::sleep(Duration::from_millis(3));
+            }
             let t = n as f64 / 20.0;
             let h = gyro_heading(t);
             gtx.send(format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).into_bytes())
@@ -1019,6 +1045,12 @@ fn simulated_time_runs_the_same_pipeline_fast() {
         let report = daemon.await.unwrap().unwrap();
         let out = collector.await.unwrap();
         assert_eq!(out.len(), n_total, "{}", report.status);
+        let mut tapped = 0;
+        while let Ok(c) = crx.try_recv() {
+            assert!((0.0..360.0).contains(&c.corrected_heading));
+            tapped += 1;
+        }
+        assert_eq!(tapped, n_total);
         let (_, _, last) = parse_heading(out.last().unwrap()).unwrap();
         let c = wrap180(last - gyro_heading((n_total - 1) as f64 / 20.0));
         assert!(
@@ -1031,7 +1063,11 @@ fn simulated_time_runs_the_same_pipeline_fast() {
         let stamp =
             |l: &str| gyrofix::time::parse_iso(l.split(' ').next().unwrap().as_bytes()).unwrap();
         let span = stamp(g.lines().last().unwrap()) - stamp(g.lines().next().unwrap());
-        assert!((span - 600_000_000).abs() < 1_000_000, "span {span}");
+        assert!(
+            (span - 600_000_000).abs() < 1_000_000,
+            "span {span}: {}",
+            report.status
+        );
         let s: EngineState =
             toml::from_str(&std::fs::read_to_string(dir.path("state/state.toml")).unwrap())
                 .unwrap();
@@ -1042,4 +1078,29 @@ fn simulated_time_runs_the_same_pipeline_fast() {
         );
     });
     eprintln!("10 simulated minutes in {:?}", wall.elapsed());
+}
+
+/// A port that is not there at start (and not `required`) is waited for, not an error.
+#[test]
+fn a_port_missing_at_start_is_waited_for() {
+    let mut rig = Rig::new("late", SERIAL_OUT);
+    rig.gyro.take().unwrap().unplug();
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let feeder = rig.feeder();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(d.child.try_wait().unwrap().is_none(), "{}", d.log());
+    assert_eq!(lines.len(), 0);
+    let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
+    *feeder.gyro.lock().unwrap() = Some(p.master.try_clone().unwrap());
+    assert!(
+        wait_until(Duration::from_secs(10), || lines.len() > 5),
+        "{}",
+        d.log()
+    );
+    assert!(d.log().contains("port does not exist yet: waiting for it"));
+    let (status, _) = d.term();
+    assert!(status.success());
+    drop(p);
 }

@@ -6,6 +6,7 @@
 
 use crate::demo::progress::Progress;
 use crate::demo::{self, Pace, Plan, SurveyResult};
+use crate::engine::Source;
 use crate::sim::score::{ErrorStats, Score};
 use crate::sim::Scenario;
 use crate::time::iso_string;
@@ -132,6 +133,12 @@ pub fn table(s: &Score) -> String {
     row(&mut out, "gyrofix", &s.corrected);
     row(&mut out, "  GPS present", &s.corrected_gps);
     row(&mut out, "  inside GPS gaps", &s.corrected_gap);
+    for src in [Source::Gps, Source::Estimator, Source::Model, Source::None] {
+        let e = s.source(src);
+        if e.n > 0 {
+            row(&mut out, &format!("  correction from {}", src.as_str()), e);
+        }
+    }
     row(&mut out, "holding the last correction", &s.hold_last);
     row(&mut out, "  inside GPS gaps", &s.hold_last_gap);
     let _ = writeln!(

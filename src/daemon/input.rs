@@ -261,10 +261,13 @@ impl InputTask {
                             } else {
                                 debug!(line = name, error = %e, "still cannot open");
                             }
-                            if wait_backoff(&path, backoff, &mut shutdown).await {
-                                return;
+                            match wait_backoff(&path, backoff, &mut shutdown).await {
+                                Waited::Shutdown => return,
+                                // Start the backoff again: udev may still be setting the new
+                                // node's group, and the first open can fail for that alone.
+                                Waited::Appeared => backoff = BACKOFF_START,
+                                Waited::Elapsed => backoff = (backoff * 2).min(BACKOFF_MAX),
                             }
-                            backoff = (backoff * 2).min(BACKOFF_MAX);
                             continue;
                         }
                     };
@@ -327,11 +330,13 @@ impl InputTask {
                             backoff
                         }
                     };
-                    if wait_backoff(&path, pause, &mut shutdown).await {
-                        return;
-                    }
-                    if pause > Duration::ZERO {
-                        backoff = (backoff * 2).min(BACKOFF_MAX);
+                    match wait_backoff(&path, pause, &mut shutdown).await {
+                        Waited::Shutdown => return,
+                        Waited::Appeared => backoff = BACKOFF_START,
+                        Waited::Elapsed if pause > Duration::ZERO => {
+                            backoff = (backoff * 2).min(BACKOFF_MAX)
+                        }
+                        Waited::Elapsed => {}
                     }
                 }
             }
@@ -388,23 +393,39 @@ impl InputTask {
     }
 }
 
+/// How a wait before reopening ended.
+pub(crate) enum Waited {
+    Shutdown,
+    /// The device path was missing and has appeared.
+    Appeared,
+    Elapsed,
+}
+
 /// Waits `backoff` before the next open, but comes back as soon as a device path that is missing
 /// appears (a stat every 100 ms costs nothing), so a replugged adapter is read again at once
-/// however long it was gone. Returns true on shutdown.
-async fn wait_backoff(path: &std::path::Path, backoff: Duration, shutdown: &mut Shutdown) -> bool {
+/// however long it was gone.
+pub(crate) async fn wait_backoff(
+    path: &std::path::Path,
+    backoff: Duration,
+    shutdown: &mut Shutdown,
+) -> Waited {
     let deadline = tokio::time::Instant::now() + backoff;
     let was_missing = !path.exists();
     loop {
         let now = tokio::time::Instant::now();
         if now >= deadline {
-            return shutdown.is_set();
+            return if shutdown.is_set() {
+                Waited::Shutdown
+            } else {
+                Waited::Elapsed
+            };
         }
         let step = (deadline - now).min(Duration::from_millis(100));
         if shutdown.sleep(step).await {
-            return true;
+            return Waited::Shutdown;
         }
         if was_missing && path.exists() {
-            return false;
+            return Waited::Appeared;
         }
     }
 }
@@ -449,5 +470,50 @@ async fn read_loop(
             Ok(Err(e)) if e.kind() == std::io::ErrorKind::Interrupted => continue,
             Ok(Err(e)) => return End::Error(e),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::clock::OffsetClock;
+
+    /// A clock that stands still unless stepped.
+    #[derive(Clone, Copy)]
+    struct Fixed;
+    impl Clock for Fixed {
+        fn utc(&self) -> Micros {
+            1_000_000_000_000
+        }
+    }
+
+    #[test]
+    fn stamps_increase_through_ties_and_small_steps_and_follow_big_ones() {
+        let clock = OffsetClock::new(Fixed);
+        let (tx, mut rx) = mpsc::channel(16);
+        let inlet = Inlet::new(Arc::new(clock.clone()), tx);
+        let c = InputCounters::default();
+        inlet.submit(Input::Gyro, b"$A", &c);
+        inlet.submit(Input::Attitude, b"$B", &c); // same instant: one microsecond later
+        clock.step(-500_000); // a sub-second step back: absorbed
+        inlet.submit(Input::Gyro, b"$C", &c);
+        clock.step(-3_600_000_000); // an hour back: followed
+        inlet.submit(Input::Gyro, b"$D", &c);
+        let t: Vec<Micros> = std::iter::from_fn(|| rx.try_recv().ok())
+            .map(|e| e.t)
+            .collect();
+        let t0 = 1_000_000_000_000;
+        assert_eq!(t, vec![t0, t0 + 1, t0 + 2, t0 - 3_600_000_000 - 500_000]);
+    }
+
+    #[test]
+    fn a_full_fusion_queue_drops_and_counts_without_blocking() {
+        let (tx, _rx) = mpsc::channel(2);
+        let inlet = Inlet::new(Arc::new(Fixed), tx);
+        let c = InputCounters::default();
+        for _ in 0..5 {
+            inlet.submit(Input::Gyro, b"$X", &c);
+        }
+        assert_eq!(c.dropped.load(Relaxed), 3);
     }
 }

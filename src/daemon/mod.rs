@@ -20,8 +20,8 @@
 //! **The seam for the demo and tests.** [`run_with`] takes [`Edges`]: the clock (the system
 //! clock, or [`clock::SimClock`] following tokio's paused, auto-advancing time so hours of ship
 //! time run in seconds), each input (a serial port, any `AsyncRead`, or a channel of bytes), the
-//! outputs (those of the configuration, or writers and channels), and an external stop signal in
-//! place of SIGTERM. The same tasks, channels and engine run either way; [`run`] is the daemon
+//! outputs (those of the configuration, or writers and channels), an external stop signal in
+//! place of SIGTERM, and a tap of every emitted [`crate::engine::Corrected`] for a scorer. The same tasks, channels and engine run either way; [`run`] is the daemon
 //! with everything taken from the configuration.
 //!
 //! **Shutdown** (SIGTERM, SIGINT, or the stop signal): `STOPPING=1`, the inputs stop, the fusion
@@ -83,6 +83,10 @@ impl Shutdown {
 }
 
 /// Everything at the edge of the pipeline that the demo or a test may replace.
+///
+/// With [`clock::SimClock`] on paused tokio time, the tasks run as fast as the CPU allows; the
+/// raw-log and state writers are plain threads on real time, so a simulation much faster than
+/// real time should yield real time now and then, or the raw log drops lines (counted).
 pub struct Edges {
     pub clock: Arc<dyn Clock>,
     /// `None`: the `[gyro] port` of the configuration.
@@ -99,6 +103,9 @@ pub struct Edges {
     pub stop: Option<watch::Receiver<bool>>,
     /// How often the status line is written.
     pub status_interval: Duration,
+    /// Every emitted correction, for a scorer (the demo compares them with its truth). A full
+    /// channel drops, never waits.
+    pub corrected: Option<tokio::sync::mpsc::Sender<crate::engine::Corrected>>,
 }
 
 impl Default for Edges {
@@ -112,6 +119,7 @@ impl Default for Edges {
             notify: true,
             stop: None,
             status_interval: Duration::from_secs(60),
+            corrected: None,
         }
     }
 }
@@ -161,7 +169,16 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         notify,
         stop,
         status_interval,
+        corrected,
     } = edges;
+    // Signals first, so a SIGTERM during start-up is a clean stop, not the default death.
+    use tokio::signal::unix::{signal, SignalKind};
+    let sig = |k: SignalKind| if signals { signal(k).ok() } else { None };
+    let (mut term, mut int, mut hup) = (
+        sig(SignalKind::terminate()),
+        sig(SignalKind::interrupt()),
+        sig(SignalKind::hangup()),
+    );
     let gyro = match gyro {
         Some(g) => g,
         None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
@@ -235,6 +252,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     // Outputs first: READY=1 means they are open (or known to be missing and waited for).
     let mut fusion = fusion::Fusion::new(&cfg, engine, clock.clone());
     fusion.status_interval = status_interval;
+    fusion.tap = corrected;
     let mut readies = Vec::new();
     let mut output_tasks = Vec::new();
     for spec in outputs {
@@ -256,6 +274,9 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         output_tasks.push(tokio::spawn(task.run(shutdown.clone())));
     }
     let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
+    // READY=1 once the outputs are open, and before the fusion task's first WATCHDOG=1.
+    notifier.ready();
+    notifier.status("running; waiting for the gyro");
 
     let (ev_tx, ev_rx) = tokio::sync::mpsc::channel(EVENT_QUEUE);
     let inlet = Inlet::new(clock.clone(), ev_tx);
@@ -293,8 +314,6 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     fusion.notifier = notifier;
     let mut fusion_task = tokio::spawn(fusion.run(ev_rx, shutdown.clone()));
 
-    notifier.ready();
-    notifier.status("running; waiting for the gyro");
     info!(
         outputs = output_tasks.len(),
         inputs = input_tasks.len(),
@@ -304,13 +323,6 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     // Wait for a reason to stop.
     let mut ended_early = None;
     {
-        use tokio::signal::unix::{signal, SignalKind};
-        let sig = |k: SignalKind| if signals { signal(k).ok() } else { None };
-        let (mut term, mut int, mut hup) = (
-            sig(SignalKind::terminate()),
-            sig(SignalKind::interrupt()),
-            sig(SignalKind::hangup()),
-        );
         async fn recv(s: &mut Option<tokio::signal::unix::Signal>) {
             match s {
                 Some(s) => {
@@ -353,11 +365,8 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         Some(f) => {
             let line = f.status_line();
             info!("final status: {line}");
-            if tokio::time::timeout(Duration::from_millis(500), f.save_state(true))
-                .await
-                .is_err()
-            {
-                error!("saving the state took too long: not saved");
+            if !f.save_state(Some(Duration::from_millis(500))).await {
+                error!("the state did not reach the disk in time");
             }
             line
         }
@@ -366,17 +375,41 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
             String::new()
         }
     };
-    if tokio::time::timeout(Duration::from_millis(500), rawlog.shutdown())
-        .await
-        .is_err()
-    {
-        error!("flushing the raw logs took too long");
+    if !rawlog.shutdown(Duration::from_millis(500)).await {
+        error!("the raw logs were not flushed in time");
     }
     for t in input_tasks.into_iter().chain(output_tasks) {
         t.abort();
     }
     info!("stopped");
     Ok(Report { status })
+}
+
+/// Sends the message `make(ack)` to a writer thread and waits for its ack, all within `deadline`
+/// of real time (the writers are plain threads: tokio's paused time would not wait for them).
+/// Blocking: call it from `spawn_blocking`, which also keeps paused time from auto-advancing.
+pub(crate) fn send_and_wait<M>(
+    tx: &std::sync::mpsc::SyncSender<M>,
+    make: impl FnOnce(std::sync::mpsc::SyncSender<()>) -> M,
+    deadline: Duration,
+) -> bool {
+    use std::sync::mpsc::TrySendError;
+    let end = std::time::Instant::now() + deadline;
+    let (ack_tx, ack_rx) = std::sync::mpsc::sync_channel(1);
+    let mut msg = make(ack_tx);
+    loop {
+        match tx.try_send(msg) {
+            Ok(()) => break,
+            Err(TrySendError::Full(m)) if std::time::Instant::now() < end => {
+                msg = m;
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Err(_) => return false,
+        }
+    }
+    ack_rx
+        .recv_timeout(end.saturating_duration_since(std::time::Instant::now()))
+        .is_ok()
 }
 
 async fn futures_join(rxs: Vec<tokio::sync::oneshot::Receiver<()>>) {

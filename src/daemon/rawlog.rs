@@ -38,7 +38,7 @@ enum Msg {
         line: Vec<u8>,
     },
     Reopen,
-    Shutdown(tokio::sync::oneshot::Sender<()>),
+    Shutdown(SyncSender<()>),
 }
 
 #[derive(Debug, Default)]
@@ -83,16 +83,13 @@ impl RawLog {
         let _ = self.tx.try_send(Msg::Reopen);
     }
 
-    /// Flushes, fsyncs and stops the writer; resolves when done (or at once if it is gone).
-    pub async fn shutdown(&self) {
-        let (tx, rx) = tokio::sync::oneshot::channel();
-        // Blocking send: the writer drains what is queued first, so nothing is lost.
-        let sender = self.tx.clone();
-        let sent =
-            tokio::task::spawn_blocking(move || sender.send(Msg::Shutdown(tx)).is_ok()).await;
-        if matches!(sent, Ok(true)) {
-            let _ = rx.await;
-        }
+    /// Flushes, fsyncs and stops the writer, after it has written what was queued before.
+    /// Waits at most `deadline` of real time; false if the writer did not finish by then.
+    pub async fn shutdown(&self, deadline: Duration) -> bool {
+        let tx = self.tx.clone();
+        tokio::task::spawn_blocking(move || super::send_and_wait(&tx, Msg::Shutdown, deadline))
+            .await
+            .unwrap_or(false)
     }
 }
 
@@ -331,4 +328,52 @@ fn trim_eol(mut l: &[u8]) -> &[u8] {
         l = rest;
     }
     l
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_lines() {
+        let t = crate::time::parse_iso(b"2026-12-13T09:17:54.123456Z").unwrap();
+        assert_eq!(file_name(Input::Gyro, day_of(t)), "gyro-2026-12-13.log");
+        assert_eq!(
+            file_name(Input::Attitude, day_of(t)),
+            "attitude-2026-12-13.log"
+        );
+        assert_eq!(trim_eol(b"$HEHDT,274.07,T*19\r\n"), b"$HEHDT,274.07,T*19");
+    }
+
+    #[test]
+    fn writes_one_file_per_input_per_day_and_flushes_on_shutdown() {
+        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        rt.block_on(async {
+            let log = RawLog::start(d.clone());
+            let t = crate::time::parse_iso(b"2026-12-13T23:59:59.900000Z").unwrap();
+            log.submit(t, Input::Gyro, b"$HEHDT,274.07,T*19".to_vec());
+            log.submit(t + 200_000, Input::Gyro, b"$HEHDT,274.08,T*18".to_vec());
+            log.submit(t + 300_000, Input::Attitude, b"$X".to_vec());
+            assert!(log.shutdown(Duration::from_secs(5)).await);
+        });
+        let read = |n: &str| std::fs::read_to_string(d.join(n)).unwrap();
+        assert_eq!(
+            read("gyro-2026-12-13.log"),
+            "2026-12-13T23:59:59.900000Z $HEHDT,274.07,T*19\n"
+        );
+        assert_eq!(
+            read("gyro-2026-12-14.log"),
+            "2026-12-14T00:00:00.100000Z $HEHDT,274.08,T*18\n"
+        );
+        assert_eq!(
+            read("attitude-2026-12-14.log"),
+            "2026-12-14T00:00:00.200000Z $X\n"
+        );
+        std::fs::remove_dir_all(d).unwrap();
+    }
 }

@@ -24,7 +24,7 @@ use crate::daemon::clock::{Clock, SimClock, SystemClock};
 use crate::daemon::input::InputSource;
 use crate::daemon::output::{OutputSink, OutputSpec};
 use crate::daemon::{run_with, Edges};
-use crate::engine::{Engine, EngineState, Input, OutputFormat, Source};
+use crate::engine::{Corrected, Engine, EngineState, Input, OutputFormat, Source};
 use crate::sentence::{self, ParseOptions, Sentence};
 use crate::sim::score::{Score, Scorer};
 use crate::sim::{Scenario, SimConfig, Simulator, Truth, PAPER_DAY_334};
@@ -194,7 +194,8 @@ pub struct SurveyResult {
     pub attitude_lines: u64,
     /// Corrected sentences received on the scoring output.
     pub outputs: u64,
-    /// Sentences that would not parse, or came without a gyro line waiting for them.
+    /// Sentences that would not parse, came without a gyro line waiting for them, or disagree
+    /// with the daemon's tap of the correction.
     pub unmatched_outputs: u64,
     /// Well-formed gyro lines that got no sentence.
     pub missing_outputs: u64,
@@ -273,6 +274,8 @@ async fn survey(
     // The truth of every well-formed gyro line, queued before the line is sent, so that it is
     // always there when the sentence answering it comes back.
     let (ttx, mut trx) = mpsc::unbounded_channel::<Truth>();
+    // The daemon's tap of every emitted correction: the source, which HDT does not carry.
+    let (ctx, mut crx) = mpsc::channel::<Corrected>(OUTPUT_CHANNEL);
     let (stop_tx, stop_rx) = watch::channel(false);
 
     let mut outputs = vec![OutputSpec {
@@ -298,18 +301,36 @@ async fn survey(
         notify: false,
         stop: Some(stop_rx),
         status_interval: Duration::from_secs(3600),
+        corrected: Some(ctx),
     };
     let daemon = tokio::spawn(run_with(cfg, edges));
 
     let scorer = tokio::spawn(async move {
         let mut scorer = Scorer::new();
-        let (mut outputs, mut unmatched) = (0u64, 0u64);
+        let (mut outputs, mut unmatched, mut tap_differs) = (0u64, 0u64, 0u64);
         while let Some(s) = orx.recv().await {
             outputs += 1;
             let truth = trx.try_recv().ok();
+            // The tap is fed before the outputs, so its entry for this sentence is waiting.
+            let tapped = crx.try_recv().ok();
             match (parse_heading(&s), truth) {
-                // The output mirrors the gyro (HDT): the source is not on the wire.
-                (Some(h), Some(t)) => scorer.add(&t, h, Source::None),
+                (Some(h), Some(t)) => {
+                    // Scored on the sentence as the ADCP gets it (two decimals); the tap says
+                    // where the correction came from, and must agree with the wire.
+                    let source = match tapped {
+                        Some(c) => {
+                            if crate::angle::diff(c.corrected_heading, h).abs() > 0.006 {
+                                tap_differs += 1;
+                            }
+                            c.source
+                        }
+                        None => {
+                            tap_differs += 1;
+                            Source::None
+                        }
+                    };
+                    scorer.add(&t, h, source);
+                }
                 _ => unmatched += 1,
             }
         }
@@ -317,7 +338,7 @@ async fn survey(
         while trx.try_recv().is_ok() {
             missing += 1;
         }
-        (scorer.score(), outputs, unmatched, missing)
+        (scorer.score(), outputs, unmatched + tap_differs, missing)
     });
 
     let fed = Arc::new(Fed::default());
