@@ -1,4 +1,4 @@
-//! `gyrofix report --gyro FILE... --attitude FILE... --out DIR [--config FILE]`: the logs
+//! `gyrofix report --gyro FILE... --attitude FILE... --out DIR [--config FILE] [--state FILE]`: the logs
 //! through the engine, drawn as the paper's Fig. 4, Fig. 6 and Table 2, with the cross-track
 //! error, in `DIR/index.html` and its SVG files. See [`crate::report`].
 
@@ -16,11 +16,23 @@ pub struct ReportArgs {
     pub out: PathBuf,
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Start the engine from a saved state (the daemon's `[state] path`), as the daemon did
+    /// when it wrote these logs; otherwise it starts cold.
+    #[arg(long, value_name = "FILE")]
+    pub state: Option<PathBuf>,
 }
 
 pub fn run(args: &ReportArgs) -> Result<(), String> {
     let cfg = super::load_config(args.config.as_deref())?;
-    let engine = Engine::new(&cfg);
+    let mut engine = Engine::new(&cfg);
+    if let Some(p) = &args.state {
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let s: crate::engine::EngineState =
+            toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+        engine
+            .restore(&s)
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+    }
     let w = crate::report::build(
         &cfg,
         engine,

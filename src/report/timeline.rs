@@ -7,14 +7,17 @@ use super::svg::{labelled, legend, nice_ticks, padded, Axes, Svg};
 use super::{source_colour, Collected};
 use crate::time::{iso_string, Micros};
 
-/// Time ticks: round hours (or days) across `[t0, t1]`, labelled `HH:MM` (or the date).
+/// Time ticks: round minutes, hours or days across `[t0, t1]`, labelled `HH:MM` (or the date).
 pub fn time_ticks(t0: Micros, t1: Micros) -> Vec<(f64, String)> {
-    let span_h = (t1 - t0) as f64 / 3.6e9;
-    let step_h: i64 = [1, 2, 3, 4, 6, 12, 24, 48, 96, 168]
-        .into_iter()
-        .find(|s| span_h / *s as f64 <= 10.0)
-        .unwrap_or(336);
-    let step = step_h * 3_600_000_000;
+    let span_min = (t1 - t0) as f64 / 6e7;
+    let step_min: i64 = [
+        1, 2, 5, 10, 15, 30, 60, 120, 180, 240, 360, 720, 1440, 2880, 5760, 10080,
+    ]
+    .into_iter()
+    .find(|s| span_min / *s as f64 <= 10.0)
+    .unwrap_or(20160);
+    let step_h = step_min / 60;
+    let step = step_min * 60_000_000;
     let mut t = t0 - t0.rem_euclid(step);
     if t < t0 {
         t += step;
@@ -232,4 +235,22 @@ pub fn xtrack_figure(c: &Collected) -> Option<String> {
         ],
     );
     Some(svg.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_ticks_suit_the_span() {
+        let day = 723_000_000_000_000 - 723_000_000_000_000 % 86_400_000_000;
+        let m = |k: i64| day + k * 60_000_000;
+        let t = time_ticks(m(0), m(16));
+        assert_eq!(t.len(), 9, "{t:?}");
+        assert_eq!(t[1].1, "00:02");
+        let t = time_ticks(m(0), m(24 * 60));
+        assert_eq!(t[1].1, "03:00");
+        let t = time_ticks(m(0), m(30 * 24 * 60));
+        assert!(t.len() <= 10 && t[0].1.contains('-'), "{t:?}");
+    }
 }
