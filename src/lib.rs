@@ -5,16 +5,20 @@
 //! - [`engine`]: the pure correction engine (events with timestamps in, sentences out, no I/O);
 //! - [`config`]: the TOML configuration shared by the daemon and the replay;
 //! - [`replay`]: raw logs through the engine, as CSV;
-//! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
 //! - [`sim`]: a simulated ship and instruments with known truth, and the score against it;
+//! - [`daemon`]: `gyrofix run`, the serial lines, outputs, raw logs and state around the engine;
+//! - [`report`]: `gyrofix report`, the paper's figures and table from logs, as SVG and HTML;
+//! - [`demo`]: `gyrofix demo`, the daemon's pipeline on the simulator, scored against its truth;
 //! - [`cli`]: the subcommands behind the thin `main.rs`.
 
 pub mod angle;
 pub mod cli;
 pub mod config;
 pub mod daemon;
+pub mod demo;
 pub mod engine;
 pub mod replay;
+pub mod report;
 pub mod sentence;
 pub mod sim;
 pub mod time;

@@ -20,6 +20,10 @@ enum Command {
     Fit(cli::fit::FitArgs),
     CheckConfig(cli::check_config::CheckConfigArgs),
     Simulate(cli::simulate::SimulateArgs),
+    /// The whole pipeline on simulated instruments, scored against the simulator's truth.
+    Demo(cli::demo::DemoArgs),
+    /// Figures (SVG) and an index.html from logs: the paper's Fig. 4, Fig. 6 and Table 2.
+    Report(cli::report::ReportArgs),
     /// Write the man pages.
     #[command(hide = true)]
     Man(cli::man::ManArgs),
@@ -35,6 +39,8 @@ fn main() {
         Command::Fit(a) => cli::fit::run(a),
         Command::CheckConfig(a) => cli::check_config::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
+        Command::Demo(a) => cli::demo::run(a),
+        Command::Report(a) => cli::report::run(a),
         Command::Man(a) => cli::man::run_man::<Cli>(a),
         Command::Completions(a) => cli::man::run_completions::<Cli>(a),
     };

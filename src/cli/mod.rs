@@ -2,9 +2,11 @@
 //! `main.rs` only dispatches.
 
 pub mod check_config;
+pub mod demo;
 pub mod fit;
 pub mod man;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod simulate;
 
