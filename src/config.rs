@@ -298,7 +298,7 @@ impl Default for CorrectionConfig {
             model: ModelForm::Auto,
             theta_m: None,
             theta_i: None,
-            fit_window: Dur::secs(24 * 3600),
+            fit_window: Dur::secs(6 * 3600),
             coverage: 45.0,
             coverage_steps: 3,
             gap_step: Dur::secs(900),

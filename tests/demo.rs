@@ -127,8 +127,8 @@ fn box_after_warm_up_beats_raw_and_hold_last_in_gaps() {
     let s = scenario_score(Scenario::Box, 24.0);
     check_common(&s);
     assert!(s.corrected_gap.n > 1000);
-    // Measured (seed 1, lag 0): 0.164° in gaps against 0.530° holding, 3.2×. DESIGN §2 asks
-    // for ≤ 0.15° and ≥ 5×: not met yet; this guards what the engine does now.
+    // Measured (seed 1, lag 0): 0.136° in gaps against 0.530° holding, 3.9×. DESIGN §2 asks
+    // for ≤ 0.15° (met) and ≥ 5× (not met yet); this guards what the engine does now.
     let k = s.gap_improvement().unwrap();
     assert!(
         k > 2.5,
