@@ -422,6 +422,25 @@ impl Default for StateConfig {
     }
 }
 
+/// `[status]`: the local socket `gyrofix status` asks.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct StatusConfig {
+    /// Unix socket the daemon answers `gyrofix status` on (a read-only snapshot; nothing sent
+    /// there can change the daemon). Created mode 0660: readable by the service's group only.
+    /// Its directory must exist (systemd's `RuntimeDirectory=gyrofix` makes /run/gyrofix). An
+    /// empty string: no socket.
+    pub socket: PathBuf,
+}
+
+impl Default for StatusConfig {
+    fn default() -> Self {
+        StatusConfig {
+            socket: PathBuf::from("/run/gyrofix/status.sock"),
+        }
+    }
+}
+
 /// The whole file.
 #[derive(Clone, Debug, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -435,6 +454,7 @@ pub struct Config {
     pub policy: OutputPolicy,
     pub log: LogConfig,
     pub state: StateConfig,
+    pub status: StatusConfig,
 }
 
 /// A configuration error that names where it is.

@@ -20,6 +20,7 @@ enum Command {
     Fit(cli::fit::FitArgs),
     CheckConfig(cli::check_config::CheckConfigArgs),
     Simulate(cli::simulate::SimulateArgs),
+    Status(cli::status::StatusArgs),
     /// Write the man pages.
     #[command(hide = true)]
     Man(cli::man::ManArgs),
@@ -35,6 +36,7 @@ fn main() {
         Command::Fit(a) => cli::fit::run(a),
         Command::CheckConfig(a) => cli::check_config::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
+        Command::Status(a) => cli::status::run(a),
         Command::Man(a) => cli::man::run_man::<Cli>(a),
         Command::Completions(a) => cli::man::run_completions::<Cli>(a),
     };

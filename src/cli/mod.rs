@@ -7,6 +7,7 @@ pub mod man;
 pub mod replay;
 pub mod run;
 pub mod simulate;
+pub mod status;
 
 use crate::config::Config;
 use std::path::Path;

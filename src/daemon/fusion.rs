@@ -9,7 +9,9 @@
 //!
 //! A one-second monotonic tick sends `WATCHDOG=1` (only while this loop really turns), offers the
 //! engine state to the state writer every `state.interval`, notices gyro silence (logged once),
-//! and writes a one-line status every minute. An engine panic on some line is caught, counted and
+//! and writes a one-line status every minute. It also publishes a [`Snapshot`] for
+//! `gyrofix status` every tick and on transitions (emitting starts or stops, the source changes)
+//! through a `watch` channel: a replace, never a wait (see `status.rs`). An engine panic on some line is caught, counted and
 //! reported at a limited rate, so one bad line cannot stop the heading.
 
 use super::clock::Clock;
@@ -19,15 +21,19 @@ use super::notify::Notifier;
 use super::output::OutputQueue;
 use super::rawlog::RawLog;
 use super::state::StateWriter;
+use super::status::{
+    EngineSnapshot, InputSnapshot, ModelSnapshot, OutputSnapshot, RawLogSnapshot, Snapshot,
+};
 use super::Shutdown;
 use crate::config::{Config, StartupPolicy};
 use crate::engine::{Corrected, Engine, OutputFormat, Source};
 use crate::sentence::format::SentenceBuf;
+use crate::time::{iso_string, Micros};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::mpsc;
+use tokio::sync::{mpsc, watch};
 use tokio::time::{Instant, MissedTickBehavior};
 use tracing::{error, info, warn};
 
@@ -60,6 +66,16 @@ pub struct Fusion {
     pub gyro: Arc<InputCounters>,
     pub attitude: Arc<InputCounters>,
     pub panics: Arc<AtomicU64>,
+    /// Where snapshots for `gyrofix status` go (none: no status socket).
+    pub status_tx: Option<watch::Sender<Arc<Snapshot>>>,
+    /// The gyro's and the attitude line's ports, as the status shows them.
+    pub ports: [String; 2],
+    started: Instant,
+    /// Timestamp of the last event handled, for the GPS age between events.
+    last_t: Option<Micros>,
+    last_source: Option<Source>,
+    /// A transition since the last snapshot: publish now rather than at the next tick.
+    dirty: bool,
 }
 
 impl Fusion {
@@ -79,6 +95,12 @@ impl Fusion {
             gyro: Arc::default(),
             attitude: Arc::default(),
             panics: Arc::default(),
+            status_tx: None,
+            ports: Default::default(),
+            started: Instant::now(),
+            last_t: None,
+            last_source: None,
+            dirty: false,
         }
     }
 
@@ -102,6 +124,7 @@ impl Fusion {
                     if emitting && last_gyro.is_some_and(|t| t.elapsed() > self.stale_after) {
                         warn!(stale_after_s = self.stale_after.as_secs_f64(), "no fresh gyro heading: output stopped (never repeats a stale heading)");
                         emitting = false;
+                        self.dirty = true;
                         self.notifier.status("no fresh gyro heading: output stopped");
                     }
                     if last_state.elapsed() >= self.state_interval {
@@ -112,6 +135,7 @@ impl Fusion {
                         last_status = Instant::now();
                         self.log_status();
                     }
+                    self.publish(emitting);
                 }
                 ev = rx.recv() => match ev {
                     Some(ev) => {
@@ -120,8 +144,12 @@ impl Fusion {
                             if !emitting {
                                 info!("gyro heading: emitting");
                                 emitting = true;
+                                self.dirty = true;
                                 self.notifier.status("emitting the corrected heading");
                             }
+                        }
+                        if self.dirty {
+                            self.publish(emitting);
                         }
                     }
                     None => break,
@@ -144,6 +172,7 @@ impl Fusion {
         drop_limit: &mut RateLimit,
     ) -> bool {
         let Event { t, input, line } = ev;
+        self.last_t = Some(t);
         let engine = &mut self.engine;
         let out = match catch_unwind(AssertUnwindSafe(|| engine.handle(t, input, &line))) {
             Ok(c) => c,
@@ -157,6 +186,10 @@ impl Fusion {
         };
         let mut emitted = false;
         if let Some(c) = out {
+            if self.last_source != Some(c.source) {
+                self.last_source = Some(c.source);
+                self.dirty = true;
+            }
             if emits(&c, self.startup) {
                 emitted = true;
                 if let Some(t) = &self.tap {
@@ -258,6 +291,116 @@ impl Fusion {
         }
         s += &format!("engine_panics={}", self.panics.load(Relaxed));
         s
+    }
+
+    /// Publishes a fresh [`Snapshot`] (when there is a status socket).
+    fn publish(&mut self, emitting: bool) {
+        self.dirty = false;
+        if self.status_tx.is_none() {
+            return;
+        }
+        let snap = self.snapshot(emitting);
+        if let Some(tx) = &self.status_tx {
+            tx.send_replace(Arc::new(snap));
+        }
+    }
+
+    /// What `gyrofix status` shows, now.
+    pub fn snapshot(&self, emitting: bool) -> Snapshot {
+        let now = self.clock.utc();
+        let engine = catch_unwind(AssertUnwindSafe(|| {
+            (self.engine.status(), self.engine.stats().clone())
+        }))
+        .ok();
+        let owned = |m: &std::collections::BTreeMap<&'static str, u64>| {
+            m.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+        };
+        let mut snap = Snapshot {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            at: iso_string(now),
+            uptime_s: self.started.elapsed().as_secs_f64(),
+            emitting,
+            source: "none".into(),
+            engine_panics: self.panics.load(Relaxed),
+            ..Snapshot::default()
+        };
+        let empty = crate::engine::Stats::default();
+        let stats = engine.as_ref().map_or(&empty, |e| &e.1);
+        if let Some((st, _)) = &engine {
+            snap.source = st.source.as_str().into();
+            snap.correction = st.correction;
+            snap.uncertainty = st.uncertainty;
+            // The engine's age is at its last event; add the time since, so the age keeps
+            // growing when every line has gone quiet.
+            let since = self.last_t.map_or(0.0, |t| (now - t).max(0) as f64 * 1e-6);
+            snap.gps_age_s = st.gps_age_s.map(|a| a + since);
+            snap.lag_s = st.lag_s;
+            snap.model = ModelSnapshot {
+                form: st.form.into(),
+                theta_m: st.theta_m,
+                theta_i: st.theta_i,
+                fitted_at: st.fitted_at.map(iso_string),
+            };
+        }
+        for (i, (name, c, lines, rejected)) in [
+            ("gyro", &self.gyro, stats.gyro_lines, &stats.gyro_rejected),
+            (
+                "attitude",
+                &self.attitude,
+                stats.attitude_lines,
+                &stats.attitude_rejected,
+            ),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if self.ports[i].is_empty() {
+                continue;
+            }
+            snap.inputs.push(InputSnapshot {
+                name: name.into(),
+                port: self.ports[i].clone(),
+                state: c.line_state().as_str().into(),
+                opens: c.opens.load(Relaxed),
+                bytes: c.bytes.load(Relaxed),
+                lines,
+                rejected: owned(rejected),
+                garbage_bytes: c.garbage_bytes.load(Relaxed),
+                overlong: c.overlong.load(Relaxed),
+                bad_bytes: c.bad_bytes.load(Relaxed),
+                partial: c.partial.load(Relaxed),
+                dropped: c.dropped.load(Relaxed),
+            });
+        }
+        snap.outputs = self
+            .outputs
+            .iter()
+            .map(|o| {
+                let c = &o.queue.counters;
+                OutputSnapshot {
+                    name: o.name.clone(),
+                    written: c.written.load(Relaxed),
+                    dropped_full: c.dropped_full.load(Relaxed),
+                    dropped_stale: c.dropped_stale.load(Relaxed),
+                    errors: c.errors.load(Relaxed),
+                }
+            })
+            .collect();
+        snap.engine = EngineSnapshot {
+            gyro_lines: stats.gyro_lines,
+            gyro_accepted: stats.gyro_accepted,
+            attitude_lines: stats.attitude_lines,
+            attitude_records: stats.attitude_records,
+            pairs: stats.pairs,
+            accepted: stats.accepted,
+            ignored: stats.ignored,
+            rejected: owned(&stats.rejected),
+        };
+        snap.rawlog = self.rawlog.as_ref().map(|r| RawLogSnapshot {
+            written: r.counters.written.load(Relaxed),
+            dropped: r.counters.dropped.load(Relaxed),
+        });
+        snap
     }
 
     pub fn log_status(&self) {

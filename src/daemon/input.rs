@@ -31,7 +31,7 @@ use crate::engine::Input;
 use crate::sentence::framer::{Framer, FramerStats};
 use crate::time::Micros;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicU64, AtomicU8, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::io::{AsyncRead, AsyncReadExt};
@@ -85,9 +85,53 @@ pub struct InputCounters {
     pub opens: AtomicU64,
     /// Sentences dropped because the fusion task's queue was full.
     pub dropped: AtomicU64,
+    /// The line's [`LineState`], for `gyrofix status`.
+    pub state: AtomicU8,
+}
+
+/// Where an input line is, as `gyrofix status` shows it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum LineState {
+    /// Not opened yet.
+    Starting = 0,
+    /// Open, and the last read delivered data.
+    Open = 1,
+    /// Open but nothing arrived for the line's `timeout` (reopened, still nothing).
+    Silent = 2,
+    /// Lost (hang-up, read error) or cannot be opened: retrying with backoff.
+    Reconnecting = 3,
+    /// A test or demo stream that has ended.
+    Ended = 4,
+}
+
+impl LineState {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LineState::Starting => "starting",
+            LineState::Open => "open",
+            LineState::Silent => "silent",
+            LineState::Reconnecting => "reconnecting",
+            LineState::Ended => "ended",
+        }
+    }
 }
 
 impl InputCounters {
+    pub fn line_state(&self) -> LineState {
+        match self.state.load(Relaxed) {
+            1 => LineState::Open,
+            2 => LineState::Silent,
+            3 => LineState::Reconnecting,
+            4 => LineState::Ended,
+            _ => LineState::Starting,
+        }
+    }
+
+    fn set_state(&self, s: LineState) {
+        self.state.store(s as u8, Relaxed);
+    }
+
     fn publish(&self, base: &FramerStats, now: &FramerStats) {
         self.sentences
             .store(base.sentences + now.sentences, Relaxed);
@@ -255,6 +299,7 @@ impl InputTask {
                     let port = match open_serial(&path, baud) {
                         Ok(p) => p,
                         Err(e) => {
+                            counters.set_state(LineState::Reconnecting);
                             if !missing {
                                 warn!(line = name, port = %path.display(), error = %e, "cannot open; retrying with backoff up to 5s");
                                 missing = true;
@@ -272,6 +317,10 @@ impl InputTask {
                         }
                     };
                     counters.opens.fetch_add(1, Relaxed);
+                    // Reopened after a silence: still silent until bytes arrive.
+                    if counters.line_state() != LineState::Silent {
+                        counters.set_state(LineState::Open);
+                    }
                     if missing || !ever_open {
                         info!(line = name, port = %path.display(), baud, "open");
                     }
@@ -302,6 +351,10 @@ impl InputTask {
                     if counters.bytes.load(Relaxed) != before {
                         backoff = BACKOFF_START;
                     }
+                    counters.set_state(match end {
+                        End::Silent => LineState::Silent,
+                        _ => LineState::Reconnecting,
+                    });
                     let pause = match end {
                         End::Shutdown => return,
                         End::Silent => {
@@ -341,6 +394,7 @@ impl InputTask {
                 }
             }
             InputSource::Reader(r) => {
+                counters.set_state(LineState::Open);
                 let mut port = Port::Reader(r);
                 let mut problem = false;
                 loop {
@@ -358,6 +412,10 @@ impl InputTask {
                         &mut problem,
                     )
                     .await;
+                    counters.set_state(match end {
+                        End::Silent => LineState::Silent,
+                        _ => LineState::Ended,
+                    });
                     match end {
                         End::Silent => {
                             if !problem {
@@ -377,11 +435,13 @@ impl InputTask {
                 tokio::select! {
                     chunk = rx.recv() => match chunk {
                         Some(c) => {
+                            counters.set_state(LineState::Open);
                             counters.bytes.fetch_add(c.len() as u64, Relaxed);
                             framer.push(&c, |s| inlet.submit(input, s, &counters));
                             counters.publish(&base, framer.stats());
                         }
                         None => {
+                            counters.set_state(LineState::Ended);
                             info!(line = name, "channel closed");
                             return;
                         }
@@ -463,6 +523,7 @@ async fn read_loop(
                     info!(line = name, "receiving again");
                     *problem = false;
                 }
+                counters.set_state(LineState::Open);
                 counters.bytes.fetch_add(n as u64, Relaxed);
                 framer.push(&buf[..n], |s| inlet.submit(input, s, counters));
                 counters.publish(base, framer.stats());

@@ -7,6 +7,8 @@
 //! - [`output`]: one task per output (serial, UDP, stdout) behind its own bounded queue;
 //! - [`rawlog`]: a writer thread for the per-day raw logs;
 //! - [`state`]: a writer thread for the engine state, and its loading at start;
+//! - [`status`]: the read-only status socket `gyrofix status` asks; it reads the snapshot the
+//!   fusion task publishes every second, so no client can delay the heading;
 //! - [`notify`]: sd-notify; [`clock`]: the clock seam; [`limit`]: rate-limited warnings.
 //!
 //! ```text
@@ -37,6 +39,7 @@ pub mod notify;
 pub mod output;
 pub mod rawlog;
 pub mod state;
+pub mod status;
 
 use crate::config::Config;
 use crate::engine::{Engine, Input};
@@ -253,6 +256,17 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     let mut fusion = fusion::Fusion::new(&cfg, engine, clock.clone());
     fusion.status_interval = status_interval;
     fusion.tap = corrected;
+    let mut status_task = None;
+    if !cfg.status.socket.as_os_str().is_empty() {
+        match status::Server::bind(&cfg.status.socket) {
+            Ok(server) => {
+                let (tx, rx) = watch::channel(Arc::new(fusion.snapshot(false)));
+                fusion.status_tx = Some(tx);
+                status_task = Some(tokio::spawn(server.run(rx, shutdown.clone())));
+            }
+            Err(e) => warn!("no status socket (`gyrofix status` will not answer): {e}"),
+        }
+    }
     let mut readies = Vec::new();
     let mut output_tasks = Vec::new();
     for spec in outputs {
@@ -291,6 +305,10 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         ),
     ] {
         let Some(source) = source else { continue };
+        fusion.ports[input as usize] = match &source {
+            InputSource::Serial { path, .. } => path.display().to_string(),
+            _ => "(stream)".to_string(),
+        };
         let counters = match input {
             Input::Gyro => fusion.gyro.clone(),
             Input::Attitude => fusion.attitude.clone(),
@@ -377,6 +395,10 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     };
     if !rawlog.shutdown(Duration::from_millis(500)).await {
         error!("the raw logs were not flushed in time");
+    }
+    if let Some(t) = status_task {
+        // It removes its socket file on shutdown; give it a moment to.
+        let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
     }
     for t in input_tasks.into_iter().chain(output_tasks) {
         t.abort();

@@ -277,6 +277,16 @@ impl Engine {
         *self.stats.rejected.entry(why).or_insert(0) += 1;
     }
 
+    /// A rejection about the line itself, also counted for its input.
+    fn reject_line(&mut self, input: Input, why: &'static str) {
+        self.reject(why);
+        let m = match input {
+            Input::Gyro => &mut self.stats.gyro_rejected,
+            Input::Attitude => &mut self.stats.attitude_rejected,
+        };
+        *m.entry(why).or_insert(0) += 1;
+    }
+
     /// Keeps closed steps for [`Engine::take_steps`] (off by default: the daemon has no use).
     pub fn record_steps(&mut self, on: bool) {
         self.step_log = on.then(Vec::new);
@@ -343,7 +353,7 @@ impl Engine {
                         None
                     }
                     Err(r) => {
-                        self.reject(r.as_str());
+                        self.reject_line(Input::Gyro, r.as_str());
                         None
                     }
                 }
@@ -352,7 +362,7 @@ impl Engine {
                 self.stats.attitude_lines += 1;
                 match sentence::parse(line, self.att_opts) {
                     Ok(s) => self.on_attitude(t, &s),
-                    Err(r) => self.reject(r.as_str()),
+                    Err(r) => self.reject_line(Input::Attitude, r.as_str()),
                 }
                 None
             }
@@ -402,7 +412,7 @@ impl Engine {
             return;
         };
         if !family.allowed(self.cfg.attitude.format) {
-            self.reject("other format");
+            self.reject_line(Input::Attitude, "other format");
             return;
         }
         self.family_seen[family as usize] = Some(t);
@@ -422,7 +432,7 @@ impl Engine {
         let reasons = screen(s, &self.cfg.screening, gate.as_ref());
         if !reasons.is_empty() {
             for n in reasons.names() {
-                *self.stats.rejected.entry(n).or_insert(0) += 1;
+                self.reject_line(Input::Attitude, n);
             }
             return;
         }

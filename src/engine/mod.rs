@@ -101,6 +101,13 @@ pub struct Stats {
     pub accepted: u64,
     /// Lines or records dropped, by reason (`checksum`, `brms`, `outlier`, `turn rate`, ...).
     pub rejected: std::collections::BTreeMap<&'static str, u64>,
+    /// The part of `rejected` that is about one gyro line itself (a bad checksum, a malformed
+    /// sentence), by reason.
+    pub gyro_rejected: std::collections::BTreeMap<&'static str, u64>,
+    /// The part of `rejected` that is about one attitude line or record itself (malformed, another
+    /// format, failed a quality screen), by reason. Pair rejections (outlier, turn rate, ...) are
+    /// counted in `rejected` only.
+    pub attitude_rejected: std::collections::BTreeMap<&'static str, u64>,
     pub ignored: u64,
 }
 

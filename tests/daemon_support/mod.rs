@@ -355,6 +355,9 @@ dir = "{d}/log"
 path = "{d}/state/state.toml"
 interval = "1s"
 
+[status]
+socket = "{d}/status.sock"
+
 {outputs}
 "#,
         d = dir.display()

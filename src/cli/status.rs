@@ -1,0 +1,190 @@
+//! `gyrofix status`: asks the running daemon over its status socket and prints what it does.
+
+use crate::daemon::status::{query, Snapshot};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Ask the running daemon what it is doing, at a glance.
+///
+/// Shows the source of the correction in use (gps, estimator, model or none), the correction and
+/// its uncertainty, the age of the last good GPS record, each input line's state (open, silent,
+/// reconnecting) with the lines read and rejected by reason, each output with what it dropped,
+/// the error model (form, Θm, Θi, when last fitted) and the lag.
+///
+/// The daemon answers on a Unix socket (`[status] socket` in the configuration, default
+/// /run/gyrofix/status.sock), readable by root and the gyrofix group only: run it with sudo or
+/// as a member of that group. Exits 1 when no daemon answers.
+#[derive(clap::Args, Debug)]
+pub struct StatusArgs {
+    /// Print the daemon's snapshot as one line of JSON (for scripts) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// The status socket (default: `[status] socket` of --config).
+    #[arg(long, value_name = "PATH")]
+    pub socket: Option<PathBuf>,
+    /// The daemon's configuration, read for its socket path only.
+    #[arg(long, short, default_value = "/etc/gyrofix/gyrofix.toml")]
+    pub config: PathBuf,
+}
+
+fn socket_path(args: &StatusArgs) -> Result<PathBuf, String> {
+    if let Some(s) = &args.socket {
+        return Ok(s.clone());
+    }
+    let cfg = if args.config.exists() {
+        crate::config::Config::load(&args.config).map_err(|e| e.to_string())?
+    } else {
+        crate::config::Config::default()
+    };
+    if cfg.status.socket.as_os_str().is_empty() {
+        return Err(format!(
+            "{}: [status] socket is \"\": the daemon has no status socket",
+            args.config.display()
+        ));
+    }
+    Ok(cfg.status.socket)
+}
+
+pub fn run(args: &StatusArgs) -> Result<(), String> {
+    let path = socket_path(args)?;
+    let text = query(&path, Duration::from_secs(3)).map_err(|e| {
+        let hint = match e.kind() {
+            std::io::ErrorKind::NotFound | std::io::ErrorKind::ConnectionRefused => {
+                " (is the daemon running? `systemctl status gyrofix`)"
+            }
+            std::io::ErrorKind::PermissionDenied => {
+                " (run as root or as a member of the gyrofix group)"
+            }
+            _ => "",
+        };
+        format!("{}: {e}{hint}", path.display())
+    })?;
+    if args.json {
+        println!("{text}");
+        return Ok(());
+    }
+    let snap: Snapshot = serde_json::from_str(&text)
+        .map_err(|e| format!("{}: unexpected answer ({e}): {text}", path.display()))?;
+    print!("{}", render(&snap));
+    Ok(())
+}
+
+fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    v.map_or_else(|| "-".to_string(), f)
+}
+
+fn reasons(m: &BTreeMap<String, u64>) -> String {
+    if m.is_empty() {
+        return "0".into();
+    }
+    let total: u64 = m.values().sum();
+    let list: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    format!("{total} ({})", list.join(", "))
+}
+
+fn duration(s: f64) -> String {
+    let s = s.max(0.0);
+    if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else if s < 172_800.0 {
+        format!("{:.1} h", s / 3600.0)
+    } else {
+        format!("{:.1} days", s / 86400.0)
+    }
+}
+
+/// The snapshot as the table `gyrofix status` prints.
+pub fn render(s: &Snapshot) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "gyrofix {}, up {}, at {}",
+        s.version,
+        duration(s.uptime_s),
+        s.at
+    );
+    let _ = writeln!(
+        o,
+        "source       {}{}",
+        s.source,
+        if s.emitting {
+            ", emitting"
+        } else {
+            ", NOT emitting (no fresh gyro heading)"
+        }
+    );
+    let _ = writeln!(
+        o,
+        "correction   {} ± {}",
+        opt(s.correction, |c| format!("{c:+.3}°")),
+        opt(s.uncertainty, |u| format!("{u:.3}°"))
+    );
+    let gps = match s.gps_age_s {
+        Some(a) => format!("last good attitude record {} ago", duration(a)),
+        None => "no good attitude record yet".to_string(),
+    };
+    let _ = writeln!(o, "GPS          {gps}");
+    let _ = writeln!(
+        o,
+        "model        {}  Θm {}  Θi {}  fitted {}",
+        s.model.form,
+        opt(s.model.theta_m, |v| format!("{v:+.2}°")),
+        opt(s.model.theta_i, |v| format!("{v:+.2}°")),
+        s.model.fitted_at.as_deref().unwrap_or("not in this run")
+    );
+    let _ = writeln!(o, "lag          {:.3} s", s.lag_s);
+    let _ = writeln!(o, "inputs");
+    for i in &s.inputs {
+        let _ = writeln!(o, "  {:<9}  {:<12}  {}", i.name, i.state, i.port);
+        let _ = writeln!(
+            o,
+            "  {:<9}  lines {}, rejected {}; dropped: garbage {} B, overlong {}, bad bytes {}, partial {}, queue full {}; opened {}×",
+            "",
+            i.lines,
+            reasons(&i.rejected),
+            i.garbage_bytes,
+            i.overlong,
+            i.bad_bytes,
+            i.partial,
+            i.dropped,
+            i.opens
+        );
+    }
+    let _ = writeln!(o, "outputs");
+    if s.outputs.is_empty() {
+        let _ = writeln!(o, "  (none configured)");
+    }
+    for x in &s.outputs {
+        let _ = writeln!(
+            o,
+            "  {}: written {}, dropped {} (queue full) + {} (stale), errors {}",
+            x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
+        );
+    }
+    let e = &s.engine;
+    let _ = writeln!(
+        o,
+        "engine       gyro {} accepted of {}; attitude {} records of {} lines; pairs {}, accepted {}, ignored {}",
+        e.gyro_accepted, e.gyro_lines, e.attitude_records, e.attitude_lines, e.pairs, e.accepted, e.ignored
+    );
+    let _ = writeln!(o, "  rejected   {}", reasons(&e.rejected));
+    if let Some(r) = &s.rawlog {
+        let _ = writeln!(
+            o,
+            "raw logs     written {}, dropped {}",
+            r.written, r.dropped
+        );
+    }
+    if s.engine_panics > 0 {
+        let _ = writeln!(
+            o,
+            "engine panics {} (lines skipped; see the journal)",
+            s.engine_panics
+        );
+    }
+    o
+}

@@ -1,0 +1,240 @@
+//! The status socket: `gyrofix status` asks the running daemon what it is doing.
+//!
+//! The fusion task builds a [`Snapshot`] every tick (1 s) and on transitions (emitting starts or
+//! stops, the source changes) and publishes it through a `tokio::sync::watch` channel; publishing
+//! replaces the value and never waits. The socket task only reads the latest snapshot, so however
+//! many clients come, and however badly they behave, they can never delay the heading.
+//!
+//! The protocol is read-only: the client sends one line (`status`, or an empty line), the daemon
+//! answers the snapshot as one line of JSON and closes. Anything else gets
+//! `{"error":"unknown request"}`; a request longer than [`MAX_REQUEST`] bytes, or not complete
+//! within [`CLIENT_TIMEOUT`], is dropped unanswered. At most [`MAX_CLIENTS`] connections are served
+//! at once; more are closed at once. Nothing a client sends can change the daemon.
+//!
+//! The socket is created mode 0660 (root and the service's group only). A socket file left over
+//! from a previous run is removed; one that another live daemon answers on is left alone (and this
+//! daemon runs without a status socket, with a warning).
+
+use super::Shutdown;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::{UnixListener, UnixStream};
+use tokio::sync::{watch, Semaphore};
+use tracing::{debug, info};
+
+/// Longest request line accepted, bytes.
+pub const MAX_REQUEST: usize = 256;
+/// A client has this long to send its request and take the answer.
+pub const CLIENT_TIMEOUT: Duration = Duration::from_secs(2);
+/// Connections served at once.
+pub const MAX_CLIENTS: usize = 8;
+
+/// Everything `gyrofix status` shows, as the daemon publishes it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// The daemon's version.
+    pub version: String,
+    /// When this snapshot was made (UTC, ISO 8601).
+    pub at: String,
+    pub uptime_s: f64,
+    /// True while corrected headings go out (a fresh gyro sentence within `stale_after`).
+    pub emitting: bool,
+    /// Where the correction of the last gyro sentence came from: gps, estimator, model, none.
+    pub source: String,
+    /// The correction applied (GPS − gyro), degrees.
+    pub correction: Option<f64>,
+    /// Its one-sigma uncertainty, degrees.
+    pub uncertainty: Option<f64>,
+    /// Seconds since the last good GPS attitude pair (None: none yet).
+    pub gps_age_s: Option<f64>,
+    /// Lag of the gyro behind the GPS in use, seconds.
+    pub lag_s: f64,
+    pub model: ModelSnapshot,
+    pub inputs: Vec<InputSnapshot>,
+    pub outputs: Vec<OutputSnapshot>,
+    /// What the engine counted since the start.
+    pub engine: EngineSnapshot,
+    pub rawlog: Option<RawLogSnapshot>,
+    pub engine_panics: u64,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelSnapshot {
+    /// cos or sin.
+    pub form: String,
+    /// Correction at heading 0°, degrees.
+    pub theta_m: Option<f64>,
+    /// Correction at heading 180°, degrees.
+    pub theta_i: Option<f64>,
+    /// When the model was last fitted (UTC, ISO 8601); None: never in this run.
+    pub fitted_at: Option<String>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct InputSnapshot {
+    /// gyro or attitude.
+    pub name: String,
+    pub port: String,
+    /// starting, open, silent, reconnecting, ended.
+    pub state: String,
+    pub opens: u64,
+    pub bytes: u64,
+    /// Lines framed and handed to the engine.
+    pub lines: u64,
+    /// Lines the engine rejected for what they are, by reason (checksum, malformed, brms, ...).
+    pub rejected: BTreeMap<String, u64>,
+    /// Bytes outside any sentence.
+    pub garbage_bytes: u64,
+    /// Lines longer than the framer's limit, dropped.
+    pub overlong: u64,
+    /// Lines with bytes no NMEA sentence has, dropped.
+    pub bad_bytes: u64,
+    /// Lines cut by a reconnect, dropped.
+    pub partial: u64,
+    /// Lines dropped because the fusion queue was full.
+    pub dropped: u64,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct OutputSnapshot {
+    pub name: String,
+    pub written: u64,
+    /// Dropped because the queue was full (the output is slower than the gyro, or blocked).
+    pub dropped_full: u64,
+    /// Dropped because they waited longer than `stale_after`.
+    pub dropped_stale: u64,
+    pub errors: u64,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EngineSnapshot {
+    pub gyro_lines: u64,
+    pub gyro_accepted: u64,
+    pub attitude_lines: u64,
+    pub attitude_records: u64,
+    pub pairs: u64,
+    /// Pairs that passed every screen and feed the correction.
+    pub accepted: u64,
+    pub ignored: u64,
+    /// Every rejection, by reason (the lines' own and the pairs').
+    pub rejected: BTreeMap<String, u64>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RawLogSnapshot {
+    pub written: u64,
+    pub dropped: u64,
+}
+
+/// The socket server. Binds now (so a failure is reported at start), serves in [`Server::run`].
+pub struct Server {
+    listener: UnixListener,
+    path: PathBuf,
+}
+
+impl Server {
+    /// Binds `path` mode 0660. `Err` says why there is no status socket; the daemon runs on.
+    pub fn bind(path: &Path) -> Result<Server, String> {
+        use std::os::unix::fs::{FileTypeExt, PermissionsExt};
+        if let Ok(m) = std::fs::symlink_metadata(path) {
+            if !m.file_type().is_socket() {
+                return Err(format!("{} exists and is not a socket", path.display()));
+            }
+            if std::os::unix::net::UnixStream::connect(path).is_ok() {
+                return Err(format!(
+                    "{} is answered by another running gyrofix",
+                    path.display()
+                ));
+            }
+            std::fs::remove_file(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+        let listener = UnixListener::bind(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o660))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(Server {
+            listener,
+            path: path.to_owned(),
+        })
+    }
+
+    /// Serves until shutdown, then removes the socket file.
+    pub async fn run(self, snapshots: watch::Receiver<Arc<Snapshot>>, mut shutdown: Shutdown) {
+        info!(socket = %self.path.display(), "status socket");
+        let slots = Arc::new(Semaphore::new(MAX_CLIENTS));
+        loop {
+            let conn = tokio::select! {
+                c = self.listener.accept() => c,
+                _ = shutdown.wait() => break,
+            };
+            match conn {
+                Ok((stream, _)) => {
+                    let Ok(permit) = slots.clone().try_acquire_owned() else {
+                        debug!("status socket: too many clients; connection closed");
+                        continue;
+                    };
+                    let snap = snapshots.clone();
+                    tokio::spawn(async move {
+                        let _ = tokio::time::timeout(CLIENT_TIMEOUT, serve(stream, snap)).await;
+                        drop(permit);
+                    });
+                }
+                Err(e) => {
+                    // EMFILE and the like: do not spin.
+                    debug!(error = %e, "status socket: accept failed");
+                    tokio::time::sleep(Duration::from_millis(100)).await;
+                }
+            }
+        }
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// One client: one request line, one answer, close.
+async fn serve(mut stream: UnixStream, snapshots: watch::Receiver<Arc<Snapshot>>) {
+    let mut req = Vec::with_capacity(64);
+    let mut buf = [0u8; 64];
+    loop {
+        match stream.read(&mut buf).await {
+            Ok(0) => break,
+            Ok(n) => {
+                req.extend_from_slice(&buf[..n]);
+                if req.len() > MAX_REQUEST {
+                    return;
+                }
+                if req.contains(&b'\n') {
+                    break;
+                }
+            }
+            Err(_) => return,
+        }
+    }
+    let line = req.split(|&b| b == b'\n').next().unwrap_or(&[]);
+    let line = String::from_utf8_lossy(line);
+    let answer = match line.trim() {
+        "" | "status" => {
+            let snap = snapshots.borrow().clone();
+            serde_json::to_string(&*snap).unwrap_or_else(|_| r#"{"error":"internal"}"#.into())
+        }
+        _ => r#"{"error":"unknown request"}"#.to_string(),
+    };
+    let _ = stream.write_all(answer.as_bytes()).await;
+    let _ = stream.write_all(b"\n").await;
+    let _ = stream.shutdown().await;
+}
+
+/// Asks the daemon at `socket` for its snapshot (blocking, for the command line): the JSON text
+/// as the daemon sent it.
+pub fn query(socket: &Path, timeout: Duration) -> std::io::Result<String> {
+    use std::io::{Read, Write};
+    let mut s = std::os::unix::net::UnixStream::connect(socket)?;
+    s.set_read_timeout(Some(timeout))?;
+    s.set_write_timeout(Some(timeout))?;
+    s.write_all(b"status\n")?;
+    let mut out = String::new();
+    s.take(16 << 20).read_to_string(&mut out)?;
+    Ok(out.trim_end().to_string())
+}
