@@ -5,8 +5,25 @@ use gyrofix::cli;
 
 /// Corrects a ship's gyrocompass heading against a multi-antenna GPS (Griffiths 1994) and
 /// re-emits it as NMEA for the ADCP.
+///
+/// The daemon (`gyrofix run`, normally the systemd service gyrofix.service) reads the gyro and
+/// the GPS attitude receiver on serial lines, writes the corrected heading to the outputs of
+/// /etc/gyrofix/gyrofix.toml, and keeps raw logs of both lines in /var/log/gyrofix. The other
+/// commands check a configuration, ask the running daemon, and post-process the raw logs.
 #[derive(Parser, Debug)]
-#[command(name = "gyrofix", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "gyrofix",
+    version,
+    about,
+    propagate_version = true,
+    after_help = "Typical use:\n  \
+        gyrofix check-config /etc/gyrofix/gyrofix.toml   validate an edited configuration\n  \
+        systemctl restart gyrofix                        apply it\n  \
+        gyrofix status                                   what the daemon is doing now\n  \
+        gyrofix replay --gyro G.log --attitude A.log     CSV of the corrected heading from raw logs\n  \
+        gyrofix fit --gyro G*.log --attitude A*.log      the error model per day\n\n\
+        Each command has its own --help and man page (man gyrofix-run)."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -14,7 +31,6 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run the daemon.
     Run(cli::run::Args),
     Replay(cli::replay::ReplayArgs),
     Fit(cli::fit::FitArgs),

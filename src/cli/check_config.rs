@@ -3,8 +3,11 @@
 use crate::config::Config;
 use std::path::PathBuf;
 
-/// Validate a configuration file: prints `FILE: ok` or `FILE:LINE: key `KEY`: what is wrong`
-/// and exits non-zero on an error.
+/// Validate a configuration file before the daemon reads it.
+///
+/// Prints `FILE: ok (...)` with a summary, or `FILE:LINE: key `KEY`: what is wrong` and exits 1.
+/// Unknown keys are errors. The daemon reads /etc/gyrofix/gyrofix.toml; after an edit, check it,
+/// then `systemctl restart gyrofix`.
 #[derive(clap::Args, Debug)]
 pub struct CheckConfigArgs {
     /// The TOML file to check.

@@ -17,10 +17,15 @@ use std::path::PathBuf;
 /// value.
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
+    /// Gyro raw-log files (the daemon's `gyro-YYYY-MM-DD.log`, or NBP/OpenRVDAS logs); several
+    /// are merged in time order.
     #[arg(long, num_args = 1.., required = true)]
     pub gyro: Vec<PathBuf>,
+    /// GPS attitude raw-log files (`attitude-YYYY-MM-DD.log`).
     #[arg(long, num_args = 1.., required = true)]
     pub attitude: Vec<PathBuf>,
+    /// Configuration (the daemon's file, for the same screening and model settings); without
+    /// it the built-in defaults apply.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Comma-separated values instead of an aligned table.

@@ -6,9 +6,20 @@ use crate::config::Config;
 use std::path::PathBuf;
 use std::time::Duration;
 
+/// Run the daemon: gyro and GPS attitude in, corrected heading out.
+///
+/// Reads `[gyro] port` and `[attitude] port` (name them by /dev/serial/by-id/...), writes one
+/// corrected sentence per gyro sentence to every `[[output]]` (serial, udp, stdout), logs every
+/// received line to `[log] dir` (one file per line and UTC day) and keeps the correction and the
+/// fitted model in `[state] path` across restarts. A line that vanishes is reopened when it
+/// comes back; without a fresh gyro sentence nothing is sent (a stale heading is never
+/// repeated). `gyrofix status` asks it what it is doing.
+///
+/// Normally run by systemd (`systemctl start gyrofix`; logs: `journalctl -u gyrofix`).
+/// SIGTERM saves the state and exits; SIGHUP reopens the raw logs. `RUST_LOG=debug` for more.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// The configuration file.
+    /// The configuration file (TOML; check it with `gyrofix check-config FILE`).
     #[arg(long, short, default_value = "/etc/gyrofix/gyrofix.toml")]
     pub config: PathBuf,
 }

@@ -12,6 +12,11 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+/// Write a simulated run (ship, gyro with its errors, GPS with outages) as raw logs plus the truth.
+///
+/// Writes DIR/gyro.log and DIR/attitude.log in the daemon's raw-log format, and DIR/truth.csv
+/// (time, true_heading, gyro_heading, true_correction, gps_available, speed_kn, latitude), to try
+/// `gyrofix replay` and `gyrofix fit` without a ship.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct SimulateArgs {
     /// box, drake, powerfail or stationary.
@@ -20,6 +25,7 @@ pub struct SimulateArgs {
     /// Hours of ship time.
     #[arg(long, default_value_t = 24.0)]
     pub hours: f64,
+    /// Random seed: the same seed, the same run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Directory for gyro.log, attitude.log and truth.csv (created if missing).
