@@ -12,7 +12,9 @@ cp "$bin" "$root/usr/bin/gyrofix"
 cp /bin/kill "$root/bin/kill"
 cp -r /usr/lib/systemd/system "$root/usr/lib/systemd/"
 cp "$here/gyrofix.service" "$root/etc/systemd/system/"
-out=$(systemd-analyze verify --root="$root" gyrofix.service 2>&1) || { echo "$out"; exit 1; }
+# --man=no: Documentation= names the man pages, which are on the ship once the package is
+# installed but not here (tests/help.rs and scripts/check-deb.sh check those pages).
+out=$(systemd-analyze verify --man=no --root="$root" gyrofix.service 2>&1) || { echo "$out"; exit 1; }
 [ -z "$out" ] || { echo "systemd-analyze verify: $out"; exit 1; }
 score=$(systemd-analyze security --offline=yes "$here/gyrofix.service" 2>&1 | sed -n 's/.*Overall exposure level for gyrofix.service: \([0-9.]*\).*/\1/p')
 echo "systemd-analyze verify: clean; security exposure: $score"
