@@ -188,3 +188,60 @@ pub fn render(s: &Snapshot) -> String {
     }
     o
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::status::{InputSnapshot, ModelSnapshot, OutputSnapshot};
+
+    #[test]
+    fn renders_a_fitted_model_rejections_and_a_stopped_output() {
+        let s = Snapshot {
+            version: "0.1.0".into(),
+            at: "2026-12-13T09:17:54.123456Z".into(),
+            uptime_s: 9000.0,
+            emitting: false,
+            source: "model".into(),
+            correction: Some(-0.734),
+            uncertainty: Some(0.41),
+            gps_age_s: Some(5400.0),
+            lag_s: 0.25,
+            model: ModelSnapshot {
+                form: "cos".into(),
+                theta_m: Some(0.62),
+                theta_i: Some(-0.91),
+                fitted_at: Some("2026-12-13T06:00:00.000000Z".into()),
+            },
+            inputs: vec![InputSnapshot {
+                name: "attitude".into(),
+                port: "/dev/serial/by-id/gps".into(),
+                state: "silent".into(),
+                rejected: [("brms".to_string(), 3), ("checksum".to_string(), 2)].into(),
+                ..Default::default()
+            }],
+            outputs: vec![OutputSnapshot {
+                name: "adcp".into(),
+                dropped_full: 7,
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        let t = render(&s);
+        for want in [
+            "up 2.5 h",
+            "source       model, NOT emitting",
+            "correction   -0.734° ± 0.410°",
+            "last good attitude record 90 min ago",
+            "cos  Θm +0.62°  Θi -0.91°  fitted 2026-12-13T06:00:00",
+            "lag          0.250 s",
+            "  attitude   silent        /dev/serial/by-id/gps",
+            "rejected 5 (brms 3, checksum 2)",
+            "adcp: written 0, dropped 7 (queue full)",
+        ] {
+            assert!(t.contains(want), "{want:?} not in\n{t}");
+        }
+        // What --json prints is what the table is made from.
+        let back: Snapshot = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert_eq!(back, s);
+    }
+}
