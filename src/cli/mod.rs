@@ -9,6 +9,7 @@ pub mod replay;
 pub mod report;
 pub mod run;
 pub mod simulate;
+pub mod status;
 
 use crate::config::Config;
 use std::path::Path;
