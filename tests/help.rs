@@ -23,6 +23,8 @@ fn every_command_help_names_its_key_options() {
         "fit",
         "check-config",
         "simulate",
+        "demo",
+        "report",
         "completions",
     ] {
         assert!(top.contains(&format!("  {cmd} ")), "{cmd} not in\n{top}");
@@ -63,6 +65,11 @@ fn every_command_help_names_its_key_options() {
             &["--scenario", "--hours", "--seed", "--out", "truth.csv"],
         ),
         ("completions", &["bash", "zsh", "fish"]),
+        ("demo", &["--live", "--hours", "--out"]),
+        (
+            "report",
+            &["--gyro", "--attitude", "--config", "--out", "--state"],
+        ),
     ];
     for (cmd, words) in cases {
         let h = help(&[cmd]);

@@ -7,13 +7,16 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReportArgs {
+    /// Gyro raw-log files (`<UTC time>Z $HEHDT,...` per line); several are merged in time order.
     #[arg(long, num_args = 1.., required = true)]
     pub gyro: Vec<PathBuf>,
+    /// GPS attitude raw-log files.
     #[arg(long, num_args = 1.., required = true)]
     pub attitude: Vec<PathBuf>,
     /// Directory for index.html and the figures (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Configuration (the daemon's file), so the same thresholds apply; defaults without it.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Start the engine from a saved state (the daemon's `[state] path`), as the daemon did

@@ -433,6 +433,8 @@ pub fn demo_config(dir: &Path, pace: Pace) -> Config {
     let mut cfg = Config::default();
     cfg.log.dir = dir.join("raw");
     cfg.state.path = dir.join("state").join("state.toml");
+    // The demo's daemon is private: a status socket beside its files, not the system's.
+    cfg.status.socket = dir.join("status.sock");
     if pace == Pace::Simulated {
         cfg.state.interval = crate::config::Dur(Duration::from_secs(3600));
     }
