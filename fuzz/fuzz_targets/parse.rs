@@ -1,0 +1,3 @@
+#![no_main]
+//! See `gyrofix_fuzz::parse` for what the input means and which invariants are checked.
+libfuzzer_sys::fuzz_target!(|data: &[u8]| gyrofix_fuzz::parse(data));

@@ -1,0 +1,176 @@
+//! The fuzz harnesses of `fuzz/` run on their seed corpus (`fuzz/seeds/<target>/`) and on every
+//! input that once crashed them (`tests/data/fuzz-regressions/<target>/`), so that `cargo test`
+//! checks the same invariants as `cargo fuzz` without needing it. The harness source is shared:
+//! it is `fuzz/src/lib.rs`, included here.
+
+#[allow(dead_code)]
+#[path = "../fuzz/src/lib.rs"]
+mod harness;
+
+use std::path::Path;
+
+type Harness = fn(&[u8]);
+
+const TARGETS: [(&str, Harness); 4] = [
+    ("framer", harness::framer),
+    ("parse", harness::parse),
+    ("parse_family", harness::parse_family),
+    ("engine", harness::engine),
+];
+
+fn run_dir(dir: &Path, f: Harness) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut files: Vec<_> = entries.map(|e| e.unwrap().path()).collect();
+    files.sort();
+    for p in &files {
+        let data = std::fs::read(p).unwrap();
+        let r = std::panic::catch_unwind(|| f(&data));
+        assert!(r.is_ok(), "{} fails its invariants", p.display());
+    }
+    files.len()
+}
+
+#[test]
+fn seeds_pass_the_fuzz_invariants() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, f) in TARGETS {
+        let n = run_dir(&root.join("fuzz/seeds").join(name), f);
+        assert!(n > 0, "no seeds for {name}");
+    }
+}
+
+#[test]
+fn fixed_fuzz_crashes_stay_fixed() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, f) in TARGETS {
+        run_dir(&root.join("tests/data/fuzz-regressions").join(name), f);
+    }
+}
+
+/// Writes the seed corpus (run by hand after changing the harness's input format):
+/// `cargo test --test fuzz_regressions -- --ignored write_seeds`.
+#[test]
+#[ignore]
+fn write_seeds() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
+    let write = |target: &str, name: String, data: &[u8]| {
+        let dir = root.join(target);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(name), data).unwrap();
+    };
+    for t in ["framer", "parse", "parse_family", "engine"] {
+        let _ = std::fs::remove_dir_all(root.join(t));
+    }
+    // parse: every vector as it is; framer: vectors and log lines as a serial stream.
+    let tsv = include_str!("data/sentences.tsv");
+    let vectors: Vec<&str> = tsv
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+        .map(|l| l.split('\t').next().unwrap())
+        .collect();
+    for (i, v) in vectors.iter().enumerate() {
+        write("parse", format!("vector-{i:02}"), v.as_bytes());
+    }
+    let logs = [
+        "NBP1406_gyr1-2014-08-01",
+        "NBP1406_s330-2014-08-01",
+        "NBP1406_seap-2014-08-01",
+        "NBP1406_adcp-2014-08-01",
+    ];
+    for name in logs {
+        let text = std::fs::read_to_string(Path::new("tests/data/nbp1406").join(name)).unwrap();
+        let lines: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.split_once(' ').map(|(_, s)| s))
+            .collect();
+        let short = name.split('_').nth(1).unwrap().split('-').next().unwrap();
+        // A few distinct sentence types of each log for parse, and 40 lines as a stream.
+        let mut seen = std::collections::BTreeSet::new();
+        for s in &lines {
+            let mut f = s.split(',');
+            let (addr, sub) = (f.next().unwrap_or(""), f.next().unwrap_or(""));
+            let kind = if addr.starts_with("$P") && sub.len() <= 3 {
+                format!("{addr},{sub}")
+            } else {
+                addr.to_string()
+            };
+            if seen.insert(kind) {
+                write("parse", format!("{short}-{}", seen.len()), s.as_bytes());
+            }
+        }
+        let mut stream = vec![0u8, 7];
+        for s in lines.iter().take(40) {
+            stream.extend_from_slice(s.as_bytes());
+            stream.extend_from_slice(b"\r\n");
+        }
+        write("framer", format!("{short}-stream"), &stream);
+    }
+    let mut mixed = vec![82u8, 3];
+    for v in &vectors {
+        mixed.extend_from_slice(v.as_bytes());
+        mixed.extend_from_slice(b"\n");
+    }
+    mixed.extend_from_slice(b"\xff\xfe$HEHDT,21\x008.5\r$HEHDT,218.53,T*12$GP");
+    write("framer", "vectors-stream".into(), &mixed);
+    // parse_family: each family with the data of a real sentence of it.
+    for (i, v) in vectors.iter().enumerate() {
+        let Some(star) = v.find('*').or(Some(v.len())) else {
+            continue;
+        };
+        let body = &v[1..star];
+        for (f, fam) in harness::FAMILIES.iter().enumerate() {
+            if let Some(data) = body.strip_prefix(&format!("{fam},")) {
+                if !fam.contains(',') && (fam.starts_with("PASHR") || fam.starts_with("PSXN")) {
+                    continue;
+                }
+                let mut seed = vec![f as u8, 0];
+                seed.extend_from_slice(data.as_bytes());
+                write("parse_family", format!("{fam}-{i:02}"), &seed);
+            }
+        }
+    }
+    for (f, fam) in harness::FAMILIES.iter().enumerate() {
+        let mut seed = vec![f as u8, 0];
+        seed.extend_from_slice(b"1.0,2.0,,T");
+        write("parse_family", format!("{fam}-generic"), &seed);
+    }
+    // engine: realistic runs in each attitude family, a box survey with gaps, clock steps, bad
+    // data mixed in, and dictionary lines.
+    use harness::EngineSeed;
+    for fam in 0..5u8 {
+        let mut s = EngineSeed::new([0b0000_0101, 0, 3, 0]);
+        s.burst(0, -1800, 600, fam, 0)
+            .burst(16384, -2000, 600, fam, 3)
+            .burst(32768, -2500, 600, fam, 7)
+            .gap(900, 49152)
+            .burst(49152, -2100, 300, fam, 0);
+        write("engine", format!("box-family-{fam}"), &s.0);
+    }
+    let mut s = EngineSeed::new([0, 0, 0, 0]);
+    s.burst(0, 1500, 1200, 0, 0)
+        .clock(-86_400_000)
+        .burst(100, 1500, 120, 0, 0)
+        .save_restore()
+        .clock(3_600_000)
+        .gap(600, 30000)
+        .burst(30000, 30000, 300, 0, 0);
+    write("engine", "clock-steps-and-large-aghdg".into(), &s.0);
+    let mut s = EngineSeed::new([0b0100_0101, 0b0100_0001, 1, 0b0100_0000]);
+    for i in 0..60u16 {
+        s.dict_line(
+            i,
+            [(i % 8) as u8, (i * 7) as u8, (i * 37) as u8],
+            (i as i16 % 5) - 1,
+        );
+    }
+    write("engine", "dictionary-lines".into(), &s.0);
+    let mut s = EngineSeed::new([0b0000_0110, 0b0000_0110, 0x55, 0b0001_0101]);
+    s.burst(5000, -900, 900, 1, 0)
+        .gap(3600, 40000)
+        .burst(40000, -900, 900, 2, 0)
+        .save_restore()
+        .gap(7200, 0);
+    write("engine", "posmv-seapath-sin-offset".into(), &s.0);
+}
