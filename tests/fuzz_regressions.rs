@@ -171,6 +171,6 @@ fn write_seeds() {
         .gap(3600, 40000)
         .burst(40000, -900, 900, 2, 0)
         .save_restore()
-        .gap(7200, 0);
+        .gap(7000, 0);
     write("engine", "posmv-seapath-sin-offset".into(), &s.0);
 }

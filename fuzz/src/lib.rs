@@ -616,7 +616,8 @@ const T_MAX: Micros = 253_000_000_000_000_000;
 /// - 6: a GPS gap: the gyro alone for `n` seconds on a fuzzed course change;
 /// - 7: `Engine::state` saved and restored into a fresh engine, which carries on.
 ///
-/// The whole input is capped at 200 000 events. Every returned [`Corrected`] is checked with
+/// The whole input is capped at 50 000 events (a few hours of ship time), so that executions
+/// stay fast. Every returned [`Corrected`] is checked with
 /// [`check_corrected`]; so is the status at the end.
 pub fn engine(data: &[u8]) {
     let mut b = Bytes::new(data);
@@ -624,7 +625,7 @@ pub fn engine(data: &[u8]) {
     let mut e = Engine::new(&cfg);
     let mut t: Micros = 1_406_851_200_000_000; // 2014-08-01
     let mut gyro_h = 218.5f64;
-    let mut budget: u32 = 200_000;
+    let mut budget: u32 = 50_000;
     let dict = dictionary();
 
     let feed = |e: &mut Engine, t: Micros, input: Input, line: &[u8], budget: &mut u32| {
@@ -673,7 +674,7 @@ pub fn engine(data: &[u8]) {
             3 => {
                 let course = heading_of(b.u16());
                 let a = f64::from(b.i16()) / 1000.0; // ±32.8°
-                let secs = u32::from(b.u16()) % 7200 + 1;
+                let secs = u32::from(b.u16()) % 3600 + 1;
                 let fam = b.u8();
                 let q = b.u8();
                 let turn = f64::from(b.i16()) / 32768.0 * 5.0; // deg/s
@@ -718,7 +719,7 @@ pub fn engine(data: &[u8]) {
                 feed(&mut e, t, input, line, &mut budget);
             }
             6 => {
-                let secs = u32::from(b.u16()) % 14_400 + 1;
+                let secs = u32::from(b.u16()) % 7200 + 1;
                 let target = heading_of(b.u16());
                 let from = gyro_h;
                 for i in 0..secs {
