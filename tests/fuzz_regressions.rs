@@ -41,6 +41,23 @@ fn seeds_pass_the_fuzz_invariants() {
     }
 }
 
+/// The engine seeds reach every source of correction, so the fuzzer starts from deep states.
+#[test]
+fn engine_seeds_reach_every_source() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/engine");
+    let mut total = [0u64; 4];
+    for e in std::fs::read_dir(dir).unwrap() {
+        let counts = harness::engine_run(&std::fs::read(e.unwrap().path()).unwrap());
+        for (t, c) in total.iter_mut().zip(counts) {
+            *t += c;
+        }
+    }
+    assert!(
+        total.iter().all(|&c| c > 0),
+        "gps, estimator, model, none: {total:?}"
+    );
+}
+
 #[test]
 fn fixed_fuzz_crashes_stay_fixed() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -140,7 +157,9 @@ fn write_seeds() {
     // data mixed in, and dictionary lines.
     use harness::EngineSeed;
     for fam in 0..5u8 {
-        let mut s = EngineSeed::new([0b0000_0101, 0, 3, 0]);
+        // Steps of 5 s with 2 pairs, or the defaults (60 s, 10 pairs): the burst is 1 Hz.
+        let f = if fam < 3 { 0xA8 } else { 0x00 };
+        let mut s = EngineSeed::new([f, 0, 3, 0]);
         s.burst(0, -1800, 600, fam, 0)
             .burst(16384, -2000, 600, fam, 3)
             .burst(32768, -2500, 600, fam, 7)

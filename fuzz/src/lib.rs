@@ -79,16 +79,25 @@ fn check_emitted(s: &[u8], want: f64, decimals: u8) {
             .all(|b| (0x20..=0x7e).contains(&b) && b != b'*' && b != b'$'),
         "{text:?}"
     );
-    let cs = &text[body_end + 1..text.len() - 2];
+    let cs = &s[body_end + 1..s.len() - 2];
     let x = body.bytes().fold(0u8, |a, b| a ^ b);
-    assert_eq!(cs, format!("{x:02X}"), "checksum of {text:?}");
-    let fields: Vec<&str> = body.split(',').collect();
-    assert_eq!(fields.len(), 3, "{text:?}");
+    const HEX: &[u8; 16] = b"0123456789ABCDEF";
+    assert_eq!(
+        cs,
+        [HEX[usize::from(x >> 4)], HEX[usize::from(x & 15)]],
+        "checksum of {text:?}"
+    );
+    let mut fields = body.split(',');
+    let (Some(address), Some(heading), Some(_), None) =
+        (fields.next(), fields.next(), fields.next(), fields.next())
+    else {
+        panic!("not three fields: {text:?}");
+    };
     assert!(
-        matches!(&fields[0][2..], "HDT" | "THS") && fields[0].len() == 5,
+        address.len() == 5 && matches!(&address[2..], "HDT" | "THS"),
         "{text:?}"
     );
-    let h: f64 = fields[1].parse().expect("heading field");
+    let h: f64 = heading.parse().expect("heading field");
     assert!(
         (0.0..360.0).contains(&h),
         "heading {h} out of range: {text:?}"
@@ -608,7 +617,7 @@ const T_MAX: Micros = 253_000_000_000_000_000;
 ///   -3.3..+3.3 s;
 /// - 1: a gyro HDT or THS with a fuzzed heading, decimals and talker;
 /// - 2: an attitude record of a fuzzed family, heading = last gyro + a fuzzed a-ghdg, quality;
-/// - 3: a burst: `n` seconds of a 5 Hz gyro and a 1 Hz attitude receiver on one course with one
+/// - 3: a burst: `n` seconds of a 1 Hz gyro and a 1 Hz attitude receiver on one course with one
 ///   a-ghdg (which may be far beyond `max_correction`), turning at a fuzzed rate: what makes good
 ///   steps, fits, gaps and the estimator happen;
 /// - 4: a clock step of -2^31..2^31 ms (a day back or forward is in range);
@@ -616,22 +625,30 @@ const T_MAX: Micros = 253_000_000_000_000_000;
 /// - 6: a GPS gap: the gyro alone for `n` seconds on a fuzzed course change;
 /// - 7: `Engine::state` saved and restored into a fresh engine, which carries on.
 ///
-/// The whole input is capped at 50 000 events (a few hours of ship time), so that executions
+/// The whole input is capped at 20 000 events (a few hours of ship time), so that executions
 /// stay fast. Every returned [`Corrected`] is checked with
 /// [`check_corrected`]; so is the status at the end.
 pub fn engine(data: &[u8]) {
+    engine_run(data);
+}
+
+/// [`engine`], telling how many corrected headings came from each source (gps, estimator,
+/// model, none): the seeds must reach them all.
+pub fn engine_run(data: &[u8]) -> [u64; 4] {
+    let mut sources = [0u64; 4];
     let mut b = Bytes::new(data);
     let cfg = config(&mut b);
     let mut e = Engine::new(&cfg);
     let mut t: Micros = 1_406_851_200_000_000; // 2014-08-01
     let mut gyro_h = 218.5f64;
-    let mut budget: u32 = 50_000;
+    let mut budget: u32 = 20_000;
     let dict = dictionary();
 
-    let feed = |e: &mut Engine, t: Micros, input: Input, line: &[u8], budget: &mut u32| {
+    let mut feed = |e: &mut Engine, t: Micros, input: Input, line: &[u8], budget: &mut u32| {
         *budget = budget.saturating_sub(1);
         if let Some(c) = e.handle(t, input, line) {
             check_corrected(&cfg, &c);
+            sources[c.source as usize] += 1;
             assert_eq!(c.t, t, "{c:?}");
         }
     };
@@ -678,12 +695,12 @@ pub fn engine(data: &[u8]) {
                 let fam = b.u8();
                 let q = b.u8();
                 let turn = f64::from(b.i16()) / 32768.0 * 5.0; // deg/s
-                for i in 0..secs * 5 {
+                for i in 0..secs {
                     if budget == 0 {
                         break;
                     }
-                    step(&mut t, 200_000);
-                    let s = f64::from(i) * 0.2;
+                    step(&mut t, 1_000_000);
+                    let s = f64::from(i);
                     let truth = (course + turn * s + 0.5 * (s * 0.6).sin()).rem_euclid(360.0);
                     gyro_h = (truth - a).rem_euclid(360.0);
                     feed(
@@ -693,16 +710,10 @@ pub fn engine(data: &[u8]) {
                         &nmea(&format!("HEHDT,{gyro_h:.2},T")),
                         &mut budget,
                     );
-                    if i % 5 == 2 {
-                        // A bad record every now and then, as q says.
-                        let qi = if (i / 5) % 16 == u32::from(q % 16) {
-                            q
-                        } else {
-                            0
-                        };
-                        for l in attitude_line(fam, truth, qi, t + 30_000) {
-                            feed(&mut e, t + 30_000, Input::Attitude, &l, &mut budget);
-                        }
+                    // A bad record every now and then, as q says.
+                    let qi = if i % 16 == u32::from(q % 16) { q } else { 0 };
+                    for l in attitude_line(fam, truth, qi, t + 300_000) {
+                        feed(&mut e, t + 300_000, Input::Attitude, &l, &mut budget);
                     }
                 }
             }
@@ -763,6 +774,7 @@ pub fn engine(data: &[u8]) {
     for v in [st.theta_m, st.theta_i].into_iter().flatten() {
         assert!(v.is_finite(), "{st:?}");
     }
+    sources
 }
 
 fn flip(i: Input) -> Input {
