@@ -11,7 +11,8 @@
 //! - a parsed heading is finite and in [0, 360), other figures finite;
 //! - every corrected heading the engine returns has a finite correction no larger than
 //!   `correction.max_correction`, and formatted with any output format it is a sentence of at
-//!   most 82 characters with a valid uppercase checksum and a heading in [0, 360).
+//!   most 82 characters with a valid uppercase checksum and a heading in [0, 360) (each heading
+//!   in the gyro's own format and in one of five others, taken in turn).
 
 use gyrofix::config::{AttitudeFormat, Config, EstimatorKind, Lag, ModelForm, StartupPolicy};
 use gyrofix::engine::{Corrected, Engine, Input, OutputFormat, SentenceChoice};
@@ -176,7 +177,12 @@ pub fn check_corrected(cfg: &Config, c: &Corrected) {
         assert!(s.is_finite(), "{c:?}");
     }
     let mut buf = SentenceBuf::default();
-    for fmt in &FORMATS {
+    // The mirrored default always, and one other format in turn (all six on every heading made
+    // the engine target too slow to explore): over a run every format is checked many times.
+    let other = 1
+        + (c.t.rem_euclid(1 << 20) as usize ^ c.corrected_heading.to_bits() as usize)
+            % (FORMATS.len() - 1);
+    for fmt in [&FORMATS[0], &FORMATS[other]] {
         c.format(fmt, &mut buf);
         // Only an invalid talker makes the formatter write nothing; the gyro's own talker came
         // through our parser, which accepts letters and digits, so a lowercase or `P…` talker
