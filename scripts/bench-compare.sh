@@ -1,0 +1,151 @@
+#!/usr/bin/env bash
+# gyrofix against the alternatives, one run on this machine, printed as a markdown table:
+# - parsing an HDT line: gyrofix's parser, the `nmea` crate (criterion, benches/parse.rs) and
+#   pynmea2 (scripts/pynmea2_parse.py);
+# - replay of a multi-million-line log (simulated box survey, 48 h, gyro 20 Hz, attitude 10 Hz):
+#   `gyrofix replay` against `wc -l` on the same files (the cost of reading them) and against
+#   the straightforward Python pairing (scripts/naive_pairing.py);
+# - peak RSS of `gyrofix replay` over a 1-day and a 30-day log (simulator default rates), which
+#   must be about equal. The 30-day log is ~2.3 GB: with less than 8 GB free on the disk a 10-day
+#   log is used instead, and the table says so. Both are deleted afterwards.
+#
+#   scripts/bench-compare.sh > bench.md     (progress on stderr; ~5 min on 2 cores)
+#
+# Env: BENCH_DIR (scratch, default $CARGO_TARGET_DIR or target, /bench-compare), LONG_DAYS (30).
+# Needs python3 with pynmea2 (installed with pip if missing) and GNU time (apt if missing).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target=${CARGO_TARGET_DIR:-target}
+dir=${BENCH_DIR:-$target/bench-compare}
+bin=$target/release/gyrofix
+mkdir -p "$dir"
+log() { echo "bench-compare: $*" >&2; }
+fmt_rate() { awk -v n="$1" -v s="$2" 'BEGIN { r = n / s; if (r >= 1e6) printf "%.2f M", r / 1e6; else printf "%.0f k", r / 1e3 }'; }
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { r = a / b; printf (r < 1 ? "%.2f" : "%.1f"), r }'; }
+
+python3 -c 'import pynmea2' 2>/dev/null || pip install --quiet pynmea2
+if [ ! -x /usr/bin/time ]; then
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq time
+fi
+
+load0=$(cut -d' ' -f1-3 /proc/loadavg)
+log "building"
+cargo build --release --quiet
+cargo bench --bench parse --no-run --quiet 2>/dev/null
+
+# --- Parsing -------------------------------------------------------------------------------
+log "parse benches (criterion)"
+crit=$(cargo bench --bench parse --quiet -- --warm-up-time 1 --measurement-time 3 \
+  --output-format bencher '^(parse/hdt|frame\+parse/hdt|nmea crate/hdt)$' 2>/dev/null)
+ns_of() { # criterion's bencher line "test NAME ... bench:   23 ns/iter (+/- 0)" -> 23
+  echo "$crit" | awk -v p="test $1 ... bench:" 'index($0, p) == 1 {
+    split(substr($0, length(p) + 1), a, " "); gsub(",", "", a[1]); print a[1] }'
+}
+ns_parse=$(ns_of parse/hdt)
+ns_frame=$(ns_of frame+parse/hdt)
+ns_nmea=$(ns_of "nmea crate/hdt")
+log "pynmea2"
+py=$(python3 scripts/pynmea2_parse.py --n 200000)
+ns_py=$(echo "$py" | awk '{ print $3 }')
+pyver=$(python3 -c 'import pynmea2, sys; print(pynmea2.version, "on Python", sys.version.split()[0])')
+nmeaver=$(awk '/^name = "nmea"$/ { getline; gsub(/[^0-9.]/, ""); print; exit }' Cargo.lock)
+
+# --- Replay --------------------------------------------------------------------------------
+run="$dir/box-48h"
+if [ ! -s "$run/gyro.log" ]; then
+  log "simulating 48 h at 20/10 Hz"
+  "$bin" simulate --scenario box --hours 48 --gyro-hz 20 --attitude-hz 10 --out "$run" >&2
+fi
+files=("$run/gyro.log" "$run/attitude.log")
+lines=$(cat "${files[@]}" | wc -l)
+mb=$(du -cm "${files[@]}" | tail -1 | cut -f1)
+timed() { # "$@" once -> "wall cpu" seconds (cpu = user + sys); its stdout to $TIMED_OUT
+  local f
+  f=$(mktemp)
+  /usr/bin/time -o "$f" -f "%e %U %S" "$@" >"${TIMED_OUT:-/dev/null}" 2>/dev/null
+  awk '{ printf "%.3f %.3f\n", $1, $2 + $3 }' "$f"
+  rm -f "$f"
+}
+best() { # best of 3 runs of "$@" by wall time -> "wall cpu"
+  local b="" r
+  for _ in 1 2 3; do
+    r=$(timed "$@")
+    b=$(awk -v a="$b" -v r="$r" 'BEGIN { split(a, x, " "); split(r, y, " ");
+      print (a == "" || y[1] < x[1]) ? r : a }')
+  done
+  echo "$b"
+}
+log "wc -l"
+read -r t_wc c_wc < <(best wc -l "${files[@]}")
+log "gyrofix replay"
+read -r t_gf c_gf < <(best "$bin" replay --gyro "$run/gyro.log" --attitude "$run/attitude.log")
+replayed=$("$bin" replay --gyro "$run/gyro.log" --attitude "$run/attitude.log" 2>&1 >/dev/null |
+  sed -n 's/.*gyro_lines=\([0-9]*\) attitude_lines=\([0-9]*\).*/\1 \2/p' | awk '{ print $1 + $2 }')
+log "naive_pairing.py (one run)"
+read -r t_py c_py < <(TIMED_OUT="$dir/naive.out" timed python3 scripts/naive_pairing.py "${files[@]}")
+naive=$(cat "$dir/naive.out")
+
+# --- Memory --------------------------------------------------------------------------------
+long_days=${LONG_DAYS:-30}
+avail_gb=$(df -BG --output=avail "$dir" | tail -1 | tr -dc 0-9)
+note=""
+if [ "$long_days" -ge 30 ] && [ "$avail_gb" -lt 8 ]; then
+  long_days=10
+  note=" (only ${avail_gb} GB free: 10 days instead of 30)"
+fi
+rss_row() { # days -> "| ... |" row
+  local days=$1 d="$dir/box-${1}d" out n size rss wall
+  log "simulating $days days at default rates"
+  "$bin" simulate --scenario box --hours $((days * 24)) --out "$d" >/dev/null
+  n=$(cat "$d/gyro.log" "$d/attitude.log" | wc -l)
+  size=$(du -cm "$d/gyro.log" "$d/attitude.log" | tail -1 | cut -f1)
+  log "replaying $days days under /usr/bin/time -v"
+  out=$(/usr/bin/time -v "$bin" replay --gyro "$d/gyro.log" --attitude "$d/attitude.log" 2>&1 >/dev/null)
+  rss=$(echo "$out" | awk -F': ' '/Maximum resident set size/ { print $2 }')
+  wall=$(echo "$out" | awk -F': ' '/Elapsed \(wall clock\)/ { print $2 }')
+  rm -rf "$d"
+  echo "$days $n $size $rss $wall"
+}
+read -r d1 n1 s1 r1 w1 < <(rss_row 1)
+read -r d2 n2 s2 r2 w2 < <(rss_row "$long_days")
+
+rate_verdict=$(awk -v n="$lines" -v t="$t_gf" 'BEGIN { r = n / t / 1e6;
+  printf "%s (%.2f M/s)", (r >= 2) ? "met" : "NOT met", r }')
+wc_verdict=$(awk -v a="$t_gf" -v b="$t_wc" 'BEGIN { printf "%s (%.1f×)", (a / b <= 10) ? "met" : "NOT met", a / b }')
+
+# --- Table ---------------------------------------------------------------------------------
+cpu=$(awk -F': ' '/model name/ { print $2; exit }' /proc/cpuinfo)
+load=$(cut -d' ' -f1-3 /proc/loadavg)
+cat <<TABLE
+### gyrofix against the alternatives
+
+$(date -u +%Y-%m-%d), $(nproc) cores ($cpu), $(rustc --version | cut -d' ' -f1-2), commit $(git rev-parse --short HEAD), load average at the end $load (at start $load0: other work shares these cores). Command: \`scripts/bench-compare.sh\`.
+
+**Parsing** one HDT line, \`\$HEHDT,218.19,T*1c\` (checksum checked, heading as a number)
+
+| parser | ns/sentence | sentences/s | gyrofix parse is × faster |
+| --- | ---: | ---: | ---: |
+| gyrofix \`sentence::parse\` | $ns_parse | $(fmt_rate 1e9 "$ns_parse") | 1.0 |
+| gyrofix framer + parse (with CR LF, as from the wire) | $ns_frame | $(fmt_rate 1e9 "$ns_frame") | $(ratio "$ns_frame" "$ns_parse") |
+| \`nmea\` crate $nmeaver (\`parse_str\`) | $ns_nmea | $(fmt_rate 1e9 "$ns_nmea") | $(ratio "$ns_nmea" "$ns_parse") |
+| pynmea2 $pyver | $ns_py | $(fmt_rate 1e9 "$ns_py") | $(ratio "$ns_py" "$ns_parse") |
+
+**Replay** of a simulated box survey, 48 h, gyro 20 Hz, Ashtech attitude 10 Hz with GGA/VTG: $lines lines, $mb MB (best of 3; Python once)
+
+| what | wall s | CPU s | sentences/s (wall) | sentences/CPU-s | wall ÷ gyrofix's |
+| --- | ---: | ---: | ---: | ---: | ---: |
+| \`wc -l\` on both logs (the cost of reading them) | $t_wc | $c_wc | $(fmt_rate "$lines" "$t_wc") | $(fmt_rate "$lines" "$c_wc") | $(ratio "$t_wc" "$t_gf") |
+| \`gyrofix replay\` (CSV to /dev/null; $replayed sentences) | $t_gf | $c_gf | $(fmt_rate "$lines" "$t_gf") | $(fmt_rate "$lines" "$c_gf") | 1.0 |
+| \`scripts/naive_pairing.py\` (pairing + running mean only: $naive) | $t_py | $c_py | $(fmt_rate "$lines" "$t_py") | $(fmt_rate "$lines" "$c_py") | $(ratio "$t_py" "$t_gf") |
+
+Targets (DESIGN §2), on wall time: ≥ 2 M sentences/s on one core: **$rate_verdict**; within 10× of \`wc -l\`: **$wc_verdict**.
+
+**Memory**: peak RSS of \`gyrofix replay\` (\`/usr/bin/time -v\`), simulator default rates (gyro 5 Hz, attitude 2 Hz)$note
+
+| log | lines | MB | peak RSS (KiB) | wall (m:ss) |
+| --- | ---: | ---: | ---: | ---: |
+| $d1 day | $n1 | $s1 | $r1 | $w1 |
+| $d2 days | $n2 | $s2 | $r2 | $w2 |
+
+Peak RSS ratio, $d2 days ÷ $d1 day: **$(ratio "$r2" "$r1")** (flat in log length: $(awk -v a="$r2" -v b="$r1" 'BEGIN { print (a / b <= 1.2) ? "yes" : "NO" }')).
+TABLE
