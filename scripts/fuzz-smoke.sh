@@ -26,7 +26,9 @@ if ! cargo fuzz --version >/dev/null 2>&1; then
 fi
 
 # The fuzz crate is its own workspace; keep its build apart from the main one.
-export CARGO_TARGET_DIR=${FUZZ_TARGET_DIR:-${CARGO_TARGET_DIR:-target}/fuzz}
+# Absolute, since cargo-fuzz runs cargo from fuzz/.
+CARGO_TARGET_DIR=$(realpath -m "${FUZZ_TARGET_DIR:-${CARGO_TARGET_DIR:-target}/fuzz}")
+export CARGO_TARGET_DIR
 start=$(date +%s)
 cargo fuzz build --sanitizer "$san"
 echo "fuzz-smoke: built in $(($(date +%s) - start)) s" >&2
