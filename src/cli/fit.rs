@@ -17,17 +17,8 @@ use std::path::PathBuf;
 /// value.
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
-    /// Gyro raw-log files (the daemon's `gyro-YYYY-MM-DD.log`, or NBP/OpenRVDAS logs); several
-    /// are merged in time order.
-    #[arg(long, num_args = 1.., required = true)]
-    pub gyro: Vec<PathBuf>,
-    /// GPS attitude raw-log files (`attitude-YYYY-MM-DD.log`).
-    #[arg(long, num_args = 1.., required = true)]
-    pub attitude: Vec<PathBuf>,
-    /// Configuration (the daemon's file, for the same screening and model settings); without
-    /// it the built-in defaults apply.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub logs: super::LogArgs,
     /// Comma-separated values instead of an aligned table.
     #[arg(long)]
     pub csv: bool,
@@ -187,8 +178,8 @@ pub fn write_table(rows: &[DayFit], csv: bool, out: &mut dyn Write) -> std::io::
 }
 
 pub fn run(args: &FitArgs) -> Result<(), String> {
-    let cfg = super::load_config(args.config.as_deref())?;
-    let rows = fit_days(&cfg, &args.gyro, &args.attitude)?;
+    let cfg = args.logs.config()?;
+    let rows = fit_days(&cfg, &args.logs.gyro, &args.logs.attitude)?;
     let stdout = std::io::stdout();
     write_table(&rows, args.csv, &mut stdout.lock()).map_err(|e| e.to_string())
 }
