@@ -345,6 +345,41 @@ mod tests {
         assert_eq!(trim_eol(b"$HEHDT,274.07,T*19\r\n"), b"$HEHDT,274.07,T*19");
     }
 
+    /// Found by the soak drill (scripts/soak.sh): a full disk took a flush halfway through a line
+    /// (the stamp reached the file, the rest did not), and the first line written after the disk
+    /// was freed was appended to that fragment, `...35.464084Z2026-...56.164229Z $HEHDT,...`,
+    /// so a good sentence was lost to the replay. The same happens when the daemon is killed or
+    /// the PC loses power mid-flush and the restart appends to the day's file.
+    #[test]
+    fn a_torn_last_line_is_ended_before_appending() {
+        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-torn-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        let file = d.join("gyro-2026-12-13.log");
+        std::fs::write(
+            &file,
+            "2026-12-13T11:15:35.400000Z $HEHDT,183.00,T*17\n2026-12-13T11:15:35.464084Z",
+        )
+        .unwrap();
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        rt.block_on(async {
+            let log = RawLog::start(d.clone());
+            let t = crate::time::parse_iso(b"2026-12-13T11:15:56.164229Z").unwrap();
+            log.submit(t, Input::Gyro, b"$HEHDT,183.10,T*14".to_vec());
+            assert!(log.shutdown(Duration::from_secs(5)).await);
+        });
+        assert_eq!(
+            std::fs::read_to_string(&file).unwrap(),
+            "2026-12-13T11:15:35.400000Z $HEHDT,183.00,T*17\n\
+             2026-12-13T11:15:35.464084Z\n\
+             2026-12-13T11:15:56.164229Z $HEHDT,183.10,T*14\n"
+        );
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
     #[test]
     fn writes_one_file_per_input_per_day_and_flushes_on_shutdown() {
         let d = std::env::temp_dir().join(format!("gyrofix-rawlog-{}", std::process::id()));
