@@ -11,7 +11,8 @@
 //!
 //! The day of a line is the UTC day of its own stamp, so the file a line lands in is the one a
 //! replay of that day expects, even if the system clock steps across midnight; files are opened
-//! in append mode, so a step back into a previous day appends to that day's file.
+//! in append mode, so a step back into a previous day appends to that day's file. A last line left
+//! torn (a flush the full disk cut short, a kill mid-flush) is ended before anything is appended.
 
 use crate::engine::Input;
 use crate::time::{date_string, day_of, format_iso, Micros};
@@ -128,6 +129,21 @@ pub fn file_name(input: Input, day: i64) -> String {
     format!("{which}-{}.log", date_string(day))
 }
 
+/// A file whose last line was cut short (a flush the disk refused halfway, a kill or a power loss
+/// mid-flush) gets that line ended, so the next line starts on a line of its own.
+fn end_torn_line(f: &mut File) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    let len = f.metadata()?.len();
+    let mut last = [b'\n'];
+    if len > 0 {
+        f.read_exact_at(&mut last, len - 1)?;
+    }
+    if last[0] != b'\n' {
+        f.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
 fn close(o: Open) -> std::io::Result<()> {
     let Open { mut file, .. } = o;
     file.flush()?;
@@ -230,7 +246,14 @@ impl Writer {
         if self.files[i].is_none() {
             let path = self.dir.join(file_name(input, day));
             let opened = std::fs::create_dir_all(&self.dir)
-                .and_then(|_| OpenOptions::new().create(true).append(true).open(&path));
+                .and_then(|_| {
+                    OpenOptions::new()
+                        .create(true)
+                        .append(true)
+                        .read(true)
+                        .open(&path)
+                })
+                .and_then(|mut f| end_torn_line(&mut f).map(|_| f));
             match opened {
                 Ok(f) => {
                     self.files[i] = Some(Open {
