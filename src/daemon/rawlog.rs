@@ -368,6 +368,33 @@ mod tests {
         assert_eq!(trim_eol(b"$HEHDT,274.07,T*19\r\n"), b"$HEHDT,274.07,T*19");
     }
 
+    /// Found by the soak drill: with the disk still full, the retry after 10 s put a line into the
+    /// 64 KiB buffer, counted it written and logged "raw log writing again"; the flush half a second
+    /// later failed and threw the buffer away uncounted. A line is written when it reaches the OS.
+    /// (A log file that is /dev/full: every write is buffered fine, every flush fails, ENOSPC.)
+    #[test]
+    fn lines_lost_with_a_buffer_the_disk_refused_count_as_dropped() {
+        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-full-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        let t = crate::time::parse_iso(b"2026-12-13T11:15:35.400000Z").unwrap();
+        std::os::unix::fs::symlink("/dev/full", d.join(file_name(Input::Gyro, day_of(t)))).unwrap();
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        let log = RawLog::start(d.clone());
+        for i in 0..3 {
+            log.submit(t + i * 50_000, Input::Gyro, b"$HEHDT,183.00,T*17".to_vec());
+        }
+        // Past the flush deadline: the flush has failed.
+        std::thread::sleep(FLUSH_WITHIN + Duration::from_millis(500));
+        assert_eq!(log.counters.written.load(Relaxed), 0);
+        assert_eq!(log.counters.dropped.load(Relaxed), 3);
+        rt.block_on(log.shutdown(Duration::from_secs(5)));
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
     /// Found by the soak drill (scripts/soak.sh): a full disk took a flush halfway through a line
     /// (the stamp reached the file, the rest did not), and the first line written after the disk
     /// was freed was appended to that fragment, `...35.464084Z2026-...56.164229Z $HEHDT,...`,
