@@ -98,6 +98,9 @@ struct Open {
     day: i64,
     path: PathBuf,
     file: BufWriter<File>,
+    /// Lines in `file`'s buffer since its last flush: counted written once they reach the OS,
+    /// dropped if the buffer is thrown away.
+    unflushed: u64,
 }
 
 struct Writer {
@@ -144,9 +147,17 @@ fn end_torn_line(f: &mut File) -> std::io::Result<()> {
     Ok(())
 }
 
-fn close(o: Open) -> std::io::Result<()> {
-    let Open { mut file, .. } = o;
-    file.flush()?;
+fn close(o: Open, counters: &RawLogCounters) -> std::io::Result<()> {
+    let Open {
+        mut file,
+        unflushed,
+        ..
+    } = o;
+    if let Err(e) = file.flush() {
+        counters.dropped.fetch_add(unflushed, Relaxed);
+        return Err(e);
+    }
+    counters.written.fetch_add(unflushed, Relaxed);
     file.get_ref().sync_all()
 }
 
@@ -238,7 +249,7 @@ impl Writer {
         if self.files[i].as_ref().is_some_and(|o| o.day != day) {
             if let Some(o) = self.files[i].take() {
                 let path = o.path.clone();
-                if let Err(e) = close(o) {
+                if let Err(e) = close(o, &self.counters) {
                     self.fail("closing", &path, e);
                 }
             }
@@ -260,6 +271,7 @@ impl Writer {
                         day,
                         path,
                         file: BufWriter::with_capacity(64 * 1024, f),
+                        unflushed: 0,
                     })
                 }
                 Err(e) => {
@@ -281,18 +293,16 @@ impl Writer {
             .and_then(|_| o.file.write_all(b"\n"));
         match r {
             Ok(()) => {
-                self.counters.written.fetch_add(1, Relaxed);
+                // Written (and recovered, if failing) once the flush gets it to the OS.
+                o.unflushed += 1;
                 self.dirty = true;
                 if self.flush_at.is_none() {
                     self.flush_at = Some(Instant::now() + FLUSH_WITHIN);
                 }
-                if self.failing.is_some() {
-                    self.recovered();
-                }
             }
             Err(e) => {
-                self.counters.dropped.fetch_add(1, Relaxed);
                 let o = self.files[i].take().expect("opened above");
+                self.counters.dropped.fetch_add(1 + o.unflushed, Relaxed);
                 let path = o.path.clone();
                 // The buffer holds lines the disk refused; they are lost with the handle.
                 let (_f, _lost) = o.file.into_parts();
@@ -308,11 +318,14 @@ impl Writer {
         }
         self.dirty = false;
         let fsync = self.last_fsync.elapsed() >= FSYNC_EVERY;
+        let mut all_ok = true;
         for i in 0..2 {
             let Some(o) = self.files[i].as_mut() else {
                 continue;
             };
             let r = o.file.flush().and_then(|_| {
+                self.counters.written.fetch_add(o.unflushed, Relaxed);
+                o.unflushed = 0;
                 if fsync {
                     o.file.get_ref().sync_data()
                 } else {
@@ -320,7 +333,9 @@ impl Writer {
                 }
             });
             if let Err(e) = r {
+                all_ok = false;
                 let o = self.files[i].take().expect("checked");
+                self.counters.dropped.fetch_add(o.unflushed, Relaxed);
                 let path = o.path.clone();
                 let (_f, _lost) = o.file.into_parts();
                 self.fail("flushing", &path, e);
@@ -328,6 +343,9 @@ impl Writer {
         }
         if fsync {
             self.last_fsync = Instant::now();
+        }
+        if all_ok && self.failing.is_some() {
+            self.recovered();
         }
     }
 
@@ -337,7 +355,7 @@ impl Writer {
         for i in 0..2 {
             if let Some(o) = self.files[i].take() {
                 let path = o.path.clone();
-                if let Err(e) = close(o) {
+                if let Err(e) = close(o, &self.counters) {
                     self.fail("closing", &path, e);
                 }
             }
