@@ -44,6 +44,7 @@ CLOCK_STEP_S = 600
 UNPLUG_S = 10
 SETTLE_S = 10  # after a fault ends, lines sent this long still belong to its window
 RECOVER_MAX_S = 15
+STEPPED_STAMPS = 0  # raw-log lines stamped by the stepped clock: proof the step reached the daemon
 
 
 def log(msg):
@@ -436,7 +437,10 @@ interval = "10s"
 
 def read_raw(logdir):
     raw = {"gyro": [], "attitude": []}
-    malformed = 0
+    # Lines that do not parse: a fragment left by a write the full disk or a kill cut short
+    # ("fragments"), or such a fragment with the next line appended to it ("merged": that next
+    # line is lost to a replay, a bug fixed in the raw-log writer).
+    malformed = {"fragments": 0, "merged": 0}
     for name in sorted(os.listdir(logdir)):
         inp = "gyro" if name.startswith("gyro") else "attitude" if name.startswith("attitude") else None
         if inp is None:
@@ -448,7 +452,8 @@ def read_raw(logdir):
                     stamp, text = line.split(" ", 1)
                     raw[inp].append((parse_iso(stamp), text))
                 except ValueError:
-                    malformed += 1
+                    stamps = line.count("Z") if line[:2] == "20" else 0
+                    malformed["merged" if stamps >= 2 and "$" in line else "fragments"] += 1
     return raw, malformed
 
 
@@ -459,6 +464,7 @@ def match(sent, raw):
     got = []
     stray = 0
     ptr = 0
+    global STEPPED_STAMPS
     for stamp, text in raw:
         ref = sent[min(ptr, len(sent) - 1)][0] if sent else stamp
         off = min((0, CLOCK_STEP_S), key=lambda o: abs(stamp - o - ref))
@@ -474,6 +480,7 @@ def match(sent, raw):
             stray += 1
             continue
         matched[found] = True
+        STEPPED_STAMPS += off != 0
         got.append(sent[found][0])
         ptr = found + 1
     return matched, got, stray
@@ -537,6 +544,15 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
     gaps = [(b - a_, a_) for a_, b in zip(out, out[1:]) if not any(lo <= a_ < hi for lo, hi in windows)]
     worst_gap = max(gaps) if gaps else (0, 0)
 
+    # Bursts: at 20 Hz a 100 ms window holds 2 or 3 sentences; many more means lines that waited
+    # somewhere (in the pty while the daemon was down) went out at once, late.
+    burst, burst_at = 0, 0.0
+    j = 0
+    for i, t in enumerate(out):
+        while out[j] < t - 0.1:
+            j += 1
+        if i - j + 1 > burst:
+            burst, burst_at = i - j + 1, t
     lines = []
     p = lines.append
     p(f"gyrofix daemon soak drill: ran {(wall_end - wall0) / 60:.1f} min "
@@ -553,10 +569,14 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
     p(f"lines sent: gyro {n_sent['gyro']}, attitude {n_sent['attitude']}; "
       f"not sendable (line unplugged): gyro {feeder.unsent['gyro']}, attitude {feeder.unsent['attitude']}")
     p(f"raw-log lines: gyro {len(raw['gyro'])}, attitude {len(raw['attitude'])}; "
-      f"matching nothing sent (damaged/partial): gyro {strays['gyro']}, attitude {strays['attitude']}; unparsable {malformed}")
+      f"matching nothing sent: gyro {strays['gyro']}, attitude {strays['attitude']}")
+    p(f"torn raw-log lines: {malformed['fragments']} fragments left by a cut-short write, "
+      f"{malformed['merged']} merged with the next line (must be 0)")
+    p(f"raw-log lines stamped by the clock stepped +{CLOCK_STEP_S} s: {STEPPED_STAMPS}")
     p(f"lines lost: {len(lost_times)} in all, {len(outside)} outside the fault windows")
     p(f"output sentences: {len(out)} valid, {len(udp.bad)} invalid{(' e.g. ' + repr(udp.bad[:3])) if udp.bad else ''}; "
-      f"longest output gap outside fault windows {worst_gap[0]:.2f} s")
+      f"longest output gap outside fault windows {worst_gap[0]:.2f} s; "
+      f"largest burst {burst} sentences in 100 ms at {burst_at - wall0:.0f} s")
     by_pid = {}
     for t, pid, kb in rss:
         by_pid.setdefault(pid, []).append((t, kb))
@@ -566,7 +586,8 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
         warm = [k for t, k in s if t - s[0][0] >= 60] or kbs
         p(f"RSS pid {pid}: first {kbs[0]} kB, after 1 min {warm[0]} kB, end {kbs[-1]} kB, "
           f"max {max(kbs)} kB over {(s[-1][0] - s[0][0]) / 60:.1f} min ({len(s)} samples)")
-    all_pass = all(r["verdict"] == "PASS" for r in rows) and not outside and not udp.bad
+    all_pass = (all(r["verdict"] == "PASS" for r in rows) and not outside and not udp.bad
+                and malformed["merged"] == 0)
     p(f"overall: {'PASS' if all_pass else 'FAIL'}")
     text = "\n".join(lines)
     print(text, flush=True)
