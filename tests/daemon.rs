@@ -948,6 +948,43 @@ fn sighup_reopens_the_raw_logs() {
     assert!(status.success());
 }
 
+/// Found by the soak drill (scripts/soak.sh): after a kill -9 and a restart 5 s later, the gyro
+/// lines that had waited on the line meanwhile were read at once when the new daemon opened it,
+/// stamped with the time of the open and sent out as fresh: 66 sentences in 100 ms, up to 5 s
+/// stale. Their arrival time is unknown, so what waits on a line before it is opened is dropped.
+#[test]
+fn lines_waiting_on_the_line_before_the_open_are_not_sent_as_fresh() {
+    use std::io::Write;
+    let rig = Rig::new("stale", SERIAL_OUT);
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    // Five seconds of a heading the live feeder never plays, waiting in the gyro's pty.
+    let mut g = rig.gyro.as_ref().unwrap().master.try_clone().unwrap();
+    for _ in 0..100 {
+        g.write_all(format!("{}\r\n", nmea("HEHDT,222.22,T")).as_bytes())
+            .unwrap();
+    }
+    let mut d = rig.daemon();
+    let _feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 40),
+        "{}",
+        d.log()
+    );
+    let (status, _) = d.term();
+    assert!(status.success());
+    let raw: String = logs(&rig.dir.0, "gyro")
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    assert!(!raw.is_empty());
+    let stale = raw.lines().filter(|l| l.contains("222.22")).count();
+    assert_eq!(stale, 0, "stale lines in the raw log");
+    // The live feeder plays 100° ± 5°: nothing near 222° may come out.
+    let h = headings(&lines.all());
+    assert!(h.iter().all(|h| (80.0..120.0).contains(h)), "{h:?}");
+}
+
 /// The systemd unit: `systemd-analyze verify` silent, offline security exposure 2.0 or lower.
 #[test]
 fn the_systemd_unit_verifies_and_is_hardened() {
