@@ -86,6 +86,23 @@ impl Rig {
         )
     }
 
+    /// The daemon, once it has opened both input lines. What waits on a line before the open is
+    /// discarded (as on a real line nobody listened to), so a test that counts every line sent
+    /// starts its feeder after this.
+    fn daemon_listening(&self) -> Daemon {
+        let d = self.daemon();
+        assert!(
+            wait_until(Duration::from_secs(10), || d
+                .log()
+                .matches("open line=")
+                .count()
+                >= 2),
+            "{}",
+            d.log()
+        );
+        d
+    }
+
     fn daemon(&self) -> Daemon {
         Daemon::start(
             &self.cfg,
@@ -122,7 +139,7 @@ fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_log
     let rig = Rig::new("replay", SERIAL_OUT);
     let out = Pty::new(&rig.dir.path("out"));
     let lines = out.reader();
-    let mut d = rig.daemon();
+    let mut d = rig.daemon_listening();
     let mut feeder = rig.feeder();
     assert!(
         wait_until(Duration::from_secs(30), || lines.len() >= 160),
@@ -826,7 +843,7 @@ fn a_failing_disk_never_stops_the_heading() {
     std::fs::write(&rig.cfg, text).unwrap();
     let out = Pty::new(&rig.dir.path("out"));
     let lines = out.reader();
-    let mut d = rig.daemon();
+    let mut d = rig.daemon_listening();
     let mut feeder = rig.feeder();
     assert!(
         wait_until(Duration::from_secs(30), || lines.len() >= 100),

@@ -271,6 +271,14 @@ impl InputTask {
                             continue;
                         }
                     };
+                    // What waited on the line before the open (in a pty, a USB adapter's FIFO)
+                    // has no arrival time: stamped now it would go out as a fresh heading.
+                    {
+                        use tokio_serial::SerialPort;
+                        if let Err(e) = port.clear(tokio_serial::ClearBuffer::Input) {
+                            debug!(line = name, error = %e, "cannot discard input waiting before the open");
+                        }
+                    }
                     counters.opens.fetch_add(1, Relaxed);
                     if missing || !ever_open {
                         info!(line = name, port = %path.display(), baud, "open");
