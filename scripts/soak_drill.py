@@ -469,12 +469,19 @@ def match(sent, raw):
         ref = sent[min(ptr, len(sent) - 1)][0] if sent else stamp
         off = min((0, CLOCK_STEP_S), key=lambda o: abs(stamp - o - ref))
         s = stamp - off
+        # The daemon stamps a line after the feeder took its send time, so the line is the latest
+        # sent one with this text not after the stamp (a 0.1° gyro repeats a heading for several
+        # lines: the earliest would charge a loss to the wrong line). Failing that, the earliest
+        # within a second after (clock granularity, scheduling).
         j = ptr
         found = None
-        while j < len(sent) and sent[j][0] <= s + 1.0:
+        while j < len(sent) and sent[j][0] <= s + 0.002:
             if sent[j][1] == text:
                 found = j
-                break
+            j += 1
+        while found is None and j < len(sent) and sent[j][0] <= s + 1.0:
+            if sent[j][1] == text:
+                found = j
             j += 1
         if found is None:
             stray += 1
@@ -533,10 +540,17 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
             resumed = False
         win_out = count(out, lo, hi)
         win_in = count(gyro_sent_t, lo, hi)
-        ok = resumed and rec is not None and rec <= RECOVER_MAX_S and (lost == 0 or f.get("loss_ok"))
+        # A replugged line loses what the instrument sends before the daemon has it open again
+        # (nobody is listening; the daemon discards what waited on the line before the open):
+        # allowed until the first line is received, never after.
+        lost_after = sum(1 for t, _ in lost_times
+                         if rec is not None and f["end"] + rec <= t < hi)
+        allowed = lost == 0 or f.get("loss_ok") or ("input" in f and lost_after == 0)
+        ok = resumed and rec is not None and rec <= RECOVER_MAX_S and allowed
         rows.append(dict(
             fault=f["fault"], at=f["start"] - wall0, dur=f["end"] - f["start"],
-            rec=rec, lost=lost, out=f"{win_out}/{win_in}",
+            rec=rec, lost=lost if not lost or "input" not in f else f"{lost} ({lost_after} after)",
+            out=f"{win_out}/{win_in}",
             verdict="PASS" if ok else "FAIL",
         ))
     outside = [t for t, _ in lost_times if not any(lo <= t < hi for lo, hi in windows)]
@@ -573,6 +587,8 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
     p(f"torn raw-log lines: {malformed['fragments']} fragments left by a cut-short write, "
       f"{malformed['merged']} merged with the next line (must be 0)")
     p(f"raw-log lines stamped by the clock stepped +{CLOCK_STEP_S} s: {STEPPED_STAMPS}")
+    p("lost in window: raw-log lines missing among those sent from 2 s before the fault to 10 s "
+      "after it ended; for an unplug, (n after) the daemon had the line open again")
     p(f"lines lost: {len(lost_times)} in all, {len(outside)} outside the fault windows")
     p(f"output sentences: {len(out)} valid, {len(udp.bad)} invalid{(' e.g. ' + repr(udp.bad[:3])) if udp.bad else ''}; "
       f"longest output gap outside fault windows {worst_gap[0]:.2f} s; "
