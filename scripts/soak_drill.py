@@ -243,7 +243,7 @@ class Daemon:
 
 def schedule(total):
     """[(at, kind, arg)] in seconds from the start of feeding."""
-    if total < 1800:
+    if total < 1200:
         # A short drill: every kind of fault once or twice, windows apart.
         f = [(0.08, "unplug", "gyro"), (0.08, "replug", "gyro"),
              (0.20, "clock_fwd", None), (0.20, "clock_back", None),
