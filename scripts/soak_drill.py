@@ -286,6 +286,8 @@ def main():
     a = ap.parse_args()
     # soak.sh's trap sends SIGTERM: unwind through the finally blocks (daemon stopped, ptys closed).
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    if a.minutes < 5:
+        sys.exit("MINUTES must be at least 5: the fault windows would overlap")
     total = a.minutes * 60
     work = a.work
 
