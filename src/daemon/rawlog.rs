@@ -11,7 +11,8 @@
 //!
 //! The day of a line is the UTC day of its own stamp, so the file a line lands in is the one a
 //! replay of that day expects, even if the system clock steps across midnight; files are opened
-//! in append mode, so a step back into a previous day appends to that day's file.
+//! in append mode, so a step back into a previous day appends to that day's file. A last line left
+//! torn (a flush the full disk cut short, a kill mid-flush) is ended before anything is appended.
 
 use crate::engine::Input;
 use crate::time::{date_string, day_of, format_iso, Micros};
@@ -97,6 +98,9 @@ struct Open {
     day: i64,
     path: PathBuf,
     file: BufWriter<File>,
+    /// Lines in `file`'s buffer since its last flush: counted written once they reach the OS,
+    /// dropped if the buffer is thrown away.
+    unflushed: u64,
 }
 
 struct Writer {
@@ -128,9 +132,32 @@ pub fn file_name(input: Input, day: i64) -> String {
     format!("{which}-{}.log", date_string(day))
 }
 
-fn close(o: Open) -> std::io::Result<()> {
-    let Open { mut file, .. } = o;
-    file.flush()?;
+/// A file whose last line was cut short (a flush the disk refused halfway, a kill or a power loss
+/// mid-flush) gets that line ended, so the next line starts on a line of its own.
+fn end_torn_line(f: &mut File) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    let len = f.metadata()?.len();
+    let mut last = [b'\n'];
+    if len > 0 {
+        f.read_exact_at(&mut last, len - 1)?;
+    }
+    if last[0] != b'\n' {
+        f.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
+fn close(o: Open, counters: &RawLogCounters) -> std::io::Result<()> {
+    let Open {
+        mut file,
+        unflushed,
+        ..
+    } = o;
+    if let Err(e) = file.flush() {
+        counters.dropped.fetch_add(unflushed, Relaxed);
+        return Err(e);
+    }
+    counters.written.fetch_add(unflushed, Relaxed);
     file.get_ref().sync_all()
 }
 
@@ -222,7 +249,7 @@ impl Writer {
         if self.files[i].as_ref().is_some_and(|o| o.day != day) {
             if let Some(o) = self.files[i].take() {
                 let path = o.path.clone();
-                if let Err(e) = close(o) {
+                if let Err(e) = close(o, &self.counters) {
                     self.fail("closing", &path, e);
                 }
             }
@@ -230,13 +257,21 @@ impl Writer {
         if self.files[i].is_none() {
             let path = self.dir.join(file_name(input, day));
             let opened = std::fs::create_dir_all(&self.dir)
-                .and_then(|_| OpenOptions::new().create(true).append(true).open(&path));
+                .and_then(|_| {
+                    OpenOptions::new()
+                        .create(true)
+                        .append(true)
+                        .read(true)
+                        .open(&path)
+                })
+                .and_then(|mut f| end_torn_line(&mut f).map(|_| f));
             match opened {
                 Ok(f) => {
                     self.files[i] = Some(Open {
                         day,
                         path,
                         file: BufWriter::with_capacity(64 * 1024, f),
+                        unflushed: 0,
                     })
                 }
                 Err(e) => {
@@ -258,18 +293,16 @@ impl Writer {
             .and_then(|_| o.file.write_all(b"\n"));
         match r {
             Ok(()) => {
-                self.counters.written.fetch_add(1, Relaxed);
+                // Written (and recovered, if failing) once the flush gets it to the OS.
+                o.unflushed += 1;
                 self.dirty = true;
                 if self.flush_at.is_none() {
                     self.flush_at = Some(Instant::now() + FLUSH_WITHIN);
                 }
-                if self.failing.is_some() {
-                    self.recovered();
-                }
             }
             Err(e) => {
-                self.counters.dropped.fetch_add(1, Relaxed);
                 let o = self.files[i].take().expect("opened above");
+                self.counters.dropped.fetch_add(1 + o.unflushed, Relaxed);
                 let path = o.path.clone();
                 // The buffer holds lines the disk refused; they are lost with the handle.
                 let (_f, _lost) = o.file.into_parts();
@@ -285,11 +318,14 @@ impl Writer {
         }
         self.dirty = false;
         let fsync = self.last_fsync.elapsed() >= FSYNC_EVERY;
+        let mut all_ok = true;
         for i in 0..2 {
             let Some(o) = self.files[i].as_mut() else {
                 continue;
             };
             let r = o.file.flush().and_then(|_| {
+                self.counters.written.fetch_add(o.unflushed, Relaxed);
+                o.unflushed = 0;
                 if fsync {
                     o.file.get_ref().sync_data()
                 } else {
@@ -297,7 +333,9 @@ impl Writer {
                 }
             });
             if let Err(e) = r {
+                all_ok = false;
                 let o = self.files[i].take().expect("checked");
+                self.counters.dropped.fetch_add(o.unflushed, Relaxed);
                 let path = o.path.clone();
                 let (_f, _lost) = o.file.into_parts();
                 self.fail("flushing", &path, e);
@@ -305,6 +343,9 @@ impl Writer {
         }
         if fsync {
             self.last_fsync = Instant::now();
+        }
+        if all_ok && self.failing.is_some() {
+            self.recovered();
         }
     }
 
@@ -314,7 +355,7 @@ impl Writer {
         for i in 0..2 {
             if let Some(o) = self.files[i].take() {
                 let path = o.path.clone();
-                if let Err(e) = close(o) {
+                if let Err(e) = close(o, &self.counters) {
                     self.fail("closing", &path, e);
                 }
             }
@@ -343,6 +384,68 @@ mod tests {
             "attitude-2026-12-13.log"
         );
         assert_eq!(trim_eol(b"$HEHDT,274.07,T*19\r\n"), b"$HEHDT,274.07,T*19");
+    }
+
+    /// Found by the soak drill: with the disk still full, the retry after 10 s put a line into the
+    /// 64 KiB buffer, counted it written and logged "raw log writing again"; the flush half a second
+    /// later failed and threw the buffer away uncounted. A line is written when it reaches the OS.
+    /// (A log file that is /dev/full: every write is buffered fine, every flush fails, ENOSPC.)
+    #[test]
+    fn lines_lost_with_a_buffer_the_disk_refused_count_as_dropped() {
+        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-full-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        let t = crate::time::parse_iso(b"2026-12-13T11:15:35.400000Z").unwrap();
+        std::os::unix::fs::symlink("/dev/full", d.join(file_name(Input::Gyro, day_of(t)))).unwrap();
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        let log = RawLog::start(d.clone());
+        for i in 0..3 {
+            log.submit(t + i * 50_000, Input::Gyro, b"$HEHDT,183.00,T*17".to_vec());
+        }
+        // Past the flush deadline: the flush has failed.
+        std::thread::sleep(FLUSH_WITHIN + Duration::from_millis(500));
+        assert_eq!(log.counters.written.load(Relaxed), 0);
+        assert_eq!(log.counters.dropped.load(Relaxed), 3);
+        rt.block_on(log.shutdown(Duration::from_secs(5)));
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    /// Found by the soak drill (scripts/soak.sh): a full disk took a flush halfway through a line
+    /// (the stamp reached the file, the rest did not), and the first line written after the disk
+    /// was freed was appended to that fragment, `...35.464084Z2026-...56.164229Z $HEHDT,...`,
+    /// so a good sentence was lost to the replay. The same happens when the daemon is killed or
+    /// the PC loses power mid-flush and the restart appends to the day's file.
+    #[test]
+    fn a_torn_last_line_is_ended_before_appending() {
+        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-torn-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        let file = d.join("gyro-2026-12-13.log");
+        std::fs::write(
+            &file,
+            "2026-12-13T11:15:35.400000Z $HEHDT,183.00,T*17\n2026-12-13T11:15:35.464084Z",
+        )
+        .unwrap();
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        rt.block_on(async {
+            let log = RawLog::start(d.clone());
+            let t = crate::time::parse_iso(b"2026-12-13T11:15:56.164229Z").unwrap();
+            log.submit(t, Input::Gyro, b"$HEHDT,183.10,T*14".to_vec());
+            assert!(log.shutdown(Duration::from_secs(5)).await);
+        });
+        assert_eq!(
+            std::fs::read_to_string(&file).unwrap(),
+            "2026-12-13T11:15:35.400000Z $HEHDT,183.00,T*17\n\
+             2026-12-13T11:15:35.464084Z\n\
+             2026-12-13T11:15:56.164229Z $HEHDT,183.10,T*14\n"
+        );
+        std::fs::remove_dir_all(d).unwrap();
     }
 
     #[test]
