@@ -70,7 +70,8 @@ const POW10: [f64; 23] = [
 /// integer of at most 2^53 and at most 22 of them follow the point, the value is that integer
 /// divided by an exact power of ten, and one IEEE division rounds it correctly, which is what
 /// `str::parse` returns. Anything longer (rare in NMEA) goes to `str::parse` itself; it cannot
-/// accept more than we do because the syntax has been checked already.
+/// accept more than we do because the syntax has been checked already. A number too long to
+/// be finite (hundreds of digits: line noise) is `BadField`, never infinity.
 pub(crate) fn f64_field(s: &[u8]) -> Result<f64, Reject> {
     let (negative, digits) = match s.first() {
         Some(b'-') => (true, &s[1..]),
@@ -107,6 +108,7 @@ pub(crate) fn f64_field(s: &[u8]) -> Result<f64, Reject> {
         return std::str::from_utf8(s)
             .ok()
             .and_then(|t| t.parse::<f64>().ok())
+            .filter(|v| v.is_finite())
             .ok_or(Reject::BadField);
     }
     let magnitude = mantissa as f64 / POW10[fraction_digits];
@@ -305,5 +307,21 @@ mod tests {
             let _ = u8_field(&s);
             let _ = heading_field(&s);
         }
+    }
+}
+
+#[cfg(test)]
+mod overflow_tests {
+    use super::*;
+
+    #[test]
+    fn a_number_too_long_to_be_finite_is_a_bad_field() {
+        // Found by the fuzz smoke in CI: `$PSXN,23,888…8880.35,-1,23` with 400 eights.
+        let long = format!("{}0.35", "8".repeat(400));
+        assert_eq!(f64_field(long.as_bytes()), Err(Reject::BadField));
+        assert_eq!(f64_field(format!("-{long}").as_bytes()), Err(Reject::BadField));
+        // Long but finite still parses as `str::parse` does.
+        let ok = format!("{}1.5", "0".repeat(40));
+        assert_eq!(f64_field(ok.as_bytes()), Ok(1.5));
     }
 }
