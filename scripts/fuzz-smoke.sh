@@ -39,7 +39,7 @@ for t in "${targets[@]}"; do
   mkdir -p "fuzz/corpus/$t"
   log=$(mktemp)
   if cargo fuzz run --sanitizer "$san" "$t" "fuzz/corpus/$t" "fuzz/seeds/$t" -- \
-    -max_total_time="$secs" -dict=fuzz/nmea.dict -print_final_stats=1 >"$log" 2>&1; then
+    -max_total_time="$secs" -seed="${FUZZ_SEED:-1}" -dict=fuzz/nmea.dict -print_final_stats=1 >"$log" 2>&1; then
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
     cov=$(grep -o 'cov: [0-9]* ft: [0-9]*' "$log" | tail -1)
     echo "fuzz-smoke: $t ok: $runs runs in ${secs} s, $cov"
