@@ -319,7 +319,10 @@ mod overflow_tests {
         // Found by the fuzz smoke in CI: `$PSXN,23,888…8880.35,-1,23` with 400 eights.
         let long = format!("{}0.35", "8".repeat(400));
         assert_eq!(f64_field(long.as_bytes()), Err(Reject::BadField));
-        assert_eq!(f64_field(format!("-{long}").as_bytes()), Err(Reject::BadField));
+        assert_eq!(
+            f64_field(format!("-{long}").as_bytes()),
+            Err(Reject::BadField)
+        );
         // Long but finite still parses as `str::parse` does.
         let ok = format!("{}1.5", "0".repeat(40));
         assert_eq!(f64_field(ok.as_bytes()), Ok(1.5));
