@@ -11,7 +11,7 @@
 //!   step end inside a gap the estimate becomes the new anchor, which is the paper's recursion
 //!   `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
 
-use super::estimator::datafrac;
+use super::estimator::{datafrac, estimate};
 use super::fit::{fit, fit_auto, Coverage, StepObs};
 use super::gyro_track::GyroTrack;
 use super::lag::LagEstimator;
@@ -653,7 +653,7 @@ impl Engine {
                 let f = datafrac(diff(h, a.heading));
                 let w = a.data_weight * f;
                 let c = match self.cfg.correction.estimator {
-                    EstimatorKind::Paper => f * a.correction + (1.0 - f) * m.value(h),
+                    EstimatorKind::Paper => estimate(a.correction, diff(h, a.heading), m.value(h)),
                     EstimatorKind::Offset => {
                         a.correction + (1.0 - f) * (m.value(h) - m.value(a.heading))
                     }
