@@ -4,7 +4,18 @@
 /// Maps any angle to [-180, 180).
 #[inline]
 pub fn wrap180(x: f64) -> f64 {
-    // floor is much cheaper than fmod, and this is on every pair and every gyro sentence.
+    // Nearly every call is the difference of two headings in [0, 360): one turn at most to undo,
+    // without a call to floor (a libm function on baseline x86-64).
+    if (-180.0..180.0).contains(&x) {
+        return x;
+    }
+    if (180.0..540.0).contains(&x) {
+        return x - 360.0;
+    }
+    if (-540.0..-180.0).contains(&x) {
+        return x + 360.0;
+    }
+    // floor is much cheaper than fmod.
     let r = x - 360.0 * ((x + 180.0) * (1.0 / 360.0)).floor();
     // Rounding can land exactly on the open end for tiny inputs.
     if r >= 180.0 {
@@ -21,6 +32,14 @@ pub fn wrap180(x: f64) -> f64 {
 pub fn wrap360(x: f64) -> f64 {
     if (0.0..360.0).contains(&x) {
         return x;
+    }
+    if (360.0..720.0).contains(&x) {
+        return x - 360.0;
+    }
+    if (-360.0..0.0).contains(&x) {
+        let r = x + 360.0;
+        // -1e-17 + 360 rounds to 360 itself.
+        return if r < 360.0 { r } else { 0.0 };
     }
     let r = x - 360.0 * (x * (1.0 / 360.0)).floor();
     if (0.0..360.0).contains(&r) {
@@ -52,7 +71,11 @@ pub struct CircularMean {
 
 impl CircularMean {
     pub fn add(&mut self, deg: f64) {
-        let (s, c) = deg.to_radians().sin_cos();
+        self.add_unit(deg.to_radians().sin_cos());
+    }
+
+    /// Adds a heading given as its unit vector `(sin, cos)`, already worked out by the caller.
+    pub fn add_unit(&mut self, (s, c): (f64, f64)) {
         self.s += s;
         self.c += c;
         self.n += 1;
@@ -91,6 +114,10 @@ mod tests {
         assert_eq!(wrap180(359.0), -1.0);
         assert_eq!(wrap360(-0.5), 359.5);
         assert_eq!(wrap360(360.0), 0.0);
+        assert_eq!(wrap360(-1e-17), 0.0);
+        assert_eq!(wrap360(719.5), 359.5);
+        assert_eq!(wrap180(539.0), 179.0);
+        assert_eq!(wrap180(-540.0), -180.0);
         assert_eq!(diff(1.0, 359.0), 2.0);
         assert_eq!(diff(359.0, 1.0), -2.0);
         assert!((lerp(359.0, 1.0, 0.5) - 0.0).abs() < 1e-12);
@@ -115,6 +142,18 @@ mod tests {
             prop_assert!((-180.0..180.0).contains(&w));
             let k = (x - w) / 360.0;
             prop_assert!((k - k.round()).abs() < 1e-6);
+        }
+
+        /// The one-turn fast paths agree with the general formula's contract.
+        #[test]
+        fn one_turn_wraps_in_range_and_congruent(x in -720f64..720.0) {
+            let w = wrap180(x);
+            prop_assert!((-180.0..180.0).contains(&w));
+            prop_assert!(((x - w) / 360.0 - ((x - w) / 360.0).round()).abs() < 1e-12);
+            let v = wrap360(x);
+            prop_assert!((0.0..360.0).contains(&v));
+            let k = (x - v) / 360.0;
+            prop_assert!((k - k.round()).abs() < 1e-12 || v == 0.0);
         }
 
         #[test]

@@ -77,24 +77,50 @@ pub fn parse_iso(s: &[u8]) -> Option<Micros> {
     if s.len() < 19 {
         return None;
     }
-    if s[4] != b'-'
-        || s[7] != b'-'
-        || !(s[10] == b'T' || s[10] == b' ')
-        || s[13] != b':'
-        || s[16] != b':'
-    {
+    Some(date_micros(&s[..10])? + time_of_day(&s[10..])?)
+}
+
+/// `YYYY-MM-DD` as microseconds since the epoch at its midnight.
+fn date_micros(s: &[u8]) -> Option<Micros> {
+    if s[4] != b'-' || s[7] != b'-' {
         return None;
     }
     let y = digits(&s[0..4])? as i64;
     let mo = digits(&s[5..7])?;
     let d = digits(&s[8..10])?;
-    let h = digits(&s[11..13])? as i64;
-    let mi = digits(&s[14..16])? as i64;
-    let se = digits(&s[17..19])? as i64;
-    if !(1..=12).contains(&mo) || !(1..=31).contains(&d) || h > 23 || mi > 59 || se > 60 {
+    if !(1..=12).contains(&mo) || !(1..=31).contains(&d) {
         return None;
     }
-    let mut rest = &s[19..];
+    Some(days_from_civil(y, mo, d) * MICROS_PER_DAY)
+}
+
+/// `THH:MM:SS[.ffffff](Z|+00:00)` (or a space for `T`) as microseconds since midnight.
+fn time_of_day(s: &[u8]) -> Option<Micros> {
+    Some(whole_seconds(&s[..9])? + fraction_and_zone(&s[9..])?)
+}
+
+/// `THH:MM:SS` (or a space for `T`) as microseconds since midnight.
+fn whole_seconds(s: &[u8]) -> Option<Micros> {
+    if !(s[0] == b'T' || s[0] == b' ') || s[3] != b':' || s[6] != b':' {
+        return None;
+    }
+    let h = digits(&s[1..3])? as i64;
+    let mi = digits(&s[4..6])? as i64;
+    let se = digits(&s[7..9])? as i64;
+    if h > 23 || mi > 59 || se > 60 {
+        return None;
+    }
+    Some((h * 3600 + mi * 60 + se) * MICROS_PER_SEC)
+}
+
+/// `[.ffffff](Z|+00:00)` after the seconds, as microseconds.
+fn fraction_and_zone(mut rest: &[u8]) -> Option<Micros> {
+    // The raw log's own layout, `.ffffffZ`, straight.
+    if let [b'.', d @ .., b'Z'] = rest {
+        if d.len() == 6 && d.iter().all(u8::is_ascii_digit) {
+            return Some(d.iter().fold(0, |v, &c| v * 10 + i64::from(c - b'0')));
+        }
+    }
     let mut frac: i64 = 0;
     if let Some((&b'.', tail)) = rest.split_first() {
         let n = tail.iter().take_while(|c| c.is_ascii_digit()).count();
@@ -109,11 +135,49 @@ pub fn parse_iso(s: &[u8]) -> Option<Micros> {
         rest = &tail[n..];
     }
     match rest {
-        b"Z" | b"z" | b"" | b"+00:00" | b"+0000" => {}
-        _ => return None,
+        b"Z" | b"z" | b"" | b"+00:00" | b"+0000" => Some(frac),
+        _ => None,
     }
-    let days = days_from_civil(y, mo, d);
-    Some(((days * 86_400 + h * 3600 + mi * 60 + se) * MICROS_PER_SEC) + frac)
+}
+
+/// [`parse_iso`] for a stream of timestamps: a log's lines share their date for a whole day and
+/// their second with the lines around them, so the last date and the last whole second are kept
+/// and, when they repeat, only what follows is parsed.
+#[derive(Clone, Debug, Default)]
+pub struct IsoParser {
+    date: [u8; 10],
+    midnight: Option<Micros>,
+    /// `YYYY-MM-DDTHH:MM:SS` of the last good timestamp and its value.
+    second: [u8; 19],
+    second_micros: Option<Micros>,
+}
+
+impl IsoParser {
+    /// The same result as [`parse_iso`], always.
+    pub fn parse(&mut self, s: &[u8]) -> Option<Micros> {
+        if s.len() < 19 {
+            return None;
+        }
+        if let Some(whole) = self.second_micros {
+            if s[..19] == self.second {
+                return Some(whole + fraction_and_zone(&s[19..])?);
+            }
+        }
+        let midnight = match self.midnight {
+            Some(m) if s[..10] == self.date => m,
+            _ => {
+                let m = date_micros(&s[..10])?;
+                self.date.copy_from_slice(&s[..10]);
+                self.midnight = Some(m);
+                m
+            }
+        };
+        let whole = midnight + whole_seconds(&s[10..19])?;
+        let t = whole + fraction_and_zone(&s[19..])?;
+        self.second.copy_from_slice(&s[..19]);
+        self.second_micros = Some(whole);
+        Some(t)
+    }
 }
 
 /// Formats a timestamp as the raw log writes it: `2026-12-13T09:17:54.123456Z` (27 bytes).
@@ -161,6 +225,34 @@ pub fn date_string(day: i64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The caching parser agrees with `parse_iso` line after line, whatever the lines: the
+        /// cache must never carry a date into a line whose own date is bad or different.
+        #[test]
+        fn iso_parser_agrees_with_parse_iso(
+            lines in proptest::collection::vec(
+                (0usize..4, 0usize..27, proptest::sample::select(b"0129-T:.Z x".to_vec())),
+                1..40,
+            )
+        ) {
+            let bases = [
+                "2014-08-01T00:00:00.183000Z",
+                "2014-08-02T23:59:59.999999Z",
+                "1992-11-29 12:00:00Z",
+                "2014-08-01T05:06:07+00:00",
+            ];
+            let mut p = IsoParser::default();
+            for (b, at, byte) in lines {
+                let mut s = bases[b].as_bytes().to_vec();
+                if at < s.len() {
+                    s[at] = byte;
+                }
+                prop_assert_eq!(p.parse(&s), parse_iso(&s), "{}", String::from_utf8_lossy(&s));
+            }
+        }
+    }
 
     #[test]
     fn parses_the_nbp1406_layout() {

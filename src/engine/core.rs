@@ -11,7 +11,7 @@
 //!   step end inside a gap the estimate becomes the new anchor, which is the paper's recursion
 //!   `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
 
-use super::estimator::{datafrac, estimate};
+use super::estimator::{blend, datafrac_unit};
 use super::fit::{fit, fit_auto, Coverage, StepObs};
 use super::gyro_track::GyroTrack;
 use super::lag::LagEstimator;
@@ -24,13 +24,27 @@ use super::{
 };
 use crate::angle::{diff, wrap360, CircularMean};
 use crate::config::{Config, EstimatorKind, Lag, ModelForm};
-use crate::sentence::{self, HeadingKind, Navigation, ParseOptions, SeapathQuality, Sentence};
+use crate::sentence::{
+    self, HeadingKind, Navigation, ParseOptions, Reject, SeapathQuality, Sentence,
+};
 use crate::time::{day_of, Micros, MICROS_PER_SEC};
 use std::collections::VecDeque;
 
 /// Time constant of the heading smoothing the real-time estimator uses: long enough that wave
 /// yaw does not jitter the correction, short against any course change.
 const HEADING_SMOOTHING_S: f64 = 10.0;
+/// `1 − e^(−x)`, the weight of a new sample in the heading smoothing. Arrival stamps jitter, so
+/// the interval is new nearly every sentence; at the usual x (under 0.05: 20 ms to 500 ms over
+/// 10 s) five terms of the series are within 3e-11 of it, without a libm call.
+#[inline]
+fn smoothing_weight(x: f64) -> f64 {
+    if (0.0..0.05).contains(&x) {
+        x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0)))))
+    } else {
+        1.0 - (-x).exp()
+    }
+}
+
 /// A gyro timestamp this far behind the last one is a clock step back, not jitter.
 const CLOCK_BACK: Micros = MICROS_PER_SEC;
 /// Candidates the outlier median needs before it can judge.
@@ -73,31 +87,36 @@ pub struct StepRecord {
 
 struct StepAcc {
     index: i64,
+    /// Where the step ends: a time before it is in the step (or jitter behind it).
+    end: Micros,
     pairs: Vec<f64>,
     pair_heading: CircularMean,
     gyro_heading: CircularMean,
 }
 
 impl StepAcc {
-    fn new(index: i64) -> Self {
+    fn new(index: i64, len: Micros) -> Self {
         StepAcc {
             index,
+            end: index.saturating_add(1).saturating_mul(len),
             pairs: Vec::new(),
             pair_heading: CircularMean::default(),
             gyro_heading: CircularMean::default(),
         }
     }
-    fn reset(&mut self, index: i64) {
+    fn reset(&mut self, index: i64, len: Micros) {
         self.index = index;
+        self.end = index.saturating_add(1).saturating_mul(len);
         self.pairs.clear();
         self.pair_heading = CircularMean::default();
         self.gyro_heading = CircularMean::default();
     }
 }
 
-/// Good pairs of the trailing `gps_window`, with running sums.
+/// Good pairs of the trailing `gps_window`, with running sums. Each pair keeps the unit vector
+/// of its heading so that dropping it off the back costs no trigonometry.
 struct GpsWindow {
-    pairs: VecDeque<(Micros, f64, f64)>,
+    pairs: VecDeque<(Micros, f64, f64, f64)>,
     sum: f64,
     heading: (f64, f64),
     span: Micros,
@@ -105,20 +124,19 @@ struct GpsWindow {
 
 impl GpsWindow {
     fn push(&mut self, t: Micros, a: f64, h: f64) {
-        self.pairs.push_back((t, a, h));
-        self.sum += a;
         let (s, c) = h.to_radians().sin_cos();
+        self.pairs.push_back((t, a, s, c));
+        self.sum += a;
         self.heading.0 += s;
         self.heading.1 += c;
-        while let Some(&(t0, a0, h0)) = self.pairs.front() {
+        while let Some(&(t0, a0, s0, c0)) = self.pairs.front() {
             if t - t0 <= self.span {
                 break;
             }
             self.pairs.pop_front();
             self.sum -= a0;
-            let (s, c) = h0.to_radians().sin_cos();
-            self.heading.0 -= s;
-            self.heading.1 -= c;
+            self.heading.0 -= s0;
+            self.heading.1 -= c0;
         }
     }
     fn clear(&mut self) {
@@ -126,15 +144,78 @@ impl GpsWindow {
         self.sum = 0.0;
         self.heading = (0.0, 0.0);
     }
-    fn mean(&self) -> Option<(f64, f64, usize)> {
+    /// Mean a-ghdg and the number of pairs behind it.
+    fn correction(&self) -> Option<(f64, usize)> {
         let n = self.pairs.len();
-        (n > 0).then(|| {
-            (
-                self.sum / n as f64,
-                wrap360(self.heading.0.atan2(self.heading.1).to_degrees()),
-                n,
-            )
-        })
+        (n > 0).then(|| (self.sum / n as f64, n))
+    }
+    /// Circular mean of the gyro headings of the pairs, in degrees and as a unit vector.
+    fn heading(&self) -> (f64, (f64, f64)) {
+        let (s, c) = self.heading;
+        let h = wrap360(s.atan2(c).to_degrees());
+        let r = (s * s + c * c).sqrt();
+        let unit = if r > 1e-9 {
+            (s / r, c / r)
+        } else {
+            h.to_radians().sin_cos()
+        };
+        (h, unit)
+    }
+}
+
+/// Rejections by reason. The reasons are `&'static str` names from a small fixed set, found by
+/// address before by text: on a replay with many screened records the string comparisons of a
+/// map lookup per rejection were a tenth of the engine's time. [`Engine::stats`] turns this
+/// into the maps of [`Stats`].
+#[derive(Clone, Default)]
+struct Tally {
+    slots: Vec<TallySlot>,
+}
+
+#[derive(Clone, Copy)]
+struct TallySlot {
+    why: &'static str,
+    total: u64,
+    gyro: u64,
+    attitude: u64,
+}
+
+impl Tally {
+    fn slot(&mut self, why: &'static str) -> &mut TallySlot {
+        let i = match self.slots.iter().position(|s| std::ptr::eq(s.why, why)) {
+            Some(i) => i,
+            None => match self.slots.iter().position(|s| s.why == why) {
+                Some(i) => i,
+                None => {
+                    self.slots.push(TallySlot {
+                        why,
+                        total: 0,
+                        gyro: 0,
+                        attitude: 0,
+                    });
+                    self.slots.len() - 1
+                }
+            },
+        };
+        &mut self.slots[i]
+    }
+}
+
+/// The sine and cosine of the last gyro heading: a gyro repeats its value sentence after
+/// sentence (0.1° resolution at 20 Hz), and three consumers want its unit vector.
+#[derive(Clone, Copy)]
+struct UnitCache {
+    deg: f64,
+    sc: (f64, f64),
+}
+
+impl UnitCache {
+    fn get(&mut self, deg: f64) -> (f64, f64) {
+        if deg.to_bits() != self.deg.to_bits() {
+            self.deg = deg;
+            self.sc = deg.to_radians().sin_cos();
+        }
+        self.sc
     }
 }
 
@@ -157,6 +238,12 @@ pub struct Engine {
     smooth: Option<(f64, f64)>,
     smooth_t: Micros,
     smooth_alpha: (Micros, f64),
+    unit: UnitCache,
+    /// The unit vector of the anchor's heading, set with it (see `set_anchor`).
+    anchor_unit: (f64, f64),
+    rejected: Tally,
+    /// `lag_s()` in whole microseconds, worked out again only when the estimate changes.
+    lag_us: (f64, Micros),
     pending: VecDeque<(Micros, f64)>,
     lag_pending: VecDeque<(Micros, f64)>,
     lag: LagEstimator,
@@ -181,6 +268,8 @@ pub struct Engine {
     gate: Option<(Micros, SeapathQuality)>,
     family_seen: [Option<Micros>; 4],
     nav: Navigation,
+    /// `speed_error` of `nav`.
+    speed: Option<f64>,
     last_t: Micros,
     welford: (u64, f64, f64),
     step_log: Option<Vec<StepRecord>>,
@@ -237,6 +326,13 @@ impl Engine {
             smooth: None,
             smooth_t: 0,
             smooth_alpha: (0, 1.0),
+            unit: UnitCache {
+                deg: f64::NAN,
+                sc: (0.0, 1.0),
+            },
+            lag_us: (0.0, 0),
+            anchor_unit: (0.0, 1.0),
+            rejected: Tally::default(),
             pending: VecDeque::with_capacity(64),
             lag_pending: VecDeque::with_capacity(64),
             lag: LagEstimator::new(lag_max, 3600.0),
@@ -263,6 +359,7 @@ impl Engine {
             gate: None,
             family_seen: [None; 4],
             nav: Navigation::default(),
+            speed: None,
             last_t: i64::MIN,
             welford: (0, 0.0, 0.0),
             step_log: None,
@@ -274,17 +371,17 @@ impl Engine {
     }
 
     fn reject(&mut self, why: &'static str) {
-        *self.stats.rejected.entry(why).or_insert(0) += 1;
+        self.rejected.slot(why).total += 1;
     }
 
     /// A rejection about the line itself, also counted for its input.
     fn reject_line(&mut self, input: Input, why: &'static str) {
-        self.reject(why);
-        let m = match input {
-            Input::Gyro => &mut self.stats.gyro_rejected,
-            Input::Attitude => &mut self.stats.attitude_rejected,
-        };
-        *m.entry(why).or_insert(0) += 1;
+        let slot = self.rejected.slot(why);
+        slot.total += 1;
+        match input {
+            Input::Gyro => slot.gyro += 1,
+            Input::Attitude => slot.attitude += 1,
+        }
     }
 
     /// Keeps closed steps for [`Engine::take_steps`] (off by default: the daemon has no use).
@@ -330,12 +427,32 @@ impl Engine {
         self.nav
     }
 
+    /// How lines of `input` are parsed (the replay parses on other threads, the same way).
+    pub fn parse_options(&self, input: Input) -> ParseOptions {
+        match input {
+            Input::Gyro => self.gyro_opts,
+            Input::Attitude => self.att_opts,
+        }
+    }
+
     /// Feeds one line. Returns the corrected heading when the line is an accepted gyro sentence.
     pub fn handle(&mut self, t: Micros, input: Input, line: &[u8]) -> Option<Corrected> {
+        let parsed = sentence::parse(line, self.parse_options(input));
+        self.handle_parsed(t, input, parsed)
+    }
+
+    /// Feeds one line already parsed with [`Engine::parse_options`]: `handle` is exactly
+    /// `handle_parsed(t, input, sentence::parse(line, self.parse_options(input)))`.
+    pub fn handle_parsed(
+        &mut self,
+        t: Micros,
+        input: Input,
+        parsed: Result<Sentence, Reject>,
+    ) -> Option<Corrected> {
         match input {
             Input::Gyro => {
                 self.stats.gyro_lines += 1;
-                match sentence::parse(line, self.gyro_opts) {
+                match parsed {
                     Ok(Sentence::Hdt { talker, heading }) => {
                         self.on_gyro(t, heading, HeadingKind::Hdt, talker)
                     }
@@ -360,7 +477,7 @@ impl Engine {
             }
             Input::Attitude => {
                 self.stats.attitude_lines += 1;
-                match sentence::parse(line, self.att_opts) {
+                match parsed {
                     Ok(s) => self.on_attitude(t, &s),
                     Err(r) => self.reject_line(Input::Attitude, r.as_str()),
                 }
@@ -380,10 +497,14 @@ impl Engine {
         if n.course.is_some() {
             self.nav.course = n.course;
         }
+        let nav = self.nav;
+        self.speed = (|| speed_error(nav.speed_kn?, nav.course?, nav.latitude?))();
     }
 
+    /// Paper eq. 1 for the latest navigation, worked out when that changes (once a second)
+    /// rather than on every gyro sentence.
     fn speed_term(&self) -> Option<f64> {
-        speed_error(self.nav.speed_kn?, self.nav.course?, self.nav.latitude?)
+        self.speed
     }
 
     fn applied_speed_term(&self) -> f64 {
@@ -473,22 +594,22 @@ impl Engine {
         self.stats.gyro_accepted += 1;
         self.advance(t);
         self.gyro.push(t, heading);
+        let unit = self.unit.get(heading);
         if let Some(acc) = self.acc.as_mut() {
-            acc.gyro_heading.add(heading);
+            acc.gyro_heading.add_unit(unit);
         }
-        self.smooth_heading(t, heading);
+        self.smooth_heading(t, unit);
         self.process_pending(t);
-        self.gap_step(t, heading);
+        self.gap_step(t, unit);
         Some(self.correct(t, heading, kind, talker))
     }
 
-    fn smooth_heading(&mut self, t: Micros, h: f64) {
-        let (s, c) = h.to_radians().sin_cos();
+    fn smooth_heading(&mut self, t: Micros, (s, c): (f64, f64)) {
         let dt_us = (t - self.smooth_t).max(0);
         let dt = dt_us as f64 * 1e-6;
         // A gyro sends at a fixed rate: the weight is worked out once per interval length.
         if self.smooth_alpha.0 != dt_us {
-            self.smooth_alpha = (dt_us, 1.0 - (-dt / HEADING_SMOOTHING_S).exp());
+            self.smooth_alpha = (dt_us, smoothing_weight(dt / HEADING_SMOOTHING_S));
         }
         let a = self.smooth_alpha.1;
         self.smooth = Some(match self.smooth {
@@ -500,9 +621,13 @@ impl Engine {
         self.smooth_t = t;
     }
 
-    fn smoothed(&self, fallback: f64) -> f64 {
+    /// The smoothed heading as a unit vector, or `fallback` before there is one.
+    fn smoothed(&self, fallback: (f64, f64)) -> (f64, f64) {
         match self.smooth {
-            Some((s, c)) if s.hypot(c) > 1e-6 => wrap360(s.atan2(c).to_degrees()),
+            Some((s, c)) if s * s + c * c > 1e-12 => {
+                let k = 1.0 / (s * s + c * c).sqrt();
+                (s * k, c * k)
+            }
             _ => fallback,
         }
     }
@@ -543,21 +668,25 @@ impl Engine {
         if t > self.last_t {
             self.last_t = t;
         }
-        let idx = t.div_euclid(self.step_len);
-        match self.acc.as_ref().map(|a| a.index) {
-            None => self.acc = Some(StepAcc::new(idx)),
-            Some(cur) if idx > cur => {
+        // Compared with the step's end first: the division is only needed at a new step.
+        match self.acc.as_ref() {
+            Some(a) if t < a.end => {}
+            None => self.acc = Some(StepAcc::new(t.div_euclid(self.step_len), self.step_len)),
+            Some(_) => {
                 let mut acc = self.acc.take().expect("present");
                 self.close_step(&acc);
-                acc.reset(idx);
+                acc.reset(t.div_euclid(self.step_len), self.step_len);
                 self.acc = Some(acc);
             }
-            _ => {}
         }
     }
 
     fn process_pending(&mut self, gyro_newest: Micros) {
-        let lag_us = (self.lag_s() * 1e6).round() as Micros;
+        let lag_s = self.lag_s();
+        if lag_s.to_bits() != self.lag_us.0.to_bits() {
+            self.lag_us = (lag_s, (lag_s * 1e6).round() as Micros);
+        }
+        let lag_us = self.lag_us.1;
         while let Some(&(ta, g)) = self.pending.front() {
             if ta + lag_us > gyro_newest {
                 break;
@@ -614,16 +743,20 @@ impl Engine {
         }
         self.window.push(t_att, a, gyro_h);
         self.last_pair_t = Some(t_att);
-        if let Some((c, h, n)) = self.window.mean() {
+        if let Some((c, n)) = self.window.correction() {
+            let (h, unit) = self.window.heading();
             let sigma = self.cfg.uncertainty.gps_sd / (n as f64).sqrt();
-            self.anchor = Some(Anchor {
-                correction: c,
-                heading: h,
-                source: Source::Gps,
-                gps_time: t_att,
-                data_weight: 1.0,
-                gps_sigma: sigma,
-            });
+            self.set_anchor(
+                Anchor {
+                    correction: c,
+                    heading: h,
+                    source: Source::Gps,
+                    gps_time: t_att,
+                    data_weight: 1.0,
+                    gps_sigma: sigma,
+                },
+                unit,
+            );
         }
     }
 
@@ -639,23 +772,39 @@ impl Engine {
             .max(0.05)
     }
 
-    /// The correction at `t` for gyro heading `h`: value, source, weight left on GPS data.
-    fn estimate(&self, t: Micros, h: f64) -> Option<(f64, Source, f64, f64)> {
+    /// Sets the anchor with the unit vector of its heading, which the estimator works with.
+    fn set_anchor(&mut self, a: Anchor, unit: (f64, f64)) {
+        self.anchor = Some(a);
+        self.anchor_unit = unit;
+    }
+
+    /// `datafrac` of the change from the anchor's heading to the heading `(sh, ch)`.
+    fn datafrac_from(&self, (sh, ch): (f64, f64)) -> f64 {
+        let (sa, ca) = self.anchor_unit;
+        datafrac_unit(sh * ca - ch * sa, ch * ca + sh * sa)
+    }
+
+    /// The correction at `t` for the gyro heading with unit vector `h` (sin, cos): value,
+    /// source, weight left on GPS data. Unit vectors, not degrees: in a gap this runs on every
+    /// gyro sentence, and the paper's formulas need only the sine and cosine.
+    fn estimate(&self, t: Micros, h: (f64, f64)) -> Option<(f64, Source, f64, f64)> {
         if self.gps_fresh(t) {
-            let (c, _, n) = self.window.mean()?;
+            let (c, n) = self.window.correction()?;
             let sigma = self.cfg.uncertainty.gps_sd / (n as f64).sqrt();
             return Some((c, Source::Gps, 1.0, sigma));
         }
         let u = &self.cfg.uncertainty;
-        let drift = |a: &Anchor| u.drift_per_hour * ((t - a.gps_time).max(0) as f64 / 3.6e9);
+        let drift =
+            |a: &Anchor| u.drift_per_hour * ((t - a.gps_time).max(0) as f64 * (1.0 / 3.6e9));
         match (self.anchor, self.usable_model()) {
             (Some(a), Some(m)) => {
-                let f = datafrac(diff(h, a.heading));
+                let f = self.datafrac_from(h);
                 let w = a.data_weight * f;
+                let here = m.value_unit(h.1);
                 let c = match self.cfg.correction.estimator {
-                    EstimatorKind::Paper => estimate(a.correction, diff(h, a.heading), m.value(h)),
+                    EstimatorKind::Paper => blend(f, a.correction, here),
                     EstimatorKind::Offset => {
-                        a.correction + (1.0 - f) * (m.value(h) - m.value(a.heading))
+                        a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
                     }
                 };
                 let src = if f == 0.0 {
@@ -671,14 +820,14 @@ impl Engine {
             }
             (Some(a), None) => {
                 // No model yet: hold the last GPS value; a course change makes it less certain.
-                let w = a.data_weight * datafrac(diff(h, a.heading));
+                let w = a.data_weight * self.datafrac_from(h);
                 let sd =
                     (a.gps_sigma.powi(2) + drift(&a).powi(2) + ((1.0 - w) * u.model_sd).powi(2))
                         .sqrt();
                 Some((a.correction, Source::Estimator, w, sd))
             }
             (None, Some(m)) => Some((
-                m.value(h),
+                m.value_unit(h.1),
                 Source::Model,
                 0.0,
                 (self.model_sd().powi(2) + 0.5f64.powi(2)).sqrt(),
@@ -691,26 +840,30 @@ impl Engine {
     /// anchor: the paper's recursion `c(n) = datafrac·c(n−1) + (1 − datafrac)·model(h(n))`, at
     /// the paper's time scale. (Recursing every minute instead would make every small wander of
     /// heading count as a step and forget the GPS value fifteen times faster.)
-    fn gap_step(&mut self, t: Micros, heading: f64) {
+    fn gap_step(&mut self, t: Micros, unit: (f64, f64)) {
         if self.gps_fresh(t) || self.anchor.is_none() {
             self.gap_start = None;
             self.gap_heading = CircularMean::default();
             return;
         }
         let start = *self.gap_start.get_or_insert(t);
-        self.gap_heading.add(heading);
+        self.gap_heading.add_unit(unit);
         if t - start < self.gap_step_len {
             return;
         }
         if let (Some(a), Some(h)) = (self.anchor, self.gap_heading.mean()) {
-            if let Some((c, source, w, _)) = self.estimate(t, h) {
-                self.anchor = Some(Anchor {
-                    correction: c,
-                    heading: h,
-                    source,
-                    data_weight: w,
-                    ..a
-                });
+            let unit = h.to_radians().sin_cos();
+            if let Some((c, source, w, _)) = self.estimate(t, unit) {
+                self.set_anchor(
+                    Anchor {
+                        correction: c,
+                        heading: h,
+                        source,
+                        data_weight: w,
+                        ..a
+                    },
+                    unit,
+                );
             }
         }
         self.gap_start = Some(t);
@@ -730,10 +883,11 @@ impl Engine {
         talker: sentence::Talker,
     ) -> Corrected {
         // The smoothed heading only matters away from GPS.
+        let unit = self.unit.get(gyro);
         let h = if self.gps_fresh(t) {
-            gyro
+            unit
         } else {
-            self.smoothed(gyro)
+            self.smoothed(unit)
         };
         let speed = self.speed_term();
         let (correction, source, uncertainty) = match self.estimate(t, h) {
@@ -875,8 +1029,19 @@ impl Engine {
         }
     }
 
-    pub fn stats(&self) -> &Stats {
-        &self.stats
+    /// The counters so far.
+    pub fn stats(&self) -> Stats {
+        let mut s = self.stats.clone();
+        for t in &self.rejected.slots {
+            s.rejected.insert(t.why, t.total);
+            if t.gyro > 0 {
+                s.gyro_rejected.insert(t.why, t.gyro);
+            }
+            if t.attitude > 0 {
+                s.attitude_rejected.insert(t.why, t.attitude);
+            }
+        }
+        s
     }
 
     pub fn status(&self) -> Status {
@@ -944,10 +1109,11 @@ impl Engine {
                 return Err("lag out of range".into());
             }
         }
-        self.anchor = state.anchor.map(|a| Anchor {
-            heading: wrap360(a.heading),
-            ..a
-        });
+        self.anchor = None;
+        if let Some(a) = state.anchor {
+            let heading = wrap360(a.heading);
+            self.set_anchor(Anchor { heading, ..a }, heading.to_radians().sin_cos());
+        }
         if let Some(m) = state.model {
             // A form fixed by the configuration wins over a saved one.
             let form = match self.cfg.correction.model {
@@ -974,5 +1140,22 @@ impl Engine {
             .collect();
         self.fitted_at = self.fits.back().map(|f| f.at);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::smoothing_weight;
+
+    #[test]
+    fn smoothing_weight_is_one_minus_exp() {
+        for k in 0..=2000 {
+            let x = k as f64 * 1e-4; // 0 to 0.2, both sides of the series' range
+            let want = -(-x).exp_m1();
+            let got = smoothing_weight(x);
+            assert!((got - want).abs() <= 3e-11, "{x}: {got} {want}");
+        }
+        assert_eq!(smoothing_weight(0.0), 0.0);
+        assert!((smoothing_weight(30.0) - 1.0).abs() < 1e-12);
     }
 }

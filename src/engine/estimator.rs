@@ -24,10 +24,28 @@ pub fn datafrac(dh: f64) -> f64 {
     k * k
 }
 
+/// [`datafrac`] of the heading change whose sine and cosine are `sin_dh` and `cos_dh`: the same
+/// function, for callers that hold headings as unit vectors (the real-time estimator, on every
+/// gyro sentence in a gap), without trigonometry. Beyond 90° either way the cosine is negative.
+#[inline]
+pub fn datafrac_unit(sin_dh: f64, cos_dh: f64) -> f64 {
+    if cos_dh <= 0.0 {
+        return 0.0;
+    }
+    let k = 1.0 - sin_dh.abs().min(1.0);
+    k * k
+}
+
 /// One step of the estimator: the correction at a heading `dh` degrees from the previous one.
 #[inline]
 pub fn estimate(previous: f64, dh: f64, model_here: f64) -> f64 {
-    let f = datafrac(dh);
+    blend(datafrac(dh), previous, model_here)
+}
+
+/// [`estimate`] with its `datafrac` already worked out: `f` of the previous value, the rest of
+/// the model's.
+#[inline]
+pub fn blend(f: f64, previous: f64, model_here: f64) -> f64 {
     f * previous + (1.0 - f) * model_here
 }
 
@@ -83,6 +101,15 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn datafrac_from_unit_vectors_is_datafrac(a in 0f64..360.0, b in 0f64..360.0) {
+            let (sa, ca) = a.to_radians().sin_cos();
+            let (sb, cb) = b.to_radians().sin_cos();
+            // sin and cos of a − b from the two unit vectors.
+            let f = datafrac_unit(sa * cb - ca * sb, ca * cb + sa * sb);
+            prop_assert!((f - datafrac(a - b)).abs() < 1e-12, "{} {}", f, datafrac(a - b));
+        }
+
         #[test]
         fn datafrac_never_above_one_nor_below_zero(dh in -1000f64..1000.0) {
             let f = datafrac(dh);

@@ -60,6 +60,25 @@ impl ErrorModel {
         let (wm, wi) = self.form.weights(h);
         self.theta_m * wm + self.theta_i * wi
     }
+
+    /// [`ErrorModel::value`] at the heading whose cosine is `cos_h`: |cos(h/2)| and |sin(h/2)|
+    /// are √((1 ± cos h)/2), so a caller holding the heading as a unit vector needs no
+    /// trigonometry.
+    #[inline]
+    pub fn value_unit(&self, cos_h: f64) -> f64 {
+        let half = |x: f64| (0.5 * x).max(0.0).sqrt();
+        let (wm, wi) = match self.form {
+            Form::Cos => {
+                let c = half(1.0 + cos_h);
+                (c, 1.0 - c)
+            }
+            Form::Sin => {
+                let s = half(1.0 - cos_h);
+                (1.0 - s, s)
+            }
+        };
+        self.theta_m * wm + self.theta_i * wi
+    }
 }
 
 #[cfg(test)]
@@ -113,6 +132,16 @@ mod tests {
         let kink = |m: &ErrorModel, h: f64| (slope(m, h, 1e-4) - slope(m, h, -1e-4)).abs();
         assert!(kink(&DAY334_COS, 180.0) > 1e-3 && kink(&DAY334_COS, 0.0) < 1e-5);
         assert!(kink(&DAY334_SIN, 0.0) > 1e-3 && kink(&DAY334_SIN, 180.0) < 1e-5);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn value_from_the_cosine_is_value(h in -720f64..720.0) {
+            for m in [DAY334_COS, ErrorModel { form: Form::Sin, ..DAY334_COS }] {
+                let v = m.value_unit(h.to_radians().cos());
+                proptest::prop_assert!((v - m.value(h)).abs() < 1e-7, "{} {}", v, m.value(h));
+            }
+        }
     }
 
     #[test]

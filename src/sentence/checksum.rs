@@ -90,6 +90,44 @@ pub(crate) fn hex_upper(x: u8) -> [u8; 2] {
     [DIGITS[usize::from(x >> 4)], DIGITS[usize::from(x & 0x0f)]]
 }
 
+/// XOR of the bytes from the start of `body` up to the first `*` (or the end), and where that
+/// stops; `None` if a byte before it is not printable ASCII (0x20..=0x7e). This is the parser's
+/// hot loop, so it takes eight bytes at a time while none of them is special.
+#[inline]
+pub fn scan_body(body: &[u8]) -> Option<(usize, u8)> {
+    const LO: u64 = 0x0101_0101_0101_0101;
+    const HI: u64 = 0x8080_8080_8080_8080;
+    // Exact as booleans: whether any byte of `v` is zero / less than `n` (n <= 128).
+    let has_zero = |v: u64| v.wrapping_sub(LO) & !v & HI != 0;
+    let has_less = |v: u64, n: u64| v.wrapping_sub(n * LO) & !v & HI != 0;
+    let mut acc = 0u64;
+    let mut i = 0;
+    while let Some(chunk) = body.get(i..i + 8) {
+        let w = u64::from_le_bytes(chunk.try_into().expect("eight bytes"));
+        if w & HI != 0
+            || has_less(w, 0x20)
+            || has_zero(w ^ (0x7f * LO))
+            || has_zero(w ^ (0x2a * LO))
+        {
+            break; // a `*` or a byte that is not printable: the byte loop finds which
+        }
+        acc ^= w;
+        i += 8;
+    }
+    acc ^= acc >> 32;
+    acc ^= acc >> 16;
+    acc ^= acc >> 8;
+    let mut x = acc as u8;
+    while i < body.len() && body[i] != b'*' {
+        if !(0x20..=0x7e).contains(&body[i]) {
+            return None;
+        }
+        x ^= body[i];
+        i += 1;
+    }
+    Some((i, x))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,7 +204,24 @@ mod tests {
         assert_eq!(&hex_upper(0xff), b"FF");
     }
 
+    /// The byte-at-a-time definition of `scan_body`.
+    fn scan_body_slow(body: &[u8]) -> Option<(usize, u8)> {
+        let end = body.iter().position(|&b| b == b'*').unwrap_or(body.len());
+        body[..end]
+            .iter()
+            .all(|b| (0x20..=0x7e).contains(b))
+            .then(|| (end, xor(&body[..end])))
+    }
+
     proptest! {
+        #[test]
+        fn scan_body_is_the_bytewise_scan(
+            body in proptest::collection::vec(
+                prop_oneof![8 => 0x20u8..=0x7e, 1 => any::<u8>(), 1 => Just(b'*')], 0..120)
+        ) {
+            prop_assert_eq!(scan_body(&body), scan_body_slow(&body));
+        }
+
         #[test]
         fn hex_round_trip(x in any::<u8>()) {
             prop_assert_eq!(hex_pair(&hex_upper(x)), Some(x));

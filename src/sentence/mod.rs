@@ -229,13 +229,11 @@ pub fn parse(line: &[u8], opts: ParseOptions) -> Result<Sentence, Reject> {
     }
     let (address, comma) = (&rest[..i], i);
     let family = family(address)?;
-    while i < rest.len() && rest[i] != b'*' {
-        if !is_printable(rest[i]) {
-            return Err(Reject::Malformed);
-        }
-        xor ^= rest[i];
-        i += 1;
-    }
+    let Some((len, x)) = checksum::scan_body(&rest[i..]) else {
+        return Err(Reject::Malformed);
+    };
+    xor ^= x;
+    i += len;
     let (body, tail) = rest.split_at(i);
     if !tail.iter().all(|&b| is_printable(b)) {
         return Err(Reject::Malformed);
