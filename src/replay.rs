@@ -1,67 +1,34 @@
 //! Raw logs back through the engine: reading `<UTC time>Z <sentence>` lines (the daemon's own
 //! raw logs, or OpenRVDAS's, which are the same), merging the files of both inputs in time
 //! order, streaming — memory does not grow with the length of the logs.
+//!
+//! Two ways through: [`LogMerge`] hands each raw line to a closure on the caller's thread (for
+//! `fit`, `report` and the tests), and [`replay`] runs `gyrofix replay` as a pipeline that parses
+//! each file on its own thread (see `replay/pipeline.rs`) with the same result.
 
-use crate::engine::{Corrected, Engine, Input};
-use crate::time::{parse_iso, Micros};
+mod csv;
+mod lines;
+mod pipeline;
+
+pub use csv::{push_fixed, push_heading, push_row, CSV_HEADER};
+pub use lines::{LineReader, LogLines, Stamped};
+pub use pipeline::replay;
+
+use crate::engine::{Engine, Input};
+use crate::time::Micros;
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 
-/// One raw-log file, read a line at a time into a reused buffer.
-struct LogFile {
-    reader: BufReader<Box<dyn Read>>,
-    input: Input,
-    buf: Vec<u8>,
-    /// Current line: timestamp and where the sentence starts and ends in `buf`.
-    head: Option<(Micros, usize, usize, usize)>,
-    bad_lines: u64,
+/// Opens a log for reading, naming it in the error.
+fn open_log(path: &Path) -> Result<File, String> {
+    File::open(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-impl LogFile {
-    fn open(path: &Path, input: Input) -> Result<LogFile, String> {
-        let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut lf = LogFile {
-            reader: BufReader::with_capacity(1 << 16, Box::new(f)),
-            input,
-            buf: Vec::with_capacity(256),
-            head: None,
-            bad_lines: 0,
-        };
-        lf.advance();
-        Ok(lf)
-    }
-
-    /// Reads up to the next line with a valid timestamp; lines without one are counted.
-    fn advance(&mut self) {
-        self.head = None;
-        loop {
-            self.buf.clear();
-            match self.reader.read_until(b'\n', &mut self.buf) {
-                Ok(0) | Err(_) => return,
-                Ok(_) => {}
-            }
-            let mut end = self.buf.len();
-            while end > 0 && matches!(self.buf[end - 1], b'\n' | b'\r' | b' ' | b'\t') {
-                end -= 1;
-            }
-            if end == 0 {
-                continue;
-            }
-            let line = &self.buf[..end];
-            let Some(sp) = memchr::memchr(b' ', line) else {
-                self.bad_lines += 1;
-                continue;
-            };
-            let Some(t) = parse_iso(&line[..sp]) else {
-                self.bad_lines += 1;
-                continue;
-            };
-            let start = sp + 1 + line[sp + 1..].iter().take_while(|&&b| b == b' ').count();
-            self.head = Some((t, sp, start, end));
-            return;
-        }
-    }
+/// One raw-log file and its current line.
+struct LogFile {
+    lines: LogLines<File>,
+    input: Input,
+    head: Option<Stamped>,
 }
 
 /// What a replay counted beyond the engine's own statistics.
@@ -81,148 +48,55 @@ pub struct LogMerge {
 impl LogMerge {
     pub fn open(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<LogMerge, String> {
         let mut files = Vec::new();
-        for p in gyro {
-            files.push(LogFile::open(p, Input::Gyro)?);
-        }
-        for p in attitude {
-            files.push(LogFile::open(p, Input::Attitude)?);
+        for (p, input) in inputs(gyro, attitude) {
+            let mut lines = LogLines::new(open_log(p)?);
+            let head = lines.next_line();
+            files.push(LogFile { lines, input, head });
         }
         Ok(LogMerge { files })
     }
 
     /// Calls `f(t, input, timestamp_text, sentence)` for every line in time order.
     pub fn for_each(&mut self, mut f: impl FnMut(Micros, Input, &[u8], &[u8])) -> ReplayCounts {
-        loop {
-            let mut best: Option<(usize, Micros)> = None;
-            for (i, lf) in self.files.iter().enumerate() {
-                if let Some((t, ..)) = lf.head {
-                    if best.is_none_or(|(_, bt)| t < bt) {
-                        best = Some((i, t));
-                    }
-                }
-            }
-            let Some((i, t)) = best else { break };
+        while let Some(i) = earliest(self.files.iter().map(|lf| lf.head.as_ref().map(|h| h.t))) {
             let lf = &mut self.files[i];
-            let (_, sp, start, end) = lf.head.expect("head");
-            f(t, lf.input, &lf.buf[..sp], &lf.buf[start..end]);
-            lf.advance();
+            let h = lf.head.take().expect("head");
+            f(
+                h.t,
+                lf.input,
+                lf.lines.bytes(h.stamp),
+                lf.lines.bytes(h.sentence),
+            );
+            lf.head = lf.lines.next_line();
         }
         ReplayCounts {
-            bad_log_lines: self.files.iter().map(|f| f.bad_lines).sum(),
+            bad_log_lines: self.files.iter().map(|f| f.lines.bad_lines()).sum(),
             rows: 0,
         }
     }
 }
 
-/// The CSV header of `gyrofix replay`; the first five columns are an interface (DESIGN §6).
-pub const CSV_HEADER: &str =
-    "time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error\n";
-
-/// Appends `v` with exactly `decimals` decimals. Non-finite values write nothing.
-pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: u32) {
-    if !v.is_finite() {
-        return;
-    }
-    let scale = 10i64.pow(decimals);
-    let units = (v * scale as f64).round() as i64;
-    push_units(out, units, decimals, scale);
+/// The files with the input each feeds, gyro files first: the order ties are broken in.
+fn inputs<'a>(
+    gyro: &'a [PathBuf],
+    attitude: &'a [PathBuf],
+) -> impl Iterator<Item = (&'a PathBuf, Input)> {
+    gyro.iter()
+        .map(|p| (p, Input::Gyro))
+        .chain(attitude.iter().map(|p| (p, Input::Attitude)))
 }
 
-fn push_units(out: &mut Vec<u8>, units: i64, decimals: u32, scale: i64) {
-    if units < 0 {
-        out.push(b'-');
-    }
-    let u = units.unsigned_abs();
-    let int = u / scale as u64;
-    let frac = u % scale as u64;
-    let mut tmp = [0u8; 20];
-    let mut i = tmp.len();
-    let mut n = int;
-    loop {
-        i -= 1;
-        tmp[i] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 {
-            break;
-        }
-    }
-    out.extend_from_slice(&tmp[i..]);
-    if decimals > 0 {
-        out.push(b'.');
-        let mut f = [b'0'; 12];
-        let mut n = frac;
-        for k in (0..decimals as usize).rev() {
-            f[k] = b'0' + (n % 10) as u8;
-            n /= 10;
-        }
-        out.extend_from_slice(&f[..decimals as usize]);
-    }
-}
-
-/// Appends a heading with `decimals` decimals, rounded so that it is always in [0, 360):
-/// 359.99996 at 4 decimals is `0.0000`, never `360.0000`.
-pub fn push_heading(out: &mut Vec<u8>, h: f64, decimals: u32) {
-    if !h.is_finite() {
-        return;
-    }
-    let scale = 10i64.pow(decimals);
-    let full = 360 * scale;
-    let units = ((h * scale as f64).round() as i64).rem_euclid(full);
-    push_units(out, units, decimals, scale);
-}
-
-/// Appends one CSV row for a corrected heading; `time` is the log's timestamp text, verbatim.
-pub fn push_row(out: &mut Vec<u8>, time: &[u8], c: &Corrected) {
-    out.extend_from_slice(time);
-    out.push(b',');
-    push_fixed(out, c.gyro_heading, 3);
-    out.push(b',');
-    push_fixed(out, c.correction, 4);
-    out.push(b',');
-    push_heading(out, c.corrected_heading, 4);
-    out.push(b',');
-    out.extend_from_slice(c.source.as_str().as_bytes());
-    out.push(b',');
-    push_fixed(out, c.uncertainty, 3);
-    out.push(b',');
-    if let Some(s) = c.speed_error {
-        push_fixed(out, s, 3);
-    }
-    out.push(b'\n');
-}
-
-/// Replays the logs through `engine`, writing CSV to `out`.
-pub fn replay(
-    engine: &mut Engine,
-    gyro: &[PathBuf],
-    attitude: &[PathBuf],
-    out: &mut dyn Write,
-) -> Result<ReplayCounts, String> {
-    let mut merge = LogMerge::open(gyro, attitude)?;
-    let mut buf: Vec<u8> = Vec::with_capacity(1 << 17);
-    buf.extend_from_slice(CSV_HEADER.as_bytes());
-    let mut rows = 0u64;
-    let mut err: Option<std::io::Error> = None;
-    let mut counts = merge.for_each(|t, input, ts, line| {
-        if let Some(c) = engine.handle(t, input, line) {
-            push_row(&mut buf, ts, &c);
-            rows += 1;
-            if buf.len() > (1 << 16) && err.is_none() {
-                if let Err(e) = out.write_all(&buf) {
-                    err = Some(e);
-                }
-                buf.clear();
+/// Index of the earliest head, the first of equals; `None` when every file has ended.
+fn earliest(heads: impl Iterator<Item = Option<Micros>>) -> Option<usize> {
+    let mut best: Option<(usize, Micros)> = None;
+    for (i, t) in heads.enumerate() {
+        if let Some(t) = t {
+            if best.is_none_or(|(_, bt)| t < bt) {
+                best = Some((i, t));
             }
         }
-    });
-    if let Some(e) = err {
-        return Err(format!("writing the CSV: {e}"));
     }
-    out.write_all(&buf)
-        .and_then(|_| out.flush())
-        .map_err(|e| format!("writing the CSV: {e}"))?;
-    counts.rows = rows;
-    Ok(counts)
+    best.map(|b| b.0)
 }
 
 /// The `summary:` line `gyrofix replay` ends with on stderr: `key=value` fields.
@@ -254,39 +128,4 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
     }
     let _ = write!(line, " ignored={}", s.ignored);
     line
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn fixed(v: f64, d: u32) -> String {
-        let mut b = Vec::new();
-        push_fixed(&mut b, v, d);
-        String::from_utf8(b).unwrap()
-    }
-
-    fn heading(v: f64, d: u32) -> String {
-        let mut b = Vec::new();
-        push_heading(&mut b, v, d);
-        String::from_utf8(b).unwrap()
-    }
-
-    #[test]
-    fn fixed_point_formatting() {
-        assert_eq!(fixed(-1.11, 4), "-1.1100");
-        assert_eq!(fixed(0.00004, 4), "0.0000");
-        assert_eq!(fixed(-0.00004, 4), "0.0000");
-        assert_eq!(fixed(218.53, 3), "218.530");
-        assert_eq!(fixed(12.0, 0), "12");
-        assert_eq!(fixed(f64::NAN, 2), "");
-    }
-
-    #[test]
-    fn headings_never_print_360() {
-        assert_eq!(heading(359.99996, 4), "0.0000");
-        assert_eq!(heading(359.99994, 4), "359.9999");
-        assert_eq!(heading(-0.00001, 4), "0.0000");
-        assert_eq!(heading(360.0, 2), "0.00");
-    }
 }

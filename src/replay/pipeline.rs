@@ -1,0 +1,249 @@
+//! `gyrofix replay` as a pipeline over the machine's cores, with the same result as feeding the
+//! lines to [`Engine::handle`] one by one:
+//!
+//! - one reader thread per log file: reads, splits off the timestamp and parses the sentence
+//!   (parsing is pure: [`sentence::parse`] with the engine's [`Engine::parse_options`]);
+//! - the engine thread: merges the files' records in time order (ties as [`super::LogMerge`])
+//!   and runs the engine on them, in order, with [`Engine::handle_parsed`];
+//! - the caller's thread: formats the corrected headings as CSV and writes them.
+//!
+//! Records travel in batches over bounded channels, and emptied batches go back to be refilled,
+//! so memory stays the same however long the logs are. A failed write ends the replay: the
+//! engine thread and the readers stop when their channel closes.
+
+use super::csv::{push_row, CSV_HEADER};
+use super::{earliest, inputs, open_log, LogLines, ReplayCounts};
+use crate::engine::{Corrected, Engine, Input};
+use crate::sentence::{self, ParseOptions, Reject, Sentence};
+use crate::time::Micros;
+use std::fs::File;
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
+use std::thread;
+
+/// Records per batch: large enough that a channel operation is rare next to the parsing.
+const BATCH: usize = 2048;
+/// Batches in flight per channel.
+const DEPTH: usize = 4;
+/// CSV bytes gathered before a write.
+const WRITE_CHUNK: usize = 1 << 16;
+
+/// A parsed raw-log line; its timestamp text is `stamp` (offset, length) in its batch.
+#[derive(Clone, Copy)]
+struct Rec {
+    t: Micros,
+    stamp: (u32, u16),
+    parsed: Result<Sentence, Reject>,
+}
+
+#[derive(Default)]
+struct Batch {
+    recs: Vec<Rec>,
+    /// Timestamp texts, kept for gyro lines only (the CSV's time column).
+    stamps: Vec<u8>,
+}
+
+/// Corrected headings with their gyro line's timestamp text (offset, length) in `stamps`.
+#[derive(Default)]
+struct RowBatch {
+    rows: Vec<(Corrected, u32, u16)>,
+    stamps: Vec<u8>,
+}
+
+fn slice(stamps: &[u8], (at, len): (u32, u16)) -> &[u8] {
+    &stamps[at as usize..at as usize + len as usize]
+}
+
+/// A reader thread: one file into batches of parsed records. Returns its bad-line count.
+fn read_file(
+    mut lines: LogLines<File>,
+    keep_stamps: bool,
+    opts: ParseOptions,
+    tx: SyncSender<Batch>,
+    free: Receiver<Batch>,
+) -> u64 {
+    loop {
+        let mut b = free.try_recv().unwrap_or_default();
+        b.recs.clear();
+        b.stamps.clear();
+        while b.recs.len() < BATCH {
+            let Some(l) = lines.next_line() else { break };
+            let stamp = if keep_stamps {
+                let s = lines.bytes(l.stamp);
+                let at = b.stamps.len();
+                b.stamps.extend_from_slice(s);
+                (at as u32, s.len() as u16)
+            } else {
+                (0, 0)
+            };
+            let parsed = sentence::parse(lines.bytes(l.sentence), opts);
+            b.recs.push(Rec {
+                t: l.t,
+                stamp,
+                parsed,
+            });
+        }
+        let last = b.recs.len() < BATCH;
+        if (!b.recs.is_empty() && tx.send(b).is_err()) || last {
+            return lines.bad_lines();
+        }
+    }
+}
+
+/// The engine thread's view of one file: the batch being consumed.
+struct Stream {
+    input: Input,
+    rx: Receiver<Batch>,
+    free: Sender<Batch>,
+    cur: Batch,
+    at: usize,
+    ended: bool,
+}
+
+impl Stream {
+    /// Time of the next record, waiting for the reader if the batch is used up.
+    #[inline]
+    fn head(&mut self) -> Option<Micros> {
+        if self.at >= self.cur.recs.len() && !self.next_batch() {
+            return None;
+        }
+        Some(self.cur.recs[self.at].t)
+    }
+
+    /// Swaps the used batch for the reader's next; `false` at the end of the file.
+    #[cold]
+    fn next_batch(&mut self) -> bool {
+        if self.ended {
+            return false;
+        }
+        match self.rx.recv() {
+            Ok(b) => {
+                let used = std::mem::replace(&mut self.cur, b);
+                let _ = self.free.send(used);
+                self.at = 0;
+                true
+            }
+            Err(_) => {
+                self.ended = true;
+                false
+            }
+        }
+    }
+}
+
+/// The engine thread: records in time order through the engine, corrected headings out.
+fn run_engine(
+    engine: &mut Engine,
+    mut streams: Vec<Stream>,
+    tx: SyncSender<RowBatch>,
+    free: Receiver<RowBatch>,
+) {
+    let mut out = RowBatch::default();
+    let mut heads: Vec<Option<Micros>> = streams.iter_mut().map(Stream::head).collect();
+    while let Some(i) = earliest(heads.iter().copied()) {
+        let s = &mut streams[i];
+        let rec = &s.cur.recs[s.at];
+        if let Some(c) = engine.handle_parsed(rec.t, s.input, rec.parsed) {
+            let text = slice(&s.cur.stamps, rec.stamp);
+            let at = out.stamps.len() as u32;
+            out.stamps.extend_from_slice(text);
+            out.rows.push((c, at, rec.stamp.1));
+            if out.rows.len() >= BATCH {
+                let mut next = free.try_recv().unwrap_or_default();
+                next.rows.clear();
+                next.stamps.clear();
+                if tx.send(std::mem::replace(&mut out, next)).is_err() {
+                    return;
+                }
+            }
+        }
+        s.at += 1;
+        heads[i] = s.head();
+    }
+    if !out.rows.is_empty() {
+        let _ = tx.send(out);
+    }
+}
+
+/// A thread's result; its panic goes on in the caller.
+fn join<T>(h: thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+}
+
+/// Replays the logs through `engine`, writing CSV to `out`.
+pub fn replay(
+    engine: &mut Engine,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    out: &mut dyn Write,
+) -> Result<ReplayCounts, String> {
+    // Every file opens before anything runs: a missing one is an error, not a shorter replay.
+    let mut files = Vec::new();
+    for (p, input) in inputs(gyro, attitude) {
+        files.push((LogLines::new(open_log(p)?), input));
+    }
+    let opts = [Input::Gyro, Input::Attitude].map(|i| engine.parse_options(i));
+    thread::scope(|scope| {
+        let mut readers = Vec::new();
+        let mut streams = Vec::new();
+        for (lines, input) in files {
+            let (tx, rx) = sync_channel(DEPTH);
+            let (free_tx, free_rx) = channel();
+            let o = opts[input as usize];
+            readers.push(
+                thread::Builder::new()
+                    .name("replay-read".into())
+                    .spawn_scoped(scope, move || {
+                        read_file(lines, input == Input::Gyro, o, tx, free_rx)
+                    })
+                    .map_err(|e| format!("starting a reader thread: {e}"))?,
+            );
+            streams.push(Stream {
+                input,
+                rx,
+                free: free_tx,
+                cur: Batch::default(),
+                at: 0,
+                ended: false,
+            });
+        }
+        let (row_tx, row_rx) = sync_channel(DEPTH);
+        let (row_free_tx, row_free_rx) = channel();
+        let engine_thread = thread::Builder::new()
+            .name("replay-engine".into())
+            .spawn_scoped(scope, move || {
+                run_engine(engine, streams, row_tx, row_free_rx)
+            })
+            .map_err(|e| format!("starting the engine thread: {e}"))?;
+
+        let mut buf: Vec<u8> = Vec::with_capacity(2 * WRITE_CHUNK);
+        buf.extend_from_slice(CSV_HEADER.as_bytes());
+        let mut rows = 0u64;
+        let mut written = Ok(());
+        for batch in row_rx {
+            for (c, at, len) in &batch.rows {
+                push_row(&mut buf, slice(&batch.stamps, (*at, *len)), c);
+            }
+            rows += batch.rows.len() as u64;
+            let _ = row_free_tx.send(batch);
+            if buf.len() >= WRITE_CHUNK {
+                written = out.write_all(&buf);
+                buf.clear();
+                if written.is_err() {
+                    break; // dropping the receiver stops the engine thread
+                }
+            }
+        }
+        join(engine_thread);
+        let bad_log_lines: u64 = readers.into_iter().map(join).sum();
+        written
+            .and_then(|_| out.write_all(&buf))
+            .and_then(|_| out.flush())
+            .map_err(|e| format!("writing the CSV: {e}"))?;
+        Ok(ReplayCounts {
+            bad_log_lines,
+            rows,
+        })
+    })
+}

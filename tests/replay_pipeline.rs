@@ -1,0 +1,166 @@
+//! The threaded `gyrofix replay` (a reader thread per file, the engine on its own thread, the
+//! CSV on the caller's) against the engine fed one line at a time on one thread through
+//! `LogMerge`: the same CSV byte for byte and the same summary, on a simulated survey with its
+//! bad lines, and on logs with the reader's own hazards — blank lines, CRLF, lines without a
+//! time, a line longer than the read buffer, equal times across files, several files per input.
+
+use gyrofix::config::Config;
+use gyrofix::engine::Engine;
+use gyrofix::replay::{push_row, replay, summary_line, LogMerge, ReplayCounts, CSV_HEADER};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gyrofix-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn simulate(dir: &Path, hours: &str) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .args([
+            "simulate",
+            "--scenario",
+            "box",
+            "--hours",
+            hours,
+            "--gyro-hz",
+            "10",
+        ])
+        .arg("--out")
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The one-thread reference: every line through `Engine::handle`, in `LogMerge`'s order.
+fn sequential(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String) {
+    let mut e = Engine::new(&Config::default());
+    let mut csv = CSV_HEADER.as_bytes().to_vec();
+    let mut rows = 0;
+    let mut counts = LogMerge::open(gyro, attitude)
+        .unwrap()
+        .for_each(|t, input, ts, line| {
+            if let Some(c) = e.handle(t, input, line) {
+                push_row(&mut csv, ts, &c);
+                rows += 1;
+            }
+        });
+    counts.rows = rows;
+    (csv, summary_line(&e, &counts))
+}
+
+fn threaded(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String, ReplayCounts) {
+    let mut e = Engine::new(&Config::default());
+    let mut csv = Vec::new();
+    let counts = replay(&mut e, gyro, attitude, &mut csv).unwrap();
+    let summary = summary_line(&e, &counts);
+    (csv, summary, counts)
+}
+
+#[test]
+fn a_simulated_survey_replays_the_same_on_threads() {
+    let dir = scratch("pipeline-sim");
+    simulate(&dir, "6");
+    let gyro = [dir.join("gyro.log")];
+    let att = [dir.join("attitude.log")];
+    let (want_csv, want_sum) = sequential(&gyro, &att);
+    let (csv, sum, counts) = threaded(&gyro, &att);
+    assert!(counts.rows > 200_000, "{counts:?}");
+    assert_eq!(sum, want_sum);
+    assert!(csv == want_csv, "the CSVs differ");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn reader_hazards_replay_the_same_on_threads() {
+    let dir = scratch("pipeline-hazards");
+    simulate(&dir, "2");
+    let gyro = std::fs::read_to_string(dir.join("gyro.log")).unwrap();
+    let att = std::fs::read_to_string(dir.join("attitude.log")).unwrap();
+    let g: Vec<&str> = gyro.lines().collect();
+    let half = g.len() / 2;
+    // Two gyro files, the first with hazards between its lines.
+    let mut g1 = std::fs::File::create(dir.join("g1.log")).unwrap();
+    for (i, l) in g[..half].iter().enumerate() {
+        match i % 997 {
+            1 => write!(g1, "\n   \n").unwrap(),
+            2 => writeln!(g1, "garbage without a time").unwrap(),
+            3 => writeln!(g1, "2014-13-45T99:00:00Z $HEHDT,1.0,T*00").unwrap(),
+            4 => write!(g1, "{l}\r\n").unwrap(),
+            _ => {}
+        }
+        if i == half / 2 {
+            // Longer than the reader's 256 KiB buffer: one bad line, and the next is intact.
+            writeln!(g1, "{}", "x".repeat(300_000)).unwrap();
+        }
+        writeln!(g1, "{l}").unwrap();
+    }
+    std::fs::write(dir.join("g2.log"), g[half..].join("\n")).unwrap(); // no final newline
+                                                                       // A second attitude file whose lines carry exactly the gyro lines' times: ties.
+    let mut a2 = std::fs::File::create(dir.join("a2.log")).unwrap();
+    for l in g.iter().step_by(50) {
+        let stamp = l.split(' ').next().unwrap();
+        writeln!(a2, "{stamp} $GPVTG,179.98,T,,M,9.6,N,17.7,K,A*0D").unwrap();
+    }
+    drop((g1, a2));
+    std::fs::write(dir.join("a1.log"), &att).unwrap();
+    let gyro = [dir.join("g1.log"), dir.join("g2.log")];
+    let att = [dir.join("a1.log"), dir.join("a2.log")];
+    let (want_csv, want_sum) = sequential(&gyro, &att);
+    let (csv, sum, counts) = threaded(&gyro, &att);
+    // Per 997 lines one without a time and one with an impossible one; and the long line.
+    let bad = (0..half).filter(|i| matches!(i % 997, 2 | 3)).count() + 1;
+    assert!(sum.contains(&format!(" bad_log_lines={bad} ")), "{sum}");
+    assert_eq!(sum, want_sum);
+    assert!(csv == want_csv, "the CSVs differ");
+    assert_eq!(
+        counts.rows as usize,
+        csv.iter().filter(|&&b| b == b'\n').count() - 1
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_missing_file_is_an_error_naming_it() {
+    let mut e = Engine::new(&Config::default());
+    let err = replay(
+        &mut e,
+        &[PathBuf::from("/nonexistent/gyro.log")],
+        &[],
+        &mut Vec::new(),
+    )
+    .unwrap_err();
+    assert!(err.contains("/nonexistent/gyro.log"), "{err}");
+}
+
+#[test]
+fn a_closed_output_ends_the_replay_with_an_error() {
+    struct Closed;
+    impl Write for Closed {
+        fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+            Err(std::io::ErrorKind::BrokenPipe.into())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let dir = scratch("pipeline-closed");
+    simulate(&dir, "1");
+    let mut e = Engine::new(&Config::default());
+    let err = replay(
+        &mut e,
+        &[dir.join("gyro.log")],
+        &[dir.join("attitude.log")],
+        &mut Closed,
+    )
+    .unwrap_err();
+    assert!(err.contains("writing the CSV"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
