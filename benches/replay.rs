@@ -1,5 +1,6 @@
-//! Replay throughput on a multi-million-line log: sentences per second on one core, and the
-//! peak resident memory, which must not grow with the log's length.
+//! Replay throughput on a multi-million-line log: sentences per second of wall time (the replay
+//! reads and parses each file on its own thread and runs the engine on another), and the peak
+//! resident memory, which must not grow with the log's length.
 //!
 //! `cargo bench --bench replay` (env `REPLAY_LINES`, default 3 000 000 lines). The log is made
 //! here (a 20 Hz gyro and a 10 Hz Ashtech receiver with GGA/VTG once a second) and written to

@@ -117,6 +117,8 @@ impl StepAcc {
 /// of its heading so that dropping it off the back costs no trigonometry.
 struct GpsWindow {
     pairs: VecDeque<(Micros, f64, f64, f64)>,
+    /// 1/√n for the n pairs held: the GPS correction's sigma is gps_sd/√n on every sentence.
+    inv_sqrt_n: f64,
     sum: f64,
     heading: (f64, f64),
     span: Micros,
@@ -138,16 +140,17 @@ impl GpsWindow {
             self.heading.0 -= s0;
             self.heading.1 -= c0;
         }
+        self.inv_sqrt_n = 1.0 / (self.pairs.len() as f64).sqrt();
     }
     fn clear(&mut self) {
         self.pairs.clear();
         self.sum = 0.0;
         self.heading = (0.0, 0.0);
     }
-    /// Mean a-ghdg and the number of pairs behind it.
-    fn correction(&self) -> Option<(f64, usize)> {
+    /// Mean a-ghdg and 1/√n for the n pairs behind it.
+    fn correction(&self) -> Option<(f64, f64)> {
         let n = self.pairs.len();
-        (n > 0).then(|| (self.sum / n as f64, n))
+        (n > 0).then(|| (self.sum / n as f64, self.inv_sqrt_n))
     }
     /// Circular mean of the gyro headings of the pairs, in degrees and as a unit vector.
     fn heading(&self) -> (f64, (f64, f64)) {
@@ -339,6 +342,7 @@ impl Engine {
             candidates: RecentRing::new(cfg.screening.outlier_window),
             window: GpsWindow {
                 pairs: VecDeque::new(),
+                inv_sqrt_n: 0.0,
                 sum: 0.0,
                 heading: (0.0, 0.0),
                 span: c.gps_window.micros(),
@@ -743,9 +747,9 @@ impl Engine {
         }
         self.window.push(t_att, a, gyro_h);
         self.last_pair_t = Some(t_att);
-        if let Some((c, n)) = self.window.correction() {
+        if let Some((c, inv_sqrt_n)) = self.window.correction() {
             let (h, unit) = self.window.heading();
-            let sigma = self.cfg.uncertainty.gps_sd / (n as f64).sqrt();
+            let sigma = self.cfg.uncertainty.gps_sd * inv_sqrt_n;
             self.set_anchor(
                 Anchor {
                     correction: c,
@@ -789,8 +793,8 @@ impl Engine {
     /// gyro sentence, and the paper's formulas need only the sine and cosine.
     fn estimate(&self, t: Micros, h: (f64, f64)) -> Option<(f64, Source, f64, f64)> {
         if self.gps_fresh(t) {
-            let (c, n) = self.window.correction()?;
-            let sigma = self.cfg.uncertainty.gps_sd / (n as f64).sqrt();
+            let (c, inv_sqrt_n) = self.window.correction()?;
+            let sigma = self.cfg.uncertainty.gps_sd * inv_sqrt_n;
             return Some((c, Source::Gps, 1.0, sigma));
         }
         let u = &self.cfg.uncertainty;

@@ -131,14 +131,22 @@ impl LagEstimator {
                 0.0
             }
         };
-        let (mut best, mut best_r) = (0, f64::NEG_INFINITY);
+        // The peak of r = sxy / √(sxx·syy) is the peak of sxy·|sxy| / syy (sxx is common and r·|r|
+        // rises with r): one division per lag instead of a square root and a division, on every
+        // record. r itself only at the peak and either side of it.
+        let (mut best, mut best_q) = (0, f64::NEG_INFINITY);
         for k in 0..self.lags.len() {
-            let v = r(k);
-            if v > best_r {
+            let q = if self.syy[k] > 0.0 {
+                self.sxy[k] * self.sxy[k].abs() / self.syy[k]
+            } else {
+                0.0
+            };
+            if q > best_q {
                 best = k;
-                best_r = v;
+                best_q = q;
             }
         }
+        let best_r = r(best);
         if best_r < MIN_CORRELATION {
             return;
         }
