@@ -2,7 +2,10 @@
 # The daemon soak drill: the real release daemon for MINUTES (default 60) at 20 Hz gyro + 10 Hz
 # attitude over ptys, with faults on a schedule (line unplugged/replugged every few minutes, the
 # wall clock stepped ±600 s via libfaketime, the raw-log disk full, SIGHUP, kill -9 + restart),
-# then a table of faults and outcomes, lost raw-log lines and RSS. See scripts/soak_drill.py.
+# then a table of faults and outcomes, lost raw-log lines and RSS. The daemon has two outputs, UDP
+# and serial (onto a pty the drill reads): each is checked sentence by sentence (checksum, length,
+# heading), timed back after every fault, and the two must carry the same sentences. See
+# scripts/soak_drill.py.
 #
 #   scripts/soak.sh 5          # a short drill
 #   nohup scripts/soak.sh 60 > soak.log 2>&1 &

@@ -12,7 +12,12 @@ What it does:
 - the daemon runs under libfaketime with file-based control (FAKETIME_TIMESTAMP_FILE,
   FAKETIME_NO_CACHE, monotonic not faked), so its wall clock can be stepped while tokio's timers
   keep real monotonic time, as on a real PC whose clock NTP or an operator steps;
-- its one output is UDP to 127.0.0.1: a listener records every datagram and checks it;
+- two outputs, as on the ship: UDP to 127.0.0.1, where a listener records every datagram, and
+  serial onto a pty the drill opens (the daemon opens its slave through a symlink, as it would the
+  ADCP's /dev/serial/by-id/... line), where a reader thread records every line. Each sentence is
+  kept with its receive time and checked: valid checksum, an HDT, at most 82 characters with its
+  CR LF, a heading in [0, 360). Outside the kill window the two outputs must carry the same
+  sentences: each one on one has a twin on the other (same text, received within 1 s);
 - RSS from /proc/PID/status every 5 s.
 
 Faults: a line unplugged (symlink removed, pty closed: the line hangs up) and replugged 10 s later
@@ -24,6 +29,12 @@ Accounting: the raw logs are matched, in order, against the lines sent (same inp
 the daemon's stamp no earlier than the send time less the known clock offset). A sent line that
 is not in the raw log is lost, and is charged to the fault window its send time falls in, or to
 "outside any window". Only the full-disk and the kill windows may lose lines.
+
+Outputs, each of the two alike: sentences received and invalid ones (must be none); for every
+fault the time from its end to the next sentence on that output ("resumed"), and within 30 s of
+recovery a sentence for at least 90 % of the gyro lines sent; the longest silence outside the
+fault windows and the largest burst. Then the two against each other: the UDP sentences with no
+serial twin and the serial ones with no UDP twin, outside the kill window (must be none).
 """
 
 import argparse
@@ -31,6 +42,7 @@ import datetime as dt
 import errno
 import json
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -44,6 +56,7 @@ CLOCK_STEP_S = 600
 UNPLUG_S = 10
 SETTLE_S = 10  # after a fault ends, lines sent this long still belong to its window
 RECOVER_MAX_S = 15
+TWIN_S = 1.0  # a sentence on one output and its twin on the other arrive this close
 STEPPED_STAMPS = 0  # raw-log lines stamped by the stepped clock: proof the step reached the daemon
 
 
@@ -138,16 +151,47 @@ class Feeder(threading.Thread):
                 self.unsent[inp] += 1
 
 
-class UdpListener(threading.Thread):
-    def __init__(self):
+def sentence_ok(s):
+    """A corrected sentence as the ADCP must get it (`s` without its CR LF): valid checksum, an
+    HDT, at most 82 characters with the CR LF, a heading in [0, 360)."""
+    if len(s) + 2 > 82 or not checksum_ok(s) or s[3:6] != "HDT":
+        return False
+    try:
+        h = float(s.split(",")[1])
+    except (ValueError, IndexError):
+        return False
+    return 0.0 <= h < 360.0
+
+
+class OutputRecorder(threading.Thread):
+    """What arrives on one of the daemon's outputs: every valid sentence with its receive time
+    (CLOCK_REALTIME), the first invalid ones and how many."""
+
+    def __init__(self, name):
         super().__init__(daemon=True)
+        self.label = name
+        self.got = []  # [(receive realtime, sentence)]
+        self.bad = []  # the first 20 invalid ones
+        self.n_bad = 0
+        self.stop = threading.Event()
+
+    def record(self, now, s, whole=True):
+        """`whole`: the sentence arrived ended by its CR LF (and alone, for a datagram)."""
+        if whole and sentence_ok(s):
+            self.got.append((now, s))
+            return
+        self.n_bad += 1
+        if len(self.bad) < 20:
+            self.bad.append(s)
+
+
+class UdpListener(OutputRecorder):
+    def __init__(self):
+        super().__init__("udp")
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.5)
         self.port = self.sock.getsockname()[1]
-        self.times = []
-        self.bad = []
-        self.stop = threading.Event()
 
     def run(self):
         while not self.stop.is_set():
@@ -156,22 +200,56 @@ class UdpListener(threading.Thread):
             except socket.timeout:
                 continue
             now = time.time()
-            for s in data.decode("ascii", "replace").split("\r\n"):
-                if not s:
-                    continue
-                ok = checksum_ok(s) and s[3:6] == "HDT"
-                if ok:
-                    try:
-                        h = float(s.split(",")[1])
-                        ok = 0.0 <= h < 360.0
-                    except ValueError:
-                        ok = False
-                if ok:
-                    self.times.append(now)
-                elif len(self.bad) < 20:
-                    self.bad.append(s)
-                else:
-                    self.bad.append(None)
+            # One sentence per datagram, ended by CR LF.
+            text = data.decode("ascii", "replace")
+            self.record(now, text[:-2], text.endswith("\r\n") and text.count("\r\n") == 1)
+
+
+class SerialOutput(OutputRecorder):
+    """The daemon's serial output: a pty whose slave the daemon opens through `link`; the drill
+    reads the master and cuts the bytes into lines at CR LF."""
+
+    def __init__(self, link):
+        super().__init__("serial")
+        self.link = link
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        # The drill keeps the slave open too: while the daemon is killed the line stays up (no
+        # EIO on the master), as the ADCP's serial line would.
+        try:
+            os.unlink(link)
+        except FileNotFoundError:
+            pass
+        os.symlink(os.ttyname(self.slave), link)
+
+    def run(self):
+        buf = b""
+        while True:
+            r, _, _ = select.select([self.master], [], [], 0.5)
+            if not r:
+                if self.stop.is_set():
+                    break
+                continue
+            try:
+                data = os.read(self.master, 4096)
+            except OSError:
+                time.sleep(0.05)
+                continue
+            now = time.time()
+            *done, buf = (buf + data).split(b"\r\n")
+            for s in done:
+                self.record(now, s.decode("ascii", "replace"))
+        if buf:
+            # A sentence cut short when the drill stopped reading.
+            self.record(time.time(), buf.decode("ascii", "replace"), whole=False)
+
+    def close(self):
+        try:
+            os.unlink(self.link)
+        except FileNotFoundError:
+            pass
+        os.close(self.master)
+        os.close(self.slave)
 
 
 class Daemon:
@@ -316,6 +394,8 @@ def main():
         l.plug()
     udp = UdpListener()
     udp.start()
+    ser = SerialOutput(os.path.join(work, "adcp"))
+    ser.start()
     config = os.path.join(work, "gyrofix.toml")
     with open(config, "w") as f:
         f.write(f"""[gyro]
@@ -335,12 +415,25 @@ addr = "127.0.0.1:{udp.port}"
 sentence = "hdt"
 talker = "GP"
 
+# The ADCP's serial line, formatted as the UDP output so the two can be compared sentence by
+# sentence (a pty does not pace at the baud rate).
+[[output]]
+kind = "serial"
+port = "{ser.link}"
+baud = 4800
+sentence = "hdt"
+talker = "GP"
+
 [log]
 dir = "{a.logdir}"
 
 [state]
 path = "{os.path.join(work, 'state.toml')}"
 interval = "10s"
+
+[status]
+# In the drill's directory: not the host's /run/gyrofix/status.sock.
+socket = "{os.path.join(work, 'status.sock')}"
 """)
     daemon = Daemon(a.bin, config, work)
     feeder = None
@@ -404,7 +497,8 @@ interval = "10s"
                     faults.append(dict(fault="SIGHUP", start=now, end=now))
                 elif kind == "kill9":
                     daemon.kill9()
-                    open_faults["kill"] = dict(fault="kill -9, restart 5 s later", start=now, loss_ok=True)
+                    open_faults["kill"] = dict(fault="kill -9, restart 5 s later", start=now, loss_ok=True,
+                                              kill=True)
                 elif kind == "restart":
                     daemon.start()
                     f = open_faults.pop("kill")
@@ -430,11 +524,14 @@ interval = "10s"
             feeder.stop.set()
         daemon.stop()
         udp.stop.set()
+        ser.stop.set()
         for l in lines.values():
             l.unplug()
     udp.join(timeout=2)
+    ser.join(timeout=2)
+    ser.close()
     wall_end = time.time()
-    report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end)
+    report(a, work, feeder, {"udp": udp, "serial": ser}, daemon, rss, faults, wall0, wall_end)
 
 
 def read_raw(logdir):
@@ -495,7 +592,30 @@ def match(sent, raw):
     return matched, got, stray
 
 
-def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
+def twins(a, b, tol=TWIN_S):
+    """Pairs the sentences of two outputs, in order: a twin has the same text and was received
+    within `tol` s. Returns the receive times of the sentences of `a`, then of `b`, that have no
+    twin, and the receive-time differences b − a of the twins."""
+    used = [False] * len(b)
+    lone_a, dts = [], []
+    j = 0
+    for t, text in a:
+        while j < len(b) and b[j][0] < t - tol:
+            j += 1
+        k = j
+        while k < len(b) and b[k][0] <= t + tol and b[k][1] != text:
+            k += 1
+        if k < len(b) and b[k][0] <= t + tol:
+            used[k] = True
+            dts.append(b[k][0] - t)
+            j = k + 1  # in order: what b had before this twin has none
+        else:
+            lone_a.append(t)
+    lone_b = [b[k][0] for k in range(len(b)) if not used[k]]
+    return lone_a, lone_b, dts
+
+
+def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
     raw, malformed = read_raw(a.logdir)
     lost_times = []
     received_times = {}
@@ -508,7 +628,7 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
         strays[inp] = stray
         received_times[inp] = got
         lost_times += [(sent[i][0], inp) for i, ok in enumerate(m) if not ok]
-    out = sorted(udp.times)
+    out = {k: sorted(t for t, _ in o.got) for k, o in outputs.items()}
 
     import bisect
 
@@ -522,26 +642,28 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
     gyro_sent_t = [t for t, _ in feeder.sent["gyro"]]
     rows = []
     windows = []
+    kill_windows = []
     for f in sorted(faults, key=lambda f: f["start"]):
         lo, hi = f["start"] - 2, f["end"] + SETTLE_S
         windows.append((lo, hi))
+        if f.get("kill"):
+            kill_windows.append((lo, hi))
         lost = sum(1 for t, _ in lost_times if lo <= t < hi)
-        # Recovered: output flowing again and the raw log taking the affected line(s) again.
-        o = first_after(out, f["end"])
+        # Resumed: the first sentence on each output after the fault's end.
+        res = {k: first_after(ts, f["end"]) for k, ts in out.items()}
+        # Recovered: every output flowing again and the raw log taking the affected line(s) again.
         inputs = [f["input"]] if "input" in f else ["gyro", "attitude"]
         r = [first_after(sorted(received_times[i]), f["end"]) for i in inputs]
-        rec = None if o is None or None in r else max([o] + r) - f["end"]
-        # Output resumed: 30 s after recovery, at least 90 % of the gyro lines sent got a sentence.
+        got = list(res.values()) + r
+        rec = None if None in got else max(got) - f["end"]
+        # Output resumed: 30 s after recovery, each output had a sentence for at least 90 % of
+        # the gyro lines sent.
+        resumed = rec is not None
         if rec is not None:
             a0 = f["end"] + rec
-            n_out = count(out, a0, a0 + 30)
             n_in = count(gyro_sent_t, a0, a0 + 30)
-            resumed = n_in > 0 and n_out >= 0.9 * n_in
-        else:
-            n_out = n_in = 0
-            resumed = False
-        win_out = count(out, lo, hi)
-        win_in = count(gyro_sent_t, lo, hi)
+            resumed = n_in > 0 and all(count(ts, a0, a0 + 30) >= 0.9 * n_in for ts in out.values())
+        win = "/".join(str(count(ts, lo, hi)) for ts in out.values()) + f"/{count(gyro_sent_t, lo, hi)}"
         # A replugged line loses what the instrument sends before the daemon has it open again
         # (nobody is listening; the daemon discards what waited on the line before the open):
         # allowed until the first line is received, never after.
@@ -551,37 +673,61 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
         ok = resumed and rec is not None and rec <= RECOVER_MAX_S and allowed
         rows.append(dict(
             fault=f["fault"], at=f["start"] - wall0, dur=f["end"] - f["start"],
-            rec=rec, lost=lost if not lost or "input" not in f else f"{lost} ({lost_after} after)",
-            out=f"{win_out}/{win_in}",
-            verdict="PASS" if ok else "FAIL",
+            rec=rec, resumed={k: None if t is None else t - f["end"] for k, t in res.items()},
+            lost=lost if not lost or "input" not in f else f"{lost} ({lost_after} after)",
+            out=win, verdict="PASS" if ok else "FAIL",
         ))
     outside = [t for t, _ in lost_times if not any(lo <= t < hi for lo, hi in windows)]
-    # Output gaps outside the windows: the longest silence of the UDP output.
-    gaps = [(b - a_, a_) for a_, b in zip(out, out[1:]) if not any(lo <= a_ < hi for lo, hi in windows)]
-    worst_gap = max(gaps) if gaps else (0, 0)
 
-    # Bursts: at 20 Hz a 100 ms window holds 2 or 3 sentences; many more means lines that waited
-    # somewhere (in the pty while the daemon was down) went out at once, late.
-    burst, burst_at = 0, 0.0
-    j = 0
-    for i, t in enumerate(out):
-        while out[j] < t - 0.1:
-            j += 1
-        if i - j + 1 > burst:
-            burst, burst_at = i - j + 1, t
+    def in_any(t, ws):
+        return any(lo <= t < hi for lo, hi in ws)
+
+    # Per output: the longest silence outside the fault windows, and bursts: at 20 Hz a 100 ms
+    # window holds 2 or 3 sentences; many more means lines that waited somewhere (in the pty
+    # while the daemon was down) went out at once, late.
+    gap, burst = {}, {}
+    for k, ts in out.items():
+        gaps = [(b - a_, a_) for a_, b in zip(ts, ts[1:]) if not in_any(a_, windows)]
+        gap[k] = max(gaps) if gaps else (0, 0)
+        n, at, j = 0, 0.0, 0
+        for i, t in enumerate(ts):
+            while ts[j] < t - 0.1:
+                j += 1
+            if i - j + 1 > n:
+                n, at = i - j + 1, t
+        burst[k] = (n, at)
+    # The two outputs carry the same sentences, outside the kill window (a kill -9 may cut one
+    # output's last sentence and not the other's).
+    lone_u, lone_s, dts = twins(outputs["udp"].got, outputs["serial"].got)
+    lone_u = [t for t in lone_u if not in_any(t, kill_windows)]
+    lone_s = [t for t in lone_s if not in_any(t, kill_windows)]
+    dts.sort()
+
     lines = []
     p = lines.append
     p(f"gyrofix daemon soak drill: ran {(wall_end - wall0) / 60:.1f} min "
       f"({time.strftime('%Y-%m-%d %H:%M:%S', time.gmtime(wall0))}Z to "
-      f"{time.strftime('%H:%M:%S', time.gmtime(wall_end))}Z), 20 Hz gyro + 10 Hz attitude")
+      f"{time.strftime('%H:%M:%S', time.gmtime(wall_end))}Z), 20 Hz gyro + 10 Hz attitude, "
+      "outputs UDP and serial")
     p("")
-    p(f"{'fault':<30} {'at':>8} {'lasted':>7} {'recovered after':>16} {'lost in window':>15} {'out/gyro in window':>19}  verdict")
+    p(f"{'fault':<28} {'at':>7} {'lasted':>6} {'recovered':>9} {'udp resumed':>11} {'serial resumed':>14} "
+      f"{'lost in window':>15} {'udp/serial/gyro in window':>25}  verdict")
+
+    def secs(x):
+        return "never" if x is None else f"{x:.2f} s"
+
     for r in rows:
-        rec = "never" if r["rec"] is None else f"{r['rec']:.2f} s"
-        p(f"{r['fault']:<30} {r['at']:>7.0f}s {r['dur']:>6.0f}s {rec:>16} {r['lost']:>15} {r['out']:>19}  {r['verdict']}")
+        p(f"{r['fault']:<28} {r['at']:>6.0f}s {r['dur']:>5.0f}s {secs(r['rec']):>9} "
+          f"{secs(r['resumed']['udp']):>11} {secs(r['resumed']['serial']):>14} {r['lost']:>15} "
+          f"{r['out']:>25}  {r['verdict']}")
     verdict_out = "PASS" if not outside else "FAIL"
-    p(f"{'outside every fault window':<30} {'':>8} {'':>7} {'':>16} {len(outside):>15} {'':>19}  {verdict_out}")
+    p(f"{'outside every fault window':<28} {'':>7} {'':>6} {'':>9} {'':>11} {'':>14} {len(outside):>15} "
+      f"{'':>25}  {verdict_out}")
     p("")
+    p("recovered: both outputs and the raw log of the affected line(s) taking sentences again; "
+      "resumed: the first sentence on that output after the fault's end")
+    p("lost in window: raw-log lines missing among those sent from 2 s before the fault to 10 s "
+      "after it ended; for an unplug, (n after) the daemon had the line open again")
     p(f"lines sent: gyro {n_sent['gyro']}, attitude {n_sent['attitude']}; "
       f"not sendable (line unplugged): gyro {feeder.unsent['gyro']}, attitude {feeder.unsent['attitude']}")
     p(f"raw-log lines: gyro {len(raw['gyro'])}, attitude {len(raw['attitude'])}; "
@@ -589,12 +735,16 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
     p(f"torn raw-log lines: {malformed['fragments']} fragments left by a cut-short write, "
       f"{malformed['merged']} merged with the next line (must be 0)")
     p(f"raw-log lines stamped by the clock stepped +{CLOCK_STEP_S} s: {STEPPED_STAMPS}")
-    p("lost in window: raw-log lines missing among those sent from 2 s before the fault to 10 s "
-      "after it ended; for an unplug, (n after) the daemon had the line open again")
     p(f"lines lost: {len(lost_times)} in all, {len(outside)} outside the fault windows")
-    p(f"output sentences: {len(out)} valid, {len(udp.bad)} invalid{(' e.g. ' + repr(udp.bad[:3])) if udp.bad else ''}; "
-      f"longest output gap outside fault windows {worst_gap[0]:.2f} s; "
-      f"largest burst {burst} sentences in 100 ms at {burst_at - wall0:.0f} s")
+    for k, o in outputs.items():
+        bad = f" e.g. {o.bad[:3]!r}" if o.bad else ""
+        p(f"{k} output: {len(o.got)} sentences received, {o.n_bad} invalid (must be 0){bad}; "
+          f"longest gap outside fault windows {gap[k][0]:.2f} s; "
+          f"largest burst {burst[k][0]} sentences in 100 ms at {burst[k][1] - wall0:.0f} s")
+    p(f"udp vs serial, outside the kill window: {len(lone_u)} udp sentences without a serial twin, "
+      f"{len(lone_s)} serial without a udp twin (must be 0); serial received after udp by "
+      + (f"{dts[len(dts) // 2] * 1000:.1f} ms median, {dts[-1] * 1000:.1f} ms at most"
+         if dts else "(no twins)"))
     by_pid = {}
     for t, pid, kb in rss:
         by_pid.setdefault(pid, []).append((t, kb))
@@ -604,7 +754,8 @@ def report(a, work, feeder, udp, daemon, rss, faults, wall0, wall_end):
         warm = [k for t, k in s if t - s[0][0] >= 60] or kbs
         p(f"RSS pid {pid}: first {kbs[0]} kB, after 1 min {warm[0]} kB, end {kbs[-1]} kB, "
           f"max {max(kbs)} kB over {(s[-1][0] - s[0][0]) / 60:.1f} min ({len(s)} samples)")
-    all_pass = (all(r["verdict"] == "PASS" for r in rows) and not outside and not udp.bad
+    all_pass = (all(r["verdict"] == "PASS" for r in rows) and not outside
+                and not any(o.n_bad for o in outputs.values()) and not lone_u and not lone_s
                 and malformed["merged"] == 0)
     p(f"overall: {'PASS' if all_pass else 'FAIL'}")
     text = "\n".join(lines)
