@@ -4,8 +4,9 @@
 # wall clock stepped ±600 s via libfaketime, the raw-log disk full, SIGHUP, kill -9 + restart),
 # then a table of faults and outcomes, lost raw-log lines and RSS. The daemon has two outputs, UDP
 # and serial (onto a pty the drill reads): each is checked sentence by sentence (checksum, length,
-# heading), timed back after every fault, and the two must carry the same sentences. See
-# scripts/soak_drill.py.
+# heading), timed back after every fault, and the two must carry the same sentences. RSS is shown
+# at 5..60 min and judged on its growth over the second half of the first daemon's life (PASS
+# under 1 %; drills of 20 min or more). See scripts/soak_drill.py.
 #
 #   scripts/soak.sh 5          # a short drill
 #   nohup scripts/soak.sh 60 > soak.log 2>&1 &

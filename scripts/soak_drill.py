@@ -18,7 +18,7 @@ What it does:
   kept with its receive time and checked: valid checksum, an HDT, at most 82 characters with its
   CR LF, a heading in [0, 360). Outside the kill window the two outputs must carry the same
   sentences: each one on one has a twin on the other (same text, received within 1 s);
-- RSS from /proc/PID/status every 5 s.
+- RSS from /proc/PID/status every 5 s (with its anonymous and file-backed parts).
 
 Faults: a line unplugged (symlink removed, pty closed: the line hangs up) and replugged 10 s later
 (a new pty, a new symlink), every few minutes, alternating gyro and attitude; the clock stepped
@@ -35,6 +35,14 @@ fault the time from its end to the next sentence on that output ("resumed"), and
 recovery a sentence for at least 90 % of the gyro lines sent; the longest silence outside the
 fault windows and the largest burst. Then the two against each other: the UDP sentences with no
 serial twin and the serial ones with no UDP twin, outside the kill window (must be none).
+
+RSS: its value at 5, 10, 20, 30, 45 and 60 min of the run, split into anonymous (heap, stacks:
+what a leak grows) and file-backed (the pages of the binary and libraries touched so far), and a
+verdict on its growth over the second half of the first daemon's life (start to kill -9, 70-75 %
+of the run; the restarted daemon's RSS starts over): PASS under 1 % of RSS (RSS_BOUND says why).
+A drill under 20 min is not judged: its second half would be the warm-up and the first of each
+fault, whose code and buffers are paged in then (a 6-minute drill: +116 kB in 2 minutes, half of
+it file-backed).
 """
 
 import argparse
@@ -57,6 +65,17 @@ UNPLUG_S = 10
 SETTLE_S = 10  # after a fault ends, lines sent this long still belong to its window
 RECOVER_MAX_S = 15
 TWIN_S = 1.0  # a sentence on one output and its twin on the other arrive this close
+# RSS: reported at these minutes of the run, and judged over the second half of the first
+# daemon's life (if it lived this long): it passes if it grew by less than RSS_BOUND of itself.
+# The smallest leak a sentence can make, one 32-byte malloc chunk per attitude record (10 Hz),
+# is 1.15 MB/h: in the 22 min of a 60-minute drill's judged half, 430 kB or 6 % of the ~7 MB.
+# What the daemon's RSS does without a leak, glibc's arenas touching more of their pages as
+# transient allocations fragment them, levelled off at a few tens of kB there. Slower leaks (a
+# block a step, a minute) are below what an RSS of 4 kB pages can show in an hour: the engine
+# soak's counting allocator is the check for those.
+RSS_MARKS_MIN = (5, 10, 20, 30, 45, 60)
+RSS_MIN_LIFE_S = 14 * 60  # every drill of 20 min or more (kill -9 at 75 %), none shorter
+RSS_BOUND = 0.01
 STEPPED_STAMPS = 0  # raw-log lines stamped by the stepped clock: proof the step reached the daemon
 
 
@@ -306,17 +325,21 @@ class Daemon:
                 self.proc.kill()
                 self.proc.wait()
 
-    def rss_kb(self):
+    def memory(self):
+        """(VmRSS, RssAnon, RssFile) in kB: all of it, the daemon's own memory (heap, stacks),
+        the pages of the binary and libraries it has touched."""
         if not self.proc or self.proc.poll() is not None:
             return None
+        v = {}
         try:
             with open(f"/proc/{self.proc.pid}/status") as f:
                 for line in f:
-                    if line.startswith("VmRSS:"):
-                        return int(line.split()[1])
-        except OSError:
+                    k, _, rest = line.partition(":")
+                    if k in ("VmRSS", "RssAnon", "RssFile"):
+                        v[k] = int(rest.split()[0])
+        except (OSError, ValueError, IndexError):
             return None
-        return None
+        return (v["VmRSS"], v["RssAnon"], v["RssFile"]) if len(v) == 3 else None
 
 
 def schedule(total):
@@ -437,7 +460,7 @@ socket = "{os.path.join(work, 'status.sock')}"
 """)
     daemon = Daemon(a.bin, config, work)
     feeder = None
-    rss = []  # (realtime, pid, kB)
+    rss = []  # (realtime, pid, RSS kB, anonymous kB, file-backed kB)
     faults = []  # dicts
     open_faults = {}
     try:
@@ -454,9 +477,9 @@ socket = "{os.path.join(work, 'status.sock')}"
         while True:
             el = time.monotonic() - t0
             if el >= next_rss:
-                kb = daemon.rss_kb()
-                if kb is not None:
-                    rss.append((time.time(), daemon.proc.pid, kb))
+                m = daemon.memory()
+                if m is not None:
+                    rss.append((time.time(), daemon.proc.pid) + m)
                 next_rss += 5.0
             if plan and el >= plan[0][0]:
                 _, kind, arg = plan.pop(0)
@@ -516,9 +539,9 @@ socket = "{os.path.join(work, 'status.sock')}"
         feeder.stop.set()
         feeder.join(timeout=5)
         time.sleep(2.0)  # what is in flight reaches the raw log (flushed within 0.5 s)
-        kb = daemon.rss_kb()
-        if kb is not None:
-            rss.append((time.time(), daemon.proc.pid, kb))
+        m = daemon.memory()
+        if m is not None:
+            rss.append((time.time(), daemon.proc.pid) + m)
     finally:
         if feeder:
             feeder.stop.set()
@@ -613,6 +636,52 @@ def twins(a, b, tol=TWIN_S):
             lone_a.append(t)
     lone_b = [b[k][0] for k in range(len(b)) if not used[k]]
     return lone_a, lone_b, dts
+
+
+def rss_verdict(rss, wall0, kill_at):
+    """The report's RSS lines and the verdict (None: nothing to judge): RSS at the marks of the
+    run, and its growth over the second half of the first daemon's life, from the start to the
+    kill -9 (the restarted daemon is a new process whose RSS starts over)."""
+    out = []
+    if not rss:
+        return ["RSS: no samples"], None
+    pids = []
+    for r in rss:
+        if r[1] not in pids:
+            pids.append(r[1])
+    name = {pid: chr(ord("a") + i) for i, pid in enumerate(pids)}
+    end_min = (rss[-1][0] - wall0) / 60
+    marks = [m for m in RSS_MARKS_MIN if m <= end_min + 0.1]
+    at = []
+    for m in marks:
+        before = [r for r in rss if r[0] - wall0 <= m * 60 + 1]
+        if before:
+            at.append((f"{m} min", before[-1]))
+    at.append((f"end {end_min:.1f}", rss[-1]))
+    p = out.append
+    p("RSS, kB        " + "".join(f"{label:>10}" for label, _ in at))
+    for what, i in (("all", 2), ("anonymous", 3), ("file-backed", 4)):
+        p(f"  {what:<13}" + "".join(f"{r[i]:>10}" for _, r in at))
+    p("  daemon       " + "".join(f"{name[r[1]]:>10}" for _, r in at)
+      + "   (a: the first" + (f", killed at {(kill_at - wall0) / 60:.1f} min; b: restarted)"
+                              if kill_at else ")"))
+    first = [r for r in rss if r[1] == pids[0]]
+    life = first[-1][0] - first[0][0]
+    if life < RSS_MIN_LIFE_S:
+        p(f"RSS growth: not judged, the first daemon ran {life / 60:.1f} min (a drill of 20 min "
+          "or more is judged)")
+        return out, None
+    mid = min(first, key=lambda r: abs(r[0] - (first[0][0] + first[-1][0]) / 2))
+    end = first[-1]
+    grow = end[2] - mid[2]
+    per_h = grow / ((end[0] - mid[0]) / 3600)
+    bound = RSS_BOUND * mid[2]
+    ok = grow < bound
+    p(f"RSS growth over the second half of the first daemon's life, {(mid[0] - wall0) / 60:.1f} to "
+      f"{(end[0] - wall0) / 60:.1f} min: {mid[2]} -> {end[2]} kB, {grow:+d} kB, {per_h:+.0f} kB/h "
+      f"(anonymous {end[3] - mid[3]:+d}, file-backed {end[4] - mid[4]:+d}); "
+      f"bound {RSS_BOUND * 100:g} % of RSS = {bound:.0f} kB: {'PASS' if ok else 'FAIL'}")
+    return out, ok
 
 
 def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
@@ -746,7 +815,7 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
       + (f"{dts[len(dts) // 2] * 1000:.1f} ms median, {dts[-1] * 1000:.1f} ms at most"
          if dts else "(no twins)"))
     by_pid = {}
-    for t, pid, kb in rss:
+    for t, pid, kb, _, _ in rss:
         by_pid.setdefault(pid, []).append((t, kb))
     for pid, s in by_pid.items():
         kbs = [k for _, k in s]
@@ -754,18 +823,22 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
         warm = [k for t, k in s if t - s[0][0] >= 60] or kbs
         p(f"RSS pid {pid}: first {kbs[0]} kB, after 1 min {warm[0]} kB, end {kbs[-1]} kB, "
           f"max {max(kbs)} kB over {(s[-1][0] - s[0][0]) / 60:.1f} min ({len(s)} samples)")
+    kill_at = next((f["start"] for f in faults if f.get("kill")), None)
+    rss_lines, rss_ok = rss_verdict(rss, wall0, kill_at)
+    for line in rss_lines:
+        p(line)
     all_pass = (all(r["verdict"] == "PASS" for r in rows) and not outside
                 and not any(o.n_bad for o in outputs.values()) and not lone_u and not lone_s
-                and malformed["merged"] == 0)
+                and malformed["merged"] == 0 and rss_ok is not False)
     p(f"overall: {'PASS' if all_pass else 'FAIL'}")
     text = "\n".join(lines)
     print(text, flush=True)
     with open(os.path.join(work, "report.txt"), "w") as f:
         f.write(text + "\n")
     with open(os.path.join(work, "rss.csv"), "w") as f:
-        f.write("unix_time,pid,rss_kb\n")
-        for t, pid, kb in rss:
-            f.write(f"{t:.1f},{pid},{kb}\n")
+        f.write("unix_time,pid,rss_kb,rss_anon_kb,rss_file_kb\n")
+        for t, pid, kb, anon, file_ in rss:
+            f.write(f"{t:.1f},{pid},{kb},{anon},{file_}\n")
     with open(os.path.join(work, "faults.json"), "w") as f:
         json.dump(rows, f, indent=1)
     sys.exit(0 if all_pass else 1)
