@@ -8,6 +8,9 @@ use crate::time::{IsoParser, Micros};
 use std::io::{ErrorKind, Read};
 use std::ops::Range;
 
+/// `2026-12-13T09:17:54.123456Z`, as the daemon writes it.
+const STAMP_LEN: usize = 27;
+
 /// Bytes read at a time; also the longest line kept (a longer one is not a log line).
 const BUFFER: usize = 1 << 18;
 
@@ -131,7 +134,12 @@ impl<R: Read> LogLines<R> {
                 continue;
             }
             let line = &line[..end];
-            let Some(sp) = memchr::memchr(b' ', line) else {
+            // The raw log's own stamp is 27 bytes: look there before searching.
+            let sp = if line.get(STAMP_LEN) == Some(&b' ') {
+                STAMP_LEN
+            } else if let Some(sp) = memchr::memchr(b' ', line) {
+                sp
+            } else {
                 self.bad += 1;
                 continue;
             };
