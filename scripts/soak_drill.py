@@ -64,6 +64,7 @@ CLOCK_STEP_S = 600
 UNPLUG_S = 10
 SETTLE_S = 10  # after a fault ends, lines sent this long still belong to its window
 RECOVER_MAX_S = 15
+MAX_LATENCY_S = 0.5  # a raw-log stamp is at most this long after the line was sent (seen: 0.15 s)
 TWIN_S = 1.0  # a sentence on one output and its twin on the other arrive this close
 # RSS: reported at these minutes of the run, and judged over the second half of the first
 # daemon's life (if it lived this long): it passes if it grew by less than RSS_BOUND of itself.
@@ -591,19 +592,21 @@ def match(sent, raw):
         ref = sent[min(ptr, len(sent) - 1)][0] if sent else stamp
         off = min((0, CLOCK_STEP_S), key=lambda o: abs(stamp - o - ref))
         s = stamp - off
-        # The daemon stamps a line after the feeder took its send time, so the line is the latest
-        # sent one with this text not after the stamp (a 0.1° gyro repeats a heading for several
-        # lines: the earliest would charge a loss to the wrong line). Failing that, the earliest
-        # within a second after (clock granularity, scheduling).
+        # The daemon stamps a line after the feeder took its send time, and within MAX_LATENCY_S of it:
+        # the line is the earliest sent one not yet matched with this text in that time. (The
+        # latest, which an earlier version took so that a loss among repeats of a 0.1° heading
+        # is charged to the right line, mismatches when the daemon is late by more than a line
+        # interval: two lines with one text stamped together took the same sent line and a line
+        # that was logged showed as lost.) Failing that, the earliest within a second after
+        # (clock granularity, scheduling).
         j = ptr
-        found = None
-        while j < len(sent) and sent[j][0] <= s + 0.002:
-            if sent[j][1] == text:
-                found = j
+        while j < len(sent) and sent[j][0] < s - MAX_LATENCY_S:
             j += 1
-        while found is None and j < len(sent) and sent[j][0] <= s + 1.0:
+        found = None
+        while j < len(sent) and sent[j][0] <= s + 1.0:
             if sent[j][1] == text:
                 found = j
+                break
             j += 1
         if found is None:
             stray += 1
@@ -693,6 +696,10 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
     for inp in ("gyro", "attitude"):
         sent = feeder.sent[inp]
         n_sent[inp] = len(sent)
+        # What was sent, kept so that the accounting can be redone on the results afterwards.
+        with open(os.path.join(work, f"sent-{inp}.tsv"), "w") as f:
+            for t, text in sent:
+                f.write(f"{t:.6f}\t{text}\n")
         m, got, stray = match(sent, raw[inp])
         strays[inp] = stray
         received_times[inp] = got
@@ -805,6 +812,9 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
       f"{malformed['merged']} merged with the next line (must be 0)")
     p(f"raw-log lines stamped by the clock stepped +{CLOCK_STEP_S} s: {STEPPED_STAMPS}")
     p(f"lines lost: {len(lost_times)} in all, {len(outside)} outside the fault windows")
+    for t in sorted(outside)[:20]:
+        inp = next(i for tt, i in lost_times if tt == t)
+        p(f"  lost outside: {inp} sent at {t - wall0:.3f} s")
     for k, o in outputs.items():
         bad = f" e.g. {o.bad[:3]!r}" if o.bad else ""
         p(f"{k} output: {len(o.got)} sentences received, {o.n_bad} invalid (must be 0){bad}; "
