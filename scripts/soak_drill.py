@@ -582,40 +582,57 @@ def read_raw(logdir):
 
 def match(sent, raw):
     """Matches raw-log lines to sent lines in order. Returns (matched flags, send times of the
-    matched raw lines, raw lines matching nothing)."""
+    matched raw lines, raw lines matching nothing, the matched raw lines' stamps less the clock
+    offset).
+
+    From the end backwards, each raw line takes the latest line sent with its text not after
+    its stamp (within MAX_LATENCY_S), before the one the next raw line took. A 0.1° gyro repeats
+    a heading for several lines, and this charges a loss among repeats to the earliest of them,
+    which is where losses are: before a replugged line was open again, before the disk had
+    room. Matching forwards gets one edge or the other wrong: taking the latest, two lines of
+    one text that a late daemon stamped together both want the same sent line and an earlier
+    one shows as lost; taking the earliest, the first line logged after a reopen takes a line
+    sent before it and the logged one shows as lost after the recovery. Failing a line not after
+    the stamp, the one closest after it within a second (clock granularity)."""
     matched = [False] * len(sent)
     got = []
+    stamps = []
     stray = 0
-    ptr = 0
+    hi = len(sent)  # the next raw line (later in the log) took sent[hi]
     global STEPPED_STAMPS
-    for stamp, text in raw:
-        ref = sent[min(ptr, len(sent) - 1)][0] if sent else stamp
+    for stamp, text in reversed(raw):
+        ref = sent[hi - 1][0] if hi > 0 else stamp
         off = min((0, CLOCK_STEP_S), key=lambda o: abs(stamp - o - ref))
         s = stamp - off
-        # The daemon stamps a line after the feeder took its send time, and within MAX_LATENCY_S of it:
-        # the line is the earliest sent one not yet matched with this text in that time. (The
-        # latest, which an earlier version took so that a loss among repeats of a 0.1° heading
-        # is charged to the right line, mismatches when the daemon is late by more than a line
-        # interval: two lines with one text stamped together took the same sent line and a line
-        # that was logged showed as lost.) Failing that, the earliest within a second after
-        # (clock granularity, scheduling).
-        j = ptr
-        while j < len(sent) and sent[j][0] < s - MAX_LATENCY_S:
-            j += 1
+        k = hi - 1
+        while k >= 0 and sent[k][0] > s + 1.0:
+            k -= 1
+        after = k  # sent[k] is the last one within a second after the stamp
+        while k >= 0 and sent[k][0] > s + 0.002:
+            k -= 1
         found = None
-        while j < len(sent) and sent[j][0] <= s + 1.0:
-            if sent[j][1] == text:
-                found = j
+        q = k
+        while q >= 0 and sent[q][0] >= s - MAX_LATENCY_S:
+            if sent[q][1] == text:
+                found = q
                 break
-            j += 1
+            q -= 1
+        if found is None:
+            for q in range(k + 1, after + 1):
+                if sent[q][1] == text:
+                    found = q
+                    break
         if found is None:
             stray += 1
             continue
         matched[found] = True
         STEPPED_STAMPS += off != 0
         got.append(sent[found][0])
-        ptr = found + 1
-    return matched, got, stray
+        stamps.append(s)
+        hi = found
+    got.reverse()
+    stamps.reverse()
+    return matched, got, stray, stamps
 
 
 def twins(a, b, tol=TWIN_S):
@@ -691,6 +708,7 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
     raw, malformed = read_raw(a.logdir)
     lost_times = []
     received_times = {}
+    logged_times = {}
     strays = {}
     n_sent = {}
     for inp in ("gyro", "attitude"):
@@ -700,9 +718,10 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
         with open(os.path.join(work, f"sent-{inp}.tsv"), "w") as f:
             for t, text in sent:
                 f.write(f"{t:.6f}\t{text}\n")
-        m, got, stray = match(sent, raw[inp])
+        m, got, stray, stamped = match(sent, raw[inp])
         strays[inp] = stray
         received_times[inp] = got
+        logged_times[inp] = sorted(stamped)
         lost_times += [(sent[i][0], inp) for i, ok in enumerate(m) if not ok]
     out = {k: sorted(t for t, _ in o.got) for k, o in outputs.items()}
 
@@ -729,7 +748,9 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
         res = {k: first_after(ts, f["end"]) for k, ts in out.items()}
         # Recovered: every output flowing again and the raw log taking the affected line(s) again.
         inputs = [f["input"]] if "input" in f else ["gyro", "attitude"]
-        r = [first_after(sorted(received_times[i]), f["end"]) for i in inputs]
+        # By the raw log's own stamps: the line a stamp was matched to may be an earlier one of
+        # the same text (a 0.1° gyro repeats), sent before the daemon had the line open again.
+        r = [first_after(logged_times[i], f["end"]) for i in inputs]
         got = list(res.values()) + r
         rec = None if None in got else max(got) - f["end"]
         # Output resumed: 30 s after recovery, each output had a sentence for at least 90 % of
