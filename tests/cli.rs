@@ -1,6 +1,8 @@
 //! The command line as other tools use it: `replay`'s CSV and summary, `fit`'s table,
 //! `check-config`'s errors — running the real binary.
 
+mod common;
+
 use std::process::Command;
 
 fn gyrofix() -> Command {
@@ -13,21 +15,13 @@ fn data(name: &str) -> String {
 
 #[test]
 fn replay_writes_the_csv_and_ends_with_a_summary() {
-    let out = gyrofix()
-        .args([
-            "replay",
-            "--gyro",
-            &data("NBP1406_gyr1-2014-08-01"),
-            "--attitude",
-            &data("NBP1406_seap-2014-08-01"),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = common::run_ok(gyrofix().args([
+        "replay",
+        "--gyro",
+        &data("NBP1406_gyr1-2014-08-01"),
+        "--attitude",
+        &data("NBP1406_seap-2014-08-01"),
+    ]));
     let csv = String::from_utf8(out.stdout).unwrap();
     let mut lines = csv.lines();
     assert!(lines
@@ -130,21 +124,16 @@ fn replay_can_start_from_a_saved_state() {
     std::fs::create_dir_all(&dir).unwrap();
     let state = dir.join("state.toml");
     std::fs::write(&state, toml::to_string(&e.state(0)).unwrap()).unwrap();
-    let out = gyrofix()
-        .args([
-            "replay",
-            "--gyro",
-            &data("NBP1406_gyr1-2014-08-01"),
-            "--attitude",
-            "/dev/null",
-        ])
-        .args(["--state", state.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = common::run_ok(
+        gyrofix()
+            .args([
+                "replay",
+                "--gyro",
+                &data("NBP1406_gyr1-2014-08-01"),
+                "--attitude",
+                "/dev/null",
+            ])
+            .args(["--state", state.to_str().unwrap()]),
     );
     let csv = String::from_utf8(out.stdout).unwrap();
     let first = csv.lines().nth(1).unwrap();

@@ -1,6 +1,8 @@
 //! `--help` says what a user needs without the README, and the man pages come from the same
 //! definition.
 
+mod common;
+
 use std::process::Command;
 
 fn help(args: &[&str]) -> String {
@@ -98,15 +100,10 @@ fn every_command_help_names_its_key_options() {
 fn man_pages_are_generated_for_every_command() {
     let dir = std::env::temp_dir().join(format!("gyrofix-man-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .args(["man", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    common::run_ok(
+        Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+            .args(["man", "--out"])
+            .arg(&dir),
     );
     for page in [
         "gyrofix",

@@ -4,6 +4,8 @@
 //! bad lines, and on logs with the reader's own hazards — blank lines, CRLF, lines without a
 //! time, a line longer than the read buffer, equal times across files, several files per input.
 
+mod common;
+
 use gyrofix::config::Config;
 use gyrofix::engine::Engine;
 use gyrofix::replay::{push_row, replay, summary_line, LogMerge, ReplayCounts, CSV_HEADER};
@@ -18,24 +20,19 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn simulate(dir: &Path, hours: &str) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .args([
-            "simulate",
-            "--scenario",
-            "box",
-            "--hours",
-            hours,
-            "--gyro-hz",
-            "10",
-        ])
-        .arg("--out")
-        .arg(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    common::run_ok(
+        Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+            .args([
+                "simulate",
+                "--scenario",
+                "box",
+                "--hours",
+                hours,
+                "--gyro-hz",
+                "10",
+            ])
+            .arg("--out")
+            .arg(dir),
     );
 }
 

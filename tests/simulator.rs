@@ -10,33 +10,12 @@ use gyrofix::sim::nmea::checksum_ok;
 use gyrofix::sim::score::{score, Scorer};
 use gyrofix::sim::{AttitudeKind, Scenario, SimConfig, SimEvent, Simulator, Truth};
 use gyrofix::time::{Micros, MICROS_PER_SEC};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
 
-/// Counts the bytes live on the heap, per thread, so that the memory test sees its own thread only.
-struct Counting;
-
-thread_local! {
-    static LIVE: Cell<i64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = LIVE.try_with(|c| c.set(c.get() + l.size() as i64));
-        System.alloc(l)
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        let _ = LIVE.try_with(|c| c.set(c.get() - l.size() as i64));
-        System.dealloc(p, l)
-    }
-}
+use common::alloc::live;
 
 #[global_allocator]
-static ALLOC: Counting = Counting;
-
-fn live() -> i64 {
-    LIVE.with(|c| c.get())
-}
+static ALLOC: common::alloc::Counting = common::alloc::Counting;
 
 fn run(cfg: SimConfig) -> Vec<SimEvent> {
     Simulator::new(cfg).unwrap().collect()

@@ -8,36 +8,12 @@ use gyrofix::engine::{Engine, Input};
 use gyrofix::sim::score::Scorer;
 use gyrofix::sim::{Scenario, SimConfig, Simulator};
 use gyrofix::time::MICROS_PER_DAY;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
 
-struct Counting;
-
-thread_local! {
-    static LIVE: Cell<i64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = LIVE.try_with(|c| c.set(c.get() + l.size() as i64));
-        System.alloc(l)
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        let _ = LIVE.try_with(|c| c.set(c.get() - l.size() as i64));
-        System.dealloc(p, l)
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
-        let _ = LIVE.try_with(|c| c.set(c.get() + new as i64 - l.size() as i64));
-        System.realloc(p, l, new)
-    }
-}
+use common::alloc::live;
 
 #[global_allocator]
-static ALLOC: Counting = Counting;
-
-fn live() -> i64 {
-    LIVE.with(|c| c.get())
-}
+static ALLOC: common::alloc::Counting = common::alloc::Counting;
 
 const DAYS: i64 = 4;
 

@@ -2,6 +2,8 @@
 //! a driver that feeds timed lines through the engine.
 #![allow(dead_code)]
 
+pub mod alloc;
+
 use gyrofix::config::Config;
 use gyrofix::engine::{Corrected, Engine, Input};
 use gyrofix::time::Micros;
@@ -91,4 +93,16 @@ pub fn sail(
         }
     }
     t0 + n * S / 10
+}
+
+/// Runs `cmd` to the end and returns its output, failing the test with the command's stderr if
+/// it did not succeed.
+pub fn run_ok(cmd: &mut std::process::Command) -> std::process::Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
