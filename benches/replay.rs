@@ -105,7 +105,8 @@ fn main() {
         .unwrap();
         let el = start.elapsed().as_secs_f64();
         best = best.min(el);
-        total = e.stats().gyro_lines + e.stats().attitude_lines;
+        let s = e.stats();
+        total = s.gyro_lines + s.attitude_lines;
     }
     println!(
         "replay: {total} sentences ({:.0} MB) in {best:.3} s = {:.2} M sentences/s, peak RSS {} KiB",

@@ -581,9 +581,8 @@ def read_raw(logdir):
 
 
 def match(sent, raw):
-    """Matches raw-log lines to sent lines in order. Returns (matched flags, send times of the
-    matched raw lines, raw lines matching nothing, the matched raw lines' stamps less the clock
-    offset).
+    """Matches raw-log lines to sent lines in order. Returns (matched flags, raw lines matching
+    nothing, the matched raw lines' stamps less the clock offset).
 
     From the end backwards, each raw line takes the latest line sent with its text not after
     its stamp (within MAX_LATENCY_S), before the one the next raw line took. A 0.1° gyro repeats
@@ -595,7 +594,6 @@ def match(sent, raw):
     sent before it and the logged one shows as lost after the recovery. Failing a line not after
     the stamp, the one closest after it within a second (clock granularity)."""
     matched = [False] * len(sent)
-    got = []
     stamps = []
     stray = 0
     hi = len(sent)  # the next raw line (later in the log) took sent[hi]
@@ -627,12 +625,10 @@ def match(sent, raw):
             continue
         matched[found] = True
         STEPPED_STAMPS += off != 0
-        got.append(sent[found][0])
         stamps.append(s)
         hi = found
-    got.reverse()
     stamps.reverse()
-    return matched, got, stray, stamps
+    return matched, stray, stamps
 
 
 def twins(a, b, tol=TWIN_S):
@@ -707,7 +703,6 @@ def rss_verdict(rss, wall0, kill_at):
 def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
     raw, malformed = read_raw(a.logdir)
     lost_times = []
-    received_times = {}
     logged_times = {}
     strays = {}
     n_sent = {}
@@ -718,9 +713,8 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
         with open(os.path.join(work, f"sent-{inp}.tsv"), "w") as f:
             for t, text in sent:
                 f.write(f"{t:.6f}\t{text}\n")
-        m, got, stray, stamped = match(sent, raw[inp])
+        m, stray, stamped = match(sent, raw[inp])
         strays[inp] = stray
-        received_times[inp] = got
         logged_times[inp] = sorted(stamped)
         lost_times += [(sent[i][0], inp) for i, ok in enumerate(m) if not ok]
     out = {k: sorted(t for t, _ in o.got) for k, o in outputs.items()}

@@ -245,7 +245,7 @@ impl Fusion {
     pub fn status_line(&self) -> String {
         let mut s = String::new();
         match catch_unwind(AssertUnwindSafe(|| {
-            (self.engine.status(), self.engine.stats().clone())
+            (self.engine.status(), self.engine.stats())
         })) {
             Ok((st, stats)) => {
                 let f =
@@ -309,7 +309,7 @@ impl Fusion {
     pub fn snapshot(&self, emitting: bool) -> Snapshot {
         let now = self.clock.utc();
         let engine = catch_unwind(AssertUnwindSafe(|| {
-            (self.engine.status(), self.engine.stats().clone())
+            (self.engine.status(), self.engine.stats())
         }))
         .ok();
         let owned = |m: &std::collections::BTreeMap<&'static str, u64>| {

@@ -4,6 +4,7 @@
 //! Reading a log is the floor under a replay's speed (`wc -l` does nothing else), so the bytes
 //! are never moved except the one partial line at the end of each read.
 
+use crate::sentence::checksum::trim_end;
 use crate::time::{IsoParser, Micros};
 use std::io::{ErrorKind, Read};
 use std::ops::Range;
@@ -125,15 +126,11 @@ impl<R: Read> LogLines<R> {
     pub fn next_line(&mut self) -> Option<Stamped> {
         loop {
             let r = self.reader.next_line()?;
-            let line = self.reader.bytes(r.clone());
-            let mut end = line.len();
-            while end > 0 && matches!(line[end - 1], b'\n' | b'\r' | b' ' | b'\t') {
-                end -= 1;
-            }
+            let line = trim_end(self.reader.bytes(r.clone()));
+            let end = line.len();
             if end == 0 {
                 continue;
             }
-            let line = &line[..end];
             // The raw log's own stamp is 27 bytes: look there before searching.
             let sp = if line.get(STAMP_LEN) == Some(&b' ') {
                 STAMP_LEN

@@ -90,6 +90,12 @@ pub(crate) fn hex_upper(x: u8) -> [u8; 2] {
     [DIGITS[usize::from(x >> 4)], DIGITS[usize::from(x & 0x0f)]]
 }
 
+/// Printable ASCII, the only bytes a sentence may carry.
+#[inline]
+pub(crate) fn is_printable(b: u8) -> bool {
+    (0x20..=0x7e).contains(&b)
+}
+
 /// XOR of the bytes from the start of `body` up to the first `*` (or the end), and where that
 /// stops; `None` if a byte before it is not printable ASCII (0x20..=0x7e). This is the parser's
 /// hot loop, so it takes eight bytes at a time while none of them is special.
@@ -119,7 +125,7 @@ pub fn scan_body(body: &[u8]) -> Option<(usize, u8)> {
     acc ^= acc >> 8;
     let mut x = acc as u8;
     while i < body.len() && body[i] != b'*' {
-        if !(0x20..=0x7e).contains(&body[i]) {
+        if !is_printable(body[i]) {
             return None;
         }
         x ^= body[i];
@@ -209,7 +215,7 @@ mod tests {
         let end = body.iter().position(|&b| b == b'*').unwrap_or(body.len());
         body[..end]
             .iter()
-            .all(|b| (0x20..=0x7e).contains(b))
+            .all(|&b| is_printable(b))
             .then(|| (end, xor(&body[..end])))
     }
 

@@ -235,7 +235,7 @@ pub fn parse(line: &[u8], opts: ParseOptions) -> Result<Sentence, Reject> {
     xor ^= x;
     i += len;
     let (body, tail) = rest.split_at(i);
-    if !tail.iter().all(|&b| is_printable(b)) {
+    if !tail.iter().all(|&b| checksum::is_printable(b)) {
         return Err(Reject::Malformed);
     }
     let Some(family) = family else {
@@ -287,10 +287,6 @@ enum Family {
     Vtg,
     /// Recognised, checked, and skipped: magnetic headings (HDG, HDM), rate of turn, time.
     NoTrueHeading,
-}
-
-fn is_printable(b: u8) -> bool {
-    (0x20..=0x7e).contains(&b)
 }
 
 /// `Ok(None)` for a well-formed address (letters and digits, checked by the caller) of a type we
