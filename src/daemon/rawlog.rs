@@ -375,6 +375,19 @@ fn trim_eol(mut l: &[u8]) -> &[u8] {
 mod tests {
     use super::*;
 
+    /// A directory of this test's own under the temp dir, empty (not created).
+    fn fresh_dir(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn runtime() -> tokio::runtime::Runtime {
+        tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap()
+    }
     #[test]
     fn names_and_lines() {
         let t = crate::time::parse_iso(b"2026-12-13T09:17:54.123456Z").unwrap();
@@ -392,15 +405,11 @@ mod tests {
     /// (A log file that is /dev/full: every write is buffered fine, every flush fails, ENOSPC.)
     #[test]
     fn lines_lost_with_a_buffer_the_disk_refused_count_as_dropped() {
-        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-full-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
+        let d = fresh_dir("gyrofix-rawlog-full");
         std::fs::create_dir_all(&d).unwrap();
         let t = crate::time::parse_iso(b"2026-12-13T11:15:35.400000Z").unwrap();
         std::os::unix::fs::symlink("/dev/full", d.join(file_name(Input::Gyro, day_of(t)))).unwrap();
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .unwrap();
+        let rt = runtime();
         let log = RawLog::start(d.clone());
         for i in 0..3 {
             log.submit(t + i * 50_000, Input::Gyro, b"$HEHDT,183.00,T*17".to_vec());
@@ -420,8 +429,7 @@ mod tests {
     /// the PC loses power mid-flush and the restart appends to the day's file.
     #[test]
     fn a_torn_last_line_is_ended_before_appending() {
-        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-torn-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
+        let d = fresh_dir("gyrofix-rawlog-torn");
         std::fs::create_dir_all(&d).unwrap();
         let file = d.join("gyro-2026-12-13.log");
         std::fs::write(
@@ -429,10 +437,7 @@ mod tests {
             "2026-12-13T11:15:35.400000Z $HEHDT,183.00,T*17\n2026-12-13T11:15:35.464084Z",
         )
         .unwrap();
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .unwrap();
+        let rt = runtime();
         rt.block_on(async {
             let log = RawLog::start(d.clone());
             let t = crate::time::parse_iso(b"2026-12-13T11:15:56.164229Z").unwrap();
@@ -450,12 +455,8 @@ mod tests {
 
     #[test]
     fn writes_one_file_per_input_per_day_and_flushes_on_shutdown() {
-        let d = std::env::temp_dir().join(format!("gyrofix-rawlog-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .unwrap();
+        let d = fresh_dir("gyrofix-rawlog");
+        let rt = runtime();
         rt.block_on(async {
             let log = RawLog::start(d.clone());
             let t = crate::time::parse_iso(b"2026-12-13T23:59:59.900000Z").unwrap();
