@@ -125,8 +125,8 @@ struct GpsWindow {
 }
 
 impl GpsWindow {
-    fn push(&mut self, t: Micros, a: f64, h: f64) {
-        let (s, c) = h.to_radians().sin_cos();
+    /// Adds a pair: its a-ghdg and the unit vector of its gyro heading.
+    fn push(&mut self, t: Micros, a: f64, (s, c): (f64, f64)) {
         self.pairs.push_back((t, a, s, c));
         self.sum += a;
         self.heading.0 += s;
@@ -739,13 +739,15 @@ impl Engine {
         let d = a - *mean;
         *mean += d / *n as f64;
         *m2 += d * (a - *mean);
+        // Once for the step's mean heading and the window's.
+        let unit = gyro_h.to_radians().sin_cos();
         if let Some(acc) = self.acc.as_mut() {
             if acc.pairs.len() < STEP_PAIRS_MAX {
                 acc.pairs.push(a);
-                acc.pair_heading.add(gyro_h);
+                acc.pair_heading.add_unit(unit);
             }
         }
-        self.window.push(t_att, a, gyro_h);
+        self.window.push(t_att, a, unit);
         self.last_pair_t = Some(t_att);
         if let Some((c, inv_sqrt_n)) = self.window.correction() {
             let (h, unit) = self.window.heading();

@@ -66,16 +66,35 @@ impl RecentRing {
         if v.is_nan() {
             return;
         }
-        if self.ring.len() < self.cap {
+        let at = if self.ring.len() < self.cap {
             self.ring.push(v);
+            self.sorted.push(v);
+            self.sorted.len() - 1
         } else {
             let old = std::mem::replace(&mut self.ring[self.next], v);
             let at = self.sorted.partition_point(|x| x.total_cmp(&old).is_lt());
-            self.sorted.remove(at);
-        }
+            self.sorted[at] = v;
+            at
+        };
+        self.settle(at);
         self.next = (self.next + 1) % self.cap;
-        let at = self.sorted.partition_point(|x| x.total_cmp(&v).is_lt());
-        self.sorted.insert(at, v);
+    }
+
+    /// Moves the value at `at` to its place in `sorted`, shifting its neighbours by one. Not
+    /// `remove` + `insert`: those are two calls to memmove per record, which cost more than the
+    /// few shifts a window of tens of values needs.
+    fn settle(&mut self, mut at: usize) {
+        let s = &mut self.sorted;
+        let v = s[at];
+        while at > 0 && s[at - 1].total_cmp(&v).is_gt() {
+            s[at] = s[at - 1];
+            at -= 1;
+        }
+        while at + 1 < s.len() && s[at + 1].total_cmp(&v).is_lt() {
+            s[at] = s[at + 1];
+            at += 1;
+        }
+        s[at] = v;
     }
 
     pub fn len(&self) -> usize {
@@ -135,13 +154,15 @@ mod tests {
 
     proptest::proptest! {
         #[test]
-        fn ring_median_is_the_median_of_the_last_values(vals in proptest::collection::vec(-50f64..50.0, 1..200), cap in 1usize..40) {
+        fn ring_median_is_the_median_of_the_last_values(vals in proptest::collection::vec(proptest::prop_oneof![-50f64..50.0, proptest::sample::select(vec![0.0, -0.0, 1.5, -1.5])], 1..200), cap in 1usize..40) {
             let mut r = RecentRing::new(cap);
             for &v in &vals {
                 r.push(v);
             }
             let mut last: Vec<f64> = vals[vals.len().saturating_sub(cap)..].to_vec();
             proptest::prop_assert_eq!(r.median(), median(&mut last));
+            last.sort_by(f64::total_cmp);
+            proptest::prop_assert_eq!(&r.sorted, &last);
         }
     }
 }
