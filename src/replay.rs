@@ -10,7 +10,7 @@ mod csv;
 mod lines;
 mod pipeline;
 
-pub use csv::{push_fixed, push_heading, push_row, CSV_HEADER};
+pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
 pub use pipeline::replay;
 

@@ -9,7 +9,7 @@ pub const CSV_HEADER: &str =
 
 /// Appends `v` with exactly `decimals` decimals (at most 9). Non-finite values write nothing.
 pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: u32) {
-    let mut row = Row::new();
+    let mut row = Row::new(ROW_MAX);
     row.fixed(v, decimals);
     out.extend_from_slice(row.bytes());
 }
@@ -17,31 +17,105 @@ pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: u32) {
 /// Appends a heading with `decimals` decimals (at most 9), rounded so that it is always in
 /// [0, 360): 359.99996 at 4 decimals is `0.0000`, never `360.0000`.
 pub fn push_heading(out: &mut Vec<u8>, h: f64, decimals: u32) {
-    let mut row = Row::new();
+    let mut row = Row::new(ROW_MAX);
     row.heading(h, decimals);
     out.extend_from_slice(row.bytes());
 }
 
 /// Appends one CSV row for a corrected heading; `time` is the log's timestamp text, verbatim.
 pub fn push_row(out: &mut Vec<u8>, time: &[u8], c: &Corrected) {
-    out.extend_from_slice(time);
-    let mut row = Row::new();
-    row.byte(b',');
-    row.fixed(c.gyro_heading, 3);
-    row.byte(b',');
-    row.fixed(c.correction, 4);
-    row.byte(b',');
-    row.heading(c.corrected_heading, 4);
-    row.byte(b',');
-    row.text(c.source.as_str().as_bytes());
-    row.byte(b',');
-    row.fixed(c.uncertainty, 3);
-    row.byte(b',');
-    if let Some(s) = c.speed_error {
-        row.fixed(s, 3);
+    let mut w = RowWriter::new();
+    w.push(time, c);
+    out.extend_from_slice(w.take());
+}
+
+/// Writes rows as [`push_row`] does into a buffer of its own, which [`RowWriter::take`]
+/// empties, remembering each number column's last value and its text. Along a log most cells
+/// repeat the row above (a gyro repeats its heading sentence after sentence, the correction and
+/// its uncertainty change with the GPS records, the speed error once a second): copying the text
+/// back is cheaper than writing the number again. The rows go straight into the buffer, with
+/// fixed-size copies where it can: a call to memcpy per piece cost more than the digits.
+pub struct RowWriter {
+    row: Row,
+    cells: [Cell; 5],
+}
+
+/// A column's last value (its bits) and its text.
+#[derive(Clone, Copy)]
+struct Cell {
+    bits: u64,
+    len: u8,
+    text: [u8; CELL],
+}
+
+/// Longest cell text that is remembered (longer ones are written every time).
+const CELL: usize = 16;
+/// Longest timestamp copied with one fixed-size copy (ISO 8601 with microseconds is 27 bytes).
+const STAMP: usize = 32;
+/// Room a row needs after its timestamp: five numbers of at most 27 bytes, the source name,
+/// the commas and the newline, and a cell's fixed-size copy past the end.
+const ROW_MAX: usize = 176;
+/// The buffer a writer starts with; it grows only for a row that would not fit.
+const WRITER_BUF: usize = 1 << 17;
+
+impl Default for RowWriter {
+    fn default() -> Self {
+        Self::new()
     }
-    row.byte(b'\n');
-    out.extend_from_slice(row.bytes());
+}
+
+impl RowWriter {
+    pub fn new() -> RowWriter {
+        // Bits that only a NaN has, with an empty text: what any NaN writes, so a first value
+        // with these bits is written right. (0 would stand for +0.0, which writes digits.)
+        let none = Cell {
+            bits: f64::NAN.to_bits() ^ 1,
+            len: 0,
+            text: [0; CELL],
+        };
+        RowWriter {
+            row: Row::new(WRITER_BUF),
+            cells: [none; 5],
+        }
+    }
+
+    /// Bytes written and not yet taken.
+    pub fn len(&self) -> usize {
+        self.row.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.row.n == 0
+    }
+
+    /// The rows written since the last call, to be written out; the buffer starts over.
+    pub fn take(&mut self) -> &[u8] {
+        let n = std::mem::take(&mut self.row.n);
+        &self.row.b[..n]
+    }
+
+    /// Appends one CSV row for a corrected heading; `time` is the log's timestamp text.
+    pub fn push(&mut self, time: &[u8], c: &Corrected) {
+        let row = &mut self.row;
+        row.reserve(time.len().max(STAMP) + ROW_MAX);
+        row.stamp(time);
+        let cells = &mut self.cells;
+        row.byte(b',');
+        row.cell(&mut cells[0], c.gyro_heading, |r, v| r.fixed_n::<3>(v));
+        row.byte(b',');
+        row.cell(&mut cells[1], c.correction, |r, v| r.fixed_n::<4>(v));
+        row.byte(b',');
+        row.cell(&mut cells[2], c.corrected_heading, |r, v| r.heading(v, 4));
+        row.byte(b',');
+        row.text(c.source.as_str().as_bytes());
+        row.byte(b',');
+        row.cell(&mut cells[3], c.uncertainty, |r, v| r.fixed_n::<3>(v));
+        row.byte(b',');
+        // No speed error writes nothing, as a non-finite value does.
+        let speed = c.speed_error.unwrap_or(f64::NAN);
+        row.cell(&mut cells[4], speed, |r, v| r.fixed_n::<3>(v));
+        row.byte(b'\n');
+    }
 }
 
 const POW10: [u64; 10] = [
@@ -57,17 +131,42 @@ const POW10: [u64; 10] = [
     1_000_000_000,
 ];
 
-/// The cells of a row after its time, written into a stack buffer and copied out once: the
-/// numbers are written digit by digit in place, without a call per piece. Five numbers of at
-/// most 27 bytes, the source name, the commas and the newline fit.
+/// Text written at `n` into a buffer that is longer than what it holds: the numbers are
+/// written digit by digit in place, without a call per piece, and the fixed-size copies may
+/// run past the end of what counts.
 struct Row {
-    b: [u8; 176],
+    b: Vec<u8>,
     n: usize,
 }
 
 impl Row {
-    fn new() -> Row {
-        Row { b: [0; 176], n: 0 }
+    fn new(len: usize) -> Row {
+        Row {
+            b: vec![0; len],
+            n: 0,
+        }
+    }
+
+    /// Makes room for `extra` more bytes.
+    #[inline]
+    fn reserve(&mut self, extra: usize) {
+        if self.n + extra > self.b.len() {
+            self.b.resize(self.n + extra, 0);
+        }
+    }
+
+    /// The timestamp text, with one fixed-size copy when it is no longer than [`STAMP`].
+    #[inline]
+    fn stamp(&mut self, t: &[u8]) {
+        let at = self.n;
+        if t.len() <= STAMP {
+            let mut w = [0u8; STAMP];
+            w[..t.len()].copy_from_slice(t);
+            self.b[at..at + STAMP].copy_from_slice(&w);
+        } else {
+            self.b[at..at + t.len()].copy_from_slice(t);
+        }
+        self.n = at + t.len();
     }
 
     fn bytes(&self) -> &[u8] {
@@ -78,6 +177,25 @@ impl Row {
     fn byte(&mut self, c: u8) {
         self.b[self.n] = c;
         self.n += 1;
+    }
+
+    /// Writes `v` with `write`, or the remembered text when `v` is the cell's last value.
+    #[inline(always)]
+    fn cell(&mut self, cell: &mut Cell, v: f64, write: impl Fn(&mut Row, f64)) {
+        let start = self.n;
+        if v.to_bits() == cell.bits {
+            // A fixed-size copy (one vector move), then only `len` of it counts.
+            self.b[start..start + CELL].copy_from_slice(&cell.text);
+            self.n = start + cell.len as usize;
+            return;
+        }
+        write(self, v);
+        let len = self.n - start;
+        if len <= CELL {
+            cell.bits = v.to_bits();
+            cell.len = len as u8;
+            cell.text.copy_from_slice(&self.b[start..start + CELL]);
+        }
     }
 
     fn text(&mut self, t: &[u8]) {
@@ -263,6 +381,44 @@ mod tests {
             proptest::prop_assert_eq!(round_i64(x), x.round() as i64);
             let h = x * 1e-9;
             proptest::prop_assert_eq!(round_i64(h), h.round() as i64);
+        }
+    }
+
+    proptest::proptest! {
+        /// The writer that remembers cells writes what the one-row function writes, row after
+        /// row, through repeats, ±0, NaN, no speed error, long numbers and long stamps.
+        #[test]
+        fn remembered_cells_write_the_same_rows(
+            rows in proptest::collection::vec((0usize..8, 0usize..8, 0usize..8, 0usize..8, 0usize..4, proptest::bool::ANY), 1..60)
+        ) {
+            use crate::engine::{Corrected, Source};
+            use crate::sentence::HeadingKind;
+            let vals = [0.0, -0.0, 218.53, 359.99996, -1.23456, f64::NAN, 1.0e15, -9.2e18];
+            let stamps: [&[u8]; 4] = [
+                b"2014-08-01T00:00:00.183000Z",
+                b"",
+                b"2014-08-01T00:00:00.183000000+00:00",
+                b"x",
+            ];
+            let mut w = RowWriter::new();
+            let mut expect = Vec::new();
+            for &(g, k, u, sp, st, none) in &rows {
+                let c = Corrected {
+                    t: 0,
+                    gyro_heading: vals[g],
+                    correction: vals[k],
+                    corrected_heading: vals[(g + k) % 8],
+                    source: Source::Gps,
+                    uncertainty: vals[u],
+                    speed_error: (!none).then_some(vals[sp]),
+                    gyro_kind: HeadingKind::Hdt,
+                    gyro_talker: crate::sentence::Talker(*b"HE"),
+                };
+                w.push(stamps[st], &c);
+                push_row(&mut expect, stamps[st], &c);
+            }
+            proptest::prop_assert_eq!(w.take(), &expect[..]);
+            proptest::prop_assert!(w.is_empty());
         }
     }
 

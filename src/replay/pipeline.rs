@@ -11,10 +11,10 @@
 //! so memory stays the same however long the logs are. A failed write ends the replay: the
 //! engine thread and the readers stop when their channel closes.
 
-use super::csv::{push_row, CSV_HEADER};
+use super::csv::{RowWriter, CSV_HEADER};
 use super::{earliest, inputs, open_log, LogLines, ReplayCounts};
 use crate::engine::{Corrected, Engine, Input};
-use crate::sentence::{self, ParseOptions, Reject, Sentence};
+use crate::sentence::{self, ParseOptions, Reject, Sentence, Talker, ThsMode};
 use crate::time::Micros;
 use std::fs::File;
 use std::io::Write;
@@ -34,12 +34,70 @@ const WRITE_CHUNK: usize = 1 << 16;
 struct Rec {
     t: Micros,
     stamp: (u32, u16),
-    parsed: Result<Sentence, Reject>,
+    what: What,
+}
+
+/// A record's parse result, small: gyro headings (two lines in three) inline, anything else in
+/// its batch's `others`. A whole `Result<Sentence, Reject>` is 120 bytes, and records cross from
+/// one core to another: at full size that was twice the log's own bytes of memory traffic.
+#[derive(Clone, Copy)]
+enum What {
+    Hdt {
+        talker: Talker,
+        heading: f64,
+    },
+    Ths {
+        talker: Talker,
+        heading: f64,
+        mode: ThsMode,
+    },
+    Other(u32),
+}
+
+impl What {
+    fn of(parsed: Result<Sentence, Reject>, others: &mut Vec<Result<Sentence, Reject>>) -> What {
+        match parsed {
+            Ok(Sentence::Hdt { talker, heading }) => What::Hdt { talker, heading },
+            Ok(Sentence::Ths {
+                talker,
+                heading,
+                mode,
+            }) => What::Ths {
+                talker,
+                heading,
+                mode,
+            },
+            other => {
+                others.push(other);
+                What::Other(others.len() as u32 - 1)
+            }
+        }
+    }
+
+    /// The parse result again, as [`sentence::parse`] gave it.
+    #[inline]
+    fn parsed(self, others: &[Result<Sentence, Reject>]) -> Result<Sentence, Reject> {
+        match self {
+            What::Hdt { talker, heading } => Ok(Sentence::Hdt { talker, heading }),
+            What::Ths {
+                talker,
+                heading,
+                mode,
+            } => Ok(Sentence::Ths {
+                talker,
+                heading,
+                mode,
+            }),
+            What::Other(i) => others[i as usize],
+        }
+    }
 }
 
 #[derive(Default)]
 struct Batch {
     recs: Vec<Rec>,
+    /// Parse results that are not gyro headings, in order ([`What::Other`]).
+    others: Vec<Result<Sentence, Reject>>,
     /// Timestamp texts, kept for gyro lines only (the CSV's time column).
     stamps: Vec<u8>,
 }
@@ -66,6 +124,7 @@ fn read_file(
     loop {
         let mut b = free.try_recv().unwrap_or_default();
         b.recs.clear();
+        b.others.clear();
         b.stamps.clear();
         while b.recs.len() < BATCH {
             let Some(l) = lines.next_line() else { break };
@@ -77,11 +136,14 @@ fn read_file(
             } else {
                 (0, 0)
             };
-            let parsed = sentence::parse(lines.bytes(l.sentence), opts);
+            let what = What::of(
+                sentence::parse(lines.bytes(l.sentence), opts),
+                &mut b.others,
+            );
             b.recs.push(Rec {
                 t: l.t,
                 stamp,
-                parsed,
+                what,
             });
         }
         let last = b.recs.len() < BATCH;
@@ -144,7 +206,8 @@ fn run_engine(
     while let Some(i) = earliest(heads.iter().copied()) {
         let s = &mut streams[i];
         let rec = &s.cur.recs[s.at];
-        if let Some(c) = engine.handle_parsed(rec.t, s.input, rec.parsed) {
+        let parsed = rec.what.parsed(&s.cur.others);
+        if let Some(c) = engine.handle_parsed(rec.t, s.input, parsed) {
             let text = slice(&s.cur.stamps, rec.stamp);
             let at = out.stamps.len() as u32;
             out.stamps.extend_from_slice(text);
@@ -217,28 +280,26 @@ pub fn replay(
             })
             .map_err(|e| format!("starting the engine thread: {e}"))?;
 
-        let mut buf: Vec<u8> = Vec::with_capacity(2 * WRITE_CHUNK);
-        buf.extend_from_slice(CSV_HEADER.as_bytes());
+        let mut writer = RowWriter::new();
         let mut rows = 0u64;
-        let mut written = Ok(());
+        let mut written = out.write_all(CSV_HEADER.as_bytes());
         for batch in row_rx {
+            if written.is_err() {
+                break; // dropping the receiver stops the engine thread
+            }
             for (c, at, len) in &batch.rows {
-                push_row(&mut buf, slice(&batch.stamps, (*at, *len)), c);
+                writer.push(slice(&batch.stamps, (*at, *len)), c);
             }
             rows += batch.rows.len() as u64;
             let _ = row_free_tx.send(batch);
-            if buf.len() >= WRITE_CHUNK {
-                written = out.write_all(&buf);
-                buf.clear();
-                if written.is_err() {
-                    break; // dropping the receiver stops the engine thread
-                }
+            if writer.len() >= WRITE_CHUNK {
+                written = out.write_all(writer.take());
             }
         }
         join(engine_thread);
         let bad_log_lines: u64 = readers.into_iter().map(join).sum();
         written
-            .and_then(|_| out.write_all(&buf))
+            .and_then(|_| out.write_all(writer.take()))
             .and_then(|_| out.flush())
             .map_err(|e| format!("writing the CSV: {e}"))?;
         Ok(ReplayCounts {
