@@ -609,17 +609,16 @@ impl Engine {
     }
 
     fn smooth_heading(&mut self, t: Micros, (s, c): (f64, f64)) {
+        const RESTART_US: Micros = (HEADING_SMOOTHING_S * 3.0 * 1e6) as Micros;
         let dt_us = (t - self.smooth_t).max(0);
-        let dt = dt_us as f64 * 1e-6;
         // A gyro sends at a fixed rate: the weight is worked out once per interval length.
         if self.smooth_alpha.0 != dt_us {
-            self.smooth_alpha = (dt_us, smoothing_weight(dt / HEADING_SMOOTHING_S));
+            let x = dt_us as f64 * (1e-6 / HEADING_SMOOTHING_S);
+            self.smooth_alpha = (dt_us, smoothing_weight(x));
         }
         let a = self.smooth_alpha.1;
         self.smooth = Some(match self.smooth {
-            Some((ps, pc)) if dt < HEADING_SMOOTHING_S * 3.0 => {
-                (ps + a * (s - ps), pc + a * (c - pc))
-            }
+            Some((ps, pc)) if dt_us < RESTART_US => (ps + a * (s - ps), pc + a * (c - pc)),
             _ => (s, c),
         });
         self.smooth_t = t;

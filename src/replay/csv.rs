@@ -50,8 +50,6 @@ struct Cell {
 
 /// Longest cell text that is remembered (longer ones are written every time).
 const CELL: usize = 16;
-/// Longest timestamp copied with one fixed-size copy (ISO 8601 with microseconds is 27 bytes).
-const STAMP: usize = 32;
 /// Room a row needs after its timestamp: five numbers of at most 27 bytes, the source name,
 /// the commas and the newline, and a cell's fixed-size copy past the end.
 const ROW_MAX: usize = 176;
@@ -97,7 +95,7 @@ impl RowWriter {
     /// Appends one CSV row for a corrected heading; `time` is the log's timestamp text.
     pub fn push(&mut self, time: &[u8], c: &Corrected) {
         let row = &mut self.row;
-        row.reserve(time.len().max(STAMP) + ROW_MAX);
+        row.reserve(time.len() + ROW_MAX);
         row.stamp(time);
         let cells = &mut self.cells;
         row.byte(b',');
@@ -155,18 +153,19 @@ impl Row {
         }
     }
 
-    /// The timestamp text, with one fixed-size copy when it is no longer than [`STAMP`].
+    /// The timestamp text. From 16 to 32 bytes (ISO 8601 with microseconds is 27) as two
+    /// 16-byte copies that overlap: a copy of a length known only at run time became a byte
+    /// loop here, half the CSV's time.
     #[inline]
     fn stamp(&mut self, t: &[u8]) {
-        let at = self.n;
-        if t.len() <= STAMP {
-            let mut w = [0u8; STAMP];
-            w[..t.len()].copy_from_slice(t);
-            self.b[at..at + STAMP].copy_from_slice(&w);
+        let (at, len) = (self.n, t.len());
+        if (16..=32).contains(&len) {
+            self.b[at..at + 16].copy_from_slice(&t[..16]);
+            self.b[at + len - 16..at + len].copy_from_slice(&t[len - 16..]);
         } else {
-            self.b[at..at + t.len()].copy_from_slice(t);
+            self.b[at..at + len].copy_from_slice(t);
         }
-        self.n = at + t.len();
+        self.n = at + len;
     }
 
     fn bytes(&self) -> &[u8] {
