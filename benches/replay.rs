@@ -2,13 +2,18 @@
 //! reads and parses each file on its own thread and runs the engine on another), and the peak
 //! resident memory, which must not grow with the log's length.
 //!
+//! Then, after the RSS is read, the engine alone: every line read, merged and parsed beforehand
+//! and only `Engine::handle_parsed` timed — what the replay's engine thread must do at least, so
+//! the floor of the pipeline's wall time on any number of cores.
+//!
 //! `cargo bench --bench replay` (env `REPLAY_LINES`, default 3 000 000 lines). The log is made
 //! here (a 20 Hz gyro and a 10 Hz Ashtech receiver with GGA/VTG once a second) and written to
 //! the target directory once.
 
 use gyrofix::config::Config;
-use gyrofix::engine::Engine;
-use gyrofix::replay::replay;
+use gyrofix::engine::{Engine, Input};
+use gyrofix::replay::{replay, LogMerge};
+use gyrofix::sentence;
 use gyrofix::time::format_iso;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
@@ -113,5 +118,28 @@ fn main() {
         bytes as f64 / 1e6,
         total as f64 / best / 1e6,
         peak_rss_kib().unwrap_or(0)
+    );
+
+    let mut recs = Vec::with_capacity(total as usize);
+    let probe = Engine::new(&Config::default());
+    let opts = [Input::Gyro, Input::Attitude].map(|i| probe.parse_options(i));
+    LogMerge::open(std::slice::from_ref(&g), std::slice::from_ref(&a))
+        .unwrap()
+        .for_each(|t, input, _stamp, line| {
+            recs.push((t, input, sentence::parse(line, opts[input as usize])))
+        });
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let mut e = Engine::new(&Config::default());
+        let start = Instant::now();
+        for &(t, input, parsed) in &recs {
+            std::hint::black_box(e.handle_parsed(t, input, parsed));
+        }
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    println!(
+        "engine alone (lines parsed beforehand): {} events in {best:.3} s = {:.0} ns/event",
+        recs.len(),
+        best * 1e9 / recs.len() as f64
     );
 }
