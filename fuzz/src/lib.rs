@@ -63,9 +63,23 @@ impl<'a> Bytes<'a> {
     }
 }
 
-fn nmea(body: &str) -> Vec<u8> {
-    let x = body.bytes().fold(0u8, |a, b| a ^ b);
-    format!("${body}*{x:02X}").into_bytes()
+const HEX: &[u8; 16] = b"0123456789ABCDEF";
+
+/// Puts `*` and the checksum of everything after the first byte (the `$`) at the end of `line`.
+fn push_checksum(line: &mut Vec<u8>) {
+    let x = line.iter().skip(1).fold(0u8, |a, &c| a ^ c);
+    line.extend_from_slice(&[b'*', HEX[usize::from(x >> 4)], HEX[usize::from(x & 15)]]);
+}
+
+/// Makes `line` the sentence `$<body>*XX`, `body` being what `args` formats. One buffer is
+/// reused for every line, where `format!` made two strings a line.
+fn nmea(line: &mut Vec<u8>, args: std::fmt::Arguments) {
+    use std::io::Write;
+    line.clear();
+    line.push(b'$');
+    line.write_fmt(args)
+        .expect("writing to a Vec does not fail");
+    push_checksum(line);
 }
 
 /// The checksum and the heading of a formatted sentence, checked by hand (not with our parser).
@@ -82,7 +96,6 @@ fn check_emitted(s: &[u8], want: f64, decimals: u8) {
     );
     let cs = &s[body_end + 1..s.len() - 2];
     let x = body.bytes().fold(0u8, |a, b| a ^ b);
-    const HEX: &[u8; 16] = b"0123456789ABCDEF";
     assert_eq!(
         cs,
         [HEX[usize::from(x >> 4)], HEX[usize::from(x & 15)]],
@@ -479,18 +492,14 @@ fn mutate(line: &mut Vec<u8>, b: &mut Bytes) {
             }
         }
         6 => line.extend_from_slice(b",,,,"),
-        _ => {
-            let tail = line[at..].to_vec();
-            line.extend_from_slice(&tail);
-        }
+        _ => line.extend_from_within(at..),
     }
     if v & 0x80 != 0 {
         // Fix the checksum: recompute it over whatever is before the last '*'.
         if let Some(star) = line.iter().rposition(|&c| c == b'*') {
             line.truncate(star);
         }
-        let x = line.iter().skip(1).fold(0u8, |a, &c| a ^ c);
-        line.extend_from_slice(format!("*{x:02X}").as_bytes());
+        push_checksum(line);
     }
 }
 
@@ -569,36 +578,58 @@ fn dur(s: u64) -> gyrofix::config::Dur {
     gyrofix::config::Dur(Duration::from_secs(s))
 }
 
-/// One attitude record of the given family for heading `h`; `q` spoils its quality figures.
-fn attitude_line(family: u8, h: f64, q: u8, t: Micros) -> Vec<Vec<u8>> {
+/// One attitude record of the given family for heading `h` (one line, or two for Seapath),
+/// written into `line` and handed to `each` line by line; `q` spoils its quality figures.
+fn attitude_line(
+    line: &mut Vec<u8>,
+    family: u8,
+    h: f64,
+    q: u8,
+    t: Micros,
+    mut each: impl FnMut(&[u8]),
+) {
     let tod = (t.rem_euclid(86_400_000_000)) as f64 * 1e-6;
     let bad = q % 8 == 7;
     match family % 5 {
-        0 => vec![nmea(&format!(
-            "PASHR,ATT,{tod:.3},{h:.4},0.50,-1.20,{},{},{}",
-            if bad { "0.0500" } else { "0.0020" },
-            if q % 8 == 6 { "0.9000" } else { "0.0150" },
-            u8::from(q % 8 == 5)
-        ))],
+        0 => nmea(
+            line,
+            format_args!(
+                "PASHR,ATT,{tod:.3},{h:.4},0.50,-1.20,{},{},{}",
+                if bad { "0.0500" } else { "0.0020" },
+                if q % 8 == 6 { "0.9000" } else { "0.0150" },
+                u8::from(q % 8 == 5)
+            ),
+        ),
         1 => {
             let hh = (tod / 3600.0) as u32;
             let mm = ((tod / 60.0) as u32) % 60;
             let ss = tod % 60.0;
-            vec![nmea(&format!(
-                "PASHR,{hh:02}{mm:02}{ss:06.3},{h:.2},T,-1.63,1.51,0.14,0.020,0.020,{},2,1",
-                if bad { "0.500" } else { "0.012" }
-            ))]
+            nmea(
+                line,
+                format_args!(
+                    "PASHR,{hh:02}{mm:02}{ss:06.3},{h:.2},T,-1.63,1.51,0.14,0.020,0.020,{},2,1",
+                    if bad { "0.500" } else { "0.012" }
+                ),
+            )
         }
-        2 => vec![
-            nmea(&format!("PSXN,20,0,0,{},0", if bad { 2 } else { q % 2 })),
-            nmea(&format!("PSXN,23,0.58,-1.09,{h:.2},0.78")),
-        ],
-        3 => vec![nmea(&format!("GPHDT,{h:.3},T"))],
-        _ => vec![nmea(&format!(
-            "GPPAT,{tod:.2},2200.11,S,01756.36,W,10.0,{h:.4},0.5,-1.2,0.0020,0.0150,{}",
-            u8::from(bad)
-        ))],
+        2 => {
+            nmea(
+                line,
+                format_args!("PSXN,20,0,0,{},0", if bad { 2 } else { q % 2 }),
+            );
+            each(line);
+            nmea(line, format_args!("PSXN,23,0.58,-1.09,{h:.2},0.78"));
+        }
+        3 => nmea(line, format_args!("GPHDT,{h:.3},T")),
+        _ => nmea(
+            line,
+            format_args!(
+                "GPPAT,{tod:.2},2200.11,S,01756.36,W,10.0,{h:.4},0.5,-1.2,0.0020,0.0150,{}",
+                u8::from(bad)
+            ),
+        ),
     }
+    each(line);
 }
 
 /// Heading from 16 fuzz bits, with the edges that break heading code made likely.
@@ -617,6 +648,15 @@ fn heading_of(v: u16) -> f64 {
 const T_MIN: Micros = -62_000_000_000_000_000;
 const T_MAX: Micros = 253_000_000_000_000_000;
 
+/// The most lines one engine input feeds the engine, give or take the rest of the last record
+/// (each gyro or attitude line counts; clock steps and state round trips do not): about 25
+/// minutes of bursts (two or three lines a second) or 50 of a GPS gap. Enough: [`config`] offers
+/// steps of 1 or 5 s closed on 1 or 2 pairs, with which fits, gaps and the estimator happen
+/// within a hundred or two lines, and the seeds still reach every source of correction. It was
+/// 20 000; an execution is mostly the engine's work per line, so the budget sets the speed of
+/// the target.
+pub const EVENT_BUDGET: u32 = 3_000;
+
 /// Engine target. Bytes 0–3: the configuration ([`config`]). Then events until the bytes run out,
 /// each an op byte and its arguments:
 /// - 0: a line from the [`dictionary`], mutated (and maybe re-checksummed), after a delta of
@@ -631,9 +671,9 @@ const T_MAX: Micros = 253_000_000_000_000_000;
 /// - 6: a GPS gap: the gyro alone for `n` seconds on a fuzzed course change;
 /// - 7: `Engine::state` saved and restored into a fresh engine, which carries on.
 ///
-/// The whole input is capped at 20 000 events (a few hours of ship time), so that executions
-/// stay fast. Every returned [`Corrected`] is checked with
-/// [`check_corrected`]; so is the status at the end.
+/// The whole input is capped at [`EVENT_BUDGET`] lines fed to the engine, so that executions
+/// stay fast: the rest of a longer input is ignored. Every returned [`Corrected`] is checked
+/// with [`check_corrected`]; so is the status at the end.
 pub fn engine(data: &[u8]) {
     engine_run(data);
 }
@@ -647,8 +687,10 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
     let mut e = Engine::new(&cfg);
     let mut t: Micros = 1_406_851_200_000_000; // 2014-08-01
     let mut gyro_h = 218.5f64;
-    let mut budget: u32 = 20_000;
+    let mut budget = EVENT_BUDGET;
     let dict = dictionary();
+    // Every line the harness makes is written here, so that no event allocates.
+    let mut line = Vec::with_capacity(128);
 
     let mut feed = |e: &mut Engine, t: Micros, input: Input, line: &[u8], budget: &mut u32| {
         *budget = budget.saturating_sub(1);
@@ -664,8 +706,9 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
         let op = b.u8();
         match op % 8 {
             0 => {
-                let (input, line) = &dict[usize::from(b.u16()) % dict.len()];
-                let mut line = line.clone();
+                let (input, dict_line) = &dict[usize::from(b.u16()) % dict.len()];
+                line.clear();
+                line.extend_from_slice(dict_line);
                 mutate(&mut line, &mut b);
                 step(&mut t, i64::from(b.i16()) * 100);
                 let input = if op & 0x80 != 0 { flip(*input) } else { *input };
@@ -676,12 +719,12 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
                 let flags = b.u8();
                 let dec = usize::from(flags % 5);
                 let talker = ["HE", "GP", "IN", "he", "PX", "00"][usize::from(flags >> 5) % 6];
-                let line = if flags & 0x10 != 0 {
+                if flags & 0x10 != 0 {
                     let mode = ["A", "E", "M", "S", "V"][usize::from(flags >> 2) % 5];
-                    nmea(&format!("{talker}THS,{gyro_h:.dec$},{mode}"))
+                    nmea(&mut line, format_args!("{talker}THS,{gyro_h:.dec$},{mode}"));
                 } else {
-                    nmea(&format!("{talker}HDT,{gyro_h:.dec$},T"))
-                };
+                    nmea(&mut line, format_args!("{talker}HDT,{gyro_h:.dec$},T"));
+                }
                 step(&mut t, i64::from(b.i16()) * 1000);
                 feed(&mut e, t, Input::Gyro, &line, &mut budget);
             }
@@ -690,9 +733,10 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
                 let a = f64::from(b.i16()) / 100.0;
                 let q = b.u8();
                 step(&mut t, i64::from(b.i16()) * 1000);
-                for l in attitude_line(fam, (gyro_h + a).rem_euclid(360.0), q, t) {
-                    feed(&mut e, t, Input::Attitude, &l, &mut budget);
-                }
+                let h = (gyro_h + a).rem_euclid(360.0);
+                attitude_line(&mut line, fam, h, q, t, |l| {
+                    feed(&mut e, t, Input::Attitude, l, &mut budget)
+                });
             }
             3 => {
                 let course = heading_of(b.u16());
@@ -709,18 +753,14 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
                     let s = f64::from(i);
                     let truth = (course + turn * s + 0.5 * (s * 0.6).sin()).rem_euclid(360.0);
                     gyro_h = (truth - a).rem_euclid(360.0);
-                    feed(
-                        &mut e,
-                        t,
-                        Input::Gyro,
-                        &nmea(&format!("HEHDT,{gyro_h:.2},T")),
-                        &mut budget,
-                    );
+                    nmea(&mut line, format_args!("HEHDT,{gyro_h:.2},T"));
+                    feed(&mut e, t, Input::Gyro, &line, &mut budget);
                     // A bad record every now and then, as q says.
                     let qi = if i % 16 == u32::from(q % 16) { q } else { 0 };
-                    for l in attitude_line(fam, truth, qi, t + 300_000) {
-                        feed(&mut e, t + 300_000, Input::Attitude, &l, &mut budget);
-                    }
+                    let ta = t + 300_000;
+                    attitude_line(&mut line, fam, truth, qi, ta, |l| {
+                        feed(&mut e, ta, Input::Attitude, l, &mut budget)
+                    });
                 }
             }
             4 => step(&mut t, i64::from(b.i32()) * 1000),
@@ -747,13 +787,8 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
                     let frac = (f64::from(i) / 60.0).min(1.0);
                     let d = (target - from + 540.0).rem_euclid(360.0) - 180.0;
                     gyro_h = (from + d * frac).rem_euclid(360.0);
-                    feed(
-                        &mut e,
-                        t,
-                        Input::Gyro,
-                        &nmea(&format!("HEHDT,{gyro_h:.2},T")),
-                        &mut budget,
-                    );
+                    nmea(&mut line, format_args!("HEHDT,{gyro_h:.2},T"));
+                    feed(&mut e, t, Input::Gyro, &line, &mut budget);
                 }
             }
             _ => {
