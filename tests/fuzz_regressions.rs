@@ -154,27 +154,33 @@ fn write_seeds() {
         write("parse_family", format!("{fam}-generic"), &seed);
     }
     // engine: realistic runs in each attitude family, a box survey with gaps, clock steps, bad
-    // data mixed in, and dictionary lines.
+    // data mixed in, and dictionary lines. Each fits in the harness's EVENT_BUDGET of lines (a
+    // burst second is a gyro line and one or two attitude lines, a gap second a gyro line), and
+    // the courses are ones `heading_of` keeps (16·k + 5: a multiple of 16 would mean 0°).
     use harness::EngineSeed;
+    const C0: u16 = 5; // 0.03°
+    const C90: u16 = 16_389;
+    const C180: u16 = 32_773;
+    const C270: u16 = 49_157;
     for fam in 0..5u8 {
         // Steps of 5 s with 2 pairs, or the defaults (60 s, 10 pairs): the burst is 1 Hz.
         let f = if fam < 3 { 0xA8 } else { 0x00 };
         let mut s = EngineSeed::new([f, 0, 3, 0]);
-        s.burst(0, -1800, 600, fam, 0)
-            .burst(16384, -2000, 600, fam, 3)
-            .burst(32768, -2500, 600, fam, 7)
-            .gap(900, 49152)
-            .burst(49152, -2100, 300, fam, 0);
+        s.burst(C0, -1800, 240, fam, 0)
+            .burst(C90, -2000, 240, fam, 3)
+            .burst(C180, -2500, 240, fam, 7)
+            .gap(300, C270)
+            .burst(C270, -2100, 100, fam, 0);
         write("engine", format!("box-family-{fam}"), &s.0);
     }
     let mut s = EngineSeed::new([0, 0, 0, 0]);
-    s.burst(0, 1500, 1200, 0, 0)
+    s.burst(C0, 1500, 600, 0, 0)
         .clock(-86_400_000)
         .burst(100, 1500, 120, 0, 0)
         .save_restore()
         .clock(3_600_000)
-        .gap(600, 30000)
-        .burst(30000, 30000, 300, 0, 0);
+        .gap(400, 30_005)
+        .burst(30_005, 30000, 300, 0, 0);
     write("engine", "clock-steps-and-large-aghdg".into(), &s.0);
     let mut s = EngineSeed::new([0b0100_0101, 0b0100_0001, 1, 0b0100_0000]);
     for i in 0..60u16 {
@@ -186,10 +192,10 @@ fn write_seeds() {
     }
     write("engine", "dictionary-lines".into(), &s.0);
     let mut s = EngineSeed::new([0b0000_0110, 0b0000_0110, 0x55, 0b0001_0101]);
-    s.burst(5000, -900, 900, 1, 0)
-        .gap(3600, 40000)
-        .burst(40000, -900, 900, 2, 0)
+    s.burst(5000, -900, 600, 1, 0)
+        .gap(600, 40_005)
+        .burst(40_005, -900, 300, 2, 0)
         .save_restore()
-        .gap(7000, 0);
+        .gap(200, C0);
     write("engine", "posmv-seapath-sin-offset".into(), &s.0);
 }
