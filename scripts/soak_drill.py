@@ -558,11 +558,28 @@ socket = "{os.path.join(work, 'status.sock')}"
     report(a, work, feeder, {"udp": udp, "serial": ser}, daemon, rss, faults, wall0, wall_end)
 
 
+def checksum_ok(text):
+    """`$...*hh` with the right checksum: every line the drill sends is one."""
+    star = text.rfind("*")
+    if text[:1] not in ("$", "!") or star < 0 or len(text) != star + 3:
+        return False
+    try:
+        want = int(text[star + 1:], 16)
+    except ValueError:
+        return False
+    x = 0
+    for ch in text[1:star]:
+        x ^= ord(ch)
+    return x == want
+
+
 def read_raw(logdir):
     raw = {"gyro": [], "attitude": []}
-    # Lines that do not parse: a fragment left by a write the full disk or a kill cut short
-    # ("fragments"), or such a fragment with the next line appended to it ("merged": that next
-    # line is lost to a replay, a bug fixed in the raw-log writer).
+    # Lines that do not parse, or whose sentence is not whole (its checksum wrong or gone): a
+    # fragment left by a write the full disk or a kill cut short ("fragments"), or such a
+    # fragment with the next line appended to it ("merged": that next line is lost to a replay,
+    # a bug fixed in the raw-log writer). A fragment's stamp is often whole: it used to be
+    # counted as a line matching nothing sent.
     malformed = {"fragments": 0, "merged": 0}
     for name in sorted(os.listdir(logdir)):
         inp = "gyro" if name.startswith("gyro") else "attitude" if name.startswith("attitude") else None
@@ -573,7 +590,10 @@ def read_raw(logdir):
                 line = line.decode("ascii", "replace").rstrip("\n")
                 try:
                     stamp, text = line.split(" ", 1)
-                    raw[inp].append((parse_iso(stamp), text))
+                    t = parse_iso(stamp)
+                    if not checksum_ok(text):
+                        raise ValueError("not a whole sentence")
+                    raw[inp].append((t, text))
                 except ValueError:
                     stamps = line.count("Z") if line[:2] == "20" else 0
                     malformed["merged" if stamps >= 2 and "$" in line else "fragments"] += 1
