@@ -2,13 +2,14 @@
 //! reads and parses each file on its own thread and runs the engine on another), and the peak
 //! resident memory, which must not grow with the log's length.
 //!
-//! Then, after the RSS is read, the engine alone: every line read, merged and parsed beforehand
-//! and only `Engine::handle_parsed` timed — what the replay's engine thread must do at least, so
-//! the floor of the pipeline's wall time on any number of cores.
+//! Then, after the RSS is read, the engine alone: the lines read, merged and parsed a chunk at a
+//! time and only `Engine::handle_parsed` timed — what the replay's engine thread must do at
+//! least, so the floor of the pipeline's wall time on any number of cores.
 //!
-//! `cargo bench --bench replay` (env `REPLAY_LINES`, default 3 000 000 lines). The log is made
-//! here (a 20 Hz gyro and a 10 Hz Ashtech receiver with GGA/VTG once a second) and written to
-//! the target directory once.
+//! `cargo bench --bench replay` (env `REPLAY_LINES`, default 3 000 000 lines; or
+//! `REPLAY_GYRO` and `REPLAY_ATTITUDE`, raw logs to use instead). The log is made here (a 20 Hz
+//! gyro and a 10 Hz Ashtech receiver with GGA/VTG once a second) and written to the target
+//! directory once.
 
 use gyrofix::config::Config;
 use gyrofix::engine::{Engine, Input};
@@ -93,7 +94,13 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(3_000_000);
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    let (g, a) = make_logs(&dir, lines);
+    let (g, a) = match (
+        std::env::var_os("REPLAY_GYRO"),
+        std::env::var_os("REPLAY_ATTITUDE"),
+    ) {
+        (Some(g), Some(a)) => (PathBuf::from(g), PathBuf::from(a)),
+        _ => make_logs(&dir, lines),
+    };
     let bytes = std::fs::metadata(&g).unwrap().len() + std::fs::metadata(&a).unwrap().len();
     let mut best = f64::INFINITY;
     let mut total = 0;
@@ -120,26 +127,41 @@ fn main() {
         peak_rss_kib().unwrap_or(0)
     );
 
-    let mut recs = Vec::with_capacity(total as usize);
+    // Parsed in chunks small enough to stay in cache, and only the engine timed over each: the
+    // replay's engine thread gets its records the same way, a batch at a time.
     let probe = Engine::new(&Config::default());
     let opts = [Input::Gyro, Input::Attitude].map(|i| probe.parse_options(i));
-    LogMerge::open(std::slice::from_ref(&g), std::slice::from_ref(&a))
-        .unwrap()
-        .for_each(|t, input, _stamp, line| {
-            recs.push((t, input, sentence::parse(line, opts[input as usize])))
-        });
     let mut best = f64::INFINITY;
+    let mut events = 0;
     for _ in 0..3 {
         let mut e = Engine::new(&Config::default());
-        let start = Instant::now();
-        for &(t, input, parsed) in &recs {
-            std::hint::black_box(e.handle_parsed(t, input, parsed));
-        }
-        best = best.min(start.elapsed().as_secs_f64());
+        let mut chunk = Vec::with_capacity(CHUNK);
+        let mut spent = 0.0;
+        let mut run = |e: &mut Engine, chunk: &mut Vec<_>| {
+            let start = Instant::now();
+            for &(t, input, parsed) in chunk.iter() {
+                std::hint::black_box(e.handle_parsed(t, input, parsed));
+            }
+            spent += start.elapsed().as_secs_f64();
+            chunk.clear();
+        };
+        LogMerge::open(std::slice::from_ref(&g), std::slice::from_ref(&a))
+            .unwrap()
+            .for_each(|t, input, _stamp, line| {
+                chunk.push((t, input, sentence::parse(line, opts[input as usize])));
+                if chunk.len() == CHUNK {
+                    run(&mut e, &mut chunk);
+                }
+            });
+        run(&mut e, &mut chunk);
+        events = e.stats().gyro_lines + e.stats().attitude_lines;
+        best = best.min(spent);
     }
     println!(
-        "engine alone (lines parsed beforehand): {} events in {best:.3} s = {:.0} ns/event",
-        recs.len(),
-        best * 1e9 / recs.len() as f64
+        "engine alone (lines parsed beforehand, {CHUNK} at a time): {events} events in {best:.3} s = {:.0} ns/event",
+        best * 1e9 / events as f64
     );
 }
+
+/// Records parsed ahead of the engine at a time, in the engine-alone figure.
+const CHUNK: usize = 4096;
