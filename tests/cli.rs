@@ -124,17 +124,20 @@ fn replay_can_start_from_a_saved_state() {
     std::fs::create_dir_all(&dir).unwrap();
     let state = dir.join("state.toml");
     std::fs::write(&state, toml::to_string(&e.state(0)).unwrap()).unwrap();
-    let out = common::run_ok(
-        gyrofix()
-            .args([
-                "replay",
-                "--gyro",
-                &data("NBP1406_gyr1-2014-08-01"),
-                "--attitude",
-                "/dev/null",
-            ])
-            .args(["--state", state.to_str().unwrap()]),
-    );
+    // The same replay, with the state file as it is at each call.
+    let replay_from_state = || {
+        let mut c = gyrofix();
+        c.args([
+            "replay",
+            "--gyro",
+            &data("NBP1406_gyr1-2014-08-01"),
+            "--attitude",
+            "/dev/null",
+        ])
+        .args(["--state", state.to_str().unwrap()]);
+        c
+    };
+    let out = common::run_ok(&mut replay_from_state());
     let csv = String::from_utf8(out.stdout).unwrap();
     let first = csv.lines().nth(1).unwrap();
     assert!(first.contains(",estimator,"), "{first}");
@@ -142,17 +145,7 @@ fn replay_can_start_from_a_saved_state() {
     let anchor = e.state(0).anchor.unwrap().correction;
     assert!((c - anchor).abs() < 0.05, "{first} vs the saved {anchor}");
     std::fs::write(&state, "not a state").unwrap();
-    let bad = gyrofix()
-        .args([
-            "replay",
-            "--gyro",
-            &data("NBP1406_gyr1-2014-08-01"),
-            "--attitude",
-            "/dev/null",
-        ])
-        .args(["--state", state.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let bad = replay_from_state().output().unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a gyrofix state"));
     std::fs::remove_dir_all(&dir).ok();
