@@ -2,9 +2,10 @@
 //! reads and parses each file on its own thread and runs the engine on another), and the peak
 //! resident memory, which must not grow with the log's length.
 //!
-//! Then, after the RSS is read, the engine alone: the lines read, merged and parsed a chunk at a
-//! time and only `Engine::handle_parsed` timed — what the replay's engine thread must do at
-//! least, so the floor of the pipeline's wall time on any number of cores.
+//! Then, after the RSS is read, each stage alone on one core: reading and merging the lines,
+//! parsing them, the engine (`Engine::handle_parsed`), the CSV. Their sum over the cores is the
+//! least wall time any pipeline of these stages can reach on this machine, and the engine alone
+//! the least its engine thread can.
 //!
 //! `cargo bench --bench replay` (env `REPLAY_LINES`, default 3 000 000 lines; or
 //! `REPLAY_GYRO` and `REPLAY_ATTITUDE`, raw logs to use instead). The log is made here (a 20 Hz
@@ -12,11 +13,12 @@
 //! directory once.
 
 use gyrofix::config::Config;
-use gyrofix::engine::{Engine, Input};
-use gyrofix::replay::{replay, LogMerge};
+use gyrofix::engine::{Corrected, Engine, Input};
+use gyrofix::replay::{replay, LogMerge, RowWriter};
 use gyrofix::sentence;
 use gyrofix::time::format_iso;
 use std::io::{BufWriter, Write};
+use std::ops::Range;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -127,40 +129,107 @@ fn main() {
         peak_rss_kib().unwrap_or(0)
     );
 
-    // Parsed in chunks small enough to stay in cache, and only the engine timed over each: the
-    // replay's engine thread gets its records the same way, a batch at a time.
+    stages(&g, &a);
+}
+
+/// Each stage of the replay alone, on one core: reading and merging the lines, parsing them,
+/// the engine, the CSV. Lines are gathered a chunk at a time (small enough to stay in cache, as
+/// the pipeline's batches are) and each later stage timed over the chunk on its own. Their sum
+/// over the cores is the least any pipeline of them can take, and the engine alone the least
+/// its engine thread can: the replay's wall time is bounded below by the larger.
+fn stages(g: &std::path::Path, a: &std::path::Path) {
     let probe = Engine::new(&Config::default());
     let opts = [Input::Gyro, Input::Attitude].map(|i| probe.parse_options(i));
-    let mut best = f64::INFINITY;
+    let open = || LogMerge::open(&[g.to_path_buf()], &[a.to_path_buf()]).unwrap();
+    let mut best = [f64::INFINITY; 4];
     let mut events = 0;
     for _ in 0..3 {
+        let start = Instant::now();
+        let mut n = 0usize;
+        open().for_each(|_, _, stamp, line| n += stamp.len() + line.len());
+        std::hint::black_box(n);
+        let read = start.elapsed().as_secs_f64();
+
+        let mut c = Chunk::default();
         let mut e = Engine::new(&Config::default());
-        let mut chunk = Vec::with_capacity(CHUNK);
-        let mut spent = 0.0;
-        let mut run = |e: &mut Engine, chunk: &mut Vec<_>| {
-            let start = Instant::now();
-            for &(t, input, parsed) in chunk.iter() {
-                std::hint::black_box(e.handle_parsed(t, input, parsed));
+        open().for_each(|t, input, stamp, line| {
+            c.push(t, input, stamp, line);
+            if c.lines.len() == CHUNK {
+                c.run(&mut e, &opts);
             }
-            spent += start.elapsed().as_secs_f64();
-            chunk.clear();
-        };
-        LogMerge::open(std::slice::from_ref(&g), std::slice::from_ref(&a))
-            .unwrap()
-            .for_each(|t, input, _stamp, line| {
-                chunk.push((t, input, sentence::parse(line, opts[input as usize])));
-                if chunk.len() == CHUNK {
-                    run(&mut e, &mut chunk);
-                }
-            });
-        run(&mut e, &mut chunk);
+        });
+        c.run(&mut e, &opts);
         events = e.stats().gyro_lines + e.stats().attitude_lines;
-        best = best.min(spent);
+        for (b, v) in best
+            .iter_mut()
+            .zip([read, c.spent[0], c.spent[1], c.spent[2]])
+        {
+            *b = b.min(v);
+        }
     }
+    let [read, parse, engine, csv] = best;
+    let sum = read + parse + engine + csv;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "engine alone (lines parsed beforehand, {CHUNK} at a time): {events} events in {best:.3} s = {:.0} ns/event",
-        best * 1e9 / events as f64
+        "engine alone (lines parsed beforehand, {CHUNK} at a time): {events} events in {engine:.3} s = {:.0} ns/event",
+        engine * 1e9 / events as f64
     );
+    println!(
+        "stages alone, one core: read+merge {read:.3} s, parse {parse:.3} s, engine {engine:.3} s, CSV {csv:.3} s = {sum:.3} s; \
+         least wall time on {cores} cores: {:.3} s",
+        (sum / cores as f64).max(engine)
+    );
+}
+
+/// Lines gathered for the stages, and the time each stage took over them.
+#[derive(Default)]
+struct Chunk {
+    bytes: Vec<u8>,
+    /// (time, input, stamp, line) as ranges in `bytes`.
+    lines: Vec<(i64, Input, Range<usize>, Range<usize>)>,
+    parsed: Vec<(i64, Input, Result<sentence::Sentence, sentence::Reject>)>,
+    /// Rows with their line's index in `lines`.
+    rows: Vec<(Corrected, usize)>,
+    csv: RowWriter,
+    /// Seconds in parse, engine, CSV.
+    spent: [f64; 3],
+}
+
+impl Chunk {
+    fn push(&mut self, t: i64, input: Input, stamp: &[u8], line: &[u8]) {
+        let at = self.bytes.len();
+        self.bytes.extend_from_slice(stamp);
+        let s = self.bytes.len();
+        self.bytes.extend_from_slice(line);
+        self.lines.push((t, input, at..s, s..self.bytes.len()));
+    }
+
+    fn run(&mut self, e: &mut Engine, opts: &[sentence::ParseOptions; 2]) {
+        let start = Instant::now();
+        for (t, input, _, line) in &self.lines {
+            let parsed = sentence::parse(&self.bytes[line.clone()], opts[*input as usize]);
+            self.parsed.push((*t, *input, parsed));
+        }
+        let parsed = Instant::now();
+        for (i, &(t, input, p)) in self.parsed.iter().enumerate() {
+            if let Some(c) = e.handle_parsed(t, input, p) {
+                self.rows.push((c, i));
+            }
+        }
+        let engine = Instant::now();
+        for (c, i) in &self.rows {
+            self.csv.push(&self.bytes[self.lines[*i].2.clone()], c);
+        }
+        std::hint::black_box(self.csv.take());
+        let csv = Instant::now();
+        self.spent[0] += (parsed - start).as_secs_f64();
+        self.spent[1] += (engine - parsed).as_secs_f64();
+        self.spent[2] += (csv - engine).as_secs_f64();
+        self.bytes.clear();
+        self.lines.clear();
+        self.parsed.clear();
+        self.rows.clear();
+    }
 }
 
 /// Records parsed ahead of the engine at a time, in the engine-alone figure.
