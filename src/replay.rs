@@ -8,10 +8,12 @@
 
 mod csv;
 mod lines;
+mod order;
 mod pipeline;
 
 pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
+pub use order::{StepOrder, CLOCK_BACK};
 pub use pipeline::replay;
 
 use crate::engine::{Engine, Input};
@@ -39,8 +41,9 @@ pub struct ReplayCounts {
     pub rows: u64,
 }
 
-/// The files of both inputs, merged in time order (ties: in the order the files were given,
-/// gyro files first).
+/// The files of both inputs, merged in the order their lines were logged: by time (ties: in
+/// the order the files were given, gyro files first), and across a step back of the logging
+/// PC's clock by [`StepOrder`]'s epochs.
 pub struct LogMerge {
     files: Vec<LogFile>,
 }
@@ -56,9 +59,14 @@ impl LogMerge {
         Ok(LogMerge { files })
     }
 
-    /// Calls `f(t, input, timestamp_text, sentence)` for every line in time order.
+    /// Calls `f(t, input, timestamp_text, sentence)` for every line, in the order the lines
+    /// were logged ([`StepOrder`]: by time, and across a step back of the clock by epoch).
     pub fn for_each(&mut self, mut f: impl FnMut(Micros, Input, &[u8], &[u8])) -> ReplayCounts {
-        while let Some(i) = earliest(self.files.iter().map(|lf| lf.head.as_ref().map(|h| h.t))) {
+        let mut order = StepOrder::new(self.files.len());
+        for (i, lf) in self.files.iter().enumerate() {
+            order.set_head(i, lf.head.as_ref().map(|h| h.t));
+        }
+        while let Some(i) = order.first() {
             let lf = &mut self.files[i];
             let h = lf.head.take().expect("head");
             f(
@@ -67,7 +75,9 @@ impl LogMerge {
                 lf.lines.bytes(h.stamp),
                 lf.lines.bytes(h.sentence),
             );
+            order.take(i);
             lf.head = lf.lines.next_line();
+            order.set_head(i, lf.head.as_ref().map(|h| h.t));
         }
         ReplayCounts {
             bad_log_lines: self.files.iter().map(|f| f.lines.bad_lines()).sum(),
@@ -84,19 +94,6 @@ fn inputs<'a>(
     gyro.iter()
         .map(|p| (p, Input::Gyro))
         .chain(attitude.iter().map(|p| (p, Input::Attitude)))
-}
-
-/// Index of the earliest head, the first of equals; `None` when every file has ended.
-fn earliest(heads: impl Iterator<Item = Option<Micros>>) -> Option<usize> {
-    let mut best: Option<(usize, Micros)> = None;
-    for (i, t) in heads.enumerate() {
-        if let Some(t) = t {
-            if best.is_none_or(|(_, bt)| t < bt) {
-                best = Some((i, t));
-            }
-        }
-    }
-    best.map(|b| b.0)
 }
 
 /// The `summary:` line `gyrofix replay` ends with on stderr: `key=value` fields.

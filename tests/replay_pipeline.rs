@@ -7,7 +7,7 @@
 mod common;
 
 use gyrofix::config::Config;
-use gyrofix::engine::Engine;
+use gyrofix::engine::{Engine, Input};
 use gyrofix::replay::{push_row, replay, summary_line, LogMerge, ReplayCounts, CSV_HEADER};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -159,5 +159,98 @@ fn a_closed_output_ends_the_replay_with_an_error() {
     )
     .unwrap_err();
     assert!(err.contains("writing the CSV"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The logs of a run whose PC clock stepped (back 10 min, forward an hour, back an hour, back
+/// 3 s), with a GPS dropout across the last big step: the replay, on one thread and on
+/// threads, gives byte for byte what the engine gave live, where it took the lines in the
+/// order they arrived. Merged by stamp alone, every step back would have fed the lines after
+/// it before the other file's lines logged just before it.
+#[test]
+fn a_replay_across_clock_steps_gives_what_went_out_live() {
+    use gyrofix::time::{format_iso, parse_iso};
+    let dir = scratch("pipeline-steps");
+    simulate(&dir, "2");
+    // The live order: the simulator's lines by their (unstepped) time, gyro first on ties.
+    let mut live: Vec<(i64, Input, String)> = Vec::new();
+    for (file, input) in [("gyro.log", Input::Gyro), ("attitude.log", Input::Attitude)] {
+        for l in std::fs::read_to_string(dir.join(file)).unwrap().lines() {
+            let (stamp, sentence) = l.split_once(' ').unwrap();
+            live.push((
+                parse_iso(stamp.as_bytes()).unwrap(),
+                input,
+                sentence.to_string(),
+            ));
+        }
+    }
+    live.sort_by_key(|(t, input, _)| (*t, *input as u8));
+    let t0 = live[0].0;
+    let min = 60_000_000i64;
+    let steps = [
+        (30 * min, -10 * min),
+        (50 * min, 60 * min),
+        (70 * min, -60 * min),
+        (100 * min, -3_000_000),
+    ];
+    let dropout = (68 * min..75 * min, 85 * min..86 * min);
+    let clock = |real: i64| {
+        real + steps
+            .iter()
+            .filter(|(at, _)| real - t0 >= *at)
+            .map(|s| s.1)
+            .sum::<i64>()
+    };
+    let mut e = Engine::new(&Config::default());
+    let mut want = CSV_HEADER.as_bytes().to_vec();
+    let (mut g, mut a) = (String::new(), String::new());
+    let mut ts = [0u8; 27];
+    for (real, input, sentence) in &live {
+        let r = real - t0;
+        if input == &Input::Attitude && (dropout.0.contains(&r) || dropout.1.contains(&r)) {
+            continue;
+        }
+        let t = clock(*real);
+        format_iso(t, &mut ts);
+        let stamp = std::str::from_utf8(&ts).unwrap();
+        if let Some(c) = e.handle(t, *input, sentence.as_bytes()) {
+            push_row(&mut want, stamp.as_bytes(), &c);
+        }
+        let log = if *input == Input::Gyro {
+            &mut g
+        } else {
+            &mut a
+        };
+        log.push_str(&format!("{stamp} {sentence}\n"));
+    }
+    assert!(e.stats().rejected.get("clock step").copied().unwrap_or(0) >= 3);
+    std::fs::write(dir.join("g.log"), g).unwrap();
+    std::fs::write(dir.join("a.log"), a).unwrap();
+    let (gyro, att) = ([dir.join("g.log")], [dir.join("a.log")]);
+    let (one, _) = sequential(&gyro, &att);
+    let (threads, _, _) = threaded(&gyro, &att);
+    let first_diff = |x: &[u8]| {
+        let (xs, ws) = (String::from_utf8_lossy(x), String::from_utf8_lossy(&want));
+        xs.lines()
+            .zip(ws.lines())
+            .position(|(p, q)| p != q)
+            .map(|i| {
+                (
+                    i,
+                    xs.lines().nth(i).map(str::to_string),
+                    ws.lines().nth(i).map(str::to_string),
+                )
+            })
+    };
+    assert!(
+        one == want,
+        "one thread differs from live: {:?}",
+        first_diff(&one)
+    );
+    assert!(
+        threads == want,
+        "threads differ from live: {:?}",
+        first_diff(&threads)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -12,7 +12,7 @@
 //! engine thread and the readers stop when their channel closes.
 
 use super::csv::{RowWriter, CSV_HEADER};
-use super::{earliest, inputs, open_log, LogLines, ReplayCounts};
+use super::{inputs, open_log, LogLines, ReplayCounts, StepOrder};
 use crate::engine::{Corrected, Engine, Input};
 use crate::sentence::{self, ParseOptions, Reject, Sentence, Talker, ThsMode};
 use crate::time::Micros;
@@ -202,8 +202,11 @@ fn run_engine(
     free: Receiver<RowBatch>,
 ) {
     let mut out = RowBatch::default();
-    let mut heads: Vec<Option<Micros>> = streams.iter_mut().map(Stream::head).collect();
-    while let Some(i) = earliest(heads.iter().copied()) {
+    let mut order = StepOrder::new(streams.len());
+    for (i, s) in streams.iter_mut().enumerate() {
+        order.set_head(i, s.head());
+    }
+    while let Some(i) = order.first() {
         let s = &mut streams[i];
         let rec = &s.cur.recs[s.at];
         let parsed = rec.what.parsed(&s.cur.others);
@@ -222,7 +225,8 @@ fn run_engine(
             }
         }
         s.at += 1;
-        heads[i] = s.head();
+        order.take(i);
+        order.set_head(i, s.head());
     }
     if !out.rows.is_empty() {
         let _ = tx.send(out);
