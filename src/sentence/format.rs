@@ -68,13 +68,7 @@ pub fn format_heading(
     decimals: u8,
 ) {
     out.len = 0;
-    // A talker starting with P would make the sentence a proprietary one.
-    let talker_ok = talker
-        .0
-        .iter()
-        .all(|b| b.is_ascii_uppercase() || b.is_ascii_digit())
-        && talker.0[0] != b'P';
-    if !heading.is_finite() || !talker_ok {
+    if !heading.is_finite() || !talker.is_emittable() {
         return;
     }
     let decimals = decimals.min(MAX_DECIMALS);

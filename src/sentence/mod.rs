@@ -26,6 +26,16 @@ impl Talker {
     pub fn as_str(&self) -> &str {
         std::str::from_utf8(&self.0).unwrap_or("??")
     }
+
+    /// Whether a sentence we emit may carry this talker: two ASCII uppercase letters or digits,
+    /// not starting with `P` (which would make the sentence a proprietary one). The one rule
+    /// [`format::format_heading`] applies and the configuration checks an output's talker by.
+    pub fn is_emittable(&self) -> bool {
+        self.0
+            .iter()
+            .all(|b| b.is_ascii_uppercase() || b.is_ascii_digit())
+            && self.0[0] != b'P'
+    }
 }
 
 /// THS mode indicator (field 2).
