@@ -349,7 +349,8 @@ pub struct OutputConfig {
     pub addr: Option<String>,
     #[serde(default)]
     pub sentence: OutputSentence,
-    /// Two-letter talker, or "mirror" (the gyro's).
+    /// Two-character talker (capital letters or digits, not starting with `P`: the formatter's
+    /// rule, [`crate::sentence::Talker::is_emittable`]), or "mirror" (the gyro's).
     #[serde(default = "default_talker")]
     pub talker: String,
     #[serde(default = "default_decimals")]
@@ -626,13 +627,23 @@ impl Config {
                 },
                 _ => {}
             }
-            if o.talker != "mirror"
-                && !(o.talker.len() == 2 && o.talker.bytes().all(|b| b.is_ascii_uppercase()))
-            {
+            // The formatter's own rule: a talker it refuses would make the output silent.
+            let emittable = match o.talker.as_bytes() {
+                [a, b] => crate::sentence::Talker([*a, *b]).is_emittable(),
+                _ => false,
+            };
+            if o.talker != "mirror" && !emittable {
+                let why = if o.talker.starts_with('P') {
+                    " (a talker starting with P makes the sentence proprietary: \
+                     the output would send nothing)"
+                } else {
+                    ""
+                };
                 return Err(e(
                     "talker",
                     format!(
-                        "`{}` is neither \"mirror\" nor two capital letters",
+                        "`{}` is neither \"mirror\" nor two capital letters or digits \
+                         not starting with P{why}",
                         o.talker
                     ),
                 ));
@@ -763,6 +774,55 @@ mod tests {
             (e.line, e.key.as_deref()),
             (Some(5), Some("output[1].addr"))
         );
+    }
+
+    #[test]
+    fn a_talker_the_formatter_refuses_is_a_config_error() {
+        for bad in ["PA", "P1", "he", "H", "HEX", "H-", "É"] {
+            let text = format!(
+                "[[output]]\nkind = \"stdout\"\n[[output]]\nkind = \"stdout\"\n# x\ntalker = \"{bad}\"\n"
+            );
+            let e = parse(&text).unwrap_err();
+            assert_eq!(
+                (e.line, e.key.as_deref()),
+                (Some(6), Some("output[1].talker")),
+                "{bad}"
+            );
+            assert!(e.message.contains("not starting with P"), "{}", e.message);
+            let s = e.to_string();
+            assert!(s.starts_with("test.toml:6: key `output[1].talker`"), "{s}");
+        }
+        let e = parse("[[output]]\nkind = \"stdout\"\ntalker = \"PA\"\n").unwrap_err();
+        assert!(e.message.contains("proprietary"), "{}", e.message);
+        // What the formatter accepts, the configuration accepts: digits too.
+        for good in ["mirror", "GP", "HC", "IN", "A1", "0A"] {
+            let c = parse(&format!(
+                "[[output]]\nkind = \"stdout\"\ntalker = \"{good}\"\n"
+            ))
+            .unwrap();
+            assert_eq!(c.output[0].talker, good);
+        }
+    }
+
+    /// Every printable two-character talker: the configuration accepts exactly those the
+    /// formatter writes a sentence with.
+    #[test]
+    fn config_accepts_exactly_the_talkers_the_formatter_emits() {
+        use crate::sentence::format::{format_heading, SentenceBuf};
+        use crate::sentence::{HeadingKind, Talker};
+        let printable = (b' '..=b'~').filter(|&b| b != b'"' && b != b'\\');
+        for a in printable.clone() {
+            for b in printable.clone() {
+                let t = [a, b];
+                let text = format!(
+                    "[[output]]\nkind = \"stdout\"\ntalker = \"{}\"\n",
+                    std::str::from_utf8(&t).unwrap()
+                );
+                let mut out = SentenceBuf::default();
+                format_heading(&mut out, HeadingKind::Hdt, Talker(t), 12.0, 2);
+                assert_eq!(parse(&text).is_ok(), !out.is_empty(), "{text}");
+            }
+        }
     }
 
     #[test]
