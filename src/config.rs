@@ -601,6 +601,7 @@ impl Config {
                 "must be between 3 and 1001".into(),
             ));
         }
+        self.validate_bounds(text, path)?;
         for (i, o) in self.output.iter().enumerate() {
             let key = |k: &str| format!("output[{i}].{k}");
             let e = |k: &str, m: String| ConfigError {
@@ -662,6 +663,195 @@ impl Config {
     }
 }
 
+/// Grid of the lag search (`engine::lag`'s `GRID_S`): a `lag_max` below it searches 0 only.
+const LAG_GRID: Duration = Duration::from_millis(50);
+
+impl Config {
+    /// Lower bounds on durations and counts. Below them the daemon does something no one at sea
+    /// wants (reopens a line in a loop, drops every sentence as stale, takes every gyro sentence
+    /// as a power cut, never fits the model) and says nothing about it. Each error names the
+    /// key and states the bound.
+    fn validate_bounds(&self, text: &str, path: &Path) -> Result<(), ConfigError> {
+        let err = |key: &str, message: String| ConfigError {
+            file: path.to_owned(),
+            line: find_key_line(text, key),
+            key: Some(key.to_string()),
+            message,
+        };
+        // A bound between two keys is reported against the first of them the file sets.
+        let set_in_file = |keys: &[&'static str]| {
+            keys.iter()
+                .copied()
+                .find(|k| key_line(text, k).is_some())
+                .unwrap_or(keys[0])
+        };
+        let at_least = |key: &str, v: Dur, min: Duration, why: &str| {
+            if v.0 < min {
+                Err(err(key, format!("{v} is shorter than {}: {why}", Dur(min))))
+            } else {
+                Ok(())
+            }
+        };
+
+        for (key, v) in [
+            ("gyro.timeout", self.gyro.timeout),
+            ("attitude.timeout", self.attitude.timeout),
+        ] {
+            at_least(
+                key,
+                v,
+                Duration::from_secs(1),
+                "a line silent this long is closed and reopened, so it would be reopened \
+                 between its own sentences, over and over",
+            )?;
+        }
+
+        let s = &self.screening;
+        at_least(
+            "screening.max_gyro_gap",
+            s.max_gyro_gap,
+            Duration::from_millis(100),
+            "the gyro is not interpolated across a longer gap, so no GPS record would pair \
+             with a gyro sending at 10 Hz or slower",
+        )?;
+        at_least(
+            "screening.seapath_quality_age",
+            s.seapath_quality_age,
+            Duration::from_secs(1),
+            "a Seapath quality record older than this stops gating, so a \"heading invalid\" \
+             ($PSXN,20) would be forgotten before the next one arrives",
+        )?;
+
+        let c = &self.correction;
+        if c.restart_gap <= s.max_gyro_gap {
+            return Err(err(
+                set_in_file(&["correction.restart_gap", "screening.max_gyro_gap"]),
+                format!(
+                    "restart_gap {} must be longer than screening.max_gyro_gap ({}): every gyro \
+                     gap the pairing interpolates across would be taken as a restart (a power \
+                     cut) and the fit's steps thrown away",
+                    c.restart_gap, s.max_gyro_gap
+                ),
+            ));
+        }
+        at_least(
+            "correction.gps_window",
+            c.gps_window,
+            Duration::from_secs(1),
+            "the GPS correction is the mean of the good pairs in this window, which would \
+             then hold one record or none",
+        )?;
+        if c.lag == Lag::Auto {
+            at_least(
+                "correction.lag_max",
+                c.lag_max,
+                LAG_GRID,
+                "with lag = \"auto\" the search steps in 50ms and would try a lag of 0 only; \
+                 for no lag write lag = \"0s\"",
+            )?;
+        }
+        // A GPS record is paired once the gyro has passed its time plus the lag, and GPS counts
+        // as fresh while the newest pair's record is younger than gps_timeout: a timeout below
+        // the lag calls GPS absent from its first pair on, and one below the lag plus the
+        // records' interval calls it absent between pairs (GPS and model take turns).
+        let (lag_key, lag_name, lag) = match c.lag {
+            Lag::Auto => ("correction.lag_max", "lag_max", c.lag_max.0),
+            // A negative lag (the gyro leads) pairs a record as soon as it arrives.
+            Lag::Fixed(l) => (
+                "correction.lag",
+                "lag",
+                Duration::try_from_secs_f64(l.max(0.0)).unwrap_or(Duration::MAX),
+            ),
+        };
+        let need = lag.saturating_add(Duration::from_secs(1));
+        if c.gps_timeout.0 < need {
+            return Err(err(
+                set_in_file(&["correction.gps_timeout", lag_key]),
+                format!(
+                    "gps_timeout {} is shorter than {lag_name} + 1s ({}): a GPS record is \
+                     paired only once the gyro has passed its time plus the lag, so GPS at 1 Hz \
+                     would count as absent between its pairs (below the lag, always)",
+                    c.gps_timeout,
+                    Dur(need)
+                ),
+            ));
+        }
+        if c.coverage_steps == 0 {
+            return Err(err(
+                "correction.coverage_steps",
+                "must be at least 1 (0 would refit a parameter from no steps near its heading)"
+                    .into(),
+            ));
+        }
+        let need = c
+            .step
+            .0
+            .saturating_mul(u32::try_from(c.coverage_steps).unwrap_or(u32::MAX));
+        if c.fit_window.0 < need {
+            return Err(err(
+                set_in_file(&[
+                    "correction.fit_window",
+                    "correction.step",
+                    "correction.coverage_steps",
+                ]),
+                format!(
+                    "fit_window {} is shorter than coverage_steps × step ({} × {} = {}), the time \
+                     the steps a refit needs take to collect: the model would seldom or never \
+                     be fitted",
+                    c.fit_window,
+                    c.coverage_steps,
+                    c.step,
+                    Dur(need)
+                ),
+            ));
+        }
+        if c.change_steps == 0 {
+            return Err(err(
+                "correction.change_steps",
+                "must be at least 1 (0 would declare a change of the gyro's curve on every \
+                 good step)"
+                    .into(),
+            ));
+        }
+        if !(c.change_threshold.is_finite() && c.change_threshold > 0.0) {
+            return Err(err(
+                "correction.change_threshold",
+                format!(
+                    "{} must be a positive number of degrees (0 would count every good step \
+                     towards a change of the gyro's curve)",
+                    c.change_threshold
+                ),
+            ));
+        }
+
+        let u = &self.uncertainty;
+        for (k, v) in [
+            ("uncertainty.gps_sd", u.gps_sd),
+            ("uncertainty.drift_per_hour", u.drift_per_hour),
+            ("uncertainty.model_sd", u.model_sd),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(err(k, format!("{v} must be a finite number, 0 or more")));
+            }
+        }
+
+        at_least(
+            "policy.stale_after",
+            self.policy.stale_after,
+            Duration::from_millis(100),
+            "a heading older than this is never sent, so every corrected heading would be \
+             dropped as stale",
+        )?;
+        at_least(
+            "state.interval",
+            self.state.interval,
+            Duration::from_secs(1),
+            "the daemon saves its state at most once a second",
+        )?;
+        Ok(())
+    }
+}
+
 fn unknown_field(message: &str) -> Option<String> {
     let rest = message.strip_prefix("unknown field `")?;
     Some(rest[..rest.find('`')?].to_string())
@@ -680,9 +870,22 @@ fn strip_comment(line: &str) -> &str {
     line.split('#').next().unwrap_or("").trim()
 }
 
-/// Line of `table.key` in the text, for errors found after parsing.
+/// Line of `table.key` in the text, for errors found after parsing; the table's line when the
+/// key is not set (it has its default).
 fn find_key_line(text: &str, dotted: &str) -> Option<usize> {
-    let (table, key) = dotted.rsplit_once('.')?;
+    let (key, table) = key_and_table_lines(text, dotted);
+    key.or(table)
+}
+
+/// Line of `table.key` in the text, if the file sets it.
+fn key_line(text: &str, dotted: &str) -> Option<usize> {
+    key_and_table_lines(text, dotted).0
+}
+
+fn key_and_table_lines(text: &str, dotted: &str) -> (Option<usize>, Option<usize>) {
+    let Some((table, key)) = dotted.rsplit_once('.') else {
+        return (None, None);
+    };
     let mut current = String::new();
     let mut table_line = None;
     for (i, raw) in text.lines().enumerate() {
@@ -693,10 +896,10 @@ fn find_key_line(text: &str, dotted: &str) -> Option<usize> {
                 table_line = Some(i + 1);
             }
         } else if current == table && l.split('=').next().map(str::trim) == Some(key) {
-            return Some(i + 1);
+            return (Some(i + 1), table_line);
         }
     }
-    table_line
+    (None, table_line)
 }
 
 /// Line of `key` in the `index`-th `[[array]]` table.
@@ -823,6 +1026,220 @@ mod tests {
                 assert_eq!(parse(&text).is_ok(), !out.is_empty(), "{text}");
             }
         }
+    }
+
+    /// `text` is rejected, naming `key` on `line`, with `bound` in the message.
+    #[track_caller]
+    fn rejected(text: &str, line: usize, key: &str, bound: &str) {
+        let e = parse(text).unwrap_err();
+        assert_eq!((e.line, e.key.as_deref()), (Some(line), Some(key)), "{e}");
+        assert!(e.message.contains(bound), "{e}");
+        let s = e.to_string();
+        assert!(
+            s.starts_with(&format!("test.toml:{line}: key `{key}`")),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn input_timeouts_are_at_least_1s() {
+        rejected(
+            "[gyro]\n# x\ntimeout = \"0s\"\n",
+            3,
+            "gyro.timeout",
+            "shorter than 1s",
+        );
+        rejected(
+            "[attitude]\ntimeout = \"500ms\"\n",
+            2,
+            "attitude.timeout",
+            "500ms is shorter than 1s",
+        );
+        parse("[gyro]\ntimeout = \"1s\"\n[attitude]\ntimeout = \"1s\"\n").unwrap();
+    }
+
+    #[test]
+    fn max_gyro_gap_is_at_least_100ms() {
+        rejected(
+            "[screening]\nmax_gyro_gap = \"0s\"\n",
+            2,
+            "screening.max_gyro_gap",
+            "shorter than 100ms",
+        );
+        parse("[screening]\nmax_gyro_gap = \"100ms\"\n").unwrap();
+    }
+
+    #[test]
+    fn seapath_quality_age_is_at_least_1s() {
+        rejected(
+            "[screening]\nseapath_quality_age = \"0s\"\n",
+            2,
+            "screening.seapath_quality_age",
+            "shorter than 1s",
+        );
+    }
+
+    #[test]
+    fn restart_gap_is_longer_than_max_gyro_gap() {
+        rejected(
+            "[correction]\nstep = \"60s\"\nrestart_gap = \"0s\"\n",
+            3,
+            "correction.restart_gap",
+            "longer than screening.max_gyro_gap (2s)",
+        );
+        rejected(
+            "[correction]\nrestart_gap = \"2s\"\n",
+            2,
+            "correction.restart_gap",
+            "longer than screening.max_gyro_gap (2s)",
+        );
+        // Only the gap is set: the error points at it.
+        rejected(
+            "[screening]\nmax_gyro_gap = \"10min\"\n",
+            2,
+            "screening.max_gyro_gap",
+            "restart_gap 5m must be longer than screening.max_gyro_gap (10m)",
+        );
+        parse("[correction]\nrestart_gap = \"3s\"\n").unwrap();
+    }
+
+    #[test]
+    fn gps_window_is_at_least_1s() {
+        rejected(
+            "[correction]\ngps_window = \"0s\"\n",
+            2,
+            "correction.gps_window",
+            "shorter than 1s",
+        );
+    }
+
+    #[test]
+    fn gps_timeout_is_longer_than_the_lag() {
+        rejected(
+            "[correction]\ngps_timeout = \"0s\"\n",
+            2,
+            "correction.gps_timeout",
+            "shorter than lag_max + 1s (4s)",
+        );
+        rejected(
+            "[correction]\nlag = \"900ms\"\ngps_timeout = \"1800ms\"\n",
+            3,
+            "correction.gps_timeout",
+            "shorter than lag + 1s (1s 900ms)",
+        );
+        // Only the lag search is set: the error points at it.
+        rejected(
+            "[correction]\nlag_max = \"20s\"\n",
+            2,
+            "correction.lag_max",
+            "gps_timeout 10s is shorter than lag_max + 1s (21s)",
+        );
+        parse("[correction]\nlag = \"0s\"\ngps_timeout = \"1s\"\n").unwrap();
+        parse("[correction]\nlag = \"900ms\"\ngps_timeout = \"1900ms\"\n").unwrap();
+        // The gyro leads: a record is paired as soon as it arrives.
+        parse("[correction]\nlag = \"-900ms\"\ngps_timeout = \"1s\"\n").unwrap();
+    }
+
+    #[test]
+    fn lag_max_covers_one_grid_step_when_the_lag_is_estimated() {
+        rejected(
+            "[correction]\nlag_max = \"0s\"\n",
+            2,
+            "correction.lag_max",
+            "shorter than 50ms",
+        );
+        parse("[correction]\nlag_max = \"0s\"\nlag = \"0s\"\n").unwrap();
+        parse("[correction]\nlag_max = \"50ms\"\n").unwrap();
+    }
+
+    #[test]
+    fn coverage_and_change_steps_are_at_least_1() {
+        rejected(
+            "[correction]\ncoverage_steps = 0\n",
+            2,
+            "correction.coverage_steps",
+            "at least 1",
+        );
+        rejected(
+            "[correction]\nchange_steps = 0\n",
+            2,
+            "correction.change_steps",
+            "at least 1",
+        );
+    }
+
+    #[test]
+    fn change_threshold_is_positive() {
+        for v in ["0.0", "-1.0", "nan", "inf"] {
+            rejected(
+                &format!("[correction]\nchange_threshold = {v}\n"),
+                2,
+                "correction.change_threshold",
+                "positive number of degrees",
+            );
+        }
+    }
+
+    #[test]
+    fn fit_window_holds_coverage_steps_steps() {
+        rejected(
+            "[correction]\nfit_window = \"0s\"\n",
+            2,
+            "correction.fit_window",
+            "shorter than coverage_steps × step (3 × 1m = 3m)",
+        );
+        // Only the step is set: the error points at it.
+        rejected(
+            "[correction]\nstep = \"3h\"\n",
+            2,
+            "correction.step",
+            "fit_window 6h is shorter than coverage_steps × step (3 × 3h = 9h)",
+        );
+        parse("[correction]\nfit_window = \"3min\"\n").unwrap();
+    }
+
+    #[test]
+    fn uncertainties_are_finite_and_not_negative() {
+        for k in ["gps_sd", "drift_per_hour", "model_sd"] {
+            for v in ["-0.1", "nan", "inf"] {
+                rejected(
+                    &format!("[uncertainty]\n{k} = {v}\n"),
+                    2,
+                    &format!("uncertainty.{k}"),
+                    "finite number, 0 or more",
+                );
+            }
+            parse(&format!("[uncertainty]\n{k} = 0.0\n")).unwrap();
+        }
+    }
+
+    #[test]
+    fn stale_after_is_at_least_100ms() {
+        rejected(
+            "[policy]\nstale_after = \"0s\"\n",
+            2,
+            "policy.stale_after",
+            "shorter than 100ms",
+        );
+        parse("[policy]\nstale_after = \"100ms\"\n").unwrap();
+    }
+
+    #[test]
+    fn state_interval_is_at_least_1s() {
+        rejected(
+            "[state]\ninterval = \"0s\"\n",
+            2,
+            "state.interval",
+            "shorter than 1s",
+        );
+    }
+
+    /// The audit's configuration: every zero duration it tried is now an error.
+    #[test]
+    fn zero_durations_are_rejected() {
+        let text = "[policy]\nstale_after = \"0s\"\n[correction]\nrestart_gap = \"0s\"\n\
+                    gps_window = \"0s\"\nfit_window = \"0s\"\n[gyro]\ntimeout = \"0s\"\n";
+        assert!(parse(text).is_err());
     }
 
     #[test]
