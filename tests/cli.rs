@@ -98,6 +98,59 @@ fn check_config_accepts_the_example_and_names_file_line_and_key() {
 }
 
 #[test]
+fn check_config_accepts_every_shipped_config_file() {
+    let dir = format!("{}/config", env!("CARGO_MANIFEST_DIR"));
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = gyrofix()
+                .args(["check-config", path.to_str().unwrap()])
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 1, "no config/*.toml");
+}
+
+#[test]
+fn check_config_names_a_silent_talker_and_a_zero_duration() {
+    let dir = std::env::temp_dir().join(format!("gyrofix-cli-bounds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text, expect) in [
+        (
+            "talker.toml",
+            "[[output]]\nkind = \"stdout\"\ntalker = \"PA\"\n",
+            ":3: key `output[0].talker`",
+        ),
+        (
+            "restart.toml",
+            "[correction]\nstep = \"60s\"\nrestart_gap = \"0s\"\n",
+            ":3: key `correction.restart_gap`: restart_gap 0s must be longer than \
+             screening.max_gyro_gap (2s)",
+        ),
+    ] {
+        let bad = dir.join(name);
+        std::fs::write(&bad, text).unwrap();
+        let out = gyrofix()
+            .args(["check-config", bad.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let msg = String::from_utf8_lossy(&out.stderr);
+        assert!(msg.contains(&format!("{}{expect}", bad.display())), "{msg}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn every_command_has_help() {
     for cmd in ["replay", "fit", "check-config"] {
         let out = gyrofix().args([cmd, "--help"]).output().unwrap();
