@@ -114,6 +114,31 @@ impl Rig {
     }
 }
 
+/// What `gyrofix status --json` answers, or None while the daemon does not (yet) answer.
+fn snapshot(rig: &Rig) -> Option<gyrofix::daemon::status::Snapshot> {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("status")
+        .arg("--json")
+        .arg("--socket")
+        .arg(rig.dir.path("status.sock"))
+        .output()
+        .unwrap();
+    if !out.status.success() {
+        return None;
+    }
+    Some(serde_json::from_slice(&out.stdout).unwrap())
+}
+
+fn input_snapshot<'a>(
+    s: &'a gyrofix::daemon::status::Snapshot,
+    name: &str,
+) -> &'a gyrofix::daemon::status::InputSnapshot {
+    s.inputs
+        .iter()
+        .find(|i| i.name == name)
+        .unwrap_or_else(|| panic!("no input {name}: {s:?}"))
+}
+
 /// The output sentences a replay of the daemon's own raw logs produces, through the same engine.
 fn replay_sentences(cfg: &Config, dir: &Path) -> (Vec<String>, Option<f64>) {
     let mut merge = LogMerge::open(&logs(dir, "gyro"), &logs(dir, "attitude")).unwrap();
@@ -335,6 +360,120 @@ fn unplugged_lines_come_back_without_a_restart() {
         .filter(|l| l.contains("cannot open") && l.contains("line=\"attitude\""))
         .count();
     assert_eq!(att_cannot, 1, "{log}");
+}
+
+/// A line that stays open but goes silent (the gyro stops talking, no hang-up, no error) is
+/// reopened after its `timeout`, and again for as long as it stays silent; the transition is
+/// logged once, `gyrofix status` shows it silent with its open count going up, nothing goes out
+/// meanwhile, and once the gyro talks again corrected sentences flow at once.
+#[test]
+fn a_silent_line_is_reopened_and_read_again_when_data_resumes() {
+    let rig = Rig::new("silent", SERIAL_OUT);
+    // The gyro's timeout (the first in the test configuration) down to 1 s.
+    let text = std::fs::read_to_string(&rig.cfg).unwrap();
+    let text = text.replacen("timeout = \"3s\"", "timeout = \"1s\"", 1);
+    assert!(text.contains("port = \"") && text.contains("timeout = \"1s\""));
+    std::fs::write(&rig.cfg, text).unwrap();
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon_listening();
+    let feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 20),
+        "no output: {}",
+        d.log()
+    );
+    let mut last = None;
+    assert!(
+        wait_until(Duration::from_secs(10), || {
+            last = snapshot(&rig);
+            last.as_ref()
+                .is_some_and(|s| input_snapshot(s, "gyro").state == "open")
+        }),
+        "gyro never open in the status: {last:?}"
+    );
+    let opens0 = input_snapshot(last.as_ref().unwrap(), "gyro").opens;
+
+    // The gyro stops talking; its pty stays open (no hang-up, no read error).
+    *feeder.gyro.lock().unwrap() = None;
+    let gone = Instant::now();
+    let silent_logged = |log: &str| {
+        log.lines()
+            .filter(|l| l.contains("silent; reopening") && l.contains("line=\"gyro\""))
+            .count()
+    };
+    // Reopened at least three times (about a second each), and at least 4 s of silence, so what
+    // was in flight when it stopped has long gone out.
+    let mut last = None;
+    assert!(
+        wait_until(Duration::from_secs(30), || {
+            last = snapshot(&rig);
+            silent_logged(&d.log()) >= 1
+                && gone.elapsed() >= Duration::from_secs(4)
+                && last.as_ref().is_some_and(|s| {
+                    let g = input_snapshot(s, "gyro");
+                    g.state == "silent" && g.opens >= opens0 + 3
+                })
+        }),
+        "silent gyro not reopened: {last:?}\n{}",
+        d.log()
+    );
+    let g = input_snapshot(last.as_ref().unwrap(), "gyro");
+    eprintln!(
+        "silent gyro: opens {opens0} -> {} after {:?}",
+        g.opens,
+        gone.elapsed()
+    );
+    assert!(
+        input_snapshot(last.as_ref().unwrap(), "attitude").state == "open",
+        "the attitude line went on talking: {last:?}"
+    );
+    // No gyro, no output: nothing after what was in flight (generous slack on a loaded machine).
+    let late = lines.since(gone + Duration::from_millis(2500));
+    assert!(late.is_empty(), "output without a gyro: {late:?}");
+    // Each transition logged once, not once per reopen.
+    assert_eq!(silent_logged(&d.log()), 1, "{}", d.log());
+
+    // The gyro talks again on the same, never-closed pty.
+    *feeder.gyro.lock().unwrap() = Some(rig.gyro.as_ref().unwrap().master.try_clone().unwrap());
+    let back = Instant::now();
+    assert!(
+        wait_until(Duration::from_secs(15), || lines.since(back).len() >= 20),
+        "output did not resume: {}",
+        d.log()
+    );
+    let after = lines.first_after(back).unwrap() - back;
+    eprintln!("gyro talks again -> output: {after:?}");
+    assert!(
+        after < Duration::from_secs(5),
+        "output resumed only {after:?} after the gyro talked again"
+    );
+    for l in lines.since(back) {
+        let (talker, kind, h) = parse_heading(&l).unwrap_or_else(|| panic!("bad sentence {l:?}"));
+        assert_eq!((talker.as_str(), kind.as_str()), ("HE", "HDT"), "{l}");
+        assert!((90.0..110.0).contains(&h), "{l}");
+    }
+    let mut last = None;
+    assert!(
+        wait_until(Duration::from_secs(10), || {
+            last = snapshot(&rig);
+            last.as_ref()
+                .is_some_and(|s| input_snapshot(s, "gyro").state == "open" && s.emitting)
+        }),
+        "gyro not open again in the status: {last:?}"
+    );
+    let log = d.log();
+    assert!(
+        log.lines()
+            .any(|l| l.contains("receiving again") && l.contains("line=\"gyro\"")),
+        "{log}"
+    );
+    assert!(
+        d.child.try_wait().unwrap().is_none(),
+        "the daemon restarted or died"
+    );
+    let (status, _) = d.term();
+    assert!(status.success(), "{}", d.log());
 }
 
 /// A deterministic byte soup.
