@@ -632,6 +632,159 @@ fn a_blocked_or_missing_output_does_not_hold_the_others() {
     assert!(fin.contains("out0{written=0"), "{fin}");
 }
 
+/// Resumes output on a line [`Pty::stop_output`] suspended (as XON would), through a second fd
+/// on the slave: flow control belongs to the tty, not to one descriptor.
+fn resume_output(pty: &Pty) {
+    use std::os::unix::fs::OpenOptionsExt;
+    let slave = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .custom_flags(nix::libc::O_NOCTTY | nix::libc::O_NONBLOCK)
+        .open(&pty.link)
+        .unwrap();
+    nix::sys::termios::tcflow(&slave, nix::sys::termios::FlowArg::TCOON).expect("tcflow");
+}
+
+/// The gyro heading of sentence `n` in [`a_blocked_output_never_writes_a_stale_sentence_late`]:
+/// a different one for every sentence (0.01° apart), so each output sentence says which gyro
+/// sentence it answers, hence how old it is.
+fn numbered_heading(n: usize) -> String {
+    format!("{}.{:02}", 100 + n / 100, n % 100)
+}
+
+/// An output port that blocks (flow control: XOFF, a stalled USB adapter, a hung reader on a
+/// virtual port) for longer than `stale_after` and then unblocks: what comes out after it must
+/// not be older than `stale_after`, not even the sentence whose write had already begun when the
+/// port blocked, and the sentences dropped for it are counted as stale.
+///
+/// The port is blocked with TCOOFF rather than by not reading: a pty whose reader stops buffers
+/// some 64 KB, minutes of headings, before a write blocks.
+#[test]
+fn a_blocked_output_never_writes_a_stale_sentence_late() {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
+    use std::sync::{Arc, Mutex};
+    let rig = Rig::new("late", SERIAL_OUT);
+    let stale_after = Config::load(&rig.cfg).unwrap().policy.stale_after.0;
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon_listening();
+    let t0 = Instant::now();
+    // The gyro alone, without GPS: the daemon passes the heading through unchanged (correction 0,
+    // flagged), so an output heading is the gyro heading it answers, to the hundredth.
+    let sent: Arc<Mutex<Vec<Instant>>> = Arc::default();
+    let stop = Arc::new(AtomicBool::new(false));
+    let feeder = {
+        let (sent, stop) = (sent.clone(), stop.clone());
+        let mut g = rig.gyro.as_ref().unwrap().master.try_clone().unwrap();
+        std::thread::spawn(move || {
+            let start = Instant::now();
+            let mut n = 0usize;
+            while !stop.load(Relaxed) && n < 25_000 {
+                let s = format!("{}\r\n", nmea(&format!("HEHDT,{},T", numbered_heading(n))));
+                sent.lock().unwrap().push(Instant::now());
+                let _ = g.write_all(s.as_bytes());
+                n += 1;
+                if let Some(w) = (start + Duration::from_millis(50) * n as u32)
+                    .checked_duration_since(Instant::now())
+                {
+                    std::thread::sleep(w);
+                }
+            }
+        })
+    };
+    // The age of each output sentence received since `t`: arrival minus the gyro sentence's send.
+    let ages = |t: Instant| -> Vec<(Duration, String)> {
+        let sent = sent.lock().unwrap();
+        lines
+            .0
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|(at, l)| *at >= t && !l.is_empty())
+            .map(|(at, l)| {
+                let (_, _, h) = parse_heading(l).unwrap_or_else(|| panic!("bad sentence {l:?}"));
+                let n = ((h - 100.0) * 100.0).round() as usize;
+                assert!(
+                    n < sent.len() && l.contains(&format!(",{},", numbered_heading(n))),
+                    "{l:?} answers no gyro sentence sent"
+                );
+                (at.saturating_duration_since(sent[n]), l.clone())
+            })
+            .collect()
+    };
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 40),
+        "no output: {}",
+        d.log()
+    );
+    let before = ages(t0);
+    let normal = before.iter().map(|(a, _)| *a).max().unwrap();
+    eprintln!("unblocked: oldest of {} sentences {normal:?}", before.len());
+
+    // Blocked for twice `stale_after`, then unblocked.
+    out.stop_output();
+    std::thread::sleep(stale_after * 2);
+    let resumed = Instant::now();
+    resume_output(&out);
+    let mut last = None;
+    assert!(
+        wait_until(Duration::from_secs(30), || {
+            last = snapshot(&rig);
+            ages(resumed).len() >= 40
+                && last
+                    .as_ref()
+                    .is_some_and(|s| s.outputs[0].dropped_stale > 0)
+        }),
+        "after unblocking: {} sentences, status {last:?}\n{}",
+        ages(resumed).len(),
+        d.log()
+    );
+    stop.store(true, Relaxed);
+    feeder.join().unwrap();
+    let after = ages(resumed);
+    let (oldest, which) = after.iter().max_by_key(|(a, _)| *a).unwrap().clone();
+    let o = &last.as_ref().unwrap().outputs[0];
+    eprintln!(
+        "after unblocking: {} sentences, the first {:?} old, the oldest {oldest:?} ({which}); \
+         written {}, dropped_stale {}, dropped_full {}",
+        after.len(),
+        after[0].0,
+        o.written,
+        o.dropped_stale,
+        o.dropped_full
+    );
+    // Arrival minus send also holds the trip in (feeder -> daemon) and out (daemon -> reader),
+    // milliseconds normally; the slack is for a loaded machine, well under the 2 x stale_after a
+    // sentence written late would show.
+    let slack = Duration::from_millis(750);
+    assert!(
+        oldest <= stale_after + slack,
+        "a sentence went out {oldest:?} after the gyro sent it ({which}), stale_after {stale_after:?}"
+    );
+    // The first write after the block starts on a fresh line (CR LF), in case an abandoned write
+    // left half a sentence on the wire.
+    assert_eq!(
+        lines.since(resumed).first().map(String::as_str),
+        Some(""),
+        "{:?}",
+        &lines.since(resumed)[..3]
+    );
+    let log = d.log();
+    assert_eq!(
+        log.matches("blocked: sentences not written").count(),
+        1,
+        "{log}"
+    );
+    assert_eq!(log.matches("writing again").count(), 1, "{log}");
+    assert!(
+        d.child.try_wait().unwrap().is_none(),
+        "the daemon restarted or died"
+    );
+    let (status, _) = d.term();
+    assert!(status.success(), "{}", d.log());
+}
+
 fn steady(_t: f64) -> f64 {
     100.0
 }

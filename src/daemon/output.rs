@@ -8,6 +8,20 @@
 //! has waited longer than `policy.stale_after` (the port was blocked) is dropped instead of being
 //! written late, since a stale heading is worse than none.
 //!
+//! **A port that blocks mid-write.** Ageing a sentence when it leaves the queue is not enough: the
+//! one whose write had begun when the port blocked (flow control, a stalled USB adapter, a hung
+//! reader on a virtual port) would go out whenever the port unblocks, seconds late. So each write
+//! is bounded by what is left of its sentence's freshness (`stale_after` from when it was queued).
+//! A write that runs out is abandoned and counted in `dropped_stale`; on a tty, the kernel's output
+//! buffer, all of it older still, is discarded (`tcflush(TCOFLUSH)`); and the next write starts
+//! with CR LF, because the abandoned one, or the discarded buffer, may have left half a sentence
+//! on the wire, which the ADCP's parser would otherwise glue to the next one. On the normal path a
+//! write completes at its first poll, so the bound costs neither a syscall nor a timer.
+//!
+//! What the bound cannot see: bytes the kernel accepted but has not sent yet. A write blocks only
+//! once the tty's output buffer (on a pty, the reader's input buffer, tens of KB) is full; what is
+//! in it goes out late when the port drains, unless a later write times out and discards it.
+//!
 //! UDP sends one plain NMEA sentence per datagram (IEC 61162-450 style, without its header); a
 //! send error (unreachable network) is counted and reported at a limited rate, never retried.
 
@@ -318,23 +332,38 @@ impl OutputTask {
     }
 
     /// Writes until shutdown (true) or a write error (false). Write errors are warned about at
-    /// most once a minute.
+    /// most once a minute; a blocked port is told once when it blocks and once when it writes again.
     async fn write_loop(
         &self,
         mut w: Writer,
         shutdown: &mut Shutdown,
         limit: &mut RateLimit,
     ) -> bool {
+        // Set when a write ran out of time: the wire may hold a torn sentence.
+        let mut blocked = false;
         loop {
-            let (_, s) = tokio::select! {
+            let (at, s) = tokio::select! {
                 x = self.next() => x,
                 _ = shutdown.wait() => return true,
             };
-            let bytes = s.as_bytes();
+            // When the sentence becomes stale: its write must be over by then.
+            let fresh_until = at + self.stale_after;
+            // After an abandoned write, start on a fresh line (see the module documentation). Only
+            // then: one `write` per sentence otherwise.
+            let resync;
+            let bytes = if blocked {
+                resync = [b"\r\n".as_slice(), s.as_bytes()].concat();
+                &resync[..]
+            } else {
+                s.as_bytes()
+            };
             let r = tokio::select! {
-                r = async {
+                r = tokio::time::timeout_at(fresh_until, async {
                     match &mut w {
                         Writer::Serial(p) => p.write_all(bytes).await,
+                        // tokio's stdout writes from a blocking thread, which abandoning the write
+                        // does not stop: those bytes still go out, late (stdout is for the demo and
+                        // pipes, not for the ADCP).
                         Writer::Stdout(o) => {
                             o.write_all(bytes).await?;
                             o.flush().await
@@ -344,14 +373,18 @@ impl OutputTask {
                             o.flush().await
                         }
                     }
-                } => r,
+                }) => r,
                 _ = shutdown.wait() => return true,
             };
             match r {
-                Ok(()) => {
+                Ok(Ok(())) => {
                     self.queue.counters.written.fetch_add(1, Relaxed);
+                    if blocked {
+                        info!(output = %self.name, "writing again");
+                        blocked = false;
+                    }
                 }
-                Err(e) => {
+                Ok(Err(e)) => {
                     self.queue.counters.errors.fetch_add(1, Relaxed);
                     if let Some(n) = limit.check() {
                         warn!(output = %self.name, error = %e, suppressed = n, "write failed");
@@ -361,6 +394,23 @@ impl OutputTask {
                     }
                     // stdout or a writer that failed: nothing to reopen; keep draining the queue.
                     let _ = shutdown.sleep(Duration::from_secs(1)).await;
+                }
+                Err(_elapsed) => {
+                    // Not written within `stale_after` of being queued: stale, dropped.
+                    self.queue.counters.dropped_stale.fetch_add(1, Relaxed);
+                    if let Writer::Serial(p) = &w {
+                        use tokio_serial::SerialPort;
+                        // Everything in the kernel's buffer was queued before this sentence.
+                        let _ = p.clear(tokio_serial::ClearBuffer::Output);
+                    }
+                    if !blocked {
+                        warn!(
+                            output = %self.name,
+                            stale_after_s = self.stale_after.as_secs_f64(),
+                            "blocked: sentences not written within stale_after are dropped"
+                        );
+                        blocked = true;
+                    }
                 }
             }
         }
@@ -412,5 +462,72 @@ impl OutputTask {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sentence::format::format_heading;
+    use crate::sentence::HeadingKind;
+    use tokio::io::AsyncReadExt;
+
+    fn hdt(h: f64) -> SentenceBuf {
+        let mut b = SentenceBuf::default();
+        format_heading(&mut b, HeadingKind::Hdt, Talker(*b"HE"), h, 2);
+        b
+    }
+
+    /// A write that cannot finish within `stale_after` of its sentence being queued is abandoned
+    /// half-way (a torn sentence on the wire), counted stale, and the next sentence starts on a
+    /// fresh line, so the reader's parser drops the torn one instead of gluing it to the next.
+    #[tokio::test(start_paused = true)]
+    async fn a_write_outlasting_its_freshness_is_dropped_and_the_next_starts_on_a_fresh_line() {
+        // Room for 10 bytes: the first sentence's write stops after them until someone reads.
+        let (w, mut r) = tokio::io::duplex(10);
+        let queue = OutputQueue::new(8);
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let task = OutputTask {
+            name: "test".into(),
+            sink: OutputSink::Writer(Box::new(w)),
+            queue: queue.clone(),
+            stale_after: Duration::from_secs(2),
+            ready: None,
+        };
+        let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
+        let (first, second) = (hdt(100.0), hdt(101.0));
+        queue.push(first);
+        tokio::time::sleep(Duration::from_millis(1900)).await;
+        let c = &queue.counters;
+        assert_eq!(
+            c.dropped_stale.load(Relaxed),
+            0,
+            "given up before stale_after"
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        assert_eq!(c.dropped_stale.load(Relaxed), 1);
+        assert_eq!(c.written.load(Relaxed), 0);
+
+        queue.push(second);
+        let mut want = first.as_bytes()[..10].to_vec();
+        want.extend_from_slice(b"\r\n");
+        want.extend_from_slice(second.as_bytes());
+        let mut got = vec![0u8; want.len()];
+        r.read_exact(&mut got).await.unwrap();
+        assert_eq!(
+            String::from_utf8_lossy(&got),
+            String::from_utf8_lossy(&want)
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+        assert_eq!(c.written.load(Relaxed), 1);
+
+        // Written again: no more CR LF in front.
+        let third = hdt(102.0);
+        queue.push(third);
+        let mut got = vec![0u8; third.len()];
+        r.read_exact(&mut got).await.unwrap();
+        assert_eq!(got, third.as_bytes());
+        stop_tx.send(true).unwrap();
+        h.await.unwrap();
     }
 }
