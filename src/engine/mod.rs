@@ -188,7 +188,18 @@ impl Corrected {
             Some(SentenceChoice::Hdt) => HeadingKind::Hdt,
             Some(SentenceChoice::Ths) => HeadingKind::Ths(mode),
         };
-        let talker = fmt.talker.unwrap_or(self.gyro_talker);
+        // The configuration only allows talkers that can be emitted; a mirrored one is whatever
+        // the gyro sent, and the parser takes a lowercase one ("he"): uppercased, it is what the
+        // gyro meant, and anything still unusable becomes HE, a gyro's own. An output never goes
+        // silent over the gyro's spelling.
+        let talker = fmt.talker.unwrap_or_else(|| {
+            let t = Talker(self.gyro_talker.0.map(|b| b.to_ascii_uppercase()));
+            if t.is_emittable() {
+                t
+            } else {
+                Talker::HE
+            }
+        });
         crate::sentence::format::format_heading(
             out,
             kind,
