@@ -214,7 +214,8 @@ pub struct ScreeningConfig {
     pub aiding_min: u8,
     /// Seapath `$PSXN,20` heading quality at most this (0 normal, 1 reduced, 2 invalid).
     pub seapath_quality_max: u8,
-    /// A Seapath quality record older than this no longer gates.
+    /// A Seapath quality record gates the headings for this long; once the input has reported
+    /// its quality, a heading without a report this recent is rejected ("quality stale").
     pub seapath_quality_age: Dur,
     pub pitch_max: f64,
     pub roll_max: f64,

@@ -356,6 +356,26 @@ fn mirrored_output_keeps_the_gyros_sentence_and_talker() {
 }
 
 #[test]
+fn a_mirrored_talker_the_gyro_spelled_oddly_is_still_emitted() {
+    // The parser takes a lowercase talker; a mirrored output must not go silent over it (the
+    // formatter refuses what is not two capitals or digits). Found by tests/bad_input.rs.
+    use gyrofix::engine::OutputFormat;
+    use gyrofix::sentence::format::SentenceBuf;
+    let mut out = SentenceBuf::default();
+    for (talker, want) in [("he", "HE"), ("hE", "HE"), ("a1", "A1"), ("HC", "HC")] {
+        let mut d = Drive::new(&Config::default());
+        let c = d
+            .gyro(DAY334, &nmea(&format!("{talker}HDT,12.5,T")))
+            .unwrap();
+        c.format(&OutputFormat::default(), &mut out);
+        assert_eq!(
+            out.as_str(),
+            format!("{}\r\n", nmea(&format!("{want}HDT,12.50,T")))
+        );
+    }
+}
+
+#[test]
 fn wave_yaw_in_a_long_gap_does_not_wear_the_gps_value_away() {
     // Two hours without GPS on a steady course with ±2° of yaw: the correction must stay with the
     // last GPS value, 0.6° off the model, not decay to the model step by step.
@@ -402,4 +422,137 @@ fn the_offset_estimator_carries_the_gps_offset_across_a_turn() {
         "{:?}",
         d.last()
     );
+}
+
+#[test]
+fn a_gps_compass_in_dead_reckoning_is_not_a_reference() {
+    // A GPS compass sending THS: 103° against the gyro's 100°. In mode A it is the GPS and
+    // pairs (+3°); in mode E it is coasting on its own rate sensor, and is screened out.
+    for mode in ["A", "E"] {
+        let mut d = Drive::new(&fixed_lag_cfg());
+        for i in 0..600i64 {
+            let t = DAY334 + i * S / 10;
+            d.gyro(t, &hdt("HE", 100.0));
+            if i % 5 == 2 {
+                d.attitude(t + 30_000, &nmea(&format!("GPTHS,103.00,{mode}")));
+            }
+        }
+        let (c, st) = (d.last(), d.engine.stats());
+        if mode == "A" {
+            assert_eq!(c.source, Source::Gps, "{c:?}");
+            assert!((c.correction - 3.0).abs() < 1e-9, "{c:?}");
+        } else {
+            assert_eq!((c.source, st.pairs), (Source::None, 0), "{c:?}");
+            assert_eq!(st.rejected.get("estimated heading").copied(), Some(120));
+        }
+    }
+}
+
+#[test]
+fn a_gyro_in_dead_reckoning_is_corrected_and_stays_flagged() {
+    // THS mode E from the gyro is usable, flagged (DESIGN §3): corrected by the GPS like any
+    // other, and the mirrored sentence still says E.
+    use gyrofix::engine::OutputFormat;
+    use gyrofix::sentence::format::SentenceBuf;
+    let mut d = Drive::new(&fixed_lag_cfg());
+    for i in 0..600i64 {
+        let t = DAY334 + i * S / 10;
+        d.gyro(t, &nmea("HETHS,100.00,E"));
+        if i % 5 == 2 {
+            d.attitude(t + 30_000, &att(103.0));
+        }
+    }
+    let c = d.last();
+    assert_eq!(c.source, Source::Gps, "{c:?}");
+    assert!((c.correction - 3.0).abs() < 1e-6, "{c:?}");
+    let mut out = SentenceBuf::default();
+    c.format(&OutputFormat::default(), &mut out);
+    assert_eq!(out.as_str(), format!("{}\r\n", nmea("HETHS,103.00,E")));
+}
+
+#[test]
+fn a_gyro_silent_past_restart_gap_is_fitted_again_from_what_follows() {
+    // The box survey on the day-334 curve, then the gyro silent for 6 min (a power cut: longer
+    // than `restart_gap`, 5 min) and back on day 335's curve. The fit forgets the steps from
+    // before the cut: three legs after it, the model is day 335's. Without the cut the same
+    // three legs are fitted together with the old ones (the detection of a change of curve,
+    // which would also get there, is set out of reach: this is about the restart).
+    let day335 = ErrorModel {
+        form: Form::Cos,
+        theta_m: -2.77,
+        theta_i: -1.34,
+    };
+    let legs = [0.0, 90.0, 180.0, 270.0];
+    let mut cfg = fixed_lag_cfg();
+    cfg.correction.change_steps = 1000;
+    let run = |silence: i64| {
+        let mut d = Drive::new(&cfg);
+        let mut t = DAY334;
+        for k in 0..8 {
+            let h = legs[k % 4];
+            t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
+        }
+        t += silence;
+        for k in 0..3 {
+            let h = legs[k % 4];
+            t = sail(&mut d, t, 1800.0, &|_| h, &err_of(day335), &|_| true);
+        }
+        (d.engine.model().unwrap(), d.engine.stats())
+    };
+    let (cut, st) = run(360 * S);
+    assert_eq!(st.rejected.get("gyro restart").copied(), Some(1));
+    assert!(
+        (cut.theta_m - day335.theta_m).abs() < 0.05 && (cut.theta_i - day335.theta_i).abs() < 0.05,
+        "{cut:?}"
+    );
+    let (on, st) = run(0);
+    assert_eq!(st.rejected.get("gyro restart"), None);
+    assert!((on.theta_m - day335.theta_m).abs() > 0.2, "{on:?}");
+}
+
+#[test]
+fn a_seapath_that_stops_reporting_its_quality_is_not_trusted() {
+    // `$PSXN,20` said "heading invalid" (quality 2), then no more quality records: its
+    // `$PSXN,23` headings stay out once the report is older than `seapath_quality_age` (5 s),
+    // as "quality stale", not trusted ungated. When the reports come back normal, they pair.
+    let mut d = Drive::new(&fixed_lag_cfg());
+    d.attitude(DAY334, &nmea("PSXN,20,0,0,2,0"));
+    let heading = |i: i64| {
+        let h = nmea("PSXN,23,0.1,0.2,103.00,0.0");
+        (DAY334 + i * S / 10, h)
+    };
+    for i in 0..600i64 {
+        let (t, h) = heading(i);
+        d.gyro(t, &hdt("HE", 100.0));
+        if i % 5 == 2 {
+            d.attitude(t + 30_000, &h);
+        }
+    }
+    let st = d.engine.stats();
+    assert_eq!(st.accepted, 0, "{:?}", st.rejected);
+    assert_eq!(st.rejected.get("heading quality").copied(), Some(10));
+    assert_eq!(st.rejected.get("quality stale").copied(), Some(110));
+    for i in 600..1200i64 {
+        let (t, h) = heading(i);
+        d.gyro(t, &hdt("HE", 100.0));
+        if i % 10 == 0 {
+            d.attitude(t, &nmea("PSXN,20,0,0,0,0"));
+        }
+        if i % 5 == 2 {
+            d.attitude(t + 30_000, &h);
+        }
+    }
+    let c = d.last();
+    assert_eq!(c.source, Source::Gps, "{c:?}");
+    assert!((c.correction - 3.0).abs() < 1e-9, "{c:?}");
+    // A GPS compass that never reports a quality is screened only on what it sends.
+    let mut d = Drive::new(&fixed_lag_cfg());
+    for i in 0..600i64 {
+        let t = DAY334 + i * S / 10;
+        d.gyro(t, &hdt("HE", 100.0));
+        if i % 5 == 2 {
+            d.attitude(t + 30_000, &nmea("GPHDT,103.00,T"));
+        }
+    }
+    assert_eq!(d.last().source, Source::Gps);
 }

@@ -269,6 +269,8 @@ pub struct Engine {
     gap_start: Option<Micros>,
     gap_heading: CircularMean,
     gate: Option<(Micros, SeapathQuality)>,
+    /// Whether the attitude input has reported its quality (`$PSXN,20`) since the start.
+    gate_seen: bool,
     family_seen: [Option<Micros>; 4],
     nav: Navigation,
     /// `speed_error` of `nav`.
@@ -361,6 +363,7 @@ impl Engine {
             gap_start: None,
             gap_heading: CircularMean::default(),
             gate: None,
+            gate_seen: false,
             family_seen: [None; 4],
             nav: Navigation::default(),
             speed: None,
@@ -527,6 +530,7 @@ impl Engine {
             }
             Sentence::SeapathQuality(q) => {
                 self.gate = Some((t, *q));
+                self.gate_seen = true;
                 self.stats.ignored += 1;
                 return;
             }
@@ -554,6 +558,20 @@ impl Engine {
             .gate
             .filter(|(gt, _)| t - *gt <= self.quality_age && t >= *gt)
             .map(|g| g.1);
+        // A receiver that reports its heading quality and has stopped (or whose last report is
+        // from before a clock step) is one whose quality is no longer known: its last word may
+        // have been "invalid". Without any report, as from a plain GPS compass, there is only
+        // the screening.
+        if gate.is_none()
+            && self.gate_seen
+            && matches!(
+                s,
+                Sentence::SeapathAttitude(_) | Sentence::Hdt { .. } | Sentence::Ths { .. }
+            )
+        {
+            self.reject_line(Input::Attitude, "quality stale");
+            return;
+        }
         let reasons = screen(s, &self.cfg.screening, gate.as_ref());
         if !reasons.is_empty() {
             for n in reasons.names() {

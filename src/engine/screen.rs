@@ -1,16 +1,16 @@
 //! Screening of GPS attitude records on their own quality figures, before pairing: the Ashtech
 //! reset flag and mrms/brms, POS MV heading standard deviation and aiding, the Seapath heading
-//! quality of the latest `$PSXN,20`, and pitch/roll limits. (The outlier screen against the
+//! quality of the latest `$PSXN,20`, a THS in dead reckoning (mode E), and pitch/roll limits. (The outlier screen against the
 //! recent median needs the gyro, so it happens after pairing, in the engine.)
 
 use crate::config::{AttitudeFormat, ScreeningConfig};
-use crate::sentence::{SeapathQuality, Sentence};
+use crate::sentence::{SeapathQuality, Sentence, ThsMode};
 
 /// Set of reasons a record failed; a record can fail several at once and each is counted.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Reasons(u16);
 
-const NAMES: [&str; 8] = [
+const NAMES: [&str; 9] = [
     "reacquisition flag",
     "mrms",
     "brms",
@@ -19,6 +19,7 @@ const NAMES: [&str; 8] = [
     "heading quality",
     "pitch",
     "roll",
+    "estimated heading",
 ];
 
 impl Reasons {
@@ -30,6 +31,7 @@ impl Reasons {
     pub const SEAPATH_QUALITY: Reasons = Reasons(32);
     pub const PITCH: Reasons = Reasons(64);
     pub const ROLL: Reasons = Reasons(128);
+    pub const ESTIMATED: Reasons = Reasons(256);
 
     fn add(&mut self, r: Reasons) {
         self.0 |= r.0;
@@ -133,6 +135,16 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
             (p.pitch, p.roll)
         }
         Sentence::SeapathAttitude(p) => (p.pitch, p.roll),
+        // A GPS compass's THS in mode E is its dead reckoning (it lost the GPS and coasts on
+        // its own rate sensor): a heading from the gyro's side of the comparison, not a GPS
+        // reference to correct the gyro with. (From the gyro, mode E is usable and flagged.)
+        Sentence::Ths {
+            mode: ThsMode::Estimated,
+            ..
+        } => {
+            r.add(Reasons::ESTIMATED);
+            (None, None)
+        }
         _ => (None, None),
     };
     if matches!(

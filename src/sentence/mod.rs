@@ -428,6 +428,9 @@ mod tests {
                         ("heading accuracy", Sentence::PosMv(a)) => {
                             a.heading_sd.is_some_and(|sd| sd > 0.02)
                         }
+                        ("estimated heading", Sentence::Ths { mode, .. }) => {
+                            mode == ThsMode::Estimated
+                        }
                         _ => false,
                     };
                     assert!(carried, "{line}: {reason} not carried in {s:?}");
