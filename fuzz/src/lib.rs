@@ -197,19 +197,9 @@ pub fn check_corrected(cfg: &Config, c: &Corrected) {
             % (FORMATS.len() - 1);
     for fmt in [&FORMATS[0], &FORMATS[other]] {
         c.format(fmt, &mut buf);
-        // Only an invalid talker makes the formatter write nothing; the gyro's own talker came
-        // through our parser, which accepts letters and digits, so a lowercase or `P…` talker
-        // may be refused when mirrored. Anything written must be valid.
-        if buf.is_empty() {
-            let t = fmt.talker.unwrap_or(c.gyro_talker).0;
-            assert!(
-                !t.iter()
-                    .all(|b| b.is_ascii_uppercase() || b.is_ascii_digit())
-                    || t[0] == b'P',
-                "nothing written for {c:?} with {fmt:?}"
-            );
-            continue;
-        }
+        // Every gyro heading is emitted: the configured talkers are valid, and a mirrored one
+        // the gyro spelled oddly is uppercased or becomes HE.
+        assert!(!buf.is_empty(), "nothing written for {c:?} with {fmt:?}");
         check_emitted(buf.as_bytes(), c.corrected_heading, fmt.decimals);
     }
 }
