@@ -212,6 +212,9 @@ pub struct ScreeningConfig {
     pub heading_sd_max: f64,
     /// POS MV aiding status at least this (0 = do not check).
     pub aiding_min: u8,
+    /// POS MV IMU status must be one of these (empty = do not check). Vendors number it
+    /// differently: a POS MV sends 1 with a good IMU.
+    pub imu_ok: Vec<u8>,
     /// Seapath `$PSXN,20` heading quality at most this (0 normal, 1 reduced, 2 invalid).
     pub seapath_quality_max: u8,
     /// A Seapath quality record gates the headings for this long; once the input has reported
@@ -236,6 +239,7 @@ impl Default for ScreeningConfig {
             brms_max: 0.2,
             heading_sd_max: 0.02,
             aiding_min: 0,
+            imu_ok: Vec::new(),
             seapath_quality_max: 0,
             seapath_quality_age: Dur::secs(5),
             pitch_max: 20.0,

@@ -556,3 +556,36 @@ fn a_seapath_that_stops_reporting_its_quality_is_not_trusted() {
     }
     assert_eq!(d.last().source, Source::Gps);
 }
+
+#[test]
+fn a_pos_mv_is_screened_on_its_imu_status_when_asked() {
+    // The UHDAS POS MV record (heading sd 0.012°) with IMU status 1 (good) and 0: unchecked by
+    // default, both pair; with `imu_ok = [1]` only the good one does.
+    for (imu_ok, want) in [(vec![], 120), (vec![1u8], 60)] {
+        let mut cfg = fixed_lag_cfg();
+        cfg.screening.imu_ok = imu_ok;
+        let mut d = Drive::new(&cfg);
+        for i in 0..600i64 {
+            let t = DAY334 + i * S / 10;
+            d.gyro(t, &hdt("HE", 100.0));
+            if i % 5 == 2 {
+                let imu = (i / 5) % 2;
+                d.attitude(
+                    t + 30_000,
+                    &nmea(&format!(
+                        "PASHR,1839{:02}.{:03},103.00,T,-1.63,1.51,0.14,0.020,0.020,0.012,2,{imu}",
+                        i / 10,
+                        (i % 10) * 100 + 30
+                    )),
+                );
+            }
+        }
+        let st = d.engine.stats();
+        assert_eq!(st.attitude_records, want, "{:?}", st.rejected);
+        assert_eq!(
+            st.rejected.get("imu status").copied().unwrap_or(0),
+            120 - want
+        );
+        assert_eq!(d.last().source, Source::Gps);
+    }
+}

@@ -1,7 +1,8 @@
 //! Screening of GPS attitude records on their own quality figures, before pairing: the Ashtech
-//! reset flag and mrms/brms, POS MV heading standard deviation and aiding, the Seapath heading
-//! quality of the latest `$PSXN,20`, a THS in dead reckoning (mode E), and pitch/roll limits. (The outlier screen against the
-//! recent median needs the gyro, so it happens after pairing, in the engine.)
+//! reset flag and mrms/brms, POS MV heading standard deviation, aiding and IMU status, the
+//! Seapath heading quality of the latest `$PSXN,20`, a THS in dead reckoning (mode E), and
+//! pitch/roll limits. (The outlier screen against the recent median needs the gyro, so it
+//! happens after pairing, in the engine.)
 
 use crate::config::{AttitudeFormat, ScreeningConfig};
 use crate::sentence::{SeapathQuality, Sentence, ThsMode};
@@ -10,7 +11,7 @@ use crate::sentence::{SeapathQuality, Sentence, ThsMode};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Reasons(u16);
 
-const NAMES: [&str; 9] = [
+const NAMES: [&str; 10] = [
     "reacquisition flag",
     "mrms",
     "brms",
@@ -20,6 +21,7 @@ const NAMES: [&str; 9] = [
     "pitch",
     "roll",
     "estimated heading",
+    "imu status",
 ];
 
 impl Reasons {
@@ -32,6 +34,7 @@ impl Reasons {
     pub const PITCH: Reasons = Reasons(64);
     pub const ROLL: Reasons = Reasons(128);
     pub const ESTIMATED: Reasons = Reasons(256);
+    pub const IMU: Reasons = Reasons(512);
 
     fn add(&mut self, r: Reasons) {
         self.0 |= r.0;
@@ -131,6 +134,9 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
             }
             if cfg.aiding_min > 0 && p.aiding.is_none_or(|a| a < cfg.aiding_min) {
                 r.add(Reasons::AIDING);
+            }
+            if !cfg.imu_ok.is_empty() && p.imu.is_none_or(|s| !cfg.imu_ok.contains(&s)) {
+                r.add(Reasons::IMU);
             }
             (p.pitch, p.roll)
         }
