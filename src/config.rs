@@ -723,8 +723,9 @@ impl Config {
             "screening.seapath_quality_age",
             s.seapath_quality_age,
             Duration::from_secs(1),
-            "a Seapath quality record older than this stops gating, so a \"heading invalid\" \
-             ($PSXN,20) would be forgotten before the next one arrives",
+            "a Seapath quality record ($PSXN,20) gates the headings for this long and a \
+             heading without a younger one is rejected (quality stale), so a receiver \
+             reporting once a second would have its headings rejected between reports",
         )?;
 
         let c = &self.correction;
