@@ -1056,7 +1056,7 @@ fn clock_steps_neither_crash_nor_corrupt() {
             stop: Some(stop_rx),
             ..Edges::default()
         };
-        let daemon = tokio::spawn(run_with(cfg, edges));
+        let daemon = tokio::spawn(run_with(cfg.clone(), edges));
         let mut sent = 0usize;
         let mut tick = tokio::time::interval(Duration::from_millis(50));
         for n in 0..200u64 {
@@ -1110,6 +1110,28 @@ fn clock_steps_neither_crash_nor_corrupt() {
             2,
             "rotation to the stepped day: {:?}",
             logs(&dir.0, "gyro")
+        );
+        // The raw logs, replayed, give what went out: across both steps and the rotation.
+        let mut merge = LogMerge::open(&logs(&dir.0, "gyro"), &logs(&dir.0, "attitude")).unwrap();
+        let mut engine = Engine::new(&cfg);
+        let mut replayed = Vec::new();
+        merge.for_each(|t, input, _, line| {
+            if let Some(c) = engine.handle(t, input, line) {
+                if emits(&c, cfg.policy.startup) {
+                    let mut b = SentenceBuf::default();
+                    c.format(&fmt, &mut b);
+                    replayed.push(b.as_str().trim_end().to_string());
+                }
+            }
+        });
+        assert_eq!(replayed, out, "{}", report.status);
+        assert!(
+            report
+                .status
+                .contains(&format!("pairs={}", engine.stats().pairs)),
+            "{}: {:?}",
+            report.status,
+            engine.stats().pairs
         );
     });
 }
