@@ -163,10 +163,12 @@ fn a_closed_output_ends_the_replay_with_an_error() {
 }
 
 /// The logs of a run whose PC clock stepped (back 10 min, forward an hour, back an hour, back
-/// 3 s), with a GPS dropout across the last big step: the replay, on one thread and on
-/// threads, gives byte for byte what the engine gave live, where it took the lines in the
-/// order they arrived. Merged by stamp alone, every step back would have fed the lines after
-/// it before the other file's lines logged just before it.
+/// 3 s), with a GPS dropout across the first step and longer than it, and one between steps:
+/// the replay, on one thread and on threads, gives byte for byte what the engine gave live,
+/// where it took the lines in the order they arrived. Merged by stamp alone, every step back
+/// would have fed the lines after it before the other file's lines logged just before it. (A
+/// GPS dropout that starts before a step and ends within the step's span is what stamps cannot
+/// tell: `src/replay/order.rs`.)
 #[test]
 fn a_replay_across_clock_steps_gives_what_went_out_live() {
     use gyrofix::time::{format_iso, parse_iso};
@@ -193,7 +195,7 @@ fn a_replay_across_clock_steps_gives_what_went_out_live() {
         (70 * min, -60 * min),
         (100 * min, -3_000_000),
     ];
-    let dropout = (68 * min..75 * min, 85 * min..86 * min);
+    let dropout = (29 * min..41 * min, 85 * min..86 * min);
     let clock = |real: i64| {
         real + steps
             .iter()

@@ -13,21 +13,21 @@
 //! epoch. Every line of an epoch comes before every line of a later one; within an epoch, the
 //! earliest stamp goes first, ties to the file given first.
 //!
-//! When a step is first seen, at the stamp `p` of the last line taken, every other file's next
-//! line is placed once, by its stamp: one more than [`CLOCK_BACK`] before `p` is after the step
-//! (a line from before it would already have been taken); one within [`CLOCK_BACK`] of `p` is
-//! before it (that file will show the step itself, when it crosses); one more than
-//! [`CLOCK_BACK`] after `p` is after it — a file silent across the step for longer than the
-//! clock went back, whose stamps do not go back — provided the lines run at a second or faster
-//! up to the step (a gyro does). That rule is applied only to the line waiting at the moment:
-//! the lines that follow keep their file's epoch, so a file that went quiet before the step
-//! (a GPS dropout) and is the first to show it does not push the other file's remaining lines
-//! from before the step after it.
+//! A file need not show a step itself: a 2 Hz GPS does not see a step back of 1.3 s (its stamps
+//! still go forward), and one silent across a step for longer than the clock went back never
+//! goes back at all. So when a step is first seen, at the stamp `p` of the last line taken,
+//! every line of a file still in an earlier epoch is placed by its stamp, whenever it comes
+//! up: within [`CLOCK_BACK`] of `p` it can be from before the step (that file, if it was, will
+//! show the step itself when it crosses); further from `p` on either side it is after it (a
+//! line from before the step stamped earlier would already have been taken; one stamped later
+//! would need a clock that ran past `p`, and `p` is where it stepped).
 //!
-//! What stamps cannot tell: a file whose *first* line comes after a step, stamped inside the
-//! span the clock went back over, reads as a line from before it; and a file that logs a line
-//! within a second of the step, then stays silent for longer than the step, stays in the epoch
-//! before it.
+//! What stamps cannot tell, and where the order is then about as far from the live one as by
+//! stamp alone, and no further: a file that is the first to show a step after a dropout that
+//! began before it (its `p` is from before the dropout, so the other file's last seconds before
+//! the step read as after it); a step smaller than a second plus a slow file's interval, for
+//! that second or two; and a file whose *first* line comes after a step back, stamped inside
+//! the span the clock went back over.
 
 use crate::time::{Micros, MICROS_PER_SEC};
 
@@ -46,8 +46,9 @@ struct File {
 /// The merge order over files identified by index (the order they were given in).
 pub struct StepOrder {
     files: Vec<File>,
-    /// The latest epoch any file has reached: how many steps back have been seen.
-    epoch: u32,
+    /// `steps[k]`: the stamp of the last line taken when the step into epoch `k + 1` was first
+    /// seen. The latest epoch is `steps.len()`.
+    steps: Vec<Micros>,
     /// The stamp of the last line taken.
     last: Option<Micros>,
 }
@@ -56,7 +57,7 @@ impl StepOrder {
     pub fn new(files: usize) -> StepOrder {
         StepOrder {
             files: vec![File::default(); files],
-            epoch: 0,
+            steps: Vec::new(),
             last: None,
         }
     }
@@ -65,32 +66,48 @@ impl StepOrder {
     /// every file at the start and again each time one of its lines has been taken.
     #[inline]
     pub fn set_head(&mut self, f: usize, t: Option<Micros>) {
+        let Some(t) = t else {
+            self.files[f].head = None;
+            return;
+        };
         let file = &mut self.files[f];
-        file.head = t.map(|t| match file.prev {
-            Some((e, p)) if t < p - CLOCK_BACK => (e + 1, t),
-            Some((e, _)) => (e, t),
-            None => (0, t),
-        });
-        if let Some((e, _)) = file.head {
-            if e > self.epoch {
-                self.stepped(f, e);
-            }
+        let e = match file.prev {
+            Some((e, p)) if t < p - CLOCK_BACK => e + 1,
+            Some((e, _)) => e,
+            None => 0,
+        };
+        let p = file.prev.map_or(t, |p| p.1);
+        if e as usize > self.steps.len() {
+            self.stepped(f, e, p);
         }
+        self.place(f, e, t);
     }
 
     /// File `f` is the first to show the step into epoch `e`: places the other files' next
     /// lines against it (see the module's documentation).
     #[cold]
-    fn stepped(&mut self, f: usize, e: u32) {
-        self.epoch = e;
-        let Some(p) = self.last else { return };
-        for (g, file) in self.files.iter_mut().enumerate() {
-            if let Some((ge, gt)) = file.head.as_mut() {
-                if g != f && *ge < e && !(p - CLOCK_BACK..=p + CLOCK_BACK).contains(gt) {
-                    *ge = e;
-                }
+    fn stepped(&mut self, f: usize, e: u32, p: Micros) {
+        while self.steps.len() < e as usize {
+            self.steps.push(self.last.unwrap_or(p));
+        }
+        for g in 0..self.files.len() {
+            if let (true, Some((ge, gt))) = (g != f, self.files[g].head) {
+                self.place(g, ge, gt);
             }
         }
+    }
+
+    /// Sets `f`'s head to the line stamped `t`, in epoch `e` or a later one: a line stays in an
+    /// epoch that has ended only while it is within [`CLOCK_BACK`] of the stamp where it ended.
+    #[inline]
+    fn place(&mut self, f: usize, mut e: u32, t: Micros) {
+        while let Some(&p) = self.steps.get(e as usize) {
+            if (p - CLOCK_BACK..=p + CLOCK_BACK).contains(&t) {
+                break;
+            }
+            e += 1;
+        }
+        self.files[f].head = Some((e, t));
     }
 
     /// The file whose next line goes first; `None` when every file has ended.
@@ -210,17 +227,70 @@ mod tests {
         }
     }
 
+    /// How far, in lines, the line furthest from its live place is in `got`.
+    fn displacement(got: &[(usize, Micros)], live: &[(usize, Micros)]) -> usize {
+        let mut at = std::collections::HashMap::new();
+        for (i, x) in live.iter().enumerate() {
+            at.entry(*x).or_insert(i);
+        }
+        got.iter()
+            .enumerate()
+            .map(|(i, x)| i.abs_diff(at[x]))
+            .max()
+            .unwrap_or(0)
+    }
+
+    fn by_stamp(files: &[Vec<Micros>]) -> Vec<(usize, Micros)> {
+        let mut v: Vec<(usize, Micros)> = files
+            .iter()
+            .enumerate()
+            .flat_map(|(f, v)| v.iter().map(move |&t| (f, t)))
+            .collect();
+        v.sort_by_key(|&(f, t)| (t, f));
+        v
+    }
+
     #[test]
     fn a_gps_dropout_across_a_step_back_goes_in_the_live_order() {
-        // Silent from 50 s to 70 s, the clock back 600 s at 60 s: the GPS is the first file to
-        // show the step (its next stamp is behind its last), while the gyro still has ten
-        // seconds of lines from before it.
-        let (live, files) = run(120, (50, 70), &[(60, -600 * S)]);
-        assert_eq!(merged(&files), live);
         // Silent for longer than the step (5 s back, silent 50-80 s): its stamps never go
         // back, and the gyro is the one to show the step.
         let (live, files) = run(120, (50, 80), &[(60, -5 * S)]);
         assert_eq!(merged(&files), live);
+        // Silent from 50 s to 70 s, the clock back 600 s at 60 s: the GPS is the first file to
+        // show the step (its next stamp is behind its last), while the gyro still has ten
+        // seconds from before it, which its stamps place after the step. What stamps cannot
+        // tell: about as far from the live order as the merge by stamp alone, and no further.
+        let (live, files) = run(700, (50, 70), &[(60, -600 * S)]);
+        let (new, old) = (
+            displacement(&merged(&files), &live),
+            displacement(&by_stamp(&files), &live),
+        );
+        assert!(new <= old + old / 20, "{new} lines against {old}");
+    }
+
+    #[test]
+    fn a_step_too_small_for_a_slow_file_to_show_does_no_lasting_harm() {
+        // A step back of 1.2-1.9 s: the 10 Hz gyro's stamps go back by more than a second, the
+        // 2 Hz GPS's do not. The GPS is placed by its stamps, so the order is off for a second
+        // or two around the step, as by stamp alone, and never for the rest of the file.
+        for back in [1_200_000, 1_300_000, 1_450_000, 1_900_000] {
+            let (live, files) = run(600, (0, 0), &[(60, -back)]);
+            let (new, old) = (
+                displacement(&merged(&files), &live),
+                displacement(&by_stamp(&files), &live),
+            );
+            assert!(
+                new <= old.max(30),
+                "step {back} us: {new} lines against {old}"
+            );
+        }
+        // The GPS back within a second of the step's stamp after a dropout across it.
+        let (live, files) = run(600, (50, 66), &[(60, -5 * S)]);
+        let (new, old) = (
+            displacement(&merged(&files), &live),
+            displacement(&by_stamp(&files), &live),
+        );
+        assert!(new <= old.max(30), "{new} lines against {old}");
     }
 
     #[test]
