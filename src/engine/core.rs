@@ -17,7 +17,7 @@ use super::gyro_track::GyroTrack;
 use super::lag::LagEstimator;
 use super::model::{ErrorModel, Form};
 use super::robust::{robust_mean, RecentRing};
-use super::screen::{attitude_heading, screen, Family};
+use super::screen::{attitude_heading, quality_gated, screen, Family};
 use super::speed::speed_error;
 use super::{
     Anchor, Corrected, EngineState, FitRecord, Input, Source, Stats, Status, STATE_VERSION,
@@ -45,8 +45,9 @@ fn smoothing_weight(x: f64) -> f64 {
     }
 }
 
-/// A gyro timestamp this far behind the last one is a clock step back, not jitter.
-const CLOCK_BACK: Micros = MICROS_PER_SEC;
+/// A gyro timestamp this far behind the last one is a clock step back, not jitter (the replay's
+/// merge reads raw logs by the same threshold).
+pub const CLOCK_BACK: Micros = MICROS_PER_SEC;
 /// Candidates the outlier median needs before it can judge.
 const OUTLIER_MIN: usize = 5;
 /// How long a higher-quality attitude family seen on the input suppresses lower ones.
@@ -562,13 +563,7 @@ impl Engine {
         // from before a clock step) is one whose quality is no longer known: its last word may
         // have been "invalid". Without any report, as from a plain GPS compass, there is only
         // the screening.
-        if gate.is_none()
-            && self.gate_seen
-            && matches!(
-                s,
-                Sentence::SeapathAttitude(_) | Sentence::Hdt { .. } | Sentence::Ths { .. }
-            )
-        {
+        if gate.is_none() && self.gate_seen && quality_gated(s) {
             self.reject_line(Input::Attitude, "quality stale");
             return;
         }

@@ -12,7 +12,7 @@ pub mod robust;
 pub mod screen;
 pub mod speed;
 
-pub use self::core::{Engine, StepRecord};
+pub use self::core::{Engine, StepRecord, CLOCK_BACK};
 
 use crate::sentence::format::SentenceBuf;
 use crate::sentence::{HeadingKind, Talker};

@@ -29,11 +29,8 @@
 //! that second or two; and a file whose *first* line comes after a step back, stamped inside
 //! the span the clock went back over.
 
-use crate::time::{Micros, MICROS_PER_SEC};
-
-/// A stamp this far behind its file's previous one is a step of the clock, not jitter: the
-/// engine's own threshold for a clock step back.
-pub const CLOCK_BACK: Micros = MICROS_PER_SEC;
+pub use crate::engine::CLOCK_BACK;
+use crate::time::Micros;
 
 #[derive(Clone, Copy, Default)]
 struct File {
@@ -76,20 +73,20 @@ impl StepOrder {
             Some((e, _)) => e,
             None => 0,
         };
-        let p = file.prev.map_or(t, |p| p.1);
         if e as usize > self.steps.len() {
-            self.stepped(f, e, p);
+            self.stepped(f);
         }
         self.place(f, e, t);
     }
 
-    /// File `f` is the first to show the step into epoch `e`: places the other files' next
-    /// lines against it (see the module's documentation).
+    /// File `f` is the first to show the step into the next epoch (a file's epoch is at most
+    /// the latest, so a step back takes it one past): places the other files' next lines against
+    /// it (see the module's documentation).
     #[cold]
-    fn stepped(&mut self, f: usize, e: u32, p: Micros) {
-        while self.steps.len() < e as usize {
-            self.steps.push(self.last.unwrap_or(p));
-        }
+    fn stepped(&mut self, f: usize) {
+        // `f` stepped back from a line it had taken, so one has been.
+        self.steps
+            .push(self.last.expect("a step is seen after a line was taken"));
         for g in 0..self.files.len() {
             if let (true, Some((ge, gt))) = (g != f, self.files[g].head) {
                 self.place(g, ge, gt);
@@ -138,6 +135,7 @@ impl StepOrder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::time::MICROS_PER_SEC;
 
     const S: Micros = MICROS_PER_SEC;
 
@@ -240,6 +238,14 @@ mod tests {
             .unwrap_or(0)
     }
 
+    /// How far from the live order `StepOrder` and the merge by stamp alone each put a line.
+    fn displacements(live: &[(usize, Micros)], files: &[Vec<Micros>]) -> (usize, usize) {
+        (
+            displacement(&merged(files), live),
+            displacement(&by_stamp(files), live),
+        )
+    }
+
     fn by_stamp(files: &[Vec<Micros>]) -> Vec<(usize, Micros)> {
         let mut v: Vec<(usize, Micros)> = files
             .iter()
@@ -261,10 +267,7 @@ mod tests {
         // seconds from before it, which its stamps place after the step. What stamps cannot
         // tell: about as far from the live order as the merge by stamp alone, and no further.
         let (live, files) = run(700, (50, 70), &[(60, -600 * S)]);
-        let (new, old) = (
-            displacement(&merged(&files), &live),
-            displacement(&by_stamp(&files), &live),
-        );
+        let (new, old) = displacements(&live, &files);
         assert!(new <= old + old / 20, "{new} lines against {old}");
     }
 
@@ -275,10 +278,7 @@ mod tests {
         // or two around the step, as by stamp alone, and never for the rest of the file.
         for back in [1_200_000, 1_300_000, 1_450_000, 1_900_000] {
             let (live, files) = run(600, (0, 0), &[(60, -back)]);
-            let (new, old) = (
-                displacement(&merged(&files), &live),
-                displacement(&by_stamp(&files), &live),
-            );
+            let (new, old) = displacements(&live, &files);
             assert!(
                 new <= old.max(30),
                 "step {back} us: {new} lines against {old}"
@@ -286,10 +286,7 @@ mod tests {
         }
         // The GPS back within a second of the step's stamp after a dropout across it.
         let (live, files) = run(600, (50, 66), &[(60, -5 * S)]);
-        let (new, old) = (
-            displacement(&merged(&files), &live),
-            displacement(&by_stamp(&files), &live),
-        );
+        let (new, old) = displacements(&live, &files);
         assert!(new <= old.max(30), "{new} lines against {old}");
     }
 
@@ -307,12 +304,6 @@ mod tests {
         // What the epochs are for: by stamp alone an hour's step back puts an hour's gyro lines
         // before the GPS lines logged just before it.
         let (live, files) = run(120, (0, 0), &[(60, -3600 * S)]);
-        let mut by_stamp: Vec<(usize, Micros)> = files
-            .iter()
-            .enumerate()
-            .flat_map(|(f, v)| v.iter().map(move |&t| (f, t)))
-            .collect();
-        by_stamp.sort_by_key(|&(f, t)| (t, f));
-        assert_ne!(by_stamp, live);
+        assert_ne!(by_stamp(&files), live);
     }
 }
