@@ -668,9 +668,6 @@ impl Config {
     }
 }
 
-/// Grid of the lag search (`engine::lag`'s `GRID_S`): a `lag_max` below it searches 0 only.
-const LAG_GRID: Duration = Duration::from_millis(50);
-
 impl Config {
     /// Lower bounds on durations and counts. Below them the daemon does something no one at sea
     /// wants (reopens a line in a loop, drops every sentence as stale, takes every gyro sentence
@@ -748,12 +745,17 @@ impl Config {
              then hold one record or none",
         )?;
         if c.lag == Lag::Auto {
+            let grid = Duration::from_secs_f64(crate::engine::lag::GRID_S);
             at_least(
                 "correction.lag_max",
                 c.lag_max,
-                LAG_GRID,
-                "with lag = \"auto\" the search steps in 50ms and would try a lag of 0 only; \
-                 for no lag write lag = \"0s\"",
+                // The lag search's grid: a `lag_max` below it searches 0 only.
+                grid,
+                &format!(
+                    "with lag = \"auto\" the search steps in {} and would try a lag of 0 only; \
+                     for no lag write lag = \"0s\"",
+                    Dur(grid)
+                ),
             )?;
         }
         // A GPS record is paired once the gyro has passed its time plus the lag, and GPS counts

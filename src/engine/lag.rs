@@ -16,7 +16,7 @@ use crate::angle::diff;
 use crate::time::Micros;
 
 /// Grid of candidate lags, seconds.
-const GRID_S: f64 = 0.05;
+pub const GRID_S: f64 = 0.05;
 /// Heading-change intervals shorter than this are skipped (too little motion in them).
 const MIN_BASELINE: Micros = 900_000;
 /// Longer than this and the previous record is too old to difference against.

@@ -104,6 +104,15 @@ pub fn attitude_heading(s: &Sentence) -> Option<(f64, Family)> {
     }
 }
 
+/// Whether the Seapath quality gate applies to this record: Seapath `$PSXN,23` and the plain
+/// HDT/THS of the same input.
+pub fn quality_gated(s: &Sentence) -> bool {
+    matches!(
+        s,
+        Sentence::SeapathAttitude(_) | Sentence::Hdt { .. } | Sentence::Ths { .. }
+    )
+}
+
 fn over(v: Option<f64>, max: f64) -> bool {
     v.is_some_and(|v| v.is_nan() || v.abs() > max)
 }
@@ -153,10 +162,7 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
         }
         _ => (None, None),
     };
-    if matches!(
-        s,
-        Sentence::SeapathAttitude(_) | Sentence::Hdt { .. } | Sentence::Ths { .. }
-    ) {
+    if quality_gated(s) {
         if let Some(q) = gate {
             if q.heading > cfg.seapath_quality_max {
                 r.add(Reasons::SEAPATH_QUALITY);
