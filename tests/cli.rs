@@ -66,10 +66,15 @@ fn replay_of_a_missing_file_says_which() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/gyro.log"));
 }
 
+/// `gyrofix check-config PATH`, run to the end.
+fn check_config(path: &std::path::Path) -> std::process::Output {
+    gyrofix().arg("check-config").arg(path).output().unwrap()
+}
+
 #[test]
 fn check_config_accepts_the_example_and_names_file_line_and_key() {
     let example = format!("{}/config/gyrofix.toml", env!("CARGO_MANIFEST_DIR"));
-    let ok = gyrofix().args(["check-config", &example]).output().unwrap();
+    let ok = check_config(example.as_ref());
     assert!(
         ok.status.success(),
         "{}",
@@ -84,10 +89,7 @@ fn check_config_accepts_the_example_and_names_file_line_and_key() {
         "[gyro]\nbaud = 4800\n\n[correction]\nstep = \"60s\"\nmodle = \"cos\"\n",
     )
     .unwrap();
-    let out = gyrofix()
-        .args(["check-config", bad.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = check_config(&bad);
     assert!(!out.status.success());
     let msg = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -104,10 +106,7 @@ fn check_config_accepts_every_shipped_config_file() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let out = gyrofix()
-                .args(["check-config", path.to_str().unwrap()])
-                .output()
-                .unwrap();
+            let out = check_config(&path);
             assert!(
                 out.status.success(),
                 "{}: {}",
@@ -139,10 +138,7 @@ fn check_config_names_a_silent_talker_and_a_zero_duration() {
     ] {
         let bad = dir.join(name);
         std::fs::write(&bad, text).unwrap();
-        let out = gyrofix()
-            .args(["check-config", bad.to_str().unwrap()])
-            .output()
-            .unwrap();
+        let out = check_config(&bad);
         assert!(!out.status.success());
         let msg = String::from_utf8_lossy(&out.stderr);
         assert!(msg.contains(&format!("{}{expect}", bad.display())), "{msg}");
