@@ -785,6 +785,74 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
     assert!(status.success(), "{}", d.log());
 }
 
+/// An output port that blocks past `stale_after` (a write abandoned, maybe half a sentence on the
+/// wire) and then fails (the adapter pulled while blocked) is reopened when it comes back, and the
+/// first sentence on the reopened line starts on a fresh line (CR LF), so the ADCP's parser drops
+/// the torn fragment instead of gluing it to that sentence. Before the block, from startup on, no
+/// CR LF is added: one line per sentence.
+#[test]
+fn a_blocked_output_that_fails_and_is_reopened_starts_on_a_fresh_line() {
+    let rig = Rig::new("resync", SERIAL_OUT);
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    let mut d = rig.daemon();
+    let _feeder = rig.feeder();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 20),
+        "no output: {}",
+        d.log()
+    );
+    let normal = lines.all();
+    assert!(
+        normal.iter().all(|l| parse_heading(l).is_some()),
+        "before any fault, not one valid sentence per line: {:?}",
+        &normal[..5]
+    );
+
+    // Blocked until a write is abandoned, then the adapter is pulled while still blocked.
+    out.stop_output();
+    assert!(
+        wait_until(Duration::from_secs(30), || d
+            .log()
+            .contains("blocked: sentences not written")),
+        "no write abandoned: {}",
+        d.log()
+    );
+    out.unplug();
+    assert!(
+        wait_until(Duration::from_secs(30), || d.log().contains("write failed")),
+        "no write error after the hang-up: {}",
+        d.log()
+    );
+
+    // Back: the first sentence on the reopened line starts with CR LF; then one per line.
+    let out = Pty::new(&rig.dir.path("out"));
+    let lines = out.reader();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= 5),
+        "output not reopened: {}",
+        d.log()
+    );
+    let got = lines.all();
+    assert_eq!(
+        got[0],
+        "",
+        "the first sentence after the reopen does not start on a fresh line: {:?}",
+        &got[..5]
+    );
+    assert!(
+        got[1..].iter().all(|l| parse_heading(l).is_some()),
+        "{:?}",
+        &got[..5]
+    );
+    assert!(
+        d.child.try_wait().unwrap().is_none(),
+        "the daemon restarted or died"
+    );
+    let (status, _) = d.term();
+    assert!(status.success(), "{}", d.log());
+}
+
 fn steady(_t: f64) -> f64 {
     100.0
 }

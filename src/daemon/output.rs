@@ -18,6 +18,12 @@
 //! on the wire, which the ADCP's parser would otherwise glue to the next one. On the normal path a
 //! write completes at its first poll, so the bound costs neither a syscall nor a timer.
 //!
+//! That "start on a fresh line" flag belongs to the serial output's task, not to one open port:
+//! a blocked port often ends in a write error (the adapter pulled, the line hung up) and a reopen,
+//! and the first sentence on the reopened line must still start with CR LF, or it is glued to the
+//! torn one at the ADCP. A write error on a serial port sets the flag too, since the far end may
+//! hold part of a sentence whatever the error (bytes the adapter sent before it went away).
+//!
 //! What the bound cannot see: bytes the kernel accepted but has not sent yet. A write blocks only
 //! once the tty's output buffer (on a pty, the reader's input buffer, tens of KB) is full; what is
 //! in it goes out late when the port drains, unless a later write times out and discards it.
@@ -239,6 +245,7 @@ impl OutputTask {
                     Writer::Stdout(tokio::io::stdout()),
                     &mut shutdown,
                     &mut RateLimit::new(Duration::from_secs(60)),
+                    &mut false,
                 )
                 .await;
             }
@@ -248,6 +255,7 @@ impl OutputTask {
                     Writer::Other(w),
                     &mut shutdown,
                     &mut RateLimit::new(Duration::from_secs(60)),
+                    &mut false,
                 )
                 .await;
             }
@@ -256,6 +264,13 @@ impl OutputTask {
                 let mut failing = false;
                 let mut first = true;
                 let mut limit = RateLimit::new(Duration::from_secs(60));
+                // The next write starts with CR LF (see the module documentation). Kept across
+                // reopens: it is set by a write abandoned or failed on the port before, and cleared
+                // by the first write that completes. Not set at startup: a leading CR LF would be
+                // harmless to an NMEA reader (an empty line is ignored), but nothing this process
+                // wrote can be torn yet, and a daemon that never meets a fault sends exactly one
+                // line per sentence (the soak drill counts an empty line as an invalid sentence).
+                let mut resync = false;
                 loop {
                     match open_serial(&path, baud) {
                         Ok(p) => {
@@ -269,7 +284,12 @@ impl OutputTask {
                             self.ready();
                             let before = self.queue.counters.written.load(Relaxed);
                             if self
-                                .write_loop(Writer::Serial(p), &mut shutdown, &mut limit)
+                                .write_loop(
+                                    Writer::Serial(p),
+                                    &mut shutdown,
+                                    &mut limit,
+                                    &mut resync,
+                                )
                                 .await
                             {
                                 return;
@@ -333,13 +353,19 @@ impl OutputTask {
 
     /// Writes until shutdown (true) or a write error (false). Write errors are warned about at
     /// most once a minute; a blocked port is told once when it blocks and once when it writes again.
+    ///
+    /// `resync`: the wire may hold a torn sentence, so the next write starts with CR LF. Set here
+    /// when a write is abandoned (and, on a serial port, when one fails), cleared when one
+    /// completes; the caller keeps it across reopens of the port.
     async fn write_loop(
         &self,
         mut w: Writer,
         shutdown: &mut Shutdown,
         limit: &mut RateLimit,
+        resync: &mut bool,
     ) -> bool {
-        // Set when a write ran out of time: the wire may hold a torn sentence.
+        // Set when a write ran out of time, until one completes: the "blocked" and "writing
+        // again" warnings, once each per blocked stretch on this open port.
         let mut blocked = false;
         loop {
             let (at, s) = tokio::select! {
@@ -348,12 +374,12 @@ impl OutputTask {
             };
             // When the sentence becomes stale: its write must be over by then.
             let fresh_until = at + self.stale_after;
-            // After an abandoned write, start on a fresh line (see the module documentation). Only
-            // then: one `write` per sentence otherwise.
-            let resync;
-            let bytes = if blocked {
-                resync = [b"\r\n".as_slice(), s.as_bytes()].concat();
-                &resync[..]
+            // After an abandoned or failed write, start on a fresh line (see the module
+            // documentation). Only then: one `write` per sentence otherwise.
+            let fresh_line;
+            let bytes = if *resync {
+                fresh_line = [b"\r\n".as_slice(), s.as_bytes()].concat();
+                &fresh_line[..]
             } else {
                 s.as_bytes()
             };
@@ -379,6 +405,7 @@ impl OutputTask {
             match r {
                 Ok(Ok(())) => {
                     self.queue.counters.written.fetch_add(1, Relaxed);
+                    *resync = false;
                     if blocked {
                         info!(output = %self.name, "writing again");
                         blocked = false;
@@ -390,6 +417,8 @@ impl OutputTask {
                         warn!(output = %self.name, error = %e, suppressed = n, "write failed");
                     }
                     if matches!(w, Writer::Serial(_)) {
+                        // Reopened next: the first sentence on it starts on a fresh line.
+                        *resync = true;
                         return false;
                     }
                     // stdout or a writer that failed: nothing to reopen; keep draining the queue.
@@ -403,6 +432,7 @@ impl OutputTask {
                         // Everything in the kernel's buffer was queued before this sentence.
                         let _ = p.clear(tokio_serial::ClearBuffer::Output);
                     }
+                    *resync = true;
                     if !blocked {
                         warn!(
                             output = %self.name,
