@@ -159,10 +159,14 @@ pub fn render(s: &Snapshot) -> String {
         let _ = writeln!(o, "  (none configured)");
     }
     for x in &s.outputs {
+        let line = x
+            .line_use
+            .map(|u| format!("; line {:.0} % used", u * 100.0))
+            .unwrap_or_default();
         let _ = writeln!(
             o,
-            "  {}: written {}, dropped {} (queue full) + {} (stale), errors {}",
-            x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
+            "  {}: written {}, dropped {} (queue full) + {} (stale) + {} (line too slow), errors {}{line}",
+            x.name, x.written, x.dropped_full, x.dropped_stale, x.dropped_line, x.errors
         );
     }
     let e = &s.engine;
@@ -222,6 +226,8 @@ mod tests {
             outputs: vec![OutputSnapshot {
                 name: "adcp".into(),
                 dropped_full: 7,
+                dropped_line: 3,
+                line_use: Some(0.917),
                 ..Default::default()
             }],
             ..Default::default()
@@ -236,7 +242,7 @@ mod tests {
             "lag          0.250 s",
             "  attitude   silent        /dev/serial/by-id/gps",
             "rejected 5 (brms 3, checksum 2)",
-            "adcp: written 0, dropped 7 (queue full)",
+            "adcp: written 0, dropped 7 (queue full) + 0 (stale) + 3 (line too slow), errors 0; line 92 % used",
         ] {
             assert!(t.contains(want), "{want:?} not in\n{t}");
         }

@@ -18,7 +18,7 @@ use super::clock::Clock;
 use super::input::{Event, InputCounters};
 use super::limit::RateLimit;
 use super::notify::Notifier;
-use super::output::OutputQueue;
+use super::output::{OutputQueue, LINE_USE_NONE};
 use super::rawlog::RawLog;
 use super::state::StateWriter;
 use super::status::{
@@ -382,6 +382,11 @@ impl Fusion {
                     written: c.written.load(Relaxed),
                     dropped_full: c.dropped_full.load(Relaxed),
                     dropped_stale: c.dropped_stale.load(Relaxed),
+                    dropped_line: c.dropped_line.load(Relaxed),
+                    line_use: match c.line_use_permille.load(Relaxed) {
+                        LINE_USE_NONE => None,
+                        p => Some(p as f64 / 1000.0),
+                    },
                     errors: c.errors.load(Relaxed),
                 }
             })

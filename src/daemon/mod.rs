@@ -9,7 +9,8 @@
 //! - [`state`]: a writer thread for the engine state, and its loading at start;
 //! - [`status`]: the read-only status socket `gyrofix status` asks; it reads the snapshot the
 //!   fusion task publishes every second, so no client can delay the heading;
-//! - [`notify`]: sd-notify; [`clock`]: the clock seam; [`limit`]: rate-limited warnings.
+//! - [`notify`]: sd-notify; [`clock`]: the clock seam; [`limit`]: rate-limited warnings;
+//!   [`line_budget`]: the wire time of a serial output.
 //!
 //! ```text
 //!  gyro line ──┐ stamp+send under one lock          ┌─> queue ─> output task (serial)
@@ -35,6 +36,7 @@ pub mod clock;
 pub mod fusion;
 pub mod input;
 pub mod limit;
+pub mod line_budget;
 pub mod notify;
 pub mod output;
 pub mod rawlog;

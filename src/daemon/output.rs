@@ -28,11 +28,21 @@
 //! once the tty's output buffer (on a pty, the reader's input buffer, tens of KB) is full; what is
 //! in it goes out late when the port drains, unless a later write times out and discards it.
 //!
+//! **A line too slow for the sentences.** The commonest way for bytes to pile up in that buffer
+//! is a baud rate that cannot carry the sentence rate (a 25 Hz gyro's HDT at 4800 baud), and then
+//! nothing ever blocks: every sentence just waits longer behind the others. So a serial output
+//! keeps a [`LineBudget`], the wire time of what it wrote at its baud rate, and drops
+//! (`dropped_line`) a sentence that would wait more than [`LINE_WAIT_MAX`] behind earlier ones, or
+//! leave the wire after it is stale: the ADCP gets the newest headings the line can carry, never a
+//! growing backlog. It warns when that happens, and when a minute's sentences used more than
+//! [`LINE_USE_WARN`] of the line, before anything is dropped.
+//!
 //! UDP sends one plain NMEA sentence per datagram (IEC 61162-450 style, without its header); a
 //! send error (unreachable network) is counted and reported at a limited rate, never retried.
 
 use super::input::{open_serial, wait_backoff, Waited};
 use super::limit::RateLimit;
+use super::line_budget::LineBudget;
 use super::Shutdown;
 use crate::config::{OutputConfig, OutputKind, OutputSentence};
 use crate::engine::{OutputFormat, SentenceChoice};
@@ -133,7 +143,7 @@ impl OutputSpec {
     }
 }
 
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct OutputCounters {
     pub queued: AtomicU64,
     pub written: AtomicU64,
@@ -141,16 +151,45 @@ pub struct OutputCounters {
     pub dropped_full: AtomicU64,
     /// Dropped because they waited longer than `stale_after`.
     pub dropped_stale: AtomicU64,
+    /// Dropped because the serial line's baud rate cannot carry them in time.
+    pub dropped_line: AtomicU64,
+    /// Share of the serial line the sentences used over the last minute, in thousandths;
+    /// [`LINE_USE_NONE`] until a minute has passed, and on other outputs.
+    pub line_use_permille: AtomicU64,
     pub errors: AtomicU64,
+}
+
+/// `line_use_permille` before there is a figure.
+pub const LINE_USE_NONE: u64 = u64::MAX;
+/// Longest a sentence may wait on a serial line behind earlier ones: six HDTs at 4800 baud, so
+/// that a burst after a stall of a quarter second still goes out whole (the soak drill's serial
+/// output is at 4800 baud), and 0.75° of heading in a 3°/s turn at most.
+pub const LINE_WAIT_MAX: Duration = Duration::from_millis(250);
+/// A minute's share of the line above which the output warns that it is near its limit.
+pub const LINE_USE_WARN: f64 = 0.9;
+
+impl Default for OutputCounters {
+    fn default() -> Self {
+        OutputCounters {
+            queued: AtomicU64::new(0),
+            written: AtomicU64::new(0),
+            dropped_full: AtomicU64::new(0),
+            dropped_stale: AtomicU64::new(0),
+            dropped_line: AtomicU64::new(0),
+            line_use_permille: AtomicU64::new(LINE_USE_NONE),
+            errors: AtomicU64::new(0),
+        }
+    }
 }
 
 impl OutputCounters {
     pub fn summary(&self) -> String {
         format!(
-            "written={} dropped_full={} dropped_stale={} errors={}",
+            "written={} dropped_full={} dropped_stale={} dropped_line={} errors={}",
             self.written.load(Relaxed),
             self.dropped_full.load(Relaxed),
             self.dropped_stale.load(Relaxed),
+            self.dropped_line.load(Relaxed),
             self.errors.load(Relaxed)
         )
     }
@@ -205,6 +244,45 @@ impl OutputQueue {
     }
 }
 
+/// A serial output's line: the wire time of what was written, and the warnings about it.
+struct Line {
+    baud: u32,
+    budget: LineBudget,
+    slow_warn: RateLimit,
+    busy_warn: RateLimit,
+}
+
+impl Line {
+    fn new(baud: u32) -> Line {
+        Line {
+            baud,
+            budget: LineBudget::new(baud, Instant::now()),
+            slow_warn: RateLimit::new(Duration::from_secs(600)),
+            busy_warn: RateLimit::new(Duration::from_secs(3600)),
+        }
+    }
+
+    /// `len` bytes written at `now`; at the end of each minute, its share of the line.
+    fn wrote(&mut self, name: &str, c: &OutputCounters, now: Instant, len: usize) {
+        let Some(used) = self.budget.wrote(now, len) else {
+            return;
+        };
+        c.line_use_permille
+            .store((used * 1000.0).round() as u64, Relaxed);
+        if used > LINE_USE_WARN {
+            if let Some(n) = self.busy_warn.check() {
+                warn!(
+                    output = %name,
+                    baud = self.baud,
+                    line_use_pct = (used * 100.0).round(),
+                    suppressed = n,
+                    "line nearly full: a faster gyro or more decimals will drop sentences"
+                );
+            }
+        }
+    }
+}
+
 pub struct OutputTask {
     pub name: String,
     pub sink: OutputSink,
@@ -246,6 +324,7 @@ impl OutputTask {
                     &mut shutdown,
                     &mut RateLimit::new(Duration::from_secs(60)),
                     &mut false,
+                    None,
                 )
                 .await;
             }
@@ -256,6 +335,7 @@ impl OutputTask {
                     &mut shutdown,
                     &mut RateLimit::new(Duration::from_secs(60)),
                     &mut false,
+                    None,
                 )
                 .await;
             }
@@ -271,9 +351,12 @@ impl OutputTask {
                 // wrote can be torn yet, and a daemon that never meets a fault sends exactly one
                 // line per sentence (the soak drill counts an empty line as an invalid sentence).
                 let mut resync = false;
+                let mut line = Line::new(baud);
                 loop {
                     match open_serial(&path, baud) {
                         Ok(p) => {
+                            // A new port: nothing of ours waits in its buffer.
+                            line.budget.cleared(Instant::now());
                             if failing {
                                 info!(output = %self.name, "open again");
                             } else if first {
@@ -289,6 +372,7 @@ impl OutputTask {
                                     &mut shutdown,
                                     &mut limit,
                                     &mut resync,
+                                    Some(&mut line),
                                 )
                                 .await
                             {
@@ -363,6 +447,7 @@ impl OutputTask {
         shutdown: &mut Shutdown,
         limit: &mut RateLimit,
         resync: &mut bool,
+        mut line: Option<&mut Line>,
     ) -> bool {
         // Set when a write ran out of time, until one completes: the "blocked" and "writing
         // again" warnings, once each per blocked stretch on this open port.
@@ -374,6 +459,24 @@ impl OutputTask {
             };
             // When the sentence becomes stale: its write must be over by then.
             let fresh_until = at + self.stale_after;
+            let now = Instant::now();
+            let len = s.len() + if *resync { 2 } else { 0 };
+            if let Some(l) = line.as_deref_mut() {
+                if l.budget.wait(now) > LINE_WAIT_MAX || l.budget.sent_by(now, len) > fresh_until {
+                    self.queue.counters.dropped_line.fetch_add(1, Relaxed);
+                    if let Some(n) = l.slow_warn.check() {
+                        warn!(
+                            output = %self.name,
+                            baud = l.baud,
+                            line_bytes_per_s = l.baud / 10,
+                            suppressed = n,
+                            "line too slow for the sentences: dropping those that would wait over \
+                             0.25 s on it (raise the baud rate, or send fewer decimals)"
+                        );
+                    }
+                    continue;
+                }
+            }
             // After an abandoned or failed write, start on a fresh line (see the module
             // documentation). Only then: one `write` per sentence otherwise.
             let fresh_line;
@@ -406,6 +509,9 @@ impl OutputTask {
                 Ok(Ok(())) => {
                     self.queue.counters.written.fetch_add(1, Relaxed);
                     *resync = false;
+                    if let Some(l) = line.as_deref_mut() {
+                        l.wrote(&self.name, &self.queue.counters, now, len);
+                    }
                     if blocked {
                         info!(output = %self.name, "writing again");
                         blocked = false;
@@ -431,6 +537,9 @@ impl OutputTask {
                         use tokio_serial::SerialPort;
                         // Everything in the kernel's buffer was queued before this sentence.
                         let _ = p.clear(tokio_serial::ClearBuffer::Output);
+                    }
+                    if let Some(l) = line.as_deref_mut() {
+                        l.budget.cleared(Instant::now());
                     }
                     *resync = true;
                     if !blocked {
@@ -559,5 +668,117 @@ mod tests {
         assert_eq!(got, third.as_bytes());
         stop_tx.send(true).unwrap();
         h.await.unwrap();
+    }
+
+    /// A serial output on a pseudo-terminal at 4800 baud, fed `hz` sentences a second for
+    /// `secs` seconds of paused time; returns the counters and the lines that came out.
+    async fn feed_a_4800_baud_line(hz: u32, secs: u32) -> (Arc<OutputQueue>, Vec<String>) {
+        let period = Duration::from_secs(1) / hz;
+        on_a_4800_baud_line((0..hz * secs).map(|k| period * k)).await
+    }
+
+    /// A serial output on a pseudo-terminal at 4800 baud, given a 20-byte HDT at each of `at`
+    /// (from the start, in paused time).
+    async fn on_a_4800_baud_line(
+        at: impl Iterator<Item = Duration>,
+    ) -> (Arc<OutputQueue>, Vec<String>) {
+        use std::io::Read;
+        use std::os::fd::AsFd;
+        let p = nix::pty::openpty(None, None).unwrap();
+        let mut t = nix::sys::termios::tcgetattr(p.slave.as_fd()).unwrap();
+        nix::sys::termios::cfmakeraw(&mut t);
+        nix::sys::termios::tcsetattr(p.slave.as_fd(), nix::sys::termios::SetArg::TCSANOW, &t)
+            .unwrap();
+        let path = nix::unistd::ttyname(p.slave.as_fd()).unwrap();
+        let queue = OutputQueue::new(8);
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let task = OutputTask {
+            name: "adcp".into(),
+            sink: OutputSink::Serial { path, baud: 4800 },
+            queue: queue.clone(),
+            stale_after: Duration::from_secs(2),
+            ready: None,
+        };
+        let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
+        // Read as the ADCP would, or the pty fills (about 20 KB) and writes block.
+        let mut master = std::fs::File::from(p.master);
+        let reader = std::thread::spawn(move || {
+            let mut out = Vec::new();
+            let mut buf = [0u8; 4096];
+            // Ends with EIO when the output closes its end and the test drops the slave.
+            while let Ok(n @ 1..) = master.read(&mut buf) {
+                out.extend_from_slice(&buf[..n]);
+            }
+            out
+        });
+        let start = Instant::now();
+        for (k, t) in at.enumerate() {
+            tokio::time::sleep_until(start + t).await;
+            // 100.0 to 299.9: 20 bytes each.
+            queue.push(hdt(100.0 + (k % 2000) as f64 / 10.0));
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        stop_tx.send(true).unwrap();
+        h.await.unwrap();
+        drop(p.slave);
+        let text = String::from_utf8(reader.join().unwrap()).unwrap();
+        (queue, text.lines().map(str::to_owned).collect())
+    }
+
+    /// 20 Hz of 20-byte HDTs is 83 % of a 4800-baud line: all of it goes out, and the share is
+    /// reported once a minute has passed.
+    #[tokio::test(start_paused = true)]
+    async fn a_line_that_carries_the_rate_drops_nothing_and_reports_its_use() {
+        let (queue, lines) = feed_a_4800_baud_line(20, 61).await;
+        let c = &queue.counters;
+        assert_eq!(c.dropped_line.load(Relaxed), 0);
+        assert_eq!(c.written.load(Relaxed), 20 * 61);
+        assert_eq!(lines.len(), 20 * 61);
+        let used = c.line_use_permille.load(Relaxed) as f64 / 1000.0;
+        assert!((used - 4000.0 / 4800.0).abs() < 0.005, "{used}");
+    }
+
+    /// Sentences that arrive together after a stall go out together while the last of them
+    /// waits no more than LINE_WAIT_MAX on the line: at 4800 baud, seven of eight.
+    #[tokio::test(start_paused = true)]
+    async fn a_burst_goes_out_as_far_as_the_line_carries_it_in_time() {
+        let (queue, lines) = on_a_4800_baud_line(std::iter::repeat_n(Duration::ZERO, 8)).await;
+        let c = &queue.counters;
+        // The seventh waits 6 × 41.67 ms = 250.0 ms, the eighth 291.7 ms.
+        assert_eq!(c.written.load(Relaxed), 7);
+        assert_eq!(c.dropped_line.load(Relaxed), 1);
+        assert_eq!(lines.len(), 7);
+        // Once the line has drained, the next one goes out.
+        let (queue, _) = on_a_4800_baud_line(
+            std::iter::repeat_n(Duration::ZERO, 7).chain([Duration::from_millis(292)]),
+        )
+        .await;
+        assert_eq!(queue.counters.written.load(Relaxed), 8);
+    }
+
+    /// 30 Hz of them is 125 % of the line. The output sends what the line carries (24 a second)
+    /// and drops the rest as they come, so none waits more than LINE_WAIT_MAX behind the others:
+    /// without the model the pty would take all 30 and a real UART would fall further behind
+    /// every second (1.25 s after 5 s).
+    #[tokio::test(start_paused = true)]
+    async fn a_line_too_slow_for_the_rate_sends_what_it_carries_and_never_backs_up() {
+        let (queue, lines) = feed_a_4800_baud_line(30, 10).await;
+        let c = &queue.counters;
+        let (written, dropped) = (c.written.load(Relaxed), c.dropped_line.load(Relaxed));
+        assert_eq!(written + dropped, 300);
+        assert_eq!(lines.len() as u64, written);
+        assert!(
+            lines.iter().all(|l| crate::sentence::checksum::split(l.as_bytes())
+                .is_ok_and(|s| s.is_valid())),
+            "{lines:?}"
+        );
+        // 10 s of the line hold 240 sentences, and the last of them waits LINE_WAIT_MAX at most.
+        let wire = 20.0 * 10.0 / 4800.0;
+        let most = (10.0 + LINE_WAIT_MAX.as_secs_f64()) / wire;
+        assert!(
+            (written as f64) <= most + 1.0 && (written as f64) >= 10.0 / wire - 1.0,
+            "written {written}, dropped {dropped}, at most {most}"
+        );
+        assert_eq!(c.dropped_stale.load(Relaxed), 0);
     }
 }

@@ -107,6 +107,13 @@ pub struct OutputSnapshot {
     pub dropped_full: u64,
     /// Dropped because they waited longer than `stale_after`.
     pub dropped_stale: u64,
+    /// Dropped because the serial line's baud rate could not carry them in time.
+    #[serde(default)]
+    pub dropped_line: u64,
+    /// Share of the serial line used over the last minute (1 is all of it); none before a
+    /// minute has passed, and for other outputs.
+    #[serde(default)]
+    pub line_use: Option<f64>,
     pub errors: u64,
 }
 
