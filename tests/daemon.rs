@@ -1519,7 +1519,7 @@ fn simulated_time_runs_the_same_pipeline_fast() {
 /// A port that is not there at start (and not `required`) is waited for, not an error.
 #[test]
 fn a_port_missing_at_start_is_waited_for() {
-    let mut rig = Rig::new("late", SERIAL_OUT);
+    let mut rig = Rig::new("missing", SERIAL_OUT);
     rig.gyro.take().unwrap().unplug();
     let out = Pty::new(&rig.dir.path("out"));
     let lines = out.reader();
