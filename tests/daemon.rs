@@ -91,14 +91,10 @@ impl Rig {
     /// starts its feeder after this.
     fn daemon_listening(&self) -> Daemon {
         let d = self.daemon();
-        assert!(
-            wait_until(Duration::from_secs(10), || d
-                .log()
-                .matches("open line=")
-                .count()
-                >= 2),
-            "{}",
-            d.log()
+        d.wait_for_log(
+            Duration::from_secs(10),
+            "the daemon never opened both input lines",
+            |log| log.matches("open line=").count() >= 2,
         );
         d
     }
@@ -342,13 +338,8 @@ fn unplugged_lines_come_back_without_a_restart() {
         "output resumed {after:?} after the port came back"
     );
 
-    assert!(
-        d.child.try_wait().unwrap().is_none(),
-        "the daemon restarted or died"
-    );
-    let (status, _) = d.term();
-    assert!(status.success());
-    let log = d.log();
+    d.assert_running();
+    let log = d.term_ok();
     // Each transition once, not once per retry.
     let gyro_cannot = log
         .lines()
@@ -468,12 +459,8 @@ fn a_silent_line_is_reopened_and_read_again_when_data_resumes() {
             .any(|l| l.contains("receiving again") && l.contains("line=\"gyro\"")),
         "{log}"
     );
-    assert!(
-        d.child.try_wait().unwrap().is_none(),
-        "the daemon restarted or died"
-    );
-    let (status, _) = d.term();
-    assert!(status.success(), "{}", d.log());
+    d.assert_running();
+    d.term_ok();
 }
 
 /// A deterministic byte soup.
@@ -524,9 +511,7 @@ fn garbage_on_both_inputs_is_dropped_and_counted() {
         wait_until(Duration::from_secs(20), || lines.len() >= n + 20),
         "output stopped"
     );
-    let (status, _) = d.term();
-    let log = d.log();
-    assert!(status.success(), "{log}");
+    let log = d.term_ok();
     for l in lines.all() {
         let (talker, kind, h) =
             parse_heading(&l).unwrap_or_else(|| panic!("bad output sentence {l:?}"));
@@ -603,10 +588,9 @@ fn a_blocked_or_missing_output_does_not_hold_the_others() {
     );
     feeder.stop();
     std::thread::sleep(Duration::from_millis(700));
-    let (status, _) = d.term();
+    d.term_ok();
     stop.store(true, SeqCst);
     rx.join().unwrap();
-    assert!(status.success());
     let gyro = count_lines(&logs(&rig.dir.0, "gyro"));
     let datagrams = udp.lock().unwrap().clone();
     let serial = lines.len();
@@ -777,12 +761,8 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
         "{log}"
     );
     assert_eq!(log.matches("writing again").count(), 1, "{log}");
-    assert!(
-        d.child.try_wait().unwrap().is_none(),
-        "the daemon restarted or died"
-    );
-    let (status, _) = d.term();
-    assert!(status.success(), "{}", d.log());
+    d.assert_running();
+    d.term_ok();
 }
 
 /// An output port that blocks past `stale_after` (a write abandoned, maybe half a sentence on the
@@ -811,18 +791,14 @@ fn a_blocked_output_that_fails_and_is_reopened_starts_on_a_fresh_line() {
 
     // Blocked until a write is abandoned, then the adapter is pulled while still blocked.
     out.stop_output();
-    assert!(
-        wait_until(Duration::from_secs(30), || d
-            .log()
-            .contains("blocked: sentences not written")),
-        "no write abandoned: {}",
-        d.log()
-    );
+    d.wait_for_log(Duration::from_secs(30), "no write abandoned", |log| {
+        log.contains("blocked: sentences not written")
+    });
     out.unplug();
-    assert!(
-        wait_until(Duration::from_secs(30), || d.log().contains("write failed")),
-        "no write error after the hang-up: {}",
-        d.log()
+    d.wait_for_log(
+        Duration::from_secs(30),
+        "no write error after the hang-up",
+        |log| log.contains("write failed"),
     );
 
     // Back: the first sentence on the reopened line starts with CR LF; then one per line.
@@ -845,12 +821,8 @@ fn a_blocked_output_that_fails_and_is_reopened_starts_on_a_fresh_line() {
         "{:?}",
         &got[..5]
     );
-    assert!(
-        d.child.try_wait().unwrap().is_none(),
-        "the daemon restarted or died"
-    );
-    let (status, _) = d.term();
-    assert!(status.success(), "{}", d.log());
+    d.assert_running();
+    d.term_ok();
 }
 
 fn steady(_t: f64) -> f64 {
@@ -898,8 +870,7 @@ fn kill_9_and_restart_keeps_the_correction() {
         d.log()
     );
     assert!(d.log().contains("state restored"), "{}", d.log());
-    let (status, _) = d.term();
-    assert!(status.success());
+    d.term_ok();
 }
 
 #[test]
@@ -1064,11 +1035,7 @@ fn sd_notify_ready_watchdog_status_stopping() {
     );
     let ready = got.find("READY=1").unwrap();
     assert!(got[ready..].contains("WATCHDOG=1"), "{got}");
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(d.child.id() as i32),
-        nix::sys::signal::SIGTERM,
-    )
-    .unwrap();
+    d.signal(nix::sys::signal::SIGTERM);
     assert!(
         wait_until(Duration::from_secs(10), || {
             read(&mut got);
@@ -1234,9 +1201,7 @@ fn a_failing_disk_never_stops_the_heading() {
     );
     feeder.stop();
     std::thread::sleep(Duration::from_millis(700));
-    let (status, _) = d.term();
-    let log = d.log();
-    assert!(status.success(), "{log}");
+    let log = d.term_ok();
     assert_eq!(lines.len() as u64, feeder.gyro_sent.load(SeqCst), "{log}");
     assert_eq!(log.matches("raw log failing").count(), 1, "{log}");
     assert_eq!(log.matches("cannot save the state").count(), 1, "{log}");
@@ -1277,8 +1242,7 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
     );
     let want = nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION));
     assert!(lines.all().iter().all(|l| *l == want), "{:?}", lines.all());
-    let (status, _) = d.term();
-    assert!(status.success());
+    d.term_ok();
     // The stdout output carried the same sentences, with its own talker.
     let serial = lines.all();
     let stdout: Vec<String> = d
@@ -1324,11 +1288,7 @@ fn sighup_reopens_the_raw_logs() {
     let rotated = rig.dir.path("rotated.log");
     std::fs::rename(&g, &rotated).unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(d.child.id() as i32),
-        nix::sys::signal::SIGHUP,
-    )
-    .unwrap();
+    d.signal(nix::sys::signal::SIGHUP);
     assert!(
         wait_until(Duration::from_secs(10), || g.exists()
             && count_lines(std::slice::from_ref(&g)) > 5),
@@ -1342,9 +1302,8 @@ fn sighup_reopens_the_raw_logs() {
         before,
         "still writing the rotated file"
     );
-    assert!(d.child.try_wait().unwrap().is_none());
-    let (status, _) = d.term();
-    assert!(status.success());
+    d.assert_running();
+    d.term_ok();
 }
 
 /// Found by the soak drill (scripts/soak.sh): after a kill -9 and a restart 5 s later, the gyro
@@ -1370,8 +1329,7 @@ fn lines_waiting_on_the_line_before_the_open_are_not_sent_as_fresh() {
         "{}",
         d.log()
     );
-    let (status, _) = d.term();
-    assert!(status.success());
+    d.term_ok();
     let raw: String = logs(&rig.dir.0, "gyro")
         .iter()
         .map(|p| std::fs::read_to_string(p).unwrap())
@@ -1526,7 +1484,7 @@ fn a_port_missing_at_start_is_waited_for() {
     let mut d = rig.daemon();
     let feeder = rig.feeder();
     std::thread::sleep(Duration::from_millis(1500));
-    assert!(d.child.try_wait().unwrap().is_none(), "{}", d.log());
+    d.assert_running();
     assert_eq!(lines.len(), 0);
     let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
     *feeder.gyro.lock().unwrap() = Some(p.master.try_clone().unwrap());
@@ -1536,7 +1494,6 @@ fn a_port_missing_at_start_is_waited_for() {
         d.log()
     );
     assert!(d.log().contains("port does not exist yet: waiting for it"));
-    let (status, _) = d.term();
-    assert!(status.success());
+    d.term_ok();
     drop(p);
 }

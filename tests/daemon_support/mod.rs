@@ -403,17 +403,50 @@ impl Daemon {
         std::fs::read_to_string(&self.stderr).unwrap_or_default()
     }
 
+    /// Sends `sig` to the daemon: SIGHUP to reopen the raw logs, SIGTERM to stop it.
+    pub fn signal(&self, sig: nix::sys::signal::Signal) {
+        nix::sys::signal::kill(nix::unistd::Pid::from_raw(self.child.id() as i32), sig).unwrap();
+    }
+
     /// SIGTERM; returns the exit status and how long the exit took.
     pub fn term(&mut self) -> (ExitStatus, Duration) {
         let t = Instant::now();
-        nix::sys::signal::kill(
-            nix::unistd::Pid::from_raw(self.child.id() as i32),
-            nix::sys::signal::SIGTERM,
-        )
-        .unwrap();
+        self.signal(nix::sys::signal::SIGTERM);
         let st = wait_timeout(&mut self.child, Duration::from_secs(20))
             .expect("gyrofix did not exit after SIGTERM");
         (st, t.elapsed())
+    }
+
+    /// The end of a test that stops the daemon the way systemd does: SIGTERM, and the exit must be
+    /// clean (status 0). Returns the daemon's log, for the checks of what it said on the way.
+    #[track_caller]
+    pub fn term_ok(&mut self) -> String {
+        let (status, _) = self.term();
+        let log = self.log();
+        assert!(status.success(), "exit {status:?}: {log}");
+        log
+    }
+
+    /// Checks that the daemon started is still running: it neither died nor exited on its own
+    /// along the way (a supervisor would have restarted it).
+    #[track_caller]
+    pub fn assert_running(&mut self) {
+        assert!(
+            self.child.try_wait().unwrap().is_none(),
+            "the daemon restarted or died: {}",
+            self.log()
+        );
+    }
+
+    /// Waits up to `timeout` until the daemon's log satisfies `ok` (it has opened a line, has
+    /// reported a fault); fails the test with `what` and the log if it never does.
+    #[track_caller]
+    pub fn wait_for_log(&self, timeout: Duration, what: &str, ok: impl Fn(&str) -> bool) {
+        assert!(
+            wait_until(timeout, || ok(&self.log())),
+            "{what}: {}",
+            self.log()
+        );
     }
 
     pub fn kill9(&mut self) {
