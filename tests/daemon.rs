@@ -8,6 +8,7 @@ use daemon_support::*;
 use gyrofix::config::Config;
 use gyrofix::daemon::fusion::emits;
 use gyrofix::daemon::output::output_format;
+use gyrofix::daemon::status::Snapshot;
 use gyrofix::engine::{Engine, EngineState};
 use gyrofix::replay::LogMerge;
 use gyrofix::sentence::format::SentenceBuf;
@@ -52,6 +53,13 @@ struct Rig {
     cfg: PathBuf,
 }
 
+/// One of the rig's two input lines.
+#[derive(Clone, Copy)]
+enum Instrument {
+    Gyro,
+    Attitude,
+}
+
 impl Rig {
     fn new(name: &str, outputs: &str) -> Rig {
         let dir = Scratch::new(name);
@@ -72,6 +80,45 @@ impl Rig {
             att: Some(att),
             cfg,
         }
+    }
+
+    /// Rewrites the configuration file (before the daemon starts). The edit must change it, so a
+    /// test never runs on the plain configuration believing it edited it.
+    fn edit_config(&self, edit: impl FnOnce(String) -> String) {
+        let old = std::fs::read_to_string(&self.cfg).unwrap();
+        let new = edit(old.clone());
+        assert_ne!(new, old, "the edit left the configuration as it was");
+        std::fs::write(&self.cfg, new).unwrap();
+    }
+
+    /// The serial output port `{d}/out` that [`SERIAL_OUT`] configures, and a reader of what the
+    /// daemon writes to it. Keep the pty for as long as the output should stay plugged in.
+    fn output(&self) -> (Pty, Lines) {
+        let out = Pty::new(&self.dir.path("out"));
+        let lines = out.reader();
+        (out, lines)
+    }
+
+    /// The adapter of `which` is pulled: the feeder stops playing into it, its device path
+    /// disappears and the line hangs up.
+    fn unplug(&mut self, which: Instrument, feeder: &Feeder) {
+        let (pty, played) = match which {
+            Instrument::Gyro => (&mut self.gyro, &feeder.gyro),
+            Instrument::Attitude => (&mut self.att, &feeder.attitude),
+        };
+        *played.lock().unwrap() = None;
+        pty.take().expect("not plugged in").unplug();
+    }
+
+    /// A new adapter for `which` appears at the same device path, and the feeder plays into it.
+    fn plug(&mut self, which: Instrument, feeder: &Feeder) {
+        let (pty, played, name) = match which {
+            Instrument::Gyro => (&mut self.gyro, &feeder.gyro, "gyro"),
+            Instrument::Attitude => (&mut self.att, &feeder.attitude, "att"),
+        };
+        let p = Pty::new(&self.dir.path(name)).nonblocking();
+        *played.lock().unwrap() = Some(p.master.try_clone().unwrap());
+        *pty = Some(p);
     }
 
     fn feeder(&self) -> Feeder {
@@ -111,7 +158,7 @@ impl Rig {
 }
 
 /// What `gyrofix status --json` answers, or None while the daemon does not (yet) answer.
-fn snapshot(rig: &Rig) -> Option<gyrofix::daemon::status::Snapshot> {
+fn snapshot(rig: &Rig) -> Option<Snapshot> {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
         .arg("status")
         .arg("--json")
@@ -125,10 +172,73 @@ fn snapshot(rig: &Rig) -> Option<gyrofix::daemon::status::Snapshot> {
     Some(serde_json::from_slice(&out.stdout).unwrap())
 }
 
-fn input_snapshot<'a>(
-    s: &'a gyrofix::daemon::status::Snapshot,
-    name: &str,
-) -> &'a gyrofix::daemon::status::InputSnapshot {
+/// Asks `gyrofix status` until its answer satisfies `ok` or `timeout` passes. `Ok`: the answer
+/// that did; `Err`: the last one seen, `{:?}`-formatted for the message (`None`: the daemon never
+/// answered).
+fn poll_status(
+    rig: &Rig,
+    timeout: Duration,
+    mut ok: impl FnMut(&Snapshot) -> bool,
+) -> Result<Snapshot, String> {
+    let mut last = None;
+    if wait_until(timeout, || {
+        last = snapshot(rig);
+        last.as_ref().is_some_and(&mut ok)
+    }) {
+        Ok(last.unwrap())
+    } else {
+        Err(format!("{last:?}"))
+    }
+}
+
+/// Waits (up to 30 s) until at least `n` lines have come out on `lines`; fails the test with
+/// `what` and the daemon's log otherwise.
+#[track_caller]
+fn wait_for_output(lines: &Lines, n: usize, d: &Daemon, what: &str) {
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.len() >= n),
+        "{what} ({} of {n} lines): {}",
+        lines.len(),
+        d.log()
+    );
+}
+
+/// Checks that every line is a valid `$HEHDT` sentence with a heading the feeder's gyro
+/// (100° ± 5°) plus a correction of a few degrees can give.
+#[track_caller]
+fn assert_corrected_hdt(lines: &[String]) {
+    for l in lines {
+        let (talker, kind, h) =
+            parse_heading(l).unwrap_or_else(|| panic!("bad output sentence {l:?}"));
+        assert_eq!((talker.as_str(), kind.as_str()), ("HE", "HDT"), "{l}");
+        assert!((90.0..110.0).contains(&h), "{l}");
+    }
+}
+
+/// How many lines of the daemon's `log` say `what` about the input line `line` (`line="gyro"`).
+fn log_count(log: &str, what: &str, line: &str) -> usize {
+    let line = format!("line=\"{line}\"");
+    log.lines()
+        .filter(|l| l.contains(what) && l.contains(&line))
+        .count()
+}
+
+/// The status line the daemon logs as it exits, with every counter.
+#[track_caller]
+fn final_status(log: &str) -> &str {
+    log.lines()
+        .find(|l| l.contains("final status"))
+        .unwrap_or_else(|| panic!("no final status in the log: {log}"))
+}
+
+/// The engine state saved in `dir` (the test configuration's `state/state.toml`), which must
+/// parse.
+fn saved_state(dir: &Path) -> EngineState {
+    toml::from_str(&std::fs::read_to_string(dir.join("state/state.toml")).unwrap())
+        .expect("state file parses")
+}
+
+fn input_snapshot<'a>(s: &'a Snapshot, name: &str) -> &'a gyrofix::daemon::status::InputSnapshot {
     s.inputs
         .iter()
         .find(|i| i.name == name)
@@ -158,15 +268,10 @@ fn replay_sentences(cfg: &Config, dir: &Path) -> (Vec<String>, Option<f64>) {
 #[test]
 fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_logs_and_state() {
     let rig = Rig::new("replay", SERIAL_OUT);
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon_listening();
     let mut feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 160),
-        "no output: {}",
-        d.log()
-    );
+    wait_for_output(&lines, 160, &d, "no output");
     feeder.stop();
     // Let the daemon read and write what is in flight.
     let n = lines.len();
@@ -203,9 +308,7 @@ fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_log
         "{first}"
     );
     // And the state, which parses.
-    let state: EngineState =
-        toml::from_str(&std::fs::read_to_string(rig.dir.path("state/state.toml")).unwrap())
-            .expect("state file parses");
+    let state = saved_state(&rig.dir.0);
     assert!(state.anchor.is_some(), "{state:?}");
 
     // Replay of the raw logs == live output, sentence for sentence.
@@ -256,30 +359,22 @@ fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_log
 #[test]
 fn unplugged_lines_come_back_without_a_restart() {
     let mut rig = Rig::new("unplug", SERIAL_OUT);
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (out, lines) = rig.output();
     let mut d = rig.daemon();
     let feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 40),
-        "no output: {}",
-        d.log()
-    );
+    wait_for_output(&lines, 40, &d, "no output");
 
     for round in 0..2 {
         // The gyro adapter is pulled: output stops (no stale heading), then comes back.
-        *feeder.gyro.lock().unwrap() = None;
-        rig.gyro.take().unwrap().unplug();
+        rig.unplug(Instrument::Gyro, &feeder);
         let gone = Instant::now();
         std::thread::sleep(Duration::from_millis(1500 + 1000 * round));
         assert!(
             lines.since(gone + Duration::from_millis(800)).is_empty(),
             "output went on without a gyro"
         );
-        let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
         let back = Instant::now();
-        *feeder.gyro.lock().unwrap() = Some(p.master.try_clone().unwrap());
-        rig.gyro = Some(p);
+        rig.plug(Instrument::Gyro, &feeder);
         assert!(
             wait_until(Duration::from_secs(10), || lines
                 .first_after(back)
@@ -297,18 +392,15 @@ fn unplugged_lines_come_back_without_a_restart() {
 
     // The attitude adapter is pulled: the heading keeps going out; the line is read again after.
     let before = feeder.attitude_sent.load(SeqCst);
-    *feeder.attitude.lock().unwrap() = None;
-    rig.att.take().unwrap().unplug();
+    rig.unplug(Instrument::Attitude, &feeder);
     let gone = Instant::now();
     std::thread::sleep(Duration::from_millis(2000));
     assert!(
         lines.since(gone + Duration::from_millis(500)).len() > 20,
         "output stopped with the attitude line"
     );
-    let p = Pty::new(&rig.dir.path("att")).nonblocking();
     let back = Instant::now();
-    *feeder.attitude.lock().unwrap() = Some(p.master.try_clone().unwrap());
-    rig.att = Some(p);
+    rig.plug(Instrument::Attitude, &feeder);
     let att_lines = || count_lines(&logs(&rig.dir.0, "attitude"));
     let n0 = att_lines();
     assert!(
@@ -323,9 +415,8 @@ fn unplugged_lines_come_back_without_a_restart() {
     // The output adapter is pulled and put back: the heading goes out on the new one.
     out.unplug();
     std::thread::sleep(Duration::from_millis(1500));
-    let out = Pty::new(&rig.dir.path("out"));
     let back = Instant::now();
-    let lines2 = out.reader();
+    let (_out, lines2) = rig.output();
     assert!(
         wait_until(Duration::from_secs(10), || lines2.len() > 3),
         "output not reopened: {}",
@@ -341,16 +432,8 @@ fn unplugged_lines_come_back_without_a_restart() {
     d.assert_running();
     let log = d.term_ok();
     // Each transition once, not once per retry.
-    let gyro_cannot = log
-        .lines()
-        .filter(|l| l.contains("cannot open") && l.contains("line=\"gyro\""))
-        .count();
-    assert_eq!(gyro_cannot, 2, "{log}");
-    let att_cannot = log
-        .lines()
-        .filter(|l| l.contains("cannot open") && l.contains("line=\"attitude\""))
-        .count();
-    assert_eq!(att_cannot, 1, "{log}");
+    assert_eq!(log_count(&log, "cannot open", "gyro"), 2, "{log}");
+    assert_eq!(log_count(&log, "cannot open", "attitude"), 1, "{log}");
 }
 
 /// A line that stays open but goes silent (the gyro stops talking, no hang-up, no error) is
@@ -361,63 +444,43 @@ fn unplugged_lines_come_back_without_a_restart() {
 fn a_silent_line_is_reopened_and_read_again_when_data_resumes() {
     let rig = Rig::new("silent", SERIAL_OUT);
     // The gyro's timeout (the first in the test configuration) down to 1 s.
-    let text = std::fs::read_to_string(&rig.cfg).unwrap();
-    let text = text.replacen("timeout = \"3s\"", "timeout = \"1s\"", 1);
-    assert!(text.contains("port = \"") && text.contains("timeout = \"1s\""));
-    std::fs::write(&rig.cfg, text).unwrap();
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    rig.edit_config(|text| {
+        let text = text.replacen("timeout = \"3s\"", "timeout = \"1s\"", 1);
+        assert!(text.contains("port = \"") && text.contains("timeout = \"1s\""));
+        text
+    });
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon_listening();
     let feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 20),
-        "no output: {}",
-        d.log()
-    );
-    let mut last = None;
-    assert!(
-        wait_until(Duration::from_secs(10), || {
-            last = snapshot(&rig);
-            last.as_ref()
-                .is_some_and(|s| input_snapshot(s, "gyro").state == "open")
-        }),
-        "gyro never open in the status: {last:?}"
-    );
-    let opens0 = input_snapshot(last.as_ref().unwrap(), "gyro").opens;
+    wait_for_output(&lines, 20, &d, "no output");
+    let s = poll_status(&rig, Duration::from_secs(10), |s| {
+        input_snapshot(s, "gyro").state == "open"
+    })
+    .unwrap_or_else(|last| panic!("gyro never open in the status: {last}"));
+    let opens0 = input_snapshot(&s, "gyro").opens;
 
     // The gyro stops talking; its pty stays open (no hang-up, no read error).
     *feeder.gyro.lock().unwrap() = None;
     let gone = Instant::now();
-    let silent_logged = |log: &str| {
-        log.lines()
-            .filter(|l| l.contains("silent; reopening") && l.contains("line=\"gyro\""))
-            .count()
-    };
+    let silent_logged = |log: &str| log_count(log, "silent; reopening", "gyro");
     // Reopened at least three times (about a second each), and at least 4 s of silence, so what
     // was in flight when it stopped has long gone out.
-    let mut last = None;
-    assert!(
-        wait_until(Duration::from_secs(30), || {
-            last = snapshot(&rig);
-            silent_logged(&d.log()) >= 1
-                && gone.elapsed() >= Duration::from_secs(4)
-                && last.as_ref().is_some_and(|s| {
-                    let g = input_snapshot(s, "gyro");
-                    g.state == "silent" && g.opens >= opens0 + 3
-                })
-        }),
-        "silent gyro not reopened: {last:?}\n{}",
-        d.log()
-    );
-    let g = input_snapshot(last.as_ref().unwrap(), "gyro");
+    let s = poll_status(&rig, Duration::from_secs(30), |s| {
+        silent_logged(&d.log()) >= 1 && gone.elapsed() >= Duration::from_secs(4) && {
+            let g = input_snapshot(s, "gyro");
+            g.state == "silent" && g.opens >= opens0 + 3
+        }
+    })
+    .unwrap_or_else(|last| panic!("silent gyro not reopened: {last}\n{}", d.log()));
+    let g = input_snapshot(&s, "gyro");
     eprintln!(
         "silent gyro: opens {opens0} -> {} after {:?}",
         g.opens,
         gone.elapsed()
     );
     assert!(
-        input_snapshot(last.as_ref().unwrap(), "attitude").state == "open",
-        "the attitude line went on talking: {last:?}"
+        input_snapshot(&s, "attitude").state == "open",
+        "the attitude line went on talking: {s:?}"
     );
     // No gyro, no output: nothing after what was in flight (generous slack on a loaded machine).
     let late = lines.since(gone + Duration::from_millis(2500));
@@ -439,26 +502,14 @@ fn a_silent_line_is_reopened_and_read_again_when_data_resumes() {
         after < Duration::from_secs(5),
         "output resumed only {after:?} after the gyro talked again"
     );
-    for l in lines.since(back) {
-        let (talker, kind, h) = parse_heading(&l).unwrap_or_else(|| panic!("bad sentence {l:?}"));
-        assert_eq!((talker.as_str(), kind.as_str()), ("HE", "HDT"), "{l}");
-        assert!((90.0..110.0).contains(&h), "{l}");
+    assert_corrected_hdt(&lines.since(back));
+    if let Err(last) = poll_status(&rig, Duration::from_secs(10), |s| {
+        input_snapshot(s, "gyro").state == "open" && s.emitting
+    }) {
+        panic!("gyro not open again in the status: {last}");
     }
-    let mut last = None;
-    assert!(
-        wait_until(Duration::from_secs(10), || {
-            last = snapshot(&rig);
-            last.as_ref()
-                .is_some_and(|s| input_snapshot(s, "gyro").state == "open" && s.emitting)
-        }),
-        "gyro not open again in the status: {last:?}"
-    );
     let log = d.log();
-    assert!(
-        log.lines()
-            .any(|l| l.contains("receiving again") && l.contains("line=\"gyro\"")),
-        "{log}"
-    );
+    assert!(log_count(&log, "receiving again", "gyro") > 0, "{log}");
     d.assert_running();
     d.term_ok();
 }
@@ -479,15 +530,10 @@ fn junk(seed: u64, n: usize) -> Vec<u8> {
 #[test]
 fn garbage_on_both_inputs_is_dropped_and_counted() {
     let rig = Rig::new("garbage", SERIAL_OUT);
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon();
     let feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 20),
-        "no output: {}",
-        d.log()
-    );
+    wait_for_output(&lines, 20, &d, "no output");
     for i in 0..10u64 {
         let mut g = junk(i + 1, 600);
         g.extend_from_slice(b"\r\n$HEHDT,");
@@ -512,16 +558,8 @@ fn garbage_on_both_inputs_is_dropped_and_counted() {
         "output stopped"
     );
     let log = d.term_ok();
-    for l in lines.all() {
-        let (talker, kind, h) =
-            parse_heading(&l).unwrap_or_else(|| panic!("bad output sentence {l:?}"));
-        assert_eq!((talker.as_str(), kind.as_str()), ("HE", "HDT"), "{l}");
-        assert!((90.0..110.0).contains(&h), "{l}");
-    }
-    let fin = log
-        .lines()
-        .find(|l| l.contains("final status"))
-        .unwrap_or_else(|| panic!("{log}"));
+    assert_corrected_hdt(&lines.all());
+    let fin = final_status(&log);
     assert!(fin.contains("checksum: "), "{fin}");
     let field = |section: &str, key: &str| -> u64 {
         let s = &fin[fin.find(section).unwrap()..];
@@ -563,8 +601,7 @@ fn a_blocked_or_missing_output_does_not_hold_the_others() {
     let blocked = Pty::new(&rig.dir.path("blocked"));
     blocked.stop_output();
     let blocked_lines = blocked.reader();
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     let udp = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
     let u = udp.clone();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -581,11 +618,7 @@ fn a_blocked_or_missing_output_does_not_hold_the_others() {
     });
     let mut d = rig.daemon();
     let mut feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 200),
-        "no output: {}",
-        d.log()
-    );
+    wait_for_output(&lines, 200, &d, "no output");
     feeder.stop();
     std::thread::sleep(Duration::from_millis(700));
     d.term_ok();
@@ -612,7 +645,7 @@ fn a_blocked_or_missing_output_does_not_hold_the_others() {
         assert_eq!((talker.as_str(), kind.as_str()), ("GP", "THS"));
     }
     let log = d.log();
-    let fin = log.lines().find(|l| l.contains("final status")).unwrap();
+    let fin = final_status(&log);
     assert!(fin.contains("out0{written=0"), "{fin}");
 }
 
@@ -650,8 +683,7 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
     use std::sync::{Arc, Mutex};
     let rig = Rig::new("late", SERIAL_OUT);
     let stale_after = Config::load(&rig.cfg).unwrap().policy.stale_after.0;
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (out, lines) = rig.output();
     let mut d = rig.daemon_listening();
     let t0 = Instant::now();
     // The gyro alone, without GPS: the daemon passes the heading through unchanged (correction 0,
@@ -697,11 +729,7 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
             })
             .collect()
     };
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 40),
-        "no output: {}",
-        d.log()
-    );
+    wait_for_output(&lines, 40, &d, "no output");
     let before = ages(t0);
     let normal = before.iter().map(|(a, _)| *a).max().unwrap();
     eprintln!("unblocked: oldest of {} sentences {normal:?}", before.len());
@@ -711,24 +739,21 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
     std::thread::sleep(stale_after * 2);
     let resumed = Instant::now();
     resume_output(&out);
-    let mut last = None;
-    assert!(
-        wait_until(Duration::from_secs(30), || {
-            last = snapshot(&rig);
-            ages(resumed).len() >= 40
-                && last
-                    .as_ref()
-                    .is_some_and(|s| s.outputs[0].dropped_stale > 0)
-        }),
-        "after unblocking: {} sentences, status {last:?}\n{}",
-        ages(resumed).len(),
-        d.log()
-    );
+    let s = poll_status(&rig, Duration::from_secs(30), |s| {
+        ages(resumed).len() >= 40 && s.outputs[0].dropped_stale > 0
+    })
+    .unwrap_or_else(|last| {
+        panic!(
+            "after unblocking: {} sentences, status {last}\n{}",
+            ages(resumed).len(),
+            d.log()
+        )
+    });
     stop.store(true, Relaxed);
     feeder.join().unwrap();
     let after = ages(resumed);
     let (oldest, which) = after.iter().max_by_key(|(a, _)| *a).unwrap().clone();
-    let o = &last.as_ref().unwrap().outputs[0];
+    let o = &s.outputs[0];
     eprintln!(
         "after unblocking: {} sentences, the first {:?} old, the oldest {oldest:?} ({which}); \
          written {}, dropped_stale {}, dropped_full {}",
@@ -773,15 +798,10 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
 #[test]
 fn a_blocked_output_that_fails_and_is_reopened_starts_on_a_fresh_line() {
     let rig = Rig::new("resync", SERIAL_OUT);
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (out, lines) = rig.output();
     let mut d = rig.daemon();
     let _feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 20),
-        "no output: {}",
-        d.log()
-    );
+    wait_for_output(&lines, 20, &d, "no output");
     let normal = lines.all();
     assert!(
         normal.iter().all(|l| parse_heading(l).is_some()),
@@ -802,13 +822,8 @@ fn a_blocked_output_that_fails_and_is_reopened_starts_on_a_fresh_line() {
     );
 
     // Back: the first sentence on the reopened line starts with CR LF; then one per line.
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 5),
-        "output not reopened: {}",
-        d.log()
-    );
+    let (_out, lines) = rig.output();
+    wait_for_output(&lines, 5, &d, "output not reopened");
     let got = lines.all();
     assert_eq!(
         got[0],
@@ -832,8 +847,7 @@ fn steady(_t: f64) -> f64 {
 #[test]
 fn kill_9_and_restart_keeps_the_correction() {
     let rig = Rig::new("kill9", SERIAL_OUT);
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon();
     let feeder = rig.feeder_with(steady);
     let corrected = nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION));
@@ -875,7 +889,11 @@ fn kill_9_and_restart_keeps_the_correction() {
 
 #[test]
 fn gpsd_reads_our_corrected_heading() {
-    let dir = Scratch::new("gpsd");
+    let rig = Rig::new(
+        "gpsd",
+        "[[output]]\nkind = \"serial\"\nport = \"{d}/out\"\nsentence = \"hdt\"\ntalker = \"GP\"\n",
+    );
+    let dir = &rig.dir;
     let (a, b) = (dir.path("out"), dir.path("gpsd-in"));
     let mut socat = std::process::Command::new("socat")
         .arg("-d")
@@ -885,20 +903,8 @@ fn gpsd_reads_our_corrected_heading() {
         .spawn()
         .expect("socat (apt-get install socat)");
     assert!(wait_until(Duration::from_secs(10), || a.exists() && b.exists()));
-    let gyro = Pty::new(&dir.path("gyro")).nonblocking();
-    let att = Pty::new(&dir.path("att")).nonblocking();
-    let cfg = dir.path("gyrofix.toml");
-    let outputs = format!(
-        "[[output]]\nkind = \"serial\"\nport = \"{}\"\nsentence = \"hdt\"\ntalker = \"GP\"\n",
-        a.display()
-    );
-    std::fs::write(&cfg, config(&dir.0, &outputs)).unwrap();
-    let mut d = Daemon::start(&cfg, &dir.path("stderr.log"));
-    let _feeder = Feeder::start_with(
-        Some(gyro.master.try_clone().unwrap()),
-        Some(att.master.try_clone().unwrap()),
-        steady,
-    );
+    let mut d = rig.daemon();
+    let _feeder = rig.feeder_with(steady);
     let port = {
         let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
         l.local_addr().unwrap().port()
@@ -1177,28 +1183,22 @@ fn clock_steps_neither_crash_nor_corrupt() {
 fn a_failing_disk_never_stops_the_heading() {
     let rig = Rig::new("disk", SERIAL_OUT);
     // Make the log dir and the state dir impossible: their parent is a regular file.
-    let text = std::fs::read_to_string(&rig.cfg).unwrap();
     let d = rig.dir.0.display().to_string();
     std::fs::write(rig.dir.path("file"), "not a directory").unwrap();
-    let text = text
-        .replace(
+    rig.edit_config(|text| {
+        text.replace(
             &format!("dir = \"{d}/log\""),
             &format!("dir = \"{d}/file/log\""),
         )
         .replace(
             &format!("path = \"{d}/state/state.toml\""),
             &format!("path = \"{d}/file/state.toml\""),
-        );
-    std::fs::write(&rig.cfg, text).unwrap();
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+        )
+    });
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon_listening();
     let mut feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 100),
-        "no output: {}",
-        d.log()
-    );
+    wait_for_output(&lines, 100, &d, "no output");
     feeder.stop();
     std::thread::sleep(Duration::from_millis(700));
     let log = d.term_ok();
@@ -1215,14 +1215,10 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
         "corrupt",
         &format!("{SERIAL_OUT}\n[[output]]\nkind = \"stdout\"\ntalker = \"GP\"\n"),
     );
-    let text = std::fs::read_to_string(&rig.cfg)
-        .unwrap()
-        .replace("[policy]\n", "[policy]\nstartup = \"silent\"\n");
-    std::fs::write(&rig.cfg, text).unwrap();
+    rig.edit_config(|text| text.replace("[policy]\n", "[policy]\nstartup = \"silent\"\n"));
     std::fs::create_dir_all(rig.dir.path("state")).unwrap();
     std::fs::write(rig.dir.path("state/state.toml"), "this is = not [a state\n").unwrap();
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon();
     let feeder = rig.feeder_with(steady);
     feeder.attitude_on.store(false, SeqCst);
@@ -1235,11 +1231,7 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
     );
     assert_eq!(lines.len(), 0, "silent start-up emitted {:?}", lines.all());
     feeder.attitude_on.store(true, SeqCst);
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 10),
-        "{}",
-        d.log()
-    );
+    wait_for_output(&lines, 10, &d, "no output once the GPS is back");
     let want = nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION));
     assert!(lines.all().iter().all(|l| *l == want), "{:?}", lines.all());
     d.term_ok();
@@ -1268,9 +1260,7 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
         .collect();
     assert_eq!(aside.len(), 1, "{}", d.log());
     // And the good state written since parses.
-    let s: EngineState =
-        toml::from_str(&std::fs::read_to_string(rig.dir.path("state/state.toml")).unwrap())
-            .unwrap();
+    let s = saved_state(&rig.dir.0);
     assert!(s.anchor.is_some());
 }
 
@@ -1278,8 +1268,7 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
 #[test]
 fn sighup_reopens_the_raw_logs() {
     let rig = Rig::new("hup", SERIAL_OUT);
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon();
     let _feeder = rig.feeder();
     assert!(wait_until(Duration::from_secs(30), || lines.len() >= 20
@@ -1314,8 +1303,7 @@ fn sighup_reopens_the_raw_logs() {
 fn lines_waiting_on_the_line_before_the_open_are_not_sent_as_fresh() {
     use std::io::Write;
     let rig = Rig::new("stale", SERIAL_OUT);
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     // Five seconds of a heading the live feeder never plays, waiting in the gyro's pty.
     let mut g = rig.gyro.as_ref().unwrap().master.try_clone().unwrap();
     for _ in 0..100 {
@@ -1324,11 +1312,7 @@ fn lines_waiting_on_the_line_before_the_open_are_not_sent_as_fresh() {
     }
     let mut d = rig.daemon();
     let _feeder = rig.feeder();
-    assert!(
-        wait_until(Duration::from_secs(30), || lines.len() >= 40),
-        "{}",
-        d.log()
-    );
+    wait_for_output(&lines, 40, &d, "no output");
     d.term_ok();
     let raw: String = logs(&rig.dir.0, "gyro")
         .iter()
@@ -1462,9 +1446,7 @@ fn simulated_time_runs_the_same_pipeline_fast() {
             "span {span}: {}",
             report.status
         );
-        let s: EngineState =
-            toml::from_str(&std::fs::read_to_string(dir.path("state/state.toml")).unwrap())
-                .unwrap();
+        let s = saved_state(&dir.0);
         assert!(
             s.saved_at >= start_utc + 599_000_000,
             "saved at {}",
@@ -1479,15 +1461,13 @@ fn simulated_time_runs_the_same_pipeline_fast() {
 fn a_port_missing_at_start_is_waited_for() {
     let mut rig = Rig::new("missing", SERIAL_OUT);
     rig.gyro.take().unwrap().unplug();
-    let out = Pty::new(&rig.dir.path("out"));
-    let lines = out.reader();
+    let (_out, lines) = rig.output();
     let mut d = rig.daemon();
     let feeder = rig.feeder();
     std::thread::sleep(Duration::from_millis(1500));
     d.assert_running();
     assert_eq!(lines.len(), 0);
-    let p = Pty::new(&rig.dir.path("gyro")).nonblocking();
-    *feeder.gyro.lock().unwrap() = Some(p.master.try_clone().unwrap());
+    rig.plug(Instrument::Gyro, &feeder);
     assert!(
         wait_until(Duration::from_secs(10), || lines.len() > 5),
         "{}",
@@ -1495,5 +1475,4 @@ fn a_port_missing_at_start_is_waited_for() {
     );
     assert!(d.log().contains("port does not exist yet: waiting for it"));
     d.term_ok();
-    drop(p);
 }
