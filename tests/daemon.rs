@@ -6,14 +6,18 @@ mod daemon_support;
 
 use daemon_support::*;
 use gyrofix::config::Config;
+use gyrofix::daemon::clock::Clock;
 use gyrofix::daemon::fusion::emits;
-use gyrofix::daemon::output::output_format;
+use gyrofix::daemon::input::InputSource;
+use gyrofix::daemon::output::{output_format, OutputSink, OutputSpec};
 use gyrofix::daemon::status::Snapshot;
-use gyrofix::engine::{Engine, EngineState};
+use gyrofix::daemon::{run_with, Edges};
+use gyrofix::engine::{Engine, EngineState, OutputFormat};
 use gyrofix::replay::LogMerge;
 use gyrofix::sentence::format::SentenceBuf;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering::SeqCst;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 const SERIAL_OUT: &str = "[[output]]\nkind = \"serial\"\nport = \"{d}/out\"\n";
@@ -245,24 +249,117 @@ fn input_snapshot<'a>(s: &'a Snapshot, name: &str) -> &'a gyrofix::daemon::statu
         .unwrap_or_else(|| panic!("no input {name}: {s:?}"))
 }
 
-/// The output sentences a replay of the daemon's own raw logs produces, through the same engine.
-fn replay_sentences(cfg: &Config, dir: &Path) -> (Vec<String>, Option<f64>) {
+/// What a replay of the daemon's own raw logs gives, through the same engine.
+struct Replay {
+    /// The sentences an output in `fmt` would have written.
+    sentences: Vec<String>,
+    /// The correction of the last of them.
+    last_correction: Option<f64>,
+    /// The pairs the engine counted.
+    pairs: u64,
+}
+
+/// Replays the raw logs in `dir` through a fresh engine on `cfg`, writing what it emits as an
+/// output in `fmt` would: what the daemon that wrote the logs must have sent.
+fn replay(cfg: &Config, fmt: &OutputFormat, dir: &Path) -> Replay {
     let mut merge = LogMerge::open(&logs(dir, "gyro"), &logs(dir, "attitude")).unwrap();
     let mut engine = Engine::new(cfg);
-    let fmt = output_format(&cfg.output[0]);
-    let mut out = Vec::new();
-    let mut last = None;
+    let mut sentences = Vec::new();
+    let mut last_correction = None;
     merge.for_each(|t, input, _, line| {
         if let Some(c) = engine.handle(t, input, line) {
             if emits(&c, cfg.policy.startup) {
                 let mut b = SentenceBuf::default();
-                c.format(&fmt, &mut b);
-                out.push(b.as_str().trim_end().to_string());
-                last = Some(c.correction);
+                c.format(fmt, &mut b);
+                sentences.push(b.as_str().trim_end().to_string());
+                last_correction = Some(c.correction);
             }
         }
     });
-    (out, last)
+    Replay {
+        sentences,
+        last_correction,
+        pairs: engine.stats().pairs,
+    }
+}
+
+/// The format of a `kind = "stdout"` output with no options: what the in-process runs write.
+fn stdout_format() -> OutputFormat {
+    output_format(
+        &Config::parse("[[output]]\nkind = \"stdout\"\n", Path::new("x"))
+            .unwrap()
+            .output[0],
+    )
+}
+
+/// The daemon in this process (`run_with`) on channels in place of ptys, without signals or
+/// systemd: what `instruments` send is read as the lines' bytes, each sentence of its one output
+/// arrives on `out`, and `stop` ends the run; `edges` wires them, for `run_with`.
+struct ChannelRun {
+    instruments: Instruments,
+    out: tokio::sync::mpsc::Receiver<Vec<u8>>,
+    stop: tokio::sync::watch::Sender<bool>,
+    edges: Edges,
+}
+
+/// The gyro and the attitude receiver of a [`ChannelRun`].
+struct Instruments {
+    gyro: tokio::sync::mpsc::Sender<Vec<u8>>,
+    attitude: tokio::sync::mpsc::Sender<Vec<u8>>,
+}
+
+impl ChannelRun {
+    /// On `clock`, with one output called `output` in [`stdout_format`] whose channel holds
+    /// `out_capacity` sentences.
+    fn new(clock: Arc<dyn Clock>, output: &str, out_capacity: usize) -> ChannelRun {
+        let (gtx, grx) = tokio::sync::mpsc::channel(64);
+        let (atx, arx) = tokio::sync::mpsc::channel(64);
+        let (otx, orx) = tokio::sync::mpsc::channel(out_capacity);
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let edges = Edges {
+            clock,
+            gyro: Some(InputSource::Bytes(grx)),
+            attitude: Some(InputSource::Bytes(arx)),
+            outputs: Some(vec![OutputSpec {
+                name: output.into(),
+                sink: OutputSink::Channel(otx),
+                format: stdout_format(),
+                queue: 64,
+            }]),
+            signals: false,
+            notify: false,
+            stop: Some(stop_rx),
+            ..Edges::default()
+        };
+        ChannelRun {
+            instruments: Instruments {
+                gyro: gtx,
+                attitude: atx,
+            },
+            out: orx,
+            stop: stop_tx,
+            edges,
+        }
+    }
+}
+
+impl Instruments {
+    /// Plays sentence `n` of a 20 Hz gyro following [`gyro_heading`] and, on every other one, the
+    /// attitude record of a GPS heading [`TRUE_CORRECTION`] ahead of it (as [`Feeder`] does).
+    async fn play(&self, n: usize) {
+        let t = n as f64 / 20.0;
+        let h = gyro_heading(t);
+        self.gyro
+            .send(format!("{}\r\n", hdt("HE", h)).into_bytes())
+            .await
+            .unwrap();
+        if n % 2 == 0 {
+            self.attitude
+                .send(format!("{}\r\n", att(t, h + TRUE_CORRECTION)).into_bytes())
+                .await
+                .unwrap();
+        }
+    }
 }
 
 #[test]
@@ -313,7 +410,11 @@ fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_log
 
     // Replay of the raw logs == live output, sentence for sentence.
     let cfg = Config::load(&rig.cfg).unwrap();
-    let (expect, last) = replay_sentences(&cfg, &rig.dir.0);
+    let Replay {
+        sentences: expect,
+        last_correction: last,
+        ..
+    } = replay(&cfg, &output_format(&cfg.output[0]), &rig.dir.0);
     let got = lines.all();
     assert_eq!(
         got.len(),
@@ -680,7 +781,7 @@ fn numbered_heading(n: usize) -> String {
 fn a_blocked_output_never_writes_a_stale_sentence_late() {
     use std::io::Write;
     use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
-    use std::sync::{Arc, Mutex};
+    use std::sync::Mutex;
     let rig = Rig::new("late", SERIAL_OUT);
     let stale_after = Config::load(&rig.cfg).unwrap().policy.stale_after.0;
     let (out, lines) = rig.output();
@@ -850,7 +951,7 @@ fn kill_9_and_restart_keeps_the_correction() {
     let (_out, lines) = rig.output();
     let mut d = rig.daemon();
     let feeder = rig.feeder_with(steady);
-    let corrected = nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION));
+    let corrected = hdt("HE", 100.0 + TRUE_CORRECTION);
     assert!(
         wait_until(Duration::from_secs(30), || lines
             .all()
@@ -1061,9 +1162,6 @@ fn sd_notify_ready_watchdog_status_stopping() {
 #[test]
 fn clock_steps_neither_crash_nor_corrupt() {
     use gyrofix::daemon::clock::{OffsetClock, SystemClock};
-    use gyrofix::daemon::input::InputSource;
-    use gyrofix::daemon::output::{OutputSink, OutputSpec};
-    use gyrofix::daemon::{run_with, Edges};
     let dir = Scratch::new("clock");
     let cfg = Config::parse(&config(&dir.0, ""), &dir.path("gyrofix.toml")).unwrap();
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -1073,57 +1171,27 @@ fn clock_steps_neither_crash_nor_corrupt() {
         .unwrap();
     rt.block_on(async {
         let clock = OffsetClock::new(SystemClock);
-        let (gtx, grx) = tokio::sync::mpsc::channel(64);
-        let (atx, arx) = tokio::sync::mpsc::channel(64);
-        let (otx, mut orx) = tokio::sync::mpsc::channel::<Vec<u8>>(4096);
-        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-        let fmt = output_format(
-            &Config::parse("[[output]]\nkind = \"stdout\"\n", Path::new("x"))
-                .unwrap()
-                .output[0],
-        );
-        let edges = Edges {
-            clock: std::sync::Arc::new(clock.clone()),
-            gyro: Some(InputSource::Bytes(grx)),
-            attitude: Some(InputSource::Bytes(arx)),
-            outputs: Some(vec![OutputSpec {
-                name: "test".into(),
-                sink: OutputSink::Channel(otx),
-                format: fmt,
-                queue: 64,
-            }]),
-            signals: false,
-            notify: false,
-            stop: Some(stop_rx),
-            ..Edges::default()
-        };
+        let ChannelRun {
+            instruments,
+            out: mut orx,
+            stop,
+            edges,
+        } = ChannelRun::new(Arc::new(clock.clone()), "test", 4096);
         let daemon = tokio::spawn(run_with(cfg.clone(), edges));
         let mut sent = 0usize;
         let mut tick = tokio::time::interval(Duration::from_millis(50));
-        for n in 0..200u64 {
+        for n in 0..200 {
             tick.tick().await;
             match n {
                 60 => clock.step(86_400_000_000),
                 120 => clock.step(-3_600_000_000),
                 _ => {}
             }
-            let t = n as f64 / 20.0;
-            let h = gyro_heading(t);
-            gtx.send(format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).into_bytes())
-                .await
-                .unwrap();
+            instruments.play(n).await;
             sent += 1;
-            if n % 2 == 0 {
-                let s = nmea(&format!(
-                    "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,0",
-                    3e5 + t,
-                    h + TRUE_CORRECTION
-                ));
-                atx.send(format!("{s}\r\n").into_bytes()).await.unwrap();
-            }
         }
         tokio::time::sleep(Duration::from_millis(300)).await;
-        stop_tx.send(true).unwrap();
+        stop.send(true).unwrap();
         let report = tokio::time::timeout(Duration::from_secs(10), daemon)
             .await
             .unwrap()
@@ -1153,26 +1221,13 @@ fn clock_steps_neither_crash_nor_corrupt() {
             logs(&dir.0, "gyro")
         );
         // The raw logs, replayed, give what went out: across both steps and the rotation.
-        let mut merge = LogMerge::open(&logs(&dir.0, "gyro"), &logs(&dir.0, "attitude")).unwrap();
-        let mut engine = Engine::new(&cfg);
-        let mut replayed = Vec::new();
-        merge.for_each(|t, input, _, line| {
-            if let Some(c) = engine.handle(t, input, line) {
-                if emits(&c, cfg.policy.startup) {
-                    let mut b = SentenceBuf::default();
-                    c.format(&fmt, &mut b);
-                    replayed.push(b.as_str().trim_end().to_string());
-                }
-            }
-        });
-        assert_eq!(replayed, out, "{}", report.status);
+        let replayed = replay(&cfg, &stdout_format(), &dir.0);
+        assert_eq!(replayed.sentences, out, "{}", report.status);
         assert!(
-            report
-                .status
-                .contains(&format!("pairs={}", engine.stats().pairs)),
+            report.status.contains(&format!("pairs={}", replayed.pairs)),
             "{}: {:?}",
             report.status,
-            engine.stats().pairs
+            replayed.pairs
         );
     });
 }
@@ -1232,7 +1287,7 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
     assert_eq!(lines.len(), 0, "silent start-up emitted {:?}", lines.all());
     feeder.attitude_on.store(true, SeqCst);
     wait_for_output(&lines, 10, &d, "no output once the GPS is back");
-    let want = nmea(&format!("HEHDT,{:.2},T", 100.0 + TRUE_CORRECTION));
+    let want = hdt("HE", 100.0 + TRUE_CORRECTION);
     assert!(lines.all().iter().all(|l| *l == want), "{:?}", lines.all());
     d.term_ok();
     // The stdout output carried the same sentences, with its own talker.
@@ -1246,7 +1301,7 @@ fn a_corrupt_state_is_set_aside_and_silent_startup_waits_for_a_correction() {
     assert!(
         stdout
             .iter()
-            .all(|l| *l == nmea(&format!("GPHDT,{:.2},T", 100.0 + TRUE_CORRECTION))),
+            .all(|l| *l == hdt("GP", 100.0 + TRUE_CORRECTION)),
         "{stdout:?}"
     );
     let aside: Vec<_> = std::fs::read_dir(rig.dir.path("state"))
@@ -1307,7 +1362,7 @@ fn lines_waiting_on_the_line_before_the_open_are_not_sent_as_fresh() {
     // Five seconds of a heading the live feeder never plays, waiting in the gyro's pty.
     let mut g = rig.gyro.as_ref().unwrap().master.try_clone().unwrap();
     for _ in 0..100 {
-        g.write_all(format!("{}\r\n", nmea("HEHDT,222.22,T")).as_bytes())
+        g.write_all(format!("{}\r\n", hdt("HE", 222.22)).as_bytes())
             .unwrap();
     }
     let mut d = rig.daemon();
@@ -1346,9 +1401,6 @@ fn the_systemd_unit_verifies_and_is_hardened() {
 #[test]
 fn simulated_time_runs_the_same_pipeline_fast() {
     use gyrofix::daemon::clock::SimClock;
-    use gyrofix::daemon::input::InputSource;
-    use gyrofix::daemon::output::{OutputSink, OutputSpec};
-    use gyrofix::daemon::{run_with, Edges};
     let dir = Scratch::new("sim");
     let cfg = Config::parse(&config(&dir.0, ""), &dir.path("gyrofix.toml")).unwrap();
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -1360,31 +1412,16 @@ fn simulated_time_runs_the_same_pipeline_fast() {
     rt.block_on(async {
         let start_utc = 1_796_000_000_000_000; // 2026-11-30
         let clock = SimClock::new(start_utc);
-        let (gtx, grx) = tokio::sync::mpsc::channel(64);
-        let (atx, arx) = tokio::sync::mpsc::channel(64);
-        let (otx, mut orx) = tokio::sync::mpsc::channel::<Vec<u8>>(64);
-        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-        let fmt = output_format(
-            &Config::parse("[[output]]\nkind = \"stdout\"\n", Path::new("x"))
-                .unwrap()
-                .output[0],
-        );
+        let ChannelRun {
+            instruments,
+            out: mut orx,
+            stop,
+            edges,
+        } = ChannelRun::new(Arc::new(clock), "sim", 64);
         let (ctx, mut crx) = tokio::sync::mpsc::channel(16_384);
         let edges = Edges {
             corrected: Some(ctx),
-            clock: std::sync::Arc::new(clock),
-            gyro: Some(InputSource::Bytes(grx)),
-            attitude: Some(InputSource::Bytes(arx)),
-            outputs: Some(vec![OutputSpec {
-                name: "sim".into(),
-                sink: OutputSink::Channel(otx),
-                format: fmt,
-                queue: 64,
-            }]),
-            signals: false,
-            notify: false,
-            stop: Some(stop_rx),
-            ..Edges::default()
+            ..edges
         };
         let daemon = tokio::spawn(run_with(cfg, edges));
         let collector = tokio::spawn(async move {
@@ -1404,22 +1441,10 @@ fn simulated_time_runs_the_same_pipeline_fast() {
                 // disk would).
                 std::thread::sleep(Duration::from_millis(3));
             }
-            let t = n as f64 / 20.0;
-            let h = gyro_heading(t);
-            gtx.send(format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).into_bytes())
-                .await
-                .unwrap();
-            if n % 2 == 0 {
-                let s = nmea(&format!(
-                    "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,0",
-                    3e5 + t,
-                    h + TRUE_CORRECTION
-                ));
-                atx.send(format!("{s}\r\n").into_bytes()).await.unwrap();
-            }
+            instruments.play(n).await;
         }
         tokio::time::sleep(Duration::from_millis(200)).await;
-        stop_tx.send(true).unwrap();
+        stop.send(true).unwrap();
         let report = daemon.await.unwrap().unwrap();
         let out = collector.await.unwrap();
         assert_eq!(out.len(), n_total, "{}", report.status);

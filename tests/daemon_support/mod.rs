@@ -25,6 +25,21 @@ pub fn nmea(body: &str) -> String {
     format!("${body}*{cs:02X}")
 }
 
+/// An HDT sentence (no line end) from `talker`, the heading to the hundredth: what a gyro
+/// (`HE`) sends, and what the daemon writes in the HDT format.
+pub fn hdt(talker: &str, heading: f64) -> String {
+    nmea(&format!("{talker}HDT,{heading:.2},T"))
+}
+
+/// The Ashtech `$PASHR,ATT` record (no line end) the played receiver sends `t` s into a run: time
+/// of week 300000 + `t`, GPS heading `heading`, the rest fixed and good.
+pub fn att(t: f64, heading: f64) -> String {
+    nmea(&format!(
+        "PASHR,ATT,{:.4},{heading:.4},0.0390,-0.9052,0.0024,0.0144,0",
+        300_000.0 + t
+    ))
+}
+
 /// A valid heading sentence we emitted: (talker, type, heading).
 pub fn parse_heading(s: &str) -> Option<(String, String, f64)> {
     let body = s.strip_prefix('$')?;
@@ -257,9 +272,7 @@ impl Feeder {
                 let t = n as f64 / GYRO_HZ;
                 let h = heading(t);
                 let mut extra = std::mem::take(&mut *ge.lock().unwrap());
-                extra.extend_from_slice(
-                    format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T"))).as_bytes(),
-                );
+                extra.extend_from_slice(format!("{}\r\n", hdt("HE", h)).as_bytes());
                 if let Some(m) = g.lock().unwrap().as_mut() {
                     if m.write_all(&extra).is_ok() {
                         gs.fetch_add(1, SeqCst);
@@ -267,12 +280,8 @@ impl Feeder {
                 }
                 if n % 2 == 0 && on.load(SeqCst) {
                     let gh = (h + TRUE_CORRECTION).rem_euclid(360.0);
-                    let tow = 300_000.0 + t;
                     let mut extra = std::mem::take(&mut *ae.lock().unwrap());
-                    let s = nmea(&format!(
-                        "PASHR,ATT,{tow:.4},{gh:.4},0.0390,-0.9052,0.0024,0.0144,0"
-                    ));
-                    extra.extend_from_slice(format!("{s}\r\n").as_bytes());
+                    extra.extend_from_slice(format!("{}\r\n", att(t, gh)).as_bytes());
                     if let Some(m) = a.lock().unwrap().as_mut() {
                         if m.write_all(&extra).is_ok() {
                             as_.fetch_add(1, SeqCst);
