@@ -1072,19 +1072,31 @@ fn gpsd_reads_our_corrected_heading() {
     assert!(status.success());
 }
 
+/// Runs `gyrofix run --config cfg`, which must refuse to start (exit non-zero); returns what it
+/// said on stderr.
+#[track_caller]
+fn run_refused(cfg: &Path) -> String {
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("run")
+        .arg("--config")
+        .arg(cfg)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr).into_owned();
+    assert!(
+        !r.status.success(),
+        "gyrofix run did not refuse {}: {err}",
+        cfg.display()
+    );
+    err
+}
+
 #[test]
 fn a_bad_config_exits_non_zero_naming_file_line_and_key() {
     let dir = Scratch::new("badcfg");
     let cfg = dir.path("gyrofix.toml");
     std::fs::write(&cfg, "[gyro]\nbaud = 4800\nprot = \"/dev/ttyUSB0\"\n").unwrap();
-    let r = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .arg("run")
-        .arg("--config")
-        .arg(&cfg)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(!r.status.success());
+    let err = run_refused(&cfg);
     assert!(
         err.contains(&format!("{}:3: key `gyro.prot`", cfg.display())),
         "{err}"
@@ -1099,14 +1111,7 @@ fn a_bad_config_exits_non_zero_naming_file_line_and_key() {
         ),
     )
     .unwrap();
-    let r = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .arg("run")
-        .arg("--config")
-        .arg(&cfg)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(!r.status.success());
+    let err = run_refused(&cfg);
     assert!(err.contains("does not exist (required = true)"), "{err}");
 }
 
