@@ -50,6 +50,9 @@ fn count_lines(paths: &[PathBuf]) -> usize {
         .sum()
 }
 
+/// One test's instruments and configuration: a scratch directory `{d}`, the gyro and attitude
+/// ptys at `{d}/gyro` and `{d}/att`, and `{d}/gyrofix.toml`, the test configuration for those
+/// lines with the given outputs.
 struct Rig {
     dir: Scratch,
     gyro: Option<Pty>,
@@ -65,6 +68,7 @@ enum Instrument {
 }
 
 impl Rig {
+    /// `outputs`: the `[[output]]` tables, `{d}` standing for the scratch directory.
     fn new(name: &str, outputs: &str) -> Rig {
         let dir = Scratch::new(name);
         let gyro = Pty::new(&dir.path("gyro")).nonblocking();
@@ -88,6 +92,7 @@ impl Rig {
 
     /// Rewrites the configuration file (before the daemon starts). The edit must change it, so a
     /// test never runs on the plain configuration believing it edited it.
+    #[track_caller]
     fn edit_config(&self, edit: impl FnOnce(String) -> String) {
         let old = std::fs::read_to_string(&self.cfg).unwrap();
         let new = edit(old.clone());
@@ -125,10 +130,12 @@ impl Rig {
         *pty = Some(p);
     }
 
+    /// A [`Feeder`] playing into the ptys plugged in.
     fn feeder(&self) -> Feeder {
         self.feeder_with(gyro_heading)
     }
 
+    /// The same, the gyro heading `h` of the seconds since the start.
     fn feeder_with(&self, h: fn(f64) -> f64) -> Feeder {
         Feeder::start_with(
             self.gyro.as_ref().map(|p| p.master.try_clone().unwrap()),
@@ -150,6 +157,7 @@ impl Rig {
         d
     }
 
+    /// The daemon on this configuration, started now.
     fn daemon(&self) -> Daemon {
         Daemon::start(
             &self.cfg,
@@ -193,6 +201,14 @@ fn poll_status(
     } else {
         Err(format!("{last:?}"))
     }
+}
+
+/// The line `name` (`gyro`, `attitude`) in a status answer.
+fn input_snapshot<'a>(s: &'a Snapshot, name: &str) -> &'a gyrofix::daemon::status::InputSnapshot {
+    s.inputs
+        .iter()
+        .find(|i| i.name == name)
+        .unwrap_or_else(|| panic!("no input {name}: {s:?}"))
 }
 
 /// Waits (up to 30 s) until at least `n` lines have come out on `lines`; fails the test with
@@ -240,13 +256,6 @@ fn final_status(log: &str) -> &str {
 fn saved_state(dir: &Path) -> EngineState {
     toml::from_str(&std::fs::read_to_string(dir.join("state/state.toml")).unwrap())
         .expect("state file parses")
-}
-
-fn input_snapshot<'a>(s: &'a Snapshot, name: &str) -> &'a gyrofix::daemon::status::InputSnapshot {
-    s.inputs
-        .iter()
-        .find(|i| i.name == name)
-        .unwrap_or_else(|| panic!("no input {name}: {s:?}"))
 }
 
 /// What a replay of the daemon's own raw logs gives, through the same engine.
