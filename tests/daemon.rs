@@ -419,11 +419,8 @@ fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_log
 
     // Replay of the raw logs == live output, sentence for sentence.
     let cfg = Config::load(&rig.cfg).unwrap();
-    let Replay {
-        sentences: expect,
-        last_correction: last,
-        ..
-    } = replay(&cfg, &output_format(&cfg.output[0]), &rig.dir.0);
+    let engine_replay = replay(&cfg, &output_format(&cfg.output[0]), &rig.dir.0);
+    let (expect, last) = (engine_replay.sentences, engine_replay.last_correction);
     let got = lines.all();
     assert_eq!(
         got.len(),
