@@ -157,15 +157,12 @@ impl Rig {
         d
     }
 
-    /// The daemon on this configuration, started now.
+    /// The daemon on this configuration, started now, with a log file of its own (the kill -9
+    /// test starts two on one rig, and the first one's log must survive the second).
     fn daemon(&self) -> Daemon {
-        Daemon::start(
-            &self.cfg,
-            &self.dir.path(&format!(
-                "stderr-{}.log",
-                Instant::now().elapsed().as_nanos()
-            )),
-        )
+        static STARTED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = STARTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Daemon::start(&self.cfg, &self.dir.path(&format!("stderr-{n}.log")))
     }
 }
 
