@@ -702,22 +702,38 @@ mod tests {
         let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
         // Read as the ADCP would, or the pty fills (about 20 KB) and writes block.
         let mut master = std::fs::File::from(p.master);
-        let reader = std::thread::spawn(move || {
-            let mut out = Vec::new();
-            let mut buf = [0u8; 4096];
-            // Ends with EIO when the output closes its end and the test drops the slave.
-            while let Ok(n @ 1..) = master.read(&mut buf) {
-                out.extend_from_slice(&buf[..n]);
+        let read = Arc::new(AtomicU64::new(0));
+        let reader = std::thread::spawn({
+            let read = read.clone();
+            move || {
+                let mut out = Vec::new();
+                let mut buf = [0u8; 4096];
+                // Ends with EIO when the output closes its end and the test drops the slave.
+                while let Ok(n @ 1..) = master.read(&mut buf) {
+                    out.extend_from_slice(&buf[..n]);
+                    read.fetch_add(n as u64, Relaxed);
+                }
+                out
             }
-            out
         });
+        // Paused time jumps ahead whenever every task waits, a write to a full pty too: so that
+        // no write ever waits (and times out in jumped time) on a reader thread the machine is
+        // slow to run, the feed waits, without letting time pass, while 8 KB are unread.
+        let unread =
+            |limit: u64| queue.counters.written.load(Relaxed) * 20 > read.load(Relaxed) + limit;
         let start = Instant::now();
         for (k, t) in at.enumerate() {
             tokio::time::sleep_until(start + t).await;
+            while unread(8192) {
+                tokio::task::yield_now().await;
+            }
             // 100.0 to 299.9: 20 bytes each.
             queue.push(hdt(100.0 + (k % 2000) as f64 / 10.0));
         }
         tokio::time::sleep(Duration::from_millis(100)).await;
+        while unread(0) {
+            tokio::task::yield_now().await;
+        }
         stop_tx.send(true).unwrap();
         h.await.unwrap();
         drop(p.slave);
