@@ -159,14 +159,23 @@ pub fn render(s: &Snapshot) -> String {
         let _ = writeln!(o, "  (none configured)");
     }
     for x in &s.outputs {
-        let line = x
-            .line_use
-            .map(|u| format!("; line {:.0} % used", u * 100.0))
-            .unwrap_or_default();
+        // The line's figures only where there is a serial line to speak of: not for UDP or
+        // stdout, nor in a serial output's first minute with nothing dropped.
+        let (slow, line) = match x.line_use {
+            Some(u) => (
+                format!(" + {} (line too slow)", x.dropped_line),
+                format!("; line {:.0} % used", u * 100.0),
+            ),
+            None if x.dropped_line > 0 => (
+                format!(" + {} (line too slow)", x.dropped_line),
+                String::new(),
+            ),
+            None => (String::new(), String::new()),
+        };
         let _ = writeln!(
             o,
-            "  {}: written {}, dropped {} (queue full) + {} (stale) + {} (line too slow), errors {}{line}",
-            x.name, x.written, x.dropped_full, x.dropped_stale, x.dropped_line, x.errors
+            "  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
+            x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
         );
     }
     let e = &s.engine;
@@ -223,13 +232,20 @@ mod tests {
                 rejected: [("brms".to_string(), 3), ("checksum".to_string(), 2)].into(),
                 ..Default::default()
             }],
-            outputs: vec![OutputSnapshot {
-                name: "adcp".into(),
-                dropped_full: 7,
-                dropped_line: 3,
-                line_use: Some(0.917),
-                ..Default::default()
-            }],
+            outputs: vec![
+                OutputSnapshot {
+                    name: "adcp".into(),
+                    dropped_full: 7,
+                    dropped_line: 3,
+                    line_use: Some(0.917),
+                    ..Default::default()
+                },
+                OutputSnapshot {
+                    name: "output[1] udp 127.0.0.1:5000".into(),
+                    written: 12,
+                    ..Default::default()
+                },
+            ],
             ..Default::default()
         };
         let t = render(&s);
@@ -242,7 +258,9 @@ mod tests {
             "lag          0.250 s",
             "  attitude   silent        /dev/serial/by-id/gps",
             "rejected 5 (brms 3, checksum 2)",
-            "adcp: written 0, dropped 7 (queue full) + 0 (stale) + 3 (line too slow), errors 0; line 92 % used",
+            "adcp: written 0, dropped 7 (queue full) + 0 (stale) + 3 (line too slow), errors 0; line 92 % used\n",
+            // No serial line, no line figures.
+            "udp 127.0.0.1:5000: written 12, dropped 0 (queue full) + 0 (stale), errors 0\n",
         ] {
             assert!(t.contains(want), "{want:?} not in\n{t}");
         }
