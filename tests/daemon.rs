@@ -550,7 +550,10 @@ fn a_silent_line_is_reopened_and_read_again_when_data_resumes() {
     // The gyro's timeout (the first in the test configuration) down to 1 s.
     rig.edit_config(|text| {
         let text = text.replacen("timeout = \"3s\"", "timeout = \"1s\"", 1);
-        assert!(text.contains("port = \"") && text.contains("timeout = \"1s\""));
+        // The gyro's, and only the gyro's.
+        let t: toml::Table = toml::from_str(&text).unwrap();
+        assert_eq!(t["gyro"]["timeout"].as_str(), Some("1s"), "{text}");
+        assert_eq!(t["attitude"]["timeout"].as_str(), Some("3s"), "{text}");
         text
     });
     let (_out, lines) = rig.output();
