@@ -459,24 +459,6 @@ impl OutputTask {
             };
             // When the sentence becomes stale: its write must be over by then.
             let fresh_until = at + self.stale_after;
-            let now = Instant::now();
-            let len = s.len() + if *resync { 2 } else { 0 };
-            if let Some(l) = line.as_deref_mut() {
-                if l.budget.wait(now) > LINE_WAIT_MAX || l.budget.sent_by(now, len) > fresh_until {
-                    self.queue.counters.dropped_line.fetch_add(1, Relaxed);
-                    if let Some(n) = l.slow_warn.check() {
-                        warn!(
-                            output = %self.name,
-                            baud = l.baud,
-                            line_bytes_per_s = l.baud / 10,
-                            suppressed = n,
-                            "line too slow for the sentences: dropping those that would wait over \
-                             0.25 s on it (raise the baud rate, or send fewer decimals)"
-                        );
-                    }
-                    continue;
-                }
-            }
             // After an abandoned or failed write, start on a fresh line (see the module
             // documentation). Only then: one `write` per sentence otherwise.
             let fresh_line;
@@ -486,6 +468,27 @@ impl OutputTask {
             } else {
                 s.as_bytes()
             };
+            let now = Instant::now();
+            if let Some(l) = line.as_deref_mut() {
+                if l.budget.wait(now) > LINE_WAIT_MAX
+                    || l.budget.sent_by(now, bytes.len()) > fresh_until
+                {
+                    self.queue.counters.dropped_line.fetch_add(1, Relaxed);
+                    if let Some(n) = l.slow_warn.check() {
+                        warn!(
+                            output = %self.name,
+                            baud = l.baud,
+                            line_bytes_per_s = l.baud / 10,
+                            wait_max_s = LINE_WAIT_MAX.as_secs_f64(),
+                            suppressed = n,
+                            "line too slow for the sentences: dropping those that would wait \
+                             longer than wait_max_s on it (raise the baud rate, or send fewer \
+                             decimals)"
+                        );
+                    }
+                    continue;
+                }
+            }
             let r = tokio::select! {
                 r = tokio::time::timeout_at(fresh_until, async {
                     match &mut w {
@@ -510,7 +513,7 @@ impl OutputTask {
                     self.queue.counters.written.fetch_add(1, Relaxed);
                     *resync = false;
                     if let Some(l) = line.as_deref_mut() {
-                        l.wrote(&self.name, &self.queue.counters, now, len);
+                        l.wrote(&self.name, &self.queue.counters, now, bytes.len());
                     }
                     if blocked {
                         info!(output = %self.name, "writing again");
