@@ -29,7 +29,6 @@ pub struct LineBudget {
     free_at: Instant,
     window_start: Instant,
     window_busy: Duration,
-    last_use: Option<f64>,
 }
 
 impl LineBudget {
@@ -39,7 +38,6 @@ impl LineBudget {
             free_at: now,
             window_start: now,
             window_busy: Duration::ZERO,
-            last_use: None,
         }
     }
 
@@ -72,13 +70,6 @@ impl LineBudget {
         self.free_at = now;
     }
 
-    /// The share of the line the sentences used over the last whole [`USE_WINDOW`] (1 is all
-    /// of it), once one has passed.
-    pub fn use_fraction(&mut self, now: Instant) -> Option<f64> {
-        self.roll(now);
-        self.last_use
-    }
-
     /// Closes the window when `now` is past it; returns its share of the line.
     fn roll(&mut self, now: Instant) -> Option<f64> {
         let elapsed = now.saturating_duration_since(self.window_start);
@@ -86,7 +77,6 @@ impl LineBudget {
             return None;
         }
         let used = self.window_busy.as_secs_f64() / elapsed.as_secs_f64();
-        self.last_use = Some(used);
         self.window_start = now;
         self.window_busy = Duration::ZERO;
         Some(used)
@@ -118,7 +108,7 @@ mod tests {
             b.wrote(now, HDT);
         }
         let end = t0 + Duration::from_secs(120);
-        let used = b.use_fraction(end).unwrap();
+        let used = b.wrote(end, 0).unwrap();
         // 20 Hz × 20 bytes × 10 bits = 4000 of 4800 bit/s.
         assert!((used - 4000.0 / 4800.0).abs() < 0.01, "{used}");
     }
@@ -148,15 +138,15 @@ mod tests {
     fn use_is_reported_per_whole_window() {
         let t0 = Instant::now();
         let mut b = LineBudget::new(9600, t0);
-        assert_eq!(b.use_fraction(t0 + Duration::from_secs(59)), None);
-        // Half the line for a minute: 480 B/s of 960.
+        // Half the line for a minute: 480 B/s of 960; no figure before the minute is whole
+        // (the last of these writes is at 59 s).
         for s in 0..60 {
             assert_eq!(b.wrote(t0 + Duration::from_secs(s), 480), None);
         }
-        let used = b.use_fraction(t0 + USE_WINDOW).unwrap();
+        let used = b.wrote(t0 + USE_WINDOW, 0).unwrap();
         assert!((used - 0.5).abs() < 1e-6, "{used}");
         // A silent minute after it.
-        let used = b.use_fraction(t0 + USE_WINDOW * 2).unwrap();
+        let used = b.wrote(t0 + USE_WINDOW * 2, 0).unwrap();
         assert_eq!(used, 0.0);
     }
 }
