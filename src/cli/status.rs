@@ -161,17 +161,15 @@ pub fn render(s: &Snapshot) -> String {
     for x in &s.outputs {
         // The line's figures only where there is a serial line to speak of: not for UDP or
         // stdout, nor in a serial output's first minute with nothing dropped.
-        let (slow, line) = match x.line_use {
-            Some(u) => (
-                format!(" + {} (line too slow)", x.dropped_line),
-                format!("; line {:.0} % used", u * 100.0),
-            ),
-            None if x.dropped_line > 0 => (
-                format!(" + {} (line too slow)", x.dropped_line),
-                String::new(),
-            ),
-            None => (String::new(), String::new()),
+        let slow = if x.line_use.is_some() || x.dropped_line > 0 {
+            format!(" + {} (line too slow)", x.dropped_line)
+        } else {
+            String::new()
         };
+        let line = x
+            .line_use
+            .map(|u| format!("; line {:.0} % used", u * 100.0))
+            .unwrap_or_default();
         let _ = writeln!(
             o,
             "  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
