@@ -23,6 +23,18 @@ fn fixed_lag_cfg() -> Config {
     c
 }
 
+/// A minute from `DAY334`: the gyro line `gyro` ten times a second and, 30 ms after every fifth
+/// one (sentence `i`), the attitude line `attitude(i)`: 600 gyro sentences, 120 records.
+fn a_minute_at_10_hz(d: &mut Drive, gyro: &str, attitude: impl Fn(i64) -> String) {
+    for i in 0..600i64 {
+        let t = DAY334 + i * S / 10;
+        d.gyro(t, gyro);
+        if i % 5 == 2 {
+            d.attitude(t + 30_000, &attitude(i));
+        }
+    }
+}
+
 /// A gyro whose correction (GPS − gyro) follows the model exactly.
 fn err_of(m: ErrorModel) -> impl Fn(f64) -> f64 {
     move |h| m.value(h)
@@ -430,13 +442,9 @@ fn a_gps_compass_in_dead_reckoning_is_not_a_reference() {
     // pairs (+3°); in mode E it is coasting on its own rate sensor, and is screened out.
     for mode in ["A", "E"] {
         let mut d = Drive::new(&fixed_lag_cfg());
-        for i in 0..600i64 {
-            let t = DAY334 + i * S / 10;
-            d.gyro(t, &hdt("HE", 100.0));
-            if i % 5 == 2 {
-                d.attitude(t + 30_000, &nmea(&format!("GPTHS,103.00,{mode}")));
-            }
-        }
+        a_minute_at_10_hz(&mut d, &hdt("HE", 100.0), |_| {
+            nmea(&format!("GPTHS,103.00,{mode}"))
+        });
         let (c, st) = (d.last(), d.engine.stats());
         if mode == "A" {
             assert_eq!(c.source, Source::Gps, "{c:?}");
@@ -455,13 +463,7 @@ fn a_gyro_in_dead_reckoning_is_corrected_and_stays_flagged() {
     use gyrofix::engine::OutputFormat;
     use gyrofix::sentence::format::SentenceBuf;
     let mut d = Drive::new(&fixed_lag_cfg());
-    for i in 0..600i64 {
-        let t = DAY334 + i * S / 10;
-        d.gyro(t, &nmea("HETHS,100.00,E"));
-        if i % 5 == 2 {
-            d.attitude(t + 30_000, &att(103.0));
-        }
-    }
+    a_minute_at_10_hz(&mut d, &nmea("HETHS,100.00,E"), |_| att(103.0));
     let c = d.last();
     assert_eq!(c.source, Source::Gps, "{c:?}");
     assert!((c.correction - 3.0).abs() < 1e-6, "{c:?}");
@@ -517,29 +519,20 @@ fn a_seapath_that_stops_reporting_its_quality_is_not_trusted() {
     // as "quality stale", not trusted ungated. When the reports come back normal, they pair.
     let mut d = Drive::new(&fixed_lag_cfg());
     d.attitude(DAY334, &nmea("PSXN,20,0,0,2,0"));
-    let heading = |i: i64| {
-        let h = nmea("PSXN,23,0.1,0.2,103.00,0.0");
-        (DAY334 + i * S / 10, h)
-    };
-    for i in 0..600i64 {
-        let (t, h) = heading(i);
-        d.gyro(t, &hdt("HE", 100.0));
-        if i % 5 == 2 {
-            d.attitude(t + 30_000, &h);
-        }
-    }
+    let heading = nmea("PSXN,23,0.1,0.2,103.00,0.0");
+    a_minute_at_10_hz(&mut d, &hdt("HE", 100.0), |_| heading.clone());
     let st = d.engine.stats();
     assert_eq!(st.accepted, 0, "{:?}", st.rejected);
     assert_eq!(st.rejected.get("heading quality").copied(), Some(10));
     assert_eq!(st.rejected.get("quality stale").copied(), Some(110));
     for i in 600..1200i64 {
-        let (t, h) = heading(i);
+        let t = DAY334 + i * S / 10;
         d.gyro(t, &hdt("HE", 100.0));
         if i % 10 == 0 {
             d.attitude(t, &nmea("PSXN,20,0,0,0,0"));
         }
         if i % 5 == 2 {
-            d.attitude(t + 30_000, &h);
+            d.attitude(t + 30_000, &heading);
         }
     }
     let c = d.last();
@@ -547,13 +540,7 @@ fn a_seapath_that_stops_reporting_its_quality_is_not_trusted() {
     assert!((c.correction - 3.0).abs() < 1e-9, "{c:?}");
     // A GPS compass that never reports a quality is screened only on what it sends.
     let mut d = Drive::new(&fixed_lag_cfg());
-    for i in 0..600i64 {
-        let t = DAY334 + i * S / 10;
-        d.gyro(t, &hdt("HE", 100.0));
-        if i % 5 == 2 {
-            d.attitude(t + 30_000, &nmea("GPHDT,103.00,T"));
-        }
-    }
+    a_minute_at_10_hz(&mut d, &hdt("HE", 100.0), |_| nmea("GPHDT,103.00,T"));
     assert_eq!(d.last().source, Source::Gps);
 }
 
@@ -565,21 +552,14 @@ fn a_pos_mv_is_screened_on_its_imu_status_when_asked() {
         let mut cfg = fixed_lag_cfg();
         cfg.screening.imu_ok = imu_ok;
         let mut d = Drive::new(&cfg);
-        for i in 0..600i64 {
-            let t = DAY334 + i * S / 10;
-            d.gyro(t, &hdt("HE", 100.0));
-            if i % 5 == 2 {
-                let imu = (i / 5) % 2;
-                d.attitude(
-                    t + 30_000,
-                    &nmea(&format!(
-                        "PASHR,1839{:02}.{:03},103.00,T,-1.63,1.51,0.14,0.020,0.020,0.012,2,{imu}",
-                        i / 10,
-                        (i % 10) * 100 + 30
-                    )),
-                );
-            }
-        }
+        a_minute_at_10_hz(&mut d, &hdt("HE", 100.0), |i| {
+            let imu = (i / 5) % 2;
+            nmea(&format!(
+                "PASHR,1839{:02}.{:03},103.00,T,-1.63,1.51,0.14,0.020,0.020,0.012,2,{imu}",
+                i / 10,
+                (i % 10) * 100 + 30
+            ))
+        });
         let st = d.engine.stats();
         assert_eq!(st.attitude_records, want, "{:?}", st.rejected);
         assert_eq!(
