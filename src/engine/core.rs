@@ -458,31 +458,25 @@ impl Engine {
         parsed: Result<Sentence, Reject>,
     ) -> Option<Corrected> {
         match input {
-            Input::Gyro => {
-                self.stats.gyro_lines += 1;
-                match parsed {
-                    Ok(Sentence::Hdt { talker, heading }) => {
-                        self.on_gyro(t, heading, HeadingKind::Hdt, talker)
-                    }
-                    Ok(Sentence::Ths {
-                        talker,
-                        heading,
-                        mode,
-                    }) => self.on_gyro(t, heading, HeadingKind::Ths(mode), talker),
-                    Ok(Sentence::Navigation(n)) => {
-                        self.on_navigation(n);
-                        None
-                    }
-                    Ok(_) => {
-                        self.stats.ignored += 1;
-                        None
-                    }
-                    Err(r) => {
-                        self.reject_line(Input::Gyro, r.as_str());
-                        None
-                    }
+            Input::Gyro => match parsed {
+                Ok(Sentence::Hdt { talker, heading }) => {
+                    self.handle_gyro_heading(t, heading, HeadingKind::Hdt, talker)
                 }
-            }
+                Ok(Sentence::Ths {
+                    talker,
+                    heading,
+                    mode,
+                }) => self.handle_gyro_heading(t, heading, HeadingKind::Ths(mode), talker),
+                other => {
+                    self.stats.gyro_lines += 1;
+                    match other {
+                        Ok(Sentence::Navigation(n)) => self.on_navigation(n),
+                        Ok(_) => self.stats.ignored += 1,
+                        Err(r) => self.reject_line(Input::Gyro, r.as_str()),
+                    }
+                    None
+                }
+            },
             Input::Attitude => {
                 self.stats.attitude_lines += 1;
                 match parsed {
@@ -492,6 +486,21 @@ impl Engine {
                 None
             }
         }
+    }
+
+    /// Feeds one gyro heading sentence already parsed: exactly `handle_parsed(t, Input::Gyro,
+    /// Ok(Sentence::Hdt { talker, heading }))` (or `Sentence::Ths` with its mode). The replay
+    /// calls this for two lines in three; building a whole `Sentence` for it only for the engine
+    /// to take it apart again costs a store-to-load stall on every gyro line.
+    pub fn handle_gyro_heading(
+        &mut self,
+        t: Micros,
+        heading: f64,
+        kind: HeadingKind,
+        talker: sentence::Talker,
+    ) -> Option<Corrected> {
+        self.stats.gyro_lines += 1;
+        self.on_gyro(t, heading, kind, talker)
     }
 
     fn on_navigation(&mut self, n: Navigation) {
@@ -625,11 +634,15 @@ impl Engine {
         const RESTART_US: Micros = (HEADING_SMOOTHING_S * 3.0 * 1e6) as Micros;
         let dt_us = (t - self.smooth_t).max(0);
         // A gyro sends at a fixed rate: the weight is worked out once per interval length.
-        if self.smooth_alpha.0 != dt_us {
-            let x = dt_us as f64 * (1e-6 / HEADING_SMOOTHING_S);
-            self.smooth_alpha = (dt_us, smoothing_weight(x));
-        }
-        let a = self.smooth_alpha.1;
+        // The new weight is used from the register it was worked out in: reading it back from
+        // `self` right after storing it stalled every gyro line whose interval was new.
+        let a = if self.smooth_alpha.0 == dt_us {
+            self.smooth_alpha.1
+        } else {
+            let w = smoothing_weight(dt_us as f64 * (1e-6 / HEADING_SMOOTHING_S));
+            self.smooth_alpha = (dt_us, w);
+            w
+        };
         self.smooth = Some(match self.smooth {
             Some((ps, pc)) if dt_us < RESTART_US => (ps + a * (s - ps), pc + a * (c - pc)),
             _ => (s, c),

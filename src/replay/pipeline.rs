@@ -14,7 +14,7 @@
 use super::csv::{RowWriter, CSV_HEADER};
 use super::{inputs, open_log, LogLines, ReplayCounts, StepOrder};
 use crate::engine::{Corrected, Engine, Input};
-use crate::sentence::{self, ParseOptions, Reject, Sentence, Talker, ThsMode};
+use crate::sentence::{self, HeadingKind, ParseOptions, Reject, Sentence, Talker, ThsMode};
 use crate::time::Micros;
 use std::fs::File;
 use std::io::Write;
@@ -209,8 +209,23 @@ fn run_engine(
     while let Some(i) = order.first() {
         let s = &mut streams[i];
         let rec = &s.cur.recs[s.at];
-        let parsed = rec.what.parsed(&s.cur.others);
-        if let Some(c) = engine.handle_parsed(rec.t, s.input, parsed) {
+        // A gyro heading goes in as it is (no `Sentence` built to be taken apart again);
+        // an attitude file's HDT (a Seapath's `$INHDT`) is attitude, through `handle_parsed`.
+        let corrected = match (s.input, rec.what) {
+            (Input::Gyro, What::Hdt { talker, heading }) => {
+                engine.handle_gyro_heading(rec.t, heading, HeadingKind::Hdt, talker)
+            }
+            (
+                Input::Gyro,
+                What::Ths {
+                    talker,
+                    heading,
+                    mode,
+                },
+            ) => engine.handle_gyro_heading(rec.t, heading, HeadingKind::Ths(mode), talker),
+            (input, what) => engine.handle_parsed(rec.t, input, what.parsed(&s.cur.others)),
+        };
+        if let Some(c) = corrected {
             let text = slice(&s.cur.stamps, rec.stamp);
             let at = out.stamps.len() as u32;
             out.stamps.extend_from_slice(text);
