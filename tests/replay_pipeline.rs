@@ -100,11 +100,15 @@ fn reader_hazards_replay_the_same_on_threads() {
         writeln!(g1, "{l}").unwrap();
     }
     std::fs::write(dir.join("g2.log"), g[half..].join("\n")).unwrap(); // no final newline
-                                                                       // A second attitude file whose lines carry exactly the gyro lines' times: ties.
+                                                                       // A second attitude file whose lines carry exactly the gyro lines' times: ties. Some are
+                                                                       // an attitude unit's HDT (a Seapath's `$INHDT`): attitude, not gyro, though parsed alike.
     let mut a2 = std::fs::File::create(dir.join("a2.log")).unwrap();
-    for l in g.iter().step_by(50) {
+    for (i, l) in g.iter().step_by(50).enumerate() {
         let stamp = l.split(' ').next().unwrap();
         writeln!(a2, "{stamp} $GPVTG,179.98,T,,M,9.6,N,17.7,K,A*0D").unwrap();
+        if i % 3 == 0 {
+            writeln!(a2, "{stamp} {}", common::hdt("IN", 181.5)).unwrap();
+        }
     }
     drop((g1, a2));
     std::fs::write(dir.join("a1.log"), &att).unwrap();
