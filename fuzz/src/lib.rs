@@ -246,6 +246,7 @@ pub fn check_sentence(s: &Sentence) {
                 assert!((0.0..=360.0).contains(&c), "{s:?}");
             }
         }
+        Sentence::ClockStep { seconds } => finite(Some(*seconds)),
         Sentence::SeapathQuality(_) | Sentence::Ignored => {}
     }
 }

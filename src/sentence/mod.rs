@@ -10,6 +10,7 @@ mod field;
 pub mod format;
 pub mod framer;
 pub mod hdt;
+pub mod marker;
 pub mod position;
 pub mod posmv;
 pub mod seapath;
@@ -148,6 +149,11 @@ pub enum Sentence {
     SeapathAttitude(SeapathAttitude),
     /// GGA, RMC or VTG.
     Navigation(Navigation),
+    /// gyrofix's own raw-log marker: the PC's clock stepped forward by `seconds` just before
+    /// the next line ([`marker`]).
+    ClockStep {
+        seconds: f64,
+    },
     /// A well-formed sentence that carries no true heading (HDG, HDM, ROT, ZDA, `$PASHR,POS`,
     /// `$PSXN,22`, unknown or proprietary types...): skipped without harm.
     Ignored,
@@ -220,11 +226,15 @@ pub struct ParseOptions {
 /// 5. The sentence's own parser (see each module): `EmptyHeading`, `EmptyFields`, `BadField`,
 ///    `ManualMode`, `SimulatorMode`, `NotValid`, or `Malformed` for a record with too few fields.
 ///
+/// A line starting with `#` is no sentence but one of gyrofix's own raw-log markers, read by
+/// [`marker::parse`].
+///
 /// Headings come out in [0, 360) (360 is returned as 0). Never panics, never allocates.
 pub fn parse(line: &[u8], opts: ParseOptions) -> Result<Sentence, Reject> {
     let line = checksum::trim_end(line);
     let rest = match line.split_first() {
         Some((b'$' | b'!', rest)) => rest,
+        Some((b'#', _)) => return marker::parse(line),
         _ => return Err(Reject::Malformed),
     };
     // One pass over the bytes does the framing checks and the checksum: this is the hot path.
@@ -359,7 +369,10 @@ mod tests {
             Sentence::Ashtech(a) => Some(a.heading),
             Sentence::PosMv(a) => Some(a.heading),
             Sentence::SeapathAttitude(a) => Some(a.heading),
-            Sentence::SeapathQuality(_) | Sentence::Navigation(_) | Sentence::Ignored => None,
+            Sentence::SeapathQuality(_)
+            | Sentence::Navigation(_)
+            | Sentence::ClockStep { .. }
+            | Sentence::Ignored => None,
         }
     }
 
