@@ -10,6 +10,7 @@ use gyrofix::config::{Config, Lag, ModelForm};
 use gyrofix::engine::estimator::datafrac;
 use gyrofix::engine::model::{ErrorModel, Form};
 use gyrofix::engine::{Engine, EngineState, Input, Source};
+use gyrofix::sentence::marker;
 
 const CURVE334: ErrorModel = ErrorModel {
     form: Form::Cos,
@@ -472,13 +473,11 @@ fn a_gyro_in_dead_reckoning_is_corrected_and_stays_flagged() {
     assert_eq!(out.as_str(), format!("{}\r\n", nmea("HETHS,103.00,E")));
 }
 
-#[test]
-fn a_gyro_silent_past_restart_gap_is_fitted_again_from_what_follows() {
-    // The box survey on the day-334 curve, then the gyro silent for 6 min (a power cut: longer
-    // than `restart_gap`, 5 min) and back on day 335's curve. The fit forgets the steps from
-    // before the cut: three legs after it, the model is day 335's. Without the cut the same
-    // three legs are fitted together with the old ones (the detection of a change of curve,
-    // which would also get there, is set out of reach: this is about the restart).
+/// Eight legs of the box survey on the day-334 curve, then `gap` without a gyro line (marked as
+/// a step of the PC's clock forward when `marked`, as the daemon writes it into the gyro log),
+/// then three legs on day 335's curve. The detection of a change of curve, which would also get
+/// to day 335, is set out of reach: these are about the gap.
+fn box_then_day335(gap: i64, marked: bool) -> (ErrorModel, gyrofix::engine::Stats) {
     let day335 = ErrorModel {
         form: Form::Cos,
         theta_m: -2.77,
@@ -487,29 +486,59 @@ fn a_gyro_silent_past_restart_gap_is_fitted_again_from_what_follows() {
     let legs = [0.0, 90.0, 180.0, 270.0];
     let mut cfg = fixed_lag_cfg();
     cfg.correction.change_steps = 1000;
-    let run = |silence: i64| {
-        let mut d = Drive::new(&cfg);
-        let mut t = DAY334;
-        for k in 0..8 {
-            let h = legs[k % 4];
-            t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
-        }
-        t += silence;
-        for k in 0..3 {
-            let h = legs[k % 4];
-            t = sail(&mut d, t, 1800.0, &|_| h, &err_of(day335), &|_| true);
-        }
-        (d.engine.model().unwrap(), d.engine.stats())
-    };
-    let (cut, st) = run(360 * S);
+    let mut d = Drive::new(&cfg);
+    let mut t = DAY334;
+    for k in 0..8 {
+        let h = legs[k % 4];
+        t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
+    }
+    t += gap;
+    if marked {
+        let line = marker::clock_step_line(gap as f64 * 1e-6);
+        assert!(d.gyro(t, &line).is_none(), "a marker is no heading");
+        t += 1;
+    }
+    for k in 0..3 {
+        let h = legs[k % 4];
+        t = sail(&mut d, t, 1800.0, &|_| h, &err_of(day335), &|_| true);
+    }
+    (d.engine.model().unwrap(), d.engine.stats())
+}
+
+const DAY335_COS: (f64, f64) = (-2.77, -1.34);
+
+#[test]
+fn a_gyro_silent_past_restart_gap_is_fitted_again_from_what_follows() {
+    // A silence of 6 min (a power cut: longer than `restart_gap`, 5 min): the fit forgets the
+    // steps from before the cut, and three legs after it the model is day 335's. Without the
+    // cut the same three legs are fitted together with the old ones.
+    let (cut, st) = box_then_day335(360 * S, false);
     assert_eq!(st.rejected.get("gyro restart").copied(), Some(1));
     assert!(
-        (cut.theta_m - day335.theta_m).abs() < 0.05 && (cut.theta_i - day335.theta_i).abs() < 0.05,
+        (cut.theta_m - DAY335_COS.0).abs() < 0.05 && (cut.theta_i - DAY335_COS.1).abs() < 0.05,
         "{cut:?}"
     );
-    let (on, st) = run(0);
+    let (on, st) = box_then_day335(0, false);
     assert_eq!(st.rejected.get("gyro restart"), None);
-    assert!((on.theta_m - day335.theta_m).abs() > 0.2, "{on:?}");
+    assert!((on.theta_m - DAY335_COS.0).abs() > 0.2, "{on:?}");
+}
+
+#[test]
+fn a_clock_step_forward_the_daemon_marked_is_no_gyro_restart() {
+    // The same 6 min, a day too, but as a step of the PC's clock that the daemon marked: the gyro
+    // never stopped, so the old steps stay in the fit, exactly as with no gap at all; it counts
+    // as a clock step.
+    let (on, _) = box_then_day335(0, false);
+    for gap in [360 * S, 86_400 * S] {
+        let (stepped, st) = box_then_day335(gap, true);
+        assert_eq!(st.rejected.get("gyro restart"), None, "{gap}");
+        assert_eq!(st.rejected.get("clock step").copied(), Some(1), "{gap}");
+        assert!(
+            (stepped.theta_m - on.theta_m).abs() < 0.02
+                && (stepped.theta_i - on.theta_i).abs() < 0.02,
+            "{gap}: {stepped:?} against {on:?}"
+        );
+    }
 }
 
 #[test]

@@ -457,6 +457,11 @@ impl Engine {
         input: Input,
         parsed: Result<Sentence, Reject>,
     ) -> Option<Corrected> {
+        if let Ok(Sentence::ClockStep { seconds }) = parsed {
+            // The daemon's marker, not a line either instrument sent.
+            self.clock_step_marked(t, seconds);
+            return None;
+        }
         match input {
             Input::Gyro => match parsed {
                 Ok(Sentence::Hdt { talker, heading }) => {
@@ -611,7 +616,7 @@ impl Engine {
     ) -> Option<Corrected> {
         if let Some(last) = self.last_gyro_t {
             if t < last - CLOCK_BACK {
-                self.clock_stepped_back(t);
+                self.clock_stepped(t);
             } else if t - last >= self.restart_gap {
                 self.gyro_restarted(t);
             }
@@ -661,9 +666,12 @@ impl Engine {
         }
     }
 
-    /// The clock stepped back: pairing state and steps no longer line up in time. The correction
-    /// and the model carry on; only what relates instants to each other is dropped.
-    fn clock_stepped_back(&mut self, t: Micros) {
+    /// The clock stepped: back, as the gyro's stamps show, or forward, as the daemon marked in
+    /// the raw log (`sentence::marker`: a step forward looks like a silence and would otherwise
+    /// be taken as a gyro restart). Pairing state and steps no longer line up in time. The
+    /// correction and the model carry on, and so do the steps of the fit window; only what
+    /// relates instants to each other is dropped.
+    fn clock_stepped(&mut self, t: Micros) {
         self.reject("clock step");
         self.gyro.clear();
         self.pending.clear();
@@ -679,6 +687,20 @@ impl Engine {
         if let Some(a) = self.anchor.as_mut() {
             // Keep the age of the GPS behind it as it was, measured from the new clock.
             a.gps_time = t;
+        }
+    }
+
+    /// The daemon marked a step of the clock by `seconds` just before `t`. The gyro did not fall
+    /// silent, whatever its stamps say, so its next line is no restart; the fit window's steps
+    /// keep their true age (a step of a day would otherwise age them all out of the window).
+    fn clock_step_marked(&mut self, t: Micros, seconds: f64) {
+        self.clock_stepped(t);
+        self.last_gyro_t = None;
+        if seconds.is_finite() {
+            let d = (seconds * 1e6).round() as Micros;
+            for s in self.steps.iter_mut().chain(self.change_run.iter_mut()) {
+                s.t = s.t.saturating_add(d);
+            }
         }
     }
 
