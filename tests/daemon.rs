@@ -1240,6 +1240,27 @@ fn clock_steps_neither_crash_nor_corrupt() {
             report.status,
             replayed.pairs
         );
+        // The step forward is marked in the gyro log, so neither the daemon nor the replay
+        // took the day the stamps skip for a gyro restart; the step back shows in the stamps.
+        let markers: Vec<String> = logs(&dir.0, "gyro")
+            .iter()
+            .flat_map(|p| {
+                std::fs::read_to_string(p)
+                    .unwrap()
+                    .lines()
+                    .map(String::from)
+                    .collect::<Vec<_>>()
+            })
+            .filter(|l| l.contains(" #GYROFIX,"))
+            .collect();
+        assert_eq!(markers.len(), 1, "{markers:?}");
+        let forward: f64 = markers[0].rsplit(',').next().unwrap().parse().unwrap();
+        assert!((forward - 86_400.0).abs() < 0.5, "{}", markers[0]);
+        assert!(
+            report.status.contains("clock step: 2") && !report.status.contains("gyro restart"),
+            "{}",
+            report.status
+        );
     });
 }
 
