@@ -580,7 +580,7 @@ def read_raw(logdir):
     # fragment with the next line appended to it ("merged": that next line is lost to a replay,
     # a bug fixed in the raw-log writer). A fragment's stamp is often whole: it used to be
     # counted as a line matching nothing sent.
-    malformed = {"fragments": 0, "merged": 0}
+    malformed = {"fragments": 0, "merged": 0, "markers": []}
     for name in sorted(os.listdir(logdir)):
         inp = "gyro" if name.startswith("gyro") else "attitude" if name.startswith("attitude") else None
         if inp is None:
@@ -591,6 +591,10 @@ def read_raw(logdir):
                 try:
                     stamp, text = line.split(" ", 1)
                     t = parse_iso(stamp)
+                    if text.startswith("#GYROFIX,CLOCKSTEP,"):
+                        # The daemon's own mark of a step of the clock forward (no sentence).
+                        malformed["markers"].append((inp, t, float(text.rsplit(",", 1)[1])))
+                        continue
                     if not checksum_ok(text):
                         raise ValueError("not a whole sentence")
                     raw[inp].append((t, text))
@@ -846,6 +850,15 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
     p(f"torn raw-log lines: {malformed['fragments']} fragments left by a cut-short write, "
       f"{malformed['merged']} merged with the next line (must be 0)")
     p(f"raw-log lines stamped by the clock stepped +{CLOCK_STEP_S} s: {STEPPED_STAMPS}")
+    # Every step forward marked once, in the gyro log, with its size (the restarted daemon has no
+    # earlier reading to compare with, and none of the steps is at a restart).
+    fwd = sum(1 for f in faults if f["fault"].startswith("clock step +"))
+    marks = malformed["markers"]
+    markers_ok = (len(marks) == fwd and all(i == "gyro" for i, _, _ in marks)
+                  and all(abs(s - CLOCK_STEP_S) < 1.0 for _, _, s in marks))
+    p(f"clock-step markers in the raw logs: {len(marks)} for {fwd} steps forward "
+      + "".join(f"[{i} +{s:.3f} s] " for i, _, s in marks)
+      + f"(one each, in the gyro log, of the step's size): {'PASS' if markers_ok else 'FAIL'}")
     p(f"lines lost: {len(lost_times)} in all, {len(outside)} outside the fault windows")
     for t in sorted(outside)[:20]:
         inp = next(i for tt, i in lost_times if tt == t)
@@ -874,7 +887,7 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
         p(line)
     all_pass = (all(r["verdict"] == "PASS" for r in rows) and not outside
                 and not any(o.n_bad for o in outputs.values()) and not lone_u and not lone_s
-                and malformed["merged"] == 0 and rss_ok is not False)
+                and malformed["merged"] == 0 and markers_ok and rss_ok is not False)
     p(f"overall: {'PASS' if all_pass else 'FAIL'}")
     text = "\n".join(lines)
     print(text, flush=True)
