@@ -493,21 +493,6 @@ impl Engine {
         }
     }
 
-    /// Feeds one gyro heading sentence already parsed: exactly `handle_parsed(t, Input::Gyro,
-    /// Ok(Sentence::Hdt { talker, heading }))` (or `Sentence::Ths` with its mode). The replay
-    /// calls this for two lines in three; building a whole `Sentence` for it only for the engine
-    /// to take it apart again costs a store-to-load stall on every gyro line.
-    pub fn handle_gyro_heading(
-        &mut self,
-        t: Micros,
-        heading: f64,
-        kind: HeadingKind,
-        talker: sentence::Talker,
-    ) -> Option<Corrected> {
-        self.stats.gyro_lines += 1;
-        self.on_gyro(t, heading, kind, talker)
-    }
-
     fn on_navigation(&mut self, n: Navigation) {
         if n.latitude.is_some() {
             self.nav.latitude = n.latitude;
@@ -607,13 +592,18 @@ impl Engine {
         }
     }
 
-    fn on_gyro(
+    /// Feeds one gyro heading sentence already parsed: exactly `handle_parsed(t, Input::Gyro,
+    /// Ok(Sentence::Hdt { talker, heading }))` (or `Sentence::Ths` with its mode). The replay
+    /// calls this for two lines in three; building a whole `Sentence` for it only for the engine
+    /// to take it apart again costs a store-to-load stall on every gyro line.
+    pub fn handle_gyro_heading(
         &mut self,
         t: Micros,
         heading: f64,
         kind: HeadingKind,
         talker: sentence::Talker,
     ) -> Option<Corrected> {
+        self.stats.gyro_lines += 1;
         if let Some(last) = self.last_gyro_t {
             if t < last - CLOCK_BACK {
                 self.clock_stepped(t);
