@@ -1165,7 +1165,8 @@ fn sd_notify_ready_watchdog_status_stopping() {
     assert!(st.success());
 }
 
-/// The system clock stepping forwards a day and back an hour, injected through the clock seam
+/// The system clock stepping forwards into the middle of the next UTC day and back an hour,
+/// injected through the clock seam
 /// (in process: faketime would step the monotonic clock too, or not at all, depending on its
 /// settings, and cannot step in the middle of a run without a file it polls; the seam is exactly
 /// what the daemon reads). No crash, one output per gyro sentence throughout, the correction stays
@@ -1182,6 +1183,10 @@ fn clock_steps_neither_crash_nor_corrupt() {
         .unwrap();
     rt.block_on(async {
         let clock = OffsetClock::new(SystemClock);
+        // To noon tomorrow, whatever the time now: the hour back must stay in tomorrow's raw
+        // log (a step back over midnight splits the logs' order; see README, Known limits).
+        let day = 86_400_000_000;
+        let forward = day + (day / 2 - SystemClock.utc().rem_euclid(day));
         let ChannelRun {
             instruments,
             out: mut orx,
@@ -1194,7 +1199,7 @@ fn clock_steps_neither_crash_nor_corrupt() {
         for n in 0..200 {
             tick.tick().await;
             match n {
-                60 => clock.step(86_400_000_000),
+                60 => clock.step(forward),
                 120 => clock.step(-3_600_000_000),
                 _ => {}
             }
@@ -1254,8 +1259,12 @@ fn clock_steps_neither_crash_nor_corrupt() {
             .filter(|l| l.contains(" #GYROFIX,"))
             .collect();
         assert_eq!(markers.len(), 1, "{markers:?}");
-        let forward: f64 = markers[0].rsplit(',').next().unwrap().parse().unwrap();
-        assert!((forward - 86_400.0).abs() < 0.5, "{}", markers[0]);
+        let marked: f64 = markers[0].rsplit(',').next().unwrap().parse().unwrap();
+        assert!(
+            (marked - forward as f64 * 1e-6).abs() < 0.5,
+            "{} for {forward} µs",
+            markers[0]
+        );
         assert!(
             report.status.contains("clock step: 2") && !report.status.contains("gyro restart"),
             "{}",
