@@ -185,6 +185,8 @@ pub struct AttitudeConfig {
     pub allow_missing_checksum: bool,
     pub timeout: Dur,
     pub required: bool,
+    /// Attitude lines arriving this long without one pair accepted: warned once, with why.
+    pub unused_warning: Dur,
 }
 
 impl Default for AttitudeConfig {
@@ -196,6 +198,7 @@ impl Default for AttitudeConfig {
             allow_missing_checksum: false,
             timeout: Dur::secs(30),
             required: false,
+            unused_warning: Dur::secs(600),
         }
     }
 }

@@ -1273,6 +1273,59 @@ fn clock_steps_neither_crash_nor_corrupt() {
     });
 }
 
+/// An attitude receiver that keeps sending while every record is flagged (reacquiring): the
+/// operator is told once, after `attitude.unused_warning`, with what became of the records, and
+/// once when they are used again.
+#[test]
+fn attitude_lines_all_rejected_are_warned_about_once_with_the_reason() {
+    let rig = Rig::new("unused", SERIAL_OUT);
+    rig.edit_config(|text| {
+        text.replace(
+            "format = \"ashtech\"\n",
+            "format = \"ashtech\"\nunused_warning = \"2s\"\n",
+        )
+    });
+    let (_out, lines) = rig.output();
+    let mut d = rig.daemon_listening();
+    let feeder = rig.feeder();
+    wait_for_output(&lines, 40, &d, "no output");
+    // The receiver goes on at 10 Hz, its ambiguities being reacquired (flag 1).
+    feeder.attitude_on.store(false, SeqCst);
+    let mut att = rig.att.as_ref().unwrap().master.try_clone().unwrap();
+    let warning = "attitude lines arriving but none used";
+    let until = Instant::now() + Duration::from_secs(20);
+    let mut k = 0;
+    while !d.log().contains(warning) && Instant::now() < until {
+        let line = nmea(&format!(
+            "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,1",
+            400_000.0 + k as f64 / 10.0,
+            gyro_heading(0.0)
+        ));
+        std::io::Write::write_all(&mut att, format!("{line}\r\n").as_bytes()).unwrap();
+        k += 1;
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(
+        d.log().contains(warning),
+        "no warning after {k} flagged records: {}",
+        d.log()
+    );
+    feeder.attitude_on.store(true, SeqCst);
+    d.wait_for_log(Duration::from_secs(10), "not used again", |l| {
+        l.contains("attitude used again")
+    });
+    let log = d.term_ok();
+    assert_eq!(log.matches(warning).count(), 1, "{log}");
+    let w = log.lines().find(|l| l.contains(warning)).unwrap();
+    eprintln!("{w}");
+    assert!(w.contains("reacquisition flag"), "{w}");
+    // Warned when two seconds had gone by, not at once and not much later.
+    assert!(
+        (15..=40).contains(&k),
+        "{k} flagged records before the warning: {w}"
+    );
+}
+
 /// A raw-log directory and a state path that cannot be written (a full or read-only disk looks
 /// the same to the daemon): reported once, and the heading keeps going out, one per gyro sentence.
 #[test]

@@ -14,6 +14,7 @@
 //! through a `watch` channel: a replace, never a wait (see `status.rs`). An engine panic on some line is caught, counted and
 //! reported at a limited rate, so one bad line cannot stop the heading.
 
+use super::attitude_watch::{AttitudeWatch, Notice};
 use super::clock::Clock;
 use super::input::{Event, InputCounters};
 use super::limit::RateLimit;
@@ -61,6 +62,8 @@ pub struct Fusion {
     pub stale_after: Duration,
     pub state_interval: Duration,
     pub status_interval: Duration,
+    /// Attitude lines unused this long are warned about (`attitude.unused_warning`).
+    pub unused_warning: Duration,
     /// Every emitted correction, for a scorer (`Edges::corrected`).
     pub tap: Option<mpsc::Sender<Corrected>>,
     pub gyro: Arc<InputCounters>,
@@ -91,6 +94,7 @@ impl Fusion {
             stale_after: cfg.policy.stale_after.0,
             state_interval: cfg.state.interval.0.max(Duration::from_secs(1)),
             status_interval: Duration::from_secs(60),
+            unused_warning: cfg.attitude.unused_warning.0,
             tap: None,
             gyro: Arc::default(),
             attitude: Arc::default(),
@@ -114,6 +118,8 @@ impl Fusion {
         let mut emitting = false;
         let mut panic_limit = RateLimit::new(Duration::from_secs(60));
         let mut drop_limit = RateLimit::new(Duration::from_secs(60));
+        let mut attitude_watch =
+            AttitudeWatch::new(self.unused_warning, Instant::now(), &self.engine.stats());
         loop {
             tokio::select! {
                 // The tick first: it fires once a second and takes microseconds, and a flood of
@@ -135,6 +141,7 @@ impl Fusion {
                         last_status = Instant::now();
                         self.log_status();
                     }
+                    self.watch_attitude(&mut attitude_watch);
                     self.publish(emitting);
                 }
                 ev = rx.recv() => match ev {
@@ -215,6 +222,32 @@ impl Fusion {
             r.submit(t, input, line);
         }
         emitted
+    }
+
+    /// Says once when attitude lines keep coming and none is used, and once when they are again.
+    fn watch_attitude(&self, watch: &mut AttitudeWatch) {
+        let Ok(stats) = catch_unwind(AssertUnwindSafe(|| self.engine.stats())) else {
+            return;
+        };
+        match watch.check(Instant::now(), &stats) {
+            Some(Notice::Unused {
+                quiet,
+                lines,
+                records,
+                reasons,
+            }) => warn!(
+                for_s = (quiet.as_secs_f64() * 10.0).round() / 10.0,
+                lines,
+                records,
+                what_became_of_them = %Notice::reasons_text(records, &reasons),
+                "attitude lines arriving but none used: the correction comes from the estimator and the model"
+            ),
+            Some(Notice::Used { after }) => info!(
+                after_s = (after.as_secs_f64() * 10.0).round() / 10.0,
+                "attitude used again: the correction comes from the GPS"
+            ),
+            None => {}
+        }
     }
 
     /// Hands a snapshot to the state writer. The last one (at shutdown) is waited for, at most

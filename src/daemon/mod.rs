@@ -32,6 +32,7 @@
 //! fsynced; every step has a deadline so the whole takes well under 2 s. SIGHUP reopens the raw
 //! logs (for logrotate).
 
+pub mod attitude_watch;
 pub mod clock;
 pub mod fusion;
 pub mod input;
