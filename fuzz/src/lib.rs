@@ -657,7 +657,8 @@ pub const EVENT_BUDGET: u32 = 3_000;
 /// - 3: a burst: `n` seconds of a 1 Hz gyro and a 1 Hz attitude receiver on one course with one
 ///   a-ghdg (which may be far beyond `max_correction`), turning at a fuzzed rate: what makes good
 ///   steps, fits, gaps and the estimator happen;
-/// - 4: a clock step of -2^31..2^31 ms (a day back or forward is in range);
+/// - 4: a clock step of -2^31..2^31 ms (a day back or forward is in range), with the op's high
+///   bit also the daemon's `#GYROFIX,CLOCKSTEP` marker for it on the gyro input;
 /// - 5: raw fuzz bytes as a line on either input;
 /// - 6: a GPS gap: the gyro alone for `n` seconds on a fuzzed course change;
 /// - 7: `Engine::state` saved and restored into a fresh engine, which carries on.
@@ -754,7 +755,15 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
                     });
                 }
             }
-            4 => step(&mut t, i64::from(b.i32()) * 1000),
+            4 => {
+                let d = i64::from(b.i32()) * 1000;
+                step(&mut t, d);
+                // The op's high bit: the daemon noticed the step and marked it in the gyro log.
+                if op & 0x80 != 0 {
+                    sentence::marker::push_clock_step(&mut line, d as f64 * 1e-6);
+                    feed(&mut e, t, Input::Gyro, &line, &mut budget);
+                }
+            }
             5 => {
                 let n = usize::from(b.u8());
                 let line = b.take(n);

@@ -28,7 +28,16 @@ const CLOCK_STEP: &[u8] = b"CLOCKSTEP,";
 
 /// The marker line for a forward step of `seconds`, without line end.
 pub fn clock_step_line(seconds: f64) -> String {
-    format!("{PREFIX}CLOCKSTEP,{seconds:+.6}")
+    let mut v = Vec::new();
+    push_clock_step(&mut v, seconds);
+    String::from_utf8(v).expect("ASCII")
+}
+
+/// [`clock_step_line`] into `buf` (cleared first), for callers that must not allocate.
+pub fn push_clock_step(buf: &mut Vec<u8>, seconds: f64) {
+    use std::io::Write;
+    buf.clear();
+    let _ = write!(buf, "{PREFIX}CLOCKSTEP,{seconds:+.6}");
 }
 
 /// Parses a line starting with `#`.
