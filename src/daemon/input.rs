@@ -14,7 +14,10 @@
 //! also made strictly increasing across small backward steps (ties within a microsecond, sub-second
 //! slews), so the merge is never ambiguous; a real step of the clock backwards (more than
 //! [`STEP_TOLERANCE`]) is passed on as it is, and logged, because freezing the stamps for the
-//! length of the step would make the engine believe time had stopped.
+//! length of the step would make the engine believe time had stopped. A step *forward* cannot be
+//! seen in the stamps (it looks like a silence of the lines), so the inlet also keeps the
+//! monotonic time of each stamp and, when more UTC than monotonic time has gone by, sends a
+//! `#GYROFIX,CLOCKSTEP` marker line ahead of the line (see [`Inlet::submit`]).
 //!
 //! **Loss.** A read of 0 bytes is a hang-up; a read error (USB unplugged: EIO) is a loss; a line
 //! silent for its `timeout` is reopened too. Opening retries with backoff (100 ms doubling to
