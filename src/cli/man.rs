@@ -4,7 +4,7 @@
 use clap::CommandFactory;
 use std::path::PathBuf;
 
-/// Write the man pages (gyrofix.1 and gyrofix-<command>.1) into a directory.
+/// Write the man pages (gyrofix.1 and `gyrofix-<command>.1`) into a directory.
 #[derive(clap::Args, Debug)]
 pub struct ManArgs {
     /// Directory to write the pages into (created if missing).
