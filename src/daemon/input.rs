@@ -337,6 +337,13 @@ impl InputTask {
             inlet,
             counters,
         } = self;
+        let line = Line {
+            input,
+            name,
+            timeout,
+            inlet: &inlet,
+            counters: &counters,
+        };
         let mut base = FramerStats::default();
         let mut framer = Framer::new(max_len);
         let mut buf = vec![0u8; 4096];
@@ -396,15 +403,11 @@ impl InputTask {
                     let mut port = Port::Serial(port);
                     let before = counters.bytes.load(Relaxed);
                     let end = read_loop(
+                        &line,
                         &mut port,
-                        input,
-                        name,
-                        timeout,
                         &mut framer,
                         &base,
                         &mut buf,
-                        &inlet,
-                        &counters,
                         &mut shutdown,
                         &mut problem,
                     )
@@ -463,15 +466,11 @@ impl InputTask {
                 let mut problem = false;
                 loop {
                     let end = read_loop(
+                        &line,
                         &mut port,
-                        input,
-                        name,
-                        timeout,
                         &mut framer,
                         &base,
                         &mut buf,
-                        &inlet,
-                        &counters,
                         &mut shutdown,
                         &mut problem,
                     )
@@ -554,20 +553,35 @@ pub(crate) async fn wait_backoff(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-async fn read_loop(
-    port: &mut Port,
+/// What every read of one input's task shares, whichever port it reads.
+struct Line<'a> {
     input: Input,
-    name: &str,
+    name: &'static str,
+    /// Silence longer than this ends the read (the line is reopened).
     timeout: Duration,
+    inlet: &'a Inlet,
+    counters: &'a InputCounters,
+}
+
+/// Reads `port` until it hangs up, fails, falls silent or shutdown comes; framed sentences go
+/// to the inlet. `problem` is the task's "a loss or silence was reported" flag, cleared (and
+/// "receiving again" said) when data flows.
+async fn read_loop(
+    line: &Line<'_>,
+    port: &mut Port,
     framer: &mut Framer,
     base: &FramerStats,
     buf: &mut [u8],
-    inlet: &Inlet,
-    counters: &InputCounters,
     shutdown: &mut Shutdown,
     problem: &mut bool,
 ) -> End {
+    let Line {
+        input,
+        name,
+        timeout,
+        inlet,
+        counters,
+    } = *line;
     loop {
         let read = async {
             match port {
