@@ -598,3 +598,14 @@ fn a_pos_mv_is_screened_on_its_imu_status_when_asked() {
         assert_eq!(d.last().source, Source::Gps);
     }
 }
+
+#[test]
+fn ignored_lines_are_counted_for_the_input_they_came_on() {
+    // A gyro that also sends ROT; an Ashtech that also sends its position record.
+    let mut d = Drive::new(&Config::default());
+    d.gyro(DAY334, "$HEROT,0.0,A*2B");
+    d.gyro(DAY334 + S / 10, "$HEROT,0.0,A*2B");
+    d.attitude(DAY334 + S / 5, &nmea("PASHR,POS,0,10,123456.00,,,,,,,,,,"));
+    let st = d.engine.stats();
+    assert_eq!((st.ignored, st.attitude_ignored), (3, 1), "{st:?}");
+}

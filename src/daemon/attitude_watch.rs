@@ -85,7 +85,7 @@ impl AttitudeWatch {
         self.lines = stats.attitude_lines;
         self.records = stats.attitude_records;
         self.gyro = stats.gyro_accepted;
-        self.ignored = stats.ignored;
+        self.ignored = stats.attitude_ignored;
         self.rejected = not_gyro_lines(stats);
         self.warned = false;
     }
@@ -123,7 +123,7 @@ impl AttitudeWatch {
             })
             .filter(|&(_, n)| n > 0)
             .collect();
-        let ignored = stats.ignored.saturating_sub(self.ignored);
+        let ignored = stats.attitude_ignored.saturating_sub(self.ignored);
         if ignored > 0 {
             reasons.push(("ignored", ignored));
         }
@@ -179,7 +179,8 @@ mod tests {
         assert_eq!(w.check(t0 + Duration::from_secs(240), &s), None);
         // Five: once, with what became of them.
         s = engine_stats(100, 3500, &[("reacquisition flag", 2990), ("turn rate", 3)]);
-        s.ignored = 7;
+        s.attitude_ignored = 7;
+        s.ignored = 7 + 500; // a gyro's ROT on the gyro input: not the attitude's
         s.attitude_records = 3; // the three that paired, and were rejected for the turn rate
         s.rejected.insert("checksum", 4);
         s.gyro_rejected.insert("checksum", 4); // the gyro's own: not the attitude's

@@ -522,6 +522,11 @@ impl Engine {
         }
     }
 
+    fn ignored_attitude(&mut self) {
+        self.stats.ignored += 1;
+        self.stats.attitude_ignored += 1;
+    }
+
     fn on_attitude(&mut self, t: Micros, s: &Sentence) {
         match s {
             Sentence::Navigation(n) => {
@@ -531,13 +536,13 @@ impl Engine {
             Sentence::SeapathQuality(q) => {
                 self.gate = Some((t, *q));
                 self.gate_seen = true;
-                self.stats.ignored += 1;
+                self.ignored_attitude();
                 return;
             }
             _ => {}
         }
         let Some((heading, family)) = attitude_heading(s) else {
-            self.stats.ignored += 1;
+            self.ignored_attitude();
             return;
         };
         if !family.allowed(self.cfg.attitude.format) {
@@ -551,7 +556,7 @@ impl Engine {
                 && seen.is_some_and(|st| t - st <= FAMILY_HOLD && t >= st)
         });
         if superseded {
-            self.stats.ignored += 1;
+            self.ignored_attitude();
             return;
         }
         let gate = self

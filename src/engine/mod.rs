@@ -109,6 +109,9 @@ pub struct Stats {
     /// counted in `rejected` only.
     pub attitude_rejected: std::collections::BTreeMap<&'static str, u64>,
     pub ignored: u64,
+    /// The part of `ignored` that came on the attitude input (a gyro that also sends ROT or HRC
+    /// has its own on the gyro input).
+    pub attitude_ignored: u64,
 }
 
 /// A snapshot for the periodic status line and `gyrofix status`.
