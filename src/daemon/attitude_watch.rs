@@ -50,55 +50,39 @@ impl Notice {
 
 pub struct AttitudeWatch {
     after: Duration,
-    /// Start of the stretch without accepted pairs, and the counters then.
+    /// Start of the stretch without accepted pairs.
     since: Instant,
-    accepted: u64,
-    lines: u64,
-    records: u64,
-    gyro: u64,
-    ignored: u64,
-    rejected: BTreeMap<&'static str, u64>,
+    /// The engine's counters then: every figure of a notice is a difference from these.
+    start: Stats,
     warned: bool,
 }
 
 impl AttitudeWatch {
     /// Warns after `after` without an accepted pair; the stretch starts now.
     pub fn new(after: Duration, now: Instant, stats: &Stats) -> AttitudeWatch {
-        let mut w = AttitudeWatch {
+        AttitudeWatch {
             after,
             since: now,
-            accepted: 0,
-            lines: 0,
-            records: 0,
-            gyro: 0,
-            ignored: 0,
-            rejected: BTreeMap::new(),
+            start: stats.clone(),
             warned: false,
-        };
-        w.restart(now, stats);
-        w
+        }
     }
 
     fn restart(&mut self, now: Instant, stats: &Stats) {
-        self.since = now;
-        self.accepted = stats.accepted;
-        self.lines = stats.attitude_lines;
-        self.records = stats.attitude_records;
-        self.gyro = stats.gyro_accepted;
-        self.ignored = stats.attitude_ignored;
-        self.rejected = not_gyro_lines(stats);
-        self.warned = false;
+        *self = AttitudeWatch::new(self.after, now, stats);
     }
 
     /// Called every tick with the engine's counters.
     pub fn check(&mut self, now: Instant, stats: &Stats) -> Option<Notice> {
-        if stats.accepted != self.accepted {
+        if stats.accepted != self.start.accepted {
             let quiet = now.saturating_duration_since(self.since);
             let notice = self.warned.then_some(Notice::Used { after: quiet });
             self.restart(now, stats);
             return notice;
         }
-        let lines = stats.attitude_lines.saturating_sub(self.lines);
+        let lines = stats
+            .attitude_lines
+            .saturating_sub(self.start.attitude_lines);
         if lines == 0 {
             // Nothing has arrived since the last pair: the stretch starts with the first line
             // (at start-up, or after the line fell silent, which the input reports itself).
@@ -108,22 +92,20 @@ impl AttitudeWatch {
         let quiet = now.saturating_duration_since(self.since);
         // Without gyro sentences nothing could pair, and the output has stopped anyway (which
         // is said): the attitude is not what to look at.
-        let gyro = stats.gyro_accepted > self.gyro;
+        let gyro = stats.gyro_accepted > self.start.gyro_accepted;
         if self.warned || quiet < self.after || !gyro {
             return None;
         }
         self.warned = true;
+        let before = not_gyro_lines(&self.start);
         let mut reasons: Vec<(&'static str, u64)> = not_gyro_lines(stats)
             .into_iter()
-            .map(|(r, n)| {
-                (
-                    r,
-                    n.saturating_sub(self.rejected.get(r).copied().unwrap_or(0)),
-                )
-            })
+            .map(|(r, n)| (r, n.saturating_sub(before.get(r).copied().unwrap_or(0))))
             .filter(|&(_, n)| n > 0)
             .collect();
-        let ignored = stats.attitude_ignored.saturating_sub(self.ignored);
+        let ignored = stats
+            .attitude_ignored
+            .saturating_sub(self.start.attitude_ignored);
         if ignored > 0 {
             reasons.push(("ignored", ignored));
         }
@@ -132,7 +114,9 @@ impl AttitudeWatch {
         Some(Notice::Unused {
             quiet,
             lines,
-            records: stats.attitude_records.saturating_sub(self.records),
+            records: stats
+                .attitude_records
+                .saturating_sub(self.start.attitude_records),
             reasons,
         })
     }
