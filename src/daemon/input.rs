@@ -206,8 +206,8 @@ impl InletState {
 /// How far UTC may run ahead of the monotonic clock between two lines and still not be a step:
 /// [`STEP_TOLERANCE`], or 1000 ppm of the time between them, twice what NTP may slew (500 ppm),
 /// so that a slewing clock over an hour's silence of both lines is not taken for a step.
-fn step_threshold(monotonic: Duration) -> Micros {
-    STEP_TOLERANCE.max((monotonic.as_micros() / 1000).min(i64::MAX as u128) as Micros)
+fn step_threshold(monotonic: Micros) -> Micros {
+    STEP_TOLERANCE.max(monotonic / 1000)
 }
 
 /// The single entrance to the fusion task: stamps a sentence and enqueues it in one step.
@@ -245,10 +245,9 @@ impl Inlet {
         let now = self.clock.utc();
         let mono = Instant::now();
         if let Some((then, then_mono)) = st.read.replace((now, mono)) {
-            let monotonic = mono.saturating_duration_since(then_mono);
-            let ahead = now
-                .saturating_sub(then)
-                .saturating_sub(monotonic.as_micros().min(i64::MAX as u128) as Micros);
+            let monotonic = mono.saturating_duration_since(then_mono).as_micros();
+            let monotonic = monotonic.min(i64::MAX as u128) as Micros;
+            let ahead = now.saturating_sub(then).saturating_sub(monotonic);
             if ahead > step_threshold(monotonic) {
                 let seconds = ahead as f64 * 1e-6;
                 if let Some(n) = st.forward_warn.check() {
