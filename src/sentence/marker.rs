@@ -24,7 +24,7 @@ use super::{Reject, Sentence};
 
 /// What every marker line starts with.
 pub const PREFIX: &str = "#GYROFIX,";
-const CLOCK_STEP: &[u8] = b"CLOCKSTEP,";
+const CLOCK_STEP: &str = "CLOCKSTEP,";
 
 /// The marker line for a forward step of `seconds`, without line end.
 pub fn clock_step_line(seconds: f64) -> String {
@@ -37,7 +37,7 @@ pub fn clock_step_line(seconds: f64) -> String {
 pub fn push_clock_step(buf: &mut Vec<u8>, seconds: f64) {
     use std::io::Write;
     buf.clear();
-    let _ = write!(buf, "{PREFIX}CLOCKSTEP,{seconds:+.6}");
+    let _ = write!(buf, "{PREFIX}{CLOCK_STEP}{seconds:+.6}");
 }
 
 /// Parses a line starting with `#`.
@@ -48,7 +48,7 @@ pub fn parse(line: &[u8]) -> Result<Sentence, Reject> {
     if !rest.iter().all(|b| b.is_ascii_graphic()) {
         return Err(Reject::Malformed);
     }
-    match rest.strip_prefix(CLOCK_STEP) {
+    match rest.strip_prefix(CLOCK_STEP.as_bytes()) {
         Some(v) => f64_field(v).map(|seconds| Sentence::ClockStep { seconds }),
         None => Ok(Sentence::Ignored),
     }
