@@ -50,6 +50,13 @@ fn smoothing_weight(x: f64) -> f64 {
 pub const CLOCK_BACK: Micros = MICROS_PER_SEC;
 /// Candidates the outlier median needs before it can judge.
 const OUTLIER_MIN: usize = 5;
+/// How long every candidate may disagree with the accepted a-ghdg before their new level is
+/// taken as real (another gyro switched in, its settings changed) rather than an ambiguity error
+/// that claims to be good. Shorter runs are rejected whatever their length in records.
+const OUTLIER_HOLD: Micros = 120 * MICROS_PER_SEC;
+/// The accepted a-ghdg stop being the outlier reference this long after the last of them: after
+/// a gap the ship may be on a heading where the curve differs by more than `outlier`.
+const REFERENCE_AGE: Micros = 300 * MICROS_PER_SEC;
 /// How long a higher-quality attitude family seen on the input suppresses lower ones.
 const FAMILY_HOLD: Micros = 5 * MICROS_PER_SEC;
 /// A step whose paired headings spread wider than this (mean resultant length below) does not
@@ -251,7 +258,13 @@ pub struct Engine {
     pending: VecDeque<(Micros, f64)>,
     lag_pending: VecDeque<(Micros, f64)>,
     lag: LagEstimator,
+    /// Every a-ghdg that reached the outlier test: the reference until enough are accepted.
     candidates: RecentRing,
+    /// The accepted a-ghdg: the outlier reference. Not the candidates: a run of ambiguity errors
+    /// longer than half their window would otherwise become the median and be accepted.
+    reference: RecentRing,
+    /// When the current run of outliers began.
+    outlier_since: Option<Micros>,
     window: GpsWindow,
     last_pair_t: Option<Micros>,
     anchor: Option<Anchor>,
@@ -343,6 +356,8 @@ impl Engine {
             lag_pending: VecDeque::with_capacity(64),
             lag: LagEstimator::new(lag_max, 3600.0),
             candidates: RecentRing::new(cfg.screening.outlier_window),
+            reference: RecentRing::new(cfg.screening.outlier_window),
+            outlier_since: None,
             window: GpsWindow {
                 pairs: VecDeque::new(),
                 inv_sqrt_n: 0.0,
@@ -352,7 +367,9 @@ impl Engine {
             },
             last_pair_t: None,
             anchor: None,
-            known: (model.is_some(), model.is_some()),
+            // One parameter given makes a flat stand-in for the other, a prior for the fit, but
+            // no model to predict with until the data have set the other.
+            known: (c.theta_m.is_some(), c.theta_i.is_some()),
             model,
             model_rms: None,
             form,
@@ -674,14 +691,22 @@ impl Engine {
         self.lag.reset_interval();
         self.window.clear();
         self.last_pair_t = None;
+        self.outlier_since = None;
         self.gate = None;
         self.family_seen = [None; 4];
         self.acc = None;
         self.gap_start = None;
+        let before = self.last_t;
         self.last_t = t;
         if let Some(a) = self.anchor.as_mut() {
-            // Keep the age of the GPS behind it as it was, measured from the new clock.
-            a.gps_time = t;
+            // Keep the age of the GPS behind it as it was, measured from the new clock: it
+            // says how far the correction may have drifted since.
+            let age = if before == i64::MIN {
+                0
+            } else {
+                before.saturating_sub(a.gps_time).max(0)
+            };
+            a.gps_time = t.saturating_sub(age);
         }
     }
 
@@ -703,10 +728,19 @@ impl Engine {
     /// new one. Fit only from steps after it; the old values stay as the prior until then.
     fn gyro_restarted(&mut self, _t: Micros) {
         self.reject("gyro restart");
+        // The step open at the cut is the old curve's: closed now (logged, and fitted with the
+        // old steps), or the first fit after the restart would start from it.
+        if let Some(acc) = self.acc.take() {
+            self.close_step(&acc);
+        }
         self.steps.clear();
         self.change_run.clear();
         self.gyro.clear();
         self.smooth = None;
+        // The new curve may sit anywhere: the a-ghdg seen before the cut judge nothing after it.
+        self.candidates.clear();
+        self.reference.clear();
+        self.outlier_since = None;
     }
 
     /// Closes the step when `t` has moved past it.
@@ -746,7 +780,9 @@ impl Engine {
                 break;
             }
             self.lag_pending.pop_front();
-            self.lag.update(ta, g, &self.gyro, self.max_gap);
+            if self.lag.wants(ta) && self.lag_plausible(ta, g) {
+                self.lag.update(ta, g, &self.gyro, self.max_gap);
+            }
         }
     }
 
@@ -768,13 +804,26 @@ impl Engine {
             return self.reject("too large");
         }
         self.candidates.push(a);
-        if self.candidates.len() < OUTLIER_MIN.min(self.cfg.screening.outlier_window) {
+        if self.candidates.len() < self.outlier_min() {
             return self.reject("warming up");
         }
-        let med = self.candidates.median().unwrap_or(a);
+        let med = self.outlier_reference(t_att).unwrap_or(a);
         if (a - med).abs() > self.cfg.screening.outlier {
-            return self.reject("outlier");
+            let since = *self.outlier_since.get_or_insert(t_att);
+            if t_att - since < OUTLIER_HOLD {
+                return self.reject("outlier");
+            }
+            // Disagreeing for that long is a new level: judged against the candidates again.
+            self.reject("a-ghdg level change");
+            self.reference.clear();
+            self.outlier_since = None;
+            let med = self.candidates.median().unwrap_or(a);
+            if (a - med).abs() > self.cfg.screening.outlier {
+                return self.reject("outlier");
+            }
         }
+        self.outlier_since = None;
+        self.reference.push(a);
         self.stats.accepted += 1;
         let (n, mean, m2) = &mut self.welford;
         *n += 1;
@@ -806,6 +855,42 @@ impl Engine {
                 unit,
             );
         }
+    }
+
+    fn outlier_min(&self) -> usize {
+        OUTLIER_MIN.min(self.cfg.screening.outlier_window)
+    }
+
+    /// The median an a-ghdg at `t` is judged against: of the accepted ones while they are
+    /// recent and enough, else of all candidates (at the start, after a gap or a new level).
+    fn outlier_reference(&self, t: Micros) -> Option<f64> {
+        let recent = self
+            .last_pair_t
+            .is_some_and(|lp| t - lp <= REFERENCE_AGE && t >= lp);
+        if recent && self.reference.len() >= self.outlier_min() {
+            self.reference.median()
+        } else {
+            self.candidates.median()
+        }
+    }
+
+    /// Whether the attitude record `(t, gps)` may feed the lag estimator: its a-ghdg at the
+    /// current lag passes the screens that pairing applies, widened by what a wrong lag makes
+    /// of the gyro's turning (the lag is what is being found). One record tens of degrees off
+    /// would otherwise dominate the correlation's sums for their whole decay time.
+    fn lag_plausible(&self, t: Micros, gps: f64) -> bool {
+        let at = t + self.lag_us.1;
+        let Ok(h) = self.gyro.at(at, self.max_gap) else {
+            return true; // the estimator sees the gap itself
+        };
+        let a = diff(gps, h) - self.applied_speed_term();
+        if a.is_nan() || a.abs() > self.cfg.correction.max_correction {
+            return false;
+        }
+        let slack =
+            self.gyro.rate(at).map_or(0.0, f64::abs) * self.cfg.correction.lag_max.as_secs_f64();
+        self.outlier_reference(t)
+            .is_none_or(|m| (a - m).abs() <= self.cfg.screening.outlier + slack)
     }
 
     fn gps_fresh(&self, t: Micros) -> bool {
@@ -1205,5 +1290,200 @@ mod tests {
         }
         assert_eq!(smoothing_weight(0.0), 0.0);
         assert!((smoothing_weight(30.0) - 1.0).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod screening_and_state_tests {
+    use super::*;
+    use crate::config::{Config, Lag};
+
+    const S: Micros = MICROS_PER_SEC;
+    const T0: Micros = 722_995_200 * S; // 1992-11-29, a multiple of 60 s
+
+    fn nmea(body: &str) -> String {
+        let x = body.bytes().fold(0u8, |a, b| a ^ b);
+        format!("${body}*{x:02X}")
+    }
+    fn hdt(h: f64) -> String {
+        nmea(&format!("HEHDT,{:.2},T", wrap360(h)))
+    }
+    fn att(h: f64) -> String {
+        nmea(&format!(
+            "PASHR,ATT,100000.0,{:.4},0.5000,-1.2000,0.0020,0.0150,0",
+            wrap360(h)
+        ))
+    }
+    fn fixed() -> Config {
+        let mut c = Config::default();
+        c.correction.lag = Lag::Fixed(0.0);
+        c
+    }
+    /// 10 Hz gyro reading `truth(s) - corr`, 2 Hz GPS reading `gps(s)` (None = no record).
+    fn run(
+        e: &mut Engine,
+        t0: Micros,
+        secs: i64,
+        gyro: &dyn Fn(f64) -> f64,
+        gps: &dyn Fn(f64) -> Option<f64>,
+        out: &mut Vec<Corrected>,
+    ) -> Micros {
+        for i in 0..secs * 10 {
+            let s = i as f64 / 10.0;
+            let t = t0 + i * S / 10;
+            if let Some(c) = e.handle(t, Input::Gyro, hdt(gyro(s)).as_bytes()) {
+                out.push(c);
+            }
+            if i % 5 == 2 {
+                if let Some(g) = gps(s) {
+                    e.handle(t + 30_000, Input::Attitude, att(g).as_bytes());
+                }
+            }
+        }
+        t0 + secs * S
+    }
+
+    /// A ship-wide power cut (gyro and GPS both silent past `restart_gap`): the fit must start
+    /// again from steps after the cut only.
+    #[test]
+    fn no_pre_cut_step_survives_a_gyro_restart() {
+        let mut e = Engine::new(&fixed());
+        let mut out = Vec::new();
+        // 200 s on 000°, gyro 1.11° low: steps [0,60) [60,120) [120,180) close, [180,240) open.
+        let t = run(&mut e, T0, 200, &|_| 360.0 - 1.11, &|_| Some(0.0), &mut out);
+        let cut = t + 360 * S; // six minutes of silence: a restart
+        e.handle(cut, Input::Gyro, hdt(10.0).as_bytes());
+        assert_eq!(e.stats().rejected.get("gyro restart").copied(), Some(1));
+        let old: Vec<_> = e.steps.iter().filter(|s| s.t < cut).collect();
+        assert!(
+            old.is_empty(),
+            "pre-cut steps in the post-restart fit: {old:?}"
+        );
+    }
+
+    /// `clock_stepped` promises to keep the age of the GPS behind the anchor.
+    #[test]
+    fn clock_step_back_keeps_the_gps_age() {
+        let mut e = Engine::new(&fixed());
+        let mut out = Vec::new();
+        let t = run(&mut e, T0, 120, &|_| 88.5, &|_| Some(90.0), &mut out);
+        // Two hours of gyro only (2 Hz is enough here).
+        let mut t = t;
+        for _ in 0..(2 * 3600 * 2) {
+            t += S / 2;
+            out.push(e.handle(t, Input::Gyro, hdt(88.5).as_bytes()).unwrap());
+        }
+        let before = out.last().unwrap().uncertainty;
+        // The PC's clock steps back an hour.
+        let after = e
+            .handle(t - 3600 * S, Input::Gyro, hdt(88.5).as_bytes())
+            .unwrap()
+            .uncertainty;
+        assert!(
+            after > 0.9 * before,
+            "uncertainty {before:.3}° two hours into a gap, {after:.3}° after a clock step"
+        );
+    }
+
+    /// Ambiguity errors that the a-ghdg screens reject must not reach the lag estimator either:
+    /// one record a minute 40° off put the lag at −2.1 s (correlation 0.93) when they did.
+    #[test]
+    fn ambiguity_errors_do_not_stop_the_lag_estimate() {
+        let yaw = |s: f64| 250.0 + 2.0 * (s * 0.7).sin() + 0.8 * (s * 1.9).sin();
+        let mut lags = Vec::new();
+        for spikes in [false, true] {
+            let mut e = Engine::new(&Config::default());
+            let mut out = Vec::new();
+            run(
+                &mut e,
+                T0,
+                1800,
+                &|s| ((yaw(s - 0.9) + 1.2) * 100.0).round() / 100.0,
+                // One record a minute 40° off, flagged good (rejected as "too large").
+                &|s| {
+                    let k = (s * 2.0).round() as i64;
+                    Some(yaw(s) + if spikes && k % 120 == 8 { 40.0 } else { 0.0 })
+                },
+                &mut out,
+            );
+            let tail = &out[out.len() - 12_000..];
+            let rms = (tail
+                .iter()
+                .map(|c| (c.correction + 1.2).powi(2))
+                .sum::<f64>()
+                / tail.len() as f64)
+                .sqrt();
+            lags.push((e.lag_s(), e.accepted_mean_sd().unwrap().1, rms));
+        }
+        assert!((lags[0].0 - 0.9).abs() < 0.05, "{lags:?}");
+        assert!(
+            (lags[1].0 - 0.9).abs() < 0.05,
+            "(lag s, sd of accepted a-ghdg °, rms correction error last 20 min °): clean {:?}, one bad record a minute {:?}",
+            lags[0], lags[1]
+        );
+    }
+
+    /// A sustained ambiguity error (6° off for a minute, flagged good) against a steady 1.5°.
+    #[test]
+    fn a_minute_of_wrong_ambiguity_does_not_move_the_correction() {
+        let mut e = Engine::new(&fixed());
+        let mut out = Vec::new();
+        let t = run(&mut e, T0, 300, &|_| 198.5, &|_| Some(200.0), &mut out);
+        let n = out.len();
+        let t = run(&mut e, t, 60, &|_| 198.5, &|_| Some(206.0), &mut out);
+        run(&mut e, t, 60, &|_| 198.5, &|_| Some(200.0), &mut out);
+        let worst = out[n..]
+            .iter()
+            .map(|c| (c.correction - 1.5).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 0.5,
+            "correction off by up to {worst:.2}° (outlier limit 3°)"
+        );
+    }
+
+    /// A new a-ghdg level that lasts (another gyro switched in, 4° apart) is rejected for
+    /// `OUTLIER_HOLD`, then taken as real: the correction follows it, not the old level.
+    #[test]
+    fn a_new_level_that_lasts_is_adopted_after_the_hold() {
+        let mut e = Engine::new(&fixed());
+        let mut out = Vec::new();
+        let t = run(&mut e, T0, 300, &|_| 198.5, &|_| Some(200.0), &mut out);
+        let n = out.len();
+        run(&mut e, t, 400, &|_| 194.5, &|_| Some(200.0), &mut out);
+        let at = |s: i64| out[n + s as usize * 10].correction;
+        assert!(
+            (at(100) - 1.5).abs() < 0.01,
+            "held the old level at 100 s: {}",
+            at(100)
+        );
+        assert!(
+            (at(399) - 5.5).abs() < 0.01,
+            "new level by the end: {}",
+            at(399)
+        );
+        let first_new = (0..400).find(|&s| (at(s) - 5.5).abs() < 0.5).unwrap();
+        assert!(
+            (120..=190).contains(&first_new),
+            "followed at {first_new} s"
+        );
+        assert_eq!(
+            e.stats().rejected.get("a-ghdg level change").copied(),
+            Some(1)
+        );
+    }
+
+    /// `known`: "Until both have [been set], the model is not used to predict".
+    #[test]
+    fn one_configured_theta_is_not_a_model() {
+        let mut c = fixed();
+        c.correction.theta_m = Some(-1.11);
+        let e = Engine::new(&c);
+        assert_eq!(
+            e.model(),
+            None,
+            "Θi was never given, yet the model is {:?}",
+            e.model()
+        );
     }
 }

@@ -88,6 +88,13 @@ impl LagEstimator {
         self.prev_t = None;
     }
 
+    /// Whether a record at `t` would be used: not one less than [`MIN_BASELINE`] after the
+    /// last one used (a caller may then spare itself screening it).
+    pub fn wants(&self, t: Micros) -> bool {
+        self.prev_t
+            .is_none_or(|pt| !(0..MIN_BASELINE).contains(&(t - pt)))
+    }
+
     /// Feeds one screened attitude record. The gyro track must already cover `t + reach()`.
     pub fn update(&mut self, t: Micros, gps: f64, gyro: &GyroTrack, max_gap: Micros) {
         if let Some(pt) = self.prev_t {
