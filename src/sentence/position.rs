@@ -61,7 +61,7 @@ pub fn parse_rmc(data: &[u8]) -> Result<Navigation, Reject> {
     Ok(Navigation {
         latitude: coordinate(lat, ns, 90, b'N', b'S')?,
         longitude: coordinate(lon, ew, 180, b'E', b'W')?,
-        speed_kn: opt_f64(f.optional())?,
+        speed_kn: opt_speed(f.optional())?,
         course: opt_course(f.optional())?,
     })
 }
@@ -82,9 +82,18 @@ pub fn parse_vtg(data: &[u8]) -> Result<Navigation, Reject> {
     }
     Ok(Navigation {
         course: opt_course(course)?,
-        speed_kn: opt_f64(speed)?,
+        speed_kn: opt_speed(speed)?,
         ..Navigation::default()
     })
+}
+
+/// A speed over ground, knots: empty is `None`, a negative one is no speed (`BadField`): the
+/// speed error of paper eq. 1 would change sign with it.
+fn opt_speed(s: &[u8]) -> Result<Option<f64>, Reject> {
+    match opt_f64(s)? {
+        Some(v) if v < 0.0 => Err(Reject::BadField),
+        v => Ok(v),
+    }
 }
 
 /// `ddmm.mmmm` (`dddmm.mmmm` for longitude) and its hemisphere letter to signed degrees.
@@ -180,6 +189,15 @@ mod tests {
         assert!(close(n.latitude, 49.0 + 16.45 / 60.0));
         assert!(close(n.longitude, 123.0 + 11.12 / 60.0));
         assert_eq!((n.speed_kn, n.course), (Some(0.0), None));
+        assert_eq!(
+            parse_rmc(b"000000.16,A,2200.110899,S,01756.359432,W,-9.1,215.11,010814,24.7,W,A"),
+            Err(Reject::BadField)
+        );
+        assert_eq!(parse_vtg(b"215.11,T,,M,-9.1,N,,K,A"), Err(Reject::BadField));
+        assert_eq!(
+            parse_vtg(b"215.11,T,,M,-0.0,N,,K,A").unwrap().speed_kn,
+            Some(-0.0)
+        );
     }
 
     #[test]
