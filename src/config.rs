@@ -32,6 +32,17 @@ impl Dur {
 impl<'de> Deserialize<'de> for Dur {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let s = String::deserialize(d)?;
+        // humantime reads `M` as months and `y` as years: "5M" for five minutes would be a
+        // timeout of five months, accepted without a word. Nothing here is set in those.
+        let long = s
+            .split(|c: char| !c.is_ascii_alphabetic())
+            .find(|u| matches!(*u, "M" | "month" | "months" | "y" | "year" | "years"));
+        if let Some(u) = long {
+            return Err(serde::de::Error::custom(format!(
+                "`{s}`: `{u}` is months or years, longer than any gyrofix setting (minutes are \
+                 \"min\" or \"m\"); write e.g. \"60s\" or \"15min\""
+            )));
+        }
         humantime::parse_duration(s.trim()).map(Dur).map_err(|e| {
             serde::de::Error::custom(format!(
                 "`{s}` is not a duration ({e}); write e.g. \"60s\" or \"15min\""
@@ -593,6 +604,15 @@ impl Config {
         for (k, v) in [
             ("screening.mrms_max", s.mrms_max),
             ("screening.brms_max", s.brms_max),
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(err(
+                    k,
+                    format!("{v} must be a positive number (inf: not checked)"),
+                ));
+            }
+        }
+        for (k, v) in [
             ("screening.heading_sd_max", s.heading_sd_max),
             ("screening.pitch_max", s.pitch_max),
             ("screening.roll_max", s.roll_max),
@@ -853,6 +873,15 @@ impl Config {
             "a heading older than this is never sent, so every corrected heading would be \
              dropped as stale",
         )?;
+        if self.policy.stale_after.0 > Duration::from_secs(60) {
+            return Err(err(
+                "policy.stale_after",
+                format!(
+                    "{} is longer than 1m: a heading that old is no heading for an ADCP",
+                    self.policy.stale_after
+                ),
+            ));
+        }
         at_least(
             "state.interval",
             self.state.interval,
@@ -1233,6 +1262,48 @@ mod tests {
             "shorter than 100ms",
         );
         parse("[policy]\nstale_after = \"100ms\"\n").unwrap();
+        rejected(
+            "[policy]\nstale_after = \"2min\"\n",
+            2,
+            "policy.stale_after",
+            "longer than 1m",
+        );
+    }
+
+    /// humantime's `M` is a month: "5M" meant for minutes must not become a five-month timeout.
+    #[test]
+    fn months_and_years_are_refused_with_the_minute_spelled_out() {
+        for v in ["5M", "1month", "2 months", "1y", "1year 2days"] {
+            rejected(
+                &format!("[gyro]\ntimeout = \"{v}\"\n"),
+                2,
+                "gyro.timeout",
+                "months or years",
+            );
+        }
+        assert_eq!(
+            parse("[gyro]\ntimeout = \"5m\"\n").unwrap().gyro.timeout,
+            Dur::secs(300)
+        );
+        parse("[state]\nmax_age = \"2weeks\"\n").unwrap();
+    }
+
+    #[test]
+    fn rms_limits_may_be_infinite_but_not_zero() {
+        let c = parse("[screening]\nmrms_max = inf\nbrms_max = inf\n").unwrap();
+        assert!(c.screening.mrms_max.is_infinite() && c.screening.brms_max.is_infinite());
+        rejected(
+            "[screening]\nbrms_max = 0.0\n",
+            2,
+            "screening.brms_max",
+            "inf: not checked",
+        );
+        rejected(
+            "[screening]\nmrms_max = nan\n",
+            2,
+            "screening.mrms_max",
+            "positive",
+        );
     }
 
     #[test]

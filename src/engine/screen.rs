@@ -117,6 +117,13 @@ fn over(v: Option<f64>, max: f64) -> bool {
     v.is_some_and(|v| v.is_nan() || v.abs() > max)
 }
 
+/// A quality figure over its limit or missing: a record that leaves its RMS empty gives no
+/// reason to trust it (as a POS MV without its heading SD). An infinite limit checks nothing,
+/// for a receiver that never fills them in.
+fn rms_fails(v: Option<f64>, max: f64) -> bool {
+    max != f64::INFINITY && v.is_none_or(|v| v.is_nan() || v.abs() > max)
+}
+
 /// Checks a record's own quality figures. `gate` is the latest Seapath quality record still
 /// young enough to apply; it gates Seapath `$PSXN,23` and the plain HDT of the same input.
 pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>) -> Reasons {
@@ -126,10 +133,10 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
             if a.flag != 0 {
                 r.add(Reasons::FLAG);
             }
-            if over(a.mrms, cfg.mrms_max) {
+            if rms_fails(a.mrms, cfg.mrms_max) {
                 r.add(Reasons::MRMS);
             }
-            if over(a.brms, cfg.brms_max) {
+            if rms_fails(a.brms, cfg.brms_max) {
                 r.add(Reasons::BRMS);
             }
             (a.pitch, a.roll)
@@ -176,4 +183,42 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
         r.add(Reasons::ROLL);
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::sentence::{parse, ParseOptions};
+
+    fn reasons(line: &[u8], cfg: &ScreeningConfig) -> Reasons {
+        screen(&parse(line, ParseOptions::default()).unwrap(), cfg, None)
+    }
+
+    /// The ProFlex 800 manual's two-antenna record (sentences.tsv) leaves roll empty and is
+    /// good; the same record with its RMS figures empty has nothing to be trusted on.
+    #[test]
+    fn empty_rms_figures_fail_their_limits_and_an_empty_roll_does_not() {
+        let cfg = Config::default().screening;
+        assert!(reasons(
+            b"$PASHR,ATT,310080.0,248.57,+04.22,,0.0027,0.0000,0*2B",
+            &cfg
+        )
+        .is_empty());
+        let r = reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,,,0*2E", &cfg);
+        assert!(r.contains(Reasons::MRMS) && r.contains(Reasons::BRMS));
+        assert_eq!(r.names().collect::<Vec<_>>(), ["mrms", "brms"]);
+        let r = reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,0.0027,,0*35", &cfg);
+        assert!(!r.contains(Reasons::MRMS) && r.contains(Reasons::BRMS));
+    }
+
+    #[test]
+    fn an_infinite_rms_limit_checks_nothing() {
+        let mut cfg = Config::default().screening;
+        cfg.mrms_max = f64::INFINITY;
+        cfg.brms_max = f64::INFINITY;
+        assert!(reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,,,0*2E", &cfg).is_empty());
+        let flagged = reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,,,1*2F", &cfg);
+        assert_eq!(flagged.names().collect::<Vec<_>>(), ["reacquisition flag"]);
+    }
 }
