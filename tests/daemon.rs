@@ -1595,3 +1595,56 @@ fn a_port_missing_at_start_is_waited_for() {
     assert!(d.log().contains("port does not exist yet: waiting for it"));
     d.term_ok();
 }
+
+/// A sentence cut by an unplug is dropped and counted `partial` (the status documents "lines
+/// cut by a reconnect"), not lost without a trace; the line's other counts carry on across it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_sentence_cut_by_a_reconnect_is_counted_partial() {
+    use gyrofix::daemon::clock::SystemClock;
+    use gyrofix::daemon::input::{Inlet, InputCounters, InputTask};
+    use gyrofix::daemon::Shutdown;
+    use gyrofix::sentence::framer::Framer;
+    use std::io::Write;
+    use std::sync::atomic::Ordering::Relaxed;
+
+    let dir = Scratch::new("partial");
+    let link = dir.path("gyro");
+    let mut p1 = Pty::new(&link);
+    let c = Arc::new(InputCounters::default());
+    let (tx, mut rx) = tokio::sync::mpsc::channel(4096);
+    let task = InputTask {
+        input: gyrofix::engine::Input::Gyro,
+        name: "gyro",
+        source: InputSource::Serial {
+            path: link.clone(),
+            baud: 4800,
+        },
+        timeout: Duration::from_secs(3),
+        max_len: Framer::DEFAULT_MAX_LEN,
+        inlet: Inlet::new(Arc::new(SystemClock), tx),
+        counters: c.clone(),
+    };
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
+    assert!(wait_until(Duration::from_secs(5), || c.opens.load(Relaxed) == 1));
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let full = format!("{}\r\n", hdt("HE", 100.0));
+    p1.master.write_all(full.as_bytes()).unwrap();
+    p1.master.write_all(b"$HEHDT,10").unwrap(); // cut here by the unplug
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    p1.unplug();
+    let mut p2 = Pty::new(&link);
+    assert!(wait_until(Duration::from_secs(5), || c.opens.load(Relaxed) == 2));
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    p2.master.write_all(full.as_bytes()).unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    stop_tx.send(true).unwrap();
+    h.await.unwrap();
+    let mut events = 0;
+    while rx.try_recv().is_ok() {
+        events += 1;
+    }
+    assert_eq!(events, 2, "{}", c.summary());
+    assert_eq!(c.sentences.load(Relaxed), 2, "{}", c.summary());
+    assert_eq!(c.partial.load(Relaxed), 1, "{}", c.summary());
+}

@@ -137,15 +137,12 @@ impl InputCounters {
         self.state.store(s as u8, Relaxed);
     }
 
-    fn publish(&self, base: &FramerStats, now: &FramerStats) {
-        self.sentences
-            .store(base.sentences + now.sentences, Relaxed);
-        self.garbage_bytes
-            .store(base.garbage_bytes + now.garbage_bytes, Relaxed);
-        self.overlong.store(base.overlong + now.overlong, Relaxed);
-        self.bad_bytes
-            .store(base.bad_bytes + now.bad_bytes, Relaxed);
-        self.partial.store(base.partial + now.partial, Relaxed);
+    fn publish(&self, now: &FramerStats) {
+        self.sentences.store(now.sentences, Relaxed);
+        self.garbage_bytes.store(now.garbage_bytes, Relaxed);
+        self.overlong.store(now.overlong, Relaxed);
+        self.bad_bytes.store(now.bad_bytes, Relaxed);
+        self.partial.store(now.partial, Relaxed);
     }
 
     /// `sentences=.. garbage=.. overlong=.. bad_bytes=.. partial=..`
@@ -161,14 +158,6 @@ impl InputCounters {
             self.dropped.load(Relaxed),
         )
     }
-}
-
-fn add(a: &mut FramerStats, b: &FramerStats) {
-    a.sentences += b.sentences;
-    a.garbage_bytes += b.garbage_bytes;
-    a.overlong += b.overlong;
-    a.bad_bytes += b.bad_bytes;
-    a.partial += b.partial;
 }
 
 struct InletState {
@@ -343,7 +332,6 @@ impl InputTask {
             inlet: &inlet,
             counters: &counters,
         };
-        let mut base = FramerStats::default();
         let mut framer = Framer::new(max_len);
         let mut buf = vec![0u8; 4096];
         match source {
@@ -396,16 +384,16 @@ impl InputTask {
                     }
                     missing = false;
                     ever_open = true;
-                    // A partial line from before the reopen must not be glued to the next bytes.
-                    add(&mut base, framer.stats());
-                    framer = Framer::new(max_len);
+                    // A partial line from before the reopen must not be glued to the next bytes;
+                    // it is counted `partial`, as the status documents.
+                    framer.reset();
+                    counters.publish(framer.stats());
                     let mut port = Port::Serial(port);
                     let before = counters.bytes.load(Relaxed);
                     let end = read_loop(
                         &line,
                         &mut port,
                         &mut framer,
-                        &base,
                         &mut buf,
                         &mut shutdown,
                         &mut problem,
@@ -468,7 +456,6 @@ impl InputTask {
                         &line,
                         &mut port,
                         &mut framer,
-                        &base,
                         &mut buf,
                         &mut shutdown,
                         &mut problem,
@@ -500,7 +487,7 @@ impl InputTask {
                             counters.set_state(LineState::Open);
                             counters.bytes.fetch_add(c.len() as u64, Relaxed);
                             framer.push(&c, |s| inlet.submit(input, s, &counters));
-                            counters.publish(&base, framer.stats());
+                            counters.publish(framer.stats());
                         }
                         None => {
                             counters.set_state(LineState::Ended);
@@ -569,7 +556,6 @@ async fn read_loop(
     line: &Line<'_>,
     port: &mut Port,
     framer: &mut Framer,
-    base: &FramerStats,
     buf: &mut [u8],
     shutdown: &mut Shutdown,
     problem: &mut bool,
@@ -603,7 +589,7 @@ async fn read_loop(
                 counters.set_state(LineState::Open);
                 counters.bytes.fetch_add(n as u64, Relaxed);
                 framer.push(&buf[..n], |s| inlet.submit(input, s, counters));
-                counters.publish(base, framer.stats());
+                counters.publish(framer.stats());
             }
             Ok(Err(e)) if e.kind() == std::io::ErrorKind::Interrupted => continue,
             Ok(Err(e)) => return End::Error(e),
