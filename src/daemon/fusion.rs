@@ -139,7 +139,7 @@ impl Fusion {
                     }
                     if last_status.elapsed() >= self.status_interval {
                         last_status = Instant::now();
-                        self.log_status();
+                        self.log_status(emitting);
                     }
                     self.watch_attitude(&mut attitude_watch);
                     self.publish(emitting);
@@ -288,7 +288,8 @@ impl Fusion {
                     st.source.as_str(),
                     f(st.correction, 3),
                     st.uncertainty.map_or("-".into(), |x| format!("{x:.3}")),
-                    st.gps_age_s.map_or("-".into(), |x| format!("{x:.1}")),
+                    self.gps_age_now(st.gps_age_s)
+                        .map_or("-".into(), |x| format!("{x:.1}")),
                     st.form,
                     f(st.theta_m, 2),
                     f(st.theta_i, 2),
@@ -363,10 +364,7 @@ impl Fusion {
             snap.source = st.source.as_str().into();
             snap.correction = st.correction;
             snap.uncertainty = st.uncertainty;
-            // The engine's age is at its last event; add the time since, so the age keeps
-            // growing when every line has gone quiet.
-            let since = self.last_t.map_or(0.0, |t| (now - t).max(0) as f64 * 1e-6);
-            snap.gps_age_s = st.gps_age_s.map(|a| a + since);
+            snap.gps_age_s = self.gps_age_now(st.gps_age_s);
             snap.lag_s = st.lag_s;
             snap.model = ModelSnapshot {
                 form: st.form.into(),
@@ -441,22 +439,43 @@ impl Fusion {
         snap
     }
 
-    pub fn log_status(&self) {
+    /// The engine's GPS age is as of its last event: the time since is added, so the age keeps
+    /// growing when every line has gone quiet.
+    fn gps_age_now(&self, engine_age: Option<f64>) -> Option<f64> {
+        let since = self
+            .last_t
+            .map_or(0.0, |t| (self.clock.utc() - t).max(0) as f64 * 1e-6);
+        engine_age.map(|a| a + since)
+    }
+
+    /// The periodic status, to the journal and to systemd (`systemctl status`). Both say when
+    /// no heading goes out: the engine's last correction alone would read as a healthy daemon.
+    pub fn log_status(&self, emitting: bool) {
         let line = self.status_line();
-        info!("status: {line}");
-        let short = match catch_unwind(AssertUnwindSafe(|| self.engine.status())) {
+        info!(emitting, "status: {line}");
+        self.notifier.status(&self.notify_status(emitting));
+    }
+
+    /// The short status for `systemctl status`.
+    fn notify_status(&self, emitting: bool) -> String {
+        match catch_unwind(AssertUnwindSafe(|| self.engine.status())) {
             Ok(st) => format!(
-                "{} correction {} ±{}, GPS {} ago; gyro {} attitude {} sentences",
+                "{}{} correction {} ±{}, GPS {} ago; gyro {} attitude {} sentences",
+                if emitting {
+                    ""
+                } else {
+                    "NOT EMITTING (no fresh gyro heading); last: "
+                },
                 st.source.as_str(),
                 st.correction.map_or("-".into(), |x| format!("{x:+.2}°")),
                 st.uncertainty.map_or("-".into(), |x| format!("{x:.2}°")),
-                st.gps_age_s.map_or("never".into(), |x| format!("{x:.0} s")),
+                self.gps_age_now(st.gps_age_s)
+                    .map_or("never".into(), |x| format!("{x:.0} s")),
                 self.gyro.sentences.load(Relaxed),
                 self.attitude.sentences.load(Relaxed)
             ),
             Err(_) => "engine status unavailable".into(),
-        };
-        self.notifier.status(&short);
+        }
     }
 }
 
@@ -467,5 +486,69 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
         s.clone()
     } else {
         "?".into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::clock::{OffsetClock, SystemClock};
+    use crate::engine::Input;
+    use crate::time::MICROS_PER_SEC;
+
+    /// `systemctl status` must not read as healthy while nothing goes out, and the GPS age it
+    /// shows keeps growing when every line has gone quiet.
+    #[test]
+    fn the_short_status_says_not_emitting_and_the_gps_age_grows() {
+        let clock = OffsetClock::new(SystemClock);
+        let cfg = Config::default();
+        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
+        let t = clock.utc();
+        let mut limits = (
+            RateLimit::new(Duration::from_secs(60)),
+            RateLimit::new(Duration::from_secs(60)),
+        );
+        for k in 0..40 {
+            let at = t + k * MICROS_PER_SEC / 10;
+            let gyro = b"$HEHDT,100.00,T*1E".to_vec();
+            f.handle(
+                Event {
+                    t: at,
+                    input: Input::Gyro,
+                    line: gyro,
+                },
+                &mut limits.0,
+                &mut limits.1,
+            );
+            if k % 5 == 2 {
+                let att =
+                    b"$PASHR,ATT,100000.0,101.5000,0.5000,-1.2000,0.0020,0.0150,0*00".to_vec();
+                f.handle(
+                    Event {
+                        t: at + 30_000,
+                        input: Input::Attitude,
+                        line: att,
+                    },
+                    &mut limits.0,
+                    &mut limits.1,
+                );
+            }
+        }
+        let live = f.notify_status(true);
+        assert!(live.starts_with("gps correction +1.50°"), "{live}");
+        clock.step(90 * MICROS_PER_SEC); // every line silent for a minute and a half
+        let quiet = f.notify_status(false);
+        assert!(quiet.starts_with("NOT EMITTING"), "{quiet}");
+        let age: f64 = quiet
+            .split("GPS ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        // The last GPS record was 3.7 s after `t`, the step 90 s: about 86 s.
+        assert!((84.0..=90.0).contains(&age), "{quiet}");
     }
 }
