@@ -146,8 +146,9 @@ impl Fusion {
                 }
                 ev = rx.recv() => match ev {
                     Some(ev) => {
+                        let arrived = ev.arrived;
                         if self.handle(ev, &mut panic_limit, &mut drop_limit) {
-                            last_gyro = Some(Instant::now());
+                            last_gyro = Some(arrived);
                             if !emitting {
                                 info!("gyro heading: emitting");
                                 emitting = true;
@@ -178,7 +179,12 @@ impl Fusion {
         panic_limit: &mut RateLimit,
         drop_limit: &mut RateLimit,
     ) -> bool {
-        let Event { t, input, line } = ev;
+        let Event {
+            t,
+            input,
+            line,
+            arrived,
+        } = ev;
         self.last_t = Some(t);
         let engine = &mut self.engine;
         let out = match catch_unwind(AssertUnwindSafe(|| engine.handle(t, input, &line))) {
@@ -210,7 +216,7 @@ impl Fusion {
                         self.panics.fetch_add(1, Relaxed);
                         continue;
                     }
-                    if !o.queue.push(buf) {
+                    if !o.queue.push_arrived(buf, arrived) {
                         if let Some(n) = drop_limit.check() {
                             warn!(output = %o.name, suppressed = n, "output queue full: oldest sentence dropped");
                         }
@@ -516,6 +522,7 @@ mod tests {
                     t: at,
                     input: Input::Gyro,
                     line: gyro,
+                    arrived: Instant::now(),
                 },
                 &mut limits.0,
                 &mut limits.1,
@@ -528,6 +535,7 @@ mod tests {
                         t: at + 30_000,
                         input: Input::Attitude,
                         line: att,
+                        arrived: Instant::now(),
                     },
                     &mut limits.0,
                     &mut limits.1,
@@ -550,5 +558,62 @@ mod tests {
             .unwrap();
         // The last GPS record was 3.7 s after `t`, the step 90 s: about 86 s.
         assert!((84.0..=90.0).contains(&age), "{quiet}");
+    }
+
+    /// A line handled late (the fusion task held up by a blocking journal or notify socket)
+    /// goes out only while its heading is fresh, counted from its arrival: before, its age
+    /// started when it was queued, and a 4 s old heading went out as new.
+    #[tokio::test(start_paused = true)]
+    async fn a_line_handled_late_is_not_sent_as_fresh() {
+        use crate::daemon::output::{OutputQueue, OutputSink, OutputTask};
+        use crate::daemon::Shutdown;
+        let cfg = Config::default();
+        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock));
+        let queue = OutputQueue::new(64);
+        f.outputs.push(OutputSlot {
+            name: "adcp".into(),
+            format: crate::daemon::output::output_format(
+                &Config::parse("[[output]]\nkind = \"stdout\"\n", std::path::Path::new("t"))
+                    .unwrap()
+                    .output[0],
+            ),
+            queue: queue.clone(),
+        });
+        let (tx, mut rx) = mpsc::channel(64);
+        let (stop_tx, stop_rx) = watch::channel(false);
+        let task = OutputTask {
+            name: "adcp".into(),
+            sink: OutputSink::Channel(tx),
+            queue: queue.clone(),
+            stale_after: cfg.policy.stale_after.0,
+            ready: None,
+        };
+        let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
+        let mut limits = (
+            RateLimit::new(Duration::from_secs(60)),
+            RateLimit::new(Duration::from_secs(60)),
+        );
+        let t = SystemClock.utc();
+        let arrived = Instant::now();
+        tokio::time::sleep(Duration::from_secs(3)).await; // the fusion task was held up
+        for (k, line) in [(0, "$HEHDT,100.00,T*1E"), (1, "$HEHDT,100.10,T*1F")] {
+            let ev = Event {
+                t: t + k,
+                input: Input::Gyro,
+                line: line.as_bytes().to_vec(),
+                // The first came 3 s ago, the second just now.
+                arrived: if k == 0 { arrived } else { Instant::now() },
+            };
+            assert!(f.handle(ev, &mut limits.0, &mut limits.1));
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        stop_tx.send(true).unwrap();
+        h.await.unwrap();
+        let sent: Vec<String> = std::iter::from_fn(|| rx.try_recv().ok())
+            .map(|b| String::from_utf8(b).unwrap())
+            .collect();
+        assert_eq!(sent.len(), 1, "{sent:?}");
+        assert!(sent[0].starts_with("$HEHDT,100.1"), "{sent:?}");
+        assert_eq!(queue.counters.dropped_stale.load(Relaxed), 1);
     }
 }

@@ -55,6 +55,9 @@ pub struct Event {
     pub input: Input,
     /// From `$` up to, not including, CR LF.
     pub line: Vec<u8>,
+    /// When the line arrived, on the monotonic clock: its heading's age is counted from here,
+    /// so a fusion task held up (a blocking journal or notify socket) cannot send it out as new.
+    pub arrived: Instant,
 }
 
 /// Where an input line's bytes come from.
@@ -248,22 +251,35 @@ impl Inlet {
                 }
                 let t = st.stamp(now);
                 let marker = marker::clock_step_line(seconds).into_bytes();
-                self.send(&mut st, Input::Gyro, t, marker, counters);
+                self.send(
+                    &mut st,
+                    Event {
+                        t,
+                        input: Input::Gyro,
+                        line: marker,
+                        arrived: mono,
+                    },
+                    counters,
+                );
             }
         }
         let t = st.stamp(now);
-        self.send(&mut st, input, t, line.to_vec(), counters);
+        let line = line.to_vec();
+        self.send(
+            &mut st,
+            Event {
+                t,
+                input,
+                line,
+                arrived: mono,
+            },
+            counters,
+        );
     }
 
-    fn send(
-        &self,
-        st: &mut InletState,
-        input: Input,
-        t: Micros,
-        line: Vec<u8>,
-        counters: &InputCounters,
-    ) {
-        if self.tx.try_send(Event { t, input, line }).is_err() {
+    fn send(&self, st: &mut InletState, ev: Event, counters: &InputCounters) {
+        let input = ev.input;
+        if self.tx.try_send(ev).is_err() {
             counters.dropped.fetch_add(1, Relaxed);
             if let Some(n) = st.full_warn.check() {
                 warn!(

@@ -11,8 +11,9 @@
 //! **A port that blocks mid-write.** Ageing a sentence when it leaves the queue is not enough: the
 //! one whose write had begun when the port blocked (flow control, a stalled USB adapter, a hung
 //! reader on a virtual port) would go out whenever the port unblocks, seconds late. So each write
-//! is bounded by what is left of its sentence's freshness (`stale_after` from when it was queued).
-//! A write that runs out is abandoned and counted in `dropped_stale`; on a tty, the kernel's output
+//! is bounded by what is left of its sentence's freshness (`stale_after` from when its gyro line
+//! arrived, not from when it was queued: a fusion task held up would otherwise queue old headings
+//! as new). A write that runs out is abandoned and counted in `dropped_stale`; on a tty, the kernel's output
 //! buffer, all of it older still, is discarded (`tcflush(TCOFLUSH)`); and the next write starts
 //! with CR LF, because the abandoned one, or the discarded buffer, may have left half a sentence
 //! on the wire, which the ADCP's parser would otherwise glue to the next one. On the normal path a
@@ -213,8 +214,15 @@ impl OutputQueue {
         })
     }
 
-    /// Returns false when the oldest sentence had to be dropped to make room.
+    /// Queues a sentence whose heading arrived now. Returns false when the oldest sentence had
+    /// to be dropped to make room.
     pub fn push(&self, s: SentenceBuf) -> bool {
+        self.push_arrived(s, Instant::now())
+    }
+
+    /// Queues a sentence whose heading arrived at `arrived`: its freshness (`stale_after`)
+    /// counts from then, not from when it was queued.
+    pub fn push_arrived(&self, s: SentenceBuf, arrived: Instant) -> bool {
         let mut q = self.items.lock().unwrap_or_else(|p| p.into_inner());
         let mut room = true;
         if q.len() >= self.cap {
@@ -222,7 +230,7 @@ impl OutputQueue {
             self.counters.dropped_full.fetch_add(1, Relaxed);
             room = false;
         }
-        q.push_back((Instant::now(), s));
+        q.push_back((arrived, s));
         drop(q);
         self.counters.queued.fetch_add(1, Relaxed);
         self.notify.notify_one();
