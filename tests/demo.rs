@@ -119,7 +119,12 @@ fn check_common(s: &gyrofix::sim::score::Score) {
         s.corrected.rms_deg,
         s.raw.rms_deg
     );
-    assert!(s.corrected_gps.rms_deg < 0.1, "{}", s.corrected_gps.rms_deg);
+    // DESIGN §2: RMS ≤ 0.05° with GPS present (measured, seed 1: 0.032–0.044°).
+    assert!(
+        s.corrected_gps.rms_deg <= 0.05,
+        "{}",
+        s.corrected_gps.rms_deg
+    );
 }
 
 #[test]

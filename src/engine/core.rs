@@ -123,13 +123,22 @@ impl StepAcc {
 
 /// Good pairs of the trailing `gps_window`, with running sums. Each pair keeps the unit vector
 /// of its heading so that dropping it off the back costs no trigonometry.
+///
+/// With a model, the window also sums each pair's residual from it, `a − model(h)`: through a
+/// turn the plain mean lags the heading-dependent error by half the window (0.44° worst in a
+/// 1°/s turn from 000° to 180° on day 334's curve), while the mean residual plus the model at
+/// the gyro's heading now follows it.
 struct GpsWindow {
+    /// Time, a-ghdg, and the sine and cosine of the gyro heading.
     pairs: VecDeque<(Micros, f64, f64, f64)>,
     /// 1/√n for the n pairs held: the GPS correction's sigma is gps_sd/√n on every sentence.
     inv_sqrt_n: f64,
     sum: f64,
     heading: (f64, f64),
     span: Micros,
+    /// The model the residuals are taken from, and their sum.
+    model: Option<ErrorModel>,
+    resid: f64,
 }
 
 impl GpsWindow {
@@ -139,6 +148,9 @@ impl GpsWindow {
         self.sum += a;
         self.heading.0 += s;
         self.heading.1 += c;
+        if let Some(m) = self.model {
+            self.resid += a - m.value_unit(c);
+        }
         while let Some(&(t0, a0, s0, c0)) = self.pairs.front() {
             if t - t0 <= self.span {
                 break;
@@ -147,18 +159,46 @@ impl GpsWindow {
             self.sum -= a0;
             self.heading.0 -= s0;
             self.heading.1 -= c0;
+            if let Some(m) = self.model {
+                self.resid -= a0 - m.value_unit(c0);
+            }
         }
         self.inv_sqrt_n = 1.0 / (self.pairs.len() as f64).sqrt();
+    }
+    /// Takes the residuals from `model` from now on (summed again when it changed: once a fit).
+    fn set_model(&mut self, model: Option<ErrorModel>) {
+        if model == self.model {
+            return;
+        }
+        self.model = model;
+        self.resid = match model {
+            Some(m) => self.pairs.iter().map(|p| p.1 - m.value_unit(p.3)).sum(),
+            None => 0.0,
+        };
     }
     fn clear(&mut self) {
         self.pairs.clear();
         self.sum = 0.0;
         self.heading = (0.0, 0.0);
+        self.resid = 0.0;
     }
     /// Mean a-ghdg and 1/√n for the n pairs behind it.
     fn correction(&self) -> Option<(f64, f64)> {
         let n = self.pairs.len();
         (n > 0).then(|| (self.sum / n as f64, self.inv_sqrt_n))
+    }
+    /// The correction at the gyro heading whose cosine is `cos_h`: the mean residual plus the
+    /// model there while the residuals are from `model`, else the mean a-ghdg; and 1/√n.
+    fn correction_at(&self, cos_h: f64, model: Option<ErrorModel>) -> Option<(f64, f64)> {
+        let n = self.pairs.len();
+        if n == 0 {
+            return None;
+        }
+        let c = match (self.model, model) {
+            (Some(w), Some(m)) if w == m => self.resid / n as f64 + m.value_unit(cos_h),
+            _ => self.sum / n as f64,
+        };
+        Some((c, self.inv_sqrt_n))
     }
     /// Circular mean of the gyro headings of the pairs, in degrees and as a unit vector.
     fn heading(&self) -> (f64, (f64, f64)) {
@@ -364,6 +404,8 @@ impl Engine {
                 sum: 0.0,
                 heading: (0.0, 0.0),
                 span: c.gps_window.micros(),
+                model: None,
+                resid: 0.0,
             },
             last_pair_t: None,
             anchor: None,
@@ -838,6 +880,7 @@ impl Engine {
                 acc.pair_heading.add_unit(unit);
             }
         }
+        self.window.set_model(self.usable_model());
         self.window.push(t_att, a, unit);
         self.last_pair_t = Some(t_att);
         if let Some((c, inv_sqrt_n)) = self.window.correction() {
@@ -922,7 +965,7 @@ impl Engine {
     /// gyro sentence, and the paper's formulas need only the sine and cosine.
     fn estimate(&self, t: Micros, h: (f64, f64)) -> Option<(f64, Source, f64, f64)> {
         if self.gps_fresh(t) {
-            let (c, inv_sqrt_n) = self.window.correction()?;
+            let (c, inv_sqrt_n) = self.window.correction_at(h.1, self.usable_model())?;
             let sigma = self.cfg.uncertainty.gps_sd * inv_sqrt_n;
             return Some((c, Source::Gps, 1.0, sigma));
         }
@@ -1440,6 +1483,54 @@ mod screening_and_state_tests {
             worst < 0.5,
             "correction off by up to {worst:.2}° (outlier limit 3°)"
         );
+    }
+
+    /// With GPS present through a turn and a model known (day 334's, as yesterday's fit would
+    /// give it), the correction follows the heading-dependent error: the plain 60-s mean of
+    /// a-ghdg lagged it by up to 0.44° (RMS 0.22°) over a 1°/s turn from 000° to 180°.
+    #[test]
+    fn gps_present_through_a_turn_follows_the_curve() {
+        let m = ErrorModel {
+            form: Form::Cos,
+            theta_m: -1.11,
+            theta_i: -2.89,
+        };
+        let mut c = fixed();
+        c.correction.theta_m = Some(m.theta_m);
+        c.correction.theta_i = Some(m.theta_i);
+        let course = |s: f64| {
+            if s < 300.0 {
+                0.0
+            } else {
+                (s - 300.0).min(180.0)
+            }
+        };
+        let errors = |cfg: &Config| {
+            let mut e = Engine::new(cfg);
+            let mut out = Vec::new();
+            let gyro = |s: f64| course(s) - m.value(course(s));
+            run(&mut e, T0, 600, &gyro, &|s| Some(course(s)), &mut out);
+            let errs: Vec<f64> = out
+                .iter()
+                .enumerate()
+                .filter(|(i, c)| *i >= 3000 && c.source == Source::Gps)
+                .map(|(i, c)| diff(c.corrected_heading, course(i as f64 / 10.0)))
+                .collect();
+            let worst = errs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let rms = (errs.iter().map(|x| x * x).sum::<f64>() / errs.len() as f64).sqrt();
+            (errs.len(), worst, rms)
+        };
+        let (n, worst, rms) = errors(&c);
+        assert!(n > 2500, "{n}");
+        // What is left is the test's own skew: the GPS line comes 30 ms after the gyro's, and
+        // 30 ms of a 1°/s turn is 0.03°.
+        assert!(
+            worst < 0.08 && rms < 0.04,
+            "worst {worst:.3}°, rms {rms:.3}°"
+        );
+        // No model: the plain mean, which lags (what the window did before, for every case).
+        let (_, worst, _) = errors(&fixed());
+        assert!(worst > 0.3, "worst {worst:.3}° without a model");
     }
 
     /// A new a-ghdg level that lasts (another gyro switched in, 4° apart) is rejected for
