@@ -19,7 +19,7 @@ use crate::time::{date_string, day_of, format_iso, Micros};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
 use std::sync::mpsc::{self, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -47,6 +47,10 @@ pub struct RawLogCounters {
     pub written: AtomicU64,
     /// Lines the writer could not take (channel full) or could not write (disk).
     pub dropped: AtomicU64,
+    /// A reopen asked for (SIGHUP) and not yet done: a flag beside the channel, not only a
+    /// message in it, so that a channel full of lines (a slow disk) cannot lose it, and the
+    /// writer does not go on into a file logrotate has moved away.
+    pub reopen: AtomicBool,
 }
 
 /// The fusion task's handle on the writer.
@@ -81,6 +85,8 @@ impl RawLog {
 
     /// Closes and reopens the files (SIGHUP, after logrotate moved them).
     pub fn reopen(&self) {
+        self.counters.reopen.store(true, Relaxed);
+        // Only a wake-up: when the channel is full, the writer sees the flag at its next line.
         let _ = self.tx.try_send(Msg::Reopen);
     }
 
@@ -189,12 +195,13 @@ impl Writer {
                     Err(_) => break,
                 },
             };
+            if self.counters.reopen.swap(false, Relaxed) {
+                self.close_all();
+                info!("raw logs reopened");
+            }
             match msg {
                 Some(Msg::Line { t, input, line }) => self.write(t, input, &line),
-                Some(Msg::Reopen) => {
-                    self.close_all();
-                    info!("raw logs reopened");
-                }
+                Some(Msg::Reopen) => {} // the flag did it
                 Some(Msg::Shutdown(ack)) => {
                     // Everything queued before the shutdown is already written (FIFO).
                     self.close_all();
@@ -477,6 +484,39 @@ mod tests {
         assert_eq!(
             read("attitude-2026-12-14.log"),
             "2026-12-14T00:00:00.200000Z $X\n"
+        );
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    /// SIGHUP while the channel is full of lines (a slow disk): the reopen must not be lost, or
+    /// the writer goes on into the file logrotate moved away. Here the channel holds one line and
+    /// the reopen asked for finds it full.
+    #[test]
+    fn a_reopen_asked_for_while_the_channel_is_full_is_not_lost() {
+        let d = fresh_dir("gyrofix-rawlog-hup");
+        let t = crate::time::parse_iso(b"2026-12-13T09:00:00Z").unwrap();
+        let counters = Arc::new(RawLogCounters::default());
+        let (tx, rx) = mpsc::sync_channel(1);
+        let log = RawLog {
+            tx: tx.clone(),
+            counters: counters.clone(),
+        };
+        let mut w = Writer::new(d.clone(), counters.clone());
+        let hdt = b"$HEHDT,183.00,T*17".to_vec();
+        w.write(t, Input::Gyro, &hdt);
+        w.flush();
+        let path = d.join(file_name(Input::Gyro, day_of(t)));
+        std::fs::rename(&path, d.join("rotated.log")).unwrap(); // logrotate
+        log.submit(t + 1, Input::Gyro, hdt.clone());
+        log.reopen(); // the channel is full: only the flag gets through
+        drop((log, tx));
+        w.run(rx);
+        let read = |p: &Path| std::fs::read_to_string(p).unwrap().lines().count();
+        assert_eq!(read(&d.join("rotated.log")), 1);
+        assert_eq!(
+            read(&path),
+            1,
+            "the line after SIGHUP went into the rotated file"
         );
         std::fs::remove_dir_all(d).unwrap();
     }
