@@ -1648,3 +1648,48 @@ async fn a_sentence_cut_by_a_reconnect_is_counted_partial() {
     assert_eq!(c.sentences.load(Relaxed), 2, "{}", c.summary());
     assert_eq!(c.partial.load(Relaxed), 1, "{}", c.summary());
 }
+
+/// A task that panics (here the gyro input's reader) stops the daemon with an error naming it,
+/// for systemd to restart it (`Restart=always`): before, the fusion task went on feeding the
+/// watchdog while no gyro line could ever arrive again.
+#[test]
+fn a_panicking_task_stops_the_daemon_with_an_error() {
+    struct Boom;
+    impl tokio::io::AsyncRead for Boom {
+        fn poll_read(
+            self: std::pin::Pin<&mut Self>,
+            _: &mut std::task::Context<'_>,
+            _: &mut tokio::io::ReadBuf<'_>,
+        ) -> std::task::Poll<std::io::Result<()>> {
+            panic!("the reader failed");
+        }
+    }
+    let dir = Scratch::new("panic");
+    let cfg = Config::parse(&config(&dir.0, ""), &dir.path("gyrofix.toml")).unwrap();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let (_atx, arx) = tokio::sync::mpsc::channel::<Vec<u8>>(4);
+    let (otx, _orx) = tokio::sync::mpsc::channel(64);
+    let edges = Edges {
+        gyro: Some(InputSource::Reader(Box::new(Boom))),
+        attitude: Some(InputSource::Bytes(arx)),
+        outputs: Some(vec![OutputSpec {
+            name: "o".into(),
+            sink: OutputSink::Channel(otx),
+            format: stdout_format(),
+            queue: 64,
+        }]),
+        signals: false,
+        ..Edges::default()
+    };
+    let r = rt.block_on(async {
+        tokio::time::timeout(Duration::from_secs(20), run_with(cfg, edges)).await
+    });
+    let Err(err) = r.expect("the daemon ran on") else {
+        panic!("stopped without an error")
+    };
+    assert!(err.contains("gyro input task panicked"), "{err}");
+}

@@ -270,6 +270,10 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
             Err(e) => warn!("no status socket (`gyrofix status` will not answer): {e}"),
         }
     }
+    // A task that panics reports it here; the daemon then stops with an error, for systemd to
+    // restart it: an input or output dead in a daemon whose fusion task still feeds the watchdog
+    // would never come back.
+    let (died_tx, mut died_rx) = tokio::sync::mpsc::unbounded_channel::<String>();
     let mut readies = Vec::new();
     let mut output_tasks = Vec::new();
     for spec in outputs {
@@ -288,7 +292,12 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
             stale_after: cfg.policy.stale_after.0,
             ready: Some(ready),
         };
-        output_tasks.push(tokio::spawn(task.run(shutdown.clone())));
+        let what = format!("output {}", task.name);
+        output_tasks.push(supervise(
+            what,
+            tokio::spawn(task.run(shutdown.clone())),
+            &died_tx,
+        ));
     }
     let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
     // READY=1 once the outputs are open, and before the fusion task's first WATCHDOG=1.
@@ -326,9 +335,14 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
             inlet: inlet.clone(),
             counters,
         };
-        input_tasks.push(tokio::spawn(task.run(shutdown.clone())));
+        input_tasks.push(supervise(
+            format!("{name} input"),
+            tokio::spawn(task.run(shutdown.clone())),
+            &died_tx,
+        ));
     }
     drop(inlet);
+    drop(died_tx);
 
     fusion.rawlog = Some(rawlog.clone());
     fusion.state = Some(state_writer);
@@ -343,6 +357,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
 
     // Wait for a reason to stop.
     let mut ended_early = None;
+    let mut died = None;
     {
         async fn recv(s: &mut Option<tokio::signal::unix::Signal>) {
             match s {
@@ -369,6 +384,11 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
                 _ = recv(&mut hup) => { info!("SIGHUP: reopening the raw logs"); rawlog.reopen(); }
                 _ = &mut stop_wait => { info!("stop requested: shutting down"); break }
                 r = &mut fusion_task => { ended_early = Some(r); info!("every input has ended: shutting down"); break }
+                Some(what) = died_rx.recv() => {
+                    error!(task = %what, "a task panicked: stopping, for systemd to restart the daemon");
+                    died = Some(what);
+                    break
+                }
             }
         }
     }
@@ -407,7 +427,28 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         t.abort();
     }
     info!("stopped");
-    Ok(Report { status })
+    match died {
+        Some(what) => Err(format!("the {what} task panicked")),
+        None => Ok(Report { status }),
+    }
+}
+
+/// Watches a task: its panic is sent to `died`. The handle returned aborts it.
+fn supervise(
+    what: String,
+    task: tokio::task::JoinHandle<()>,
+    died: &tokio::sync::mpsc::UnboundedSender<String>,
+) -> tokio::task::AbortHandle {
+    let abort = task.abort_handle();
+    let died = died.clone();
+    tokio::spawn(async move {
+        if let Err(e) = task.await {
+            if e.is_panic() {
+                let _ = died.send(what);
+            }
+        }
+    });
+    abort
 }
 
 /// Sends the message `make(ack)` to a writer thread and waits for its ack, all within `deadline`
