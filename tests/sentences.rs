@@ -56,6 +56,10 @@ fn other_outcome(line: &str, opts: ParseOptions) -> Outcome {
         Ok(Sentence::Hdt { .. } | Sentence::Ths { .. }) => {
             panic!("{line}: an `other` line parsed as a heading")
         }
+        // Misread as Ashtech, POS MV or Seapath attitude, it would have been a GPS reference.
+        Ok(s) if attitude_heading(&s).is_some() => {
+            panic!("{line}: an `other` line parsed as an attitude heading: {s:?}")
+        }
         Ok(_) => Outcome::Ignore,
     }
 }
