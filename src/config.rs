@@ -98,7 +98,14 @@ impl<'de> Deserialize<'de> for Lag {
             Num(f64),
             Str(String),
         }
-        match Raw::deserialize(d)? {
+        // serde's own words for a value of neither kind ("did not match any variant of
+        // untagged enum Raw") would mean nothing to whoever edits the file.
+        let raw = Raw::deserialize(d).map_err(|_| {
+            serde::de::Error::custom(
+                "must be \"auto\", a duration like \"1.2s\" or \"-300ms\", or seconds as a number",
+            )
+        })?;
+        match raw {
             Raw::Num(x) if x.is_finite() => Ok(Lag::Fixed(x)),
             Raw::Num(_) => Err(serde::de::Error::custom("lag must be finite")),
             Raw::Str(s) if s.trim() == "auto" => Ok(Lag::Auto),
@@ -1267,6 +1274,24 @@ mod tests {
             2,
             "policy.stale_after",
             "longer than 1m",
+        );
+    }
+
+    #[test]
+    fn a_lag_of_the_wrong_type_is_explained_in_words() {
+        for v in ["true", "[1]"] {
+            let e = parse(&format!("[correction]\nlag = {v}\n")).unwrap_err();
+            assert_eq!(
+                (e.line, e.key.as_deref()),
+                (Some(2), Some("correction.lag")),
+                "{e}"
+            );
+            assert!(e.message.contains("must be \"auto\", a duration"), "{e}");
+            assert!(!e.message.contains("untagged"), "{e}");
+        }
+        assert_eq!(
+            parse("[correction]\nlag = 0.5\n").unwrap().correction.lag,
+            Lag::Fixed(0.5)
         );
     }
 
