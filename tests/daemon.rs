@@ -1693,3 +1693,33 @@ fn a_panicking_task_stops_the_daemon_with_an_error() {
     };
     assert!(err.contains("gyro input task panicked"), "{err}");
 }
+
+/// A notify socket that nobody reads (PID 1 busy, as in a long `daemon-reload`) fills after ten
+/// datagrams; a blocking send then held the fusion task, and with it the heading, until PID 1
+/// read again. The heading must go on.
+#[test]
+fn a_notify_socket_nobody_reads_does_not_hold_the_heading() {
+    let rig = Rig::new("notify-full", SERIAL_OUT);
+    let (_out, lines) = rig.output();
+    let sock_path = rig.dir.path("notify.sock");
+    let _sock = std::os::unix::net::UnixDatagram::bind(&sock_path).unwrap(); // never read
+    let mut d = Daemon::start_with(
+        &rig.cfg,
+        &rig.dir.path("stderr.log"),
+        &[("NOTIFY_SOCKET", sock_path.to_str().unwrap())],
+    );
+    let _feeder = rig.feeder();
+    wait_for_output(&lines, 40, &d, "no output");
+    // READY, STATUS and a WATCHDOG a second: the queue of ten is full within ten seconds.
+    let from = Instant::now();
+    std::thread::sleep(Duration::from_secs(16));
+    let got = lines.since(from + Duration::from_secs(12));
+    assert!(
+        got.len() > 40,
+        "{} sentences in the last 4 s: {}",
+        got.len(),
+        d.log()
+    );
+    d.assert_running();
+    d.term_ok();
+}

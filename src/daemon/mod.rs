@@ -9,7 +9,7 @@
 //! - [`state`]: a writer thread for the engine state, and its loading at start;
 //! - [`status`]: the read-only status socket `gyrofix status` asks; it reads the snapshot the
 //!   fusion task publishes every second, so no client can delay the heading;
-//! - [`notify`]: sd-notify; [`clock`]: the clock seam; [`limit`]: rate-limited warnings;
+//! - [`notify`]: systemd notifications; [`clock`]: the clock seam; [`limit`]: rate-limited warnings;
 //!   [`line_budget`]: the wire time of a serial output.
 //!
 //! ```text
@@ -346,7 +346,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
 
     fusion.rawlog = Some(rawlog.clone());
     fusion.state = Some(state_writer);
-    fusion.notifier = notifier;
+    fusion.notifier = notifier.clone();
     let mut fusion_task = tokio::spawn(fusion.run(ev_rx, shutdown.clone()));
 
     info!(
