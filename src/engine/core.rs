@@ -190,15 +190,14 @@ impl GpsWindow {
     /// The correction at the gyro heading whose cosine is `cos_h`: the mean residual plus the
     /// model there while the residuals are from `model`, else the mean a-ghdg; and 1/√n.
     fn correction_at(&self, cos_h: f64, model: Option<ErrorModel>) -> Option<(f64, f64)> {
-        let n = self.pairs.len();
-        if n == 0 {
-            return None;
-        }
+        let (mean, inv_sqrt_n) = self.correction()?;
         let c = match (self.model, model) {
-            (Some(w), Some(m)) if w == m => self.resid / n as f64 + m.value_unit(cos_h),
-            _ => self.sum / n as f64,
+            (Some(w), Some(m)) if w == m => {
+                self.resid / self.pairs.len() as f64 + m.value_unit(cos_h)
+            }
+            _ => mean,
         };
-        Some((c, self.inv_sqrt_n))
+        Some((c, inv_sqrt_n))
     }
     /// Circular mean of the gyro headings of the pairs, in degrees and as a unit vector.
     fn heading(&self) -> (f64, (f64, f64)) {
@@ -841,10 +840,9 @@ impl Engine {
             return self.reject("turn rate");
         }
         self.stats.pairs += 1;
-        let a = diff(gps, gyro_h) - self.applied_speed_term();
-        if a.is_nan() || a.abs() > self.cfg.correction.max_correction {
+        let Some(a) = self.a_ghdg(gps, gyro_h) else {
             return self.reject("too large");
-        }
+        };
         self.candidates.push(a);
         if self.candidates.len() < self.outlier_min() {
             return self.reject("warming up");
@@ -900,6 +898,13 @@ impl Engine {
         }
     }
 
+    /// a-ghdg of a GPS heading against the gyro's, less the applied speed error; `None` when it
+    /// is beyond `max_correction` (or NaN): no gyro is off by that much.
+    fn a_ghdg(&self, gps: f64, gyro: f64) -> Option<f64> {
+        let a = diff(gps, gyro) - self.applied_speed_term();
+        (a.abs() <= self.cfg.correction.max_correction).then_some(a)
+    }
+
     fn outlier_min(&self) -> usize {
         OUTLIER_MIN.min(self.cfg.screening.outlier_window)
     }
@@ -926,10 +931,9 @@ impl Engine {
         let Ok(h) = self.gyro.at(at, self.max_gap) else {
             return true; // the estimator sees the gap itself
         };
-        let a = diff(gps, h) - self.applied_speed_term();
-        if a.is_nan() || a.abs() > self.cfg.correction.max_correction {
+        let Some(a) = self.a_ghdg(gps, h) else {
             return false;
-        }
+        };
         let slack =
             self.gyro.rate(at).map_or(0.0, f64::abs) * self.cfg.correction.lag_max.as_secs_f64();
         self.outlier_reference(t)
@@ -1345,7 +1349,7 @@ mod screening_and_state_tests {
     const T0: Micros = 722_995_200 * S; // 1992-11-29, a multiple of 60 s
 
     fn nmea(body: &str) -> String {
-        let x = body.bytes().fold(0u8, |a, b| a ^ b);
+        let x = crate::sentence::checksum::xor(body.as_bytes());
         format!("${body}*{x:02X}")
     }
     fn hdt(h: f64) -> String {
