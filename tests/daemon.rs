@@ -314,6 +314,15 @@ struct Instruments {
     attitude: tokio::sync::mpsc::Sender<Vec<u8>>,
 }
 
+/// A runtime with two worker threads, as the daemon's own.
+fn two_worker_runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
 impl ChannelRun {
     /// On `clock`, with one output called `output` in [`stdout_format`] whose channel holds
     /// `out_capacity` sentences.
@@ -1176,11 +1185,7 @@ fn clock_steps_neither_crash_nor_corrupt() {
     use gyrofix::daemon::clock::{OffsetClock, SystemClock};
     let dir = Scratch::new("clock");
     let cfg = Config::parse(&config(&dir.0, ""), &dir.path("gyrofix.toml")).unwrap();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = two_worker_runtime();
     rt.block_on(async {
         let clock = OffsetClock::new(SystemClock);
         // To noon tomorrow, whatever the time now: the hour back must stay in tomorrow's raw
@@ -1666,24 +1671,17 @@ fn a_panicking_task_stops_the_daemon_with_an_error() {
     }
     let dir = Scratch::new("panic");
     let cfg = Config::parse(&config(&dir.0, ""), &dir.path("gyrofix.toml")).unwrap();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    let (_atx, arx) = tokio::sync::mpsc::channel::<Vec<u8>>(4);
-    let (otx, _orx) = tokio::sync::mpsc::channel(64);
+    let rt = two_worker_runtime();
+    // The attitude channel stays open (`_instruments`): the daemon must not end for want of input.
+    let ChannelRun {
+        instruments: _instruments,
+        out: _out,
+        stop: _stop,
+        edges,
+    } = ChannelRun::new(Arc::new(gyrofix::daemon::clock::SystemClock), "o", 64);
     let edges = Edges {
         gyro: Some(InputSource::Reader(Box::new(Boom))),
-        attitude: Some(InputSource::Bytes(arx)),
-        outputs: Some(vec![OutputSpec {
-            name: "o".into(),
-            sink: OutputSink::Channel(otx),
-            format: stdout_format(),
-            queue: 64,
-        }]),
-        signals: false,
-        ..Edges::default()
+        ..edges
     };
     let r = rt.block_on(async {
         tokio::time::timeout(Duration::from_secs(20), run_with(cfg, edges)).await

@@ -502,6 +502,19 @@ mod tests {
     use crate::engine::Input;
     use crate::time::MICROS_PER_SEC;
 
+    /// Hands `line` to the fusion task as the inlet would: stamped `t`, arrived at `arrived`.
+    fn feed(f: &mut Fusion, t: Micros, input: Input, line: &[u8], arrived: Instant) -> bool {
+        let limit = || RateLimit::new(Duration::from_secs(60));
+        let line = line.to_vec();
+        let ev = Event {
+            t,
+            input,
+            line,
+            arrived,
+        };
+        f.handle(ev, &mut limit(), &mut limit())
+    }
+
     /// `systemctl status` must not read as healthy while nothing goes out, and the GPS age it
     /// shows keeps growing when every line has gone quiet.
     #[test]
@@ -510,36 +523,18 @@ mod tests {
         let cfg = Config::default();
         let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
         let t = clock.utc();
-        let mut limits = (
-            RateLimit::new(Duration::from_secs(60)),
-            RateLimit::new(Duration::from_secs(60)),
-        );
         for k in 0..40 {
             let at = t + k * MICROS_PER_SEC / 10;
-            let gyro = b"$HEHDT,100.00,T*1E".to_vec();
-            f.handle(
-                Event {
-                    t: at,
-                    input: Input::Gyro,
-                    line: gyro,
-                    arrived: Instant::now(),
-                },
-                &mut limits.0,
-                &mut limits.1,
+            feed(
+                &mut f,
+                at,
+                Input::Gyro,
+                b"$HEHDT,100.00,T*1E",
+                Instant::now(),
             );
             if k % 5 == 2 {
-                let att =
-                    b"$PASHR,ATT,100000.0,101.5000,0.5000,-1.2000,0.0020,0.0150,0*00".to_vec();
-                f.handle(
-                    Event {
-                        t: at + 30_000,
-                        input: Input::Attitude,
-                        line: att,
-                        arrived: Instant::now(),
-                    },
-                    &mut limits.0,
-                    &mut limits.1,
-                );
+                let att = b"$PASHR,ATT,100000.0,101.5000,0.5000,-1.2000,0.0020,0.0150,0*00";
+                feed(&mut f, at + 30_000, Input::Attitude, att, Instant::now());
             }
         }
         let live = f.notify_status(true);
@@ -589,23 +584,13 @@ mod tests {
             ready: None,
         };
         let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
-        let mut limits = (
-            RateLimit::new(Duration::from_secs(60)),
-            RateLimit::new(Duration::from_secs(60)),
-        );
         let t = SystemClock.utc();
         let arrived = Instant::now();
         tokio::time::sleep(Duration::from_secs(3)).await; // the fusion task was held up
-        for (k, line) in [(0, "$HEHDT,100.00,T*1E"), (1, "$HEHDT,100.10,T*1F")] {
-            let ev = Event {
-                t: t + k,
-                input: Input::Gyro,
-                line: line.as_bytes().to_vec(),
-                // The first came 3 s ago, the second just now.
-                arrived: if k == 0 { arrived } else { Instant::now() },
-            };
-            assert!(f.handle(ev, &mut limits.0, &mut limits.1));
-        }
+                                                          // The first came 3 s ago, the second just now.
+        assert!(feed(&mut f, t, Input::Gyro, b"$HEHDT,100.00,T*1E", arrived));
+        let now = Instant::now();
+        assert!(feed(&mut f, t + 1, Input::Gyro, b"$HEHDT,100.10,T*1F", now));
         tokio::time::sleep(Duration::from_millis(100)).await;
         stop_tx.send(true).unwrap();
         h.await.unwrap();
