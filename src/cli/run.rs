@@ -74,7 +74,7 @@ pub fn init_logging() {
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| Targets::new().with_default(LevelFilter::INFO));
     if stderr_is_journal() {
-        if let Ok(j) = tracing_journald::layer() {
+        if let Ok(j) = crate::daemon::journal::JournalLayer::new() {
             let _ = tracing_subscriber::registry()
                 .with(j.with_filter(filter))
                 .try_init();

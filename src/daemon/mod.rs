@@ -9,7 +9,8 @@
 //! - [`state`]: a writer thread for the engine state, and its loading at start;
 //! - [`status`]: the read-only status socket `gyrofix status` asks; it reads the snapshot the
 //!   fusion task publishes every second, so no client can delay the heading;
-//! - [`notify`]: systemd notifications; [`clock`]: the clock seam; [`limit`]: rate-limited warnings;
+//! - [`notify`]: systemd notifications; [`journal`]: logging to journald, never blocking;
+//!   [`clock`]: the clock seam; [`limit`]: rate-limited warnings;
 //!   [`line_budget`]: the wire time of a serial output.
 //!
 //! ```text
@@ -36,6 +37,7 @@ pub mod attitude_watch;
 pub mod clock;
 pub mod fusion;
 pub mod input;
+pub mod journal;
 pub mod limit;
 pub mod line_budget;
 pub mod notify;
