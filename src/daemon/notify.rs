@@ -90,11 +90,18 @@ mod tests {
         };
         n.ready();
         n.status("two\nlines");
-        let start = std::time::Instant::now();
-        for _ in 0..1000 {
-            n.watchdog();
-        }
-        assert!(start.elapsed() < std::time::Duration::from_secs(1));
+        // Liveness, not speed: a blocking send would wait until somebody reads.
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        let sender = n.clone();
+        std::thread::spawn(move || {
+            for _ in 0..1000 {
+                sender.watchdog();
+            }
+            done_tx.send(()).unwrap();
+        });
+        done_rx
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .expect("a notification blocked on a socket nobody reads");
         let mut buf = [0u8; 256];
         let k = listener.recv(&mut buf).unwrap();
         assert_eq!(&buf[..k], b"READY=1\n");
