@@ -420,12 +420,16 @@ impl Default for OutputPolicy {
 #[serde(deny_unknown_fields, default)]
 pub struct LogConfig {
     pub dir: PathBuf,
+    /// Warn when the raw-log disk has less than this much logging left at the current rate
+    /// (0 never warns).
+    pub low_space_warning: Dur,
 }
 
 impl Default for LogConfig {
     fn default() -> Self {
         LogConfig {
             dir: PathBuf::from("/var/log/gyrofix"),
+            low_space_warning: Dur::secs(7 * 86_400),
         }
     }
 }

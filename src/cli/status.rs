@@ -184,11 +184,19 @@ pub fn render(s: &Snapshot) -> String {
     );
     let _ = writeln!(o, "  rejected   {}", reasons(&e.rejected));
     if let Some(r) = &s.rawlog {
-        let _ = writeln!(
+        let _ = write!(
             o,
             "raw logs     written {}, dropped {}",
             r.written, r.dropped
         );
+        if let Some(a) = r.available {
+            let _ = write!(o, "; disk {} free", crate::daemon::disk_space::gigabytes(a));
+            if let Some(l) = r.left_s {
+                let left = crate::daemon::disk_space::days(Duration::from_secs(l));
+                let _ = write!(o, ", about {left} at the current rate");
+            }
+        }
+        o.push('\n');
     }
     if s.engine_panics > 0 {
         let _ = writeln!(
@@ -203,7 +211,7 @@ pub fn render(s: &Snapshot) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::daemon::status::{InputSnapshot, ModelSnapshot, OutputSnapshot};
+    use crate::daemon::status::{InputSnapshot, ModelSnapshot, OutputSnapshot, RawLogSnapshot};
 
     #[test]
     fn renders_a_fitted_model_rejections_and_a_stopped_output() {
@@ -244,6 +252,12 @@ mod tests {
                     ..Default::default()
                 },
             ],
+            rawlog: Some(RawLogSnapshot {
+                written: 1000,
+                dropped: 2,
+                available: Some(12_345_678_901),
+                left_s: Some(6 * 86_400 + 8640),
+            }),
             ..Default::default()
         };
         let t = render(&s);
@@ -259,6 +273,7 @@ mod tests {
             "adcp: written 0, dropped 7 (queue full) + 0 (stale) + 3 (line too slow), errors 0; line 92 % used\n",
             // No serial line, no line figures.
             "udp 127.0.0.1:5000: written 12, dropped 0 (queue full) + 0 (stale), errors 0\n",
+            "raw logs     written 1000, dropped 2; disk 12.3 GB free, about 6.1 days at the current rate\n",
         ] {
             assert!(t.contains(want), "{want:?} not in\n{t}");
         }

@@ -323,11 +323,19 @@ impl Fusion {
             s += &format!("out{i}{{{}}} ", o.queue.counters.summary());
         }
         if let Some(r) = &self.rawlog {
+            let c = &r.counters;
             s += &format!(
-                "rawlog{{written={} dropped={}}} ",
-                r.counters.written.load(Relaxed),
-                r.counters.dropped.load(Relaxed)
+                "rawlog{{written={} dropped={}",
+                c.written.load(Relaxed),
+                c.dropped.load(Relaxed)
             );
+            if let Some(a) = c.available() {
+                s += &format!(" free_gb={:.1}", a as f64 / 1e9);
+            }
+            if let Some(l) = c.left() {
+                s += &format!(" days_left={:.1}", l.as_secs_f64() / 86_400.0);
+            }
+            s += "} ";
         }
         s += &format!("engine_panics={}", self.panics.load(Relaxed));
         s
@@ -441,6 +449,8 @@ impl Fusion {
         snap.rawlog = self.rawlog.as_ref().map(|r| RawLogSnapshot {
             written: r.counters.written.load(Relaxed),
             dropped: r.counters.dropped.load(Relaxed),
+            available: r.counters.available(),
+            left_s: r.counters.left().map(|l| l.as_secs()),
         });
         snap
     }

@@ -5,7 +5,8 @@
 //! - [`input`]: one task per input line: open, frame, timestamp, reopen on loss;
 //! - [`fusion`]: owns the engine; formats the corrected sentence for every output;
 //! - [`output`]: one task per output (serial, UDP, stdout) behind its own bounded queue;
-//! - [`rawlog`]: a writer thread for the per-day raw logs;
+//! - [`rawlog`]: a writer thread for the per-day raw logs, warning before their disk is full
+//!   ([`disk_space`]);
 //! - [`state`]: a writer thread for the engine state, and its loading at start;
 //! - [`status`]: the read-only status socket `gyrofix status` asks; it reads the snapshot the
 //!   fusion task publishes every second, so no client can delay the heading;
@@ -35,6 +36,7 @@
 
 pub mod attitude_watch;
 pub mod clock;
+pub mod disk_space;
 pub mod fusion;
 pub mod input;
 pub mod journal;
@@ -252,7 +254,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         }
     }
 
-    let rawlog = rawlog::RawLog::start(cfg.log.dir.clone());
+    let rawlog = rawlog::RawLog::start(cfg.log.dir.clone(), cfg.log.low_space_warning.0);
     let state_writer = state::StateWriter::start(cfg.state.path.clone());
     let (stop_tx, stop_rx) = watch::channel(false);
     let shutdown = Shutdown::new(stop_rx);

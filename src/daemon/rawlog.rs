@@ -14,6 +14,7 @@
 //! in append mode, so a step back into a previous day appends to that day's file. A last line left
 //! torn (a flush the full disk cut short, a kill mid-flush) is ended before anything is appended.
 
+use super::disk_space::{self, Notice, SpaceWatch};
 use crate::engine::Input;
 use crate::time::{date_string, day_of, format_iso, Micros};
 use std::fs::{File, OpenOptions};
@@ -29,6 +30,7 @@ const FLUSH_WITHIN: Duration = Duration::from_millis(500);
 const FSYNC_EVERY: Duration = Duration::from_secs(60);
 const RETRY_EVERY: Duration = Duration::from_secs(10);
 const REPORT_EVERY: Duration = Duration::from_secs(60);
+const SPACE_EVERY: Duration = Duration::from_secs(60);
 /// Lines held for the writer before new ones are dropped (minutes of input at 20 Hz).
 pub const CHANNEL: usize = 16_384;
 
@@ -51,6 +53,32 @@ pub struct RawLogCounters {
     /// message in it, so that a channel full of lines (a slow disk) cannot lose it, and the
     /// writer does not go on into a file logrotate has moved away.
     pub reopen: AtomicBool,
+    /// Bytes free on the log disk at the last look, `u64::MAX` before one.
+    pub available: AtomicU64,
+    /// Seconds of logging left at the current rate, `u64::MAX` while not known.
+    pub left_s: AtomicU64,
+}
+
+impl RawLogCounters {
+    fn new() -> RawLogCounters {
+        RawLogCounters {
+            available: AtomicU64::new(u64::MAX),
+            left_s: AtomicU64::new(u64::MAX),
+            ..RawLogCounters::default()
+        }
+    }
+
+    /// Bytes free on the log disk, once looked at.
+    pub fn available(&self) -> Option<u64> {
+        Some(self.available.load(Relaxed)).filter(|&a| a != u64::MAX)
+    }
+
+    /// Logging left at the current rate, once there is one.
+    pub fn left(&self) -> Option<Duration> {
+        Some(self.left_s.load(Relaxed))
+            .filter(|&s| s != u64::MAX)
+            .map(Duration::from_secs)
+    }
 }
 
 /// The fusion task's handle on the writer.
@@ -61,14 +89,15 @@ pub struct RawLog {
 }
 
 impl RawLog {
-    /// Starts the writer thread.
-    pub fn start(dir: PathBuf) -> RawLog {
+    /// Starts the writer thread; it warns when less than `low_space` of logging is left on the
+    /// disk (zero: never).
+    pub fn start(dir: PathBuf, low_space: Duration) -> RawLog {
         let (tx, rx) = mpsc::sync_channel(CHANNEL);
-        let counters = Arc::new(RawLogCounters::default());
+        let counters = Arc::new(RawLogCounters::new());
         let c = counters.clone();
         std::thread::Builder::new()
             .name("gyrofix-rawlog".into())
-            .spawn(move || Writer::new(dir, c).run(rx))
+            .spawn(move || Writer::new(dir, c, low_space).run(rx))
             .expect("cannot spawn the raw-log thread");
         RawLog { tx, counters }
     }
@@ -120,6 +149,11 @@ struct Writer {
     failing: Option<(String, Instant)>,
     retry_at: Option<Instant>,
     dropped_at_report: u64,
+    /// Bytes handed to the files, for the rate the disk fills at.
+    bytes: u64,
+    started: Instant,
+    space: SpaceWatch,
+    space_at: Instant,
 }
 
 fn slot(input: Input) -> usize {
@@ -168,7 +202,7 @@ fn close(o: Open, counters: &RawLogCounters) -> std::io::Result<()> {
 }
 
 impl Writer {
-    fn new(dir: PathBuf, counters: Arc<RawLogCounters>) -> Writer {
+    fn new(dir: PathBuf, counters: Arc<RawLogCounters>, low_space: Duration) -> Writer {
         Writer {
             dir,
             files: [None, None],
@@ -179,6 +213,10 @@ impl Writer {
             failing: None,
             retry_at: None,
             dropped_at_report: 0,
+            bytes: 0,
+            started: Instant::now(),
+            space: SpaceWatch::new(low_space),
+            space_at: Instant::now(),
         }
     }
 
@@ -302,6 +340,7 @@ impl Writer {
             Ok(()) => {
                 // Written (and recovered, if failing) once the flush gets it to the OS.
                 o.unflushed += 1;
+                self.bytes += (stamp.len() + line.len() + 2) as u64;
                 self.dirty = true;
                 if self.flush_at.is_none() {
                     self.flush_at = Some(Instant::now() + FLUSH_WITHIN);
@@ -318,11 +357,44 @@ impl Writer {
         }
     }
 
+    /// Once a minute while lines are written: the space left on the disk, and how long it lasts.
+    fn check_space(&mut self) {
+        let now = Instant::now();
+        if now < self.space_at {
+            return;
+        }
+        self.space_at = now + SPACE_EVERY;
+        // No directory is the write path's to report.
+        let Ok(avail) = disk_space::available(&self.dir) else {
+            return;
+        };
+        let (left, notice) = self.space.check(now - self.started, self.bytes, avail);
+        self.counters.available.store(avail, Relaxed);
+        self.counters
+            .left_s
+            .store(left.map_or(u64::MAX, |l| l.as_secs()), Relaxed);
+        let dir = self.dir.display();
+        match notice {
+            Some(Notice::Low { available, left }) => warn!(
+                %dir,
+                free = %disk_space::gigabytes(available),
+                left = %disk_space::days(left),
+                "log disk filling: about {} of raw logs left at the current rate",
+                disk_space::days(left)
+            ),
+            Some(Notice::Room { available, .. }) => {
+                info!(%dir, free = %disk_space::gigabytes(available), "log disk has room again")
+            }
+            None => {}
+        }
+    }
+
     fn flush(&mut self) {
         self.flush_at = None;
         if !self.dirty {
             return;
         }
+        self.check_space();
         self.dirty = false;
         let fsync = self.last_fsync.elapsed() >= FSYNC_EVERY;
         let mut all_ok = true;
@@ -406,6 +478,29 @@ mod tests {
         assert_eq!(trim_eol(b"$HEHDT,274.07,T*19\r\n"), b"$HEHDT,274.07,T*19");
     }
 
+    /// The first flush looks at the disk: the free space is published for the status, and the
+    /// days left only once there is a write rate (10 min).
+    #[test]
+    fn the_free_space_is_published_after_the_first_flush() {
+        let d = fresh_dir("gyrofix-rawlog-space");
+        let rt = runtime();
+        let log = RawLog::start(d.clone(), Duration::from_secs(86_400));
+        assert_eq!(log.counters.available(), None);
+        let t = crate::time::parse_iso(b"2026-12-13T11:15:35.400000Z").unwrap();
+        log.submit(t, Input::Gyro, b"$HEHDT,183.00,T*17".to_vec());
+        // Flushed within half a second; waited for generously, a loaded machine is slow.
+        let until = Instant::now() + Duration::from_secs(30);
+        while log.counters.available().is_none() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        rt.block_on(log.shutdown(Duration::from_secs(5)));
+        let free = log.counters.available().expect("looked at the disk");
+        let now = super::disk_space::available(&d).unwrap();
+        assert!(free.abs_diff(now) < 1 << 30, "{free} against {now}");
+        assert_eq!(log.counters.left(), None);
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
     /// Found by the soak drill: with the disk still full, the retry after 10 s put a line into the
     /// 64 KiB buffer, counted it written and logged "raw log writing again"; the flush half a second
     /// later failed and threw the buffer away uncounted. A line is written when it reaches the OS.
@@ -417,7 +512,7 @@ mod tests {
         let t = crate::time::parse_iso(b"2026-12-13T11:15:35.400000Z").unwrap();
         std::os::unix::fs::symlink("/dev/full", d.join(file_name(Input::Gyro, day_of(t)))).unwrap();
         let rt = runtime();
-        let log = RawLog::start(d.clone());
+        let log = RawLog::start(d.clone(), Duration::ZERO);
         for i in 0..3 {
             log.submit(t + i * 50_000, Input::Gyro, b"$HEHDT,183.00,T*17".to_vec());
         }
@@ -446,7 +541,7 @@ mod tests {
         .unwrap();
         let rt = runtime();
         rt.block_on(async {
-            let log = RawLog::start(d.clone());
+            let log = RawLog::start(d.clone(), Duration::ZERO);
             let t = crate::time::parse_iso(b"2026-12-13T11:15:56.164229Z").unwrap();
             log.submit(t, Input::Gyro, b"$HEHDT,183.10,T*14".to_vec());
             assert!(log.shutdown(Duration::from_secs(5)).await);
@@ -465,7 +560,7 @@ mod tests {
         let d = fresh_dir("gyrofix-rawlog");
         let rt = runtime();
         rt.block_on(async {
-            let log = RawLog::start(d.clone());
+            let log = RawLog::start(d.clone(), Duration::ZERO);
             let t = crate::time::parse_iso(b"2026-12-13T23:59:59.900000Z").unwrap();
             log.submit(t, Input::Gyro, b"$HEHDT,274.07,T*19".to_vec());
             log.submit(t + 200_000, Input::Gyro, b"$HEHDT,274.08,T*18".to_vec());
@@ -501,7 +596,7 @@ mod tests {
             tx: tx.clone(),
             counters: counters.clone(),
         };
-        let mut w = Writer::new(d.clone(), counters.clone());
+        let mut w = Writer::new(d.clone(), counters.clone(), Duration::ZERO);
         let hdt = b"$HEHDT,183.00,T*17".to_vec();
         w.write(t, Input::Gyro, &hdt);
         w.flush();

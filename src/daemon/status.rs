@@ -135,6 +135,12 @@ pub struct EngineSnapshot {
 pub struct RawLogSnapshot {
     pub written: u64,
     pub dropped: u64,
+    /// Bytes free on the log disk, once looked at.
+    #[serde(default)]
+    pub available: Option<u64>,
+    /// Seconds of logging left at the current rate, once there is one.
+    #[serde(default)]
+    pub left_s: Option<u64>,
 }
 
 /// The socket server. Binds now (so a failure is reported at start), serves in [`Server::run`].
