@@ -923,7 +923,7 @@ fn strip_comment(line: &str) -> &str {
 
 /// Line of `table.key` in the text, for errors found after parsing; the table's line when the
 /// key is not set (it has its default).
-fn find_key_line(text: &str, dotted: &str) -> Option<usize> {
+pub(crate) fn find_key_line(text: &str, dotted: &str) -> Option<usize> {
     let (key, table) = key_and_table_lines(text, dotted);
     key.or(table)
 }

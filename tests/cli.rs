@@ -146,6 +146,60 @@ fn check_config_names_a_silent_talker_and_a_zero_duration() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Found by a review: check-config passed an empty file, which `gyrofix run` then refused, and
+/// under `Restart=always` the service would have restarted every second. What the daemon
+/// refuses, check-config refuses, naming the key; what it warns about, check-config warns about.
+#[test]
+fn check_config_refuses_what_the_daemon_refuses() {
+    let dir = std::env::temp_dir().join(format!("gyrofix-cli-preflight-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = |o: &std::process::Output| {
+        (
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let empty = dir.join("empty.toml");
+    std::fs::write(&empty, "").unwrap();
+    let out = check_config(&empty);
+    let (_, err) = text(&out);
+    assert!(!out.status.success());
+    assert!(err.contains("key `gyro.port`: not set"), "{err}");
+
+    let required = dir.join("required.toml");
+    std::fs::write(
+        &required,
+        "[gyro]\nport = \"/dev/null\"\n\n[attitude]\nport = \"/nonexistent/gps\"\nrequired = true\n",
+    )
+    .unwrap();
+    let out = check_config(&required);
+    let (_, err) = text(&out);
+    assert!(!out.status.success());
+    assert!(
+        err.contains(&format!(
+            "{}:5: key `attitude.port`: [attitude] port /nonexistent/gps does not exist (required = true)",
+            required.display()
+        )),
+        "{err}"
+    );
+
+    // The daemon starts with these, and says so.
+    let warned = dir.join("warned.toml");
+    std::fs::write(&warned, "[gyro]\nport = \"/nonexistent/gyro\"\n").unwrap();
+    let out = check_config(&warned);
+    let (stdout, err) = text(&out);
+    assert!(out.status.success(), "{err}");
+    assert!(stdout.contains(": ok (0 outputs"), "{stdout}");
+    for want in [
+        ":2: key `gyro.port`: warning: /nonexistent/gyro does not exist (yet): the daemon waits for it",
+        "key `attitude.port`: warning: no [attitude] port",
+        "key `output`: warning: no [[output]] configured",
+    ] {
+        assert!(err.contains(want), "{want:?} not in {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn every_command_has_help() {
     for cmd in ["replay", "fit", "check-config"] {

@@ -1,13 +1,15 @@
 //! `gyrofix check-config`: validate a configuration file and say what is wrong, where.
 
-use crate::config::Config;
+use crate::config::{find_key_line, Config};
 use std::path::PathBuf;
 
 /// Validate a configuration file before the daemon reads it.
 ///
 /// Prints `FILE: ok (...)` with a summary, or `FILE:LINE: key `KEY`: what is wrong` and exits 1.
-/// Unknown keys are errors. The daemon reads /etc/gyrofix/gyrofix.toml; after an edit, check it,
-/// then `systemctl restart gyrofix`.
+/// Unknown keys are errors, and so is anything `gyrofix run` would refuse to start with (no
+/// `[gyro] port`, a `required` port that does not exist); what it would start with and warn
+/// about (no attitude port, no output, a port not there yet) is printed as a warning. The daemon
+/// reads /etc/gyrofix/gyrofix.toml; after an edit, check it, then `systemctl restart gyrofix`.
 #[derive(clap::Args, Debug)]
 pub struct CheckConfigArgs {
     /// The TOML file to check.
@@ -16,6 +18,23 @@ pub struct CheckConfigArgs {
 
 pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
     let cfg = Config::load(&args.file).map_err(|e| e.to_string())?;
+    let text = std::fs::read_to_string(&args.file).unwrap_or_default();
+    let findings = crate::daemon::preflight(&cfg);
+    let at = |key: &str| {
+        let line = find_key_line(&text, key).map_or(String::new(), |l| format!(":{l}"));
+        format!("{}{line}: key `{key}`", args.file.display())
+    };
+    let mut refused = Vec::new();
+    for f in &findings {
+        if f.refused {
+            refused.push(format!("{}: {}", at(&f.key), f.message));
+        } else {
+            eprintln!("{}: warning: {}", at(&f.key), f.message);
+        }
+    }
+    if !refused.is_empty() {
+        return Err(refused.join("\n"));
+    }
     println!(
         "{}: ok ({} output{}, step {}, model {:?}, attitude format {:?})",
         args.file.display(),

@@ -146,6 +146,92 @@ pub async fn run(cfg: Config) -> Result<(), String> {
     run_with(cfg, Edges::default()).await.map(|_| ())
 }
 
+/// What [`run`] would refuse, or warn about, in a configuration before it opens anything: for
+/// `gyrofix check-config`, so that a file it passes is one the daemon starts with (under
+/// `Restart=always` a refused one restarts every second).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finding {
+    /// The key it is about, dotted (`gyro.port`, `output[1]`).
+    pub key: String,
+    /// The daemon refuses to start; otherwise it starts and warns.
+    pub refused: bool,
+    pub message: String,
+}
+
+pub fn preflight(cfg: &Config) -> Vec<Finding> {
+    let mut out = Vec::new();
+    if cfg.gyro.port.is_none() {
+        out.push(Finding {
+            key: "gyro.port".into(),
+            refused: true,
+            message: "not set: `gyrofix run` refuses to start, there is no heading to correct \
+                      (replay, fit and report need no port)"
+                .into(),
+        });
+    }
+    for (name, key, port, required) in [
+        ("gyro", "gyro.port", &cfg.gyro.port, cfg.gyro.required),
+        (
+            "attitude",
+            "attitude.port",
+            &cfg.attitude.port,
+            cfg.attitude.required,
+        ),
+    ] {
+        match port {
+            Some(p) if !p.exists() => out.push(Finding {
+                key: key.into(),
+                refused: required,
+                message: if required {
+                    missing_required(name, p)
+                } else {
+                    format!(
+                        "{} does not exist (yet): the daemon waits for it",
+                        p.display()
+                    )
+                },
+            }),
+            _ => {}
+        }
+    }
+    if cfg.attitude.port.is_none() {
+        out.push(Finding {
+            key: "attitude.port".into(),
+            refused: false,
+            message: NO_ATTITUDE.into(),
+        });
+    }
+    for (i, o) in cfg.output.iter().enumerate() {
+        if let Err(e) = OutputSpec::from_config(i, o) {
+            out.push(Finding {
+                key: format!("output[{i}]"),
+                refused: true,
+                message: e,
+            });
+        }
+    }
+    if cfg.output.is_empty() {
+        out.push(Finding {
+            key: "output".into(),
+            refused: false,
+            message: NO_OUTPUT.into(),
+        });
+    }
+    out
+}
+
+const NO_GYRO: &str = "[gyro] port is not set: there is no heading to correct";
+const NO_ATTITUDE: &str = "no [attitude] port: the correction comes from the model alone";
+const NO_OUTPUT: &str =
+    "no [[output]] configured: the corrected heading goes nowhere (raw logs only)";
+
+fn missing_required(name: &str, path: &std::path::Path) -> String {
+    format!(
+        "[{name}] port {} does not exist (required = true)",
+        path.display()
+    )
+}
+
 fn serial_source(
     name: &str,
     port: &Option<std::path::PathBuf>,
@@ -155,10 +241,7 @@ fn serial_source(
     let Some(path) = port else { return Ok(None) };
     if !path.exists() {
         if required {
-            return Err(format!(
-                "[{name}] port {} does not exist (required = true)",
-                path.display()
-            ));
+            return Err(missing_required(name, path));
         }
         warn!(line = name, port = %path.display(), "port does not exist yet: waiting for it");
     }
@@ -192,7 +275,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     let gyro = match gyro {
         Some(g) => g,
         None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
-            .ok_or("[gyro] port is not set: there is no heading to correct")?,
+            .ok_or(NO_GYRO)?,
     };
     let attitude = match attitude {
         Some(a) => Some(a),
@@ -204,7 +287,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         )?,
     };
     if attitude.is_none() {
-        warn!("no [attitude] port: the correction comes from the model alone");
+        warn!("{NO_ATTITUDE}");
     }
     let outputs = match outputs {
         Some(o) => o,
@@ -216,7 +299,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
             .collect::<Result<_, _>>()?,
     };
     if outputs.is_empty() {
-        warn!("no [[output]] configured: the corrected heading goes nowhere (raw logs only)");
+        warn!("{NO_OUTPUT}");
     }
     let notifier = notify::Notifier::new(notify);
 
