@@ -573,6 +573,58 @@ fn a_seapath_that_stops_reporting_its_quality_is_not_trusted() {
     assert_eq!(d.last().source, Source::Gps);
 }
 
+/// Found by a review: quality records the parser could not read (`$PSXN,20,0,0,2,x`: heading
+/// invalid, roll-pitch quality garbled) were dropped as `bad field`, the input looked like one
+/// that never reports a quality, and 26 of 30 headings went in. An unreadable report gates
+/// like an invalid one, until a readable report.
+#[test]
+fn a_seapath_whose_quality_records_cannot_be_read_is_not_trusted() {
+    for garbled in [
+        "PSXN,20,0,0,2,x",
+        "PSXN,20,0,0,2,",
+        "PSXN,20,,,2,0",
+        "PSXN,20,0,0,+2,0",
+    ] {
+        let mut d = Drive::new(&fixed_lag_cfg());
+        let heading = nmea("PSXN,23,0.1,0.2,103.00,0.0");
+        for i in 0..600i64 {
+            let t = DAY334 + i * S / 10;
+            d.gyro(t, &hdt("HE", 100.0));
+            if i % 10 == 0 {
+                d.attitude(t + 10_000, &nmea(garbled));
+            }
+            if i % 5 == 2 {
+                d.attitude(t + 30_000, &heading);
+            }
+        }
+        let st = d.engine.stats();
+        assert_eq!(st.accepted, 0, "{garbled}: {:?}", st.rejected);
+        assert_eq!(
+            st.rejected.get("bad quality record").copied(),
+            Some(60),
+            "{garbled}"
+        );
+        assert_eq!(
+            st.rejected.get("heading quality").copied(),
+            Some(120),
+            "{garbled}"
+        );
+        // Readable and normal again: the headings pair.
+        for i in 600..1200i64 {
+            let t = DAY334 + i * S / 10;
+            d.gyro(t, &hdt("HE", 100.0));
+            if i % 10 == 0 {
+                d.attitude(t + 10_000, &nmea("PSXN,20,0,0,0,0"));
+            }
+            if i % 5 == 2 {
+                d.attitude(t + 30_000, &heading);
+            }
+        }
+        assert_eq!(d.last().source, Source::Gps, "{garbled}");
+        assert!((d.last().correction - 3.0).abs() < 1e-9);
+    }
+}
+
 #[test]
 fn a_pos_mv_is_screened_on_its_imu_status_when_asked() {
     // The UHDAS POS MV record (heading sd 0.012°) with IMU status 1 (good) and 0: unchecked by

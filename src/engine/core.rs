@@ -544,7 +544,15 @@ impl Engine {
                 self.stats.attitude_lines += 1;
                 match parsed {
                     Ok(s) => self.on_attitude(t, &s),
-                    Err(r) => self.reject_line(Input::Attitude, r.as_str()),
+                    Err(r) => {
+                        if r == Reject::BadQuality {
+                            // A quality the receiver reported and nobody can read: the headings
+                            // it gates are not trusted until a readable one (`seapath.rs`).
+                            self.gate = Some((t, SeapathQuality::UNREADABLE));
+                            self.gate_seen = true;
+                        }
+                        self.reject_line(Input::Attitude, r.as_str())
+                    }
                 }
                 None
             }

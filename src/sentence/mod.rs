@@ -106,6 +106,17 @@ pub struct SeapathQuality {
     pub roll_pitch: u8,
 }
 
+impl SeapathQuality {
+    /// What a `$PSXN,20` that could not be read ([`Reject::BadQuality`]) stands for: worse
+    /// than invalid in every figure, so the headings it gates are rejected until a readable one.
+    pub const UNREADABLE: SeapathQuality = SeapathQuality {
+        horizontal: u8::MAX,
+        height: u8::MAX,
+        heading: u8::MAX,
+        roll_pitch: u8::MAX,
+    };
+}
+
 /// Seapath `$PSXN,23,roll,pitch,heading,heave`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeapathAttitude {
@@ -181,6 +192,10 @@ pub enum Reject {
     SimulatorMode,
     /// THS mode V or another unknown mode.
     NotValid,
+    /// A Seapath `$PSXN,20` quality record whose figures cannot be read. Not a plain
+    /// `BadField`: the engine takes it as a quality report it could not read, which gates the
+    /// headings after it as an invalid one would (`SeapathQuality::UNREADABLE`).
+    BadQuality,
 }
 
 impl Reject {
@@ -195,6 +210,7 @@ impl Reject {
             Reject::ManualMode => "manual mode",
             Reject::SimulatorMode => "simulator mode",
             Reject::NotValid => "not valid",
+            Reject::BadQuality => "bad quality record",
         }
     }
 }
@@ -383,7 +399,7 @@ mod tests {
         std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
     }
 
-    const PARSE_LEVEL: [Reject; 9] = [
+    const PARSE_LEVEL: [Reject; 10] = [
         Reject::Malformed,
         Reject::Checksum,
         Reject::MissingChecksum,
@@ -393,6 +409,7 @@ mod tests {
         Reject::ManualMode,
         Reject::SimulatorMode,
         Reject::NotValid,
+        Reject::BadQuality,
     ];
 
     /// Every row of sentences.tsv: the heading it names, or the parse-level rejection it names.

@@ -10,8 +10,11 @@
 //!
 //! A Seapath heading is only as good as the latest `$PSXN,20` says: the engine gates each
 //! `$PSXN,23` (and the unit's `$--HDT`) on the heading quality that came before it. So a quality
-//! record that cannot be read is a rejection (`BadField`), never a guess, and the engine keeps
-//! whatever it concluded from the last readable one.
+//! record that cannot be read (a field empty, not a number, or missing) is a rejection of its
+//! own, `BadQuality`, never a guess: the receiver did report a quality, and nobody can tell
+//! which, so the engine gates the headings after it as it would an invalid one, until a record
+//! it can read. (As a plain `BadField` it left a receiver that only ever sent unreadable
+//! records looking like one that reports no quality, and its headings went in ungated.)
 
 use super::field::{heading_field, opt_f64, u8_field, Fields};
 use super::{Reject, SeapathAttitude, SeapathQuality, Sentence};
@@ -21,7 +24,9 @@ use super::{Reject, SeapathAttitude, SeapathQuality, Sentence};
 pub fn parse(data: &[u8]) -> Result<Sentence, Reject> {
     let mut fields = Fields::new(data);
     match fields.required()? {
-        b"20" => parse_quality(&mut fields).map(Sentence::SeapathQuality),
+        b"20" => parse_quality(&mut fields)
+            .map(Sentence::SeapathQuality)
+            .map_err(|_| Reject::BadQuality),
         b"23" => parse_attitude(&mut fields).map(Sentence::SeapathAttitude),
         _ => Ok(Sentence::Ignored),
     }
@@ -74,9 +79,25 @@ mod tests {
         assert_eq!(sentence("$PSXN,20,1,0,0,0*3A"), q(1, 0, 0, 0));
         assert_eq!(sentence("$PSXN,20,1,0,1,0*3B"), q(1, 0, 1, 0));
         assert_eq!(parse(b"20,0,0,2,0"), q(0, 0, 2, 0));
-        assert_eq!(parse(b"20,0,0,,0"), Err(Reject::BadField));
-        assert_eq!(parse(b"20,0,0,x,0"), Err(Reject::BadField));
-        assert_eq!(parse(b"20,0,0,0"), Err(Reject::Malformed));
+        // What a review fed in: each a quality report nobody can read.
+        for bad in [
+            "20,0,0,,0",
+            "20,0,0,x,0",
+            "20,0,0,0",
+            "20,0,0,2,x",
+            "20,0,0,2,",
+            "20,,,2,0",
+            "20,0,0,+2,0",
+            "20,0,0, 2,0",
+            "20,0,0,256,0",
+        ] {
+            assert_eq!(parse(bad.as_bytes()), Err(Reject::BadQuality), "{bad}");
+        }
+        assert_eq!(
+            sentence("$PSXN,20,0,0,2,x*71"),
+            Err(Reject::BadQuality),
+            "through the framer"
+        );
     }
 
     #[test]
