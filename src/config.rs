@@ -657,13 +657,25 @@ impl Config {
                     None => {
                         return Err(e("addr", "a udp output needs addr = \"host:port\"".into()))
                     }
-                    Some(a) if a.parse::<std::net::SocketAddr>().is_err() => {
-                        return Err(e(
-                            "addr",
-                            format!("`{a}` is not an address like \"127.0.0.1:10110\""),
-                        ))
-                    }
-                    _ => {}
+                    Some(a) => match a.parse::<std::net::SocketAddr>() {
+                        Err(_) => {
+                            return Err(e(
+                                "addr",
+                                format!("`{a}` is not an address like \"127.0.0.1:10110\""),
+                            ))
+                        }
+                        // Every send to these fails (EINVAL), for as long as the daemon runs.
+                        Ok(sa) if sa.ip().is_unspecified() || sa.port() == 0 => {
+                            return Err(e(
+                                "addr",
+                                format!(
+                                    "`{a}` cannot be sent to (an unspecified address or port 0): \
+                                     name the receiving host and port, like \"127.0.0.1:10110\""
+                                ),
+                            ))
+                        }
+                        Ok(_) => {}
+                    },
                 },
                 _ => {}
             }
@@ -697,6 +709,25 @@ impl Config {
             if o.queue == 0 {
                 return Err(e("queue", "must be at least 1".into()));
             }
+            if o.queue > QUEUE_MAX {
+                return Err(e(
+                    "queue",
+                    format!(
+                        "{} is more than {QUEUE_MAX}: a heading older than policy.stale_after \
+                         (at most 1m) is dropped anyway, so a longer queue only takes memory \
+                         (it is allocated at start)",
+                        o.queue
+                    ),
+                ));
+            }
+            if o.kind == OutputKind::Serial {
+                if !(BAUD_MIN..=BAUD_MAX).contains(&o.baud) {
+                    return Err(e("baud", baud_message(o.baud)));
+                }
+                if o.port.as_ref().is_some_and(|p| p.as_os_str().is_empty()) {
+                    return Err(e("port", EMPTY_PORT.into()));
+                }
+            }
         }
         Ok(())
     }
@@ -728,6 +759,105 @@ impl Config {
                 Ok(())
             }
         };
+        // Upper bounds: a value past them is a slip (10h for 10s) that makes the daemon quietly
+        // wrong rather than refuse, found by a review feeding absurd values.
+        let at_most = |key: &str, v: Dur, max: Duration, why: &str| {
+            if v.0 > max {
+                Err(err(key, format!("{v} is longer than {}: {why}", Dur(max))))
+            } else {
+                Ok(())
+            }
+        };
+        for (key, v) in [
+            ("gyro.timeout", self.gyro.timeout),
+            ("attitude.timeout", self.attitude.timeout),
+        ] {
+            at_most(
+                key,
+                v,
+                Duration::from_secs(3600),
+                "a line silent this long is reopened, and a port that stopped delivering \
+                 (a stuck adapter) would go that long without",
+            )?;
+        }
+        let c = &self.correction;
+        at_most(
+            "correction.gps_timeout",
+            c.gps_timeout,
+            Duration::from_secs(600),
+            "GPS counts as present this long after its last pair, so through a longer \
+             outage the correction would go out labelled gps, with the GPS's uncertainty, \
+             while the gyro drifts",
+        )?;
+        at_most(
+            "correction.step",
+            c.step,
+            Duration::from_secs(3600),
+            "the model is fitted to the mean a-ghdg of each step (the paper's steps are \
+             minutes long), and a longer step averages across course changes",
+        )?;
+        at_most(
+            "correction.gap_step",
+            c.gap_step,
+            Duration::from_secs(6 * 3600),
+            "inside a GPS gap the estimate is carried forward once a gap step (the paper's \
+             15 min), and a longer one reacts to a course change hours late",
+        )?;
+        // 100 Hz is faster than any attitude receiver sends.
+        let most_pairs = c.step.0.as_secs_f64() * 100.0;
+        if c.min_pairs as f64 > most_pairs {
+            return Err(err(
+                set_in_file(&["correction.min_pairs", "correction.step"]),
+                format!(
+                    "min_pairs {} is more than a step of {} can hold even at 100 Hz ({}): no \
+                     step would be good and the model would never be fitted",
+                    c.min_pairs, c.step, most_pairs as u64
+                ),
+            ));
+        }
+        let s = &self.screening;
+        if s.max_turn_rate < 0.1 {
+            return Err(err(
+                "screening.max_turn_rate",
+                format!(
+                    "{} °/s is below 0.1: a ship at sea yaws faster than that, and no record \
+                     would pair",
+                    s.max_turn_rate
+                ),
+            ));
+        }
+        if s.outlier > 45.0 {
+            return Err(err(
+                "screening.outlier",
+                format!("{}° is more than 45°: it would screen nothing", s.outlier),
+            ));
+        }
+        if s.seapath_quality_max > 1 {
+            return Err(err(
+                "screening.seapath_quality_max",
+                format!(
+                    "{} accepts headings the Seapath itself reports as invalid ($PSXN,20 \
+                     heading quality: 0 normal, 1 reduced, 2 invalid): at most 1",
+                    s.seapath_quality_max
+                ),
+            ));
+        }
+        for (key, baud) in [
+            ("gyro.baud", self.gyro.baud),
+            ("attitude.baud", self.attitude.baud),
+        ] {
+            if !(BAUD_MIN..=BAUD_MAX).contains(&baud) {
+                return Err(err(key, baud_message(baud)));
+            }
+        }
+        for (key, port) in [
+            ("gyro.port", &self.gyro.port),
+            ("attitude.port", &self.attitude.port),
+        ] {
+            if port.as_ref().is_some_and(|p| p.as_os_str().is_empty()) {
+                return Err(err(key, EMPTY_PORT.into()));
+            }
+        }
 
         for (key, v) in [
             ("gyro.timeout", self.gyro.timeout),
@@ -901,6 +1031,19 @@ impl Config {
         )?;
         Ok(())
     }
+}
+
+/// Output queue length at most: a minute of 50 Hz, more than `policy.stale_after` lets wait.
+const QUEUE_MAX: usize = 10_000;
+/// Serial rates accepted: from a 50-baud teleprinter line to 4 Mbaud USB adapters.
+const BAUD_MIN: u32 = 50;
+const BAUD_MAX: u32 = 4_000_000;
+const EMPTY_PORT: &str = "is empty: name the device (/dev/serial/by-id/...), or leave the key out";
+
+fn baud_message(baud: u32) -> String {
+    format!(
+        "{baud} is not a serial rate: between {BAUD_MIN} and {BAUD_MAX} (usually 4800 to 115200)"
+    )
 }
 
 fn unknown_field(message: &str) -> Option<String> {
@@ -1231,6 +1374,117 @@ mod tests {
         }
     }
 
+    /// Found by a review feeding slips and absurd values: each was accepted, and each made the
+    /// daemon quietly wrong (`gps_timeout = "10h"` labelled 30 h of GPS outages `gps` with an
+    /// uncertainty of 0.005° while the error was 0.78° RMS) or abort at start (a queue of 10^10
+    /// entries is a 1.2 TB allocation).
+    #[test]
+    fn slips_and_absurd_values_are_refused_naming_the_key() {
+        for (text, line, key, why) in [
+            (
+                "[correction]\ngps_timeout = \"10h\"\n",
+                2,
+                "correction.gps_timeout",
+                "longer than 10m",
+            ),
+            (
+                "[correction]\nstep = \"25h\"\n",
+                2,
+                "correction.step",
+                "longer than 1h",
+            ),
+            (
+                "[correction]\ngap_step = \"1day\"\n",
+                2,
+                "correction.gap_step",
+                "longer than 6h",
+            ),
+            (
+                "[gyro]\ntimeout = \"1000000000h\"\n",
+                2,
+                "gyro.timeout",
+                "longer than 1h",
+            ),
+            (
+                "[attitude]\ntimeout = \"2h\"\n",
+                2,
+                "attitude.timeout",
+                "longer than 1h",
+            ),
+            (
+                "[correction]\nmin_pairs = 4294967295\n",
+                2,
+                "correction.min_pairs",
+                "never be fitted",
+            ),
+            (
+                "[screening]\nmax_turn_rate = 1e-300\n",
+                2,
+                "screening.max_turn_rate",
+                "below 0.1",
+            ),
+            (
+                "[screening]\noutlier = 1e308\n",
+                2,
+                "screening.outlier",
+                "screen nothing",
+            ),
+            (
+                "[screening]\nseapath_quality_max = 2\n",
+                2,
+                "screening.seapath_quality_max",
+                "invalid",
+            ),
+            ("[gyro]\nbaud = 0\n", 2, "gyro.baud", "not a serial rate"),
+            (
+                "[attitude]\nbaud = 4294967295\n",
+                2,
+                "attitude.baud",
+                "not a serial rate",
+            ),
+            ("[gyro]\nport = \"\"\n", 2, "gyro.port", "is empty"),
+            (
+                "[[output]]\nkind = \"stdout\"\nqueue = 10000000000\n",
+                3,
+                "output[0].queue",
+                "more than 10000",
+            ),
+            (
+                "[[output]]\nkind = \"serial\"\nport = \"/dev/ttyS0\"\nbaud = 0\n",
+                4,
+                "output[0].baud",
+                "not a serial rate",
+            ),
+            (
+                "[[output]]\nkind = \"serial\"\nport = \"\"\n",
+                3,
+                "output[0].port",
+                "is empty",
+            ),
+            (
+                "[[output]]\nkind = \"udp\"\naddr = \"0.0.0.0:0\"\n",
+                3,
+                "output[0].addr",
+                "cannot be sent to",
+            ),
+            (
+                "[[output]]\nkind = \"udp\"\naddr = \"127.0.0.1:0\"\n",
+                3,
+                "output[0].addr",
+                "cannot be sent to",
+            ),
+        ] {
+            rejected(text, line, key, why);
+        }
+        // What a ship uses still passes.
+        parse(
+            "[gyro]\nbaud = 4800\ntimeout = \"1h\"\n[correction]\ngps_timeout = \"10min\"\n\
+             step = \"15min\"\n[screening]\nseapath_quality_max = 1\n[[output]]\n\
+             kind = \"udp\"\naddr = \"239.192.0.1:10110\"\nqueue = 10000\n",
+        )
+        .unwrap();
+    }
+
     #[test]
     fn fit_window_holds_coverage_steps_steps() {
         rejected(
@@ -1239,12 +1493,12 @@ mod tests {
             "correction.fit_window",
             "shorter than coverage_steps × step (3 × 1m = 3m)",
         );
-        // Only the step is set: the error points at it.
+        // The step is set, the fit window is not: the error points at the step.
         rejected(
-            "[correction]\nstep = \"3h\"\n",
+            "[correction]\nstep = \"1h\"\ncoverage_steps = 7\n",
             2,
             "correction.step",
-            "fit_window 6h is shorter than coverage_steps × step (3 × 3h = 9h)",
+            "fit_window 6h is shorter than coverage_steps × step (7 × 1h = 7h)",
         );
         parse("[correction]\nfit_window = \"3min\"\n").unwrap();
     }

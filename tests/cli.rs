@@ -183,6 +183,39 @@ fn check_config_refuses_what_the_daemon_refuses() {
         "{err}"
     );
 
+    // A regular file as a port, one line read twice, a state path that is a directory: the
+    // daemon itself refuses them at start as check-config does (it used to retry such a port
+    // every 5 s for as long as it ran).
+    let plain = dir.join("plain.log");
+    std::fs::write(&plain, "").unwrap();
+    let wiring = dir.join("wiring.toml");
+    std::fs::write(
+        &wiring,
+        format!(
+            "[gyro]\nport = \"{}\"\n[attitude]\nport = \"/dev/null\"\n[[output]]\nkind = \"serial\"\n\
+             port = \"/dev/null\"\n[state]\npath = \"{}\"\n",
+            plain.display(),
+            dir.display()
+        ),
+    )
+    .unwrap();
+    let (_, err) = text(&check_config(&wiring));
+    let run = gyrofix()
+        .args(["run", "--config"])
+        .arg(&wiring)
+        .output()
+        .unwrap();
+    let (_, run_err) = text(&run);
+    assert!(!run.status.success());
+    for want in [
+        "is not a serial device",
+        "/dev/null is the same line as attitude.port",
+        "is a directory: name the state file",
+    ] {
+        assert!(err.contains(want), "check-config: {want:?} not in {err}");
+        assert!(run_err.contains(want), "run: {want:?} not in {run_err}");
+    }
+
     // The daemon starts with these, and says so.
     let warned = dir.join("warned.toml");
     std::fs::write(&warned, "[gyro]\nport = \"/nonexistent/gyro\"\n").unwrap();

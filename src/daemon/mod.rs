@@ -54,6 +54,7 @@ use crate::sentence::framer::Framer;
 use clock::{Clock, SystemClock};
 use input::{Inlet, InputSource, InputTask};
 use output::{OutputQueue, OutputSpec, OutputTask};
+use std::os::unix::fs::FileTypeExt;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::watch;
@@ -141,8 +142,17 @@ pub struct Report {
     pub status: String,
 }
 
-/// The daemon as `gyrofix run` runs it: everything from the configuration.
+/// The daemon as `gyrofix run` runs it: everything from the configuration, refused at once
+/// when [`preflight`] finds what cannot work.
 pub async fn run(cfg: Config) -> Result<(), String> {
+    let refused: Vec<String> = preflight(&cfg)
+        .into_iter()
+        .filter(|f| f.refused)
+        .map(|f| format!("[{}]: {}", f.key, f.message))
+        .collect();
+    if !refused.is_empty() {
+        return Err(refused.join("; "));
+    }
     run_with(cfg, Edges::default()).await.map(|_| ())
 }
 
@@ -178,8 +188,8 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
             cfg.attitude.required,
         ),
     ] {
-        match port {
-            Some(p) if !p.exists() => out.push(Finding {
+        match port.as_ref().map(|p| (p, std::fs::metadata(p))) {
+            Some((p, Err(_))) => out.push(Finding {
                 key: key.into(),
                 refused: required,
                 message: if required {
@@ -191,8 +201,62 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
                     )
                 },
             }),
+            // A regular file or a directory never opens as a serial line: the daemon would retry
+            // it every 5 s for as long as it runs.
+            Some((p, Ok(m))) if !m.file_type().is_char_device() => out.push(Finding {
+                key: key.into(),
+                refused: true,
+                message: format!("{} is not a serial device", p.display()),
+            }),
             _ => {}
         }
+    }
+    // Two readers of one line split its sentences between them; a line both read and written
+    // is the wrong wiring.
+    let mut ports: Vec<(String, std::path::PathBuf)> = Vec::new();
+    let named = [
+        ("gyro.port".to_string(), cfg.gyro.port.as_ref()),
+        ("attitude.port".to_string(), cfg.attitude.port.as_ref()),
+    ]
+    .into_iter()
+    .chain(cfg.output.iter().enumerate().map(|(i, o)| {
+        let serial = o.kind == crate::config::OutputKind::Serial;
+        (
+            format!("output[{i}].port"),
+            o.port.as_ref().filter(|_| serial),
+        )
+    }));
+    for (key, port) in named {
+        let Some(p) = port else { continue };
+        let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+        if let Some((first, _)) = ports.iter().find(|(_, q)| *q == real) {
+            out.push(Finding {
+                key: key.clone(),
+                refused: true,
+                message: format!(
+                    "{} is the same line as {first}: one line per instrument and per output",
+                    p.display()
+                ),
+            });
+        }
+        ports.push((key, real));
+    }
+    if cfg.log.dir.exists() && !cfg.log.dir.is_dir() {
+        out.push(Finding {
+            key: "log.dir".into(),
+            refused: true,
+            message: format!("{} is not a directory", cfg.log.dir.display()),
+        });
+    }
+    if cfg.state.path.is_dir() {
+        out.push(Finding {
+            key: "state.path".into(),
+            refused: true,
+            message: format!(
+                "{} is a directory: name the state file in it (state.toml)",
+                cfg.state.path.display()
+            ),
+        });
     }
     if cfg.attitude.port.is_none() {
         out.push(Finding {

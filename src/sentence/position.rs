@@ -87,11 +87,15 @@ pub fn parse_vtg(data: &[u8]) -> Result<Navigation, Reject> {
     })
 }
 
+/// Faster than any ship (a fast ferry makes 40 kn): a receiver's glitch, not a speed.
+pub const SPEED_MAX_KN: f64 = 100.0;
+
 /// A speed over ground, knots: empty is `None`, a negative one is no speed (`BadField`): the
-/// speed error of paper eq. 1 would change sign with it.
+/// speed error of paper eq. 1 would change sign with it. Nor is one over [`SPEED_MAX_KN`]: a
+/// review's 99999 kn made a speed error of 8980°, which, applied, rejected every pair.
 fn opt_speed(s: &[u8]) -> Result<Option<f64>, Reject> {
     match opt_f64(s)? {
-        Some(v) if v < 0.0 => Err(Reject::BadField),
+        Some(v) if !(0.0..=SPEED_MAX_KN).contains(&v) => Err(Reject::BadField),
         v => Ok(v),
     }
 }
@@ -194,6 +198,18 @@ mod tests {
             Err(Reject::BadField)
         );
         assert_eq!(parse_vtg(b"215.11,T,,M,-9.1,N,,K,A"), Err(Reject::BadField));
+        assert_eq!(
+            parse_vtg(b"215.11,T,,M,99999,N,,K,A"),
+            Err(Reject::BadField)
+        );
+        assert_eq!(
+            parse_vtg(b"215.11,T,,M,100.5,N,,K,A"),
+            Err(Reject::BadField)
+        );
+        assert_eq!(
+            parse_vtg(b"215.11,T,,M,40.0,N,,K,A").unwrap().speed_kn,
+            Some(40.0)
+        );
         assert_eq!(
             parse_vtg(b"215.11,T,,M,-0.0,N,,K,A").unwrap().speed_kn,
             Some(-0.0)
