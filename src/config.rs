@@ -535,7 +535,11 @@ impl Config {
             // The path already ends at an unknown field; at the top level serde names it only
             // in the message.
             let key = match key.as_str() {
-                "." | "" => unknown_field(&message),
+                // A value the TOML reader itself refuses (a number too large for its type)
+                // comes without a path: the key is the one on its line.
+                "." | "" => {
+                    unknown_field(&message).or_else(|| line.and_then(|l| key_at_line(text, l)))
+                }
                 k => Some(k.to_string()),
             };
             if message.is_empty() {
@@ -1046,6 +1050,44 @@ fn baud_message(baud: u32) -> String {
     )
 }
 
+/// The dotted key set on 1-based `line` (`correction.step`, `output[1].queue`), from the table
+/// headers above it; `None` when the line sets no key.
+fn key_at_line(text: &str, line: usize) -> Option<String> {
+    let mut table = String::new();
+    let mut arrays: Vec<(String, usize)> = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let l = strip_comment(raw);
+        if let Some(name) = l.strip_prefix("[[").and_then(|r| r.strip_suffix("]]")) {
+            let name = name.trim().to_string();
+            let n = match arrays.iter_mut().find(|(a, _)| *a == name) {
+                Some((_, n)) => {
+                    *n += 1;
+                    *n
+                }
+                None => {
+                    arrays.push((name.clone(), 0));
+                    0
+                }
+            };
+            table = format!("{name}[{n}]");
+        } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+            table = name.trim().to_string();
+        } else if i + 1 == line {
+            let (k, _) = l.split_once('=')?;
+            let k = k.trim().trim_matches('"');
+            return Some(if table.is_empty() {
+                k.to_string()
+            } else {
+                format!("{table}.{k}")
+            });
+        }
+        if i + 1 >= line {
+            return None;
+        }
+    }
+    None
+}
+
 fn unknown_field(message: &str) -> Option<String> {
     let rest = message.strip_prefix("unknown field `")?;
     Some(rest[..rest.find('`')?].to_string())
@@ -1372,6 +1414,24 @@ mod tests {
                 "positive number of degrees",
             );
         }
+    }
+
+    /// Found by a review: a number too large for its type is refused by the TOML reader before
+    /// serde has a path, and the error named the line but no key.
+    #[test]
+    fn a_number_too_large_for_its_type_names_its_key() {
+        rejected(
+            "[[output]]\nkind = \"stdout\"\n[[output]]\nkind = \"stdout\"\nqueue = 18446744073709551616\n",
+            5,
+            "output[1].queue",
+            "",
+        );
+        rejected(
+            "# x\n[correction]\ncoverage_steps = 99999999999999999999\n",
+            3,
+            "correction.coverage_steps",
+            "",
+        );
     }
 
     /// Found by a review feeding slips and absurd values: each was accepted, and each made the
