@@ -145,8 +145,8 @@ fn box_after_warm_up_beats_raw_and_hold_last_in_gaps() {
 fn powerfail_after_warm_up_beats_raw_and_hold_last_in_gaps() {
     let s = scenario_score(Scenario::Powerfail, 24.0);
     check_common(&s);
-    // Measured (seed 1, lag 0): 0.414° in gaps against 0.560° holding, 1.35×: after the power
-    // cut the warm-up's cosine curve is wrong until the sine form has been refitted.
+    // Measured (seed 1, lag 0): 0.358° in gaps against 0.560° holding, 1.6×: after the power
+    // cut the old curve is void: the gaps are held until the new (sine) curve has been fitted.
     let k = s.gap_improvement().unwrap();
     assert!(
         k > 1.2,

@@ -320,6 +320,40 @@ fn auto_notices_the_power_failure_change_of_curve() {
     assert!(d.engine.stats().rejected.contains_key("curve change"));
 }
 
+/// A gyro power cut voids the curve learnt before it (the paper's day 334 to 335): through the
+/// GPS gap after the cut the correction holds the last GPS value instead of following the old
+/// curve, until steps after the cut fit a new one. Following the old curve made the powerfail
+/// scenario's gaps worse than holding on seed 2 (0.738° against 0.516°; now 0.478°).
+#[test]
+fn a_gyro_restart_stops_predicting_from_the_old_curve() {
+    let mut d = Drive::new(&fixed_lag_cfg());
+    let legs = [0.0, 90.0, 180.0, 90.0];
+    let mut t = DAY334;
+    for k in 0..8 {
+        let h = legs[k % 4];
+        t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
+    }
+    let m = d.engine.model().expect("the curve learnt");
+    t = sail(&mut d, t, 600.0, &|_| 0.0, &err_of(CURVE334), &|_| true);
+    let held = d.last().correction;
+    assert!(
+        (m.value(180.0) - held).abs() > 1.0,
+        "the old curve would move the correction on 180°"
+    );
+    // The gyro is off for 10 min (restart_gap is 5 min) and comes back on 180° with no GPS.
+    t += 600 * S;
+    sail(&mut d, t, 3600.0, &|_| 180.0, &err_of(CURVE334), &|_| false);
+    let c = d.last();
+    assert_eq!(c.source, Source::Estimator, "{c:?}");
+    assert!((c.correction - held).abs() < 0.01, "{c:?}: held {held}");
+    assert!(d.engine.stats().rejected.contains_key("gyro restart"));
+    assert_eq!(
+        d.engine.model(),
+        None,
+        "no curve in force until one is fitted again"
+    );
+}
+
 #[test]
 fn the_state_survives_a_restart_through_toml() {
     let mut cfg = fixed_lag_cfg();

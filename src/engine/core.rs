@@ -774,7 +774,13 @@ impl Engine {
     }
 
     /// A long gyro silence: taken as a restart (power cut), after which the error curve may be a
-    /// new one. Fit only from steps after it; the old values stay as the prior until then.
+    /// new one. Fit only from steps after it; the old values stay as the prior of that fit, but
+    /// predict nothing until it: in a GPS gap after the cut the correction holds the last GPS
+    /// value, as after a detected change of curve. (Predicting from the void curve made the
+    /// powerfail scenario's gaps worse than holding on seed 2: 0.738° against 0.516°; now
+    /// 0.478°.) What the configuration fixes stays known. The cost, where the silence was a
+    /// cable pulled for longer than `restart_gap` and the curve did not change: the gaps until
+    /// the refit are held rather than modelled.
     fn gyro_restarted(&mut self, _t: Micros) {
         self.reject("gyro restart");
         // The step open at the cut is the old curve's: closed now (logged, and fitted with the
@@ -784,6 +790,8 @@ impl Engine {
         }
         self.steps.clear();
         self.change_run.clear();
+        let c = &self.cfg.correction;
+        self.known = (c.theta_m.is_some(), c.theta_i.is_some());
         self.gyro.clear();
         self.smooth = None;
         // The new curve may sit anywhere: the a-ghdg seen before the cut judge nothing after it.
