@@ -63,7 +63,10 @@ fn main() {
         Command::Completions(a) => cli::man::run_completions::<Cli>(a),
     };
     if let Err(e) = result {
-        eprintln!("gyrofix: {e}");
+        // Not eprintln!, which panics when stderr itself cannot be written (a full disk): the
+        // exit status still says it failed.
+        use std::io::Write;
+        let _ = writeln!(std::io::stderr(), "gyrofix: {e}");
         std::process::exit(1);
     }
 }

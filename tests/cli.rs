@@ -253,3 +253,56 @@ fn replay_can_start_from_a_saved_state() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a gyrofix state"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+// ---- Writing to a stdout that is gone or full (review finding: panics, exit 101) ----
+
+use std::process::{Output, Stdio};
+
+/// Stdout on /dev/full: every write fails with ENOSPC, as on a full disk.
+fn stdout_full(c: &mut Command) -> Output {
+    let full = std::fs::File::create("/dev/full").unwrap();
+    c.stdout(Stdio::from(full)).output().unwrap()
+}
+
+/// Stdout on a pipe whose read end is closed before the command starts, as after
+/// `| head -0`: every write fails with EPIPE, deterministically (no race with a reader).
+fn stdout_closed(c: &mut Command) -> Output {
+    // nix's pipe, not std::io::pipe: that one is newer than the crate's rust-version.
+    let (r, w) = nix::unistd::pipe().unwrap();
+    drop(r);
+    c.stdout(Stdio::from(w)).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A closed pipe ends an offline command quietly and successfully (the reader took what it
+/// wanted); a full disk is the one-line error, exit 1. Never a panic.
+fn assert_quiet_on_closed_pipe(o: &Output, what: &str) {
+    assert_eq!(o.status.code(), Some(0), "{what}: {}", stderr(o));
+    assert!(!stderr(o).contains("panicked"), "{what}: {}", stderr(o));
+}
+
+fn assert_full_is_an_error(o: &Output, what: &str) {
+    assert_eq!(o.status.code(), Some(1), "{what}: {}", stderr(o));
+    assert!(
+        stderr(o).ends_with("gyrofix: writing to stdout: No space left on device\n"),
+        "{what}: {}",
+        stderr(o)
+    );
+    assert!(!stderr(o).contains("panicked"), "{what}: {}", stderr(o));
+}
+
+#[test]
+fn completions_and_check_config_survive_a_closed_or_full_stdout() {
+    let example = format!("{}/config/gyrofix.toml", env!("CARGO_MANIFEST_DIR"));
+    let cases: [(&str, Vec<&str>); 2] = [
+        ("completions", vec!["completions", "bash"]),
+        ("check-config", vec!["check-config", &example]),
+    ];
+    for (what, args) in &cases {
+        assert_quiet_on_closed_pipe(&stdout_closed(gyrofix().args(args)), what);
+        assert_full_is_an_error(&stdout_full(gyrofix().args(args)), what);
+    }
+}

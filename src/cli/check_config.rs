@@ -1,6 +1,7 @@
 //! `gyrofix check-config`: validate a configuration file and say what is wrong, where.
 
 use crate::config::{find_key_line, Config};
+use std::io::Write;
 use std::path::PathBuf;
 
 /// Validate a configuration file before the daemon reads it.
@@ -29,14 +30,15 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
         if f.refused {
             refused.push(format!("{}: {}", at(&f.key), f.message));
         } else {
-            eprintln!("{}: warning: {}", at(&f.key), f.message);
+            // Not eprintln!, which panics when stderr is a full disk.
+            let _ = writeln!(std::io::stderr(), "{}: warning: {}", at(&f.key), f.message);
         }
     }
     if !refused.is_empty() {
         return Err(refused.join("\n"));
     }
-    println!(
-        "{}: ok ({} output{}, step {}, model {:?}, attitude format {:?})",
+    let ok = format!(
+        "{}: ok ({} output{}, step {}, model {:?}, attitude format {:?})\n",
         args.file.display(),
         cfg.output.len(),
         if cfg.output.len() == 1 { "" } else { "s" },
@@ -44,5 +46,5 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
         cfg.correction.model,
         cfg.attitude.format
     );
-    Ok(())
+    super::print(ok.as_bytes())
 }

@@ -27,6 +27,9 @@ pub fn run_man<C: CommandFactory>(args: &ManArgs) -> Result<(), String> {
 
 pub fn run_completions<C: CommandFactory>(args: &CompletionsArgs) -> Result<(), String> {
     let mut cmd = C::command();
-    clap_complete::generate(args.shell, &mut cmd, "gyrofix", &mut std::io::stdout());
-    Ok(())
+    // Into a buffer, then written fallibly: `generate` panics when its writer fails, and
+    // `gyrofix completions bash | head -1` or a full disk must not panic.
+    let mut script = Vec::new();
+    clap_complete::generate(args.shell, &mut cmd, "gyrofix", &mut script);
+    super::print(&script)
 }

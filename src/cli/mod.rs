@@ -1,5 +1,11 @@
 //! The command line: one module per subcommand, each with its clap arguments and a `run`.
 //! `main.rs` only dispatches.
+//!
+//! Stdout of the offline commands goes through [`print`]: a reader that has gone away (EPIPE,
+//! `| head`) ends the output quietly, any other failure (ENOSPC) is an error. SIGPIPE stays
+//! ignored, as Rust sets it, for every command: `gyrofix run` must outlive a closed stdout
+//! output, and `gyrofix status` writes its request to a socket whose peer may close, which must
+//! be an error message, not a silent death by signal.
 
 pub mod check_config;
 pub mod demo;
@@ -13,6 +19,7 @@ pub mod status;
 
 use crate::config::Config;
 use crate::engine::{Engine, EngineState};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The raw logs and configuration that `replay`, `fit` and `report` read.
@@ -56,5 +63,48 @@ pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
     match path {
         Some(p) => Config::load(p).map_err(|e| e.to_string()),
         None => Ok(Config::default()),
+    }
+}
+
+/// Writes `bytes` to stdout and flushes them, for output that is a command's product (a script,
+/// a table, JSON). `Ok` also when the reader has closed the pipe: like `cat | head`, the reader
+/// took what it wanted, and neither a message nor a failure status would help anyone (exit 0
+/// also keeps `set -o pipefail` scripts working). Any other failure is
+/// `writing to stdout: <reason>`.
+pub fn print(bytes: &[u8]) -> Result<(), String> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if is_closed_pipe(&e) => Ok(()),
+        Err(e) => Err(format!("writing to stdout: {}", io_reason(&e))),
+    }
+}
+
+/// True for the error a write gets when the reading end of its pipe or socket is closed.
+pub fn is_closed_pipe(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::BrokenPipe
+}
+
+/// What went wrong, without the `(os error N)` that std appends: the user wants the reason.
+pub fn io_reason(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.find(" (os error ") {
+        Some(i) if s.ends_with(')') => s[..i].to_string(),
+        _ => s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn io_reason_drops_the_os_error_number_only() {
+        let full = std::io::Error::from_raw_os_error(28);
+        assert_eq!(io_reason(&full), "No space left on device");
+        let custom = std::io::Error::other("the CSV (column 3)");
+        assert_eq!(io_reason(&custom), "the CSV (column 3)");
+        assert!(is_closed_pipe(&std::io::Error::from_raw_os_error(32)));
+        assert!(!is_closed_pipe(&full));
     }
 }
