@@ -256,6 +256,7 @@ fn replay_can_start_from_a_saved_state() {
 
 // ---- Writing to a stdout that is gone or full (review finding: panics, exit 101) ----
 
+use std::path::{Path, PathBuf};
 use std::process::{Output, Stdio};
 
 /// Stdout on /dev/full: every write fails with ENOSPC, as on a full disk.
@@ -305,4 +306,137 @@ fn completions_and_check_config_survive_a_closed_or_full_stdout() {
         assert_quiet_on_closed_pipe(&stdout_closed(gyrofix().args(args)), what);
         assert_full_is_an_error(&stdout_full(gyrofix().args(args)), what);
     }
+}
+
+/// A stand-in for the daemon's status socket at `path`: each client's request line is read,
+/// then `answer` is sent and the connection closed. The thread lives as long as the test binary.
+fn fake_status_socket(path: &Path, answer: Vec<u8>) {
+    use std::io::{BufRead, BufReader, Write};
+    let _ = std::fs::remove_file(path);
+    let listener = std::os::unix::net::UnixListener::bind(path).unwrap();
+    std::thread::spawn(move || {
+        for mut s in listener.incoming().flatten() {
+            let mut line = String::new();
+            let _ = BufReader::new(&s).read_line(&mut line);
+            // The client may give up half-way through a long answer: not this thread's business.
+            let _ = s.write_all(&answer);
+        }
+    });
+}
+
+fn scratch_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gyrofix-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn status_survives_a_closed_or_full_stdout() {
+    let dir = scratch_dir("status-out");
+    let sock = dir.join("status.sock");
+    let snap = gyrofix::daemon::status::Snapshot::default();
+    let mut answer = serde_json::to_vec(&snap).unwrap();
+    answer.push(b'\n');
+    fake_status_socket(&sock, answer);
+    for json in [false, true] {
+        let status = || {
+            let mut c = gyrofix();
+            c.arg("status").arg("--socket").arg(&sock);
+            if json {
+                c.arg("--json");
+            }
+            c
+        };
+        let what = if json { "status --json" } else { "status" };
+        // The stand-in answers as the daemon does: the table (or the JSON) is printed.
+        let ok = common::run_ok(&mut status());
+        assert!(!ok.stdout.is_empty(), "{what}");
+        assert_quiet_on_closed_pipe(&stdout_closed(&mut status()), what);
+        assert_full_is_an_error(&stdout_full(&mut status()), what);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+// ---- `gyrofix status` saying what went wrong (review finding 2) ----
+
+fn status_at(sock: &Path) -> Output {
+    gyrofix()
+        .arg("status")
+        .arg("--socket")
+        .arg(sock)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn status_names_a_socket_that_never_answers() {
+    let dir = scratch_dir("status-silent");
+    let sock = dir.join("status.sock");
+    // Bound and listening, never accepted: the kernel completes the connection, no one answers.
+    let _listener = std::os::unix::net::UnixListener::bind(&sock).unwrap();
+    let out = status_at(&sock);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "gyrofix: {}: the daemon did not answer within 3 s",
+            sock.display()
+        )),
+        "{err}"
+    );
+    assert!(!err.contains("os error 11"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn status_quotes_little_of_a_stranger_s_answer() {
+    let dir = scratch_dir("status-stranger");
+    let sock = dir.join("status.sock");
+    // 4 MB of something that is not JSON, with a newline and a bad byte early on.
+    let mut junk = b"HTTP/1.0 200 OK\r\n\xff".to_vec();
+    junk.resize(4 << 20, b'x');
+    fake_status_socket(&sock, junk);
+    let out = status_at(&sock);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains(&sock.display().to_string()), "{err}");
+    assert!(err.contains("not a gyrofix status answer"), "{err}");
+    assert!(err.contains("HTTP/1.0 200 OK"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.len() < 600, "{} bytes of error", err.len());
+
+    // The same for a JSON answer that is not a snapshot, and for --json, whose scripts would
+    // otherwise take the stranger's answer for the daemon's.
+    let dir2 = dir.join("json");
+    std::fs::create_dir_all(&dir2).unwrap();
+    let sock2 = dir2.join("status.sock");
+    fake_status_socket(&sock2, b"[1,2,3]\n".to_vec());
+    for json in [false, true] {
+        let mut c = gyrofix();
+        c.arg("status").arg("--socket").arg(&sock2);
+        if json {
+            c.arg("--json");
+        }
+        let out = c.output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "--json {json}: {err}");
+        assert!(err.contains("not a gyrofix status answer"), "{err}");
+        assert!(out.stdout.is_empty());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn status_with_a_missing_config_names_the_file() {
+    let out = gyrofix()
+        .args(["status", "--config", "/nonexistent/gyrofix.toml"])
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("gyrofix: /nonexistent/gyrofix.toml: cannot read"),
+        "{err}"
+    );
 }

@@ -1,9 +1,10 @@
 //! `gyrofix status`: asks the running daemon over its status socket and prints what it does.
 
+use crate::config::Config;
 use crate::daemon::status::{query, Snapshot};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// Ask the running daemon what it is doing, at a glance.
@@ -24,24 +25,41 @@ pub struct StatusArgs {
     /// The status socket (default: `[status] socket` of --config).
     #[arg(long, value_name = "PATH")]
     pub socket: Option<PathBuf>,
-    /// The daemon's configuration, read for its socket path only.
-    #[arg(long, short, default_value = "/etc/gyrofix/gyrofix.toml")]
-    pub config: PathBuf,
+    /// The daemon's configuration, read for its socket path only (default:
+    /// /etc/gyrofix/gyrofix.toml if it exists, else the built-in /run/gyrofix/status.sock).
+    #[arg(long, short, value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
+
+/// The configuration the daemon reads when none is named.
+const DEFAULT_CONFIG: &str = "/etc/gyrofix/gyrofix.toml";
+
+/// How long the daemon has to answer. It answers from its latest snapshot at once, so waiting
+/// longer would only hide a hung daemon, or a socket that is not gyrofix's.
+const ANSWER_TIMEOUT: Duration = Duration::from_secs(3);
+
+/// Bytes of an answer that is not a snapshot quoted in the error: enough to recognise what
+/// answered, never a screenful.
+const QUOTE: usize = 200;
 
 fn socket_path(args: &StatusArgs) -> Result<PathBuf, String> {
     if let Some(s) = &args.socket {
         return Ok(s.clone());
     }
-    let cfg = if args.config.exists() {
-        crate::config::Config::load(&args.config).map_err(|e| e.to_string())?
-    } else {
-        crate::config::Config::default()
+    // A file named with --config must be there (a typo must not quietly ask another daemon);
+    // the default one may be missing, as on a machine where the package is not installed.
+    let (file, cfg) = match &args.config {
+        Some(p) => (p.clone(), Config::load(p).map_err(|e| e.to_string())?),
+        None if Path::new(DEFAULT_CONFIG).exists() => (
+            PathBuf::from(DEFAULT_CONFIG),
+            Config::load(Path::new(DEFAULT_CONFIG)).map_err(|e| e.to_string())?,
+        ),
+        None => (PathBuf::from(DEFAULT_CONFIG), Config::default()),
     };
     if cfg.status.socket.as_os_str().is_empty() {
         return Err(format!(
             "{}: [status] socket is \"\": the daemon has no status socket",
-            args.config.display()
+            file.display()
         ));
     }
     Ok(cfg.status.socket)
@@ -49,7 +67,7 @@ fn socket_path(args: &StatusArgs) -> Result<PathBuf, String> {
 
 pub fn run(args: &StatusArgs) -> Result<(), String> {
     let path = socket_path(args)?;
-    let text = query(&path, Duration::from_secs(3)).map_err(|e| {
+    let answer = query(&path, ANSWER_TIMEOUT).map_err(|e| {
         let hint = match e.kind() {
             std::io::ErrorKind::NotFound | std::io::ErrorKind::ConnectionRefused => {
                 " (is the daemon running? `systemctl status gyrofix`)"
@@ -57,18 +75,66 @@ pub fn run(args: &StatusArgs) -> Result<(), String> {
             std::io::ErrorKind::PermissionDenied => {
                 " (run as root or as a member of the gyrofix group)"
             }
+            std::io::ErrorKind::TimedOut => {
+                return format!(
+                    "{}: the daemon did not answer within {} s (is it hung? `systemctl status gyrofix`)",
+                    path.display(),
+                    ANSWER_TIMEOUT.as_secs()
+                );
+            }
             _ => "",
         };
         format!("{}: {e}{hint}", path.display())
     })?;
+    let (text, value) = parse_answer(&path, &answer)?;
     if args.json {
-        println!("{text}");
-        return Ok(());
+        return super::print(format!("{text}\n").as_bytes());
     }
-    let snap: Snapshot = serde_json::from_str(&text)
-        .map_err(|e| format!("{}: unexpected answer ({e}): {text}", path.display()))?;
-    print!("{}", render(&snap));
-    Ok(())
+    let snap: Snapshot =
+        serde_json::from_value(value).map_err(|e| not_ours(&path, &answer, &e.to_string()))?;
+    super::print(render(&snap).as_bytes())
+}
+
+/// The answer as its JSON text and value. The daemon answers one JSON object; one with an
+/// `error` is its refusal. Anything else did not come from gyrofix, and --json must not pass
+/// it on to a script as if it had.
+fn parse_answer(path: &Path, answer: &[u8]) -> Result<(String, serde_json::Value), String> {
+    if answer.is_empty() {
+        return Err(format!(
+            "{}: closed without an answer (not a gyrofix status socket?)",
+            path.display()
+        ));
+    }
+    let text = std::str::from_utf8(answer)
+        .map_err(|e| not_ours(path, answer, &e.to_string()))?
+        .trim_end();
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| not_ours(path, answer, &e.to_string()))?;
+    if !value.is_object() {
+        return Err(not_ours(path, answer, "not a JSON object"));
+    }
+    if let Some(e) = value.get("error").and_then(|e| e.as_str()) {
+        return Err(format!(
+            "{}: the daemon refused the request: {e}",
+            path.display()
+        ));
+    }
+    Ok((text.to_string(), value))
+}
+
+/// The error for an answer that is not a snapshot: why, and its first [`QUOTE`] bytes, escaped
+/// so that the message stays one line whatever the bytes are.
+fn not_ours(path: &Path, answer: &[u8], why: &str) -> String {
+    let head = String::from_utf8_lossy(&answer[..answer.len().min(QUOTE)]);
+    let of = if answer.len() > QUOTE {
+        format!(" (the first {QUOTE} of {} bytes)", answer.len())
+    } else {
+        String::new()
+    };
+    format!(
+        "{}: not a gyrofix status answer ({why}): {head:?}{of}",
+        path.display()
+    )
 }
 
 fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {

@@ -239,15 +239,46 @@ async fn serve(mut stream: UnixStream, snapshots: watch::Receiver<Arc<Snapshot>>
     let _ = stream.shutdown().await;
 }
 
-/// Asks the daemon at `socket` for its snapshot (blocking, for the command line): the JSON text
-/// as the daemon sent it.
-pub fn query(socket: &Path, timeout: Duration) -> std::io::Result<String> {
+/// Most of an answer `query` takes: a snapshot is a few kB; this only bounds what a socket that
+/// is not gyrofix's can make the command line hold.
+pub const MAX_ANSWER: u64 = 1 << 20;
+
+/// Asks the daemon at `socket` for its snapshot (blocking, for the command line): the bytes it
+/// sent, up to [`MAX_ANSWER`], unchecked (the caller says what a bad answer is). `timeout`
+/// bounds the whole exchange, not each read, so a peer that trickles bytes cannot hold the
+/// command; running out of it is [`std::io::ErrorKind::TimedOut`].
+pub fn query(socket: &Path, timeout: Duration) -> std::io::Result<Vec<u8>> {
     use std::io::{Read, Write};
+    use std::time::Instant;
+    let deadline = Instant::now() + timeout;
     let mut s = std::os::unix::net::UnixStream::connect(socket)?;
-    s.set_read_timeout(Some(timeout))?;
     s.set_write_timeout(Some(timeout))?;
-    s.write_all(b"status\n")?;
-    let mut out = String::new();
-    s.take(16 << 20).read_to_string(&mut out)?;
-    Ok(out.trim_end().to_string())
+    // A send timeout shows as EAGAIN; say what it means.
+    s.write_all(b"status\n").map_err(timed_out)?;
+    let mut out = Vec::new();
+    let mut buf = [0u8; 8192];
+    while (out.len() as u64) < MAX_ANSWER {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(std::io::ErrorKind::TimedOut.into());
+        }
+        s.set_read_timeout(Some(left))?;
+        match s.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => out.extend_from_slice(&buf[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(timed_out(e)),
+        }
+    }
+    out.truncate(MAX_ANSWER as usize);
+    Ok(out)
+}
+
+/// A socket timeout (EAGAIN / EWOULDBLOCK) as the timeout it is.
+fn timed_out(e: std::io::Error) -> std::io::Error {
+    if e.kind() == std::io::ErrorKind::WouldBlock {
+        std::io::ErrorKind::TimedOut.into()
+    } else {
+        e
+    }
 }
