@@ -440,3 +440,61 @@ fn status_with_a_missing_config_names_the_file() {
         "{err}"
     );
 }
+
+// ---- `gyrofix demo --out DIR` (review finding 3: it emptied DIR/raw whatever DIR was) ----
+
+fn demo(out: &Path) -> Command {
+    let mut c = gyrofix();
+    c.args([
+        "demo",
+        "--hours",
+        "0.02",
+        "--warmup-hours",
+        "0",
+        "--no-report",
+        "--scenario",
+        "box",
+    ])
+    .arg("--out")
+    .arg(out);
+    c
+}
+
+#[test]
+fn demo_refuses_a_directory_it_did_not_make() {
+    let dir = scratch_dir("demo-foreign");
+    std::fs::write(dir.join("thesis.tex"), "years of work").unwrap();
+    std::fs::create_dir_all(dir.join("raw")).unwrap();
+    std::fs::write(dir.join("raw/cruise.log"), "irreplaceable").unwrap();
+    let out = demo(&dir).output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains(&dir.display().to_string()), "{err}");
+    assert!(err.contains("not empty"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("raw/cruise.log")).unwrap(),
+        "irreplaceable"
+    );
+    assert!(dir.join("thesis.tex").exists());
+    assert!(!dir.join(".gyrofix-demo").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn demo_reuses_its_own_directory_and_survives_a_closed_or_full_stdout() {
+    let dir = scratch_dir("demo-own");
+    std::fs::remove_dir(&dir).unwrap();
+    // A new directory, and stdout closed: the table is not wanted, the files are still written.
+    let first = stdout_closed(&mut demo(&dir));
+    assert_quiet_on_closed_pipe(&first, "demo");
+    assert!(dir.join(".gyrofix-demo").exists());
+    assert!(dir.join("summary.txt").exists());
+    // Run again in the demo's own directory: its raw/ is emptied first, what else is there stays.
+    std::fs::write(dir.join("raw/stale.log"), "from before").unwrap();
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let second = stdout_full(&mut demo(&dir));
+    assert_full_is_an_error(&second, "demo");
+    assert!(!dir.join("raw/stale.log").exists());
+    assert!(dir.join("notes.txt").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

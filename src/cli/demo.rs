@@ -32,8 +32,9 @@ pub struct DemoArgs {
     /// No damaged lines, wild headings or stray flags.
     #[arg(long)]
     pub no_faults: bool,
-    /// Directory for the report, raw logs (`raw/`) and state (`state/`); `raw/` and `state/`
-    /// are emptied first. Default: a new directory under the system's temp dir.
+    /// Directory for the report, raw logs (`raw/`) and state (`state/`): a new or empty one, or
+    /// one a previous demo wrote (it holds `.gyrofix-demo`), whose `raw/` and `state/` are then
+    /// emptied first. Any other directory is refused. Default: a new one under the temp dir.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Real time: the corrected NMEA goes to stdout as the ADCP would receive it, until Ctrl-C
@@ -68,6 +69,10 @@ impl DemoArgs {
     }
 }
 
+/// The file that marks a directory as a demo's own, written before anything else in it: only a
+/// directory holding it has its `raw/` and `state/` emptied, so `--out ~` can never wipe ~/raw.
+pub const MARKER: &str = ".gyrofix-demo";
+
 fn out_dir(args: &DemoArgs) -> Result<PathBuf, String> {
     let dir = match &args.out {
         Some(d) => d.clone(),
@@ -79,14 +84,50 @@ fn out_dir(args: &DemoArgs) -> Result<PathBuf, String> {
             std::env::temp_dir().join(format!("gyrofix-demo-{}-{stamp}", std::process::id()))
         }
     };
+    prepare_out_dir(&dir)?;
+    Ok(dir)
+}
+
+/// Makes `dir` ready for a demo: created if missing, marked with [`MARKER`], `raw/` and
+/// `state/` new and empty (the daemon appends to raw logs and restores a state it finds, which
+/// would mix runs). A directory that has content but no marker is someone else's: refused,
+/// untouched.
+fn prepare_out_dir(dir: &Path) -> Result<(), String> {
+    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+    let marker = dir.join(MARKER);
+    match std::fs::read_dir(dir) {
+        Ok(mut entries) => {
+            // Not followed if a symlink: a link planted in the directory is no demo's mark.
+            let marked = std::fs::symlink_metadata(&marker).is_ok_and(|m| m.is_file());
+            if !marked && entries.next().is_some() {
+                return Err(format!(
+                    "{}: not empty and not written by gyrofix demo (no {MARKER} in it); \
+                     give --out a new or empty directory",
+                    dir.display()
+                ));
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        }
+        Err(e) => return Err(io(dir, e)),
+    }
+    std::fs::write(
+        &marker,
+        "This directory was written by `gyrofix demo`; a later demo may empty its raw/ and state/.\n",
+    )
+    .map_err(|e| io(&marker, e))?;
     for sub in ["raw", "state"] {
         let p = dir.join(sub);
-        if p.exists() {
-            std::fs::remove_dir_all(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        match std::fs::symlink_metadata(&p) {
+            // remove_dir_all does not follow symlinks inside; a symlink itself is unlinked.
+            Ok(m) if m.is_dir() => std::fs::remove_dir_all(&p).map_err(|e| io(&p, e))?,
+            Ok(_) => std::fs::remove_file(&p).map_err(|e| io(&p, e))?,
+            Err(_) => {}
         }
-        std::fs::create_dir_all(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        std::fs::create_dir(&p).map_err(|e| io(&p, e))?;
     }
-    Ok(dir)
+    Ok(())
 }
 
 /// Warnings and errors only (the daemon's info lines would bury the progress); `RUST_LOG` wins.
@@ -271,9 +312,11 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     eprintln!("daemon: {}", r.status);
 
     let table = table(&r.score);
-    println!("{table}");
+    // The file first, so that a failing stdout still leaves the table on disk. A closed stdout
+    // (`| head`) does not end the demo: the summary and the report are its products too.
     std::fs::write(dir.join("summary.txt"), &table)
         .map_err(|e| format!("{}: {e}", dir.join("summary.txt").display()))?;
+    super::print(format!("{table}\n").as_bytes())?;
     if !args.no_report {
         let title = format!(
             "gyrofix demo: {} h of {} (seed {}, simulated gyro lag {} s)",
@@ -336,4 +379,59 @@ fn write_report(
         &extra,
     )?;
     Ok(w.index)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("gyrofix-demo-out-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn out_dir_is_created_marked_and_reused_but_a_stranger_s_is_refused() {
+        // New: created and marked.
+        let d = scratch("new");
+        prepare_out_dir(&d).unwrap();
+        assert!(d.join(MARKER).is_file() && d.join("raw").is_dir() && d.join("state").is_dir());
+        // The demo's own: raw/ and state/ emptied, nothing else touched.
+        std::fs::write(d.join("raw/gyro-old.log"), "x").unwrap();
+        std::fs::write(d.join("state/state.toml"), "x").unwrap();
+        std::fs::write(d.join("summary.txt"), "kept").unwrap();
+        prepare_out_dir(&d).unwrap();
+        assert_eq!(std::fs::read_dir(d.join("raw")).unwrap().count(), 0);
+        assert_eq!(std::fs::read_dir(d.join("state")).unwrap().count(), 0);
+        assert!(d.join("summary.txt").exists());
+        std::fs::remove_dir_all(&d).unwrap();
+
+        // Empty: used.
+        let e = scratch("empty");
+        std::fs::create_dir_all(&e).unwrap();
+        prepare_out_dir(&e).unwrap();
+        assert!(e.join(MARKER).is_file());
+        std::fs::remove_dir_all(&e).unwrap();
+
+        // Someone's home: refused, untouched, even with a marker that is only a symlink.
+        let h = scratch("home");
+        std::fs::create_dir_all(h.join("raw")).unwrap();
+        std::fs::write(h.join("raw/cruise.log"), "x").unwrap();
+        std::os::unix::fs::symlink("/etc/hostname", h.join(MARKER)).unwrap();
+        let err = prepare_out_dir(&h).unwrap_err();
+        assert!(
+            err.starts_with(&format!("{}: not empty", h.display())),
+            "{err}"
+        );
+        assert!(h.join("raw/cruise.log").exists());
+        std::fs::remove_dir_all(&h).unwrap();
+
+        // A file: refused.
+        let f = scratch("file");
+        std::fs::write(&f, "x").unwrap();
+        assert!(prepare_out_dir(&f).is_err());
+        std::fs::remove_file(&f).unwrap();
+    }
 }
