@@ -1,8 +1,18 @@
 //! UTC timestamps as integer microseconds since the Unix epoch, and the log's ISO 8601 form.
 //!
 //! The raw-log format (`2014-08-01T00:00:00.183000Z $HEHDT,...`) is parsed on the replay hot path,
-//! millions of times a second, so the fixed layout is parsed by hand here; other layouts that
-//! OpenRVDAS and friends write (no fraction, fewer digits, `+00:00`) are accepted too.
+//! millions of times a second, so the fixed layout is parsed by hand here, and first. Other
+//! layouts that OpenRVDAS and friends write are accepted too; what [`parse_iso`] takes is
+//!
+//! ```text
+//! YYYY-MM-DD(T| )HH:MM:SS[.f…](Z|z|±HH:MM|±HHMM|±HH|nothing)
+//! ```
+//!
+//! - a date that exists in the proleptic Gregorian calendar (`2014-02-31` is no date);
+//! - seconds up to 60 (a leap second, which counts as the next minute's first);
+//! - a fraction of 1 to 9 digits, of which the first 6 count (microseconds, truncated);
+//! - a UTC offset, which is taken off (`00:30+02:00` is `22:30Z` the day before), and no zone at
+//!   all is UTC, as a raw log's stamp always is.
 
 /// Microseconds since 1970-01-01T00:00:00Z. Integer, so that a replay reproduces the daemon exactly.
 pub type Micros = i64;
@@ -71,7 +81,7 @@ fn digits(b: &[u8]) -> Option<u32> {
     Some(v)
 }
 
-/// Parses `YYYY-MM-DDTHH:MM:SS[.ffffff](Z|+00:00)` (also with a space for `T`).
+/// Parses an ISO 8601 timestamp in the forms the module's documentation lists.
 /// Returns `None` for anything else; a bad timestamp is a bad line, never a panic.
 pub fn parse_iso(s: &[u8]) -> Option<Micros> {
     if s.len() < 19 {
@@ -88,13 +98,24 @@ fn date_micros(s: &[u8]) -> Option<Micros> {
     let y = digits(&s[0..4])? as i64;
     let mo = digits(&s[5..7])?;
     let d = digits(&s[8..10])?;
-    if !(1..=12).contains(&mo) || !(1..=31).contains(&d) {
+    if !(1..=12).contains(&mo) || d < 1 || d > days_in_month(y, mo) {
         return None;
     }
     Some(days_from_civil(y, mo, d) * MICROS_PER_DAY)
 }
 
-/// `THH:MM:SS[.ffffff](Z|+00:00)` (or a space for `T`) as microseconds since midnight.
+/// Days in month `m` (1-12) of year `y`, Gregorian leap years.
+fn days_in_month(y: i64, m: u32) -> u32 {
+    match m {
+        2 if y % 4 == 0 && (y % 100 != 0 || y % 400 == 0) => 29,
+        2 => 28,
+        4 | 6 | 9 | 11 => 30,
+        _ => 31,
+    }
+}
+
+/// `THH:MM:SS[.ffffff][zone]` (or a space for `T`) as microseconds since midnight (UTC: less the
+/// zone's offset, so possibly outside the day).
 fn time_of_day(s: &[u8]) -> Option<Micros> {
     Some(whole_seconds(&s[..9])? + fraction_and_zone(&s[9..])?)
 }
@@ -113,7 +134,7 @@ fn whole_seconds(s: &[u8]) -> Option<Micros> {
     Some((h * 3600 + mi * 60 + se) * MICROS_PER_SEC)
 }
 
-/// `[.ffffff](Z|+00:00)` after the seconds, as microseconds.
+/// `[.ffffff][zone]` after the seconds, as microseconds, less the zone's UTC offset.
 fn fraction_and_zone(mut rest: &[u8]) -> Option<Micros> {
     // The raw log's own layout, `.ffffffZ`, straight.
     if let [b'.', d @ .., b'Z'] = rest {
@@ -134,10 +155,27 @@ fn fraction_and_zone(mut rest: &[u8]) -> Option<Micros> {
         }
         rest = &tail[n..];
     }
-    match rest {
-        b"Z" | b"z" | b"" | b"+00:00" | b"+0000" => Some(frac),
-        _ => None,
+    Some(frac - utc_offset(rest)?)
+}
+
+/// The UTC offset of a zone designator, in microseconds: `Z`, `z` or nothing is UTC; `±HH:MM`,
+/// `±HHMM` or `±HH` (hours to 23, minutes to 59) is local time that far ahead of UTC.
+fn utc_offset(zone: &[u8]) -> Option<Micros> {
+    let (sign, hhmm) = match zone {
+        b"Z" | b"z" | b"" => return Some(0),
+        [b'+', rest @ ..] => (1, rest),
+        [b'-', rest @ ..] => (-1, rest),
+        _ => return None,
+    };
+    let (h, m) = match hhmm {
+        [h1, h2] => (digits(&[*h1, *h2])?, 0),
+        [h1, h2, b':', m1, m2] | [h1, h2, m1, m2] => (digits(&[*h1, *h2])?, digits(&[*m1, *m2])?),
+        _ => return None,
+    };
+    if h > 23 || m > 59 {
+        return None;
     }
+    Some(sign * i64::from(h * 3600 + m * 60) * MICROS_PER_SEC)
 }
 
 /// [`parse_iso`] for a stream of timestamps: a log's lines share their date for a whole day and
@@ -233,7 +271,7 @@ mod tests {
         #[test]
         fn iso_parser_agrees_with_parse_iso(
             lines in proptest::collection::vec(
-                (0usize..4, 0usize..27, proptest::sample::select(b"0129-T:.Z x".to_vec())),
+                (0usize..4, 0usize..27, proptest::sample::select(b"0129-+T:.Z x".to_vec())),
                 1..40,
             )
         ) {
@@ -242,6 +280,7 @@ mod tests {
                 "2014-08-02T23:59:59.999999Z",
                 "1992-11-29 12:00:00Z",
                 "2014-08-01T05:06:07+00:00",
+                "2014-08-01T00:00:00.183-03:30",
             ];
             let mut p = IsoParser::default();
             for (b, at, byte) in lines {
@@ -278,6 +317,59 @@ mod tests {
     }
 
     #[test]
+    fn takes_a_utc_offset_off() {
+        let utc = parse_iso(b"2014-07-31T22:00:00.183Z").unwrap();
+        for s in [
+            &b"2014-08-01T00:00:00.183+02:00"[..],
+            b"2014-08-01T00:00:00.183+0200",
+            b"2014-08-01T00:00:00.183+02",
+            b"2014-07-31T19:30:00.183-02:30",
+            b"2014-07-31 19:30:00.183-0230",
+        ] {
+            assert_eq!(parse_iso(s), Some(utc), "{}", String::from_utf8_lossy(s));
+            assert_eq!(IsoParser::default().parse(s), Some(utc));
+        }
+        assert_eq!(
+            parse_iso(b"2014-08-01T00:00:00-00:00"),
+            parse_iso(b"2014-08-01T00:00:00Z")
+        );
+    }
+
+    #[test]
+    fn takes_every_form_the_module_promises() {
+        let t = 1_406_851_201_000_000; // 2014-08-01T00:00:01Z
+        for (s, want) in [
+            ("2014-08-01T00:00:01Z", t),
+            ("2014-08-01 00:00:01Z", t),
+            ("2014-08-01T00:00:01z", t),
+            ("2014-08-01T00:00:01", t),
+            ("2014-08-01T00:00:01.0000009Z", t),
+            ("2014-08-01T00:00:01.25Z", t + 250_000),
+            ("2014-08-01T01:00:01+01", t),
+            ("2014-07-31T23:59:60Z", t - 1_000_000),
+            ("2016-02-29T00:00:00Z", 1_456_704_000_000_000),
+        ] {
+            assert_eq!(parse_iso(s.as_bytes()), Some(want), "{s}");
+        }
+    }
+
+    #[test]
+    fn rejects_dates_that_do_not_exist() {
+        for s in [
+            "2014-02-29T00:00:00Z",
+            "2014-02-31T00:00:00Z",
+            "2014-04-31T00:00:00Z",
+            "1900-02-29T00:00:00Z",
+            "2014-08-00T00:00:00Z",
+            "2014-08-32T00:00:00Z",
+        ] {
+            assert_eq!(parse_iso(s.as_bytes()), None, "{s}");
+            assert_eq!(IsoParser::default().parse(s.as_bytes()), None, "{s}");
+        }
+        assert!(parse_iso(b"2000-02-29T00:00:00Z").is_some());
+    }
+
+    #[test]
     fn rejects_garbage() {
         for s in [
             &b""[..],
@@ -286,6 +378,13 @@ mod tests {
             b"2014-08-01T00:00:00.Z",
             b"2014-08-01T00:00:00Q",
             b"xxxx-08-01T00:00:00Z",
+            b"2014-08-01T00:00:00+24:00",
+            b"2014-08-01T00:00:00+02:60",
+            b"2014-08-01T00:00:00+2:00",
+            b"2014-08-01T00:00:00+02:0",
+            b"2014-08-01T00:00:00+02:00Z",
+            b"2014-08-01T00:00:00 +02:00",
+            b"2014-08-01T00:00:00Z+02:00",
         ] {
             assert_eq!(parse_iso(s), None, "{:?}", String::from_utf8_lossy(s));
         }
