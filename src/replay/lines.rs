@@ -3,6 +3,11 @@
 //!
 //! Reading a log is the floor under a replay's speed (`wc -l` does nothing else), so the bytes
 //! are never moved except the one partial line at the end of each read.
+//!
+//! A log whose first line ends in a CR alone (an old Mac's, some terminal loggers') is split at
+//! CRs instead: the line end is decided once, from the first one read, so reading costs the same.
+//! A read error ends the file and is kept, for the replay to fail with once it has finished what
+//! it read: an error on a disk or NFS must not pass for the end of the file.
 
 use crate::sentence::checksum::trim_end;
 use crate::time::{IsoParser, Micros};
@@ -25,6 +30,16 @@ pub struct LineReader<R> {
     /// Inside a line longer than the buffer, which is dropped up to its newline.
     skipping: bool,
     overlong: u64,
+    /// The byte lines end with: `\n`, or `\r` for a file whose first line ends in a CR alone.
+    delim: u8,
+    /// Whether `delim` is known: the first line end has been read.
+    decided: bool,
+    /// The last byte looked at for `delim` was a CR: a `\n` next makes it CR LF.
+    after_cr: bool,
+    /// A byte read ahead to decide `delim` when the CR was the full buffer's last: it goes in
+    /// first when there is room.
+    peeked: Option<u8>,
+    error: Option<std::io::Error>,
 }
 
 impl<R: Read> LineReader<R> {
@@ -42,14 +57,19 @@ impl<R: Read> LineReader<R> {
             eof: false,
             skipping: false,
             overlong: 0,
+            delim: b'\n',
+            decided: false,
+            after_cr: false,
+            peeked: None,
+            error: None,
         }
     }
 
-    /// The next line without its `\n` (the last line may have none). A read error ends the
-    /// stream as the end of the file would: a replay reports what it could read.
+    /// The next line without its line end (the last line may have none). A read error ends the
+    /// stream, dropping the partial line before it, and is kept: [`LineReader::error`].
     pub fn next_line(&mut self) -> Option<Range<usize>> {
         loop {
-            if let Some(i) = memchr::memchr(b'\n', &self.buf[self.start..self.end]) {
+            if let Some(i) = memchr::memchr(self.delim, &self.buf[self.start..self.end]) {
                 let line = self.start..self.start + i;
                 self.start += i + 1;
                 if self.skipping {
@@ -72,18 +92,93 @@ impl<R: Read> LineReader<R> {
                 self.start = 0;
             }
             if self.end == self.buf.len() {
+                if self.after_cr {
+                    // Whether the first line ends at that CR, and so fits, is the next byte's
+                    // to say: it is read aside.
+                    self.peek_after_cr();
+                    continue;
+                }
                 if !self.skipping {
                     self.overlong += 1;
                 }
                 self.skipping = true;
                 self.end = 0;
             }
-            match self.src.read(&mut self.buf[self.end..]) {
-                Ok(0) => self.eof = true,
-                Ok(n) => self.end += n,
-                Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(_) => self.eof = true,
+            if let Some(b) = self.peeked.take() {
+                self.buf[self.end] = b;
+                self.end += 1;
+                continue;
             }
+            match self.src.read(&mut self.buf[self.end..]) {
+                Ok(0) => {
+                    self.eof = true;
+                    if self.after_cr {
+                        self.delim = b'\r';
+                    }
+                }
+                Ok(n) => {
+                    self.end += n;
+                    if !self.decided {
+                        self.decide(self.end - n);
+                    }
+                }
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(e) => {
+                    // What is in the buffer is a line cut short: not handed out as one.
+                    self.start = self.end;
+                    self.skipping = false;
+                    self.error = Some(e);
+                    self.eof = true;
+                }
+            }
+        }
+    }
+
+    /// Looks for the first line end in the bytes read from `from`: a CR not followed by a LF
+    /// makes CR the line end. Runs only until the first line end is read.
+    #[cold]
+    fn decide(&mut self, from: usize) {
+        let new = &self.buf[from..self.end];
+        let (at, first) = if std::mem::take(&mut self.after_cr) {
+            (0, b'\r')
+        } else {
+            match memchr::memchr2(b'\n', b'\r', new) {
+                Some(i) => (i + 1, new[i]),
+                None => return,
+            }
+        };
+        if first == b'\n' {
+            self.decided = true;
+        } else if let Some(&next) = new.get(at) {
+            self.decided = true;
+            if next != b'\n' {
+                self.delim = b'\r';
+            }
+        } else {
+            self.after_cr = true; // the read ended on the CR: the next byte decides
+        }
+    }
+
+    /// Reads the byte after a CR that ended the full buffer, before the first line end was
+    /// known, and decides by it: anything but a LF (or the end of the file) makes CR the line
+    /// end. The byte waits in `peeked`.
+    #[cold]
+    fn peek_after_cr(&mut self) {
+        let mut b = [0u8];
+        match self.src.read(&mut b) {
+            Ok(0) => self.eof = true,
+            Ok(_) => self.peeked = Some(b[0]),
+            Err(e) if e.kind() == ErrorKind::Interrupted => return,
+            Err(e) => {
+                self.start = self.end;
+                self.error = Some(e);
+                self.eof = true;
+            }
+        }
+        self.after_cr = false;
+        self.decided = true;
+        if self.peeked != Some(b'\n') {
+            self.delim = b'\r';
         }
     }
 
@@ -95,6 +190,16 @@ impl<R: Read> LineReader<R> {
     /// Lines dropped for being longer than the buffer.
     pub fn overlong(&self) -> u64 {
         self.overlong
+    }
+
+    /// The read error that ended the stream early, if one did.
+    pub fn error(&self) -> Option<&std::io::Error> {
+        self.error.as_ref()
+    }
+
+    /// Whether lines end in a CR alone here.
+    pub fn cr_lines(&self) -> bool {
+        self.delim == b'\r'
     }
 }
 
@@ -134,7 +239,7 @@ impl<R: Read> LogLines<R> {
             // The raw log's own stamp is 27 bytes: look there before searching.
             let sp = if line.get(STAMP_LEN) == Some(&b' ') {
                 STAMP_LEN
-            } else if let Some(sp) = memchr::memchr(b' ', line) {
+            } else if let Some(sp) = stamp_end(line) {
                 sp
             } else {
                 self.bad += 1;
@@ -162,6 +267,27 @@ impl<R: Read> LogLines<R> {
     pub fn bad_lines(&self) -> u64 {
         self.bad + self.reader.overlong()
     }
+
+    /// The read error that ended the log early, if one did.
+    pub fn read_error(&self) -> Option<&std::io::Error> {
+        self.reader.error()
+    }
+
+    /// Whether the log's lines end in a CR alone.
+    pub fn cr_lines(&self) -> bool {
+        self.reader.cr_lines()
+    }
+}
+
+/// Where the timestamp of a line not in the raw log's own layout ends: at the first space, or,
+/// for a stamp with a space for the `T` (`2014-08-01 00:00:01Z`), at the first space after it.
+fn stamp_end(line: &[u8]) -> Option<usize> {
+    let from = if line.len() > 11 && line[4] == b'-' && line[10] == b' ' {
+        11
+    } else {
+        0
+    };
+    memchr::memchr(b' ', &line[from..]).map(|i| from + i)
 }
 
 #[cfg(test)]
@@ -238,14 +364,104 @@ mod tests {
             while let Some(l) = r.next_line() {
                 got.push(r.bytes(l).to_vec());
             }
-            let mut want: Vec<Vec<u8>> = data.split(|&b| b == b'\n').map(|l| l.to_vec()).collect();
-            if data.last().is_none_or(|&b| b == b'\n') {
+            // Lines end where the first line does: at LF (also after a CR), or at a CR alone.
+            let delim = match data.iter().position(|&b| b == b'\n' || b == b'\r') {
+                Some(i) if data[i] == b'\r' && data.get(i + 1) != Some(&b'\n') => b'\r',
+                _ => b'\n',
+            };
+            let mut want: Vec<Vec<u8>> = data.split(|&b| b == delim).map(|l| l.to_vec()).collect();
+            if data.last().is_none_or(|&b| b == delim) {
                 want.pop();
             }
             let long = want.iter().filter(|l| l.len() >= cap).count() as u64;
             want.retain(|l| l.len() < cap);
             prop_assert_eq!(got, want);
             prop_assert_eq!(r.overlong(), long);
+            prop_assert_eq!(r.cr_lines(), delim == b'\r');
         }
+    }
+
+    /// Hands out `data`, then fails as a disk or NFS read would.
+    struct FailsAfter<'a>(&'a [u8]);
+    impl Read for FailsAfter<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            if self.0.is_empty() {
+                return Err(std::io::Error::from_raw_os_error(5)); // EIO
+            }
+            let n = buf.len().min(self.0.len()).min(7);
+            buf[..n].copy_from_slice(&self.0[..n]);
+            self.0 = &self.0[n..];
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn a_read_error_ends_the_lines_and_is_kept() {
+        let data =
+            b"2014-08-01T00:00:00.183000Z $A\n2014-08-01T00:00:01.183000Z $B\n2014-08-01T00:0";
+        let mut l = LogLines::new(FailsAfter(data));
+        let mut got = Vec::new();
+        while let Some(s) = l.next_line() {
+            got.push(l.bytes(s.sentence).to_vec());
+        }
+        // The line cut short by the error is not a line, nor a bad one.
+        assert_eq!(got, vec![b"$A".to_vec(), b"$B".to_vec()]);
+        assert_eq!(l.bad_lines(), 0);
+        assert_eq!(l.read_error().map(|e| e.raw_os_error()), Some(Some(5)));
+        // Without an error there is none to report.
+        let mut ok = LogLines::new(&data[..60]);
+        while ok.next_line().is_some() {}
+        assert!(ok.read_error().is_none());
+    }
+
+    #[test]
+    fn cr_line_endings_split_at_the_cr() {
+        let data = b"2014-08-01T00:00:00.183000Z $A\r2014-08-01T00:00:01.183000Z $B\r\r2014-08-01T00:00:02Z $C";
+        for chunk in [1, 2, 30, 31, 100] {
+            let mut l = LogLines::new(Trickle(data, chunk));
+            let mut got = Vec::new();
+            while let Some(s) = l.next_line() {
+                got.push(l.bytes(s.sentence).to_vec());
+            }
+            assert_eq!(got, [&b"$A"[..], b"$B", b"$C"], "reads of {chunk}");
+            assert!(l.cr_lines());
+            assert_eq!(l.bad_lines(), 0);
+        }
+        // The first CR the last byte of a full buffer: the byte after it decides. (The lines are
+        // those of `any_bytes_any_reads`'s model; a line must be shorter than the buffer.)
+        for (data, lines, over) in [
+            (&b"aaa\ra"[..], &[&b"aaa"[..], b"a"][..], 0),
+            (b"aaa\r\na", &[b"a"], 1),
+            (b"aaa\r", &[b"aaa"], 0),
+        ] {
+            let mut r = LineReader::with_capacity(Trickle(data, 1), 4);
+            let mut got = Vec::new();
+            while let Some(l) = r.next_line() {
+                got.push(r.bytes(l).to_vec());
+            }
+            assert_eq!(got, lines, "{:?}", String::from_utf8_lossy(data));
+            assert_eq!(r.overlong(), over);
+        }
+        // CR LF is LF's.
+        let mut l =
+            LogLines::new(&b"2014-08-01T00:00:00.183000Z $A\r\n2014-08-01T00:00:01Z $B\r\n"[..]);
+        assert!(l.next_line().is_some() && l.next_line().is_some() && l.next_line().is_none());
+        assert!(!l.cr_lines());
+    }
+
+    #[test]
+    fn a_stamp_with_a_space_for_the_t_and_no_fraction_is_read() {
+        let data =
+            b"2014-08-01 00:00:01Z $HEHDT,1.0,T*00\n2014-08-01 00:00:01.5Z  $B\n2014-08-01 $C\n";
+        let mut l = LogLines::new(&data[..]);
+        let a = l.next_line().unwrap();
+        assert_eq!(l.bytes(a.stamp.clone()), b"2014-08-01 00:00:01Z");
+        assert_eq!(l.bytes(a.sentence.clone()), b"$HEHDT,1.0,T*00");
+        assert_eq!(a.t, 1_406_851_201_000_000);
+        let b = l.next_line().unwrap();
+        assert_eq!(b.t - a.t, 500_000);
+        assert_eq!(l.bytes(b.sentence), b"$B");
+        assert!(l.next_line().is_none());
+        assert_eq!(l.bad_lines(), 1);
     }
 }
