@@ -1,5 +1,6 @@
 //! The CSV `gyrofix replay` writes: one row per corrected gyro sentence, numbers with a fixed
 //! number of decimals written by hand (millions of rows: `format!` would be most of the cost).
+//! Both heading columns are rounded within [0, 360): a gyro's 359.9996 is `0.000`, not `360.000`.
 
 use crate::engine::Corrected;
 
@@ -99,11 +100,13 @@ impl RowWriter {
         row.stamp(time);
         let cells = &mut self.cells;
         row.byte(b',');
-        row.cell(&mut cells[0], c.gyro_heading, |r, v| r.fixed_n::<3>(v));
+        row.cell(&mut cells[0], c.gyro_heading, |r, v| r.heading_n::<3>(v));
         row.byte(b',');
         row.cell(&mut cells[1], c.correction, |r, v| r.fixed_n::<4>(v));
         row.byte(b',');
-        row.cell(&mut cells[2], c.corrected_heading, |r, v| r.heading(v, 4));
+        row.cell(&mut cells[2], c.corrected_heading, |r, v| {
+            r.heading_n::<4>(v)
+        });
         row.byte(b',');
         row.text(c.source.as_str().as_bytes());
         row.byte(b',');
@@ -217,15 +220,25 @@ impl Row {
     }
 
     fn heading(&mut self, h: f64, decimals: u32) {
-        if h.is_finite() {
-            let d = decimals.min(9);
-            let full = 360 * POW10[d as usize] as i64;
-            let units = round_i64(h * POW10[d as usize] as f64).rem_euclid(full);
-            if d == 4 {
-                self.units_n::<4>(units);
-            } else {
-                self.units(units, d);
+        match decimals {
+            3 => self.heading_n::<3>(h),
+            4 => self.heading_n::<4>(h),
+            d => {
+                if h.is_finite() {
+                    let d = d.min(9);
+                    let full = 360 * POW10[d as usize] as i64;
+                    self.units(round_i64(h * POW10[d as usize] as f64).rem_euclid(full), d);
+                }
             }
+        }
+    }
+
+    /// [`Row::heading`] with the decimals known at compile time: rounded, then wrapped, so
+    /// that what rounds up to 360 is written as 0.
+    fn heading_n<const D: u32>(&mut self, h: f64) {
+        if h.is_finite() {
+            let full = 360 * POW10[D as usize] as i64;
+            self.units_n::<D>(round_i64(h * POW10[D as usize] as f64).rem_euclid(full));
         }
     }
 
@@ -427,5 +440,56 @@ mod tests {
         assert_eq!(heading(359.99994, 4), "359.9999");
         assert_eq!(heading(-0.00001, 4), "0.0000");
         assert_eq!(heading(360.0, 2), "0.00");
+        assert_eq!(heading(359.9996, 3), "0.000");
+        assert_eq!(heading(359.9994, 3), "359.999");
+    }
+
+    fn row_of(gyro: f64, correction: f64) -> String {
+        use crate::engine::{Corrected, Source};
+        let c = Corrected {
+            t: 0,
+            gyro_heading: gyro,
+            correction,
+            corrected_heading: crate::angle::wrap360(gyro + correction),
+            source: Source::Gps,
+            uncertainty: 0.1,
+            speed_error: None,
+            gyro_kind: crate::sentence::HeadingKind::Hdt,
+            gyro_talker: crate::sentence::Talker(*b"HE"),
+        };
+        let mut b = Vec::new();
+        push_row(&mut b, b"2014-08-01T00:00:00.183000Z", &c);
+        String::from_utf8(b).unwrap()
+    }
+
+    #[test]
+    fn a_gyro_heading_of_359_999999_is_written_0_000() {
+        assert_eq!(
+            row_of(359.999999, 0.0),
+            "2014-08-01T00:00:00.183000Z,0.000,0.0000,0.0000,gps,0.100,\n"
+        );
+    }
+
+    proptest::proptest! {
+        /// Both heading columns of a row, for any heading within a few thousandths of 360 (or
+        /// of 0) and any small correction, are in [0, 360) and within a rounding of the value.
+        #[test]
+        fn heading_columns_are_in_0_360(
+            below in 0f64..0.002,
+            near_zero in proptest::bool::ANY,
+            correction in -0.01f64..0.01,
+        ) {
+            let gyro = if near_zero { below } else { 360.0 - below };
+            let gyro = if gyro >= 360.0 { 0.0 } else { gyro };
+            let row = row_of(gyro, correction);
+            let cells: Vec<&str> = row.trim_end().split(',').collect();
+            for (col, v, decimals) in [(1, gyro, 3), (3, crate::angle::wrap360(gyro + correction), 4)] {
+                let x: f64 = cells[col].parse().unwrap();
+                proptest::prop_assert!((0.0..360.0).contains(&x), "{row}");
+                let off = (x - v).rem_euclid(360.0);
+                let off = off.min(360.0 - off);
+                proptest::prop_assert!(off <= 0.5 * 10f64.powi(-decimals) + 1e-9, "{row}");
+            }
+        }
     }
 }
