@@ -5,6 +5,11 @@
 //! Two ways through: [`LogMerge`] hands each raw line to a closure on the caller's thread (for
 //! `fit`, `report` and the tests), and [`replay`] runs `gyrofix replay` as a pipeline that parses
 //! each file on its own thread (see `replay/pipeline.rs`) with the same result.
+//!
+//! Bad input loses nothing silently: a directory or a file given twice is refused before
+//! anything runs, a read error fails the replay once it has finished what it read
+//! ([`ReplayCounts::read_error`]), and a file that was mostly bad lines, or a gyro input that
+//! carried more than one talker, is named in a warning ([`ReplayCounts::warnings`]).
 
 mod csv;
 mod lines;
@@ -16,14 +21,63 @@ pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
 pub use pipeline::replay;
 
-use crate::engine::{Engine, Input};
+use crate::engine::{Corrected, Engine, Input};
+use crate::sentence::Talker;
 use crate::time::Micros;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-/// Opens a log for reading, naming it in the error.
-fn open_log(path: &Path) -> Result<File, String> {
-    File::open(path).map_err(|e| format!("{}: {e}", path.display()))
+/// A raw-log line as gyrofix reads it, for the warning about a file it could not read.
+pub const EXPECTED_LINE: &str = "2014-08-01T00:00:00.183000Z $HEHDT,...";
+
+/// A log opened for reading, the input it feeds and the path it was given as.
+struct Opened {
+    lines: LogLines<File>,
+    input: Input,
+    path: PathBuf,
+}
+
+/// Opens every file of both inputs, gyro files first, before anything is read: a missing file
+/// or a directory is an error naming it, not a shorter replay, and so is a file given twice
+/// (under either input, by any path to it), whose every line would otherwise count double.
+fn open_all(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<Vec<Opened>, String> {
+    use std::os::unix::fs::MetadataExt;
+    let mut files: Vec<(Opened, (u64, u64))> = Vec::new();
+    for (p, input) in inputs(gyro, attitude) {
+        let named = |e: std::io::Error| format!("{}: {e}", p.display());
+        let f = File::open(p).map_err(named)?;
+        let meta = f.metadata().map_err(named)?;
+        if meta.is_dir() {
+            return Err(format!(
+                "{}: is a directory; give the log files in it",
+                p.display()
+            ));
+        }
+        // The file itself (device and inode), not its path: `./g.log`, a symlink and a hard
+        // link to it are the same file.
+        let id = (meta.dev(), meta.ino());
+        if let Some((first, _)) = files.iter().find(|(_, other)| *other == id) {
+            let flag = |i: Input| match i {
+                Input::Gyro => "--gyro",
+                Input::Attitude => "--attitude",
+            };
+            let also = if first.path == *p {
+                String::new()
+            } else {
+                format!(" as {}", first.path.display())
+            };
+            return Err(format!(
+                "{}: given twice (under {}{also}, and under {}); each file may be given once",
+                p.display(),
+                flag(first.input),
+                flag(input)
+            ));
+        }
+        let lines = LogLines::new(f);
+        let path = p.clone();
+        files.push((Opened { lines, input, path }, id));
+    }
+    Ok(files.into_iter().map(|(o, _)| o).collect())
 }
 
 /// One raw-log file and its current line.
@@ -31,6 +85,7 @@ struct LogFile {
     lines: LogLines<File>,
     input: Input,
     head: Option<Stamped>,
+    counts: FileCounts,
 }
 
 /// What a replay counted beyond the engine's own statistics.
@@ -39,6 +94,172 @@ pub struct ReplayCounts {
     /// Lines without a timestamp the reader could parse.
     pub bad_log_lines: u64,
     pub rows: u64,
+    /// Each file, in the order given (gyro files first).
+    pub files: Vec<FileCounts>,
+}
+
+/// What was read of one file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileCounts {
+    pub path: PathBuf,
+    pub input: Input,
+    /// Lines with a timestamp, handed on to the engine.
+    pub lines: u64,
+    /// Lines without a timestamp that parses, or too long to be a log line.
+    pub bad: u64,
+    /// The start of the first bad line.
+    pub first_bad: Option<Vec<u8>>,
+    /// The read error that ended the file early.
+    pub read_error: Option<String>,
+    /// Gyro headings by talker, in the order the talkers came (gyro files only).
+    pub talkers: Talkers,
+}
+
+impl FileCounts {
+    fn new(path: &Path, input: Input) -> FileCounts {
+        FileCounts {
+            path: path.to_path_buf(),
+            input,
+            lines: 0,
+            bad: 0,
+            first_bad: None,
+            read_error: None,
+            talkers: Talkers::default(),
+        }
+    }
+
+    /// The reader's counts and error, at the end of the file (or of the replay).
+    fn read_from(&mut self, lines: &LogLines<File>) {
+        self.bad = lines.bad_lines();
+        self.first_bad = lines.first_bad().map(<[u8]>::to_vec);
+        self.read_error = lines.read_error().map(|e| e.to_string());
+    }
+
+    /// `FILE: 5000 of 5000 lines ...` when more than half of the file's lines were bad.
+    fn mostly_bad(&self) -> Option<String> {
+        let all = self.lines + self.bad;
+        if self.bad * 2 <= all {
+            return None;
+        }
+        let first = self
+            .first_bad
+            .as_deref()
+            .map(|b| {
+                format!(
+                    ", the first: \"{}\"",
+                    String::from_utf8_lossy(b).escape_debug()
+                )
+            })
+            .unwrap_or_default();
+        Some(format!(
+            "{}: {} of {all} lines dropped, without a UTC timestamp gyrofix reads{first}; a raw-log line is \"{EXPECTED_LINE}\"",
+            self.path.display(),
+            self.bad,
+        ))
+    }
+}
+
+/// Gyro headings counted by talker. The replay's engine thread counts a run of one talker with
+/// one compare and an increment per heading; a new talker (once per file, in a good log) takes
+/// the cold path.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Talkers {
+    /// The talker of the current run and its headings so far.
+    cur: Option<Talker>,
+    run: u64,
+    /// Earlier runs, by talker, in the order first seen.
+    done: Vec<(Talker, u64)>,
+}
+
+impl Talkers {
+    #[inline]
+    pub fn note(&mut self, t: Talker) {
+        if self.cur == Some(t) {
+            self.run += 1;
+        } else {
+            self.switch(t);
+        }
+    }
+
+    #[cold]
+    fn switch(&mut self, t: Talker) {
+        self.close_run();
+        self.cur = Some(t);
+        self.run = 1;
+    }
+
+    fn close_run(&mut self) {
+        if let Some(c) = self.cur.take() {
+            match self.done.iter_mut().find(|(k, _)| *k == c) {
+                Some((_, n)) => *n += self.run,
+                None => self.done.push((c, self.run)),
+            }
+        }
+        self.run = 0;
+    }
+
+    /// Headings by talker, in the order the talkers first came.
+    pub fn counts(&self) -> Vec<(Talker, u64)> {
+        let mut all = self.clone();
+        all.close_run();
+        all.done
+    }
+}
+
+impl ReplayCounts {
+    fn of(files: Vec<FileCounts>, rows: u64) -> ReplayCounts {
+        ReplayCounts {
+            bad_log_lines: files.iter().map(|f| f.bad).sum(),
+            rows,
+            files,
+        }
+    }
+
+    /// `FILE: read error after N lines: <error>` for the first file a read error ended early:
+    /// what was read of it went through, but the rest of it is missing.
+    pub fn read_error(&self) -> Option<String> {
+        self.files.iter().find_map(|f| {
+            f.read_error.as_ref().map(|e| {
+                format!(
+                    "{}: read error after {} lines: {e}",
+                    f.path.display(),
+                    f.lines + f.bad
+                )
+            })
+        })
+    }
+
+    /// Warnings for stderr, each a line of its own, without the `gyrofix: warning: `: a file
+    /// more than half of whose lines were bad, and gyro files that carried more than one talker.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w: Vec<String> = self
+            .files
+            .iter()
+            .filter_map(FileCounts::mostly_bad)
+            .collect();
+        let talkers: Vec<(&FileCounts, Talker, u64)> = self
+            .files
+            .iter()
+            .filter(|f| f.input == Input::Gyro)
+            .flat_map(|f| f.talkers.counts().into_iter().map(move |(t, n)| (f, t, n)))
+            .collect();
+        let mut distinct: Vec<Talker> = talkers.iter().map(|x| x.1).collect();
+        distinct.sort_by_key(|t| t.0);
+        distinct.dedup();
+        if distinct.len() > 1 {
+            let list: Vec<String> = talkers
+                .iter()
+                .map(|(f, t, n)| format!("{} ×{n} in {}", t.as_str(), f.path.display()))
+                .collect();
+            w.push(format!(
+                "the gyro input carried headings from {} talkers ({}), all taken as one gyro's; \
+                 a GPS's or attitude unit's file ($GPHDT, $INHDT) belongs under --attitude",
+                distinct.len(),
+                list.join(", ")
+            ));
+        }
+        w
+    }
 }
 
 /// The files of both inputs, merged in the order their lines were logged: by time (ties: in
@@ -50,39 +271,86 @@ pub struct LogMerge {
 
 impl LogMerge {
     pub fn open(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<LogMerge, String> {
-        let mut files = Vec::new();
-        for (p, input) in inputs(gyro, attitude) {
-            let mut lines = LogLines::new(open_log(p)?);
-            let head = lines.next_line();
-            files.push(LogFile { lines, input, head });
-        }
+        let files = open_all(gyro, attitude)?
+            .into_iter()
+            .map(
+                |Opened {
+                     mut lines,
+                     input,
+                     path,
+                 }| {
+                    let head = lines.next_line();
+                    let counts = FileCounts::new(&path, input);
+                    LogFile {
+                        lines,
+                        input,
+                        head,
+                        counts,
+                    }
+                },
+            )
+            .collect();
         Ok(LogMerge { files })
     }
 
     /// Calls `f(t, input, timestamp_text, sentence)` for every line, in the order the lines
     /// were logged ([`StepOrder`]: by time, and across a step back of the clock by epoch).
+    /// A read error is in the counts: see [`ReplayCounts::read_error`].
     pub fn for_each(&mut self, mut f: impl FnMut(Micros, Input, &[u8], &[u8])) -> ReplayCounts {
+        let mut counts = self.for_each_corrected(|t, input, stamp, line| {
+            f(t, input, stamp, line);
+            None
+        });
+        counts.rows = 0;
+        counts
+    }
+
+    /// [`LogMerge::for_each`] for a closure that feeds the line to an engine and returns what it
+    /// corrected: those count as the rows, and their talkers as each file's.
+    pub fn for_each_corrected(
+        &mut self,
+        mut f: impl FnMut(Micros, Input, &[u8], &[u8]) -> Option<Corrected>,
+    ) -> ReplayCounts {
         let mut order = StepOrder::new(self.files.len());
         for (i, lf) in self.files.iter().enumerate() {
             order.set_head(i, lf.head.as_ref().map(|h| h.t));
         }
+        let mut rows = 0;
         while let Some(i) = order.first() {
             let lf = &mut self.files[i];
             let h = lf.head.take().expect("head");
-            f(
+            lf.counts.lines += 1;
+            let c = f(
                 h.t,
                 lf.input,
                 lf.lines.bytes(h.stamp),
                 lf.lines.bytes(h.sentence),
             );
+            if let Some(c) = c {
+                rows += 1;
+                lf.counts.talkers.note(c.gyro_talker);
+            }
             order.take(i);
             lf.head = lf.lines.next_line();
             order.set_head(i, lf.head.as_ref().map(|h| h.t));
         }
-        ReplayCounts {
-            bad_log_lines: self.files.iter().map(|f| f.lines.bad_lines()).sum(),
-            rows: 0,
-        }
+        let files = self
+            .files
+            .iter_mut()
+            .map(|lf| {
+                lf.counts.read_from(&lf.lines);
+                lf.counts.clone()
+            })
+            .collect();
+        ReplayCounts::of(files, rows)
+    }
+}
+
+/// [`ReplayCounts::warnings`] on stderr, `gyrofix: warning: ...` each: the commands print them
+/// when they are done, where the last lines are read.
+pub fn print_warnings(counts: &ReplayCounts) {
+    for w in counts.warnings() {
+        eprintln!("gyrofix: warning: {w}");
     }
 }
 
@@ -125,4 +393,57 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
     }
     let _ = write!(line, " ignored={}", s.ignored);
     line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn talkers_count_runs_into_totals_in_the_order_first_seen() {
+        let mut t = Talkers::default();
+        assert!(t.counts().is_empty());
+        for (talker, n) in [(*b"HE", 3), (*b"GP", 2), (*b"HE", 4), (*b"IN", 1)] {
+            for _ in 0..n {
+                t.note(Talker(talker));
+            }
+        }
+        let want = [(*b"HE", 7), (*b"GP", 2), (*b"IN", 1)].map(|(k, n)| (Talker(k), n));
+        assert_eq!(t.counts(), want);
+        assert_eq!(t.counts(), want, "counting does not change the tally");
+    }
+
+    #[test]
+    fn a_read_error_names_the_file_and_the_lines_read_before_it() {
+        let mut f = FileCounts::new(Path::new("/logs/gyro.log"), Input::Gyro);
+        f.lines = 1200;
+        f.bad = 3;
+        let mut counts = ReplayCounts::of(vec![f.clone()], 1200);
+        assert_eq!(counts.read_error(), None);
+        f.read_error = Some("Input/output error (os error 5)".into());
+        counts.files.push(f);
+        assert_eq!(
+            counts.read_error().as_deref(),
+            Some("/logs/gyro.log: read error after 1203 lines: Input/output error (os error 5)")
+        );
+    }
+
+    #[test]
+    fn a_file_more_than_half_bad_is_warned_about() {
+        let mut f = FileCounts::new(Path::new("g.log"), Input::Gyro);
+        let warned = |f: &FileCounts| ReplayCounts::of(vec![f.clone()], 0).warnings();
+        assert!(warned(&f).is_empty(), "an empty file is not lost");
+        (f.lines, f.bad) = (5, 5);
+        assert!(warned(&f).is_empty());
+        f.bad = 6;
+        f.first_bad = Some(b"1406851200.183 \"$HEHDT\"".to_vec());
+        assert_eq!(
+            warned(&f),
+            [
+                "g.log: 6 of 11 lines dropped, without a UTC timestamp gyrofix reads, the first: \
+              \"1406851200.183 \\\"$HEHDT\\\"\"; a raw-log line is \
+              \"2014-08-01T00:00:00.183000Z $HEHDT,...\""
+            ]
+        );
+    }
 }

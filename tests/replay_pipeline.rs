@@ -260,3 +260,89 @@ fn a_replay_across_clock_steps_gives_what_went_out_live() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// What the replay counts of each file (lines, bad lines, gyro talkers) and the warnings it
+/// gives are the same on threads as on one: a gyro input that mixes a GPS's `$GPHDT` file into
+/// the gyro's, a file of CR-ended lines, a file of lines without a readable time.
+#[test]
+fn file_counts_and_warnings_are_the_same_on_threads() {
+    let dir = scratch("pipeline-counts");
+    simulate(&dir, "1");
+    let gyro = std::fs::read_to_string(dir.join("gyro.log")).unwrap();
+    let att = std::fs::read_to_string(dir.join("attitude.log")).unwrap();
+    // The GPS's headings as a second gyro file, CR-ended; and the attitude with every other
+    // line's stamp in Unix seconds, and two more: more than half of it bad.
+    let gps: String = att
+        .lines()
+        .filter_map(|l| l.split_once(' '))
+        .map(|(stamp, _)| format!("{stamp} {}\r", common::hdt("GP", 90.0)))
+        .collect();
+    std::fs::write(dir.join("gps-as-gyro.log"), gps).unwrap();
+    let mut bad = String::new();
+    for (i, l) in att.lines().enumerate() {
+        if i % 2 == 0 {
+            bad.push_str(&format!("{l}\n"));
+        } else {
+            bad.push_str(&format!(
+                "1406851200.183 {}\n",
+                l.split_once(' ').unwrap().1
+            ));
+        }
+    }
+    bad.push_str("no time at all\n\nnor here\n");
+    std::fs::write(dir.join("a-bad.log"), bad).unwrap();
+    let gyro_files = [dir.join("gyro.log"), dir.join("gps-as-gyro.log")];
+    let att_files = [dir.join("a-bad.log")];
+
+    let mut e = Engine::new(&Config::default());
+    let mut want_csv = CSV_HEADER.as_bytes().to_vec();
+    let want = LogMerge::open(&gyro_files, &att_files)
+        .unwrap()
+        .for_each_corrected(|t, input, ts, line| {
+            let c = e.handle(t, input, line);
+            if let Some(c) = &c {
+                push_row(&mut want_csv, ts, c);
+            }
+            c
+        });
+    let want_sum = summary_line(&e, &want);
+    let (csv, sum, counts) = threaded(&gyro_files, &att_files);
+    assert_eq!(counts, want);
+    assert_eq!(sum, want_sum);
+    assert!(csv == want_csv, "the CSVs differ");
+    // The numbers themselves.
+    let n_gyro = gyro.lines().count() as u64;
+    let n_att = att.lines().count() as u64;
+    let f = &counts.files;
+    assert_eq!((f[0].lines, f[0].bad), (n_gyro, 0));
+    assert_eq!(
+        (f[1].lines, f[1].bad),
+        (n_att, 0),
+        "CR-ended lines are lines"
+    );
+    assert_eq!((f[2].lines, f[2].bad), (n_att.div_ceil(2), n_att / 2 + 2));
+    let talkers = |i: usize| {
+        f[i].talkers
+            .counts()
+            .iter()
+            .map(|(t, n)| (t.as_str().to_string(), *n))
+            .collect::<Vec<_>>()
+    };
+    // Every heading the engine took, by the file and talker it came from (the simulator's
+    // gyro log has a bad line or so of its own: not a heading).
+    let he = talkers(0)[0].1;
+    assert!(n_gyro - he < 10, "{he} of {n_gyro}");
+    assert_eq!(talkers(0), [("HE".to_string(), he)]);
+    assert_eq!(talkers(1), [("GP".to_string(), n_att)]);
+    assert_eq!(he + n_att, e.stats().gyro_accepted);
+    let w = counts.warnings();
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(w[0].starts_with(&format!(
+        "{}: {} of {} lines dropped",
+        att_files[0].display(),
+        n_att / 2 + 2,
+        n_att + 2
+    )));
+    assert!(w[1].contains("from 2 talkers"), "{w:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

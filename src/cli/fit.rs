@@ -4,7 +4,7 @@ use crate::config::{Config, ModelForm};
 use crate::engine::fit::{fit, fit_auto, Coverage, Fit, StepObs};
 use crate::engine::model::{ErrorModel, Form};
 use crate::engine::{Engine, StepRecord};
-use crate::replay::LogMerge;
+use crate::replay::{LogMerge, ReplayCounts};
 use crate::time::{date_string, day_of, day_of_year, Micros, MICROS_PER_DAY};
 use std::io::Write;
 use std::path::PathBuf;
@@ -38,12 +38,27 @@ struct DayAcc {
     noon: Option<(Micros, f64)>,
 }
 
-/// Fits each UTC day of the logs in turn, the previous day's model as the prior.
+/// Fits each UTC day of the logs in turn, the previous day's model as the prior. A read error
+/// is an error, once the logs are read: [`fit_days_counted`] has the days it read too.
 pub fn fit_days(
     cfg: &Config,
     gyro: &[PathBuf],
     attitude: &[PathBuf],
 ) -> Result<Vec<DayFit>, String> {
+    let (rows, counts) = fit_days_counted(cfg, gyro, attitude)?;
+    match counts.read_error() {
+        Some(e) => Err(e),
+        None => Ok(rows),
+    }
+}
+
+/// [`fit_days`] with what was read of each file, also when a read error cut one short
+/// ([`ReplayCounts::read_error`]): the days fitted from what was read, and the counts.
+pub fn fit_days_counted(
+    cfg: &Config,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+) -> Result<(Vec<DayFit>, ReplayCounts), String> {
     let mut engine = Engine::new(cfg);
     engine.record_steps(true);
     let mut merge = LogMerge::open(gyro, attitude)?;
@@ -88,16 +103,17 @@ pub fn fit_days(
             note_step(a, &s);
         }
     };
-    merge.for_each(|t, input, _, line| {
-        engine.handle(t, input, line);
+    let counts = merge.for_each_corrected(|t, input, _, line| {
+        let c = engine.handle(t, input, line);
         take(&mut engine, &mut acc, &mut rows, &mut prior);
+        c
     });
     engine.finish();
     take(&mut engine, &mut acc, &mut rows, &mut prior);
     if let Some(a) = acc.take() {
         finish(a, &mut prior, &mut rows);
     }
-    Ok(rows)
+    Ok((rows, counts))
 }
 
 fn note_step(a: &mut DayAcc, s: &StepRecord) {
@@ -177,11 +193,15 @@ pub fn write_table(rows: &[DayFit], csv: bool, out: &mut dyn Write) -> std::io::
     Ok(())
 }
 
+/// The table of what was read, the warnings, then a read error if one cut a file short.
 pub fn run(args: &FitArgs) -> Result<(), String> {
     let cfg = args.logs.config()?;
-    let rows = fit_days(&cfg, &args.logs.gyro, &args.logs.attitude)?;
+    let (rows, counts) = fit_days_counted(&cfg, &args.logs.gyro, &args.logs.attitude)?;
     let stdout = std::io::stdout();
-    write_table(&rows, args.csv, &mut stdout.lock()).map_err(|e| e.to_string())
+    write_table(&rows, args.csv, &mut stdout.lock())
+        .map_err(|e| format!("writing the table: {e}"))?;
+    crate::replay::print_warnings(&counts);
+    counts.read_error().map_or(Ok(()), Err)
 }
 
 #[cfg(test)]

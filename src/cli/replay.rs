@@ -7,7 +7,10 @@ use std::path::PathBuf;
 /// Columns: time (the gyro line's timestamp as in the log), gyro_heading, correction (a-ghdg,
 /// GPS − gyro, degrees), corrected_heading, source (gps | estimator | model | none),
 /// uncertainty (1σ, degrees), speed_error (paper eq. 1, degrees, when position and speed are
-/// logged). The last line on stderr is `summary:` with key=value counts and figures.
+/// logged). The last line on stderr is `summary:` with key=value counts and figures; before it,
+/// `gyrofix: warning:` lines name a file that was mostly lines gyrofix could not read, and gyro
+/// files that carried more than one talker. A read error fails the replay once the CSV of what
+/// it read is written.
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
     #[command(flatten)]
@@ -25,6 +28,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), String> {
     let mut lock = stdout.lock();
     let counts =
         crate::replay::replay(&mut engine, &args.logs.gyro, &args.logs.attitude, &mut lock)?;
+    crate::replay::print_warnings(&counts);
     eprintln!("{}", crate::replay::summary_line(&engine, &counts));
     Ok(())
 }

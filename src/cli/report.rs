@@ -33,5 +33,8 @@ pub fn run(args: &ReportArgs) -> Result<(), String> {
         w.files.len(),
         w.index.display()
     );
+    for warning in &w.warnings {
+        eprintln!("gyrofix: warning: {warning}");
+    }
     Ok(())
 }

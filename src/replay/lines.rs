@@ -217,7 +217,12 @@ pub struct LogLines<R> {
     reader: LineReader<R>,
     iso: IsoParser,
     bad: u64,
+    /// The start of the first bad line: a warning about a file of bad lines shows what they are.
+    first_bad: Option<Vec<u8>>,
 }
+
+/// Bytes of the first bad line kept.
+const SAMPLE: usize = 100;
 
 impl<R: Read> LogLines<R> {
     pub fn new(src: R) -> Self {
@@ -225,6 +230,7 @@ impl<R: Read> LogLines<R> {
             reader: LineReader::new(src),
             iso: IsoParser::default(),
             bad: 0,
+            first_bad: None,
         }
     }
 
@@ -243,10 +249,12 @@ impl<R: Read> LogLines<R> {
                 sp
             } else {
                 self.bad += 1;
+                self.first_bad.get_or_insert_with(|| sample(line));
                 continue;
             };
             let Some(t) = self.iso.parse(&line[..sp]) else {
                 self.bad += 1;
+                self.first_bad.get_or_insert_with(|| sample(line));
                 continue;
             };
             let start = sp + 1 + line[sp + 1..].iter().take_while(|&&b| b == b' ').count();
@@ -273,10 +281,20 @@ impl<R: Read> LogLines<R> {
         self.reader.error()
     }
 
+    /// The start of the first line without a timestamp that parses.
+    pub fn first_bad(&self) -> Option<&[u8]> {
+        self.first_bad.as_deref()
+    }
+
     /// Whether the log's lines end in a CR alone.
     pub fn cr_lines(&self) -> bool {
         self.reader.cr_lines()
     }
+}
+
+#[cold]
+fn sample(line: &[u8]) -> Vec<u8> {
+    line[..line.len().min(SAMPLE)].to_vec()
 }
 
 /// Where the timestamp of a line not in the raw log's own layout ends: at the first space, or,
@@ -348,6 +366,7 @@ mod tests {
         assert_eq!(l.bytes(b.sentence.clone()), b"$B");
         assert!(l.next_line().is_none());
         assert_eq!(l.bad_lines(), 2);
+        assert_eq!(l.first_bad(), Some(&b"no-stamp $X"[..]));
     }
 
     proptest! {

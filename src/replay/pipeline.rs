@@ -9,10 +9,11 @@
 //!
 //! Records travel in batches over bounded channels, and emptied batches go back to be refilled,
 //! so memory stays the same however long the logs are. A failed write ends the replay: the
-//! engine thread and the readers stop when their channel closes.
+//! engine thread and the readers stop when their channel closes. A failed read ends its file
+//! only: the replay goes on with the others, and fails once the CSV of what it read is out.
 
 use super::csv::{RowWriter, CSV_HEADER};
-use super::{inputs, open_log, LogLines, ReplayCounts, StepOrder};
+use super::{open_all, FileCounts, LogLines, ReplayCounts, StepOrder, Talkers};
 use crate::engine::{Corrected, Engine, Input};
 use crate::sentence::{self, HeadingKind, ParseOptions, Reject, Sentence, Talker, ThsMode};
 use crate::time::Micros;
@@ -113,14 +114,16 @@ fn slice(stamps: &[u8], (at, len): (u32, u16)) -> &[u8] {
     &stamps[at as usize..at as usize + len as usize]
 }
 
-/// A reader thread: one file into batches of parsed records. Returns its bad-line count.
+/// A reader thread: one file into batches of parsed records. Returns what it read; its lines
+/// are counted a batch at a time.
 fn read_file(
     mut lines: LogLines<File>,
+    mut counts: FileCounts,
     keep_stamps: bool,
     opts: ParseOptions,
     tx: SyncSender<Batch>,
     free: Receiver<Batch>,
-) -> u64 {
+) -> FileCounts {
     loop {
         let mut b = free.try_recv().unwrap_or_default();
         b.recs.clear();
@@ -147,8 +150,10 @@ fn read_file(
             });
         }
         let last = b.recs.len() < BATCH;
+        counts.lines += b.recs.len() as u64;
         if (!b.recs.is_empty() && tx.send(b).is_err()) || last {
-            return lines.bad_lines();
+            counts.read_from(&lines);
+            return counts;
         }
     }
 }
@@ -161,6 +166,8 @@ struct Stream {
     cur: Batch,
     at: usize,
     ended: bool,
+    /// The gyro headings' talkers (a gyro file of `$GPHDT` is a GPS's file under `--gyro`).
+    talkers: Talkers,
 }
 
 impl Stream {
@@ -195,12 +202,13 @@ impl Stream {
 }
 
 /// The engine thread: records in time order through the engine, corrected headings out.
+/// Returns each file's talkers.
 fn run_engine(
     engine: &mut Engine,
     mut streams: Vec<Stream>,
     tx: SyncSender<RowBatch>,
     free: Receiver<RowBatch>,
-) {
+) -> Vec<Talkers> {
     let mut out = RowBatch::default();
     let mut order = StepOrder::new(streams.len());
     for (i, s) in streams.iter_mut().enumerate() {
@@ -213,6 +221,7 @@ fn run_engine(
         // an attitude file's HDT (a Seapath's `$INHDT`) is attitude, through `handle_parsed`.
         let corrected = match (s.input, rec.what) {
             (Input::Gyro, What::Hdt { talker, heading }) => {
+                s.talkers.note(talker);
                 engine.handle_gyro_heading(rec.t, heading, HeadingKind::Hdt, talker)
             }
             (
@@ -222,7 +231,10 @@ fn run_engine(
                     heading,
                     mode,
                 },
-            ) => engine.handle_gyro_heading(rec.t, heading, HeadingKind::Ths(mode), talker),
+            ) => {
+                s.talkers.note(talker);
+                engine.handle_gyro_heading(rec.t, heading, HeadingKind::Ths(mode), talker)
+            }
             (input, what) => engine.handle_parsed(rec.t, input, what.parsed(&s.cur.others)),
         };
         if let Some(c) = corrected {
@@ -235,7 +247,7 @@ fn run_engine(
                 next.rows.clear();
                 next.stamps.clear();
                 if tx.send(std::mem::replace(&mut out, next)).is_err() {
-                    return;
+                    break;
                 }
             }
         }
@@ -246,6 +258,7 @@ fn run_engine(
     if !out.rows.is_empty() {
         let _ = tx.send(out);
     }
+    streams.into_iter().map(|s| s.talkers).collect()
 }
 
 /// A thread's result; its panic goes on in the caller.
@@ -253,7 +266,9 @@ fn join<T>(h: thread::ScopedJoinHandle<'_, T>) -> T {
     h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
 }
 
-/// Replays the logs through `engine`, writing CSV to `out`.
+/// Replays the logs through `engine`, writing CSV to `out`. A file that a read error ended
+/// early fails the replay with [`ReplayCounts::read_error`], once the CSV of everything read
+/// (of it and of the other files) is written.
 pub fn replay(
     engine: &mut Engine,
     gyro: &[PathBuf],
@@ -261,23 +276,21 @@ pub fn replay(
     out: &mut dyn Write,
 ) -> Result<ReplayCounts, String> {
     // Every file opens before anything runs: a missing one is an error, not a shorter replay.
-    let mut files = Vec::new();
-    for (p, input) in inputs(gyro, attitude) {
-        files.push((LogLines::new(open_log(p)?), input));
-    }
+    let files = open_all(gyro, attitude)?;
     let opts = [Input::Gyro, Input::Attitude].map(|i| engine.parse_options(i));
     thread::scope(|scope| {
         let mut readers = Vec::new();
         let mut streams = Vec::new();
-        for (lines, input) in files {
+        for super::Opened { lines, input, path } in files {
             let (tx, rx) = sync_channel(DEPTH);
             let (free_tx, free_rx) = channel();
             let o = opts[input as usize];
+            let counts = FileCounts::new(&path, input);
             readers.push(
                 thread::Builder::new()
                     .name("replay-read".into())
                     .spawn_scoped(scope, move || {
-                        read_file(lines, input == Input::Gyro, o, tx, free_rx)
+                        read_file(lines, counts, input == Input::Gyro, o, tx, free_rx)
                     })
                     .map_err(|e| format!("starting a reader thread: {e}"))?,
             );
@@ -288,6 +301,7 @@ pub fn replay(
                 cur: Batch::default(),
                 at: 0,
                 ended: false,
+                talkers: Talkers::default(),
             });
         }
         let (row_tx, row_rx) = sync_channel(DEPTH);
@@ -315,15 +329,21 @@ pub fn replay(
                 written = out.write_all(writer.take());
             }
         }
-        join(engine_thread);
-        let bad_log_lines: u64 = readers.into_iter().map(join).sum();
+        let talkers = join(engine_thread);
+        let files: Vec<FileCounts> = readers
+            .into_iter()
+            .map(join)
+            .zip(talkers)
+            .map(|(f, talkers)| FileCounts { talkers, ..f })
+            .collect();
         written
             .and_then(|_| out.write_all(writer.take()))
             .and_then(|_| out.flush())
             .map_err(|e| format!("writing the CSV: {e}"))?;
-        Ok(ReplayCounts {
-            bad_log_lines,
-            rows,
-        })
+        let counts = ReplayCounts::of(files, rows);
+        match counts.read_error() {
+            Some(e) => Err(e),
+            None => Ok(counts),
+        }
     })
 }

@@ -75,6 +75,8 @@ pub struct Collected {
     pub rows_with_speed: u64,
     pub good_steps: u64,
     pub bad_log_lines: u64,
+    /// What was read of each file; a read error is in here ([`build`] fails with it).
+    pub counts: crate::replay::ReplayCounts,
     /// The engine's summary at the end (`gyrofix replay`'s summary line).
     pub summary: String,
     pub final_model: Option<crate::engine::model::ErrorModel>,
@@ -154,9 +156,10 @@ pub fn collect(
     engine.record_steps(true);
     let mut c = Collected::default();
     let mut ticker = Ticker::new("report");
-    let counts = merge.for_each(|t, input, _, line| {
+    let counts = merge.for_each_corrected(|t, input, _, line| {
         ticker.tick(t);
-        if let Some(out) = engine.handle(t, input, line) {
+        let corrected = engine.handle(t, input, line);
+        if let Some(out) = corrected {
             c.first.get_or_insert(t);
             c.last = Some(t);
             c.rows += 1;
@@ -175,6 +178,7 @@ pub fn collect(
         for s in engine.take_steps() {
             c.step(&s);
         }
+        corrected
     });
     engine.finish();
     for s in engine.take_steps() {
@@ -185,6 +189,7 @@ pub fn collect(
     c.summary = crate::replay::summary_line(&engine, &counts);
     c.final_model = engine.model();
     c.lag_s = engine.lag_s();
+    c.counts = counts;
     Ok(c)
 }
 
@@ -193,6 +198,8 @@ pub fn collect(
 pub struct Written {
     pub files: Vec<PathBuf>,
     pub index: PathBuf,
+    /// [`crate::replay::ReplayCounts::warnings`] of the logs, for stderr.
+    pub warnings: Vec<String>,
 }
 
 /// Extra material for the page (the demo's score table).
@@ -203,7 +210,8 @@ pub struct Extra {
     pub sections: Vec<(String, String)>,
 }
 
-/// The whole report: collect, fit the days, draw, write `dir` (created if missing).
+/// The whole report: collect, fit the days, draw, write `dir` (created if missing). A read error
+/// that cut a file short fails it, once the report of what was read is written.
 pub fn build(
     cfg: &Config,
     engine: Engine,
@@ -213,7 +221,7 @@ pub fn build(
     extra: &Extra,
 ) -> Result<Written, String> {
     let c = collect(engine, gyro, attitude)?;
-    let days = crate::cli::fit::fit_days(cfg, gyro, attitude)?;
+    let (days, fit_counts) = crate::cli::fit::fit_days_counted(cfg, gyro, attitude)?;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let fig4 = heading::figure(&c, &days);
     let fig6 = timeline::correction_figure(&c);
@@ -237,9 +245,14 @@ pub fn build(
     )?;
     let page = html::index(&c, &days, &fig4, &fig6, xtrack.as_deref(), &table, extra);
     write("index.html", &page)?;
+    // Either pass may have met the error (a file read twice can fail the second time).
+    if let Some(e) = c.counts.read_error().or_else(|| fit_counts.read_error()) {
+        return Err(e);
+    }
     Ok(Written {
         index: dir.join("index.html"),
         files,
+        warnings: c.counts.warnings(),
     })
 }
 
