@@ -328,6 +328,21 @@ fn assert_full_is_an_error(o: &Output, what: &str) {
     assert!(!stderr(o).contains("panicked"), "{what}: {}", stderr(o));
 }
 
+/// replay and fit stream their product: a reader that went away (`| head`) ends them as quietly
+/// as the other commands, a full disk is an error.
+#[test]
+fn replay_and_fit_survive_a_closed_or_full_stdout() {
+    let (g, a) = (
+        data("NBP1406_gyr1-2014-08-01"),
+        data("NBP1406_seap-2014-08-01"),
+    );
+    for cmd in ["replay", "fit"] {
+        let args = [cmd, "--gyro", g.as_str(), "--attitude", a.as_str()];
+        assert_quiet_on_closed_pipe(&stdout_closed(gyrofix().args(args)), cmd);
+        assert_full_is_an_error(&stdout_full(gyrofix().args(args)), cmd);
+    }
+}
+
 #[test]
 fn completions_and_check_config_survive_a_closed_or_full_stdout() {
     let example = format!("{}/config/gyrofix.toml", env!("CARGO_MANIFEST_DIR"));

@@ -198,8 +198,11 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
     let cfg = args.logs.config()?;
     let (rows, counts) = fit_days_counted(&cfg, &args.logs.gyro, &args.logs.attitude)?;
     let stdout = std::io::stdout();
-    write_table(&rows, args.csv, &mut stdout.lock())
-        .map_err(|e| format!("writing the table: {e}"))?;
+    match write_table(&rows, args.csv, &mut stdout.lock()) {
+        Ok(()) => {}
+        Err(e) if super::is_closed_pipe(&e) => return Ok(()),
+        Err(e) => return Err(format!("writing to stdout: {}", super::io_reason(&e))),
+    }
     crate::replay::print_warnings(&counts);
     counts.read_error().map_or(Ok(()), Err)
 }

@@ -81,6 +81,57 @@ pub fn print(bytes: &[u8]) -> Result<(), String> {
 }
 
 /// True for the error a write gets when the reading end of its pipe or socket is closed.
+/// Stdout for a command whose product streams out as it is made (replay's CSV): it remembers
+/// how a write failed, so the command can end as [`print`] does (quietly for a closed pipe, the
+/// same one-line error otherwise), however deep in it the write failed.
+pub struct PipeOut<W> {
+    inner: W,
+    failed: Option<std::io::Error>,
+}
+
+impl<W: Write> PipeOut<W> {
+    pub fn new(inner: W) -> PipeOut<W> {
+        PipeOut {
+            inner,
+            failed: None,
+        }
+    }
+
+    /// After the command failed: `Some(Ok)` when the reader closed its end (`| head`, not the
+    /// command's failure), `Some(Err)` with [`print`]'s message for another write error, `None`
+    /// when no write failed (the failure was something else).
+    pub fn outcome(&self) -> Option<Result<(), String>> {
+        self.failed.as_ref().map(|e| {
+            if is_closed_pipe(e) {
+                Ok(())
+            } else {
+                Err(format!("writing to stdout: {}", io_reason(e)))
+            }
+        })
+    }
+
+    fn keep<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r {
+            if self.failed.is_none() {
+                self.failed = Some(std::io::Error::new(e.kind(), e.to_string()));
+            }
+        }
+        r
+    }
+}
+
+impl<W: Write> Write for PipeOut<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
+    }
+}
+
 pub fn is_closed_pipe(e: &std::io::Error) -> bool {
     e.kind() == std::io::ErrorKind::BrokenPipe
 }

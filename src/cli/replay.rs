@@ -24,10 +24,13 @@ pub struct ReplayArgs {
 pub fn run(args: &ReplayArgs) -> Result<(), String> {
     let cfg = args.logs.config()?;
     let mut engine = super::engine_from(&cfg, args.state.as_deref())?;
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
+    let mut out = super::PipeOut::new(std::io::stdout().lock());
     let counts =
-        crate::replay::replay(&mut engine, &args.logs.gyro, &args.logs.attitude, &mut lock)?;
+        match crate::replay::replay(&mut engine, &args.logs.gyro, &args.logs.attitude, &mut out) {
+            Ok(c) => c,
+            // `| head`: the reader has what it wanted; a full disk: print's one-line error.
+            Err(e) => return out.outcome().unwrap_or(Err(e)),
+        };
     crate::replay::print_warnings(&counts);
     eprintln!("{}", crate::replay::summary_line(&engine, &counts));
     Ok(())
