@@ -105,9 +105,13 @@ impl SpaceWatch {
     }
 }
 
-/// `12.3 GB`.
+/// `12.3 GB`, or `31 MB` below a gigabyte (a drill's tmpfs said `0.0 GB free` with 5 h left).
 pub fn gigabytes(bytes: u64) -> String {
-    format!("{:.1} GB", bytes as f64 / 1e9)
+    if bytes >= 1_000_000_000 {
+        format!("{:.1} GB", bytes as f64 / 1e9)
+    } else {
+        format!("{} MB", bytes / 1_000_000)
+    }
 }
 
 /// `6.1 days` or `9.5 h`.
@@ -238,5 +242,6 @@ mod tests {
         assert_eq!(days(DAY * 6 + DAY / 10), "6.1 days");
         assert_eq!(days(Duration::from_secs(9 * 3600 + 1800)), "9.5 h");
         assert_eq!(gigabytes(12_345_678_901), "12.3 GB");
+        assert_eq!(gigabytes(31_457_280), "31 MB");
     }
 }
