@@ -343,6 +343,46 @@ fn replay_and_fit_survive_a_closed_or_full_stdout() {
     }
 }
 
+/// `gyrofix demo --live | head -1`: once the reader has gone the demo ends, as on Ctrl-C, instead
+/// of running in real time for the --hours asked (here an hour).
+#[test]
+fn a_live_demo_ends_when_its_reader_goes() {
+    use std::sync::mpsc;
+    let dir = scratch_dir("live-demo").join("out");
+    let child = gyrofix()
+        .args([
+            "demo",
+            "--live",
+            "--hours",
+            "1",
+            "--warmup-hours",
+            "0",
+            "--no-report",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout({
+            let (r, w) = nix::unistd::pipe().unwrap();
+            drop(r);
+            Stdio::from(w)
+        })
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tx, rx) = mpsc::channel();
+    let pid = child.id();
+    std::thread::spawn(move || tx.send(child.wait_with_output().unwrap()).unwrap());
+    // Liveness, not speed: before the fix it ran for the hour.
+    let out = rx
+        .recv_timeout(std::time::Duration::from_secs(120))
+        .unwrap_or_else(|_| {
+            let _ = Command::new("kill").arg(pid.to_string()).status();
+            panic!("the live demo went on after its stdout closed")
+        });
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+}
+
 #[test]
 fn completions_and_check_config_survive_a_closed_or_full_stdout() {
     let example = format!("{}/config/gyrofix.toml", env!("CARGO_MANIFEST_DIR"));

@@ -285,11 +285,26 @@ async fn survey(
         queue: 4096,
     }];
     if pace == Pace::Live {
+        // The corrected NMEA on stdout is the live demo's product: when its reader goes away
+        // (`| head`), the demo ends as on Ctrl-C. The daemon's own stdout output would only
+        // count the failed writes and run on for the rest of the year.
+        let (stx, mut srx) = mpsc::channel::<Vec<u8>>(64);
         outputs.push(OutputSpec {
             name: "stdout".into(),
-            sink: OutputSink::Stdout,
+            sink: OutputSink::Channel(stx),
             format: OutputFormat::default(),
             queue: 64,
+        });
+        let stop = stop_tx.clone();
+        tokio::spawn(async move {
+            use tokio::io::AsyncWriteExt;
+            let mut out = tokio::io::stdout();
+            while let Some(s) = srx.recv().await {
+                if out.write_all(&s).await.is_err() || out.flush().await.is_err() {
+                    let _ = stop.send(true);
+                    break;
+                }
+            }
         });
     }
     let edges = Edges {
