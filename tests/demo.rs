@@ -141,6 +141,46 @@ fn box_after_warm_up_beats_raw_and_hold_last_in_gaps() {
     );
 }
 
+/// The box's gaps over three seeds, the paper's estimator against the `offset` variant (README:
+/// measured 0.136/0.129/0.238° against 0.133/0.108/0.143°). Offset keeps the GPS's last offset
+/// across a turn, so the drift the model cannot know does not come back with it: within
+/// DESIGN §2's 0.15° on every seed, and never worse than the paper's.
+#[test]
+fn the_offset_estimator_holds_the_box_gaps_within_the_target_on_three_seeds() {
+    use gyrofix::config::EstimatorKind;
+    for seed in 1..=3 {
+        let score = |estimator| {
+            let plan = Plan {
+                scenario: Scenario::Box,
+                hours: 24.0,
+                seed,
+                ..Plan::default()
+            };
+            let dir = scratch(&format!("est-{seed}"));
+            let mut cfg = demo::demo_config(&dir, demo::Pace::Simulated);
+            cfg.correction.estimator = estimator;
+            let (mut engine, _): (Engine, _) =
+                demo::warm_up(&cfg, &plan, &mut demo::progress::Progress::hidden()).unwrap();
+            demo::replay_score(&mut engine, plan.survey()).unwrap()
+        };
+        let (paper, offset) = (score(EstimatorKind::Paper), score(EstimatorKind::Offset));
+        eprintln!(
+            "box seed {seed}: in gaps paper {:.3}°, offset {:.3}°, holding {:.3}°",
+            paper.corrected_gap.rms_deg, offset.corrected_gap.rms_deg, offset.hold_last_gap.rms_deg
+        );
+        assert!(
+            offset.corrected_gap.rms_deg <= 0.15,
+            "seed {seed}: {:.3}",
+            offset.corrected_gap.rms_deg
+        );
+        assert!(
+            offset.corrected_gap.rms_deg <= paper.corrected_gap.rms_deg + 0.005,
+            "seed {seed}"
+        );
+        assert!(offset.corrected_gps.rms_deg <= 0.05, "seed {seed}");
+    }
+}
+
 #[test]
 fn powerfail_after_warm_up_beats_raw_and_hold_last_in_gaps() {
     let s = scenario_score(Scenario::Powerfail, 24.0);
