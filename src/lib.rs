@@ -11,6 +11,27 @@
 //! - [`demo`]: `gyrofix demo`, the daemon's pipeline on the simulator, scored against its truth;
 //! - [`cli`]: the subcommands behind the thin `main.rs`.
 
+/// `eprintln!` that never panics: a message to the person at the terminal is not worth a
+/// panic when stderr cannot be written (`2>/dev/full`, a closed pipe); it is dropped.
+macro_rules! say {
+    () => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr());
+    }};
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// `eprint!` that never panics, as [`say!`].
+macro_rules! say_part {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod angle;
 pub mod cli;
 pub mod config;

@@ -350,7 +350,7 @@ impl LogMerge {
 /// when they are done, where the last lines are read.
 pub fn print_warnings(counts: &ReplayCounts) {
     for w in counts.warnings() {
-        eprintln!("gyrofix: warning: {w}");
+        say!("gyrofix: warning: {w}");
     }
 }
 

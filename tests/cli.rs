@@ -383,6 +383,60 @@ fn a_live_demo_ends_when_its_reader_goes() {
     assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
 }
 
+/// Messages on a stderr that cannot be written (`2>/dev/full`) are dropped, not a panic: the
+/// product on stdout is what counts.
+#[test]
+fn a_full_stderr_is_not_a_panic() {
+    let (g, a) = (
+        data("NBP1406_gyr1-2014-08-01"),
+        data("NBP1406_seap-2014-08-01"),
+    );
+    let dir = scratch_dir("full-stderr");
+    let full = || Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    let runs: [(&str, Vec<String>); 3] = [
+        (
+            "replay",
+            ["replay", "--gyro", &g, "--attitude", &a]
+                .map(String::from)
+                .to_vec(),
+        ),
+        (
+            "simulate",
+            ["simulate", "--hours", "0.01", "--out"]
+                .map(String::from)
+                .into_iter()
+                .chain([dir.join("sim").display().to_string()])
+                .collect(),
+        ),
+        (
+            "demo",
+            [
+                "demo",
+                "--hours",
+                "0.01",
+                "--warmup-hours",
+                "0",
+                "--no-report",
+                "--out",
+            ]
+            .map(String::from)
+            .into_iter()
+            .chain([dir.join("demo").display().to_string()])
+            .collect(),
+        ),
+    ];
+    for (what, args) in runs {
+        let out = gyrofix().args(&args).stderr(full()).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{what}");
+        let product = if what == "simulate" {
+            std::fs::metadata(dir.join("sim/gyro.log")).is_ok_and(|m| m.len() > 0)
+        } else {
+            !out.stdout.is_empty()
+        };
+        assert!(product, "{what}: its product still goes out");
+    }
+}
+
 #[test]
 fn completions_and_check_config_survive_a_closed_or_full_stdout() {
     let example = format!("{}/config/gyrofix.toml", env!("CARGO_MANIFEST_DIR"));

@@ -232,7 +232,7 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     };
     let cfg = demo::demo_config(&dir, pace);
     let tty = demo::stderr_is_terminal();
-    eprintln!(
+    say!(
         "gyrofix demo: scenario {}, seed {}, simulated gyro lag {} s{}",
         plan.scenario,
         plan.seed,
@@ -273,18 +273,18 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
             warm.wall.as_secs_f64(),
             cfg.state.path.display()
         );
-        eprintln!("{note}");
+        say!("{note}");
         notes.push(note);
         drop(e);
         warm_state = Some(warm.state);
     } else {
         let note = "no warm-up: the engine starts cold (it holds the last GPS correction in gaps until Θm and Θi are both known)";
-        eprintln!("{note}");
+        say!("{note}");
         notes.push(note.to_string());
     }
 
     let s = plan.survey();
-    eprintln!(
+    say!(
         "survey (scored): {} h of {} from {} through the daemon's pipeline (input tasks, fusion, engine, outputs, raw logs, state) on {}",
         plan.hours,
         plan.scenario,
@@ -297,7 +297,7 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     );
     if let Some((off, on)) = s.power_cut() {
         if on <= s.end() {
-            eprintln!(
+            say!(
                 "  the gyro loses power {} to {} and comes back with another error curve",
                 &iso_string(off)[11..16],
                 &iso_string(on)[11..16]
@@ -307,9 +307,9 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     let progress = Progress::new("survey", s.start, s.end(), tty);
     let r = demo::run_pipeline(cfg.clone(), &plan, pace, progress)?;
     let line = survey_lines(&r);
-    eprintln!("{line}");
+    say!("{line}");
     notes.push(line);
-    eprintln!("daemon: {}", r.status);
+    say!("daemon: {}", r.status);
 
     let table = table(&r.score);
     // The file first, so that a failing stdout still leaves the table on disk. A closed stdout
@@ -324,16 +324,16 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
         );
         let text = format!("{table}\n{}", notes.join("\n"));
         let index = write_report(&cfg, &dir, warm_state.as_ref(), title, text)?;
-        eprintln!("report: {}", index.display());
+        say!("report: {}", index.display());
     }
-    eprintln!("demo: files in {}", dir.display());
+    say!("demo: files in {}", dir.display());
     if !r.interrupted && (r.missing_outputs > 0 || r.unmatched_outputs > 0) {
         return Err(format!(
             "{} well-formed gyro lines got no corrected sentence and {} sentences matched no gyro line",
             r.missing_outputs, r.unmatched_outputs
         ));
     }
-    eprintln!(
+    say!(
         "every well-formed gyro line got exactly one corrected sentence ({})",
         r.outputs
     );

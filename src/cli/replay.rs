@@ -32,6 +32,6 @@ pub fn run(args: &ReplayArgs) -> Result<(), String> {
             Err(e) => return out.outcome().unwrap_or(Err(e)),
         };
     crate::replay::print_warnings(&counts);
-    eprintln!("{}", crate::replay::summary_line(&engine, &counts));
+    say!("{}", crate::replay::summary_line(&engine, &counts));
     Ok(())
 }

@@ -28,13 +28,13 @@ pub fn run(args: &ReportArgs) -> Result<(), String> {
         &args.out,
         &crate::report::Extra::default(),
     )?;
-    eprintln!(
+    say!(
         "report: {} files; open {}",
         w.files.len(),
         w.index.display()
     );
     for warning in &w.warnings {
-        eprintln!("gyrofix: warning: {warning}");
+        say!("gyrofix: warning: {warning}");
     }
     Ok(())
 }

@@ -136,7 +136,7 @@ pub fn write_run(cfg: SimConfig, dir: &Path) -> Result<Written, String> {
 /// `gyrofix simulate ...`.
 pub fn run(args: &SimulateArgs) -> Result<(), String> {
     let n = write_run(args.config(), &args.out)?;
-    eprintln!(
+    say!(
         "simulate: {} {} h, seed {}: {} gyro lines, {} attitude lines in {}",
         args.scenario,
         args.hours,

@@ -63,7 +63,7 @@ impl Progress {
             }
         } else if f * 10.0 >= self.next_tenth as f64 && self.next_tenth < 10 {
             self.next_tenth = (f * 10.0).floor() as u32 + 1;
-            eprintln!(
+            say!(
                 "{}: {:3.0} % ship time {} after {:.1} s",
                 self.label,
                 f * 100.0,
@@ -99,9 +99,9 @@ impl Progress {
         let end = self.end;
         if self.tty {
             self.draw(end, 1.0);
-            eprintln!();
+            say!();
         } else {
-            eprintln!(
+            say!(
                 "{}: 100 % in {:.1} s",
                 self.label,
                 self.wall.elapsed().as_secs_f64()

@@ -131,7 +131,7 @@ impl Ticker {
             return;
         }
         self.last = Instant::now();
-        eprint!(
+        say_part!(
             "\r{}: {} ({} lines, {:.1} s) ",
             self.label,
             &iso_string(t)[..19],
@@ -141,7 +141,7 @@ impl Ticker {
     }
     fn done(&self) {
         if self.on && self.calls >= 8192 {
-            eprintln!();
+            say!();
         }
     }
 }
