@@ -31,6 +31,10 @@ const FSYNC_EVERY: Duration = Duration::from_secs(60);
 const RETRY_EVERY: Duration = Duration::from_secs(10);
 const REPORT_EVERY: Duration = Duration::from_secs(60);
 const SPACE_EVERY: Duration = Duration::from_secs(60);
+/// Writing must have gone on this long without a failure before "writing again" is said. At the
+/// edge of a full disk one short write still fits and the next file's does not: the 20-min drill's
+/// journal had "failing" and "writing again" three times within a second.
+const STEADY: Duration = Duration::from_secs(10);
 /// Lines held for the writer before new ones are dropped (minutes of input at 20 Hz).
 pub const CHANNEL: usize = 16_384;
 
@@ -149,6 +153,8 @@ struct Writer {
     failing: Option<(String, Instant)>,
     retry_at: Option<Instant>,
     dropped_at_report: u64,
+    /// While failing: since when every flush has gone through ([`STEADY`]).
+    ok_since: Option<Instant>,
     /// Bytes handed to the files, for the rate the disk fills at.
     bytes: u64,
     started: Instant,
@@ -213,6 +219,7 @@ impl Writer {
             failing: None,
             retry_at: None,
             dropped_at_report: 0,
+            ok_since: None,
             bytes: 0,
             started: Instant::now(),
             space: SpaceWatch::new(low_space),
@@ -256,6 +263,7 @@ impl Writer {
     }
 
     fn fail(&mut self, what: &str, path: &Path, e: std::io::Error) {
+        self.ok_since = None;
         let msg = format!("{what} {}: {e}", path.display());
         match &self.failing {
             None => {
@@ -274,14 +282,22 @@ impl Writer {
         self.retry_at = Some(Instant::now() + RETRY_EVERY);
     }
 
+    /// A flush went through while failing: the episode ends once that has lasted [`STEADY`]; a
+    /// failure before then is the same episode, not a new one to report.
     fn recovered(&mut self) {
+        let now = Instant::now();
+        let since = *self.ok_since.get_or_insert(now);
+        self.retry_at = None;
+        if now.duration_since(since) < STEADY {
+            return;
+        }
+        self.ok_since = None;
         if self.failing.take().is_some() {
             info!(
                 dropped = self.counters.dropped.load(Relaxed) - self.dropped_at_report,
                 "raw log writing again"
             );
         }
-        self.retry_at = None;
     }
 
     fn write(&mut self, t: Micros, input: Input, line: &[u8]) {
@@ -580,6 +596,50 @@ mod tests {
             read("attitude-2026-12-14.log"),
             "2026-12-14T00:00:00.200000Z $X\n"
         );
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    /// A disk at the edge of full takes one write and refuses the next: one episode, reported
+    /// once, until the writing has gone on for [`STEADY`] (the drill's journal flapped).
+    #[test]
+    fn a_disk_at_the_edge_of_full_is_one_episode() {
+        let d = fresh_dir("gyrofix-rawlog-edge");
+        std::fs::create_dir_all(&d).unwrap();
+        let t = crate::time::parse_iso(b"2026-12-13T09:00:00Z").unwrap();
+        let path = d.join(file_name(Input::Gyro, day_of(t)));
+        let real = d.join("real.log");
+        let point = |to: &Path| {
+            let _ = std::fs::remove_file(&path);
+            std::os::unix::fs::symlink(to, &path).unwrap();
+        };
+        let counters = Arc::new(RawLogCounters::default());
+        let mut w = Writer::new(d.clone(), counters.clone(), Duration::ZERO);
+        let hdt = b"$HEHDT,183.00,T*17";
+        // Each line opens the file anew, as after the failure that closed it: here the disk
+        // takes it or not.
+        let line = |w: &mut Writer, to: &Path| {
+            point(to);
+            w.files[0] = None;
+            w.retry_at = None; // the retry is due
+            w.write(t, Input::Gyro, hdt);
+            w.flush();
+        };
+        line(&mut w, Path::new("/dev/full"));
+        let first = w.failing.clone().expect("failing").1;
+        line(&mut w, &real);
+        assert!(w.failing.is_some(), "one good flush is not the end of it");
+        line(&mut w, Path::new("/dev/full"));
+        assert_eq!(
+            w.failing.as_ref().map(|f| f.1),
+            Some(first),
+            "the same episode"
+        );
+        line(&mut w, &real);
+        assert!(w.failing.is_some());
+        w.ok_since = Some(Instant::now() - STEADY);
+        line(&mut w, &real);
+        assert!(w.failing.is_none(), "steady for STEADY: writing again");
+        assert_eq!(std::fs::read_to_string(&real).unwrap().lines().count(), 3);
         std::fs::remove_dir_all(d).unwrap();
     }
 
