@@ -192,8 +192,9 @@ fn check_config_refuses_what_the_daemon_refuses() {
     std::fs::write(
         &wiring,
         format!(
-            "[gyro]\nport = \"{}\"\n[attitude]\nport = \"/dev/null\"\n[[output]]\nkind = \"serial\"\n\
-             port = \"/dev/null\"\n[state]\npath = \"{}\"\n",
+            "[gyro]\nport = \"{}\"\n[attitude]\nport = \"/dev/null\"\nbaud = 4800\n[[output]]\n\
+             kind = \"serial\"\nport = \"/dev/null\"\nbaud = 4800\n[[output]]\nkind = \"serial\"\n\
+             port = \"/dev/null\"\nbaud = 19200\n[state]\npath = \"{}\"\n",
             plain.display(),
             dir.display()
         ),
@@ -209,12 +210,20 @@ fn check_config_refuses_what_the_daemon_refuses() {
     assert!(!run.status.success());
     for want in [
         "is not a serial device",
-        "/dev/null is the same line as attitude.port",
+        // output[1] writes the attitude line again, and at another rate.
+        "/dev/null is the same line as attitude.port, read and written at 4800 and 19200 baud",
+        "/dev/null is the same line as output[0].port, one line per instrument and per output: every sentence would go out twice",
         "is a directory: name the state file",
     ] {
         assert!(err.contains(want), "check-config: {want:?} not in {err}");
         assert!(run_err.contains(want), "run: {want:?} not in {run_err}");
     }
+    // The attitude line written by output[0] at the same 4800 baud is a split cable: said, not
+    // refused.
+    let split = "key `output[0].port`: warning: /dev/null is the same line as attitude.port, \
+                 read and written: right for a split cable";
+    assert!(err.contains(split), "{err}");
+    assert!(!run_err.contains("output[0].port]"), "{run_err}");
 
     // The daemon starts with these, and says so.
     let warned = dir.join("warned.toml");

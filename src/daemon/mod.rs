@@ -211,12 +211,23 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
             _ => {}
         }
     }
-    // Two readers of one line split its sentences between them; a line both read and written
-    // is the wrong wiring.
-    let mut ports: Vec<(String, std::path::PathBuf)> = Vec::new();
+    // Two readers of one line split its sentences between them, and two writers send every
+    // sentence twice. One line read and written is a split cable (RX from the instrument, TX to
+    // the ADCP) and works, at one baud rate: the second open sets the line for both.
+    let mut ports: Vec<(String, std::path::PathBuf, bool, u32)> = Vec::new();
     let named = [
-        ("gyro.port".to_string(), cfg.gyro.port.as_ref()),
-        ("attitude.port".to_string(), cfg.attitude.port.as_ref()),
+        (
+            "gyro.port".to_string(),
+            cfg.gyro.port.as_ref(),
+            true,
+            cfg.gyro.baud,
+        ),
+        (
+            "attitude.port".to_string(),
+            cfg.attitude.port.as_ref(),
+            true,
+            cfg.attitude.baud,
+        ),
     ]
     .into_iter()
     .chain(cfg.output.iter().enumerate().map(|(i, o)| {
@@ -224,22 +235,46 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
         (
             format!("output[{i}].port"),
             o.port.as_ref().filter(|_| serial),
+            false,
+            o.baud,
         )
     }));
-    for (key, port) in named {
+    for (key, port, input, baud) in named {
         let Some(p) = port else { continue };
         let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-        if let Some((first, _)) = ports.iter().find(|(_, q)| *q == real) {
+        for (first, _, first_input, first_baud) in ports.iter().filter(|(_, q, _, _)| *q == real) {
+            let (refused, why) = if *first_input == input {
+                let what = if input {
+                    "two readers would split its sentences"
+                } else {
+                    "every sentence would go out twice"
+                };
+                (
+                    true,
+                    format!("one line per instrument and per output: {what}"),
+                )
+            } else if *first_baud != baud {
+                (
+                    true,
+                    format!(
+                        "read and written at {first_baud} and {baud} baud: one line has one rate"
+                    ),
+                )
+            } else {
+                (
+                    false,
+                    "read and written: right for a split cable (RX from the instrument, TX to \
+                     the ADCP)"
+                        .to_string(),
+                )
+            };
             out.push(Finding {
                 key: key.clone(),
-                refused: true,
-                message: format!(
-                    "{} is the same line as {first}: one line per instrument and per output",
-                    p.display()
-                ),
+                refused,
+                message: format!("{} is the same line as {first}, {why}", p.display()),
             });
         }
-        ports.push((key, real));
+        ports.push((key, real, input, baud));
     }
     if cfg.log.dir.exists() && !cfg.log.dir.is_dir() {
         out.push(Finding {
