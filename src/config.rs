@@ -738,10 +738,10 @@ impl Config {
 }
 
 impl Config {
-    /// Lower bounds on durations and counts. Below them the daemon does something no one at sea
-    /// wants (reopens a line in a loop, drops every sentence as stale, takes every gyro sentence
-    /// as a power cut, never fits the model) and says nothing about it. Each error names the
-    /// key and states the bound.
+    /// Bounds on durations, counts and rates. Past them the daemon does something no one at sea
+    /// wants (reopens a line in a loop or never, drops every sentence as stale, takes every gyro
+    /// sentence as a power cut, never fits the model, labels an outage GPS) and says nothing
+    /// about it. Each error names the key and states the bound.
     fn validate_bounds(&self, text: &str, path: &Path) -> Result<(), ConfigError> {
         let err = |key: &str, message: String| ConfigError {
             file: path.to_owned(),
@@ -772,18 +772,6 @@ impl Config {
                 Ok(())
             }
         };
-        for (key, v) in [
-            ("gyro.timeout", self.gyro.timeout),
-            ("attitude.timeout", self.attitude.timeout),
-        ] {
-            at_most(
-                key,
-                v,
-                Duration::from_secs(3600),
-                "a line silent this long is reopened, and a port that stopped delivering \
-                 (a stuck adapter) would go that long without",
-            )?;
-        }
         let c = &self.correction;
         at_most(
             "correction.gps_timeout",
@@ -874,9 +862,15 @@ impl Config {
                 "a line silent this long is closed and reopened, so it would be reopened \
                  between its own sentences, over and over",
             )?;
+            at_most(
+                key,
+                v,
+                Duration::from_secs(3600),
+                "a line silent this long is reopened, and a port that stopped delivering \
+                 (a stuck adapter) would go that long without",
+            )?;
         }
 
-        let s = &self.screening;
         at_least(
             "screening.max_gyro_gap",
             s.max_gyro_gap,
@@ -893,7 +887,6 @@ impl Config {
              reporting once a second would have its headings rejected between reports",
         )?;
 
-        let c = &self.correction;
         if c.restart_gap <= s.max_gyro_gap {
             return Err(err(
                 set_in_file(&["correction.restart_gap", "screening.max_gyro_gap"]),
