@@ -1,7 +1,6 @@
 //! `gyrofix check-config`: validate a configuration file and say what is wrong, where.
 
 use crate::config::{find_key_line, Config};
-use std::io::Write;
 use std::path::PathBuf;
 
 /// Validate a configuration file before the daemon reads it.
@@ -18,8 +17,10 @@ pub struct CheckConfigArgs {
 }
 
 pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
-    let cfg = Config::load(&args.file).map_err(|e| e.to_string())?;
-    let text = std::fs::read_to_string(&args.file).unwrap_or_default();
+    // Read once: the text is parsed, and the findings' lines are looked up in it.
+    let text = std::fs::read_to_string(&args.file)
+        .map_err(|e| format!("{}: cannot read: {e}", args.file.display()))?;
+    let cfg = Config::parse(&text, &args.file).map_err(|e| e.to_string())?;
     let findings = crate::daemon::preflight(&cfg);
     let at = |key: &str| {
         let line = find_key_line(&text, key).map_or(String::new(), |l| format!(":{l}"));
@@ -30,8 +31,7 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
         if f.refused {
             refused.push(format!("{}: {}", at(&f.key), f.message));
         } else {
-            // Not eprintln!, which panics when stderr is a full disk.
-            let _ = writeln!(std::io::stderr(), "{}: warning: {}", at(&f.key), f.message);
+            say!("{}: warning: {}", at(&f.key), f.message);
         }
     }
     if !refused.is_empty() {
