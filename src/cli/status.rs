@@ -256,7 +256,7 @@ pub fn render(s: &Snapshot) -> String {
             r.written, r.dropped
         );
         if let Some(a) = r.available {
-            let _ = write!(o, "; disk {} free", crate::daemon::disk_space::gigabytes(a));
+            let _ = write!(o, "; disk {} free", crate::daemon::disk_space::size(a));
             if let Some(l) = r.left_s {
                 let left = crate::daemon::disk_space::days(Duration::from_secs(l));
                 let _ = write!(o, ", about {left} at the current rate");

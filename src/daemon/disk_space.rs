@@ -105,8 +105,9 @@ impl SpaceWatch {
     }
 }
 
-/// `12.3 GB`, or `31 MB` below a gigabyte (a drill's tmpfs said `0.0 GB free` with 5 h left).
-pub fn gigabytes(bytes: u64) -> String {
+/// A size of disk space: `12.3 GB`, or `31 MB` below a gigabyte (a drill's tmpfs said
+/// `0.0 GB free` with 5 h left).
+pub fn size(bytes: u64) -> String {
     if bytes >= 1_000_000_000 {
         format!("{:.1} GB", bytes as f64 / 1e9)
     } else {
@@ -241,7 +242,7 @@ mod tests {
     fn says_days_and_hours() {
         assert_eq!(days(DAY * 6 + DAY / 10), "6.1 days");
         assert_eq!(days(Duration::from_secs(9 * 3600 + 1800)), "9.5 h");
-        assert_eq!(gigabytes(12_345_678_901), "12.3 GB");
-        assert_eq!(gigabytes(31_457_280), "31 MB");
+        assert_eq!(size(12_345_678_901), "12.3 GB");
+        assert_eq!(size(31_457_280), "31 MB");
     }
 }

@@ -48,7 +48,7 @@ enum Msg {
     Shutdown(SyncSender<()>),
 }
 
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct RawLogCounters {
     pub written: AtomicU64,
     /// Lines the writer could not take (channel full) or could not write (disk).
@@ -63,15 +63,20 @@ pub struct RawLogCounters {
     pub left_s: AtomicU64,
 }
 
-impl RawLogCounters {
-    fn new() -> RawLogCounters {
+/// Not derived: a derived default would say 0 bytes free before anyone looked.
+impl Default for RawLogCounters {
+    fn default() -> RawLogCounters {
         RawLogCounters {
+            written: AtomicU64::new(0),
+            dropped: AtomicU64::new(0),
+            reopen: AtomicBool::new(false),
             available: AtomicU64::new(u64::MAX),
             left_s: AtomicU64::new(u64::MAX),
-            ..RawLogCounters::default()
         }
     }
+}
 
+impl RawLogCounters {
     /// Bytes free on the log disk, once looked at.
     pub fn available(&self) -> Option<u64> {
         Some(self.available.load(Relaxed)).filter(|&a| a != u64::MAX)
@@ -97,7 +102,7 @@ impl RawLog {
     /// disk (zero: never).
     pub fn start(dir: PathBuf, low_space: Duration) -> RawLog {
         let (tx, rx) = mpsc::sync_channel(CHANNEL);
-        let counters = Arc::new(RawLogCounters::new());
+        let counters = Arc::new(RawLogCounters::default());
         let c = counters.clone();
         std::thread::Builder::new()
             .name("gyrofix-rawlog".into())
@@ -393,13 +398,13 @@ impl Writer {
         match notice {
             Some(Notice::Low { available, left }) => warn!(
                 %dir,
-                free = %disk_space::gigabytes(available),
+                free = %disk_space::size(available),
                 left = %disk_space::days(left),
                 "log disk filling: about {} of raw logs left at the current rate",
                 disk_space::days(left)
             ),
             Some(Notice::Room { available, .. }) => {
-                info!(%dir, free = %disk_space::gigabytes(available), "log disk has room again")
+                info!(%dir, free = %disk_space::size(available), "log disk has room again")
             }
             None => {}
         }
