@@ -310,10 +310,15 @@ fn stdout_full(c: &mut Command) -> Output {
 /// Stdout on a pipe whose read end is closed before the command starts, as after
 /// `| head -0`: every write fails with EPIPE, deterministically (no race with a reader).
 fn stdout_closed(c: &mut Command) -> Output {
+    c.stdout(closed_pipe()).output().unwrap()
+}
+
+/// The write end of a pipe whose read end is already closed.
+fn closed_pipe() -> Stdio {
     // nix's pipe, not std::io::pipe: that one is newer than the crate's rust-version.
     let (r, w) = nix::unistd::pipe().unwrap();
     drop(r);
-    c.stdout(Stdio::from(w)).output().unwrap()
+    Stdio::from(w)
 }
 
 fn stderr(o: &Output) -> String {
@@ -370,11 +375,7 @@ fn a_live_demo_ends_when_its_reader_goes() {
             "--out",
         ])
         .arg(&dir)
-        .stdout({
-            let (r, w) = nix::unistd::pipe().unwrap();
-            drop(r);
-            Stdio::from(w)
-        })
+        .stdout(closed_pipe())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
