@@ -3,7 +3,6 @@
 
 use crate::angle::{diff, lerp};
 use crate::time::{Micros, MICROS_PER_SEC};
-use std::collections::VecDeque;
 
 /// Why the gyro could not be read at an instant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,67 +22,84 @@ impl Miss {
     }
 }
 
+/// The samples live in a `Vec` from `head` on, not a `VecDeque`: every lookup walks or
+/// searches them, and a deque's indexing works out the wrap on each access (the lag estimator
+/// reads a hundred instants per attitude record). The dropped front is cut off in one move
+/// once it is as long as what is held and at least [`COMPACT`].
 #[derive(Clone, Debug)]
 pub struct GyroTrack {
-    samples: VecDeque<(Micros, f64)>,
+    buf: Vec<(Micros, f64)>,
+    head: usize,
     retain: Micros,
 }
+
+/// Dropped samples kept at the front before they are cut off.
+const COMPACT: usize = 1024;
 
 impl GyroTrack {
     /// Holds samples for `retain` microseconds behind the newest.
     pub fn new(retain: Micros) -> Self {
         GyroTrack {
-            samples: VecDeque::with_capacity(256),
+            buf: Vec::with_capacity(COMPACT + 256),
+            head: 0,
             retain,
         }
     }
 
+    /// The samples held, oldest first.
+    #[inline]
+    fn samples(&self) -> &[(Micros, f64)] {
+        &self.buf[self.head..]
+    }
+
     pub fn clear(&mut self) {
-        self.samples.clear();
+        self.buf.clear();
+        self.head = 0;
     }
 
     pub fn newest(&self) -> Option<Micros> {
-        self.samples.back().map(|s| s.0)
+        self.buf.last().map(|s| s.0)
     }
 
     /// Adds a sample. Samples arrive in time order; one that is not later than the newest is
     /// dropped (two lines stamped within the same microsecond, or a clock that stepped back,
     /// which the engine handles before calling this).
     pub fn push(&mut self, t: Micros, heading: f64) {
-        if let Some(&(last, _)) = self.samples.back() {
+        if let Some(&(last, _)) = self.buf.last() {
             if t <= last {
                 return;
             }
         }
-        self.samples.push_back((t, heading));
-        while let Some(&(first, _)) = self.samples.front() {
-            if t - first > self.retain && self.samples.len() > 2 {
-                self.samples.pop_front();
-            } else {
-                break;
-            }
+        self.buf.push((t, heading));
+        while self.buf.len() - self.head > 2 && t - self.buf[self.head].0 > self.retain {
+            self.head += 1;
+        }
+        if self.head >= COMPACT && 2 * self.head >= self.buf.len() {
+            self.buf.drain(..self.head);
+            self.head = 0;
         }
     }
 
     /// Index of the first sample at or after `t`.
     fn after(&self, t: Micros) -> usize {
-        self.samples.partition_point(|s| s.0 < t)
+        self.samples().partition_point(|s| s.0 < t)
     }
 
     /// The heading at `t`, interpolated between the samples either side.
     pub fn at(&self, t: Micros, max_gap: Micros) -> Result<f64, Miss> {
+        let samples = self.samples();
         let i = self.after(t);
-        if i >= self.samples.len() {
+        if i >= samples.len() {
             return Err(Miss::NoGyro);
         }
-        let (t1, h1) = self.samples[i];
+        let (t1, h1) = samples[i];
         if t1 == t {
             return Ok(h1);
         }
         if i == 0 {
             return Err(Miss::NoGyro);
         }
-        let (t0, h0) = self.samples[i - 1];
+        let (t0, h0) = samples[i - 1];
         if t1 - t0 > max_gap {
             return Err(Miss::GyroGap);
         }
@@ -96,16 +112,17 @@ impl GyroTrack {
         let Some(&first) = lags.first() else {
             return true;
         };
+        let samples = self.samples();
         let mut i = self.after(t0 + first);
         for (k, &lag) in lags.iter().enumerate() {
             let t = t0 + lag;
-            while i < self.samples.len() && self.samples[i].0 < t {
+            while i < samples.len() && samples[i].0 < t {
                 i += 1;
             }
-            if i >= self.samples.len() {
+            if i >= samples.len() {
                 return false;
             }
-            let (t1, h1) = self.samples[i];
+            let (t1, h1) = samples[i];
             if t1 == t {
                 out[k] = h1;
                 continue;
@@ -113,7 +130,7 @@ impl GyroTrack {
             if i == 0 {
                 return false;
             }
-            let (ta, ha) = self.samples[i - 1];
+            let (ta, ha) = samples[i - 1];
             if t1 - ta > max_gap {
                 return false;
             }
@@ -125,23 +142,24 @@ impl GyroTrack {
     /// Rate of turn at `t`, degrees per second, over the samples bracketing `t ± half a second`
     /// (one sample's quantisation step must not read as a turn).
     pub fn rate(&self, t: Micros) -> Option<f64> {
+        let samples = self.samples();
         let half = MICROS_PER_SEC / 2;
         let lo = self.after(t - half).saturating_sub(1);
-        let hi = self.after(t + half).min(self.samples.len().checked_sub(1)?);
+        let hi = self.after(t + half).min(samples.len().checked_sub(1)?);
         if hi <= lo {
             return None;
         }
-        let (ta, ha) = self.samples[lo];
-        let (tb, hb) = self.samples[hi];
+        let (ta, ha) = samples[lo];
+        let (tb, hb) = samples[hi];
         Some(diff(hb, ha) / ((tb - ta) as f64 * 1e-6))
     }
 
     pub fn len(&self) -> usize {
-        self.samples.len()
+        self.samples().len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.samples.is_empty()
+        self.samples().is_empty()
     }
 }
 
@@ -181,6 +199,28 @@ mod tests {
         assert!(g.len() <= 22, "{}", g.len());
         g.push(S, 5.0); // out of order: dropped
         assert_eq!(g.newest(), Some(99 * S / 10));
+    }
+
+    /// Hours of samples: what is held stays the retained span, the dropped front is cut off
+    /// (the buffer does not grow with the log), and lookups still read the newest samples.
+    #[test]
+    fn a_long_run_holds_only_the_retained_span() {
+        let mut g = GyroTrack::new(2 * S);
+        let mut longest = 0;
+        for i in 0..100_000i64 {
+            g.push(i * S / 20, (i % 3600) as f64 * 0.1);
+            longest = longest.max(g.buf.len());
+        }
+        assert!(g.len() <= 42, "{}", g.len());
+        assert!(longest <= 2 * COMPACT + 42, "{longest}");
+        let t = 99_999 * S / 20;
+        assert_eq!(g.at(t, S), Ok((99_999 % 3600) as f64 * 0.1));
+        let mid = g.at(t - S / 40, S).unwrap();
+        assert!(
+            (mid - ((99_998 % 3600) as f64 + 0.5) * 0.1).abs() < 1e-9,
+            "{mid}"
+        );
+        assert_eq!(g.at(t - 3 * S, S), Err(Miss::NoGyro));
     }
 }
 
