@@ -128,6 +128,57 @@ fn reader_hazards_replay_the_same_on_threads() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The readers parse a sentence once and reuse the result while the next lines repeat its text
+/// exactly: a line that differs by one byte (its checksum, its heading, a trailing space, a
+/// THS's mode) must be parsed again, and a repeated line that was refused stays refused.
+#[test]
+fn repeated_sentences_replay_the_same_on_threads() {
+    let dir = scratch("pipeline-repeats");
+    let good = common::hdt("HE", 182.2);
+    let bad_checksum = format!("{}00", &good[..good.len() - 2]); // same length, checksum wrong
+    let ths_a = common::nmea("HETHS,182.20,A");
+    let ths_v = common::nmea("HETHS,182.20,V");
+    let cycle = [
+        good.as_str(),
+        good.as_str(),
+        bad_checksum.as_str(),
+        bad_checksum.as_str(),
+        good.as_str(),
+        &format!("{good} "),
+        &common::hdt("HE", 182.3),
+        &ths_a,
+        &ths_a,
+        &ths_v,
+        &ths_a,
+        "$HEHDT,182.2,T",
+        "$HEHDT,182.2,T",
+    ];
+    let mut g = String::new();
+    let mut a = String::new();
+    for i in 0..20_000i64 {
+        let t = |us: i64| gyrofix::time::iso_string(1_400_000_000_000_000 + us);
+        let line = cycle[i as usize % cycle.len()];
+        g.push_str(&format!("{} {line}\n", t(i * 50_000)));
+        if i % 2 == 1 {
+            a.push_str(&format!(
+                "{} {}\n",
+                t(i * 50_000 + 7_000),
+                common::att(180.1)
+            ));
+        }
+    }
+    std::fs::write(dir.join("g.log"), g).unwrap();
+    std::fs::write(dir.join("a.log"), a).unwrap();
+    let gyro = [dir.join("g.log")];
+    let att = [dir.join("a.log")];
+    let (want_csv, want_sum) = sequential(&gyro, &att);
+    let (csv, sum, _) = threaded(&gyro, &att);
+    assert!(sum.contains("rejected.checksum="), "{sum}");
+    assert_eq!(sum, want_sum);
+    assert!(csv == want_csv, "the CSVs differ");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn a_missing_file_is_an_error_naming_it() {
     let mut e = Engine::new(&Config::default());

@@ -25,8 +25,11 @@ use std::thread;
 
 /// Records per batch: large enough that a channel operation is rare next to the parsing.
 const BATCH: usize = 2048;
-/// Batches in flight per channel.
-const DEPTH: usize = 4;
+/// Batches in flight per channel: deep enough that a reader runs well ahead of the engine. The
+/// attitude file is the slow one to parse; with 4 the gyro reader and the writer were often
+/// blocked while the engine waited for it, a core idle (48-hour box, best of 20 interleaved:
+/// 1.13 s at 4, 0.95 s at 12; about 5 MB more memory, the same for any length of log).
+const DEPTH: usize = 12;
 /// CSV bytes gathered before a write.
 const WRITE_CHUNK: usize = 1 << 16;
 
@@ -114,6 +117,47 @@ fn slice(stamps: &[u8], (at, len): (u32, u16)) -> &[u8] {
     &stamps[at as usize..at as usize + len as usize]
 }
 
+/// The last gyro heading sentence parsed, by its text: a gyro repeats its sentence line after
+/// line (three lines in four of the 48-hour box survey, and as often in real logs: a heading of
+/// 0.1° resolution sent at 20 Hz changes a few times a second), and parsing is pure, so the
+/// same bytes give the same result without the checksum and the number being worked again.
+#[derive(Default)]
+struct Repeat {
+    len: usize,
+    text: [u8; REPEAT_MAX],
+    what: Option<What>,
+}
+
+/// Longest sentence remembered: an HDT or THS with room to spare.
+const REPEAT_MAX: usize = 32;
+
+impl Repeat {
+    #[inline]
+    fn parse(
+        &mut self,
+        line: &[u8],
+        opts: ParseOptions,
+        others: &mut Vec<Result<Sentence, Reject>>,
+    ) -> What {
+        if let Some(what) = self.what {
+            if line.len() == self.len && line == &self.text[..self.len] {
+                return what;
+            }
+        }
+        let what = What::of(sentence::parse(line, opts), others);
+        // Only the inline results are kept: anything else has its place in `others`.
+        self.what = match what {
+            What::Hdt { .. } | What::Ths { .. } if line.len() <= REPEAT_MAX => {
+                self.len = line.len();
+                self.text[..line.len()].copy_from_slice(line);
+                Some(what)
+            }
+            _ => None,
+        };
+        what
+    }
+}
+
 /// A reader thread: one file into batches of parsed records. Returns what it read; its lines
 /// are counted a batch at a time.
 fn read_file(
@@ -124,6 +168,7 @@ fn read_file(
     tx: SyncSender<Batch>,
     free: Receiver<Batch>,
 ) -> FileCounts {
+    let mut repeat = Repeat::default();
     loop {
         let mut b = free.try_recv().unwrap_or_default();
         b.recs.clear();
@@ -139,10 +184,7 @@ fn read_file(
             } else {
                 (0, 0)
             };
-            let what = What::of(
-                sentence::parse(lines.bytes(l.sentence), opts),
-                &mut b.others,
-            );
+            let what = repeat.parse(lines.bytes(l.sentence), opts, &mut b.others);
             b.recs.push(Rec {
                 t: l.t,
                 stamp,
