@@ -11,7 +11,8 @@
 #
 #   scripts/bench-compare.sh > bench.md     (progress on stderr; ~5 min on 2 cores)
 #
-# Env: BENCH_DIR (scratch, default $CARGO_TARGET_DIR or target, /bench-compare), LONG_DAYS (30).
+# Env: BENCH_DIR (scratch, default $CARGO_TARGET_DIR or target, /bench-compare), LONG_DAYS (30),
+# RUNS (9: best of how many runs for wc -l and the replay).
 # Needs python3 with pynmea2 (installed with pip if missing) and GNU time (apt if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -69,9 +70,12 @@ timed() { # "$@" once -> "wall cpu" seconds (cpu = user + sys); its stdout to $T
   awk -v a="$t0" -v b="$t1" '{ printf "%.3f %.3f\n", b - a, $1 + $2 }' "$f"
   rm -f "$f"
 }
-best() { # best of 5 runs of "$@" by wall time -> "wall cpu"
+# This machine's speed wanders by ±20 % from run to run (a shared host): the best of several
+# runs is the figure that repeats. RUNS (default 9) sets how many.
+runs=${RUNS:-9}
+best() { # best of $runs runs of "$@" by wall time -> "wall cpu"
   local b="" r
-  for _ in 1 2 3 4 5; do
+  for _ in $(seq "$runs"); do
     r=$(timed "$@")
     b=$(awk -v a="$b" -v r="$r" 'BEGIN { split(a, x, " "); split(r, y, " ");
       print (a == "" || y[1] < x[1]) ? r : a }')
@@ -133,7 +137,7 @@ $(date -u +%Y-%m-%d), $(nproc) cores ($cpu), $(rustc --version | cut -d' ' -f1-2
 | \`nmea\` crate $nmeaver (\`parse_str\`) | $ns_nmea | $(fmt_rate 1e9 "$ns_nmea") | $(ratio "$ns_nmea" "$ns_parse") |
 | pynmea2 $pyver | $ns_py | $(fmt_rate 1e9 "$ns_py") | $(ratio "$ns_py" "$ns_parse") |
 
-**Replay** of a simulated box survey, 48 h, gyro 20 Hz, Ashtech attitude 10 Hz with GGA/VTG: $lines lines, $mb MB (best of 5; Python once)
+**Replay** of a simulated box survey, 48 h, gyro 20 Hz, Ashtech attitude 10 Hz with GGA/VTG: $lines lines, $mb MB (best of $runs; Python once)
 
 | what | wall s | CPU s | sentences/s (wall) | sentences/CPU-s | wall ÷ gyrofix's |
 | --- | ---: | ---: | ---: | ---: | ---: |
