@@ -113,6 +113,10 @@ pub struct FileCounts {
     pub read_error: Option<String>,
     /// Gyro headings by talker, in the order the talkers came (gyro files only).
     pub talkers: Talkers,
+    /// Lines of an attitude file that are a gyrocompass's heading (`$HEHDT`, ...), and the
+    /// first one's address: the gyro's log given as the GPS's.
+    pub compass_lines: u64,
+    pub compass_first: Option<[u8; 5]>,
 }
 
 impl FileCounts {
@@ -125,6 +129,17 @@ impl FileCounts {
             first_bad: None,
             read_error: None,
             talkers: Talkers::default(),
+            compass_lines: 0,
+            compass_first: None,
+        }
+    }
+
+    /// Counts an attitude file's sentence if it is a gyrocompass's heading.
+    #[inline]
+    fn note_attitude(&mut self, sentence: &[u8]) {
+        if let Some(address) = compass_heading(sentence) {
+            self.compass_lines += 1;
+            self.compass_first.get_or_insert(address);
         }
     }
 
@@ -158,6 +173,25 @@ impl FileCounts {
         ))
     }
 }
+
+/// The address (`HEHDT`) of a heading from a compass's talker — HE (north-seeking gyro), HN
+/// (non-north-seeking), HC (magnetic) — by its text alone, checksum or not, so that the replay
+/// and [`LogMerge`] count alike: what an attitude file should not hold.
+#[inline]
+pub(crate) fn compass_heading(sentence: &[u8]) -> Option<[u8; 5]> {
+    match sentence {
+        [b'$', b'H', k @ (b'E' | b'N' | b'C'), a, b, c, b',', ..]
+            if matches!([*a, *b, *c], [b'H', b'D', b'T'] | [b'T', b'H', b'S']) =>
+        {
+            Some([b'H', *k, *a, *b, *c])
+        }
+        _ => None,
+    }
+}
+
+/// Talkers of satellite receivers and integrated navigation: a heading from one of them is a
+/// GPS's, not a gyro's.
+const GNSS_TALKERS: [[u8; 2]; 7] = [*b"GP", *b"GN", *b"GL", *b"GA", *b"GB", *b"GQ", *b"IN"];
 
 /// Gyro headings counted by talker. The replay's engine thread counts a run of one talker with
 /// one compare and an increment per heading; a new talker (once per file, in a good log) takes
@@ -230,13 +264,33 @@ impl ReplayCounts {
     }
 
     /// Warnings for stderr, each a line of its own, without the `gyrofix: warning: `: a file
-    /// more than half of whose lines were bad, and gyro files that carried more than one talker.
+    /// more than half of whose lines were bad; files that look given under the wrong input (a
+    /// gyro file without a gyro heading, an attitude file with a compass's); and a gyro input
+    /// with more than one talker, or only a GPS's.
     pub fn warnings(&self) -> Vec<String> {
         let mut w: Vec<String> = self
             .files
             .iter()
             .filter_map(FileCounts::mostly_bad)
             .collect();
+        for f in &self.files {
+            let path = f.path.display();
+            if f.input == Input::Gyro && f.lines > 0 && f.talkers.counts().is_empty() {
+                w.push(format!(
+                    "{path}: no gyro heading ($--HDT or $--THS) gyrofix could read in its {} lines, \
+                     so no rows from it; a GPS's or attitude unit's log belongs under --attitude",
+                    f.lines
+                ));
+            }
+            if let (Input::Attitude, Some(first)) = (f.input, f.compass_first) {
+                w.push(format!(
+                    "{path}: {} headings from a compass's talker (the first ${}) under \
+                     --attitude, taken as the GPS's; the gyro's log belongs under --gyro",
+                    f.compass_lines,
+                    String::from_utf8_lossy(&first)
+                ));
+            }
+        }
         let talkers: Vec<(&FileCounts, Talker, u64)> = self
             .files
             .iter()
@@ -246,6 +300,17 @@ impl ReplayCounts {
         let mut distinct: Vec<Talker> = talkers.iter().map(|x| x.1).collect();
         distinct.sort_by_key(|t| t.0);
         distinct.dedup();
+        if let [only] = distinct[..] {
+            if GNSS_TALKERS.contains(&only.0) {
+                let n: u64 = talkers.iter().map(|x| x.2).sum();
+                w.push(format!(
+                    "the gyro input's {n} headings are all from talker {}, a GPS's or \
+                     navigation system's, not a gyrocompass's (HE): the corrections are against \
+                     that heading; a GPS's file belongs under --attitude",
+                    only.as_str()
+                ));
+            }
+        }
         if distinct.len() > 1 {
             let list: Vec<String> = talkers
                 .iter()
@@ -320,6 +385,9 @@ impl LogMerge {
             let lf = &mut self.files[i];
             let h = lf.head.take().expect("head");
             lf.counts.lines += 1;
+            if lf.input == Input::Attitude {
+                lf.counts.note_attitude(lf.lines.bytes(h.sentence.clone()));
+            }
             let c = f(
                 h.t,
                 lf.input,
@@ -398,6 +466,23 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_compass_heading_is_known_by_its_address() {
+        for (line, want) in [
+            ("$HEHDT,181.00,T*2A", Some(*b"HEHDT")),
+            ("$HNTHS,181.00,A*00", Some(*b"HNTHS")),
+            ("$HCHDT,", Some(*b"HCHDT")),
+            ("$GPHDT,181.00,T*2A", None),
+            ("$INHDT,181.00,T*2A", None),
+            ("$HEROT,0.5,A*00", None),
+            ("$HEHDTX,1", None),
+            ("$HEHDT", None),
+            ("HEHDT,181.0", None),
+        ] {
+            assert_eq!(compass_heading(line.as_bytes()), want, "{line}");
+        }
+    }
 
     #[test]
     fn talkers_count_runs_into_totals_in_the_order_first_seen() {

@@ -1,7 +1,9 @@
 //! Inputs that `gyrofix replay`, `fit` and `report` once lost without an error, through the real
 //! binary: a directory or an unreadable file given as a log, a file given twice, a gyro input
-//! that mixes in a GPS's headings, a file of lines gyrofix cannot read, timestamps with a UTC
-//! offset or a space for the `T`, CR line endings, and a gyro heading that rounds to 360.
+//! that mixes in a GPS's headings, logs given under the wrong input (the gyro's and the GPS's
+//! swapped, a gyro file without a gyro heading), a file of lines gyrofix cannot read,
+//! timestamps with a UTC offset or a space for the `T`, CR line endings, and a gyro heading
+//! that rounds to 360.
 //!
 //! Each is refused with a one-line `gyrofix: ...` error and exit 1, or read as it should be,
 //! or named in a `gyrofix: warning:` line (exit 0: the lines are counted).
@@ -298,4 +300,54 @@ fn a_gyro_heading_that_rounds_to_360_is_written_0() {
         let corrected: f64 = cells[3].parse().unwrap();
         assert!((0.0..360.0).contains(&corrected), "{r}");
     }
+}
+
+/// The two logs given the wrong way round, and a gyro log without a gyro heading: each is named
+/// in a warning by replay, fit and report (exit 0), where before the replay ended quietly with
+/// an empty CSV or corrections against the wrong heading.
+#[test]
+fn logs_under_the_wrong_input_are_named_in_warnings() {
+    let s = Scratch::new("swapped");
+    let (gyro, att) = (data(GYRO), data(SEAP));
+    // The Seapath's log as the gyro's: its $GPHDT are the only headings. The gyro's log as the
+    // attitude's: its 5000 $HEHDT taken as GPS headings.
+    let gnss =
+        "gyrofix: warning: the gyro input's 714 headings are all from talker GP, a GPS's or \
+                navigation system's, not a gyrocompass's (HE): the corrections are against that \
+                heading; a GPS's file belongs under --attitude";
+    let compass = format!(
+        "gyrofix: warning: {}: 5000 headings from a compass's talker (the first $HEHDT) under \
+         --attitude, taken as the GPS's; the gyro's log belongs under --gyro",
+        gyro.display()
+    );
+    for cmd in ["replay", "fit", "report"] {
+        let o = run(cmd, &[&att], &[&gyro], &s);
+        let err = stderr(&o);
+        assert!(o.status.success(), "{cmd}: {err}");
+        assert!(err.lines().any(|l| l == gnss), "{cmd}: {err}");
+        assert!(err.lines().any(|l| l == compass), "{cmd}: {err}");
+    }
+    // The Seapath's log without its HDT as the gyro's: no gyro heading at all, and no rows.
+    let text = std::fs::read_to_string(&att).unwrap();
+    let no_hdt: String = text
+        .lines()
+        .filter(|l| !l.contains("HDT,"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let n = no_hdt.lines().count();
+    let p = s.path("no-hdt.log");
+    std::fs::write(&p, no_hdt).unwrap();
+    let want = format!(
+        "gyrofix: warning: {}: no gyro heading ($--HDT or $--THS) gyrofix could read in its {n} \
+         lines, so no rows from it; a GPS's or attitude unit's log belongs under --attitude",
+        p.display()
+    );
+    let o = run("replay", &[&p], &[&att], &s);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.lines().any(|l| l == want), "{err}");
+    assert!(rows(&o).is_empty());
+    // The right way round: none of these.
+    let o = run("replay", &[&gyro], &[&att], &s);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }

@@ -179,6 +179,54 @@ fn repeated_sentences_replay_the_same_on_threads() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// An attitude file with a compass's headings in it (some with a bad checksum: counted by their
+/// text alone) is counted alike by the threads and by `LogMerge`, and named in a warning.
+#[test]
+fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
+    let dir = scratch("pipeline-compass");
+    simulate(&dir, "1");
+    let att = std::fs::read_to_string(dir.join("attitude.log")).unwrap();
+    let mut mixed = String::new();
+    for (i, l) in att.lines().enumerate() {
+        mixed.push_str(&format!("{l}\n"));
+        let stamp = l.split_once(' ').unwrap().0;
+        match i % 100 {
+            0 => mixed.push_str(&format!("{stamp} {}\n", common::hdt("HE", 181.0))),
+            50 => mixed.push_str(&format!("{stamp} $HNTHS,181.00,A*00\n")),
+            _ => {}
+        }
+    }
+    std::fs::write(dir.join("mixed.log"), mixed).unwrap();
+    let gyro = [dir.join("gyro.log")];
+    let att = [dir.join("mixed.log")];
+    let mut e = Engine::new(&Config::default());
+    let want = LogMerge::open(&gyro, &att)
+        .unwrap()
+        .for_each_corrected(|t, input, _, line| e.handle(t, input, line));
+    let (_, _, counts) = threaded(&gyro, &att);
+    assert_eq!(counts, want);
+    let n = att_lines(&dir) as u64;
+    assert_eq!(
+        counts.files[1].compass_lines,
+        n.div_ceil(100) + (n - 50).div_ceil(100)
+    );
+    assert_eq!(counts.files[1].compass_first, Some(*b"HEHDT"));
+    let w = counts.warnings();
+    assert!(
+        w.iter()
+            .any(|w| w.contains("headings from a compass's talker (the first $HEHDT)")),
+        "{w:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn att_lines(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("attitude.log"))
+        .unwrap()
+        .lines()
+        .count()
+}
+
 #[test]
 fn a_missing_file_is_an_error_naming_it() {
     let mut e = Engine::new(&Config::default());

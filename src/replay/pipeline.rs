@@ -169,6 +169,7 @@ fn read_file(
     free: Receiver<Batch>,
 ) -> FileCounts {
     let mut repeat = Repeat::default();
+    let attitude = counts.input == Input::Attitude;
     loop {
         let mut b = free.try_recv().unwrap_or_default();
         b.recs.clear();
@@ -176,6 +177,9 @@ fn read_file(
         b.stamps.clear();
         while b.recs.len() < BATCH {
             let Some(l) = lines.next_line() else { break };
+            if attitude {
+                counts.note_attitude(lines.bytes(l.sentence.clone()));
+            }
             let stamp = if keep_stamps {
                 let s = lines.bytes(l.stamp);
                 let at = b.stamps.len();
