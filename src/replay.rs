@@ -19,7 +19,7 @@ mod pipeline;
 pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
-pub use pipeline::replay;
+pub use pipeline::{replay, replay_all};
 
 use crate::engine::{Corrected, Engine, Input};
 use crate::sentence::Talker;

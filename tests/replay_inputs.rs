@@ -117,6 +117,11 @@ fn a_read_error_fails_replay_fit_and_report_after_what_was_read() {
         &["/proc/self/mem: read error after 0 lines: ", "os error 5"],
     );
     assert_eq!(rows(&o).len(), 5000, "the gyro file's rows are all written");
+    // The summary of what was read comes before the error.
+    let err = stderr(&o);
+    let summary = err.lines().rev().nth(1).unwrap_or_default();
+    assert!(summary.starts_with("summary: gyro_lines=5000 "), "{err}");
+    assert!(summary.contains(" rows=5000 "), "{err}");
     let o = run("fit", &[&gyro], &[&att, mem], &s);
     assert_fails_with(&o, &["/proc/self/mem: read error after 0 lines"]);
     assert!(stdout(&o).contains("2014-08-01"), "{}", stdout(&o));

@@ -321,6 +321,21 @@ pub fn replay(
     attitude: &[PathBuf],
     out: &mut dyn Write,
 ) -> Result<ReplayCounts, String> {
+    let counts = replay_all(engine, gyro, attitude, out)?;
+    match counts.read_error() {
+        Some(e) => Err(e),
+        None => Ok(counts),
+    }
+}
+
+/// [`replay`] that also returns the counts of a replay a read error cut short: the caller
+/// checks [`ReplayCounts::read_error`] (`gyrofix replay` prints its summary first).
+pub fn replay_all(
+    engine: &mut Engine,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    out: &mut dyn Write,
+) -> Result<ReplayCounts, String> {
     // Every file opens before anything runs: a missing one is an error, not a shorter replay.
     let files = open_all(gyro, attitude)?;
     let opts = [Input::Gyro, Input::Attitude].map(|i| engine.parse_options(i));
@@ -386,10 +401,6 @@ pub fn replay(
             .and_then(|_| out.write_all(writer.take()))
             .and_then(|_| out.flush())
             .map_err(|e| format!("writing the CSV: {e}"))?;
-        let counts = ReplayCounts::of(files, rows);
-        match counts.read_error() {
-            Some(e) => Err(e),
-            None => Ok(counts),
-        }
+        Ok(ReplayCounts::of(files, rows))
     })
 }
