@@ -514,11 +514,33 @@ mod tests {
     }
 
     #[test]
+    fn a_gyro_file_without_a_heading_is_warned_about() {
+        let mut f = FileCounts::new(Path::new("g.log"), Input::Gyro);
+        let warned = |f: &FileCounts| ReplayCounts::of(vec![f.clone()], 0).warnings();
+        f.lines = 3;
+        assert_eq!(
+            warned(&f),
+            ["g.log: no gyro heading ($--HDT or $--THS) gyrofix could read in its 3 lines, so no \
+              rows from it; a GPS's or attitude unit's log belongs under --attitude"]
+        );
+        f.talkers.note(Talker::HE);
+        assert!(warned(&f).is_empty());
+        // An attitude file without one is as it should be.
+        f = FileCounts::new(Path::new("a.log"), Input::Attitude);
+        f.lines = 3;
+        assert!(warned(&f).is_empty());
+    }
+
+    #[test]
     fn a_file_more_than_half_bad_is_warned_about() {
         let mut f = FileCounts::new(Path::new("g.log"), Input::Gyro);
         let warned = |f: &FileCounts| ReplayCounts::of(vec![f.clone()], 0).warnings();
         assert!(warned(&f).is_empty(), "an empty file is not lost");
         (f.lines, f.bad) = (5, 5);
+        // Its five good lines are gyro headings (without any, that is a warning of its own).
+        for _ in 0..5 {
+            f.talkers.note(Talker::HE);
+        }
         assert!(warned(&f).is_empty());
         f.bad = 6;
         f.first_bad = Some(b"1406851200.183 \"$HEHDT\"".to_vec());
