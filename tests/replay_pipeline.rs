@@ -186,6 +186,7 @@ fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
     let dir = scratch("pipeline-compass");
     simulate(&dir, "1");
     let att = std::fs::read_to_string(dir.join("attitude.log")).unwrap();
+    let n = att.lines().count() as u64;
     let mut mixed = String::new();
     for (i, l) in att.lines().enumerate() {
         mixed.push_str(&format!("{l}\n"));
@@ -205,7 +206,6 @@ fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
         .for_each_corrected(|t, input, _, line| e.handle(t, input, line));
     let (_, _, counts) = threaded(&gyro, &att);
     assert_eq!(counts, want);
-    let n = att_lines(&dir) as u64;
     assert_eq!(
         counts.files[1].compass_lines,
         n.div_ceil(100) + (n - 50).div_ceil(100)
@@ -218,13 +218,6 @@ fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
         "{w:?}"
     );
     std::fs::remove_dir_all(&dir).ok();
-}
-
-fn att_lines(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("attitude.log"))
-        .unwrap()
-        .lines()
-        .count()
 }
 
 #[test]

@@ -163,13 +163,14 @@ impl Repeat {
 fn read_file(
     mut lines: LogLines<File>,
     mut counts: FileCounts,
-    keep_stamps: bool,
     opts: ParseOptions,
     tx: SyncSender<Batch>,
     free: Receiver<Batch>,
 ) -> FileCounts {
     let mut repeat = Repeat::default();
-    let attitude = counts.input == Input::Attitude;
+    // A gyro line's stamp text is kept (the CSV's time column); an attitude line is looked at
+    // for a compass's heading (the gyro's log given as the GPS's).
+    let gyro = counts.input == Input::Gyro;
     loop {
         let mut b = free.try_recv().unwrap_or_default();
         b.recs.clear();
@@ -177,10 +178,10 @@ fn read_file(
         b.stamps.clear();
         while b.recs.len() < BATCH {
             let Some(l) = lines.next_line() else { break };
-            if attitude {
+            if !gyro {
                 counts.note_attitude(lines.bytes(l.sentence.clone()));
             }
-            let stamp = if keep_stamps {
+            let stamp = if gyro {
                 let s = lines.bytes(l.stamp);
                 let at = b.stamps.len();
                 b.stamps.extend_from_slice(s);
@@ -350,9 +351,7 @@ pub fn replay_all(
             readers.push(
                 thread::Builder::new()
                     .name("replay-read".into())
-                    .spawn_scoped(scope, move || {
-                        read_file(lines, counts, input == Input::Gyro, o, tx, free_rx)
-                    })
+                    .spawn_scoped(scope, move || read_file(lines, counts, o, tx, free_rx))
                     .map_err(|e| format!("starting a reader thread: {e}"))?,
             );
             streams.push(Stream {
