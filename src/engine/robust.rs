@@ -42,12 +42,33 @@ pub fn robust_mean(values: &mut [f64], floor: f64) -> Option<(f64, usize, f64)> 
 
 /// A fixed-size ring of the most recent values, kept sorted alongside, for the outlier median:
 /// one insertion and one removal per record instead of a selection over the whole window.
+///
+/// Both hold [`order_key`]s, not the values: the key's integer order is `f64::total_cmp`'s, and
+/// the ring's binary search and shifts then compare integers (two a record, for every attitude
+/// record of a replay, where `total_cmp`'s bit twiddling on each comparison was most of the cost).
 #[derive(Clone, Debug)]
 pub struct RecentRing {
-    ring: Vec<f64>,
-    sorted: Vec<f64>,
+    ring: Vec<i64>,
+    sorted: Vec<i64>,
     next: usize,
     cap: usize,
+}
+
+/// An integer whose order is `f64::total_cmp`'s (the transform `total_cmp` itself applies: a
+/// negative value's magnitude bits are flipped). It is its own inverse.
+#[inline]
+fn order_key(v: f64) -> i64 {
+    flip_magnitude_if_negative(v.to_bits() as i64)
+}
+
+#[inline]
+fn from_key(k: i64) -> f64 {
+    f64::from_bits(flip_magnitude_if_negative(k) as u64)
+}
+
+#[inline]
+fn flip_magnitude_if_negative(b: i64) -> i64 {
+    b ^ (((b >> 63) as u64) >> 1) as i64
 }
 
 impl RecentRing {
@@ -66,35 +87,39 @@ impl RecentRing {
         if v.is_nan() {
             return;
         }
+        let k = order_key(v);
         let at = if self.ring.len() < self.cap {
-            self.ring.push(v);
-            self.sorted.push(v);
+            self.ring.push(k);
+            self.sorted.push(k);
             self.sorted.len() - 1
         } else {
-            let old = std::mem::replace(&mut self.ring[self.next], v);
-            let at = self.sorted.partition_point(|x| x.total_cmp(&old).is_lt());
-            self.sorted[at] = v;
+            let old = std::mem::replace(&mut self.ring[self.next], k);
+            let at = self.sorted.partition_point(|&x| x < old);
+            self.sorted[at] = k;
             at
         };
         self.settle(at);
-        self.next = (self.next + 1) % self.cap;
+        self.next += 1;
+        if self.next == self.cap {
+            self.next = 0;
+        }
     }
 
-    /// Moves the value at `at` to its place in `sorted`, shifting its neighbours by one. Not
+    /// Moves the key at `at` to its place in `sorted`, shifting its neighbours by one. Not
     /// `remove` + `insert`: those are two calls to memmove per record, which cost more than the
     /// few shifts a window of tens of values needs.
     fn settle(&mut self, mut at: usize) {
         let s = &mut self.sorted;
-        let v = s[at];
-        while at > 0 && s[at - 1].total_cmp(&v).is_gt() {
+        let k = s[at];
+        while at > 0 && s[at - 1] > k {
             s[at] = s[at - 1];
             at -= 1;
         }
-        while at + 1 < s.len() && s[at + 1].total_cmp(&v).is_lt() {
+        while at + 1 < s.len() && s[at + 1] < k {
             s[at] = s[at + 1];
             at += 1;
         }
-        s[at] = v;
+        s[at] = k;
     }
 
     pub fn len(&self) -> usize {
@@ -116,8 +141,8 @@ impl RecentRing {
         let n = self.sorted.len();
         match n {
             0 => None,
-            _ if n % 2 == 1 => Some(self.sorted[n / 2]),
-            _ => Some((self.sorted[n / 2 - 1] + self.sorted[n / 2]) / 2.0),
+            _ if n % 2 == 1 => Some(from_key(self.sorted[n / 2])),
+            _ => Some((from_key(self.sorted[n / 2 - 1]) + from_key(self.sorted[n / 2])) / 2.0),
         }
     }
 }
@@ -162,7 +187,17 @@ mod tests {
             let mut last: Vec<f64> = vals[vals.len().saturating_sub(cap)..].to_vec();
             proptest::prop_assert_eq!(r.median(), median(&mut last));
             last.sort_by(f64::total_cmp);
-            proptest::prop_assert_eq!(&r.sorted, &last);
+            let held: Vec<u64> = r.sorted.iter().map(|&k| from_key(k).to_bits()).collect();
+            let want: Vec<u64> = last.iter().map(|v| v.to_bits()).collect();
+            proptest::prop_assert_eq!(held, want);
+        }
+
+        /// The keys order as `total_cmp` does, and give back the very value (NaNs and both
+        /// zeros included).
+        #[test]
+        fn order_keys_are_total_cmp(a in proptest::num::f64::ANY, b in proptest::num::f64::ANY) {
+            proptest::prop_assert_eq!(order_key(a).cmp(&order_key(b)), a.total_cmp(&b));
+            proptest::prop_assert_eq!(from_key(order_key(a)).to_bits(), a.to_bits());
         }
     }
 }
