@@ -61,8 +61,22 @@ impl StepOrder {
 
     /// Sets file `f`'s next line: its stamp, or `None` when the file has ended. Call it for
     /// every file at the start and again each time one of its lines has been taken.
-    #[inline]
+    #[inline(always)]
     pub fn set_head(&mut self, f: usize, t: Option<Micros>) {
+        // Every line of a replay comes through here: the usual case, no step seen anywhere and
+        // none in this file's next line, is the one `settle_head` would reach with no steps to
+        // walk, without the call.
+        let file = &mut self.files[f];
+        match (t, file.prev) {
+            (Some(t), Some((e, p))) if self.steps.is_empty() && t >= p - CLOCK_BACK => {
+                file.head = Some((e, t));
+            }
+            _ => self.settle_head(f, t),
+        }
+    }
+
+    #[inline(never)]
+    fn settle_head(&mut self, f: usize, t: Option<Micros>) {
         let Some(t) = t else {
             self.files[f].head = None;
             return;
