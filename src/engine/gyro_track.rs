@@ -80,9 +80,24 @@ impl GyroTrack {
         }
     }
 
-    /// Index of the first sample at or after `t`.
+    /// Index of the first sample at or after `t`. Looked for from the newest end first: an
+    /// attitude record is paired as soon as the gyro has passed its instant, so the answer is
+    /// nearly always among the last few samples, where a binary search over the whole retained
+    /// span would take its every step. Further back, the binary search over what is left.
+    #[inline]
     fn after(&self, t: Micros) -> usize {
-        self.samples().partition_point(|s| s.0 < t)
+        const SCAN: usize = 16;
+        let samples = self.samples();
+        let mut j = samples.len();
+        let stop = j.saturating_sub(SCAN);
+        while j > stop {
+            if samples[j - 1].0 < t {
+                return j;
+            }
+            j -= 1;
+        }
+        // Every sample from `j` on is at or after `t`: the first one is in `..j`.
+        samples[..j].partition_point(|s| s.0 < t)
     }
 
     /// The heading at `t`, interpolated between the samples either side.
@@ -203,6 +218,32 @@ mod tests {
 
     /// Hours of samples: what is held stays the retained span, the dropped front is cut off
     /// (the buffer does not grow with the log), and lookups still read the newest samples.
+    /// The search from the newest end finds what a binary search over all of them finds, at
+    /// every instant from before the first sample to after the last (the track is strictly
+    /// increasing: `push` drops a sample not after the last).
+    #[test]
+    fn after_is_the_partition_point_everywhere() {
+        let mut g = GyroTrack::new(1000 * S);
+        let mut t = 0;
+        for i in 0..300i64 {
+            t += 1 + (i * 7919) % 50_000; // irregular intervals
+            g.push(t, 0.0);
+        }
+        assert_eq!(g.len(), 300);
+        let samples = g.samples().to_vec();
+        for probe in (-10..t + 60_000)
+            .step_by(997)
+            .chain(samples.iter().flat_map(|s| [s.0 - 1, s.0, s.0 + 1]))
+        {
+            assert_eq!(
+                g.after(probe),
+                samples.partition_point(|s| s.0 < probe),
+                "{probe}"
+            );
+        }
+        assert_eq!(GyroTrack::new(S).after(5), 0);
+    }
+
     #[test]
     fn a_long_run_holds_only_the_retained_span() {
         let mut g = GyroTrack::new(2 * S);
