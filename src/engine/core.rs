@@ -220,6 +220,9 @@ impl GpsWindow {
 #[derive(Clone, Default)]
 struct Tally {
     slots: Vec<TallySlot>,
+    /// The slot found last: a receiver that is off says so record after record, with the same
+    /// reasons, so this is the usual answer.
+    last: usize,
 }
 
 #[derive(Clone, Copy)]
@@ -232,6 +235,13 @@ struct TallySlot {
 
 impl Tally {
     fn slot(&mut self, why: &'static str) -> &mut TallySlot {
+        if self
+            .slots
+            .get(self.last)
+            .is_some_and(|s| std::ptr::eq(s.why, why))
+        {
+            return &mut self.slots[self.last];
+        }
         let i = match self.slots.iter().position(|s| std::ptr::eq(s.why, why)) {
             Some(i) => i,
             None => match self.slots.iter().position(|s| s.why == why) {
@@ -247,6 +257,7 @@ impl Tally {
                 }
             },
         };
+        self.last = i;
         &mut self.slots[i]
     }
 }
