@@ -301,6 +301,23 @@ mod tests {
             same_as_std(&format!("{v}"));
         }
 
+        /// Accepted exactly when the text is an NMEA number (a sign, digits, at most one
+        /// point, at least one digit), and then as `str::parse` reads it.
+        #[test]
+        fn accepts_nmea_numbers_only(s in "[-+.0-9e ]{0,12}") {
+            let body = s.strip_prefix(['+', '-']).unwrap_or(&s);
+            let nmea = body.bytes().any(|b| b.is_ascii_digit())
+                && body.bytes().all(|b| b.is_ascii_digit() || b == b'.')
+                && body.bytes().filter(|&b| b == b'.').count() <= 1;
+            match f64_field(s.as_bytes()) {
+                Ok(v) => {
+                    prop_assert!(nmea, "{s:?} accepted as {v}");
+                    prop_assert_eq!(v.to_bits(), s.parse::<f64>().unwrap().to_bits());
+                }
+                Err(e) => prop_assert!(!nmea, "{s:?} refused: {e:?}"),
+            }
+        }
+
         #[test]
         fn never_panics(s in proptest::collection::vec(any::<u8>(), 0..40)) {
             let _ = f64_field(&s);
