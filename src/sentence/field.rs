@@ -318,6 +318,17 @@ mod tests {
             }
         }
 
+        /// Fields are what splitting on every comma gives (bytes of every value, commas dense
+        /// and sparse, lengths across the eight-byte steps).
+        #[test]
+        fn fields_are_the_split_on_commas(
+            s in proptest::collection::vec(prop_oneof![3 => any::<u8>(), 1 => Just(b',')], 0..60)
+        ) {
+            let ours: Vec<&[u8]> = Fields::new(&s).collect();
+            let want: Vec<&[u8]> = s.split(|&b| b == b',').collect();
+            prop_assert_eq!(ours, want);
+        }
+
         #[test]
         fn never_panics(s in proptest::collection::vec(any::<u8>(), 0..40)) {
             let _ = f64_field(&s);
