@@ -362,6 +362,9 @@ fn the_state_survives_a_restart_through_toml() {
     let mut d = Drive::new(&cfg);
     let t = sail(&mut d, DAY334, 300.0, &|_| 45.0, &|_| 0.8, &|_| true);
     let state = d.engine.state(t);
+    // The gyro read 45 − 0.8 throughout: the heading the GPS window holds its correction at.
+    let a = state.anchor.unwrap();
+    assert!((a.heading - 44.2).abs() < 1e-9, "{a:?}");
     let text = toml::to_string(&state).unwrap();
     let back: EngineState = toml::from_str(&text).unwrap();
     assert_eq!(back, state);

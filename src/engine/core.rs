@@ -30,6 +30,11 @@ use crate::sentence::{
 use crate::time::{day_of, Micros, MICROS_PER_SEC};
 use std::collections::VecDeque;
 
+/// The direction, in degrees in [0, 360), of a sum of unit vectors `(Σ sin, Σ cos)`.
+fn heading_degrees((s, c): (f64, f64)) -> f64 {
+    wrap360(s.atan2(c).to_degrees())
+}
+
 /// Time constant of the heading smoothing the real-time estimator uses: long enough that wave
 /// yaw does not jitter the correction, short against any course change.
 const HEADING_SMOOTHING_S: f64 = 10.0;
@@ -199,17 +204,19 @@ impl GpsWindow {
         };
         Some((c, inv_sqrt_n))
     }
-    /// Circular mean of the gyro headings of the pairs, in degrees and as a unit vector.
-    fn heading(&self) -> (f64, (f64, f64)) {
+    /// Circular mean of the gyro headings of the pairs: the sums it is the direction of, and
+    /// its unit vector. The estimator works with the unit vector; the heading in degrees
+    /// ([`heading_degrees`]) is only wanted when the state is saved, and an arctangent on
+    /// every record paired was 3 % of the engine thread's instructions in a replay.
+    fn heading(&self) -> ((f64, f64), (f64, f64)) {
         let (s, c) = self.heading;
-        let h = wrap360(s.atan2(c).to_degrees());
         let r = (s * s + c * c).sqrt();
         let unit = if r > 1e-9 {
             (s / r, c / r)
         } else {
-            h.to_radians().sin_cos()
+            heading_degrees(self.heading).to_radians().sin_cos()
         };
-        (h, unit)
+        (self.heading, unit)
     }
 }
 
@@ -302,6 +309,9 @@ pub struct Engine {
     unit: UnitCache,
     /// The unit vector of the anchor's heading, set with it (see `set_anchor`).
     anchor_unit: (f64, f64),
+    /// The window's heading sums the anchor's heading in degrees is still to be worked out
+    /// from (see [`Engine::anchor`]), when the GPS set it.
+    anchor_heading_sums: Option<(f64, f64)>,
     rejected: Tally,
     /// `lag_s()` in whole microseconds, worked out again only when the estimate changes.
     lag_us: (f64, Micros),
@@ -401,6 +411,7 @@ impl Engine {
             },
             lag_us: (0.0, 0),
             anchor_unit: (0.0, 1.0),
+            anchor_heading_sums: None,
             rejected: Tally::default(),
             pending: VecDeque::with_capacity(64),
             lag_pending: VecDeque::with_capacity(64),
@@ -909,12 +920,12 @@ impl Engine {
         self.window.push(t_att, a, unit);
         self.last_pair_t = Some(t_att);
         if let Some((c, inv_sqrt_n)) = self.window.correction() {
-            let (h, unit) = self.window.heading();
+            let (sums, unit) = self.window.heading();
             let sigma = self.cfg.uncertainty.gps_sd * inv_sqrt_n;
             self.set_anchor(
                 Anchor {
                     correction: c,
-                    heading: h,
+                    heading: f64::NAN, // from `sums` when asked for: `Engine::anchor`
                     source: Source::Gps,
                     gps_time: t_att,
                     data_weight: 1.0,
@@ -922,6 +933,7 @@ impl Engine {
                 },
                 unit,
             );
+            self.anchor_heading_sums = Some(sums);
         }
     }
 
@@ -983,6 +995,16 @@ impl Engine {
     fn set_anchor(&mut self, a: Anchor, unit: (f64, f64)) {
         self.anchor = Some(a);
         self.anchor_unit = unit;
+        self.anchor_heading_sums = None;
+    }
+
+    /// The anchor, with its heading in degrees (worked out here if the GPS window set it).
+    fn anchor(&self) -> Option<Anchor> {
+        let mut a = self.anchor?;
+        if let Some(sums) = self.anchor_heading_sums {
+            a.heading = heading_degrees(sums);
+        }
+        Some(a)
     }
 
     /// `datafrac` of the change from the anchor's heading to the heading `(sh, ch)`.
@@ -1276,7 +1298,7 @@ impl Engine {
         EngineState {
             version: STATE_VERSION,
             saved_at: now,
-            anchor: self.anchor,
+            anchor: self.anchor(),
             model: self.usable_model(),
             lag_s: self
                 .fixed_lag
