@@ -129,27 +129,26 @@ impl GyroTrack {
         };
         let samples = self.samples();
         let mut i = self.after(t0 + first);
-        for (k, &lag) in lags.iter().enumerate() {
+        debug_assert_eq!(out.len(), lags.len());
+        for (o, &lag) in out.iter_mut().zip(lags) {
             let t = t0 + lag;
             while i < samples.len() && samples[i].0 < t {
                 i += 1;
             }
-            if i >= samples.len() {
+            let Some(&(t1, h1)) = samples.get(i) else {
                 return false;
-            }
-            let (t1, h1) = samples[i];
+            };
             if t1 == t {
-                out[k] = h1;
+                *o = h1;
                 continue;
             }
-            if i == 0 {
+            let Some(&(ta, ha)) = i.checked_sub(1).and_then(|j| samples.get(j)) else {
                 return false;
-            }
-            let (ta, ha) = samples[i - 1];
+            };
             if t1 - ta > max_gap {
                 return false;
             }
-            out[k] = lerp(ha, h1, (t - ta) as f64 / (t1 - ta) as f64);
+            *o = lerp(ha, h1, (t - ta) as f64 / (t1 - ta) as f64);
         }
         true
     }

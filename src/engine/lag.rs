@@ -114,10 +114,12 @@ impl LagEstimator {
             let lambda = (-((t - pt) as f64 * 1e-6) / self.decay_s).exp();
             let dx = diff(gps, self.prev_gps);
             self.sxx = lambda * self.sxx + dx * dx;
-            for k in 0..self.lags.len() {
-                let dy = diff(self.cur_gyro[k], self.prev_gyro[k]);
-                self.sxy[k] = lambda * self.sxy[k] + dx * dy;
-                self.syy[k] = lambda * self.syy[k] + dy * dy;
+            // Zipped, not indexed: four bounds checks a lag, a hundred lags a record.
+            let sums = self.sxy.iter_mut().zip(self.syy.iter_mut());
+            for ((sxy, syy), (&cur, &prev)) in sums.zip(self.cur_gyro.iter().zip(&self.prev_gyro)) {
+                let dy = diff(cur, prev);
+                *sxy = lambda * *sxy + dx * dy;
+                *syy = lambda * *syy + dy * dy;
             }
             self.refresh();
         }
@@ -142,9 +144,9 @@ impl LagEstimator {
         // rises with r): one division per lag instead of a square root and a division, on every
         // record. r itself only at the peak and either side of it.
         let (mut best, mut best_q) = (0, f64::NEG_INFINITY);
-        for k in 0..self.lags.len() {
-            let q = if self.syy[k] > 0.0 {
-                self.sxy[k] * self.sxy[k].abs() / self.syy[k]
+        for (k, (&sxy, &syy)) in self.sxy.iter().zip(&self.syy).enumerate() {
+            let q = if syy > 0.0 {
+                sxy * sxy.abs() / syy
             } else {
                 0.0
             };
