@@ -105,21 +105,23 @@ impl RecentRing {
         }
     }
 
-    /// Moves the key at `at` to its place in `sorted`, shifting its neighbours by one. Not
-    /// `remove` + `insert`: those are two calls to memmove per record, which cost more than the
-    /// few shifts a window of tens of values needs.
-    fn settle(&mut self, mut at: usize) {
-        let s = &mut self.sorted;
+    /// Moves the key at `at` to its place in `sorted`, found by binary search, shifting the
+    /// keys between by one in a single block move. Not `remove` + `insert`: those move
+    /// everything after either place, twice a record.
+    fn settle(&mut self, at: usize) {
+        let s = &mut self.sorted[..];
         let k = s[at];
-        while at > 0 && s[at - 1] > k {
-            s[at] = s[at - 1];
-            at -= 1;
+        if at > 0 && s[at - 1] > k {
+            // The first key above `k` and the rest up to `at` move up one.
+            let p = s[..at].partition_point(|&x| x <= k);
+            s.copy_within(p..at, p + 1);
+            s[p] = k;
+        } else if at + 1 < s.len() && s[at + 1] < k {
+            // Those below `k` after `at` move down one.
+            let p = at + 1 + s[at + 1..].partition_point(|&x| x < k);
+            s.copy_within(at + 1..p, at);
+            s[p - 1] = k;
         }
-        while at + 1 < s.len() && s[at + 1] < k {
-            s[at] = s[at + 1];
-            at += 1;
-        }
-        s[at] = k;
     }
 
     pub fn len(&self) -> usize {
