@@ -12,6 +12,7 @@
 //!   `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
 
 use super::estimator::{blend, datafrac_unit};
+use super::fifo::Fifo;
 use super::fit::{fit, fit_auto, Coverage, StepObs};
 use super::gyro_track::GyroTrack;
 use super::lag::LagEstimator;
@@ -315,8 +316,8 @@ pub struct Engine {
     rejected: Tally,
     /// `lag_s()` in whole microseconds, worked out again only when the estimate changes.
     lag_us: (f64, Micros),
-    pending: VecDeque<(Micros, f64)>,
-    lag_pending: VecDeque<(Micros, f64)>,
+    pending: Fifo<(Micros, f64)>,
+    lag_pending: Fifo<(Micros, f64)>,
     lag: LagEstimator,
     /// Every a-ghdg that reached the outlier test: the reference until enough are accepted.
     candidates: RecentRing,
@@ -413,8 +414,8 @@ impl Engine {
             anchor_unit: (0.0, 1.0),
             anchor_heading_sums: None,
             rejected: Tally::default(),
-            pending: VecDeque::with_capacity(64),
-            lag_pending: VecDeque::with_capacity(64),
+            pending: Fifo::with_capacity(64),
+            lag_pending: Fifo::with_capacity(64),
             lag: LagEstimator::new(lag_max, 3600.0),
             candidates: RecentRing::new(cfg.screening.outlier_window),
             reference: RecentRing::new(cfg.screening.outlier_window),

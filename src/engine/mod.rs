@@ -4,6 +4,7 @@
 
 mod core;
 pub mod estimator;
+mod fifo;
 pub mod fit;
 pub mod gyro_track;
 pub mod lag;
