@@ -215,8 +215,6 @@ mod tests {
         assert_eq!(g.newest(), Some(99 * S / 10));
     }
 
-    /// Hours of samples: what is held stays the retained span, the dropped front is cut off
-    /// (the buffer does not grow with the log), and lookups still read the newest samples.
     /// The search from the newest end finds what a binary search over all of them finds, at
     /// every instant from before the first sample to after the last (the track is strictly
     /// increasing: `push` drops a sample not after the last).
@@ -243,6 +241,8 @@ mod tests {
         assert_eq!(GyroTrack::new(S).after(5), 0);
     }
 
+    /// Hours of samples: what is held stays the retained span, the dropped front is cut off
+    /// (the buffer does not grow with the log), and lookups still read the newest samples.
     #[test]
     fn a_long_run_holds_only_the_retained_span() {
         let mut g = GyroTrack::new(2 * S);
