@@ -1,14 +1,15 @@
-//! A first-in first-out queue kept in a `Vec` read from a head index, for the attitude records
-//! waiting for the gyro to pass them.
+//! A first-in first-out queue kept in a `Vec` read from a head index: the attitude records
+//! waiting for the gyro to pass them, and the gyro track's samples.
 //!
-//! The engine looks at the front of its two queues on every gyro line: a `VecDeque` works out
-//! the wrap of its ring on each look, where this is one load from a contiguous slice. The
+//! The engine looks at the front of its two queues on every gyro line, and searches the gyro
+//! samples a hundred times per attitude record: a `VecDeque` works out the wrap of its ring on
+//! each access, where this is a contiguous slice. The
 //! taken front is dropped in one move once it is as long as what is left (and at least
 //! [`COMPACT`] records), so the `Vec` stays within twice the longest the queue has been plus
 //! that.
 
 /// Taken records that are dropped at once, at the least.
-const COMPACT: usize = 256;
+pub(super) const COMPACT: usize = 256;
 
 #[derive(Clone, Debug, Default)]
 pub struct Fifo<T> {
@@ -26,6 +27,18 @@ impl<T: Copy> Fifo<T> {
 
     pub fn len(&self) -> usize {
         self.buf.len() - self.head
+    }
+
+    /// What is held, oldest first.
+    #[inline]
+    pub fn as_slice(&self) -> &[T] {
+        &self.buf[self.head..]
+    }
+
+    /// Records in the buffer, taken ones not yet dropped included: what the memory bound is on.
+    #[cfg(test)]
+    pub(super) fn buffered(&self) -> usize {
+        self.buf.len()
     }
 
     #[inline]
@@ -91,6 +104,8 @@ mod tests {
                 longest = longest.max(theirs.len());
                 prop_assert_eq!(ours.front(), theirs.front());
                 prop_assert_eq!(ours.len(), theirs.len());
+                let held: Vec<usize> = theirs.iter().copied().collect();
+                prop_assert_eq!(ours.as_slice(), held.as_slice());
                 prop_assert!(ours.buf.len() <= 2 * longest + COMPACT + 1, "{} for {}", ours.buf.len(), longest);
             }
         }

@@ -1,6 +1,7 @@
 //! The last few seconds of gyro headings, for pairing: the gyro interpolated (angle-aware) to
 //! any instant, never across a gap, and the rate of turn there.
 
+use super::fifo::{Fifo, COMPACT};
 use crate::angle::{diff, lerp};
 use crate::time::{Micros, MICROS_PER_SEC};
 
@@ -22,26 +23,20 @@ impl Miss {
     }
 }
 
-/// The samples live in a `Vec` from `head` on, not a `VecDeque`: every lookup walks or
+/// The samples live in a [`Fifo`], a contiguous slice, not a `VecDeque`: every lookup walks or
 /// searches them, and a deque's indexing works out the wrap on each access (the lag estimator
-/// reads a hundred instants per attitude record). The dropped front is cut off in one move
-/// once it is as long as what is held and at least [`COMPACT`].
+/// reads a hundred instants per attitude record).
 #[derive(Clone, Debug)]
 pub struct GyroTrack {
-    buf: Vec<(Micros, f64)>,
-    head: usize,
+    buf: Fifo<(Micros, f64)>,
     retain: Micros,
 }
-
-/// Dropped samples kept at the front before they are cut off.
-const COMPACT: usize = 1024;
 
 impl GyroTrack {
     /// Holds samples for `retain` microseconds behind the newest.
     pub fn new(retain: Micros) -> Self {
         GyroTrack {
-            buf: Vec::with_capacity(COMPACT + 256),
-            head: 0,
+            buf: Fifo::with_capacity(COMPACT + 256),
             retain,
         }
     }
@@ -49,34 +44,29 @@ impl GyroTrack {
     /// The samples held, oldest first.
     #[inline]
     fn samples(&self) -> &[(Micros, f64)] {
-        &self.buf[self.head..]
+        self.buf.as_slice()
     }
 
     pub fn clear(&mut self) {
         self.buf.clear();
-        self.head = 0;
     }
 
     pub fn newest(&self) -> Option<Micros> {
-        self.buf.last().map(|s| s.0)
+        self.samples().last().map(|s| s.0)
     }
 
     /// Adds a sample. Samples arrive in time order; one that is not later than the newest is
     /// dropped (two lines stamped within the same microsecond, or a clock that stepped back,
     /// which the engine handles before calling this).
     pub fn push(&mut self, t: Micros, heading: f64) {
-        if let Some(&(last, _)) = self.buf.last() {
+        if let Some(&(last, _)) = self.samples().last() {
             if t <= last {
                 return;
             }
         }
-        self.buf.push((t, heading));
-        while self.buf.len() - self.head > 2 && t - self.buf[self.head].0 > self.retain {
-            self.head += 1;
-        }
-        if self.head >= COMPACT && 2 * self.head >= self.buf.len() {
-            self.buf.drain(..self.head);
-            self.head = 0;
+        self.buf.push_back((t, heading));
+        while self.buf.len() > 2 && self.buf.front().is_some_and(|s| t - s.0 > self.retain) {
+            self.buf.pop_front();
         }
     }
 
@@ -249,7 +239,7 @@ mod tests {
         let mut longest = 0;
         for i in 0..100_000i64 {
             g.push(i * S / 20, (i % 3600) as f64 * 0.1);
-            longest = longest.max(g.buf.len());
+            longest = longest.max(g.buf.buffered());
         }
         assert!(g.len() <= 42, "{}", g.len());
         assert!(longest <= 2 * COMPACT + 42, "{longest}");
