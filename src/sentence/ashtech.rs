@@ -24,12 +24,21 @@
 //!
 //! Numbers carry `+` signs and leading zeros (`+04.22`, `-000.56`).
 
-use super::field::{heading_field, opt_f64, u8_field, Fields};
+use super::field::{heading_field, opt_f64, u8_field, Cursor, Fields};
 use super::{AshtechAttitude, AshtechKind, Reject};
 
 /// Parses the data part of a `$PASHR,ATT|3DF|AT2,...` record, starting at the subtype field (the
 /// caller has looked at it to choose this parser; `kind` says what it was).
 pub fn parse_att(kind: AshtechKind, data: &[u8]) -> Result<AshtechAttitude, Reject> {
+    // Most records in a log are whole and good: read those in one pass.
+    match att_in_one_pass(kind, data) {
+        Some(a) => Ok(a),
+        None => att_by_fields(kind, data),
+    }
+}
+
+/// [`parse_att`] field by field: what decides, and what says why a record is rejected.
+fn att_by_fields(kind: AshtechKind, data: &[u8]) -> Result<AshtechAttitude, Reject> {
     let mut fields = Fields::new(data);
     fields.skip_fields(2)?; // subtype, tow
     attitude(kind, &mut fields)
@@ -40,6 +49,25 @@ pub fn parse_pat(data: &[u8]) -> Result<AshtechAttitude, Reject> {
     let mut fields = Fields::new(data);
     fields.skip_fields(6)?; // time, lat, N/S, lon, E/W, altitude
     attitude(AshtechKind::Pat, &mut fields)
+}
+
+/// [`att_by_fields`] for a record with a heading and every field a number (or empty, where
+/// [`attitude`] allows it): the same result, each number read as its field is scanned. `None`
+/// for anything else, which [`att_by_fields`] then reads and says what is wrong with it.
+#[inline]
+fn att_in_one_pass(kind: AshtechKind, data: &[u8]) -> Option<AshtechAttitude> {
+    let mut c = Cursor::new(data);
+    c.skip()?; // subtype
+    c.skip()?; // tow
+    Some(AshtechAttitude {
+        kind,
+        heading: c.heading()?,
+        pitch: c.opt_f64()?,
+        roll: c.opt_f64()?,
+        mrms: c.opt_f64()?,
+        brms: c.opt_f64()?,
+        flag: c.last_u8()?,
+    })
 }
 
 /// heading, pitch, roll, mrms, brms, flag: the part all four layouts share.
@@ -227,5 +255,58 @@ mod tests {
         assert_eq!(att(b"ATT,1,360.0,,,,,0").map(|a| a.heading), Ok(0.0));
         assert_eq!(parse_pat(b"1,2,N,3,W"), Err(Reject::Malformed));
         assert_eq!(f64_field(b"-000.56"), Ok(-0.56));
+    }
+
+    #[test]
+    fn whole_records_are_read_in_one_pass() {
+        // The one-pass reading is not dead code: every good record of the shared vectors takes it.
+        let tsv = include_str!("../../tests/data/sentences.tsv");
+        let mut n = 0;
+        for line in tsv
+            .lines()
+            .filter(|l| l.starts_with("$PASHR,ATT") || l.starts_with("$PASHR,3DF"))
+        {
+            let sentence = line.split('\t').next().unwrap();
+            let data = &sentence.as_bytes()[7..sentence.rfind('*').unwrap_or(sentence.len())];
+            if let Ok(a) = att_by_fields(AshtechKind::Att, data) {
+                assert_eq!(
+                    att_in_one_pass(AshtechKind::Att, data),
+                    Some(a),
+                    "{sentence}"
+                );
+                n += 1;
+            }
+        }
+        assert!(n >= 3, "only {n} good ATT records in the vectors");
+    }
+
+    use proptest::prelude::*;
+
+    /// A field of an attitude record: mostly numbers as units write them, sometimes empty,
+    /// junk, or too long for the fast path.
+    fn field() -> impl Strategy<Value = String> {
+        prop_oneof![
+            6 => "[+-]?[0-9]{0,4}(\\.[0-9]{0,5})?",
+            1 => Just(String::new()),
+            1 => "[0-9a-z.+*-]{0,4}",
+            1 => "[0-9]{18,24}\\.[0-9]{0,3}",
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4096))]
+
+        /// Whatever the record, reading it in one pass (where it can) gives exactly what reading
+        /// it field by field gives: the same figures, bit for bit, or the same reason to reject.
+        #[test]
+        fn one_pass_is_the_field_by_field_reading(
+            tow in field(),
+            fields in proptest::collection::vec(field(), 0..9),
+        ) {
+            let data = format!("ATT,{tow},{}", fields.join(","));
+            let got = parse_att(AshtechKind::Att, data.as_bytes());
+            let want = att_by_fields(AshtechKind::Att, data.as_bytes());
+            prop_assert_eq!(format!("{got:?}"), format!("{want:?}"), "{}", data);
+        }
     }
 }

@@ -73,46 +73,128 @@ const POW10: [f64; 23] = [
 /// accept more than we do because the syntax has been checked already. A number too long to
 /// be finite (hundreds of digits: line noise) is `BadField`, never infinity.
 pub(crate) fn f64_field(s: &[u8]) -> Result<f64, Reject> {
-    let (negative, digits) = match s.first() {
-        Some(b'-') => (true, &s[1..]),
-        Some(b'+') => (false, &s[1..]),
-        _ => (false, s),
+    match number_prefix(s) {
+        (Number::Exact(v), used) if used == s.len() => Ok(v),
+        (Number::Long, used) if used == s.len() => std::str::from_utf8(s)
+            .ok()
+            .and_then(|t| t.parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+            .ok_or(Reject::BadField),
+        _ => Err(Reject::BadField),
+    }
+}
+
+/// What [`number_prefix`] found at the front of its input.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Number {
+    /// `[+-]digits[.digits]` with at least one digit, short enough for the fast path: its value.
+    Exact(f64),
+    /// The same syntax, too long for the fast path (`str::parse` must read it).
+    Long,
+    /// No digit: not a number.
+    Missing,
+}
+
+/// Reads `[+-]digits[.digits]` from the front of `s`, stopping at the first byte that cannot
+/// continue it; returns what it read and how many bytes. The one digit loop of the parsers:
+/// [`f64_field`] requires it to take the whole field, [`Cursor`] the bytes up to a comma.
+#[inline(always)]
+fn number_prefix(s: &[u8]) -> (Number, usize) {
+    let (negative, mut i) = match s.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
     };
-    // Up to 19 digits cannot overflow a u64; more go to the slow path (checked below), so the
-    // wrapping here only ever produces a value that is thrown away.
+    // Up to 19 digits cannot overflow a u64; more are `Long` (checked below), so the wrapping
+    // here only ever produces a value that is thrown away.
     let mut mantissa: u64 = 0;
-    let mut i = 0;
-    while i < digits.len() && digits[i].is_ascii_digit() {
-        mantissa = mantissa
-            .wrapping_mul(10)
-            .wrapping_add(u64::from(digits[i] - b'0'));
+    let int_start = i;
+    while let Some(d) = s.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d < 10) {
+        mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(d));
         i += 1;
     }
-    let int_digits = i;
+    let int_digits = i - int_start;
     let mut fraction_digits = 0;
-    if i < digits.len() && digits[i] == b'.' {
+    if s.get(i) == Some(&b'.') {
         i += 1;
         let start = i;
-        while i < digits.len() && digits[i].is_ascii_digit() {
-            mantissa = mantissa
-                .wrapping_mul(10)
-                .wrapping_add(u64::from(digits[i] - b'0'));
+        while let Some(d) = s.get(i).map(|b| b.wrapping_sub(b'0')).filter(|&d| d < 10) {
+            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(d));
             i += 1;
         }
         fraction_digits = i - start;
     }
-    if i != digits.len() || int_digits + fraction_digits == 0 {
-        return Err(Reject::BadField);
+    if int_digits + fraction_digits == 0 {
+        return (Number::Missing, i);
     }
     if int_digits + fraction_digits > 19 || mantissa > (1 << 53) || fraction_digits >= POW10.len() {
-        return std::str::from_utf8(s)
-            .ok()
-            .and_then(|t| t.parse::<f64>().ok())
-            .filter(|v| v.is_finite())
-            .ok_or(Reject::BadField);
+        return (Number::Long, i);
     }
     let magnitude = mantissa as f64 / POW10[fraction_digits];
-    Ok(if negative { -magnitude } else { magnitude })
+    (
+        Number::Exact(if negative { -magnitude } else { magnitude }),
+        i,
+    )
+}
+
+/// Reads a data part field by field from the front, each number as it is scanned: one pass
+/// over the bytes where [`Fields`] and then [`f64_field`] make two. For a parser's fast path
+/// only: every method gives `None` on anything unusual (a number too long, a field that is
+/// not a number), and the parser then reads the sentence again with [`Fields`], which says
+/// exactly what is wrong with it.
+pub(crate) struct Cursor<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Cursor<'a> {
+    pub(crate) fn new(data: &'a [u8]) -> Self {
+        Cursor { rest: data }
+    }
+
+    /// Skips a field that is followed by a comma.
+    #[inline]
+    pub(crate) fn skip(&mut self) -> Option<()> {
+        let i = self.rest.iter().position(|&b| b == b',')?;
+        self.rest = &self.rest[i + 1..];
+        Some(())
+    }
+
+    /// A field as [`opt_f64`] reads it (empty is `Some(None)`), which must be followed by a
+    /// comma: there are more fields after it.
+    #[inline]
+    pub(crate) fn opt_f64(&mut self) -> Option<Option<f64>> {
+        let (n, used) = number_prefix(self.rest);
+        if self.rest.get(used) != Some(&b',') {
+            return None;
+        }
+        let v = match n {
+            Number::Exact(v) => Some(v),
+            Number::Missing if used == 0 => None,
+            _ => return None,
+        };
+        self.rest = &self.rest[used + 1..];
+        Some(v)
+    }
+
+    /// A field as [`heading_field`] reads it, followed by a comma.
+    #[inline]
+    pub(crate) fn heading(&mut self) -> Option<f64> {
+        self.opt_f64()?.and_then(|h| in_0_360(h).ok())
+    }
+
+    /// A field as [`u8_field`] reads it, followed by a comma or the end of the data (the fields
+    /// after it, if any, are not read).
+    #[inline]
+    pub(crate) fn last_u8(&mut self) -> Option<u8> {
+        let end = self
+            .rest
+            .iter()
+            .position(|&b| b == b',')
+            .unwrap_or(self.rest.len());
+        let v = u8_field(&self.rest[..end]).ok()?;
+        self.rest = &self.rest[end..];
+        Some(v)
+    }
 }
 
 /// An optional number: empty is `None`.
@@ -171,7 +253,10 @@ pub(crate) fn opt_course(s: &[u8]) -> Result<Option<f64>, Reject> {
 }
 
 fn angle(s: &[u8]) -> Result<f64, Reject> {
-    let h = f64_field(s)?;
+    in_0_360(f64_field(s)?)
+}
+
+fn in_0_360(h: f64) -> Result<f64, Reject> {
     if !(0.0..=360.0).contains(&h) {
         return Err(Reject::BadField);
     }
@@ -327,6 +412,30 @@ mod tests {
             let ours: Vec<&[u8]> = Fields::new(&s).collect();
             let want: Vec<&[u8]> = s.split(|&b| b == b',').collect();
             prop_assert_eq!(ours, want);
+        }
+
+        /// A cursor reads each field as the field-by-field helpers read it, or declines: never a
+        /// different number, never a field out of step.
+        #[test]
+        fn cursor_reads_as_the_fields_do(s in "([+-]?[0-9]{0,3}[.]?[0-9]{0,3}|[0-9a-z+.-]{0,3}),{0,2}".prop_map(|f| f.repeat(3))) {
+            let mut fields = Fields::new(s.as_bytes());
+            let mut c = Cursor::new(s.as_bytes());
+            for _ in 0..6 {
+                let Some(f) = fields.next() else { break };
+                let more = fields.rest.is_some();
+                match (c.rest.len(), c.opt_f64()) {
+                    (_, Some(v)) => {
+                        prop_assert!(more, "a number with no comma after it: {:?}", s);
+                        prop_assert_eq!(format!("{v:?}"), format!("{:?}", opt_f64(f).unwrap()));
+                    }
+                    (left, None) => {
+                        // Declined: nothing was taken, and the field is not one it reads.
+                        prop_assert_eq!(left, c.rest.len());
+                        prop_assert!(!more || opt_f64(f).is_err() || f.len() > 19);
+                        break;
+                    }
+                }
+            }
         }
 
         #[test]
