@@ -287,3 +287,50 @@ fn status_without_a_daemon_says_so_and_fails() {
     assert!(err.contains("nothing.sock"), "{err}");
     assert!(err.contains("is the daemon running"), "{err}");
 }
+
+/// A daemon that has stopped accepting (its runtime wedged) leaves the status socket's backlog
+/// full, and a plain connect to it waits for room for ever: `gyrofix status` must give up and
+/// say so instead. The listener here has a backlog of 0 and one connection waiting in it.
+#[test]
+fn status_against_a_daemon_that_stopped_accepting_gives_up() {
+    use nix::sys::socket::{bind, listen, socket, AddressFamily, Backlog, SockFlag, SockType};
+    let dir = Scratch::new("status-wedged");
+    let sock = dir.path("wedged.sock");
+    let fd = socket(
+        AddressFamily::Unix,
+        SockType::Stream,
+        SockFlag::empty(),
+        None,
+    )
+    .unwrap();
+    bind(
+        std::os::fd::AsRawFd::as_raw_fd(&fd),
+        &nix::sys::socket::UnixAddr::new(&sock).unwrap(),
+    )
+    .unwrap();
+    listen(&fd, Backlog::new(0).unwrap()).unwrap();
+    let _waiting = UnixStream::connect(&sock).unwrap();
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("status")
+        .arg("--socket")
+        .arg(&sock)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // A watchdog, not a time limit on the answer: without it a hang would hang the test run.
+    let started = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("`gyrofix status` still waiting after 60 s on a socket nobody accepts on");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("wedged.sock"), "{err}");
+    assert!(err.contains("did not answer within 3 s"), "{err}");
+}

@@ -251,8 +251,8 @@ pub fn query(socket: &Path, timeout: Duration) -> std::io::Result<Vec<u8>> {
     use std::io::{Read, Write};
     use std::time::Instant;
     let deadline = Instant::now() + timeout;
-    let mut s = std::os::unix::net::UnixStream::connect(socket)?;
-    s.set_write_timeout(Some(timeout))?;
+    let mut s = connect_within(socket, timeout)?;
+    s.set_write_timeout(Some(deadline.saturating_duration_since(Instant::now())))?;
     // A send timeout shows as EAGAIN; say what it means.
     s.write_all(b"status\n").map_err(timed_out)?;
     let mut out = Vec::new();
@@ -272,6 +272,26 @@ pub fn query(socket: &Path, timeout: Duration) -> std::io::Result<Vec<u8>> {
     }
     out.truncate(MAX_ANSWER as usize);
     Ok(out)
+}
+
+/// `UnixStream::connect`, given up after `timeout`. A daemon that has stopped accepting leaves
+/// its listening socket's backlog full, and a connect to a full backlog waits for room with no
+/// end: the operator's command (or a monitoring script) would hang just when the daemon is in
+/// trouble. The connect runs on a thread of its own, left behind if it never returns: the
+/// command exits soon after.
+fn connect_within(
+    socket: &Path,
+    timeout: Duration,
+) -> std::io::Result<std::os::unix::net::UnixStream> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let path = socket.to_path_buf();
+    std::thread::Builder::new()
+        .name("status-connect".into())
+        .spawn(move || {
+            let _ = tx.send(std::os::unix::net::UnixStream::connect(path));
+        })?;
+    rx.recv_timeout(timeout)
+        .unwrap_or_else(|_| Err(std::io::ErrorKind::TimedOut.into()))
 }
 
 /// A socket timeout (EAGAIN / EWOULDBLOCK) as the timeout it is.
