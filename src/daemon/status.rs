@@ -251,18 +251,19 @@ pub fn query(socket: &Path, timeout: Duration) -> std::io::Result<Vec<u8>> {
     use std::io::{Read, Write};
     use std::time::Instant;
     let deadline = Instant::now() + timeout;
+    // What is left of the exchange's time; none left is a timeout (a socket refuses a zero one).
+    let left = || match deadline.saturating_duration_since(Instant::now()) {
+        d if d.is_zero() => Err(std::io::Error::from(std::io::ErrorKind::TimedOut)),
+        d => Ok(d),
+    };
     let mut s = connect_within(socket, timeout)?;
-    s.set_write_timeout(Some(deadline.saturating_duration_since(Instant::now())))?;
+    s.set_write_timeout(Some(left()?))?;
     // A send timeout shows as EAGAIN; say what it means.
     s.write_all(b"status\n").map_err(timed_out)?;
     let mut out = Vec::new();
     let mut buf = [0u8; 8192];
     while (out.len() as u64) < MAX_ANSWER {
-        let left = deadline.saturating_duration_since(Instant::now());
-        if left.is_zero() {
-            return Err(std::io::ErrorKind::TimedOut.into());
-        }
-        s.set_read_timeout(Some(left))?;
+        s.set_read_timeout(Some(left()?))?;
         match s.read(&mut buf) {
             Ok(0) => break,
             Ok(n) => out.extend_from_slice(&buf[..n]),
