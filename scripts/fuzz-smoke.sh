@@ -1,15 +1,18 @@
 #!/usr/bin/env bash
-# A short fuzz run of every cargo-fuzz target from its committed seeds, for CI (.ci/run calls it
-# when CI or FUZZ=1 is set). Long campaigns: the same command with a larger FUZZ_SECONDS, one
-# target at a time (2 cores).
+# A short fuzz run of every cargo-fuzz target, for CI (.ci/run calls it when CI or FUZZ=1 is
+# set). Long campaigns: the same command with a larger FUZZ_SECONDS, one target at a time
+# (2 cores).
 #
 #   scripts/fuzz-smoke.sh            # every target, FUZZ_SECONDS (default 20) each
 #   FUZZ_SECONDS=300 scripts/fuzz-smoke.sh engine     # a longer run of one target
 #
 # cargo-fuzz needs nightly flags (-Z sanitizer); RUSTC_BOOTSTRAP=1 lets the stable toolchain take
-# them. New corpus entries go to fuzz/corpus/<target> (git-ignored); a crash leaves its input in
-# fuzz/artifacts/<target>/ and fails the script: copy it to tests/data/fuzz-regressions/<target>/
-# with the fix, where `cargo test` replays it.
+# them. A run starts from the committed seeds (fuzz/seeds/<target>) and kept corpus
+# (fuzz/corpus-kept/<target>: what the long campaigns found, merged by scripts/fuzz-keep.sh), so
+# it replays every kept input and then fuzzes from the coverage they reach. New corpus entries go
+# to fuzz/corpus/<target> (git-ignored); a crash leaves its input in fuzz/artifacts/<target>/ and
+# fails the script: copy it to tests/data/fuzz-regressions/<target>/ with the fix, where
+# `cargo test` replays it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export RUSTC_BOOTSTRAP=1
@@ -38,11 +41,15 @@ failed=0
 for t in "${targets[@]}"; do
   mkdir -p "fuzz/corpus/$t"
   log=$(mktemp)
-  if cargo fuzz run --sanitizer "$san" "$t" "fuzz/corpus/$t" "fuzz/seeds/$t" -- \
-    -max_total_time="$secs" -seed="${FUZZ_SEED:-1}" -dict=fuzz/nmea.dict -print_final_stats=1 >"$log" 2>&1; then
+  # The engine's kept corpus takes about 10 s just to replay (2 500 inputs of up to 3 000
+  # lines): three times the time, so that it fuzzes too.
+  t_secs=$secs
+  [ "$t" != engine ] || t_secs=$((secs * 3))
+  if cargo fuzz run --sanitizer "$san" "$t" "fuzz/corpus/$t" "fuzz/corpus-kept/$t" "fuzz/seeds/$t" -- \
+    -max_total_time="$t_secs" -seed="${FUZZ_SEED:-1}" -dict=fuzz/nmea.dict -print_final_stats=1 >"$log" 2>&1; then
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
     cov=$(grep -o 'cov: [0-9]* ft: [0-9]*' "$log" | tail -1)
-    echo "fuzz-smoke: $t ok: $runs runs in ${secs} s, $cov"
+    echo "fuzz-smoke: $t ok: $runs runs in ${t_secs} s, $cov"
     passed=$((passed + 1))
   else
     failed=$((failed + 1))

@@ -1,7 +1,8 @@
-//! The fuzz harnesses of `fuzz/` run on their seed corpus (`fuzz/seeds/<target>/`) and on every
-//! input that once crashed them (`tests/data/fuzz-regressions/<target>/`), so that `cargo test`
-//! checks the same invariants as `cargo fuzz` without needing it. The harness source is shared:
-//! it is `fuzz/src/lib.rs`, included here.
+//! The fuzz harnesses of `fuzz/` run on their seed corpus (`fuzz/seeds/<target>/`), on the
+//! corpus the long campaigns grew (`fuzz/corpus-kept/<target>/`, merged to the inputs that each
+//! add coverage) and on every input that once crashed them (`tests/data/fuzz-regressions/`), so
+//! that `cargo test` checks the same invariants as `cargo fuzz` without needing it. The harness
+//! source is shared: it is `fuzz/src/lib.rs`, included here.
 
 #[allow(dead_code)]
 #[path = "../fuzz/src/lib.rs"]
@@ -24,11 +25,21 @@ fn run_dir(dir: &Path, f: Harness) -> usize {
     };
     let mut files: Vec<_> = entries.map(|e| e.unwrap().path()).collect();
     files.sort();
-    for p in &files {
-        let data = std::fs::read(p).unwrap();
-        let r = std::panic::catch_unwind(|| f(&data));
-        assert!(r.is_ok(), "{} fails its invariants", p.display());
-    }
+    // On every core: the engine's kept corpus is 2 500 inputs of up to a few thousand events,
+    // 40 s on one core of an unoptimised test build.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = files.len().div_ceil(cores).max(1);
+    std::thread::scope(|s| {
+        for part in files.chunks(chunk) {
+            s.spawn(move || {
+                for p in part {
+                    let data = std::fs::read(p).unwrap();
+                    let r = std::panic::catch_unwind(|| f(&data));
+                    assert!(r.is_ok(), "{} fails its invariants", p.display());
+                }
+            });
+        }
+    });
     files.len()
 }
 
@@ -38,6 +49,19 @@ fn seeds_pass_the_fuzz_invariants() {
     for (name, f) in TARGETS {
         let n = run_dir(&root.join("fuzz/seeds").join(name), f);
         assert!(n > 0, "no seeds for {name}");
+    }
+}
+
+/// What the campaigns found stays sound: each kept input reached code nothing else in the
+/// corpus did when it was merged (README: "Fuzzing"), so a change that breaks an invariant on an
+/// unusual path most likely fails here, in `cargo test`, before any fuzzing.
+#[test]
+fn kept_corpus_passes_the_fuzz_invariants() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, f) in TARGETS {
+        let n = run_dir(&root.join("fuzz/corpus-kept").join(name), f);
+        // Hundreds each when last merged: an empty or lost directory is a mistake, not a pass.
+        assert!(n >= 100, "{n} kept inputs for {name}");
     }
 }
 
