@@ -354,6 +354,59 @@ fn a_gyro_restart_stops_predicting_from_the_old_curve() {
     );
 }
 
+/// The same power cut with the logging PC going down too, which is how it happens at sea: the
+/// daemon restarts from the state it saved, and the downtime counts as the gyro's silence. A
+/// quick restart of the daemon alone (a minute) keeps the curve.
+#[test]
+fn a_restart_after_a_power_cut_stops_predicting_from_the_old_curve() {
+    let cfg = fixed_lag_cfg();
+    let mut d = Drive::new(&cfg);
+    let legs = [0.0, 90.0, 180.0, 90.0];
+    let mut t = DAY334;
+    for k in 0..8 {
+        let h = legs[k % 4];
+        t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
+    }
+    let m = d.engine.model().expect("the curve learnt");
+    t = sail(&mut d, t, 600.0, &|_| 0.0, &err_of(CURVE334), &|_| true);
+    let held = d.last().correction;
+    assert!(
+        (m.value(180.0) - held).abs() > 1.0,
+        "the old curve would move the correction on 180°"
+    );
+    let state = d.engine.state(t);
+    let back_after = |down_s: i64| {
+        let mut d = Drive::new(&cfg);
+        d.engine.restore(&state).unwrap();
+        sail(
+            &mut d,
+            t + down_s * S,
+            3600.0,
+            &|_| 180.0,
+            &err_of(CURVE334),
+            &|_| false,
+        );
+        d
+    };
+    // Down for 10 min (restart_gap is 5 min), back on 180° with no GPS: the correction holds.
+    let d = back_after(600);
+    let c = d.last();
+    assert_eq!(c.source, Source::Estimator, "{c:?}");
+    assert!((c.correction - held).abs() < 0.01, "{c:?}: held {held}");
+    assert_eq!(d.engine.stats().rejected.get("gyro restart"), Some(&1));
+    assert_eq!(
+        d.engine.model(),
+        None,
+        "no curve in force until one is fitted again"
+    );
+    // Down for a minute: the restored curve carries the correction round to 180°.
+    let d = back_after(60);
+    let c = d.last();
+    assert!(!d.engine.stats().rejected.contains_key("gyro restart"));
+    assert_eq!(d.engine.model(), state.model);
+    assert!((c.correction - held).abs() > 1.0, "{c:?}: held {held}");
+}
+
 #[test]
 fn the_state_survives_a_restart_through_toml() {
     let mut cfg = fixed_lag_cfg();

@@ -304,6 +304,9 @@ pub struct Engine {
     stats: Stats,
     gyro: GyroTrack,
     last_gyro_t: Option<Micros>,
+    /// When the restored state was saved, until the first gyro line: the daemon was down since,
+    /// and so, as far as the engine can tell, was the gyro.
+    restored_at: Option<Micros>,
     smooth: Option<(f64, f64)>,
     smooth_t: Micros,
     smooth_alpha: (Micros, f64),
@@ -403,6 +406,7 @@ impl Engine {
             stats: Stats::default(),
             gyro: GyroTrack::new(((2.0 * lag_max + 6.0) * 1e6) as Micros),
             last_gyro_t: None,
+            restored_at: None,
             smooth: None,
             smooth_t: 0,
             smooth_alpha: (0, 1.0),
@@ -702,6 +706,12 @@ impl Engine {
             if t < last - CLOCK_BACK {
                 self.clock_stepped(t);
             } else if t - last >= self.restart_gap {
+                self.gyro_restarted(t);
+            }
+        } else if let Some(saved) = self.restored_at.take() {
+            // A ship-wide power cut takes the logging PC down with the gyro: the daemon's
+            // downtime is a silence like any other, and the restored curve may be void.
+            if t - saved >= self.restart_gap {
                 self.gyro_restarted(t);
             }
         }
@@ -1369,6 +1379,8 @@ impl Engine {
             .cloned()
             .collect();
         self.fitted_at = self.fits.back().map(|f| f.at);
+        // Only a start from the state: an engine that has seen the gyro measures its own gaps.
+        self.restored_at = self.last_gyro_t.is_none().then_some(state.saved_at);
         Ok(())
     }
 }
