@@ -12,7 +12,8 @@
 #   scripts/bench-compare.sh > bench.md     (progress on stderr; ~5 min on 2 cores)
 #
 # Env: BENCH_DIR (scratch, default $CARGO_TARGET_DIR or target, /bench-compare), LONG_DAYS (30),
-# RUNS (9: best of how many runs for wc -l and the replay).
+# RUNS (9: best of how many rounds of wc -l and the replay), PGO (1: a row for a
+# profile-guided build as well).
 # Needs python3 with pynmea2 (installed with pip if missing) and GNU time (apt if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,6 +34,19 @@ load0=$(cut -d' ' -f1-3 /proc/loadavg)
 log "building"
 cargo build --release --quiet
 cargo bench --bench parse --no-run --quiet 2>/dev/null
+# With PGO=1, the same program built with profile-guided optimisation too
+# (scripts/build-pgo.sh: needs llvm-profdata of rustc's LLVM, and 5 more minutes).
+pgo_bin=""
+pgo_note=""
+if [ "${PGO:-0}" = 1 ]; then
+  log "PGO build (scripts/build-pgo.sh)"
+  if pgo_bin=$(bash scripts/build-pgo.sh); then
+    pgo_note=""
+  else
+    pgo_bin=""
+    pgo_note="not built: scripts/build-pgo.sh found no llvm-profdata for rustc's LLVM"
+  fi
+fi
 
 # --- Parsing -------------------------------------------------------------------------------
 log "parse benches (criterion)"
@@ -70,24 +84,32 @@ timed() { # "$@" once -> "wall cpu" seconds (cpu = user + sys); its stdout to $T
   awk -v a="$t0" -v b="$t1" '{ printf "%.3f %.3f\n", b - a, $1 + $2 }' "$f"
   rm -f "$f"
 }
-# This machine's speed wanders by ±20 % from run to run (a shared host): the best of several
-# runs is the figure that repeats. RUNS (default 9) sets how many.
+# This machine's speed wanders by ±20 % from run to run, and by up to 1.5× over tens of
+# minutes (a shared host): the best of several runs is the figure that repeats, and the runs
+# of `wc -l` and of the replay take turns, so that a ratio is of runs in the same minute.
+# RUNS (default 9) sets how many rounds.
 runs=${RUNS:-9}
-best() { # best of $runs runs of "$@" by wall time -> "wall cpu"
-  local b="" r
-  for _ in $(seq "$runs"); do
-    r=$(timed "$@")
-    b=$(awk -v a="$b" -v r="$r" 'BEGIN { split(a, x, " "); split(r, y, " ");
-      print (a == "" || y[1] < x[1]) ? r : a }')
-  done
-  echo "$b"
+better() { # "wall cpu" of the faster of two ("" is slower than anything)
+  awk -v a="$1" -v r="$2" 'BEGIN { split(a, x, " "); split(r, y, " ");
+    print (a == "" || y[1] < x[1]) ? r : a }'
 }
-log "wc -l"
-read -r t_wc c_wc < <(best wc -l "${files[@]}")
-log "gyrofix replay"
-read -r t_gf c_gf < <(best "$bin" replay --gyro "$run/gyro.log" --attitude "$run/attitude.log")
-replayed=$("$bin" replay --gyro "$run/gyro.log" --attitude "$run/attitude.log" 2>&1 >/dev/null |
+rargs=(replay --gyro "$run/gyro.log" --attitude "$run/attitude.log")
+csv_md5() { "$1" "${rargs[@]}" 2>/dev/null | md5sum | cut -c1-12; }
+replayed=$("$bin" "${rargs[@]}" 2>&1 >/dev/null |
   sed -n 's/.*gyro_lines=\([0-9]*\) attitude_lines=\([0-9]*\).*/\1 \2/p' | awk '{ print $1 + $2 }')
+if [ -n "$pgo_bin" ] && [ "$(csv_md5 "$bin")" != "$(csv_md5 "$pgo_bin")" ]; then
+  log "the PGO build's CSV differs from the release build's"
+  exit 1
+fi
+log "wc -l and gyrofix replay${pgo_bin:+ (release and PGO builds)}, $runs rounds"
+b_wc="" b_gf="" b_pgo=""
+for _ in $(seq "$runs"); do
+  b_wc=$(better "$b_wc" "$(timed wc -l "${files[@]}")")
+  b_gf=$(better "$b_gf" "$(timed "$bin" "${rargs[@]}")")
+  [ -z "$pgo_bin" ] || b_pgo=$(better "$b_pgo" "$(timed "$pgo_bin" "${rargs[@]}")")
+done
+read -r t_wc c_wc <<<"$b_wc"
+read -r t_gf c_gf <<<"$b_gf"
 log "naive_pairing.py (one run)"
 read -r t_py c_py < <(TIMED_OUT="$dir/naive.out" timed python3 scripts/naive_pairing.py "${files[@]}")
 naive=$(cat "$dir/naive.out")
@@ -119,6 +141,15 @@ read -r d2 n2 s2 r2 w2 < <(rss_row "$long_days")
 rate_verdict=$(awk -v n="$lines" -v t="$t_gf" 'BEGIN { r = n / t / 1e6;
   printf "%s (%.2f M/s)", (r >= 2) ? "met" : "NOT met", r }')
 wc_verdict=$(awk -v a="$t_gf" -v b="$t_wc" 'BEGIN { printf "%s (%.1f×)", (a / b <= 10) ? "met" : "NOT met", a / b }')
+if [ -n "$pgo_bin" ]; then
+  read -r t_pgo c_pgo <<<"$b_pgo"
+  pgo_row=$'\n'"| \`gyrofix replay\`, PGO build (\`scripts/build-pgo.sh\`; the same CSV, checked) | $t_pgo | $c_pgo | $(fmt_rate "$lines" "$t_pgo") | $(fmt_rate "$lines" "$c_pgo") | $(ratio "$t_pgo" "$t_gf") |"
+  pgo_verdict=$(awk -v a="$t_pgo" -v b="$t_wc" 'BEGIN { printf "%s (%.1f×)", (a / b <= 10) ? "met" : "NOT met", a / b }')
+  pgo_line=" With the PGO build: **$pgo_verdict**."
+else
+  pgo_row=${pgo_note:+$'\n'"| \`gyrofix replay\`, PGO build | $pgo_note | | | | |"}
+  pgo_line=""
+fi
 
 # --- Table ---------------------------------------------------------------------------------
 cpu=$(awk -F': ' '/model name/ { print $2; exit }' /proc/cpuinfo)
@@ -126,7 +157,7 @@ load=$(cut -d' ' -f1-3 /proc/loadavg)
 cat <<TABLE
 ### gyrofix against the alternatives
 
-$(date -u +%Y-%m-%d), $(nproc) cores ($cpu), $(rustc --version | cut -d' ' -f1-2), commit $(git rev-parse --short HEAD), load average at the end $load (at start $load0: other work shares these cores). Command: \`scripts/bench-compare.sh\`.
+$(date -u +%Y-%m-%d), $(nproc) cores ($cpu), $(rustc --version | cut -d' ' -f1-2), commit $(git rev-parse --short HEAD), load average at the end $load (at start $load0: other work shares these cores). Command: \`${pgo_bin:+PGO=1 }scripts/bench-compare.sh\`.
 
 **Parsing** one HDT line, \`\$HEHDT,218.19,T*1c\` (checksum checked, heading as a number)
 
@@ -137,15 +168,15 @@ $(date -u +%Y-%m-%d), $(nproc) cores ($cpu), $(rustc --version | cut -d' ' -f1-2
 | \`nmea\` crate $nmeaver (\`parse_str\`) | $ns_nmea | $(fmt_rate 1e9 "$ns_nmea") | $(ratio "$ns_nmea" "$ns_parse") |
 | pynmea2 $pyver | $ns_py | $(fmt_rate 1e9 "$ns_py") | $(ratio "$ns_py" "$ns_parse") |
 
-**Replay** of a simulated box survey, 48 h, gyro 20 Hz, Ashtech attitude 10 Hz with GGA/VTG: $lines lines, $mb MB (best of $runs; Python once)
+**Replay** of a simulated box survey, 48 h, gyro 20 Hz, Ashtech attitude 10 Hz with GGA/VTG: $lines lines, $mb MB (best of $runs rounds, each \`wc -l\` then each build's replay; Python once)
 
 | what | wall s | CPU s | sentences/s (wall) | sentences/CPU-s | wall ÷ gyrofix's |
 | --- | ---: | ---: | ---: | ---: | ---: |
 | \`wc -l\` on both logs (the cost of reading them) | $t_wc | $c_wc | $(fmt_rate "$lines" "$t_wc") | $(fmt_rate "$lines" "$c_wc") | $(ratio "$t_wc" "$t_gf") |
-| \`gyrofix replay\` (CSV to /dev/null; $replayed sentences) | $t_gf | $c_gf | $(fmt_rate "$lines" "$t_gf") | $(fmt_rate "$lines" "$c_gf") | 1.0 |
+| \`gyrofix replay\` (CSV to /dev/null; $replayed sentences) | $t_gf | $c_gf | $(fmt_rate "$lines" "$t_gf") | $(fmt_rate "$lines" "$c_gf") | 1.0 |$pgo_row
 | \`scripts/naive_pairing.py\` (pairing + running mean only: $naive) | $t_py | $c_py | $(fmt_rate "$lines" "$t_py") | $(fmt_rate "$lines" "$c_py") | $(ratio "$t_py" "$t_gf") |
 
-Targets (DESIGN §2), on wall time: ≥ 2 M sentences/s: **$rate_verdict** (the replay reads and parses each file on its own thread and runs the engine on another: see sentences/CPU-s for one core's worth); within 10× of \`wc -l\`: **$wc_verdict**.
+Targets (DESIGN §2), on wall time: ≥ 2 M sentences/s: **$rate_verdict** (the replay reads and parses each file on its own thread and runs the engine on another: see sentences/CPU-s for one core's worth); within 10× of \`wc -l\` (release build, as \`cargo build --release\` gives it): **$wc_verdict**.$pgo_line
 
 **Memory**: peak RSS of \`gyrofix replay\` (\`/usr/bin/time -v\`), simulator default rates (gyro 5 Hz, attitude 2 Hz)$note
 
