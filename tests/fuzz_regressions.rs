@@ -25,7 +25,7 @@ fn run_dir(dir: &Path, f: Harness) -> usize {
     };
     let mut files: Vec<_> = entries.map(|e| e.unwrap().path()).collect();
     files.sort();
-    // On every core: the engine's kept corpus is 2 500 inputs of up to a few thousand events,
+    // On every core: the engine's kept corpus is 2 500 inputs of up to 3 000 lines,
     // 40 s on one core of an unoptimised test build.
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = files.len().div_ceil(cores).max(1);
