@@ -11,6 +11,7 @@ use gyrofix::engine::estimator::datafrac;
 use gyrofix::engine::model::{ErrorModel, Form};
 use gyrofix::engine::{Engine, EngineState, Input, Source};
 use gyrofix::sentence::marker;
+use gyrofix::time::Micros;
 
 const CURVE334: ErrorModel = ErrorModel {
     form: Form::Cos,
@@ -320,6 +321,25 @@ fn auto_notices_the_power_failure_change_of_curve() {
     assert!(d.engine.stats().rejected.contains_key("curve change"));
 }
 
+/// The day-334 curve learnt from a box of 30-min legs with GPS, then 10 min on 000°: returns
+/// the time, and the correction held there, which the curve would move by more than 1° on 180°.
+fn learn_the_curve_then_hold_on_000(d: &mut Drive) -> (Micros, f64) {
+    let legs = [0.0, 90.0, 180.0, 90.0];
+    let mut t = DAY334;
+    for k in 0..8 {
+        let h = legs[k % 4];
+        t = sail(d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
+    }
+    let m = d.engine.model().expect("the curve learnt");
+    t = sail(d, t, 600.0, &|_| 0.0, &err_of(CURVE334), &|_| true);
+    let held = d.last().correction;
+    assert!(
+        (m.value(180.0) - held).abs() > 1.0,
+        "the old curve would move the correction on 180°"
+    );
+    (t, held)
+}
+
 /// A gyro power cut voids the curve learnt before it (the paper's day 334 to 335): through the
 /// GPS gap after the cut the correction holds the last GPS value instead of following the old
 /// curve, until steps after the cut fit a new one. Following the old curve made the powerfail
@@ -327,19 +347,7 @@ fn auto_notices_the_power_failure_change_of_curve() {
 #[test]
 fn a_gyro_restart_stops_predicting_from_the_old_curve() {
     let mut d = Drive::new(&fixed_lag_cfg());
-    let legs = [0.0, 90.0, 180.0, 90.0];
-    let mut t = DAY334;
-    for k in 0..8 {
-        let h = legs[k % 4];
-        t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
-    }
-    let m = d.engine.model().expect("the curve learnt");
-    t = sail(&mut d, t, 600.0, &|_| 0.0, &err_of(CURVE334), &|_| true);
-    let held = d.last().correction;
-    assert!(
-        (m.value(180.0) - held).abs() > 1.0,
-        "the old curve would move the correction on 180°"
-    );
+    let (mut t, held) = learn_the_curve_then_hold_on_000(&mut d);
     // The gyro is off for 10 min (restart_gap is 5 min) and comes back on 180° with no GPS.
     t += 600 * S;
     sail(&mut d, t, 3600.0, &|_| 180.0, &err_of(CURVE334), &|_| false);
@@ -361,19 +369,7 @@ fn a_gyro_restart_stops_predicting_from_the_old_curve() {
 fn a_restart_after_a_power_cut_stops_predicting_from_the_old_curve() {
     let cfg = fixed_lag_cfg();
     let mut d = Drive::new(&cfg);
-    let legs = [0.0, 90.0, 180.0, 90.0];
-    let mut t = DAY334;
-    for k in 0..8 {
-        let h = legs[k % 4];
-        t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
-    }
-    let m = d.engine.model().expect("the curve learnt");
-    t = sail(&mut d, t, 600.0, &|_| 0.0, &err_of(CURVE334), &|_| true);
-    let held = d.last().correction;
-    assert!(
-        (m.value(180.0) - held).abs() > 1.0,
-        "the old curve would move the correction on 180°"
-    );
+    let (t, held) = learn_the_curve_then_hold_on_000(&mut d);
     let state = d.engine.state(t);
     let back_after = |down_s: i64| {
         let mut d = Drive::new(&cfg);
