@@ -40,9 +40,7 @@ pgo_bin=""
 pgo_note=""
 if [ "${PGO:-0}" = 1 ]; then
   log "PGO build (scripts/build-pgo.sh)"
-  if pgo_bin=$(bash scripts/build-pgo.sh); then
-    pgo_note=""
-  else
+  if ! pgo_bin=$(bash scripts/build-pgo.sh); then
     pgo_bin=""
     pgo_note="not built: scripts/build-pgo.sh found no llvm-profdata for rustc's LLVM"
   fi
@@ -140,12 +138,14 @@ read -r d2 n2 s2 r2 w2 < <(rss_row "$long_days")
 
 rate_verdict=$(awk -v n="$lines" -v t="$t_gf" 'BEGIN { r = n / t / 1e6;
   printf "%s (%.2f M/s)", (r >= 2) ? "met" : "NOT met", r }')
-wc_verdict=$(awk -v a="$t_gf" -v b="$t_wc" 'BEGIN { printf "%s (%.1f×)", (a / b <= 10) ? "met" : "NOT met", a / b }')
+within_10x() { # wall s -> "met (8.1×)" against wc -l's
+  awk -v a="$1" -v b="$t_wc" 'BEGIN { printf "%s (%.1f×)", (a / b <= 10) ? "met" : "NOT met", a / b }'
+}
+wc_verdict=$(within_10x "$t_gf")
 if [ -n "$pgo_bin" ]; then
   read -r t_pgo c_pgo <<<"$b_pgo"
   pgo_row=$'\n'"| \`gyrofix replay\`, PGO build (\`scripts/build-pgo.sh\`; the same CSV, checked) | $t_pgo | $c_pgo | $(fmt_rate "$lines" "$t_pgo") | $(fmt_rate "$lines" "$c_pgo") | $(ratio "$t_pgo" "$t_gf") |"
-  pgo_verdict=$(awk -v a="$t_pgo" -v b="$t_wc" 'BEGIN { printf "%s (%.1f×)", (a / b <= 10) ? "met" : "NOT met", a / b }')
-  pgo_line=" With the PGO build: **$pgo_verdict**."
+  pgo_line=" With the PGO build: **$(within_10x "$t_pgo")**."
 else
   pgo_row=${pgo_note:+$'\n'"| \`gyrofix replay\`, PGO build | $pgo_note | | | | |"}
   pgo_line=""
