@@ -23,12 +23,24 @@ impl Miss {
     }
 }
 
+/// A gyro heading and how it got there from the sample before.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    t: Micros,
+    heading: f64,
+    /// The short way from the previous sample's heading to this one, degrees per microsecond
+    /// (0 for the first): [`GyroTrack::at_many`] interpolates a hundred instants per record
+    /// with a multiplication each, where a division and two wraps per instant were a quarter of
+    /// the lag estimator's cost. Worked out once a sample, at 20 Hz.
+    slope: f64,
+}
+
 /// The samples live in a [`Fifo`], a contiguous slice, not a `VecDeque`: every lookup walks or
 /// searches them, and a deque's indexing works out the wrap on each access (the lag estimator
 /// reads a hundred instants per attitude record).
 #[derive(Clone, Debug)]
 pub struct GyroTrack {
-    buf: Fifo<(Micros, f64)>,
+    buf: Fifo<Sample>,
     retain: Micros,
 }
 
@@ -43,7 +55,7 @@ impl GyroTrack {
 
     /// The samples held, oldest first.
     #[inline]
-    fn samples(&self) -> &[(Micros, f64)] {
+    fn samples(&self) -> &[Sample] {
         self.buf.as_slice()
     }
 
@@ -52,20 +64,20 @@ impl GyroTrack {
     }
 
     pub fn newest(&self) -> Option<Micros> {
-        self.samples().last().map(|s| s.0)
+        self.samples().last().map(|s| s.t)
     }
 
     /// Adds a sample. Samples arrive in time order; one that is not later than the newest is
     /// dropped (two lines stamped within the same microsecond, or a clock that stepped back,
     /// which the engine handles before calling this).
     pub fn push(&mut self, t: Micros, heading: f64) {
-        if let Some(&(last, _)) = self.samples().last() {
-            if t <= last {
-                return;
-            }
-        }
-        self.buf.push_back((t, heading));
-        while self.buf.len() > 2 && self.buf.front().is_some_and(|s| t - s.0 > self.retain) {
+        let slope = match self.samples().last() {
+            Some(last) if t <= last.t => return,
+            Some(last) => diff(heading, last.heading) / (t - last.t) as f64,
+            None => 0.0,
+        };
+        self.buf.push_back(Sample { t, heading, slope });
+        while self.buf.len() > 2 && self.buf.front().is_some_and(|s| t - s.t > self.retain) {
             self.buf.pop_front();
         }
     }
@@ -81,13 +93,13 @@ impl GyroTrack {
         let mut j = samples.len();
         let stop = j.saturating_sub(SCAN);
         while j > stop {
-            if samples[j - 1].0 < t {
+            if samples[j - 1].t < t {
                 return j;
             }
             j -= 1;
         }
         // Every sample from `j` on is at or after `t`: the first one is in `..j`.
-        samples[..j].partition_point(|s| s.0 < t)
+        samples[..j].partition_point(|s| s.t < t)
     }
 
     /// The heading at `t`, interpolated between the samples either side.
@@ -97,14 +109,18 @@ impl GyroTrack {
         if i >= samples.len() {
             return Err(Miss::NoGyro);
         }
-        let (t1, h1) = samples[i];
+        let Sample {
+            t: t1, heading: h1, ..
+        } = samples[i];
         if t1 == t {
             return Ok(h1);
         }
         if i == 0 {
             return Err(Miss::NoGyro);
         }
-        let (t0, h0) = samples[i - 1];
+        let Sample {
+            t: t0, heading: h0, ..
+        } = samples[i - 1];
         if t1 - t0 > max_gap {
             return Err(Miss::GyroGap);
         }
@@ -113,6 +129,10 @@ impl GyroTrack {
 
     /// The headings at `t0 + lags[k]` for increasing `lags`, in one pass (the lag estimator asks
     /// for a hundred instants a few tens of milliseconds apart). `false` if any is missing.
+    ///
+    /// For differencing only: a value is [`GyroTrack::at`]'s up to a whole turn (and rounding),
+    /// not wrapped into [0, 360) — the interpolation goes on from the earlier sample's heading
+    /// along its segment's slope.
     pub fn at_many(&self, t0: Micros, lags: &[Micros], max_gap: Micros, out: &mut [f64]) -> bool {
         let Some(&first) = lags.first() else {
             return true;
@@ -122,23 +142,23 @@ impl GyroTrack {
         debug_assert_eq!(out.len(), lags.len());
         for (o, &lag) in out.iter_mut().zip(lags) {
             let t = t0 + lag;
-            while i < samples.len() && samples[i].0 < t {
+            while i < samples.len() && samples[i].t < t {
                 i += 1;
             }
-            let Some(&(t1, h1)) = samples.get(i) else {
+            let Some(s1) = samples.get(i) else {
                 return false;
             };
-            if t1 == t {
-                *o = h1;
+            if s1.t == t {
+                *o = s1.heading;
                 continue;
             }
-            let Some(&(ta, ha)) = i.checked_sub(1).and_then(|j| samples.get(j)) else {
+            let Some(s0) = i.checked_sub(1).and_then(|j| samples.get(j)) else {
                 return false;
             };
-            if t1 - ta > max_gap {
+            if s1.t - s0.t > max_gap {
                 return false;
             }
-            *o = lerp(ha, h1, (t - ta) as f64 / (t1 - ta) as f64);
+            *o = s0.heading + s1.slope * (t - s0.t) as f64;
         }
         true
     }
@@ -153,9 +173,8 @@ impl GyroTrack {
         if hi <= lo {
             return None;
         }
-        let (ta, ha) = samples[lo];
-        let (tb, hb) = samples[hi];
-        Some(diff(hb, ha) / ((tb - ta) as f64 * 1e-6))
+        let (a, b) = (samples[lo], samples[hi]);
+        Some(diff(b.heading, a.heading) / ((b.t - a.t) as f64 * 1e-6))
     }
 
     pub fn len(&self) -> usize {
@@ -220,11 +239,11 @@ mod tests {
         let samples = g.samples().to_vec();
         for probe in (-10..t + 60_000)
             .step_by(997)
-            .chain(samples.iter().flat_map(|s| [s.0 - 1, s.0, s.0 + 1]))
+            .chain(samples.iter().flat_map(|s| [s.t - 1, s.t, s.t + 1]))
         {
             assert_eq!(
                 g.after(probe),
-                samples.partition_point(|s| s.0 < probe),
+                samples.partition_point(|s| s.t < probe),
                 "{probe}"
             );
         }
@@ -274,7 +293,10 @@ mod at_many_tests {
             let each: Result<Vec<f64>, Miss> = lags.iter().map(|l| g.at(t0 + l, 300_000)).collect();
             prop_assert_eq!(ok, each.is_ok());
             if let Ok(v) = each {
-                prop_assert_eq!(v, out);
+                // The same heading, up to a whole turn and rounding.
+                for (a, b) in v.iter().zip(&out) {
+                    prop_assert!(diff(*a, *b).abs() < 1e-9, "{} {}", a, b);
+                }
             }
         }
     }
