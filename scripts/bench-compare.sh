@@ -4,7 +4,8 @@
 #   pynmea2 (scripts/pynmea2_parse.py);
 # - replay of a multi-million-line log (simulated box survey, 48 h, gyro 20 Hz, attitude 10 Hz):
 #   `gyrofix replay` against `wc -l` on the same files (the cost of reading them) and against
-#   the straightforward Python pairing (scripts/naive_pairing.py);
+#   the straightforward Python pairing (scripts/naive_pairing.py); run as root, both also from
+#   a cold page cache (read from the disk, as logs not touched since they were copied are);
 # - peak RSS of `gyrofix replay` over a 1-day and a 30-day log (simulator default rates), which
 #   must be about equal. The 30-day log is ~2.3 GB: with less than 8 GB free on the disk a 10-day
 #   log is used instead, and the table says so. Both are deleted afterwards.
@@ -108,6 +109,27 @@ for _ in $(seq "$runs"); do
 done
 read -r t_wc c_wc <<<"$b_wc"
 read -r t_gf c_gf <<<"$b_gf"
+# From disk too, when this user may empty the page cache (root): logs not read since they were
+# copied off the ship come from the disk, and then the disk is the floor. Three rounds; the
+# warm figures above stay the ones the target is judged on.
+cold_rows=""
+cold_line=""
+drop() { sync && echo 3 >/proc/sys/vm/drop_caches; }
+if [ -w /proc/sys/vm/drop_caches ] && drop 2>/dev/null; then
+  log "wc -l and gyrofix replay from a cold page cache, 3 rounds"
+  b_cwc="" b_cgf=""
+  for _ in 1 2 3; do
+    drop
+    b_cwc=$(better "$b_cwc" "$(timed wc -l "${files[@]}")")
+    drop
+    b_cgf=$(better "$b_cgf" "$(timed "$bin" "${rargs[@]}")")
+  done
+  read -r t_cwc c_cwc <<<"$b_cwc"
+  read -r t_cgf c_cgf <<<"$b_cgf"
+  cold_rows=$'\n'"| \`wc -l\`, the page cache emptied first (read from the disk) | $t_cwc | $c_cwc | $(fmt_rate "$lines" "$t_cwc") | $(fmt_rate "$lines" "$c_cwc") | $(ratio "$t_cwc" "$t_gf") |"
+  cold_rows+=$'\n'"| \`gyrofix replay\`, the page cache emptied first | $t_cgf | $c_cgf | $(fmt_rate "$lines" "$t_cgf") | $(fmt_rate "$lines" "$c_cgf") | $(ratio "$t_cgf" "$t_gf") |"
+  cold_line=" From the disk (page cache emptied before each run, best of 3): $(awk -v a="$t_cgf" -v b="$t_cwc" 'BEGIN { printf "%.1f×", a / b }') \`wc -l\`'s time."
+fi
 log "naive_pairing.py (one run)"
 read -r t_py c_py < <(TIMED_OUT="$dir/naive.out" timed python3 scripts/naive_pairing.py "${files[@]}")
 naive=$(cat "$dir/naive.out")
@@ -173,10 +195,10 @@ $(date -u +%Y-%m-%d), $(nproc) cores ($cpu), $(rustc --version | cut -d' ' -f1-2
 | what | wall s | CPU s | sentences/s (wall) | sentences/CPU-s | wall ÷ gyrofix's |
 | --- | ---: | ---: | ---: | ---: | ---: |
 | \`wc -l\` on both logs (the cost of reading them) | $t_wc | $c_wc | $(fmt_rate "$lines" "$t_wc") | $(fmt_rate "$lines" "$c_wc") | $(ratio "$t_wc" "$t_gf") |
-| \`gyrofix replay\` (CSV to /dev/null; $replayed sentences) | $t_gf | $c_gf | $(fmt_rate "$lines" "$t_gf") | $(fmt_rate "$lines" "$c_gf") | 1.0 |$pgo_row
+| \`gyrofix replay\` (CSV to /dev/null; $replayed sentences) | $t_gf | $c_gf | $(fmt_rate "$lines" "$t_gf") | $(fmt_rate "$lines" "$c_gf") | 1.0 |$pgo_row$cold_rows
 | \`scripts/naive_pairing.py\` (pairing + running mean only: $naive) | $t_py | $c_py | $(fmt_rate "$lines" "$t_py") | $(fmt_rate "$lines" "$c_py") | $(ratio "$t_py" "$t_gf") |
 
-Targets (DESIGN §2), on wall time: ≥ 2 M sentences/s: **$rate_verdict** (the replay reads and parses each file on its own thread and runs the engine on another: see sentences/CPU-s for one core's worth); within 10× of \`wc -l\` (release build, as \`cargo build --release\` gives it): **$wc_verdict**.$pgo_line
+Targets (DESIGN §2), on wall time: ≥ 2 M sentences/s: **$rate_verdict** (the replay reads and parses each file on its own thread and runs the engine on another: see sentences/CPU-s for one core's worth); within 10× of \`wc -l\` (release build, as \`cargo build --release\` gives it): **$wc_verdict**.$pgo_line$cold_line
 
 **Memory**: peak RSS of \`gyrofix replay\` (\`/usr/bin/time -v\`), simulator default rates (gyro 5 Hz, attitude 2 Hz)$note
 
