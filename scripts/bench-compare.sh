@@ -25,6 +25,9 @@ mkdir -p "$dir"
 log() { echo "bench-compare: $*" >&2; }
 fmt_rate() { awk -v n="$1" -v s="$2" 'BEGIN { r = n / s; if (r >= 1e6) printf "%.2f M", r / 1e6; else printf "%.0f k", r / 1e3 }'; }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { r = a / b; printf (r < 1 ? "%.2f" : "%.1f"), r }'; }
+replay_row() { # what wall cpu -> a row of the replay table (the ratio to gyrofix's wall, $t_gf)
+  echo "| $1 | $2 | $3 | $(fmt_rate "$lines" "$2") | $(fmt_rate "$lines" "$3") | $(ratio "$2" "$t_gf") |"
+}
 
 python3 -c 'import pynmea2' 2>/dev/null || pip install --quiet pynmea2
 if [ ! -x /usr/bin/time ]; then
@@ -126,8 +129,8 @@ if [ -w /proc/sys/vm/drop_caches ] && drop 2>/dev/null; then
   done
   read -r t_cwc c_cwc <<<"$b_cwc"
   read -r t_cgf c_cgf <<<"$b_cgf"
-  cold_rows=$'\n'"| \`wc -l\`, the page cache emptied first (read from the disk) | $t_cwc | $c_cwc | $(fmt_rate "$lines" "$t_cwc") | $(fmt_rate "$lines" "$c_cwc") | $(ratio "$t_cwc" "$t_gf") |"
-  cold_rows+=$'\n'"| \`gyrofix replay\`, the page cache emptied first | $t_cgf | $c_cgf | $(fmt_rate "$lines" "$t_cgf") | $(fmt_rate "$lines" "$c_cgf") | $(ratio "$t_cgf" "$t_gf") |"
+  cold_rows=$'\n'$(replay_row "\`wc -l\`, the page cache emptied first (read from the disk)" "$t_cwc" "$c_cwc")
+  cold_rows+=$'\n'$(replay_row "\`gyrofix replay\`, the page cache emptied first" "$t_cgf" "$c_cgf")
   cold_line=" From the disk (page cache emptied before each run, best of 3): $(awk -v a="$t_cgf" -v b="$t_cwc" 'BEGIN { printf "%.1f×", a / b }') \`wc -l\`'s time."
 fi
 log "naive_pairing.py (one run)"
@@ -166,7 +169,7 @@ within_10x() { # wall s -> "met (8.1×)" against wc -l's
 wc_verdict=$(within_10x "$t_gf")
 if [ -n "$pgo_bin" ]; then
   read -r t_pgo c_pgo <<<"$b_pgo"
-  pgo_row=$'\n'"| \`gyrofix replay\`, PGO build (\`scripts/build-pgo.sh\`; the same CSV, checked) | $t_pgo | $c_pgo | $(fmt_rate "$lines" "$t_pgo") | $(fmt_rate "$lines" "$c_pgo") | $(ratio "$t_pgo" "$t_gf") |"
+  pgo_row=$'\n'$(replay_row "\`gyrofix replay\`, PGO build (\`scripts/build-pgo.sh\`; the same CSV, checked)" "$t_pgo" "$c_pgo")
   pgo_line=" With the PGO build: **$(within_10x "$t_pgo")**."
 else
   pgo_row=${pgo_note:+$'\n'"| \`gyrofix replay\`, PGO build | $pgo_note | | | | |"}
@@ -194,9 +197,9 @@ $(date -u +%Y-%m-%d), $(nproc) cores ($cpu), $(rustc --version | cut -d' ' -f1-2
 
 | what | wall s | CPU s | sentences/s (wall) | sentences/CPU-s | wall ÷ gyrofix's |
 | --- | ---: | ---: | ---: | ---: | ---: |
-| \`wc -l\` on both logs (the cost of reading them) | $t_wc | $c_wc | $(fmt_rate "$lines" "$t_wc") | $(fmt_rate "$lines" "$c_wc") | $(ratio "$t_wc" "$t_gf") |
-| \`gyrofix replay\` (CSV to /dev/null; $replayed sentences) | $t_gf | $c_gf | $(fmt_rate "$lines" "$t_gf") | $(fmt_rate "$lines" "$c_gf") | 1.0 |$pgo_row$cold_rows
-| \`scripts/naive_pairing.py\` (pairing + running mean only: $naive) | $t_py | $c_py | $(fmt_rate "$lines" "$t_py") | $(fmt_rate "$lines" "$c_py") | $(ratio "$t_py" "$t_gf") |
+$(replay_row "\`wc -l\` on both logs (the cost of reading them)" "$t_wc" "$c_wc")
+$(replay_row "\`gyrofix replay\` (CSV to /dev/null; $replayed sentences)" "$t_gf" "$c_gf")$pgo_row$cold_rows
+$(replay_row "\`scripts/naive_pairing.py\` (pairing + running mean only: $naive)" "$t_py" "$c_py")
 
 Targets (DESIGN §2), on wall time: ≥ 2 M sentences/s: **$rate_verdict** (the replay reads and parses each file on its own thread and runs the engine on another: see sentences/CPU-s for one core's worth); within 10× of \`wc -l\` (release build, as \`cargo build --release\` gives it): **$wc_verdict**.$pgo_line$cold_line
 
