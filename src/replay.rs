@@ -12,6 +12,7 @@
 //! carried more than one talker, is named in a warning ([`ReplayCounts::warnings`]).
 
 mod csv;
+mod handoff;
 mod lines;
 mod order;
 mod pipeline;

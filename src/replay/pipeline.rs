@@ -7,12 +7,14 @@
 //!   and runs the engine on them, in order, with [`Engine::handle_parsed`];
 //! - the caller's thread: formats the corrected headings as CSV and writes them.
 //!
-//! Records travel in batches over bounded channels, and emptied batches go back to be refilled,
-//! so memory stays the same however long the logs are. A failed write ends the replay: the
+//! Records travel in batches over bounded queues ([`super::handoff`], which wakes a waiting
+//! thread once per half a queue rather than once per batch), and emptied batches go back to be
+//! refilled, so memory stays the same however long the logs are. A failed write ends the replay: the
 //! engine thread and the readers stop when their channel closes. A failed read ends its file
 //! only: the replay goes on with the others, and fails once the CSV of what it read is out.
 
 use super::csv::{RowWriter, CSV_HEADER};
+use super::handoff::{self, handoff};
 use super::{open_all, FileCounts, LogLines, ReplayCounts, StepOrder, Talkers};
 use crate::engine::{Corrected, Engine, Input};
 use crate::sentence::{self, HeadingKind, ParseOptions, Reject, Sentence, Talker, ThsMode};
@@ -20,7 +22,7 @@ use crate::time::Micros;
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
-use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
+use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread;
 
 /// Records per batch: large enough that a channel operation is rare next to the parsing.
@@ -164,7 +166,7 @@ fn read_file(
     mut lines: LogLines<File>,
     mut counts: FileCounts,
     opts: ParseOptions,
-    tx: SyncSender<Batch>,
+    tx: handoff::Sender<Batch>,
     free: Receiver<Batch>,
 ) -> FileCounts {
     let mut repeat = Repeat::default();
@@ -208,7 +210,7 @@ fn read_file(
 /// The engine thread's view of one file: the batch being consumed.
 struct Stream {
     input: Input,
-    rx: Receiver<Batch>,
+    rx: handoff::Receiver<Batch>,
     free: Sender<Batch>,
     cur: Batch,
     at: usize,
@@ -234,13 +236,13 @@ impl Stream {
             return false;
         }
         match self.rx.recv() {
-            Ok(b) => {
+            Some(b) => {
                 let used = std::mem::replace(&mut self.cur, b);
                 let _ = self.free.send(used);
                 self.at = 0;
                 true
             }
-            Err(_) => {
+            None => {
                 self.ended = true;
                 false
             }
@@ -253,7 +255,7 @@ impl Stream {
 fn run_engine(
     engine: &mut Engine,
     mut streams: Vec<Stream>,
-    tx: SyncSender<RowBatch>,
+    tx: handoff::Sender<RowBatch>,
     free: Receiver<RowBatch>,
 ) -> Vec<Talkers> {
     let mut out = RowBatch::default();
@@ -344,7 +346,7 @@ pub fn replay_all(
         let mut readers = Vec::new();
         let mut streams = Vec::new();
         for super::Opened { lines, input, path } in files {
-            let (tx, rx) = sync_channel(DEPTH);
+            let (tx, rx) = handoff(DEPTH);
             let (free_tx, free_rx) = channel();
             let o = opts[input as usize];
             let counts = FileCounts::new(&path, input);
@@ -364,7 +366,7 @@ pub fn replay_all(
                 talkers: Talkers::default(),
             });
         }
-        let (row_tx, row_rx) = sync_channel(DEPTH);
+        let (row_tx, row_rx) = handoff(DEPTH);
         let (row_free_tx, row_free_rx) = channel();
         let engine_thread = thread::Builder::new()
             .name("replay-engine".into())

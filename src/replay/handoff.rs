@@ -1,0 +1,202 @@
+//! A bounded queue of batches from one thread to another that wakes the other side once per
+//! half a queue, not once per batch.
+//!
+//! The replay's stages run on more threads than this machine has cores, at different speeds: a
+//! fast stage fills its queue and waits for the slow one. With a channel that wakes a waiting
+//! sender as soon as one slot is free (std's `sync_channel`), the fast stage then sleeps and
+//! wakes once per batch, and every wake-up takes the core from the slow stage it waits for, the
+//! engine, cold caches and all (48-hour box survey: 2 000–2 700 sleeps a replay, the engine
+//! preempted about as often). Here a waiting sender is woken only when the queue has drained to
+//! half, and a waiting receiver only when it has filled to half (or the sender is gone): the
+//! same memory, a sixth of the wake-ups at a depth of 12.
+
+use std::collections::VecDeque;
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+
+/// A queue of at most `depth` items; see the module's comment.
+pub fn handoff<T>(depth: usize) -> (Sender<T>, Receiver<T>) {
+    let depth = depth.max(1);
+    let shared = Arc::new(Shared {
+        state: Mutex::new(State {
+            queue: VecDeque::with_capacity(depth),
+            sender: true,
+            receiver: true,
+            sender_waits: false,
+            receiver_waits: false,
+        }),
+        room: Condvar::new(),
+        ready: Condvar::new(),
+        depth,
+        half: depth.div_ceil(2),
+    });
+    (Sender(shared.clone()), Receiver(shared))
+}
+
+struct Shared<T> {
+    state: Mutex<State<T>>,
+    /// The sender waits here for the queue to drain to `half`.
+    room: Condvar,
+    /// The receiver waits here for the queue to fill to `half`.
+    ready: Condvar,
+    depth: usize,
+    half: usize,
+}
+
+struct State<T> {
+    queue: VecDeque<T>,
+    sender: bool,
+    receiver: bool,
+    sender_waits: bool,
+    receiver_waits: bool,
+}
+
+impl<T> Shared<T> {
+    /// The state, even if the other side panicked while holding it: the queue is only ever
+    /// pushed to and popped from, so it is whole, and the panic goes on where it is joined.
+    fn lock(&self) -> MutexGuard<'_, State<T>> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+/// The sending end; dropping it ends the queue once the receiver has taken what is in it.
+pub struct Sender<T>(Arc<Shared<T>>);
+
+/// The receiving end; dropping it makes every send fail, which stops the sender.
+pub struct Receiver<T>(Arc<Shared<T>>);
+
+impl<T> Sender<T> {
+    /// Queues `item`, waiting while the queue is full; `Err(item)` once the receiver is gone.
+    pub fn send(&self, item: T) -> Result<(), T> {
+        let s = &*self.0;
+        let mut st = s.lock();
+        while st.queue.len() >= s.depth && st.receiver {
+            st.sender_waits = true;
+            st = s.room.wait(st).unwrap_or_else(|p| p.into_inner());
+        }
+        if !st.receiver {
+            return Err(item);
+        }
+        st.queue.push_back(item);
+        if st.receiver_waits && st.queue.len() >= s.half {
+            st.receiver_waits = false;
+            s.ready.notify_one();
+        }
+        Ok(())
+    }
+}
+
+impl<T> Receiver<T> {
+    /// The next item, waiting while there is none; `None` once the queue is empty and the
+    /// sender is gone.
+    pub fn recv(&self) -> Option<T> {
+        let s = &*self.0;
+        let mut st = s.lock();
+        loop {
+            if let Some(item) = st.queue.pop_front() {
+                if st.sender_waits && st.queue.len() <= s.half {
+                    st.sender_waits = false;
+                    s.room.notify_one();
+                }
+                return Some(item);
+            }
+            if !st.sender {
+                return None;
+            }
+            st.receiver_waits = true;
+            st = s.ready.wait(st).unwrap_or_else(|p| p.into_inner());
+        }
+    }
+}
+
+impl<T> Iterator for Receiver<T> {
+    type Item = T;
+    fn next(&mut self) -> Option<T> {
+        self.recv()
+    }
+}
+
+impl<T> Drop for Sender<T> {
+    fn drop(&mut self) {
+        let mut st = self.0.lock();
+        st.sender = false;
+        st.receiver_waits = false;
+        self.0.ready.notify_one();
+    }
+}
+
+impl<T> Drop for Receiver<T> {
+    fn drop(&mut self) {
+        let mut st = self.0.lock();
+        st.receiver = false;
+        st.sender_waits = false;
+        self.0.room.notify_one();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::thread;
+
+    #[test]
+    fn items_arrive_in_order_and_the_end_is_seen() {
+        let (tx, rx) = handoff(3);
+        let h = thread::spawn(move || {
+            for i in 0..10_000u32 {
+                tx.send(i).unwrap();
+            }
+        });
+        let got: Vec<u32> = rx.collect();
+        h.join().unwrap();
+        assert_eq!(got, (0..10_000).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_slow_receiver_holds_the_sender_at_the_depth() {
+        let (tx, rx) = handoff(4);
+        let sent = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let n = sent.clone();
+        let h = thread::spawn(move || {
+            for i in 0..100u32 {
+                tx.send(i).unwrap();
+                n.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            }
+        });
+        // Nothing is taken for a while: the sender must stop at the depth.
+        thread::sleep(std::time::Duration::from_millis(100));
+        assert_eq!(sent.load(std::sync::atomic::Ordering::SeqCst), 4);
+        assert_eq!(rx.recv(), Some(0));
+        let rest: Vec<u32> = rx.collect();
+        h.join().unwrap();
+        assert_eq!(rest, (1..100).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_dropped_receiver_stops_a_waiting_sender() {
+        let (tx, rx) = handoff(2);
+        let h = thread::spawn(move || {
+            let mut i = 0u32;
+            while tx.send(i).is_ok() {
+                i += 1;
+            }
+            i
+        });
+        assert_eq!(rx.recv(), Some(0));
+        drop(rx);
+        // The sender was blocked on a full queue or finds the receiver gone on its next send.
+        let stopped_at = h.join().unwrap();
+        assert!((2..=4).contains(&stopped_at), "{stopped_at}");
+    }
+
+    #[test]
+    fn a_receiver_waiting_for_half_a_queue_gets_the_last_items_of_a_short_stream() {
+        let (tx, rx) = handoff(12);
+        let h = thread::spawn(move || rx.collect::<Vec<u8>>());
+        // Fewer items than half the depth, then the end: the receiver must not wait for more.
+        thread::sleep(std::time::Duration::from_millis(50));
+        tx.send(1).unwrap();
+        tx.send(2).unwrap();
+        drop(tx);
+        assert_eq!(h.join().unwrap(), vec![1, 2]);
+    }
+}
