@@ -9,9 +9,10 @@
 //!
 //! Records travel in batches over bounded queues ([`super::handoff`], which wakes a waiting
 //! thread once per half a queue rather than once per batch), and emptied batches go back to be
-//! refilled, so memory stays the same however long the logs are. A failed write ends the replay: the
-//! engine thread and the readers stop when their channel closes. A failed read ends its file
-//! only: the replay goes on with the others, and fails once the CSV of what it read is out.
+//! refilled, so memory stays the same however long the logs are. A failed write ends the
+//! replay: the engine thread and the readers stop when their queue closes. A failed read ends
+//! its file only: the replay goes on with the others, and fails once the CSV of what it read is
+//! out.
 
 use super::csv::{RowWriter, CSV_HEADER};
 use super::handoff::{self, handoff};
@@ -25,9 +26,9 @@ use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread;
 
-/// Records per batch: large enough that a channel operation is rare next to the parsing.
+/// Records per batch: large enough that a hand-over is rare next to the parsing.
 const BATCH: usize = 2048;
-/// Batches in flight per channel: deep enough that a reader runs well ahead of the engine. The
+/// Batches in flight per queue: deep enough that a reader runs well ahead of the engine. The
 /// attitude file is the slow one to parse; with 4 the gyro reader and the writer were often
 /// blocked while the engine waited for it, a core idle (48-hour box, best of 20 interleaved:
 /// 1.13 s at 4, 0.95 s at 12; about 5 MB more memory, the same for any length of log).
