@@ -137,7 +137,9 @@ impl<T> Drop for Receiver<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
     use std::thread;
+    use std::time::{Duration, Instant};
 
     #[test]
     fn items_arrive_in_order_and_the_end_is_seen() {
@@ -152,20 +154,30 @@ mod tests {
         assert_eq!(got, (0..10_000).collect::<Vec<_>>());
     }
 
+    /// Waits (up to 10 s, for a loaded machine) until `count` reaches `n`.
+    fn wait_for(count: &AtomicUsize, n: usize) {
+        let start = Instant::now();
+        while count.load(SeqCst) < n {
+            assert!(start.elapsed() < Duration::from_secs(10), "stuck below {n}");
+            thread::sleep(Duration::from_millis(1));
+        }
+    }
+
     #[test]
     fn a_slow_receiver_holds_the_sender_at_the_depth() {
         let (tx, rx) = handoff(4);
-        let sent = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let sent = Arc::new(AtomicUsize::new(0));
         let n = sent.clone();
         let h = thread::spawn(move || {
             for i in 0..100u32 {
                 tx.send(i).unwrap();
-                n.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                n.fetch_add(1, SeqCst);
             }
         });
-        // Nothing is taken for a while: the sender must stop at the depth.
-        thread::sleep(std::time::Duration::from_millis(100));
-        assert_eq!(sent.load(std::sync::atomic::Ordering::SeqCst), 4);
+        // Nothing is taken yet: the sender gets to the depth and no further.
+        wait_for(&sent, 4);
+        thread::sleep(Duration::from_millis(50));
+        assert_eq!(sent.load(SeqCst), 4);
         assert_eq!(rx.recv(), Some(0));
         let rest: Vec<u32> = rx.collect();
         h.join().unwrap();
@@ -175,18 +187,23 @@ mod tests {
     #[test]
     fn a_dropped_receiver_stops_a_waiting_sender() {
         let (tx, rx) = handoff(2);
+        let tried = Arc::new(AtomicUsize::new(0));
+        let n = tried.clone();
         let h = thread::spawn(move || {
             let mut i = 0u32;
-            while tx.send(i).is_ok() {
+            loop {
+                n.fetch_add(1, SeqCst);
+                if tx.send(i).is_err() {
+                    return i;
+                }
                 i += 1;
             }
-            i
         });
-        assert_eq!(rx.recv(), Some(0));
+        // Two items fill the queue; the third send waits (or is about to) when the receiver goes.
+        wait_for(&tried, 3);
+        thread::sleep(Duration::from_millis(20));
         drop(rx);
-        // The sender was blocked on a full queue or finds the receiver gone on its next send.
-        let stopped_at = h.join().unwrap();
-        assert!((2..=4).contains(&stopped_at), "{stopped_at}");
+        assert_eq!(h.join().unwrap(), 2);
     }
 
     #[test]
@@ -194,7 +211,7 @@ mod tests {
         let (tx, rx) = handoff(12);
         let h = thread::spawn(move || rx.collect::<Vec<u8>>());
         // Fewer items than half the depth, then the end: the receiver must not wait for more.
-        thread::sleep(std::time::Duration::from_millis(50));
+        thread::sleep(Duration::from_millis(50));
         tx.send(1).unwrap();
         tx.send(2).unwrap();
         drop(tx);
