@@ -57,6 +57,11 @@ impl<T> Shared<T> {
     fn lock(&self) -> MutexGuard<'_, State<T>> {
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
+
+    /// Waits on `cv`, with the state back as [`Shared::lock`] gives it.
+    fn wait<'a>(&self, cv: &Condvar, st: MutexGuard<'a, State<T>>) -> MutexGuard<'a, State<T>> {
+        cv.wait(st).unwrap_or_else(|p| p.into_inner())
+    }
 }
 
 /// The sending end; dropping it ends the queue once the receiver has taken what is in it.
@@ -72,7 +77,7 @@ impl<T> Sender<T> {
         let mut st = s.lock();
         while st.queue.len() >= s.depth && st.receiver {
             st.sender_waits = true;
-            st = s.room.wait(st).unwrap_or_else(|p| p.into_inner());
+            st = s.wait(&s.room, st);
         }
         if !st.receiver {
             return Err(item);
@@ -104,7 +109,7 @@ impl<T> Receiver<T> {
                 return None;
             }
             st.receiver_waits = true;
-            st = s.ready.wait(st).unwrap_or_else(|p| p.into_inner());
+            st = s.wait(&s.ready, st);
         }
     }
 }
