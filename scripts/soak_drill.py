@@ -38,8 +38,12 @@ serial twin and the serial ones with no UDP twin, outside the kill window (must 
 
 RSS: its value at 5, 10, 20, 30, 45 and 60 min of the run, split into anonymous (heap, stacks:
 what a leak grows) and file-backed (the pages of the binary and libraries touched so far), and a
-verdict on its growth over the second half of the first daemon's life (start to kill -9, 70-75 %
-of the run; the restarted daemon's RSS starts over): PASS under 1 % of RSS (RSS_BOUND says why).
+verdict on the growth of its anonymous part over the second half of the first daemon's life
+(start to kill -9, 70-75 % of the run; the restarted daemon's RSS starts over): PASS under 1 % of
+RSS (RSS_BOUND says why). The file-backed part is reported, not judged: it is the binary's and the
+libraries' pages, bounded by their size, and it steps up by the kernel's 64-kB fault-around when a
+fault first runs code that no earlier moment did (the 2026-12-20 drill: +64 kB in one step at the
+full disk, on an RSS that was otherwise +32 kB).
 A drill under 20 min is not judged: its second half would be the warm-up and the first of each
 fault, whose code and buffers are paged in then (a 6-minute drill: +116 kB in 2 minutes, half of
 it file-backed).
@@ -66,8 +70,9 @@ SETTLE_S = 10  # after a fault ends, lines sent this long still belong to its wi
 RECOVER_MAX_S = 15
 MAX_LATENCY_S = 0.5  # a raw-log stamp is at most this long after the line was sent (seen: 0.15 s)
 TWIN_S = 1.0  # a sentence on one output and its twin on the other arrive this close
-# RSS: reported at these minutes of the run, and judged over the second half of the first
-# daemon's life (if it lived this long): it passes if it grew by less than RSS_BOUND of itself.
+# RSS: reported at these minutes of the run, and its anonymous part judged over the second half
+# of the first daemon's life (if it lived this long): it passes if that grew by less than
+# RSS_BOUND of the RSS.
 # The smallest leak a sentence can make, one 32-byte malloc chunk per attitude record (10 Hz),
 # is 1.15 MB/h: in the 22 min of a 60-minute drill's judged half, 430 kB or 6 % of the ~7 MB.
 # What the daemon's RSS does without a leak, glibc's arenas touching more of their pages as
@@ -714,13 +719,15 @@ def rss_verdict(rss, wall0, kill_at):
     mid = min(first, key=lambda r: abs(r[0] - (first[0][0] + first[-1][0]) / 2))
     end = first[-1]
     grow = end[2] - mid[2]
-    per_h = grow / ((end[0] - mid[0]) / 3600)
+    anon = end[3] - mid[3]
+    per_h = anon / ((end[0] - mid[0]) / 3600)
     bound = RSS_BOUND * mid[2]
-    ok = grow < bound
+    ok = anon < bound
     p(f"RSS growth over the second half of the first daemon's life, {(mid[0] - wall0) / 60:.1f} to "
-      f"{(end[0] - wall0) / 60:.1f} min: {mid[2]} -> {end[2]} kB, {grow:+d} kB, {per_h:+.0f} kB/h "
-      f"(anonymous {end[3] - mid[3]:+d}, file-backed {end[4] - mid[4]:+d}); "
-      f"bound {RSS_BOUND * 100:g} % of RSS = {bound:.0f} kB: {'PASS' if ok else 'FAIL'}")
+      f"{(end[0] - wall0) / 60:.1f} min: {mid[2]} -> {end[2]} kB, {grow:+d} kB (file-backed "
+      f"{end[4] - mid[4]:+d}: code pages first run, not judged); anonymous {mid[3]} -> {end[3]} kB, "
+      f"{anon:+d} kB, {per_h:+.0f} kB/h; bound {RSS_BOUND * 100:g} % of RSS = {bound:.0f} kB: "
+      f"{'PASS' if ok else 'FAIL'}")
     return out, ok
 
 
