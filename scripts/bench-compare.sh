@@ -201,7 +201,7 @@ $(replay_row "\`wc -l\` on both logs (the cost of reading them)" "$t_wc" "$c_wc"
 $(replay_row "\`gyrofix replay\` (CSV to /dev/null; $replayed sentences)" "$t_gf" "$c_gf")$pgo_row$cold_rows
 $(replay_row "\`scripts/naive_pairing.py\` (pairing + running mean only: $naive)" "$t_py" "$c_py")
 
-Targets (DESIGN §2), on wall time: ≥ 2 M sentences/s: **$rate_verdict** (the replay reads and parses each file on its own thread and runs the engine on another: see sentences/CPU-s for one core's worth); within 10× of \`wc -l\` (release build, as \`cargo build --release\` gives it): **$wc_verdict**.$pgo_line$cold_line
+Targets (docs/design.md §2), on wall time: ≥ 2 M sentences/s: **$rate_verdict** (the replay reads and parses each file on its own thread and runs the engine on another: see sentences/CPU-s for one core's worth); within 10× of \`wc -l\` (release build, as \`cargo build --release\` gives it): **$wc_verdict**.$pgo_line$cold_line
 
 **Memory**: peak RSS of \`gyrofix replay\` (\`/usr/bin/time -v\`), simulator default rates (gyro 5 Hz, attitude 2 Hz)$note
 
