@@ -3,6 +3,8 @@
 use crate::config::{find_key_line, Config};
 use std::path::PathBuf;
 
+mod ports;
+
 /// Validate a configuration file before the daemon reads it.
 ///
 /// Prints `FILE: ok (...)` with a summary, or `FILE:LINE: key `KEY`: what is wrong` and exits 1.
@@ -21,9 +23,12 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
     let text = std::fs::read_to_string(&args.file)
         .map_err(|e| format!("{}: cannot read: {e}", args.file.display()))?;
     let cfg = Config::parse(&text, &args.file).map_err(|e| e.to_string())?;
-    let findings = crate::daemon::preflight(&cfg);
+    let mut findings = crate::daemon::preflight(&cfg);
+    findings.extend(ports::outputs(&cfg));
     let at = |key: &str| {
-        let line = find_key_line(&text, key).map_or(String::new(), |l| format!(":{l}"));
+        let line = ports::array_key_line(&text, key)
+            .or_else(|| find_key_line(&text, key))
+            .map_or(String::new(), |l| format!(":{l}"));
         format!("{}{line}: key `{key}`", args.file.display())
     };
     let mut refused = Vec::new();

@@ -1,0 +1,165 @@
+//! `gyrofix check-config` on the places the daemon opens: the `[[output]]` serial ports, the raw-log
+//! directory, the state file's directory and the status socket's directory. A file check-config
+//! passes must be one the daemon can write with; each case here used to print `ok`.
+//!
+//! The tests run as root (here and in CI): the places refused are ones no user can write (/proc,
+//! a path under a regular file, a directory that does not exist), not ones only root may.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+/// A scratch directory of its own for each test, removed at the end.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Scratch {
+        let d = std::env::temp_dir().join(format!("gyrofix-check-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Scratch(d)
+    }
+    fn path(&self, p: &str) -> PathBuf {
+        self.0.join(p)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A configuration that passes (a gyro port that is a character device, an attitude port, the
+/// log and state under `dir`, no status socket) with `extra` appended.
+fn config(dir: &Path, extra: &str) -> String {
+    format!(
+        "[gyro]\nport = \"/dev/null\"\n\n[attitude]\nport = \"/dev/zero\"\n\n\
+         [log]\ndir = \"{d}/log\"\n\n[state]\npath = \"{d}/state/state.toml\"\n\n\
+         [status]\nsocket = \"\"\n{extra}",
+        d = dir.display()
+    )
+}
+
+/// Writes `text` to `dir/name.toml` and runs `gyrofix check-config` on it.
+fn check(dir: &Scratch, name: &str, text: &str) -> (PathBuf, Output, String, String) {
+    let file = dir.path(&format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("check-config")
+        .arg(&file)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    (file, out, stdout, stderr)
+}
+
+/// 1-based line of the first line of `text` starting with `start`, after line `after`.
+fn line_of(text: &str, after: usize, start: &str) -> usize {
+    text.lines()
+        .enumerate()
+        .skip(after)
+        .find(|(_, l)| l.starts_with(start))
+        .map(|(i, _)| i + 1)
+        .unwrap_or_else(|| panic!("no line {start:?} in {text}"))
+}
+
+#[test]
+fn the_base_config_passes() {
+    let dir = Scratch::new("base");
+    let (_, out, stdout, stderr) = check(&dir, "base", &config(&dir.0, ""));
+    assert!(out.status.success(), "{stderr}");
+    assert!(stdout.contains(": ok (0 outputs"), "{stdout}");
+}
+
+/// Item 1: an output port that is not there is warned about as an input port is; a regular
+/// file or a directory never opens as a serial line and is refused as for an input.
+#[test]
+fn an_output_port_missing_is_warned_and_one_that_is_no_device_is_refused() {
+    let dir = Scratch::new("outputs");
+    let base = config(&dir.0, "");
+    let header = base.lines().count();
+
+    let missing = config(
+        &dir.0,
+        "\n[[output]]\nkind = \"serial\"\nport = \"/nonexistent/adcp\"\n\n\
+         [[output]]\nkind = \"udp\"\naddr = \"127.0.0.1:10110\"\n",
+    );
+    let (file, out, stdout, stderr) = check(&dir, "missing", &missing);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stdout.contains(": ok (2 outputs"), "{stdout}");
+    let want = format!(
+        "{}:{}: key `output[0].port`: warning: /nonexistent/adcp does not exist (yet): \
+         the daemon waits for it",
+        file.display(),
+        line_of(&missing, header, "port = \"/nonexistent")
+    );
+    assert!(stderr.contains(&want), "{want:?} not in {stderr}");
+
+    let plain = dir.path("plain.log");
+    std::fs::write(&plain, "").unwrap();
+    for (name, port) in [("file", plain.clone()), ("dir", dir.0.clone())] {
+        let text = config(
+            &dir.0,
+            &format!(
+                "\n[[output]]\nkind = \"stdout\"\n\n[[output]]\nkind = \"serial\"\n\
+                 port = \"{}\"\n",
+                port.display()
+            ),
+        );
+        let (file, out, stdout, stderr) = check(&dir, name, &text);
+        assert!(!out.status.success(), "{name}: {stdout}");
+        let what = if name == "file" {
+            "a regular file"
+        } else {
+            "a directory"
+        };
+        let want = format!(
+            "{}:{}: key `output[1].port`: {} is {what}, not a serial device",
+            file.display(),
+            line_of(&text, header, "port = "),
+            port.display()
+        );
+        assert!(stderr.contains(&want), "{want:?} not in {stderr}");
+    }
+
+    // A udp or stdout output has no port to open: a `port` left in it is not looked at.
+    let udp = config(
+        &dir.0,
+        &format!(
+            "\n[[output]]\nkind = \"udp\"\naddr = \"127.0.0.1:10110\"\nport = \"{}\"\n",
+            plain.display()
+        ),
+    );
+    let (_, out, _, stderr) = check(&dir, "udp", &udp);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("output[0].port"), "{stderr}");
+}
+
+/// Item 3: what the daemon's preflight finds about an output comes with the line of the key, as
+/// check-config's other errors do (it used to say only the file and `output[1].port`).
+#[test]
+fn output_findings_name_the_line() {
+    let dir = Scratch::new("lines");
+    let text = config(
+        &dir.0,
+        "\n[[output]]\nkind = \"serial\"\nport = \"/dev/null\"\nbaud = 9600\n\n\
+         [[output]]\nkind = \"serial\"\nport = \"/dev/null\"\nbaud = 9600\n",
+    );
+    let (file, out, _, stderr) = check(&dir, "twice", &text);
+    assert!(!out.status.success());
+    let header = config(&dir.0, "").lines().count();
+    let first = line_of(&text, header, "port = ");
+    let second = line_of(&text, first, "port = ");
+    let want = format!(
+        "{}:{second}: key `output[1].port`: /dev/null is the same line as output[0].port",
+        file.display()
+    );
+    assert!(stderr.contains(&want), "{want:?} not in {stderr}");
+    // A split cable: said against the output's line, not refused.
+    let want = format!(
+        "{}:{first}: key `output[0].port`: /dev/null is the same line as gyro.port",
+        file.display()
+    );
+    assert!(stderr.contains(&want), "{want:?} not in {stderr}");
+}
