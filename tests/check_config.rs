@@ -64,6 +64,12 @@ fn line_of(text: &str, after: usize, start: &str) -> usize {
         .unwrap_or_else(|| panic!("no line {start:?} in {text}"))
 }
 
+/// Whether the tests run as root (/proc/self belongs to the effective user).
+fn is_root() -> bool {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata("/proc/self").is_ok_and(|m| m.uid() == 0)
+}
+
 #[test]
 fn the_base_config_passes() {
     let dir = Scratch::new("base");
@@ -134,6 +140,127 @@ fn an_output_port_missing_is_warned_and_one_that_is_no_device_is_refused() {
     let (_, out, _, stderr) = check(&dir, "udp", &udp);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("output[0].port"), "{stderr}");
+}
+
+/// Item 2: a log directory, a state directory or a status socket directory the daemon cannot
+/// create or write is refused, naming the key, its line, and the user the service runs as.
+#[test]
+fn places_that_cannot_be_written_are_refused() {
+    let dir = Scratch::new("places");
+    let plain = dir.path("plain");
+    std::fs::write(&plain, "").unwrap();
+    let cases = [
+        (
+            "proc-log",
+            "log.dir",
+            "[log]\ndir = \"/proc/gyrofix-log\"\n".to_string(),
+            "dir = ",
+            "/proc/gyrofix-log cannot be created",
+        ),
+        (
+            "file-log",
+            "log.dir",
+            format!("[log]\ndir = \"{}/log\"\n", plain.display()),
+            "dir = ",
+            "is a regular file, not a directory",
+        ),
+        (
+            "proc-state",
+            "state.path",
+            "[state]\npath = \"/proc/gyrofix/state.toml\"\n".to_string(),
+            "path = ",
+            "/proc/gyrofix cannot be created",
+        ),
+        (
+            "file-state",
+            "state.path",
+            format!("[state]\npath = \"{}/state/state.toml\"\n", plain.display()),
+            "path = ",
+            "is a regular file, not a directory",
+        ),
+        (
+            "missing-socket",
+            "status.socket",
+            format!(
+                "[status]\nsocket = \"{}/no-such-dir/status.sock\"\n",
+                dir.0.display()
+            ),
+            "socket = ",
+            "no-such-dir does not exist, and the daemon does not create it",
+        ),
+        (
+            "proc-socket",
+            "status.socket",
+            "[status]\nsocket = \"/proc/status.sock\"\n".to_string(),
+            "socket = ",
+            "/proc cannot be written",
+        ),
+    ];
+    for (name, key, table, start, what) in cases {
+        // The table replaces the base's: TOML refuses a table defined twice.
+        let table_name = table.lines().next().unwrap();
+        let base = config(&dir.0, "");
+        let mut text = String::new();
+        let mut skip = false;
+        for l in base.lines() {
+            if l.starts_with('[') {
+                skip = l == table_name;
+                if skip {
+                    text.push_str(&table);
+                }
+            }
+            if !skip {
+                text.push_str(l);
+                text.push('\n');
+            }
+        }
+        let (file, out, stdout, stderr) = check(&dir, name, &text);
+        assert!(!out.status.success(), "{name}: passed: {stdout}{stderr}");
+        let at = format!(
+            "{}:{}: key `{key}`: ",
+            file.display(),
+            line_of(&text, 0, start)
+        );
+        let line = stderr
+            .lines()
+            .find(|l| l.contains(&at))
+            .unwrap_or_else(|| panic!("{name}: {at:?} not in {stderr}"));
+        assert!(line.contains(what), "{name}: {what:?} not in {line}");
+        if is_root() {
+            assert!(
+                line.contains(
+                    "checked as root; the service runs as gyrofix (systemd/gyrofix.service): \
+                     it needs to write there too"
+                ),
+                "{name}: {line}"
+            );
+        }
+    }
+}
+
+/// The check leaves nothing behind: a log or state directory that does not exist yet is not
+/// created (the daemon creates it, as its own user), and the probe files are gone.
+#[test]
+fn a_directory_the_daemon_will_create_passes_and_is_not_created() {
+    let dir = Scratch::new("debris");
+    let sock_dir = dir.path("run");
+    std::fs::create_dir(&sock_dir).unwrap();
+    let text = config(&dir.0, "")
+        .replace(
+            "socket = \"\"",
+            &format!("socket = \"{}/status.sock\"", sock_dir.display()),
+        )
+        .replace("/log\"", "/deep/er/log\"");
+    let (_, out, stdout, stderr) = check(&dir, "debris", &text);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stdout.contains(": ok"), "{stdout}");
+    let mut left: Vec<String> = std::fs::read_dir(&dir.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["debris.toml", "run"], "{stderr}");
+    assert_eq!(std::fs::read_dir(&sock_dir).unwrap().count(), 0);
 }
 
 /// Item 3: what the daemon's preflight finds about an output comes with the line of the key, as

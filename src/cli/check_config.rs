@@ -3,6 +3,7 @@
 use crate::config::{find_key_line, Config};
 use std::path::PathBuf;
 
+mod places;
 mod ports;
 
 /// Validate a configuration file before the daemon reads it.
@@ -25,6 +26,7 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
     let cfg = Config::parse(&text, &args.file).map_err(|e| e.to_string())?;
     let mut findings = crate::daemon::preflight(&cfg);
     findings.extend(ports::outputs(&cfg));
+    findings.extend(places::check(&cfg));
     let at = |key: &str| {
         let line = ports::array_key_line(&text, key)
             .or_else(|| find_key_line(&text, key))
