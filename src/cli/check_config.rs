@@ -10,9 +10,13 @@ mod ports;
 ///
 /// Prints `FILE: ok (...)` with a summary, or `FILE:LINE: key `KEY`: what is wrong` and exits 1.
 /// Unknown keys are errors, and so is anything `gyrofix run` would refuse to start with (no
-/// `[gyro] port`, a `required` port that does not exist); what it would start with and warn
-/// about (no attitude port, no output, a port not there yet) is printed as a warning. The daemon
-/// reads /etc/gyrofix/gyrofix.toml; after an edit, check it, then `systemctl restart gyrofix`.
+/// `[gyro] port`, a `required` port that does not exist, a port that is a regular file) or could
+/// not write in (a `[log] dir`, state directory or status socket directory that cannot be
+/// created or written); what it would start with and warn about (no attitude port, no output, a
+/// port not there yet) is printed as a warning. The places are checked by trying (a probe file
+/// or directory, removed at once), as the user running check-config: the service runs as user
+/// gyrofix, so check as root or as gyrofix. The daemon reads /etc/gyrofix/gyrofix.toml; after an edit, check it,
+/// then `systemctl restart gyrofix`.
 #[derive(clap::Args, Debug)]
 pub struct CheckConfigArgs {
     /// The TOML file to check.
