@@ -290,3 +290,74 @@ fn output_findings_name_the_line() {
     );
     assert!(stderr.contains(&want), "{want:?} not in {stderr}");
 }
+
+/// Usable here, read-only to the service: systemd/gyrofix.service has ProtectSystem=strict and
+/// lets it write its own three directories only. Said, not refused (a drop-in may add the place).
+#[test]
+fn a_place_outside_the_units_directories_is_warned_about() {
+    let dir = Scratch::new("unit");
+    let (file, out, _, stderr) = check(&dir, "unit", &config(&dir.0, ""));
+    assert!(out.status.success(), "{stderr}");
+    let want = format!(
+        "{}:{}: key `log.dir`: warning: {}/log is outside what the service may write: \
+         systemd/gyrofix.service has ProtectSystem=strict",
+        file.display(),
+        line_of(&config(&dir.0, ""), 0, "dir = "),
+        dir.0.display()
+    );
+    assert!(stderr.contains(&want), "{want:?} not in {stderr}");
+    assert!(stderr.contains("PrivateTmp=yes"), "{stderr}");
+
+    // The unit's own places: nothing to say about them (as root; as another user /var/log may
+    // not take a probe, which is a warning of its own).
+    let text = "[gyro]\nport = \"/dev/null\"\n[attitude]\nport = \"/dev/zero\"\n";
+    let (_, out, _, stderr) = check(&dir, "defaults", text);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("ProtectSystem"), "{stderr}");
+}
+
+/// A permission refused to a user who is neither root nor gyrofix says nothing about the
+/// service's user: a warning that says how to know, not a refusal. Run as nobody, when the
+/// tests run as root and setpriv is there.
+#[test]
+fn a_permission_refused_to_another_user_is_a_warning() {
+    if !is_root() {
+        return;
+    }
+    let dir = Scratch::new("nobody");
+    let closed = dir.path("closed");
+    std::fs::create_dir(&closed).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&closed, std::fs::Permissions::from_mode(0o700)).unwrap();
+    std::fs::set_permissions(&dir.0, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let text = config(&dir.0, "").replace("/log\"", "/closed/log\"");
+    let file = dir.path("nobody.toml");
+    std::fs::write(&file, &text).unwrap();
+    std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let Ok(out) = std::process::Command::new("setpriv")
+        .args(["--reuid=nobody", "--regid=nogroup", "--clear-groups"])
+        .arg(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("check-config")
+        .arg(&file)
+        .output()
+    else {
+        return;
+    };
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if stderr.contains("setpriv:") {
+        return; // no such user or group here
+    }
+    assert!(out.status.success(), "{stderr}");
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("key `log.dir`: warning: "))
+        .unwrap_or_else(|| panic!("no log.dir warning in {stderr}"));
+    for want in [
+        &format!("{}/log cannot be ", closed.display()),
+        "(Permission denied (os error 13))",
+        "(checked as nobody; the service runs as gyrofix (systemd/gyrofix.service), which may \
+         be allowed: to know, check as root or as gyrofix",
+    ] {
+        assert!(line.contains(want), "{want:?} not in {line}");
+    }
+}

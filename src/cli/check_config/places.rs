@@ -23,6 +23,10 @@ const SERVICE_UNIT: &str = "systemd/gyrofix.service";
 /// systemd's `RuntimeDirectory=gyrofix` makes this at each start and removes it at each stop, so
 /// that it is missing while the service is stopped says nothing.
 const RUNTIME_DIR: &str = "/run/gyrofix";
+/// What the unit lets the service write (`LogsDirectory=`, `StateDirectory=`,
+/// `RuntimeDirectory=`): under `ProtectSystem=strict` everything else is read-only to it, however
+/// writable it is to whoever runs check-config.
+const SERVICE_WRITES: [&str; 3] = ["/var/log/gyrofix", "/var/lib/gyrofix", RUNTIME_DIR];
 
 pub(super) fn check(cfg: &Config) -> Vec<Finding> {
     let me = User::current();
@@ -91,7 +95,9 @@ fn place(
     accepted: &str,
     me: &User,
 ) -> Option<Finding> {
-    let mut p = usable(dir, creates).err()?;
+    let Err(mut p) = usable(dir, creates) else {
+        return outside_the_unit(key, dir);
+    };
     if let Some(f) = file {
         p.what = format!("{}: {}", f.display(), p.what);
     }
@@ -104,9 +110,9 @@ fn place(
         format!("{}: {accepted} ({})", p.what, me.checked_as())
     } else {
         format!(
-            "{} as {}: the service runs as {SERVICE_USER} ({SERVICE_UNIT}), which may be \
-             allowed; to know, check as root or as {SERVICE_USER} (sudo -u {SERVICE_USER} \
-             gyrofix check-config FILE): {accepted}",
+            "{}: {accepted} (checked as {}; the service runs as {SERVICE_USER} \
+             ({SERVICE_UNIT}), which may be allowed: to know, check as root or as \
+             {SERVICE_USER}, with sudo -u {SERVICE_USER} gyrofix check-config FILE)",
             p.what, me.name
         )
     };
@@ -114,6 +120,31 @@ fn place(
         key: key.into(),
         refused,
         message,
+    })
+}
+
+/// A place usable here but read-only to the service as the unit ships, said as a warning: a
+/// drop-in may add it (`ReadWritePaths=`), which check-config cannot see. /tmp is the service's
+/// own (`PrivateTmp=yes`), emptied when it stops.
+fn outside_the_unit(key: &str, dir: &Path) -> Option<Finding> {
+    if SERVICE_WRITES.iter().any(|w| dir.starts_with(w)) {
+        return None;
+    }
+    let d = dir.display();
+    let tmp = if dir.starts_with("/tmp") || dir.starts_with("/var/tmp") {
+        " (and its /tmp and /var/tmp are its own, PrivateTmp=yes, emptied when it stops)"
+    } else {
+        ""
+    };
+    Some(Finding {
+        key: key.into(),
+        refused: false,
+        message: format!(
+            "{d} is outside what the service may write: {SERVICE_UNIT} has ProtectSystem=strict \
+             and writes only {}{tmp}; for {d}, add ReadWritePaths={d} in a drop-in \
+             (systemctl edit gyrofix)",
+            SERVICE_WRITES.join(", ")
+        ),
     })
 }
 
