@@ -3,13 +3,20 @@
 use crate::config::{find_key_line, Config};
 use std::path::PathBuf;
 
+mod places;
+mod ports;
+
 /// Validate a configuration file before the daemon reads it.
 ///
 /// Prints `FILE: ok (...)` with a summary, or `FILE:LINE: key `KEY`: what is wrong` and exits 1.
 /// Unknown keys are errors, and so is anything `gyrofix run` would refuse to start with (no
-/// `[gyro] port`, a `required` port that does not exist); what it would start with and warn
-/// about (no attitude port, no output, a port not there yet) is printed as a warning. The daemon
-/// reads /etc/gyrofix/gyrofix.toml; after an edit, check it, then `systemctl restart gyrofix`.
+/// `[gyro] port`, a `required` port that does not exist, a port that is a regular file) or could
+/// not write in (a `[log] dir`, state directory or status socket directory that cannot be
+/// created or written); what it would start with and warn about (no attitude port, no output, a
+/// port not there yet) is printed as a warning. The places are checked by trying (a probe file
+/// or directory, removed at once), as the user running check-config: the service runs as user
+/// gyrofix, so check as root or as gyrofix. The daemon reads /etc/gyrofix/gyrofix.toml; after an edit, check it,
+/// then `systemctl restart gyrofix`.
 #[derive(clap::Args, Debug)]
 pub struct CheckConfigArgs {
     /// The TOML file to check.
@@ -21,9 +28,13 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
     let text = std::fs::read_to_string(&args.file)
         .map_err(|e| format!("{}: cannot read: {e}", args.file.display()))?;
     let cfg = Config::parse(&text, &args.file).map_err(|e| e.to_string())?;
-    let findings = crate::daemon::preflight(&cfg);
+    let mut findings = crate::daemon::preflight(&cfg);
+    findings.extend(ports::outputs(&cfg));
+    findings.extend(places::check(&cfg));
     let at = |key: &str| {
-        let line = find_key_line(&text, key).map_or(String::new(), |l| format!(":{l}"));
+        let line = ports::array_key_line(&text, key)
+            .or_else(|| find_key_line(&text, key))
+            .map_or(String::new(), |l| format!(":{l}"));
         format!("{}{line}: key `{key}`", args.file.display())
     };
     let mut refused = Vec::new();
