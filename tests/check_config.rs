@@ -317,13 +317,10 @@ fn a_place_outside_the_units_directories_is_warned_about() {
 }
 
 /// A permission refused to a user who is neither root nor gyrofix says nothing about the
-/// service's user: a warning that says how to know, not a refusal. Run as nobody, when the
-/// tests run as root and setpriv is there.
+/// service's user: a warning that says how to know, not a refusal. Run as nobody (through
+/// setpriv) when the tests run as root, and as the developer's own user otherwise.
 #[test]
 fn a_permission_refused_to_another_user_is_a_warning() {
-    if !is_root() {
-        return;
-    }
     let dir = Scratch::new("nobody");
     let closed = dir.path("closed");
     std::fs::create_dir(&closed).unwrap();
@@ -334,19 +331,26 @@ fn a_permission_refused_to_another_user_is_a_warning() {
     let file = dir.path("nobody.toml");
     std::fs::write(&file, &text).unwrap();
     std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o644)).unwrap();
-    let Ok(out) = std::process::Command::new("setpriv")
-        .args(["--reuid=nobody", "--regid=nogroup", "--clear-groups"])
-        .arg(env!("CARGO_BIN_EXE_gyrofix"))
+    let (mut cmd, user) = if is_root() {
+        let mut c = std::process::Command::new("setpriv");
+        c.args(["--reuid=nobody", "--regid=nogroup", "--clear-groups"])
+            .arg(env!("CARGO_BIN_EXE_gyrofix"));
+        (c, "nobody".to_string())
+    } else {
+        // The closed directory belongs to this user: take its own permission away too.
+        std::fs::set_permissions(&closed, std::fs::Permissions::from_mode(0o000)).unwrap();
+        let me = std::env::var("USER").unwrap_or_default();
+        (
+            std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix")),
+            me,
+        )
+    };
+    let out = cmd
         .arg("check-config")
         .arg(&file)
         .output()
-    else {
-        return;
-    };
+        .unwrap_or_else(|e| panic!("setpriv: {e}: apt-get install util-linux"));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    if stderr.contains("setpriv:") {
-        return; // no such user or group here
-    }
     assert!(out.status.success(), "{stderr}");
     let line = stderr
         .lines()
@@ -355,8 +359,10 @@ fn a_permission_refused_to_another_user_is_a_warning() {
     for want in [
         &format!("{}/log cannot be ", closed.display()),
         "(Permission denied (os error 13))",
-        "(checked as nobody; the service runs as gyrofix (systemd/gyrofix.service), which may \
-         be allowed: to know, check as root or as gyrofix",
+        &format!(
+            "(checked as {user}; the service runs as gyrofix (systemd/gyrofix.service), which may \
+         be allowed: to know, check as root or as gyrofix"
+        ),
     ] {
         assert!(line.contains(want), "{want:?} not in {line}");
     }
