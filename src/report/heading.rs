@@ -14,7 +14,7 @@ pub const DAY_COLOURS: [&str; 6] = [
 
 pub fn figure(c: &Collected, days: &[DayFit]) -> String {
     let (w, h) = (900.0, 440.0);
-    let mut svg = Svg::new(w, h);
+    let mut svg = Svg::new("fig4", w, h);
     svg.text(w / 2.0, 22.0, "Correction against gyro heading (paper Fig. 4): good GPS steps in 30° bins, mean ± 1 sd, and each day's fitted model", 13.0, "middle");
     // The y range: bins ± sd and the curves.
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -72,6 +72,7 @@ pub fn figure(c: &Collected, days: &[DayFit]) -> String {
         );
         return svg.finish();
     }
+    ax.marks(&mut svg);
     let ndays = c.bins.len().max(1) as f64;
     let mut items: Vec<(String, &str, bool)> = Vec::new();
     for (i, (day, bins)) in c.bins.iter().enumerate() {
@@ -91,8 +92,10 @@ pub fn figure(c: &Collected, days: &[DayFit]) -> String {
                 if let Some(sd) = b.sd() {
                     let (y1, y2) = (ax.py_clamped(m - sd), ax.py_clamped(m + sd));
                     svg.line(x, y1, x, y2, colour, 1.5);
-                    svg.line(x - 4.0, y1, x + 4.0, y1, colour, 1.5);
-                    svg.line(x - 4.0, y2, x + 4.0, y2, colour, 1.5);
+                    // Caps, cut at the frame for the bins drawn on it (0° and 360°).
+                    let (c1, c2) = (ax.clamp_x(x - 4.0), ax.clamp_x(x + 4.0));
+                    svg.line(c1, y1, c2, y1, colour, 1.5);
+                    svg.line(c1, y2, c2, y2, colour, 1.5);
                 }
                 svg.circle(x, ax.py_clamped(m), 4.0, colour);
             }
@@ -122,6 +125,7 @@ pub fn figure(c: &Collected, days: &[DayFit]) -> String {
             }
         }
     }
+    svg.end_marks();
     // Legend under the plot, two entries a line.
     let mut y = ax.y + ax.h + 56.0;
     for pair in items.chunks(2) {

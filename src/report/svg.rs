@@ -6,6 +6,11 @@ use std::fmt::Write;
 /// An SVG document being written.
 pub struct Svg {
     buf: String,
+    /// Prefix of the ids in this document: the page inlines several figures, so ids must differ.
+    name: &'static str,
+    clips: usize,
+    /// A marks group is open ([`Axes::marks`]).
+    open: bool,
 }
 
 /// Escapes text for XML.
@@ -34,7 +39,8 @@ fn f(v: f64) -> String {
 }
 
 impl Svg {
-    pub fn new(width: f64, height: f64) -> Svg {
+    /// A document `width` × `height` pixels; `name` prefixes its ids (unique on a page).
+    pub fn new(name: &'static str, width: f64, height: f64) -> Svg {
         let mut buf = String::with_capacity(1 << 14);
         let _ = write!(
             buf,
@@ -48,7 +54,20 @@ impl Svg {
             f(width),
             f(height)
         );
-        Svg { buf }
+        Svg {
+            buf,
+            name,
+            clips: 0,
+            open: false,
+        }
+    }
+
+    /// Ends the marks group [`Axes::marks`] opened, if one is open.
+    pub fn end_marks(&mut self) {
+        if self.open {
+            self.buf.push_str("</g>");
+            self.open = false;
+        }
     }
 
     pub fn line(&mut self, x1: f64, y1: f64, x2: f64, y2: f64, stroke: &str, width: f64) {
@@ -155,6 +174,7 @@ impl Svg {
     }
 
     pub fn finish(mut self) -> String {
+        self.end_marks();
         self.buf.push_str("</svg>\n");
         self.buf
     }
@@ -190,6 +210,29 @@ impl Axes {
             1.0
         };
         self.y + self.h - (v - self.ymin) / span * self.h
+    }
+
+    /// Clamps an x pixel into the box.
+    pub fn clamp_x(&self, x: f64) -> f64 {
+        x.clamp(self.x, self.x + self.w)
+    }
+
+    /// Opens the group the data is drawn in, clipped to the box: nothing of a mark shows outside
+    /// its plot, whatever its coordinates. Ends at [`Svg::end_marks`] (or the next `marks`, or
+    /// [`Svg::finish`]).
+    pub fn marks(&self, svg: &mut Svg) {
+        svg.end_marks();
+        svg.clips += 1;
+        let id = format!("{}-plot{}", svg.name, svg.clips);
+        let _ = write!(
+            svg.buf,
+            r#"<clipPath id="{id}"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath><g clip-path="url(#{id})">"#,
+            f(self.x),
+            f(self.y),
+            f(self.w),
+            f(self.h)
+        );
+        svg.open = true;
     }
 
     /// Clamps a y value into the box (points off scale are drawn at its edge).
@@ -325,7 +368,7 @@ mod tests {
 
     #[test]
     fn text_is_escaped_and_the_document_closed() {
-        let mut s = Svg::new(100.0, 50.0);
+        let mut s = Svg::new("t", 100.0, 50.0);
         s.text(1.0, 2.0, "a<b & c", 10.0, "start");
         let out = s.finish();
         assert!(out.contains("a&lt;b &amp; c"));

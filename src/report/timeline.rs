@@ -41,6 +41,15 @@ fn span(c: &Collected) -> Option<(Micros, Micros)> {
     Some((a, b.max(a + 60_000_000)))
 }
 
+/// Where a bucket starting at `t` is drawn: the middle of the part of it inside `[t0, t1]`. The
+/// buckets start on whole minutes (or multiples), the axis at the first row: a log that starts
+/// mid-minute has a first bucket that begins before the axis, and its middle may lie left of it.
+fn bucket_x(t: Micros, width: Micros, t0: Micros, t1: Micros) -> f64 {
+    let a = t.max(t0).min(t1);
+    let b = (t + width).max(t0).min(t1);
+    (a as f64 + b as f64) / 2.0
+}
+
 fn time_label(c: &Collected) -> String {
     match span(c) {
         Some((a, b)) => format!(
@@ -55,13 +64,13 @@ fn time_label(c: &Collected) -> String {
 
 /// Segments of the engine's correction, each bucket coloured by its main source; a bucket with
 /// no rows breaks the line.
-fn correction_line(svg: &mut Svg, ax: &Axes, c: &Collected) {
+fn correction_line(svg: &mut Svg, ax: &Axes, c: &Collected, (t0, t1): (Micros, Micros)) {
     let mut prev: Option<(f64, f64)> = None;
-    let half = c.series.width() as f64 / 2.0;
+    let w = c.series.width();
     for (t, b) in c.series.iter() {
         match b.mean_corr() {
             Some(m) => {
-                let p = (ax.px(t as f64 + half), ax.py_clamped(m));
+                let p = (ax.px(bucket_x(t, w, t0, t1)), ax.py_clamped(m));
                 let colour = source_colour(b.main_source());
                 match prev {
                     Some(q) => svg.line(q.0, q.1, p.0, p.1, colour, 2.0),
@@ -76,7 +85,7 @@ fn correction_line(svg: &mut Svg, ax: &Axes, c: &Collected) {
 
 pub fn correction_figure(c: &Collected) -> String {
     let (w, h) = (900.0, 560.0);
-    let mut svg = Svg::new(w, h);
+    let mut svg = Svg::new("fig6", w, h);
     svg.text(w / 2.0, 22.0, "Correction against time (paper Fig. 6): GPS observations, the correction applied and its source, and the gyro heading", 13.0, "middle");
     let Some((t0, t1)) = span(c) else {
         svg.text(
@@ -116,13 +125,16 @@ pub fn correction_figure(c: &Collected) -> String {
         "correction GPS − gyro (°)",
     );
     // GPS observations first, the applied correction over them.
-    let half = c.series.width() as f64 / 2.0;
+    let bw = c.series.width();
+    top.marks(&mut svg);
     for (t, b) in c.series.iter() {
         if let Some(o) = b.mean_obs() {
-            svg.circle(top.px(t as f64 + half), top.py_clamped(o), 2.2, "#000000");
+            let x = top.px(bucket_x(t, bw, t0, t1));
+            svg.circle(x, top.py_clamped(o), 2.2, "#000000");
         }
     }
-    correction_line(&mut svg, &top, c);
+    correction_line(&mut svg, &top, c, (t0, t1));
+    svg.end_marks();
     let mut items: Vec<(&str, String, bool)> = vec![("#000000", "GPS step mean".into(), true)];
     for s in SOURCES {
         let share = super::share(c, s);
@@ -151,9 +163,11 @@ pub fn correction_figure(c: &Collected) -> String {
         .map(|k| (k as f64 * 90.0, format!("{}°", k * 90)))
         .collect();
     bottom.frame(&mut svg, &xt, &yt, &time_label(c), "gyro heading");
+    bottom.marks(&mut svg);
     for (t, b) in c.series.iter() {
         if let Some(g) = b.gyro_heading() {
-            svg.circle(bottom.px(t as f64 + half), bottom.py(g), 1.3, "#1f4e9c");
+            let x = bottom.px(bucket_x(t, bw, t0, t1));
+            svg.circle(x, bottom.py_clamped(g), 1.3, "#1f4e9c");
         }
     }
     svg.finish()
@@ -166,7 +180,7 @@ pub fn xtrack_figure(c: &Collected) -> Option<String> {
     }
     let (t0, t1) = span(c)?;
     let (w, h) = (900.0, 340.0);
-    let mut svg = Svg::new(w, h);
+    let mut svg = Svg::new("xtrack", w, h);
     svg.text(w / 2.0, 22.0, "Cross-track velocity error of the raw gyro: ship speed × sin(correction), what gyrofix takes out of ADCP currents", 13.0, "middle");
     let vals = |b: &Bucket| {
         (b.n_speed > 0).then(|| (b.min_xtrack, b.mean_xtrack().unwrap_or(0.0), b.max_xtrack))
@@ -196,14 +210,15 @@ pub fn xtrack_figure(c: &Collected) -> Option<String> {
         &time_label(c),
         "cm/s",
     );
+    ax.marks(&mut svg);
     svg.line(ax.x, ax.py(0.0), ax.x + ax.w, ax.py(0.0), "#888", 1.0);
-    let half = c.series.width() as f64 / 2.0;
+    let bw = c.series.width();
     // The band from the smallest to the largest in each bucket, then the mean; gaps break both.
     let mut runs: Vec<Vec<(f64, f64, f64, f64)>> = vec![Vec::new()];
     for (t, b) in c.series.iter() {
         match vals(b) {
             Some((a, m, z)) => runs.last_mut().expect("one").push((
-                ax.px(t as f64 + half),
+                ax.px(bucket_x(t, bw, t0, t1)),
                 ax.py_clamped(a),
                 ax.py_clamped(m),
                 ax.py_clamped(z),
@@ -221,6 +236,7 @@ pub fn xtrack_figure(c: &Collected) -> Option<String> {
         let line: Vec<(f64, f64)> = r.iter().map(|p| (p.0, p.2)).collect();
         svg.polyline(&line, "#b2182b", 1.5, "");
     }
+    svg.end_marks();
     legend(
         &mut svg,
         ax.x,
@@ -252,5 +268,20 @@ mod tests {
         assert_eq!(t[1].1, "03:00");
         let t = time_ticks(m(0), m(30 * 24 * 60));
         assert!(t.len() <= 10 && t[0].1.contains('-'), "{t:?}");
+    }
+
+    #[test]
+    fn buckets_are_drawn_inside_a_log_that_starts_mid_minute() {
+        let m = 60_000_000;
+        let (t0, t1) = (10 * m + 49_000_000, 70 * m + 12_000_000);
+        // The first bucket began 49 s before the log: drawn in the middle of its last 11 s.
+        assert_eq!(bucket_x(10 * m, m, t0, t1), (t0 + 11 * m) as f64 / 2.0);
+        assert_eq!(bucket_x(30 * m, m, t0, t1), (30 * m + m / 2) as f64);
+        // The last ends 48 s after it: the middle of its first 12 s.
+        assert_eq!(bucket_x(70 * m, m, t0, t1), (70 * m + t1) as f64 / 2.0);
+        for k in 10..=70 {
+            let x = bucket_x(k * m, m, t0, t1);
+            assert!((t0 as f64..=t1 as f64).contains(&x), "{k}");
+        }
     }
 }
