@@ -561,3 +561,60 @@ fn chromium_finds_every_mark_inside_its_axes() {
     assert!(field("marks=") > 50, "{result}");
     assert_eq!(field("bad="), 0, "{result}");
 }
+
+// ---- Figures named for what they are (issue 24, item 6) --------------------------------------
+
+/// The text of the page without its tags (nor the style and the figures), whitespace collapsed.
+fn page_text(page: &str) -> String {
+    let mut out = String::new();
+    let mut rest = page;
+    while let Some(a) = rest.find("<svg ").or_else(|| rest.find("<style>")) {
+        let a = rest[..a].find("<style>").unwrap_or(a);
+        out.push_str(&rest[..a]);
+        rest = &rest[a..];
+        let end = if rest.starts_with("<style>") {
+            "</style>"
+        } else {
+            "</svg>"
+        };
+        rest = &rest[rest.find(end).map_or(rest.len(), |e| e + end.len())..];
+    }
+    out.push_str(rest);
+    let mut text = String::new();
+    let mut in_tag = false;
+    for ch in out.chars() {
+        match ch {
+            '<' => in_tag = true,
+            '>' => {
+                in_tag = false;
+                text.push(' ');
+            }
+            _ if !in_tag => text.push(ch),
+            _ => {}
+        }
+    }
+    text.replace("&nbsp;", " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[test]
+fn the_header_gives_the_span_and_the_days_in_good_english() {
+    let dir = Scratch::new("header");
+    let page = std::fs::read_to_string(report(&dir.0).join("index.html")).unwrap();
+    let text = page_text(&page);
+    assert!(!text.contains("1 days"), "{text}");
+    assert!(
+        text.contains("1992-11-29T00:00:00 to 1992-11-29T05:59:59 UTC (6.0 h, on 1 UTC day)"),
+        "{}",
+        &text[..text.len().min(400)]
+    );
+    let page = std::fs::read_to_string(report_mid_minute(&dir.0).join("index.html")).unwrap();
+    let text = page_text(&page);
+    assert!(
+        text.contains("1992-11-28T23:39:49 to 1992-11-29T01:39:48 UTC (2.0 h, across 2 UTC days)"),
+        "{}",
+        &text[..text.len().min(400)]
+    );
+}

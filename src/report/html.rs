@@ -5,7 +5,7 @@ use super::svg::esc;
 use super::{share, source_colour, Collected, Extra};
 use crate::cli::fit::{format_latitude, DayFit};
 use crate::engine::Source;
-use crate::time::{date_string, day_of_year, iso_string, MICROS_PER_DAY};
+use crate::time::{date_string, day_of, day_of_year, iso_string, Micros, MICROS_PER_DAY};
 use std::fmt::Write;
 
 const STYLE: &str = "body{font-family:sans-serif;margin:24px;color:#222;max-width:960px}\
@@ -13,6 +13,24 @@ h1{font-size:22px;margin:0 0 6px}h2{font-size:17px;margin:26px 0 8px;border-bott
 table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
 th{background:#eee}td.l,th.l{text-align:left}pre{font-size:12px;background:#f6f6f6;padding:8px;white-space:pre-wrap}\
 .sw{display:inline-block;width:10px;height:10px;margin-right:4px}.note{font-size:12px;color:#555}";
+
+/// `1 UTC day`, `2 UTC days`.
+pub fn counted(n: i64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// The length of the logs as one would say it: minutes under an hour, hours to two days
+/// (`26.0 h`), then days with the hours beside them.
+pub fn span_text(us: Micros) -> String {
+    let h = us as f64 / 3.6e9;
+    if h < 1.0 {
+        format!("{:.0} min", us as f64 / 6e7)
+    } else if h < 48.0 {
+        format!("{h:.1} h")
+    } else {
+        format!("{:.1} days, {h:.0} h", h / 24.0)
+    }
+}
 
 /// Table 2 as an HTML table (a fragment).
 pub fn table2(days: &[DayFit]) -> String {
@@ -57,7 +75,7 @@ pub fn standalone(title: &str, body: &str) -> String {
 
 pub fn index(
     c: &Collected,
-    days: &[DayFit],
+    _days: &[DayFit],
     fig4: &str,
     fig6: &str,
     xtrack: Option<&str>,
@@ -71,13 +89,15 @@ pub fn index(
         .unwrap_or_else(|| "gyrofix report".into());
     let _ = write!(b, "<h1>{}</h1>", esc(&title));
     if let (Some(a), Some(z)) = (c.first, c.last) {
+        let n = day_of(z) - day_of(a) + 1;
         let _ = write!(
             b,
-            "<p class=\"note\">{} to {} UTC, {:.1} h; {} days. Made by gyrofix {}.</p>",
+            "<p class=\"note\">{} to {} UTC ({}, {} {}). Made by gyrofix {}.</p>",
             &iso_string(a)[..19],
             &iso_string(z)[..19],
-            (z - a) as f64 / 3.6e9,
-            days.len(),
+            span_text(z - a),
+            if n == 1 { "on" } else { "across" },
+            counted(n, "UTC day", "UTC days"),
             env!("CARGO_PKG_VERSION")
         );
     }
@@ -180,4 +200,20 @@ fn standalone_body(title: &str, body: &str) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>{body}</body></html>\n",
         esc(title)
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spans_and_days_read_as_english() {
+        assert_eq!(counted(1, "UTC day", "UTC days"), "1 UTC day");
+        assert_eq!(counted(2, "UTC day", "UTC days"), "2 UTC days");
+        let h = 3_600_000_000;
+        assert_eq!(span_text(45 * 60_000_000), "45 min");
+        assert_eq!(span_text(6 * h - 1_000_000), "6.0 h");
+        assert_eq!(span_text(26 * h), "26.0 h");
+        assert_eq!(span_text(77 * h), "3.2 days, 77 h");
+    }
 }
