@@ -564,6 +564,30 @@ fn chromium_finds_every_mark_inside_its_axes() {
 
 // ---- Figures named for what they are (issue 24, item 6) --------------------------------------
 
+/// `gyrofix replay`'s summary line for the logs, as key → value.
+fn replay_summary(gyro: &Path, attitude: &Path) -> std::collections::HashMap<String, String> {
+    let r = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("replay")
+        .arg("--gyro")
+        .arg(gyro)
+        .arg("--attitude")
+        .arg(attitude)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let err = String::from_utf8_lossy(&r.stderr);
+    let line = err
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("summary:"))
+        .expect("a summary line");
+    line.split_whitespace()
+        .skip(1)
+        .filter_map(|kv| kv.split_once('='))
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
+}
+
 /// The text of the page without its tags (nor the style and the figures), whitespace collapsed.
 fn page_text(page: &str) -> String {
     let mut out = String::new();
@@ -597,6 +621,47 @@ fn page_text(page: &str) -> String {
         .split_whitespace()
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+#[test]
+fn the_summary_is_a_table_of_labelled_figures_not_the_raw_line() {
+    let dir = Scratch::new("summary");
+    let sim = dir.0.join("sim-mid");
+    let out = report_mid_minute(&dir.0);
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        !page.contains("summary:"),
+        "the raw summary line is on the page"
+    );
+    for key in [
+        "mean_correction",
+        "gyro_lines=",
+        "attitude_records",
+        "lag_s",
+    ] {
+        assert!(!page.contains(key), "{key} on the page");
+    }
+    let s = replay_summary(&sim.join("gyro.log"), &sim.join("attitude.log"));
+    let text = page_text(&page);
+    let num = |k: &str| -> f64 { s[k].parse().unwrap() };
+    let want = [
+        format!("gyro lines read {}", s["gyro_lines"]),
+        format!("attitude lines read {}", s["attitude_lines"]),
+        format!("GPS headings paired with the gyro {}", s["pairs"]),
+        format!("pairs accepted (passed every screen) {}", s["accepted"]),
+        format!(
+            "mean of the accepted GPS − gyro pairs {:.3}°",
+            num("mean_correction")
+        ),
+        format!(
+            "standard deviation of the accepted GPS − gyro pairs {:.3}°",
+            num("sd_correction")
+        ),
+        format!("gyro lag behind the GPS {:.2} s", num("lag_s")),
+    ];
+    for w in &want {
+        assert!(text.contains(w.as_str()), "no «{w}» in the page:\n{text}");
+    }
 }
 
 #[test]

@@ -113,7 +113,9 @@ pub fn index(
             v
         );
     };
-    row(&mut b, "corrected gyro sentences", c.rows.to_string());
+    let s = &c.stats;
+    row(&mut b, "gyro lines read", s.gyro_lines.to_string());
+    row(&mut b, "gyro headings corrected", c.rows.to_string());
     let mut sources = String::new();
     for s in [Source::Gps, Source::Estimator, Source::Model, Source::None] {
         let p = share(c, s);
@@ -126,8 +128,52 @@ pub fn index(
             );
         }
     }
-    row(&mut b, "correction from", sources);
-    row(&mut b, "good GPS steps", c.good_steps.to_string());
+    row(&mut b, "correction of the gyro headings from", sources);
+    row(&mut b, "attitude lines read", s.attitude_lines.to_string());
+    row(
+        &mut b,
+        "GPS headings in the attitude records",
+        s.attitude_records.to_string(),
+    );
+    row(
+        &mut b,
+        "GPS headings paired with the gyro",
+        s.pairs.to_string(),
+    );
+    row(
+        &mut b,
+        "pairs accepted (passed every screen)",
+        s.accepted.to_string(),
+    );
+    row(
+        &mut b,
+        "good GPS steps (runs of accepted pairs, what the fits use)",
+        c.good_steps.to_string(),
+    );
+    match c.accepted_mean_sd {
+        Some((m, sd)) => {
+            row(
+                &mut b,
+                "mean of the accepted GPS − gyro pairs",
+                format!("{m:.3}°"),
+            );
+            row(
+                &mut b,
+                "standard deviation of the accepted GPS − gyro pairs",
+                format!("{sd:.3}°"),
+            );
+        }
+        None => row(
+            &mut b,
+            "mean of the accepted GPS − gyro pairs",
+            "none accepted".into(),
+        ),
+    }
+    row(
+        &mut b,
+        "gyro lag behind the GPS",
+        format!("{:.2} s", c.lag_s),
+    );
     if let Some(m) = c.final_model {
         row(
             &mut b,
@@ -146,11 +192,6 @@ pub fn index(
             "none (Θm and Θi not both constrained)".into(),
         );
     }
-    row(
-        &mut b,
-        "gyro lag behind the GPS",
-        format!("{:.2} s", c.lag_s),
-    );
     if c.rows_with_speed > 0 {
         let (mut n, mut s2, mut mx) = (0u64, 0.0, 0.0f64);
         for (_, bk) in c.series.iter() {
@@ -172,6 +213,21 @@ pub fn index(
             );
         }
     }
+    if !s.rejected.is_empty() {
+        let mut why: Vec<(&&str, &u64)> = s.rejected.iter().collect();
+        why.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
+        let text: Vec<String> = why.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        row(
+            &mut b,
+            "lines, records and pairs rejected, by reason",
+            esc(&text.join(", ")),
+        );
+    }
+    row(
+        &mut b,
+        "sentences ignored (of kinds gyrofix does not use)",
+        s.ignored.to_string(),
+    );
     if c.bad_log_lines > 0 {
         row(
             &mut b,
@@ -180,7 +236,6 @@ pub fn index(
         );
     }
     b.push_str("</table>");
-    let _ = write!(b, "<p class=\"note\">{}</p>", esc(&c.summary));
     b.push_str("<h2>Correction against heading (Fig. 4)</h2>");
     b.push_str(fig4);
     b.push_str("<h2>Correction against time (Fig. 6)</h2>");
@@ -191,7 +246,7 @@ pub fn index(
     }
     b.push_str("<h2>Daily fits (Table 2)</h2>");
     b.push_str(table);
-    b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value.</p>");
+    b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value, or without one the flat fit (Θm = Θi).</p>");
     standalone_body(&title, &b)
 }
 

@@ -77,8 +77,10 @@ pub struct Collected {
     pub bad_log_lines: u64,
     /// What was read of each file; a read error is in here ([`build`] fails with it).
     pub counts: crate::replay::ReplayCounts,
-    /// The engine's summary at the end (`gyrofix replay`'s summary line).
-    pub summary: String,
+    /// The engine's counters at the end (what `gyrofix replay`'s summary line prints).
+    pub stats: crate::engine::Stats,
+    /// Mean and sd of the accepted GPS − gyro pairs, degrees.
+    pub accepted_mean_sd: Option<(f64, f64)>,
     pub final_model: Option<crate::engine::model::ErrorModel>,
     pub lag_s: f64,
 }
@@ -186,7 +188,8 @@ pub fn collect(
     }
     ticker.done();
     c.bad_log_lines = counts.bad_log_lines;
-    c.summary = crate::replay::summary_line(&engine, &counts);
+    c.stats = engine.stats();
+    c.accepted_mean_sd = engine.accepted_mean_sd();
     c.final_model = engine.model();
     c.lag_s = engine.lag_s();
     c.counts = counts;
