@@ -683,3 +683,58 @@ fn the_header_gives_the_span_and_the_days_in_good_english() {
         &text[..text.len().min(400)]
     );
 }
+
+/// `gyrofix fit --csv` on the logs: the Table 2 rows, as fields.
+fn fit_rows(gyro: &Path, attitude: &Path) -> Vec<Vec<String>> {
+    let r = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("fit")
+        .arg("--csv")
+        .arg("--gyro")
+        .arg(gyro)
+        .arg("--attitude")
+        .arg(attitude)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    String::from_utf8(r.stdout)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.splitn(9, ',').map(str::to_string).collect())
+        .collect()
+}
+
+/// Six hours of the box fit a flat Table 2 row (no courses near 0°), so the engine, which waits
+/// for both Θm and Θi, has no model at the end: the page must say which is which, not put
+/// "none" beside a fitted curve.
+#[test]
+fn the_page_says_which_model_is_the_engines_and_which_the_fit_of_the_steps() {
+    let dir = Scratch::new("models");
+    let out = report(&dir.0);
+    let sim = dir.0.join("sim");
+    let rows = fit_rows(&sim.join("gyro.log"), &sim.join("attitude.log"));
+    let last = rows.last().expect("a Table 2 row");
+    let (date, m, i, form, comment) = (&last[1], &last[3], &last[4], &last[5], &last[8]);
+    assert!(!m.is_empty(), "the last day has a fit: {last:?}");
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let text = page_text(&page);
+    assert!(!text.contains("model at the end none"), "{text}");
+    let fitted = format!(
+        "fit of the steps of {date} (Table 2) {form} form, Θm {m}°, Θi {i}° ({})",
+        comment.trim_matches('"')
+    );
+    assert!(text.contains(&fitted), "no «{fitted}» in:\n{text}");
+    assert!(
+        text.contains("real-time model at the end of the log none in use:"),
+        "{text}"
+    );
+    assert!(
+        text.contains("until both Θm and Θi are constrained"),
+        "{text}"
+    );
+    let fig4 = std::fs::read_to_string(out.join("fig4_correction_vs_heading.svg")).unwrap();
+    assert!(
+        fig4.contains(&format!("Table 2 fit: {form} Θm {m}° Θi {i}°")),
+        "Fig. 4's legend does not name its curve as Table 2's fit"
+    );
+}

@@ -1,6 +1,7 @@
 //! Fig. 4 of the paper: the correction (GPS − gyro) of good GPS steps against gyro heading, in
 //! 30° bins centred on 0°, 30°, … (the bin at 0° is drawn at 0°; 360° is the same heading) with
-//! their mean ± 1 sd, and the model curve fitted to each day (Table 2's row).
+//! their mean ± 1 sd, and the model curve fitted to each day's steps (Table 2's row; not the
+//! engine's real-time model, which the summary shows).
 
 use super::svg::{labelled, legend, nice_ticks, padded, Axes, Svg};
 use super::{Collected, BIN_DEG};
@@ -15,7 +16,7 @@ pub const DAY_COLOURS: [&str; 6] = [
 pub fn figure(c: &Collected, days: &[DayFit]) -> String {
     let (w, h) = (900.0, 440.0);
     let mut svg = Svg::new("fig4", w, h);
-    svg.text(w / 2.0, 22.0, "Correction against gyro heading (paper Fig. 4): good GPS steps in 30° bins, mean ± 1 sd, and each day's fitted model", 13.0, "middle");
+    svg.text(w / 2.0, 22.0, "Correction against gyro heading (paper Fig. 4): good GPS steps in 30° bins, mean ± 1 sd, and each day's fit (Table 2)", 13.0, "middle");
     // The y range: bins ± sd and the curves.
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for bins in c.bins.values() {
@@ -114,7 +115,7 @@ pub fn figure(c: &Collected, days: &[DayFit]) -> String {
                 svg.polyline(&pts, colour, 2.0, "");
                 items.push((
                     format!(
-                        "fit: {} Θm {:.2}° Θi {:.2}°",
+                        "Table 2 fit: {} Θm {:.2}° Θi {:.2}°",
                         f.model.form.as_str(),
                         f.model.theta_m,
                         f.model.theta_i

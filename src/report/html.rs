@@ -75,7 +75,7 @@ pub fn standalone(title: &str, body: &str) -> String {
 
 pub fn index(
     c: &Collected,
-    _days: &[DayFit],
+    days: &[DayFit],
     fig4: &str,
     fig6: &str,
     xtrack: Option<&str>,
@@ -174,23 +174,36 @@ pub fn index(
         "gyro lag behind the GPS",
         format!("{:.2} s", c.lag_s),
     );
-    if let Some(m) = c.final_model {
-        row(
+    row(
+        &mut b,
+        "real-time model at the end of the log",
+        real_time_model(c),
+    );
+    match days
+        .iter()
+        .rev()
+        .find_map(|r| r.fit.as_ref().map(|f| (r.day, f)))
+    {
+        Some((day, f)) => row(
             &mut b,
-            "model at the end",
+            &format!("fit of the steps of {} (Table 2)", date_string(day)),
             format!(
-                "{} form, Θm {:.2}°, Θi {:.2}°",
-                m.form.as_str(),
-                m.theta_m,
-                m.theta_i
+                "{} form, Θm {:.2}°, Θi {:.2}° ({})",
+                f.model.form.as_str(),
+                f.model.theta_m,
+                f.model.theta_i,
+                if f.comment.is_empty() {
+                    "both from the day's headings".into()
+                } else {
+                    esc(&f.comment)
+                }
             ),
-        );
-    } else {
-        row(
+        ),
+        None => row(
             &mut b,
-            "model at the end",
-            "none (Θm and Θi not both constrained)".into(),
-        );
+            "fit of the steps of a day (Table 2)",
+            "none: no day has good steps".into(),
+        ),
     }
     if c.rows_with_speed > 0 {
         let (mut n, mut s2, mut mx) = (0u64, 0.0, 0.0f64);
@@ -246,8 +259,43 @@ pub fn index(
     }
     b.push_str("<h2>Daily fits (Table 2)</h2>");
     b.push_str(table);
-    b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value, or without one the flat fit (Θm = Θi).</p>");
+    b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value, or without one the flat fit (Θm = Θi). The summary's real-time model is another fit: the engine's own, refitted as steps arrive over its window of recent steps, and used away from GPS only once the headings have constrained both parameters.</p>");
     standalone_body(&title, &b)
+}
+
+/// The engine's model at the end, or why it has none in use.
+fn real_time_model(c: &Collected) -> String {
+    if let Some(m) = c.final_model {
+        return format!(
+            "{} form, Θm {:.2}°, Θi {:.2}° (the engine's, fitted over its window of recent steps; corrects away from GPS)",
+            m.form.as_str(),
+            m.theta_m,
+            m.theta_i
+        );
+    }
+    let mut t = String::from(
+        "none in use: the engine does not correct from a model until both Θm and Θi are constrained by the headings sailed",
+    );
+    match &c.last_engine_fit {
+        Some(r) => {
+            let _ = write!(
+                t,
+                "; its last fit ({} UTC, {} steps): {} form, Θm {:.2}°, Θi {:.2}°{}",
+                &iso_string(r.at)[..16].replace('T', " "),
+                r.fit.steps,
+                r.fit.model.form.as_str(),
+                r.fit.model.theta_m,
+                r.fit.model.theta_i,
+                if r.fit.comment.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {}", r.fit.comment)
+                }
+            );
+        }
+        None => t.push_str("; it has made no fit"),
+    }
+    esc(&t)
 }
 
 fn standalone_body(title: &str, body: &str) -> String {

@@ -81,7 +81,12 @@ pub struct Collected {
     pub stats: crate::engine::Stats,
     /// Mean and sd of the accepted GPS − gyro pairs, degrees.
     pub accepted_mean_sd: Option<(f64, f64)>,
+    /// The real-time model the engine corrects with at the end: None until the headings have
+    /// constrained both Θm and Θi (it predicts from no half-known model).
     pub final_model: Option<crate::engine::model::ErrorModel>,
+    /// The engine's own last refit (over its fit window, not a UTC day): what it has of a model
+    /// when `final_model` is None.
+    pub last_engine_fit: Option<crate::engine::FitRecord>,
     pub lag_s: f64,
 }
 
@@ -191,6 +196,7 @@ pub fn collect(
     c.stats = engine.stats();
     c.accepted_mean_sd = engine.accepted_mean_sd();
     c.final_model = engine.model();
+    c.last_engine_fit = engine.fits().last().cloned();
     c.lag_s = engine.lag_s();
     c.counts = counts;
     Ok(c)
