@@ -5,7 +5,7 @@ use super::svg::esc;
 use super::{share, source_colour, Collected, Extra};
 use crate::cli::fit::{format_latitude, DayFit};
 use crate::engine::Source;
-use crate::time::{date_string, day_of_year, iso_string, MICROS_PER_DAY};
+use crate::time::{date_string, day_of, day_of_year, iso_string, Micros, MICROS_PER_DAY};
 use std::fmt::Write;
 
 const STYLE: &str = "body{font-family:sans-serif;margin:24px;color:#222;max-width:960px}\
@@ -13,6 +13,24 @@ h1{font-size:22px;margin:0 0 6px}h2{font-size:17px;margin:26px 0 8px;border-bott
 table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
 th{background:#eee}td.l,th.l{text-align:left}pre{font-size:12px;background:#f6f6f6;padding:8px;white-space:pre-wrap}\
 .sw{display:inline-block;width:10px;height:10px;margin-right:4px}.note{font-size:12px;color:#555}";
+
+/// `1 UTC day`, `2 UTC days`.
+pub fn counted(n: i64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// The length of the logs as one would say it: minutes under an hour, hours to two days
+/// (`26.0 h`), then days with the hours beside them.
+pub fn span_text(us: Micros) -> String {
+    let h = us as f64 / 3.6e9;
+    if h < 1.0 {
+        format!("{:.0} min", us as f64 / 6e7)
+    } else if h < 48.0 {
+        format!("{h:.1} h")
+    } else {
+        format!("{:.1} days, {h:.0} h", h / 24.0)
+    }
+}
 
 /// Table 2 as an HTML table (a fragment).
 pub fn table2(days: &[DayFit]) -> String {
@@ -71,13 +89,15 @@ pub fn index(
         .unwrap_or_else(|| "gyrofix report".into());
     let _ = write!(b, "<h1>{}</h1>", esc(&title));
     if let (Some(a), Some(z)) = (c.first, c.last) {
+        let n = day_of(z) - day_of(a) + 1;
         let _ = write!(
             b,
-            "<p class=\"note\">{} to {} UTC, {:.1} h; {} days. Made by gyrofix {}.</p>",
+            "<p class=\"note\">{} to {} UTC ({}, {} {}). Made by gyrofix {}.</p>",
             &iso_string(a)[..19],
             &iso_string(z)[..19],
-            (z - a) as f64 / 3.6e9,
-            days.len(),
+            span_text(z - a),
+            if n == 1 { "on" } else { "across" },
+            counted(n, "UTC day", "UTC days"),
             env!("CARGO_PKG_VERSION")
         );
     }
@@ -93,7 +113,9 @@ pub fn index(
             v
         );
     };
-    row(&mut b, "corrected gyro sentences", c.rows.to_string());
+    let s = &c.stats;
+    row(&mut b, "gyro lines read", s.gyro_lines.to_string());
+    row(&mut b, "gyro headings corrected", c.rows.to_string());
     let mut sources = String::new();
     for s in [Source::Gps, Source::Estimator, Source::Model, Source::None] {
         let p = share(c, s);
@@ -106,31 +128,83 @@ pub fn index(
             );
         }
     }
-    row(&mut b, "correction from", sources);
-    row(&mut b, "good GPS steps", c.good_steps.to_string());
-    if let Some(m) = c.final_model {
-        row(
+    row(&mut b, "correction of the gyro headings from", sources);
+    row(&mut b, "attitude lines read", s.attitude_lines.to_string());
+    row(
+        &mut b,
+        "GPS headings in the attitude records",
+        s.attitude_records.to_string(),
+    );
+    row(
+        &mut b,
+        "GPS headings paired with the gyro",
+        s.pairs.to_string(),
+    );
+    row(
+        &mut b,
+        "pairs accepted (passed every screen)",
+        s.accepted.to_string(),
+    );
+    row(
+        &mut b,
+        "good GPS steps (runs of accepted pairs, what the fits use)",
+        c.good_steps.to_string(),
+    );
+    match c.accepted_mean_sd {
+        Some((m, sd)) => {
+            row(
+                &mut b,
+                "mean of the accepted GPS − gyro pairs",
+                format!("{m:.3}°"),
+            );
+            row(
+                &mut b,
+                "standard deviation of the accepted GPS − gyro pairs",
+                format!("{sd:.3}°"),
+            );
+        }
+        None => row(
             &mut b,
-            "model at the end",
-            format!(
-                "{} form, Θm {:.2}°, Θi {:.2}°",
-                m.form.as_str(),
-                m.theta_m,
-                m.theta_i
-            ),
-        );
-    } else {
-        row(
-            &mut b,
-            "model at the end",
-            "none (Θm and Θi not both constrained)".into(),
-        );
+            "mean of the accepted GPS − gyro pairs",
+            "none accepted".into(),
+        ),
     }
     row(
         &mut b,
         "gyro lag behind the GPS",
         format!("{:.2} s", c.lag_s),
     );
+    row(
+        &mut b,
+        "real-time model at the end of the log",
+        real_time_model(c),
+    );
+    match days
+        .iter()
+        .rev()
+        .find_map(|r| r.fit.as_ref().map(|f| (r.day, f)))
+    {
+        Some((day, f)) => row(
+            &mut b,
+            &format!("fit of the steps of {} (Table 2)", date_string(day)),
+            format!(
+                "{} form, Θm {:.2}°, Θi {:.2}° ({})",
+                f.model.form.as_str(),
+                f.model.theta_m,
+                f.model.theta_i,
+                if f.comment.is_empty() {
+                    "both from the day's headings".into()
+                } else {
+                    esc(&f.comment)
+                }
+            ),
+        ),
+        None => row(
+            &mut b,
+            "fit of the steps of a day (Table 2)",
+            "none: no day has good steps".into(),
+        ),
+    }
     if c.rows_with_speed > 0 {
         let (mut n, mut s2, mut mx) = (0u64, 0.0, 0.0f64);
         for (_, bk) in c.series.iter() {
@@ -152,6 +226,21 @@ pub fn index(
             );
         }
     }
+    if !s.rejected.is_empty() {
+        let mut why: Vec<(&&str, &u64)> = s.rejected.iter().collect();
+        why.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
+        let text: Vec<String> = why.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        row(
+            &mut b,
+            "lines, records and pairs rejected, by reason",
+            esc(&text.join(", ")),
+        );
+    }
+    row(
+        &mut b,
+        "sentences ignored (of kinds gyrofix does not use)",
+        s.ignored.to_string(),
+    );
     if c.bad_log_lines > 0 {
         row(
             &mut b,
@@ -160,7 +249,6 @@ pub fn index(
         );
     }
     b.push_str("</table>");
-    let _ = write!(b, "<p class=\"note\">{}</p>", esc(&c.summary));
     b.push_str("<h2>Correction against heading (Fig. 4)</h2>");
     b.push_str(fig4);
     b.push_str("<h2>Correction against time (Fig. 6)</h2>");
@@ -171,8 +259,43 @@ pub fn index(
     }
     b.push_str("<h2>Daily fits (Table 2)</h2>");
     b.push_str(table);
-    b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value.</p>");
+    b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value, or without one the flat fit (Θm = Θi). The summary's real-time model is another fit: the engine's own, refitted as steps arrive over its window of recent steps, and used away from GPS only once the headings have constrained both parameters.</p>");
     standalone_body(&title, &b)
+}
+
+/// The engine's model at the end, or why it has none in use.
+fn real_time_model(c: &Collected) -> String {
+    if let Some(m) = c.final_model {
+        return format!(
+            "{} form, Θm {:.2}°, Θi {:.2}° (the engine's, fitted over its window of recent steps; corrects away from GPS)",
+            m.form.as_str(),
+            m.theta_m,
+            m.theta_i
+        );
+    }
+    let mut t = String::from(
+        "none in use: the engine does not correct from a model until both Θm and Θi are constrained by the headings sailed",
+    );
+    match &c.last_engine_fit {
+        Some(r) => {
+            let _ = write!(
+                t,
+                "; its last fit ({} UTC, {} steps): {} form, Θm {:.2}°, Θi {:.2}°{}",
+                &iso_string(r.at)[..16].replace('T', " "),
+                r.fit.steps,
+                r.fit.model.form.as_str(),
+                r.fit.model.theta_m,
+                r.fit.model.theta_i,
+                if r.fit.comment.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {}", r.fit.comment)
+                }
+            );
+        }
+        None => t.push_str("; it has made no fit"),
+    }
+    esc(&t)
 }
 
 fn standalone_body(title: &str, body: &str) -> String {
@@ -180,4 +303,20 @@ fn standalone_body(title: &str, body: &str) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>{body}</body></html>\n",
         esc(title)
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spans_and_days_read_as_english() {
+        assert_eq!(counted(1, "UTC day", "UTC days"), "1 UTC day");
+        assert_eq!(counted(2, "UTC day", "UTC days"), "2 UTC days");
+        let h = 3_600_000_000;
+        assert_eq!(span_text(45 * 60_000_000), "45 min");
+        assert_eq!(span_text(6 * h - 1_000_000), "6.0 h");
+        assert_eq!(span_text(26 * h), "26.0 h");
+        assert_eq!(span_text(77 * h), "3.2 days, 77 h");
+    }
 }
