@@ -45,8 +45,10 @@ fn check_emitted(out: &SentenceBuf) -> Result<(), TestCaseError> {
     prop_assert!(s.ends_with("\r\n"), "{s:?}");
     prop_assert!(s.len() <= 82, "{s:?}");
     let body = &s[1..s.len() - 5];
-    let x = body.bytes().fold(0u8, |a, b| a ^ b);
-    prop_assert_eq!(&s[s.len() - 4..s.len() - 2], format!("{x:02X}"));
+    prop_assert_eq!(
+        &s[s.len() - 4..s.len() - 2],
+        format!("{:02X}", checksum(body))
+    );
     let h: f64 = body.split(',').nth(1).unwrap().parse().unwrap();
     prop_assert!((0.0..360.0).contains(&h), "{s:?}");
     if s[3..6] == *"HDT" {

@@ -81,8 +81,7 @@ fn check_config_accepts_the_example_and_names_file_line_and_key() {
         String::from_utf8_lossy(&ok.stderr)
     );
 
-    let dir = std::env::temp_dir().join(format!("gyrofix-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("cli");
     let bad = dir.join("bad.toml");
     std::fs::write(
         &bad,
@@ -96,7 +95,6 @@ fn check_config_accepts_the_example_and_names_file_line_and_key() {
         msg.contains(&format!("{}:6: key `correction.modle`", bad.display())),
         "{msg}"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -121,8 +119,7 @@ fn check_config_accepts_every_shipped_config_file() {
 
 #[test]
 fn check_config_names_a_silent_talker_and_a_zero_duration() {
-    let dir = std::env::temp_dir().join(format!("gyrofix-cli-bounds-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("cli-bounds");
     for (name, text, expect) in [
         (
             "talker.toml",
@@ -143,7 +140,6 @@ fn check_config_names_a_silent_talker_and_a_zero_duration() {
         let msg = String::from_utf8_lossy(&out.stderr);
         assert!(msg.contains(&format!("{}{expect}", bad.display())), "{msg}");
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Found by a review: check-config passed an empty file, which `gyrofix run` then refused, and
@@ -151,8 +147,7 @@ fn check_config_names_a_silent_talker_and_a_zero_duration() {
 /// refuses, check-config refuses, naming the key; what it warns about, check-config warns about.
 #[test]
 fn check_config_refuses_what_the_daemon_refuses() {
-    let dir = std::env::temp_dir().join(format!("gyrofix-cli-preflight-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("cli-preflight");
     let text = |o: &std::process::Output| {
         (
             String::from_utf8_lossy(&o.stdout).into_owned(),
@@ -239,7 +234,6 @@ fn check_config_refuses_what_the_daemon_refuses() {
     ] {
         assert!(err.contains(want), "{want:?} not in {err}");
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -265,8 +259,7 @@ fn replay_can_start_from_a_saved_state() {
         &mut sink,
     )
     .unwrap();
-    let dir = std::env::temp_dir().join(format!("gyrofix-state-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("state");
     let state = dir.join("state.toml");
     std::fs::write(&state, toml::to_string(&e.state(0)).unwrap()).unwrap();
     // The same replay, with the state file as it is at each call.
@@ -293,7 +286,6 @@ fn replay_can_start_from_a_saved_state() {
     let bad = replay_from_state().output().unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a gyrofix state"));
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 // ---- Writing to a stdout that is gone or full (review finding: panics, exit 101) ----
@@ -476,11 +468,8 @@ fn fake_status_socket(path: &Path, answer: Vec<u8>) {
     });
 }
 
-fn scratch_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gyrofix-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch_dir(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("cli-{name}"))
 }
 
 #[test]
@@ -507,7 +496,6 @@ fn status_survives_a_closed_or_full_stdout() {
         assert_quiet_on_closed_pipe(&stdout_closed(&mut status()), what);
         assert_full_is_an_error(&stdout_full(&mut status()), what);
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 // ---- `gyrofix status` saying what went wrong (review finding 2) ----
@@ -538,7 +526,6 @@ fn status_names_a_socket_that_never_answers() {
         "{err}"
     );
     assert!(!err.contains("os error 11"), "{err}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -576,7 +563,6 @@ fn status_quotes_little_of_a_stranger_s_answer() {
         assert!(err.contains("not a gyrofix status answer"), "{err}");
         assert!(out.stdout.is_empty());
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -629,7 +615,6 @@ fn demo_refuses_a_directory_it_did_not_make() {
     );
     assert!(dir.join("thesis.tex").exists());
     assert!(!dir.join(".gyrofix-demo").exists());
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -648,5 +633,4 @@ fn demo_reuses_its_own_directory_and_survives_a_closed_or_full_stdout() {
     assert_full_is_an_error(&second, "demo");
     assert!(!dir.join("raw/stale.log").exists());
     assert!(dir.join("notes.txt").exists());
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -44,8 +44,7 @@ fn write_day(g: &mut impl Write, a: &mut impl Write, day0: i64, curve: ErrorMode
 
 #[test]
 fn the_daily_table_recovers_table_2() {
-    let dir = std::env::temp_dir().join(format!("gyrofix-fit-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("fit");
     let (gp, ap) = (dir.join("gyro.log"), dir.join("attitude.log"));
     {
         let mut g = std::io::BufWriter::new(std::fs::File::create(&gp).unwrap());
@@ -116,5 +115,4 @@ fn the_daily_table_recovers_table_2() {
                 .starts_with("334"),
         "{table}"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }

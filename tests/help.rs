@@ -98,8 +98,7 @@ fn every_command_help_names_its_key_options() {
 
 #[test]
 fn man_pages_are_generated_for_every_command() {
-    let dir = std::env::temp_dir().join(format!("gyrofix-man-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::Scratch::new("man");
     common::run_ok(
         Command::new(env!("CARGO_BIN_EXE_gyrofix"))
             .args(["man", "--out"])
@@ -124,7 +123,6 @@ fn man_pages_are_generated_for_every_command() {
     assert!(run.contains("SIGHUP") && run.contains("config"), "{run}");
     // The hidden `man` command documents nobody.
     assert!(!dir.join("gyrofix-man.1").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -4,6 +4,8 @@
 //! interpolated gyro over the same lines — within 0.02°. Pairing at the estimated lag must
 //! roughly halve the scatter of a-ghdg.
 
+mod common;
+
 use gyrofix::config::{Config, Lag};
 use gyrofix::engine::Engine;
 use gyrofix::replay::{replay, summary_line, ReplayCounts};
@@ -156,8 +158,7 @@ fn the_seapath_leads_the_gyro_by_about_a_second_and_the_lag_halves_the_scatter()
 fn files_of_one_input_are_merged_in_time_order() {
     // The gyro log cut in two, given in the wrong order: the replay must be the same as over the
     // whole file.
-    let dir = std::env::temp_dir().join(format!("gyrofix-merge-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("merge");
     let text = std::fs::read_to_string(data(GYRO)).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     let (a, b) = lines.split_at(2345);
@@ -176,5 +177,4 @@ fn files_of_one_input_are_merged_in_time_order() {
     let mut split = Vec::new();
     replay(&mut Engine::new(&cfg), &[pb, pa], &[data(S330)], &mut split).unwrap();
     assert!(whole == split, "split replay differs");
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -10,6 +10,7 @@
 
 mod common;
 
+use common::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -22,36 +23,13 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Scratch {
-        let d = std::env::temp_dir().join(format!("gyrofix-inputs-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    /// Writes `name` with each line of the NBP1406 file `from` through `f`, joined by `end`.
-    fn rewrite(&self, name: &str, from: &str, end: &str, f: impl Fn(&str) -> String) -> PathBuf {
-        let text = std::fs::read_to_string(data(from)).unwrap();
-        let out: String = text.lines().map(|l| f(l) + end).collect();
-        let p = self.path(name);
-        std::fs::write(&p, out).unwrap();
-        p
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+/// Writes `name` in `s` with each line of the NBP1406 file `from` through `f`, joined by `end`.
+fn rewrite(s: &Scratch, name: &str, from: &str, end: &str, f: impl Fn(&str) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(data(from)).unwrap();
+    let out: String = text.lines().map(|l| f(l) + end).collect();
+    let p = s.path(name);
+    std::fs::write(&p, out).unwrap();
+    p
 }
 
 /// `gyrofix CMD --gyro G... --attitude A...` with what `CMD` needs besides (report: `--out`).
@@ -187,7 +165,7 @@ fn a_file_of_lines_gyrofix_cannot_read_is_named_in_a_warning() {
     let s = Scratch::new("mostly-bad");
     let att = data(SEAP);
     // Unix seconds for a stamp: no line is readable.
-    let epoch = s.rewrite("epoch.log", GYRO, "\n", |l| {
+    let epoch = rewrite(&s, "epoch.log", GYRO, "\n", |l| {
         let (stamp, sentence) = l.split_once(' ').unwrap();
         let t = gyrofix::time::parse_iso(stamp.as_bytes()).unwrap();
         format!("{:.3} {sentence}", t as f64 * 1e-6)
@@ -241,8 +219,8 @@ fn timestamps_with_a_utc_offset_are_taken_to_utc() {
         let local = gyrofix::time::iso_string(t);
         format!("{}{zone} {sentence}", &local[..23])
     };
-    let g = s.rewrite("g.log", GYRO, "\n", |l| shift(l, 2.0, "+02:00"));
-    let a = s.rewrite("a.log", SEAP, "\n", |l| shift(l, -2.5, "-0230"));
+    let g = rewrite(&s, "g.log", GYRO, "\n", |l| shift(l, 2.0, "+02:00"));
+    let a = rewrite(&s, "a.log", SEAP, "\n", |l| shift(l, -2.5, "-0230"));
     assert!(std::fs::read_to_string(&g)
         .unwrap()
         .starts_with("2014-08-01T02:00:00.183+02:00 $HEHDT,218.53,T*12\n"));
@@ -253,7 +231,7 @@ fn timestamps_with_a_utc_offset_are_taken_to_utc() {
 fn a_stamp_with_a_space_for_the_t_and_no_fraction_is_read() {
     let s = Scratch::new("space");
     // Whole seconds: stamps repeat, which the replay takes as they come.
-    let g = s.rewrite("g.log", GYRO, "\n", |l| {
+    let g = rewrite(&s, "g.log", GYRO, "\n", |l| {
         format!("{} {}Z {}", &l[..10], &l[11..19], &l[28..])
     });
     let o = run("replay", &[&g], &[&data(SEAP)], &s);
@@ -270,15 +248,15 @@ fn a_stamp_with_a_space_for_the_t_and_no_fraction_is_read() {
 #[test]
 fn cr_line_endings_are_read_as_lines() {
     let s = Scratch::new("cr");
-    let g = s.rewrite("g.log", GYRO, "\r", str::to_string);
-    let a = s.rewrite("a.log", SEAP, "\r", str::to_string);
+    let g = rewrite(&s, "g.log", GYRO, "\r", str::to_string);
+    let a = rewrite(&s, "a.log", SEAP, "\r", str::to_string);
     assert_same_rows(&g, &a, &s);
 }
 
 #[test]
 fn an_impossible_date_is_a_bad_line() {
     let s = Scratch::new("date");
-    let g = s.rewrite("g.log", GYRO, "\n", |l| {
+    let g = rewrite(&s, "g.log", GYRO, "\n", |l| {
         l.replacen("2014-08-01", "2014-02-31", 1)
     });
     let o = run("replay", &[&g], &[&data(SEAP)], &s);
@@ -292,7 +270,7 @@ fn an_impossible_date_is_a_bad_line() {
 #[test]
 fn a_gyro_heading_that_rounds_to_360_is_written_0() {
     let s = Scratch::new("360");
-    let g = s.rewrite("g.log", GYRO, "\n", |l| {
+    let g = rewrite(&s, "g.log", GYRO, "\n", |l| {
         format!("{} {}", &l[..27], common::nmea("HEHDT,359.999999,T"))
     });
     let o = run("replay", &[&g], &[&data(SEAP)], &s);

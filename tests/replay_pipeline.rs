@@ -13,12 +13,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gyrofix-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn simulate(dir: &Path, hours: &str) {
     common::run_ok(
         Command::new(env!("CARGO_BIN_EXE_gyrofix"))
@@ -63,7 +57,7 @@ fn threaded(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String, ReplayC
 
 #[test]
 fn a_simulated_survey_replays_the_same_on_threads() {
-    let dir = scratch("pipeline-sim");
+    let dir = common::Scratch::new("pipeline-sim");
     simulate(&dir, "6");
     let gyro = [dir.join("gyro.log")];
     let att = [dir.join("attitude.log")];
@@ -72,12 +66,11 @@ fn a_simulated_survey_replays_the_same_on_threads() {
     assert!(counts.rows > 200_000, "{counts:?}");
     assert_eq!(sum, want_sum);
     assert!(csv == want_csv, "the CSVs differ");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn reader_hazards_replay_the_same_on_threads() {
-    let dir = scratch("pipeline-hazards");
+    let dir = common::Scratch::new("pipeline-hazards");
     simulate(&dir, "2");
     let gyro = std::fs::read_to_string(dir.join("gyro.log")).unwrap();
     let att = std::fs::read_to_string(dir.join("attitude.log")).unwrap();
@@ -125,7 +118,6 @@ fn reader_hazards_replay_the_same_on_threads() {
         counts.rows as usize,
         csv.iter().filter(|&&b| b == b'\n').count() - 1
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// The readers parse a sentence once and reuse the result while the next lines repeat its text
@@ -133,7 +125,7 @@ fn reader_hazards_replay_the_same_on_threads() {
 /// THS's mode) must be parsed again, and a repeated line that was refused stays refused.
 #[test]
 fn repeated_sentences_replay_the_same_on_threads() {
-    let dir = scratch("pipeline-repeats");
+    let dir = common::Scratch::new("pipeline-repeats");
     let good = common::hdt("HE", 182.2);
     let bad_checksum = format!("{}00", &good[..good.len() - 2]); // same length, checksum wrong
     let ths_a = common::nmea("HETHS,182.20,A");
@@ -176,14 +168,13 @@ fn repeated_sentences_replay_the_same_on_threads() {
     assert!(sum.contains("rejected.checksum="), "{sum}");
     assert_eq!(sum, want_sum);
     assert!(csv == want_csv, "the CSVs differ");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// An attitude file with a compass's headings in it (some with a bad checksum: counted by their
 /// text alone) is counted alike by the threads and by `LogMerge`, and named in a warning.
 #[test]
 fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
-    let dir = scratch("pipeline-compass");
+    let dir = common::Scratch::new("pipeline-compass");
     simulate(&dir, "1");
     let att = std::fs::read_to_string(dir.join("attitude.log")).unwrap();
     let n = att.lines().count() as u64;
@@ -217,7 +208,6 @@ fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
             .any(|w| w.contains("headings from a compass's talker (the first $HEHDT)")),
         "{w:?}"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -244,7 +234,7 @@ fn a_closed_output_ends_the_replay_with_an_error() {
             Ok(())
         }
     }
-    let dir = scratch("pipeline-closed");
+    let dir = common::Scratch::new("pipeline-closed");
     simulate(&dir, "1");
     let mut e = Engine::new(&Config::default());
     let err = replay(
@@ -255,7 +245,6 @@ fn a_closed_output_ends_the_replay_with_an_error() {
     )
     .unwrap_err();
     assert!(err.contains("writing the CSV"), "{err}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// The logs of a run whose PC clock stepped (back 10 min, forward an hour, back an hour, back
@@ -268,7 +257,7 @@ fn a_closed_output_ends_the_replay_with_an_error() {
 #[test]
 fn a_replay_across_clock_steps_gives_what_went_out_live() {
     use gyrofix::time::{format_iso, parse_iso};
-    let dir = scratch("pipeline-steps");
+    let dir = common::Scratch::new("pipeline-steps");
     simulate(&dir, "2");
     // The live order: the simulator's lines by their (unstepped) time, gyro first on ties.
     let mut live: Vec<(i64, Input, String)> = Vec::new();
@@ -350,7 +339,6 @@ fn a_replay_across_clock_steps_gives_what_went_out_live() {
         "threads differ from live: {:?}",
         first_diff(&threads)
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// What the replay counts of each file (lines, bad lines, gyro talkers) and the warnings it
@@ -358,7 +346,7 @@ fn a_replay_across_clock_steps_gives_what_went_out_live() {
 /// the gyro's, a file of CR-ended lines, a file of lines without a readable time.
 #[test]
 fn file_counts_and_warnings_are_the_same_on_threads() {
-    let dir = scratch("pipeline-counts");
+    let dir = common::Scratch::new("pipeline-counts");
     simulate(&dir, "1");
     let gyro = std::fs::read_to_string(dir.join("gyro.log")).unwrap();
     let att = std::fs::read_to_string(dir.join("attitude.log")).unwrap();
@@ -436,5 +424,4 @@ fn file_counts_and_warnings_are_the_same_on_threads() {
         n_att + 2
     )));
     assert!(w[1].contains("from 2 talkers"), "{w:?}");
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,32 +1,15 @@
 //! `gyrofix report` through the real binary on simulated logs: it writes its files, the page is
 //! self-contained, and headless Chromium renders it to a screenshot that is the right size and
-//! not blank. Without Chromium the rendering test is skipped loudly, unless CI is set: under CI
-//! it must run (.ci/run installs chromium).
+//! not blank. Without Chromium the rendering test fails, naming the package (.ci/run installs
+//! it).
 
+mod common;
+
+use common::Scratch;
 use gyrofix::cli::simulate::write_run;
 use gyrofix::sim::{Scenario, SimConfig};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Scratch {
-        let d =
-            std::env::temp_dir().join(format!("gyrofix-test-report-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
 
 /// Six hours of the box (two legs and a turn, GPS gaps) as raw logs, reported into `out`.
 fn report(dir: &Path) -> PathBuf {
@@ -93,27 +76,17 @@ fn report_writes_its_files_and_a_self_contained_page() {
     }
 }
 
-fn chromium() -> Option<PathBuf> {
-    for name in ["chromium", "chromium-browser", "google-chrome"] {
-        for dir in std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()) {
-            let p = dir.join(name);
-            if p.is_file() {
-                return Some(p);
-            }
-        }
-    }
-    None
+/// Chromium under any of its names, or the test fails naming Debian's package.
+fn chromium() -> PathBuf {
+    ["chromium", "chromium-browser", "google-chrome"]
+        .into_iter()
+        .find_map(common::find_tool)
+        .unwrap_or_else(|| common::require_tool("chromium", "chromium"))
 }
 
 #[test]
 fn chromium_renders_the_page() {
-    let Some(browser) = chromium() else {
-        if std::env::var_os("CI").is_some() {
-            panic!("CI is set but chromium is not installed: the report rendering test must run");
-        }
-        eprintln!("\n\n*** SKIPPED chromium_renders_the_page: chromium not found (apt-get install -y chromium) ***\n\n");
-        return;
-    };
+    let browser = chromium();
     let dir = Scratch::new("chromium");
     let out = report(&dir.0);
     let profile = dir.0.join("profile");

@@ -1,5 +1,7 @@
-//! Shared helpers for the integration tests: sentences built with an independent checksum, and
-//! a driver that feeds timed lines through the engine.
+//! Shared helpers for the integration tests: sentences built with an independent checksum, a
+//! scratch directory that removes itself, the tools a test needs, polling for a state, and a
+//! driver that feeds timed lines through the engine. The daemon's harness (tests/daemon_support)
+//! builds on this module: a test binary using it declares both.
 #![allow(dead_code)]
 
 pub mod alloc;
@@ -7,30 +9,120 @@ pub mod alloc;
 use gyrofix::config::Config;
 use gyrofix::engine::{Corrected, Engine, Input};
 use gyrofix::time::Micros;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+use std::time::{Duration, Instant};
 
-/// `$` + body + `*hh`, the checksum computed here, not by the crate under test.
-pub fn nmea(body: &str) -> String {
-    let x = body.bytes().fold(0u8, |a, b| a ^ b);
-    format!("${body}*{x:02X}")
+/// The NMEA checksum of `body` (what goes between `$` and `*`), computed here, not by the crate
+/// under test.
+pub fn checksum(body: &str) -> u8 {
+    body.bytes().fold(0u8, |a, b| a ^ b)
 }
 
+/// `$` + body + `*hh`.
+pub fn nmea(body: &str) -> String {
+    format!("${body}*{:02X}", checksum(body))
+}
+
+/// An HDT sentence (no line end) from `talker`, the heading to the hundredth: what a gyro
+/// (`HE`) sends, and what the daemon writes in the HDT format.
 pub fn hdt(talker: &str, h: f64) -> String {
     nmea(&format!("{talker}HDT,{h:.2},T"))
 }
 
+/// An Ashtech `$PASHR,ATT` record (no line end): the time of week as written, the heading to
+/// four decimals, then `tail` as written (pitch, roll, MRMS, BRMS, reacquisition flag).
+pub fn pashr_att(tow: &str, heading: f64, tail: &str) -> String {
+    nmea(&format!("PASHR,ATT,{tow},{heading:.4},{tail}"))
+}
+
 /// A good Ashtech attitude record.
 pub fn att(h: f64) -> String {
-    nmea(&format!(
-        "PASHR,ATT,100000.0,{:.4},0.5000,-1.2000,0.0020,0.0150,0",
-        gyrofix::angle::wrap360(h)
-    ))
+    pashr_att(
+        "100000.0",
+        gyrofix::angle::wrap360(h),
+        "0.5000,-1.2000,0.0020,0.0150,0",
+    )
 }
 
 /// An Ashtech record with the reacquisition flag set.
 pub fn att_bad(h: f64) -> String {
-    nmea(&format!(
-        "PASHR,ATT,100000.0,{h:.4},0.5000,-1.2000,0.0020,5.0000,1"
-    ))
+    pashr_att("100000.0", h, "0.5000,-1.2000,0.0020,5.0000,1")
+}
+
+/// A scratch directory, made empty at the start and removed when dropped, unless the test
+/// failed (what it left is the evidence) or `GYROFIX_KEEP_TEST_DIRS` is set.
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    pub fn new(name: &str) -> Scratch {
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let n = N.fetch_add(1, Relaxed);
+        let p =
+            std::env::temp_dir().join(format!("gyrofix-test-{name}-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        Scratch(p)
+    }
+
+    pub fn path(&self, s: &str) -> PathBuf {
+        self.0.join(s)
+    }
+}
+
+/// The directory itself, so that a test writes `dir.join(..)`, `&dir`, `dir.display()`.
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() && std::env::var_os("GYROFIX_KEEP_TEST_DIRS").is_none() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// Where `name` is on the PATH, if it is.
+pub fn find_tool(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+}
+
+/// The path of the tool `name` a test runs; a test never skips for a missing tool, it fails
+/// with one line naming the package that has it.
+#[track_caller]
+pub fn require_tool(name: &str, package: &str) -> PathBuf {
+    find_tool(name).unwrap_or_else(|| panic!("{name} not found: apt-get install {package}"))
+}
+
+/// Polls `f` until it holds or `d` passes; true if it held. The deadline only bounds a failure:
+/// make it generous (a loaded CI machine is slow), the wait ends as soon as `f` holds.
+pub fn wait_until(d: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let end = Instant::now() + d;
+    while Instant::now() < end {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    f()
 }
 
 pub const S: Micros = 1_000_000;
