@@ -1,7 +1,16 @@
 //! Test harness for the daemon: real pseudo-terminals (openpty) for the serial lines, the real
 //! `gyrofix` binary, a feeder thread that plays a gyro and an Ashtech attitude receiver, and
-//! readers that collect what comes out.
+//! readers that collect what comes out. It builds on tests/common (the sentence builders, the
+//! scratch directory, polling): a test binary declares `mod common;` and `mod daemon_support;`,
+//! and imports `daemon_support::*`, which re-exports what it needs of common.
 #![allow(dead_code)]
+
+pub mod in_process;
+pub mod rig;
+#[allow(unused_imports)]
+pub use in_process::*;
+#[allow(unused_imports)]
+pub use rig::*;
 
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use nix::pty::openpty;
@@ -19,32 +28,33 @@ pub const GYRO_HZ: f64 = 20.0;
 /// GPS heading minus gyro heading that the feeder plays: the correction the daemon must find.
 pub const TRUE_CORRECTION: f64 = 1.5;
 
-/// `$body*hh`.
-pub fn nmea(body: &str) -> String {
-    let cs = body.bytes().fold(0u8, |a, b| a ^ b);
-    format!("${body}*{cs:02X}")
-}
+#[allow(unused_imports)]
+pub use crate::common::{checksum, find_tool, hdt, nmea, require_tool, wait_until, Scratch};
 
-/// An HDT sentence (no line end) from `talker`, the heading to the hundredth: what a gyro
-/// (`HE`) sends, and what the daemon writes in the HDT format.
-pub fn hdt(talker: &str, heading: f64) -> String {
-    nmea(&format!("{talker}HDT,{heading:.2},T"))
-}
+/// What the played Ashtech receiver sends after the heading: pitch, roll, MRMS, BRMS, then the
+/// reacquisition flag, good (0).
+const ATT_TAIL: &str = "0.0390,-0.9052,0.0024,0.0144,0";
 
 /// The Ashtech `$PASHR,ATT` record (no line end) the played receiver sends `t` s into a run: time
 /// of week 300000 + `t`, GPS heading `heading`, the rest fixed and good.
 pub fn att(t: f64, heading: f64) -> String {
-    nmea(&format!(
-        "PASHR,ATT,{:.4},{heading:.4},0.0390,-0.9052,0.0024,0.0144,0",
-        300_000.0 + t
-    ))
+    crate::common::pashr_att(&format!("{:.4}", 300_000.0 + t), heading, ATT_TAIL)
+}
+
+/// The same receiver's record at time of week `tow` while it reacquires its ambiguities (flag 1).
+pub fn att_reacquiring(tow: f64, heading: f64) -> String {
+    crate::common::pashr_att(
+        &format!("{tow:.4}"),
+        heading,
+        "0.0390,-0.9052,0.0024,0.0144,1",
+    )
 }
 
 /// A valid heading sentence we emitted: (talker, type, heading).
 pub fn parse_heading(s: &str) -> Option<(String, String, f64)> {
     let body = s.strip_prefix('$')?;
     let (body, cs) = body.rsplit_once('*')?;
-    let want = body.bytes().fold(0u8, |a, b| a ^ b);
+    let want = checksum(body);
     if cs.len() != 2 || u8::from_str_radix(cs, 16).ok()? != want || cs != cs.to_uppercase() {
         return None;
     }
@@ -313,29 +323,6 @@ impl Drop for Feeder {
     }
 }
 
-/// A scratch directory removed at the end.
-pub struct Scratch(pub PathBuf);
-
-impl Scratch {
-    pub fn new(name: &str) -> Scratch {
-        let p = std::env::temp_dir().join(format!("gyrofix-test-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        Scratch(p)
-    }
-    pub fn path(&self, s: &str) -> PathBuf {
-        self.0.join(s)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if std::env::var_os("GYROFIX_KEEP_TEST_DIRS").is_none() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
 /// The test configuration: short steps, so a correction exists within seconds.
 pub fn config(dir: &Path, outputs: &str) -> String {
     format!(
@@ -482,18 +469,6 @@ pub fn wait_timeout(c: &mut Child, d: Duration) -> Option<ExitStatus> {
         std::thread::sleep(Duration::from_millis(10));
     }
     None
-}
-
-/// Polls `f` until it holds or `d` passes (generous: a loaded CI machine is slow).
-pub fn wait_until(d: Duration, mut f: impl FnMut() -> bool) -> bool {
-    let end = Instant::now() + d;
-    while Instant::now() < end {
-        if f() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    f()
 }
 
 /// The corrections (emitted − gyro, wrapped) in a list of our HDT sentences, for a gyro played by
