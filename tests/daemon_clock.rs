@@ -48,14 +48,21 @@ fn clock_steps_neither_crash_nor_corrupt() {
             instruments.play(n).await;
             sent += 1;
         }
-        tokio::time::sleep(Duration::from_millis(300)).await;
+        // Stopped once every sentence played has had its answer (a shortfall shows below).
+        let mut out = Vec::new();
+        let _ = tokio::time::timeout(Duration::from_secs(30), async {
+            while out.len() < sent {
+                let Some(s) = orx.recv().await else { break };
+                out.push(String::from_utf8(s).unwrap().trim_end().to_string());
+            }
+        })
+        .await;
         stop.send(true).unwrap();
         let report = tokio::time::timeout(Duration::from_secs(10), daemon)
             .await
             .unwrap()
             .unwrap()
             .unwrap();
-        let mut out = Vec::new();
         while let Ok(s) = orx.try_recv() {
             out.push(String::from_utf8(s).unwrap().trim_end().to_string());
         }
@@ -163,6 +170,8 @@ fn simulated_time_runs_the_same_pipeline_fast() {
             }
             instruments.play(n).await;
         }
+        // The last lines' answers, on the simulated clock (no wall time): the collector counts
+        // them below.
         tokio::time::sleep(Duration::from_millis(200)).await;
         stop.send(true).unwrap();
         let report = daemon.await.unwrap().unwrap();

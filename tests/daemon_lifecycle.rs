@@ -23,11 +23,15 @@ fn live_output_equals_the_replay_of_its_raw_logs_and_sigterm_leaves_complete_log
     let mut feeder = rig.feeder();
     wait_for_output(&lines, 160, &d, "no output");
     feeder.stop();
-    // Let the daemon read and write what is in flight.
-    let n = lines.len();
-    wait_until(Duration::from_secs(5), || {
-        std::thread::sleep(Duration::from_millis(300));
-        lines.len() == n
+    // What was in flight is read and written before the SIGTERM: the engine has had every line
+    // sent, and every sentence written has come in (a shortfall shows in the checks below).
+    let sent = (
+        feeder.gyro_sent.load(SeqCst),
+        feeder.attitude_sent.load(SeqCst),
+    );
+    let _ = poll_status(&rig, Duration::from_secs(30), |s| {
+        (s.engine.gyro_lines, s.engine.attitude_lines) == sent
+            && lines.len() as u64 == s.outputs[0].written
     });
     let (status, took) = d.term();
     let log = d.log();
@@ -127,8 +131,14 @@ fn kill_9_and_restart_keeps_the_correction() {
         lines.all().last(),
         d.log()
     );
-    // The state is saved every second.
-    std::thread::sleep(Duration::from_millis(2500));
+    // The state (saved every second) is saved again once the correction goes out, then the kill.
+    let corrected_at = utc_now();
+    assert!(
+        wait_until(Duration::from_secs(30), || try_saved_state(&rig.dir.0)
+            .is_some_and(|s| s.saved_at > corrected_at)),
+        "no state saved since the correction: {}",
+        d.log()
+    );
     d.kill9();
     // Back without GPS: only the saved state knows the correction.
     feeder.attitude_on.store(false, SeqCst);
@@ -260,9 +270,11 @@ fn a_failing_disk_never_stops_the_heading() {
     let mut feeder = rig.feeder();
     wait_for_output(&lines, 100, &d, "no output");
     feeder.stop();
-    std::thread::sleep(Duration::from_millis(700));
+    // What was in flight has gone out (a shortfall shows in the check below).
+    let sent = feeder.gyro_sent.load(SeqCst);
+    wait_until(Duration::from_secs(30), || lines.len() as u64 == sent);
     let log = d.term_ok();
-    assert_eq!(lines.len() as u64, feeder.gyro_sent.load(SeqCst), "{log}");
+    assert_eq!(lines.len() as u64, sent, "{log}");
     assert_eq!(log.matches("raw log failing").count(), 1, "{log}");
     assert_eq!(log.matches("cannot save the state").count(), 1, "{log}");
 }
@@ -336,7 +348,15 @@ fn sighup_reopens_the_raw_logs() {
     let g = logs(&rig.dir.0, "gyro").remove(0);
     let rotated = rig.dir.path("rotated.log");
     std::fs::rename(&g, &rotated).unwrap();
-    std::thread::sleep(Duration::from_millis(300));
+    // Until told, the daemon writes on into the moved file, as under logrotate.
+    let moved = count_lines(std::slice::from_ref(&rotated));
+    assert!(
+        wait_until(Duration::from_secs(10), || count_lines(
+            std::slice::from_ref(&rotated)
+        ) > moved),
+        "the moved file is not written: {}",
+        d.log()
+    );
     d.signal(nix::sys::signal::SIGHUP);
     assert!(
         wait_until(Duration::from_secs(10), || g.exists()
@@ -345,6 +365,7 @@ fn sighup_reopens_the_raw_logs() {
         d.log()
     );
     let before = count_lines(std::slice::from_ref(&rotated));
+    // Nothing more may reach the rotated file: time must pass to show it (a flush a second).
     std::thread::sleep(Duration::from_millis(1000));
     assert_eq!(
         count_lines(std::slice::from_ref(&rotated)),
@@ -359,11 +380,12 @@ fn sighup_reopens_the_raw_logs() {
 #[test]
 fn the_systemd_unit_verifies_and_is_hardened() {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("systemd/verify.sh");
-    let r = std::process::Command::new("sh")
+    require_tool("systemd-analyze", "systemd");
+    let r = std::process::Command::new(require_tool("sh", "dash"))
         .arg(script)
         .arg(env!("CARGO_BIN_EXE_gyrofix"))
         .output()
-        .expect("sh systemd/verify.sh (needs systemd-analyze: apt-get install systemd)");
+        .expect("sh systemd/verify.sh");
     let out = String::from_utf8_lossy(&r.stdout).to_string() + &String::from_utf8_lossy(&r.stderr);
     eprintln!("{out}");
     assert!(r.status.success(), "{out}");
@@ -423,14 +445,24 @@ fn a_notify_socket_nobody_reads_does_not_hold_the_heading() {
     );
     let _feeder = rig.feeder();
     wait_for_output(&lines, 40, &d, "no output");
-    // READY, STATUS and a WATCHDOG a second: the queue of ten is full within ten seconds.
-    let from = Instant::now();
-    std::thread::sleep(Duration::from_secs(16));
-    let got = lines.since(from + Duration::from_secs(12));
+    // READY, STATUS and a WATCHDOG a second fill the queue of ten (`net.unix.max_dgram_qlen`);
+    // the test's own datagrams, sent without blocking, fill it sooner and say when it is full.
+    let probe = std::os::unix::net::UnixDatagram::unbound().unwrap();
+    probe.set_nonblocking(true).unwrap();
     assert!(
-        got.len() > 40,
-        "{} sentences in the last 4 s: {}",
-        got.len(),
+        wait_until(Duration::from_secs(30), || matches!(
+            probe.send_to(b"X", &sock_path),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock
+        )),
+        "the notify socket's queue never filled"
+    );
+    // The queue full, the daemon's notifications (a WATCHDOG a second) cannot go: the heading
+    // goes on all the same.
+    let full = Instant::now();
+    assert!(
+        wait_until(Duration::from_secs(30), || lines.since(full).len() > 40),
+        "{} sentences since the notify queue filled: {}",
+        lines.since(full).len(),
         d.log()
     );
     d.assert_running();

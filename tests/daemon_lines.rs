@@ -24,6 +24,7 @@ fn unplugged_lines_come_back_without_a_restart() {
         // The gyro adapter is pulled: output stops (no stale heading), then comes back.
         rig.unplug(Instrument::Gyro, &feeder);
         let gone = Instant::now();
+        // Nothing may go out without a gyro: time must pass to show it.
         std::thread::sleep(Duration::from_millis(1500 + 1000 * round));
         assert!(
             lines.since(gone + Duration::from_millis(800)).is_empty(),
@@ -50,10 +51,16 @@ fn unplugged_lines_come_back_without_a_restart() {
     let before = feeder.attitude_sent.load(SeqCst);
     rig.unplug(Instrument::Attitude, &feeder);
     let gone = Instant::now();
-    std::thread::sleep(Duration::from_millis(2000));
+    // The daemon has found the line gone, and the heading goes on without it.
     assert!(
-        lines.since(gone + Duration::from_millis(500)).len() > 20,
-        "output stopped with the attitude line"
+        wait_until(Duration::from_secs(10), || log_count(
+            &d.log(),
+            "cannot open",
+            "attitude"
+        ) >= 1
+            && lines.since(gone + Duration::from_millis(500)).len() > 20),
+        "output stopped with the attitude line: {}",
+        d.log()
     );
     let back = Instant::now();
     rig.plug(Instrument::Attitude, &feeder);
@@ -70,7 +77,16 @@ fn unplugged_lines_come_back_without_a_restart() {
 
     // The output adapter is pulled and put back: the heading goes out on the new one.
     out.unplug();
-    std::thread::sleep(Duration::from_millis(1500));
+    // Put back once the daemon has found it gone.
+    d.wait_for_log(
+        Duration::from_secs(10),
+        "the pulled output went unnoticed",
+        |log| {
+            log.lines().any(|l| {
+                l.contains("output=") && (l.contains("write failed") || l.contains("cannot open"))
+            })
+        },
+    );
     let back = Instant::now();
     let (_out, lines2) = rig.output();
     assert!(
@@ -209,7 +225,13 @@ fn garbage_on_both_inputs_is_dropped_and_counted() {
         a.extend(std::iter::repeat_n(b'9', 400));
         a.extend_from_slice(b"\r\n");
         *feeder.attitude_extra.lock().unwrap() = a;
-        std::thread::sleep(Duration::from_millis(300));
+        // The feeder has sent both before the next round replaces them.
+        assert!(wait_until(Duration::from_secs(10), || feeder
+            .gyro_extra
+            .lock()
+            .unwrap()
+            .is_empty()
+            && feeder.attitude_extra.lock().unwrap().is_empty()));
     }
     let n = lines.len();
     assert!(
@@ -246,6 +268,7 @@ fn a_port_missing_at_start_is_waited_for() {
     let (_out, lines) = rig.output();
     let mut d = rig.daemon();
     let feeder = rig.feeder();
+    // Neither an exit nor an output without the gyro: time must pass to show it.
     std::thread::sleep(Duration::from_millis(1500));
     d.assert_running();
     assert_eq!(lines.len(), 0);
@@ -289,18 +312,26 @@ async fn a_sentence_cut_by_a_reconnect_is_counted_partial() {
     };
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
+    // `opens` counts an open once what waited on the line has been discarded: what is written
+    // from then on is read.
     assert!(wait_until(Duration::from_secs(5), || c.opens.load(Relaxed) == 1));
-    tokio::time::sleep(Duration::from_millis(200)).await;
     let full = format!("{}\r\n", hdt("HE", 100.0));
+    let cut = b"$HEHDT,10"; // cut here by the unplug
     p1.master.write_all(full.as_bytes()).unwrap();
-    p1.master.write_all(b"$HEHDT,10").unwrap(); // cut here by the unplug
-    tokio::time::sleep(Duration::from_millis(300)).await;
+    p1.master.write_all(cut).unwrap();
+    // Unplugged once the task has read the sentence and the cut one's start.
+    let read = (full.len() + cut.len()) as u64;
+    assert!(
+        wait_until(Duration::from_secs(5), || c.bytes.load(Relaxed) == read),
+        "{}",
+        c.summary()
+    );
     p1.unplug();
     let mut p2 = Pty::new(&link);
     assert!(wait_until(Duration::from_secs(5), || c.opens.load(Relaxed) == 2));
-    tokio::time::sleep(Duration::from_millis(200)).await;
     p2.master.write_all(full.as_bytes()).unwrap();
-    tokio::time::sleep(Duration::from_millis(300)).await;
+    // Stopped once the second sentence is in (a shortfall shows in the checks below).
+    wait_until(Duration::from_secs(5), || c.sentences.load(Relaxed) == 2);
     stop_tx.send(true).unwrap();
     h.await.unwrap();
     let mut events = 0;
@@ -366,13 +397,10 @@ fn attitude_lines_all_rejected_are_warned_about_once_with_the_reason() {
     let until = Instant::now() + Duration::from_secs(20);
     let mut k = 0;
     while !d.log().contains(warning) && Instant::now() < until {
-        let line = nmea(&format!(
-            "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,1",
-            400_000.0 + k as f64 / 10.0,
-            gyro_heading(0.0)
-        ));
+        let line = att_reacquiring(400_000.0 + k as f64 / 10.0, gyro_heading(0.0));
         std::io::Write::write_all(&mut att, format!("{line}\r\n").as_bytes()).unwrap();
         k += 1;
+        // The receiver's 10 Hz: the records counted before the warning measure its delay.
         std::thread::sleep(Duration::from_millis(100));
     }
     assert!(

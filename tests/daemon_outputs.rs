@@ -53,7 +53,14 @@ fn a_blocked_or_missing_output_does_not_hold_the_others() {
     let mut feeder = rig.feeder();
     wait_for_output(&lines, 200, &d, "no output");
     feeder.stop();
-    std::thread::sleep(Duration::from_millis(700));
+    // What was in flight is out before the stop: every gyro line the engine had, logged and
+    // answered on both healthy outputs (a shortfall shows in the checks below).
+    let _ = poll_status(&rig, Duration::from_secs(30), |s| {
+        let n = s.engine.gyro_lines;
+        count_lines(&logs(&rig.dir.0, "gyro")) as u64 == n
+            && lines.len() as u64 == n
+            && udp.lock().unwrap().len() as u64 == n
+    });
     d.term_ok();
     stop.store(true, SeqCst);
     rx.join().unwrap();
@@ -134,6 +141,7 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
                 sent.lock().unwrap().push(Instant::now());
                 let _ = g.write_all(s.as_bytes());
                 n += 1;
+                // The gyro's 20 Hz.
                 if let Some(w) = (start + Duration::from_millis(50) * n as u32)
                     .checked_duration_since(Instant::now())
                 {
@@ -169,6 +177,7 @@ fn a_blocked_output_never_writes_a_stale_sentence_late() {
 
     // Blocked for twice `stale_after`, then unblocked.
     out.stop_output();
+    // The block must outlast `stale_after`: time must pass.
     std::thread::sleep(stale_after * 2);
     let resumed = Instant::now();
     resume_output(&out);
@@ -281,13 +290,13 @@ fn gpsd_reads_our_corrected_heading() {
     );
     let dir = &rig.dir;
     let (a, b) = (dir.path("out"), dir.path("gpsd-in"));
-    let mut socat = std::process::Command::new("socat")
+    let mut socat = std::process::Command::new(require_tool("socat", "socat"))
         .arg("-d")
         .arg(format!("pty,raw,echo=0,link={}", a.display()))
         .arg(format!("pty,raw,echo=0,link={}", b.display()))
         .stderr(std::process::Stdio::null())
         .spawn()
-        .expect("socat (apt-get install socat)");
+        .expect("spawn socat");
     assert!(wait_until(Duration::from_secs(10), || a.exists() && b.exists()));
     let mut d = rig.daemon();
     let _feeder = rig.feeder_with(steady);
@@ -295,7 +304,7 @@ fn gpsd_reads_our_corrected_heading() {
         let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
         l.local_addr().unwrap().port()
     };
-    let mut gpsd = std::process::Command::new("gpsd")
+    let mut gpsd = std::process::Command::new(require_tool("gpsd", "gpsd"))
         .args(["-N", "-n", "-b", "-G"])
         .arg("-S")
         .arg(port.to_string())
@@ -305,7 +314,7 @@ fn gpsd_reads_our_corrected_heading() {
         .stdout(std::process::Stdio::null())
         .stderr(std::fs::File::create(dir.path("gpsd.log")).unwrap())
         .spawn()
-        .expect("gpsd (apt-get install gpsd)");
+        .expect("spawn gpsd");
     use std::io::{BufRead, BufReader, Write};
     let mut conn = None;
     wait_until(Duration::from_secs(10), || {

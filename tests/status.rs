@@ -162,8 +162,12 @@ fn status_follows_the_inputs_and_the_socket_is_the_groups_only() {
         "never estimator + reconnecting: {last:?}"
     );
     let a1 = last.unwrap().gps_age_s.unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let s = snapshot(&rig.sock).unwrap();
+    // Asked again until the GPS age has grown (a stuck age shows in the checks below).
+    let mut s = snapshot(&rig.sock).unwrap();
+    wait_until(Duration::from_secs(10), || {
+        s = snapshot(&rig.sock).unwrap();
+        s.gps_age_s.is_some_and(|a2| a2 > a1 + 0.5 && a2 > 3.0)
+    });
     let a2 = s.gps_age_s.unwrap();
     assert!(a2 > a1 + 0.5, "GPS age did not grow: {a1} -> {a2}");
     assert!(a2 > 3.0, "{a2}");
@@ -256,12 +260,13 @@ fn garbage_huge_and_idle_clients_break_neither_the_daemon_nor_the_heading() {
     let idle: Vec<UnixStream> = (0..20)
         .map(|_| UnixStream::connect(&rig.sock).unwrap())
         .collect();
-    std::thread::sleep(Duration::from_millis(200));
+    // Once the daemon has taken them all on, it serves no one else.
     assert!(
-        raw(&rig.sock, b"status\n").is_empty(),
+        wait_until(Duration::from_secs(10), || raw(&rig.sock, b"status\n")
+            .is_empty()),
         "served beyond MAX_CLIENTS"
     );
-    // Meanwhile the heading kept going out, at the gyro's rate.
+    // Meanwhile the heading kept going out, at the gyro's rate: a rate needs its 2.5 s to pass.
     std::thread::sleep(Duration::from_millis(2500).saturating_sub(t.elapsed()));
     let got = lines.len() - n0;
     let secs = t.elapsed().as_secs_f64();

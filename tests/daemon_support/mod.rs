@@ -20,7 +20,7 @@ use std::io::{Read, Write};
 use std::os::fd::{AsFd, AsRawFd, OwnedFd};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::SeqCst};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::SeqCst};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -83,6 +83,8 @@ pub struct Pty {
     pub link: PathBuf,
     /// Tells this pty's reader threads to close their copies of the master.
     unplugged: Arc<AtomicBool>,
+    /// This pty's reader threads still holding a copy of the master.
+    readers: Arc<AtomicUsize>,
 }
 
 impl Pty {
@@ -104,6 +106,7 @@ impl Pty {
             _slave: p.slave,
             link: link.to_owned(),
             unplugged: Arc::default(),
+            readers: Arc::default(),
         }
     }
 
@@ -125,14 +128,20 @@ impl Pty {
     pub fn unplug(self) {
         let _ = std::fs::remove_file(&self.link);
         self.unplugged.store(true, SeqCst);
-        // The readers poll the flag every 100 ms and close their copies of the master.
-        std::thread::sleep(Duration::from_millis(250));
+        // The readers poll the flag every 100 ms and close their copies of the master; the line
+        // hangs up once the last copy (this one, dropped on return) is closed.
+        assert!(
+            wait_until(Duration::from_secs(10), || self.readers.load(SeqCst) == 0),
+            "the pty's readers did not close the master"
+        );
     }
 
     /// Collects the lines written to the slave side (what the daemon sends).
     pub fn reader(&self) -> Lines {
         let f = self.master.try_clone().expect("dup");
         let stop = self.unplugged.clone();
+        let readers = self.readers.clone();
+        readers.fetch_add(1, SeqCst);
         let lines = Lines::default();
         let l = lines.clone();
         std::thread::spawn(move || {
@@ -146,11 +155,13 @@ impl Pty {
                     continue;
                 }
                 match r.read(&mut buf) {
-                    Ok(0) => return,
+                    Ok(0) => break,
                     Ok(n) => l.push_bytes(&buf[..n], &mut cur),
                     Err(_) => std::thread::sleep(Duration::from_millis(20)),
                 }
             }
+            drop(f);
+            readers.fetch_sub(1, SeqCst);
         });
         lines
     }
@@ -299,6 +310,7 @@ impl Feeder {
                     }
                 }
                 n += 1;
+                // The instruments' own pace: 20 Hz, on a schedule that does not drift.
                 let next = start + period * n as u32;
                 if let Some(d) = next.checked_duration_since(Instant::now()) {
                     std::thread::sleep(d);

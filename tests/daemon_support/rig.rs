@@ -238,6 +238,19 @@ pub fn final_status(log: &str) -> &str {
         .unwrap_or_else(|| panic!("no final status in the log: {log}"))
 }
 
+/// The engine state saved in `dir`, if there is one and it parses (not, say, half written).
+pub fn try_saved_state(dir: &Path) -> Option<EngineState> {
+    toml::from_str(&std::fs::read_to_string(dir.join("state/state.toml")).ok()?).ok()
+}
+
+/// Now on the system clock, in µs since the epoch (as the state's `saved_at`).
+pub fn utc_now() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_micros() as i64
+}
+
 /// The engine state saved in `dir` (the test configuration's `state/state.toml`), which must
 /// parse.
 pub fn saved_state(dir: &Path) -> EngineState {
