@@ -2,22 +2,26 @@
 //! demo's warm-up: the corrected heading beats the raw gyro by a wide margin everywhere, and
 //! beats holding the last correction inside the GPS gaps where the ship changes course.
 
+//!
+//! The ten 24-h scenario runs (five tests) are the slow tier (`#[ignore]`): plain `cargo test`
+//! lists them as ignored; `cargo test --release --test demo -- --ignored` (scripts/test.sh) runs
+//! them.
+
+mod common;
+
+use common::Scratch;
 use gyrofix::demo::{self, Plan};
 use gyrofix::engine::Engine;
 use gyrofix::sim::Scenario;
 use std::process::Command;
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("gyrofix-test-demo-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 /// A short demo in a debug build: runs the daemon's pipeline, ends by itself, exits 0, prints
 /// the table, and every gyro line got exactly one corrected sentence.
 #[test]
 fn demo_runs_through_the_binary_and_prints_the_table() {
-    let dir = scratch("bin");
+    let scratch = Scratch::new("demo-bin");
+    // A directory the demo makes itself.
+    let dir = scratch.join("out");
     let out = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
         .args([
             "demo",
@@ -67,21 +71,49 @@ fn demo_runs_through_the_binary_and_prints_the_table() {
     };
     assert!(rms("raw gyro") > 1.0, "{stdout}");
     assert!(rms("gyrofix") < 0.2, "{stdout}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// One fault per call, the other arguments those of a short run that succeeds (checked first),
+/// so each refusal is that fault's, and says so.
 #[test]
 fn bad_arguments_are_refused() {
-    let out = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .args(["demo", "--scenario", "grid"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let out = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .args(["demo", "--hours", "-1", "--out", "/nonexistent/x"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+    let scratch = Scratch::new("demo-args");
+    let other = scratch.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("thesis.tex"), "not the demo's").unwrap();
+    let good = scratch.join("good");
+    let good = good.to_str().unwrap();
+    let other = other.to_str().unwrap();
+    // `--name=value`, so that a value such as -1 is read as the option's value.
+    let demo = |fault: (&str, &str)| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_gyrofix"));
+        c.args(["demo", "--no-report"]);
+        for (name, value) in [
+            ("--scenario", "box"),
+            ("--hours", "0.01"),
+            ("--warmup-hours", "0"),
+            ("--out", good),
+        ] {
+            let value = if name == fault.0 { fault.1 } else { value };
+            c.arg(format!("{name}={value}"));
+        }
+        c.output().unwrap()
+    };
+    let r = demo(("", ""));
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for (fault, says) in [
+        (("--scenario", "grid"), "unknown scenario \"grid\""),
+        (("--hours", "-1"), "hours must be in [0, 87840], not -1"),
+        (
+            ("--out", other),
+            "not empty and not written by gyrofix demo",
+        ),
+    ] {
+        let r = demo(fault);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success(), "{fault:?} not refused");
+        assert!(err.contains(says), "{fault:?}: {err}");
+    }
 }
 
 /// The figures for the README: each scenario after a day's warm-up, through the pure engine
@@ -92,7 +124,7 @@ fn scenario_score(scenario: Scenario, hours: f64) -> gyrofix::sim::score::Score 
         hours,
         ..Plan::default()
     };
-    let dir = scratch(scenario.name());
+    let dir = Scratch::new(scenario.name());
     let cfg = demo::demo_config(&dir, demo::Pace::Simulated);
     let (mut engine, _warm): (Engine, _) =
         demo::warm_up(&cfg, &plan, &mut demo::progress::Progress::hidden()).unwrap();
@@ -119,7 +151,7 @@ fn check_common(s: &gyrofix::sim::score::Score) {
         s.corrected.rms_deg,
         s.raw.rms_deg
     );
-    // DESIGN §2: RMS ≤ 0.05° with GPS present (measured, seed 1: 0.032–0.044°).
+    // docs/design.md §2: RMS ≤ 0.05° with GPS present.
     assert!(
         s.corrected_gps.rms_deg <= 0.05,
         "{}",
@@ -128,12 +160,14 @@ fn check_common(s: &gyrofix::sim::score::Score) {
 }
 
 #[test]
+#[ignore = "slow tier (24-h scenarios): cargo test --release --test demo -- --ignored; scripts/test.sh runs it"]
 fn box_after_warm_up_beats_raw_and_hold_last_in_gaps() {
     let s = scenario_score(Scenario::Box, 24.0);
     check_common(&s);
     assert!(s.corrected_gap.n > 1000);
-    // Measured (seed 1, lag 0): 0.136° in gaps against 0.530° holding, 3.9×. DESIGN §2 asks
-    // for ≤ 0.15° (met) and ≥ 5× (not met yet); this guards what the engine does now.
+    // docs/design.md §2 asks for ≤ 0.15° in gaps and ≥ 5× better than holding the last
+    // correction; the paper's estimator does not reach 5× on the box (the offset estimator's
+    // test holds the 0.15°), so this guards what the engine does now.
     let k = s.gap_improvement().unwrap();
     assert!(
         k > 2.5,
@@ -141,11 +175,12 @@ fn box_after_warm_up_beats_raw_and_hold_last_in_gaps() {
     );
 }
 
-/// The box's gaps over three seeds, the paper's estimator against the `offset` variant (README:
-/// measured 0.136/0.129/0.238° against 0.133/0.108/0.143°). Offset keeps the GPS's last offset
-/// across a turn, so the drift the model cannot know does not come back with it: within
-/// DESIGN §2's 0.15° on every seed, and never worse than the paper's.
+/// The box's gaps over three seeds, the paper's estimator against the `offset` variant. Offset
+/// keeps the GPS's last offset across a turn, so the drift the model cannot know does not come
+/// back with it: within docs/design.md §2's 0.15° on every seed, and never worse than the
+/// paper's.
 #[test]
+#[ignore = "slow tier (24-h scenarios): cargo test --release --test demo -- --ignored; scripts/test.sh runs it"]
 fn the_offset_estimator_holds_the_box_gaps_within_the_target_on_three_seeds() {
     use gyrofix::config::EstimatorKind;
     for seed in 1..=3 {
@@ -156,7 +191,7 @@ fn the_offset_estimator_holds_the_box_gaps_within_the_target_on_three_seeds() {
                 seed,
                 ..Plan::default()
             };
-            let dir = scratch(&format!("est-{seed}"));
+            let dir = Scratch::new(&format!("est-{seed}"));
             let mut cfg = demo::demo_config(&dir, demo::Pace::Simulated);
             cfg.correction.estimator = estimator;
             let (mut engine, _): (Engine, _) =
@@ -182,11 +217,12 @@ fn the_offset_estimator_holds_the_box_gaps_within_the_target_on_three_seeds() {
 }
 
 #[test]
+#[ignore = "slow tier (24-h scenarios): cargo test --release --test demo -- --ignored; scripts/test.sh runs it"]
 fn powerfail_after_warm_up_beats_raw_and_hold_last_in_gaps() {
     let s = scenario_score(Scenario::Powerfail, 24.0);
     check_common(&s);
-    // Measured (seed 1, lag 0): 0.358° in gaps against 0.560° holding, 1.6×: after the power
-    // cut the old curve is void: the gaps are held until the new (sine) curve has been fitted.
+    // After the power cut the old curve is void: the gaps are held until the new (sine) curve
+    // has been fitted, so the gain over holding is smaller than on the box.
     let k = s.gap_improvement().unwrap();
     assert!(
         k > 1.2,
@@ -195,12 +231,14 @@ fn powerfail_after_warm_up_beats_raw_and_hold_last_in_gaps() {
 }
 
 #[test]
+#[ignore = "slow tier (24-h scenarios): cargo test --release --test demo -- --ignored; scripts/test.sh runs it"]
 fn drake_after_warm_up_beats_raw() {
     let s = scenario_score(Scenario::Drake, 24.0);
     check_common(&s);
 }
 
 #[test]
+#[ignore = "slow tier (24-h scenarios): cargo test --release --test demo -- --ignored; scripts/test.sh runs it"]
 fn stationary_after_warm_up_beats_raw() {
     let s = scenario_score(Scenario::Stationary, 24.0);
     check_common(&s);
