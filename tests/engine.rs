@@ -343,7 +343,7 @@ fn learn_the_curve_then_hold_on_000(d: &mut Drive) -> (Micros, f64) {
 /// A gyro power cut voids the curve learnt before it (the paper's day 334 to 335): through the
 /// GPS gap after the cut the correction holds the last GPS value instead of following the old
 /// curve, until steps after the cut fit a new one. Following the old curve made the powerfail
-/// scenario's gaps worse than holding on seed 2 (0.738° against 0.516°; now 0.478°).
+/// scenario's gaps worse than holding the last correction.
 #[test]
 fn a_gyro_restart_stops_predicting_from_the_old_curve() {
     let mut d = Drive::new(&fixed_lag_cfg());
@@ -545,7 +545,7 @@ fn a_gps_compass_in_dead_reckoning_is_not_a_reference() {
 
 #[test]
 fn a_gyro_in_dead_reckoning_is_corrected_and_stays_flagged() {
-    // THS mode E from the gyro is usable, flagged (DESIGN §3): corrected by the GPS like any
+    // THS mode E from the gyro is usable, flagged (docs/design.md §3): corrected by the GPS like any
     // other, and the mirrored sentence still says E.
     use gyrofix::engine::OutputFormat;
     use gyrofix::sentence::format::SentenceBuf;

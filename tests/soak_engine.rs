@@ -19,8 +19,8 @@ const DAYS: i64 = 4;
 
 /// What may still grow after day 1, all bounded: the 24-hour window of steps the model is refitted
 /// over reaches its largest count (its deque's capacity doubles once more) on day 2, and the fit
-/// history keeps one record a day (up to 400; the deque grows by doubling). Measured at 5 Hz
-/// over 30 days (benches/soak_engine.rs): +12 KiB on day 2, +2.2 KiB by day 30.
+/// history keeps one record a day (up to 400; the deque grows by doubling). The slack bounds
+/// both with room; benches/soak_engine.rs runs 30 days at 5 Hz to show the growth stays under it.
 const HEAP_SLACK: i64 = 16 * 1024;
 
 #[test]
