@@ -290,7 +290,7 @@ fn replay_can_start_from_a_saved_state() {
 
 // ---- Writing to a stdout that is gone or full (review finding: panics, exit 101) ----
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Output, Stdio};
 
 /// Stdout on /dev/full: every write fails with ENOSPC, as on a full disk.
@@ -378,7 +378,11 @@ fn a_live_demo_ends_when_its_reader_goes() {
     let out = rx
         .recv_timeout(std::time::Duration::from_secs(120))
         .unwrap_or_else(|_| {
-            let _ = Command::new("kill").arg(pid.to_string()).status();
+            // SIGTERM, so the demo does not outlive the failed test.
+            let _ = nix::sys::signal::kill(
+                nix::unistd::Pid::from_raw(pid as i32),
+                nix::sys::signal::SIGTERM,
+            );
             panic!("the live demo went on after its stdout closed")
         });
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));

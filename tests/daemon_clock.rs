@@ -1,7 +1,6 @@
 //! The daemon's clock seam, in process: the system clock stepping under a running daemon, and
 //! the demo's simulated clock running the same pipeline fast.
 
-mod common;
 mod daemon_support;
 
 use daemon_support::*;

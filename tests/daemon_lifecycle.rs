@@ -2,7 +2,6 @@
 //! restart, SIGHUP, a bad configuration, a corrupt state, a failing disk, a panicking task,
 //! sd_notify and the systemd unit. Timeouts are generous: nothing here measures speed.
 
-mod common;
 mod daemon_support;
 
 use daemon_support::*;

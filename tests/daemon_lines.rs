@@ -3,7 +3,6 @@
 //! open, or sending records that are all refused. Timeouts are generous: nothing here measures
 //! speed.
 
-mod common;
 mod daemon_support;
 
 use daemon_support::*;

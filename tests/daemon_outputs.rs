@@ -2,7 +2,6 @@
 //! stale sentence late, and gpsd, an independent consumer, reads the corrected heading. Timeouts
 //! are generous: nothing here measures speed.
 
-mod common;
 mod daemon_support;
 
 use daemon_support::*;

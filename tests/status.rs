@@ -1,7 +1,6 @@
 //! `gyrofix status` against the real daemon on pseudo-terminals: what it shows follows the
 //! inputs, the socket is the group's only, and a misbehaving client cannot hurt the heading.
 
-mod common;
 mod daemon_support;
 
 use daemon_support::*;

@@ -1,7 +1,7 @@
 //! Shared helpers for the integration tests: sentences built with an independent checksum, a
 //! scratch directory that removes itself, the tools a test needs, polling for a state, and a
 //! driver that feeds timed lines through the engine. The daemon's harness (tests/daemon_support)
-//! builds on this module: a test binary using it declares both.
+//! includes this module itself (as `daemon_support::common`).
 #![allow(dead_code)]
 
 pub mod alloc;

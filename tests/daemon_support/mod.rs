@@ -1,8 +1,9 @@
 //! Test harness for the daemon: real pseudo-terminals (openpty) for the serial lines, the real
 //! `gyrofix` binary, a feeder thread that plays a gyro and an Ashtech attitude receiver, and
-//! readers that collect what comes out. It builds on tests/common (the sentence builders, the
-//! scratch directory, polling): a test binary declares `mod common;` and `mod daemon_support;`,
-//! and imports `daemon_support::*`, which re-exports what it needs of common.
+//! readers that collect what comes out. It carries tests/common inside it (the sentence
+//! builders, the scratch directory, polling) and re-exports what it needs of it, because
+//! benches/latency.rs includes this module by path, alone: a test binary declares only
+//! `mod daemon_support;` and imports `daemon_support::*`.
 #![allow(dead_code)]
 
 pub mod in_process;
@@ -28,8 +29,11 @@ pub const GYRO_HZ: f64 = 20.0;
 /// GPS heading minus gyro heading that the feeder plays: the correction the daemon must find.
 pub const TRUE_CORRECTION: f64 = 1.5;
 
+#[path = "../common/mod.rs"]
+pub mod common;
+
 #[allow(unused_imports)]
-pub use crate::common::{checksum, find_tool, hdt, nmea, require_tool, wait_until, Scratch};
+pub use common::{checksum, find_tool, hdt, nmea, require_tool, wait_until, Scratch};
 
 /// What the played Ashtech receiver sends after the heading: pitch, roll, MRMS, BRMS, then the
 /// reacquisition flag, good (0).
@@ -38,12 +42,12 @@ const ATT_TAIL: &str = "0.0390,-0.9052,0.0024,0.0144,0";
 /// The Ashtech `$PASHR,ATT` record (no line end) the played receiver sends `t` s into a run: time
 /// of week 300000 + `t`, GPS heading `heading`, the rest fixed and good.
 pub fn att(t: f64, heading: f64) -> String {
-    crate::common::pashr_att(&format!("{:.4}", 300_000.0 + t), heading, ATT_TAIL)
+    common::pashr_att(&format!("{:.4}", 300_000.0 + t), heading, ATT_TAIL)
 }
 
 /// The same receiver's record at time of week `tow` while it reacquires its ambiguities (flag 1).
 pub fn att_reacquiring(tow: f64, heading: f64) -> String {
-    crate::common::pashr_att(
+    common::pashr_att(
         &format!("{tow:.4}"),
         heading,
         "0.0390,-0.9052,0.0024,0.0144,1",
