@@ -474,13 +474,7 @@ const MEASURE: &str = r#"<script>
 
 #[test]
 fn chromium_finds_every_mark_inside_its_axes() {
-    let Some(browser) = chromium() else {
-        if std::env::var_os("CI").is_some() {
-            panic!("CI is set but chromium is not installed: the report rendering test must run");
-        }
-        eprintln!("\n\n*** SKIPPED chromium_finds_every_mark_inside_its_axes: chromium not found (apt-get install -y chromium) ***\n\n");
-        return;
-    };
+    let browser = chromium();
     let dir = Scratch::new("chromium-inside");
     let out = report_mid_minute(&dir.0);
     let page = std::fs::read_to_string(out.join("index.html")).unwrap();
