@@ -27,7 +27,7 @@ fn bench_engine(c: &mut Criterion) {
     let mut g = c.benchmark_group("engine");
     g.throughput(Throughput::Elements(3));
     g.bench_function("2 gyro + 1 attitude", |b| {
-        let mut e = Engine::new(&Config::default());
+        let mut e = Engine::new(&Config::default().engine_params());
         let mut t = 1_000_000_000_000_000i64;
         let mut i = 0usize;
         b.iter(|| {

@@ -107,7 +107,7 @@ fn main() {
     let mut best = f64::INFINITY;
     let mut total = 0;
     for _ in 0..3 {
-        let mut e = Engine::new(&Config::default());
+        let mut e = Engine::new(&Config::default().engine_params());
         let mut sink = std::io::sink();
         let start = Instant::now();
         replay(
@@ -138,7 +138,7 @@ fn main() {
 /// over the cores is the least any pipeline of them can take, and the engine alone the least
 /// its engine thread can: the replay's wall time is bounded below by the larger.
 fn stages(g: &std::path::Path, a: &std::path::Path) {
-    let probe = Engine::new(&Config::default());
+    let probe = Engine::new(&Config::default().engine_params());
     let opts = [Input::Gyro, Input::Attitude].map(|i| probe.parse_options(i));
     let open = || LogMerge::open(&[g.to_path_buf()], &[a.to_path_buf()]).unwrap();
     let mut best = [f64::INFINITY; 4];
@@ -151,7 +151,7 @@ fn stages(g: &std::path::Path, a: &std::path::Path) {
         let read = start.elapsed().as_secs_f64();
 
         let mut c = Chunk::default();
-        let mut e = Engine::new(&Config::default());
+        let mut e = Engine::new(&Config::default().engine_params());
         open().for_each(|t, input, stamp, line| {
             c.push(t, input, stamp, line);
             if c.lines.len() == CHUNK {

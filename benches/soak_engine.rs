@@ -88,7 +88,7 @@ fn main() {
 
     let base = LIVE.load(Relaxed);
     let mut sim = Simulator::new(cfg).unwrap();
-    let mut engine = Engine::new(&Config::default());
+    let mut engine = Engine::new(&Config::default().engine_params());
     let mut chunk: Vec<SimEvent> = Vec::with_capacity(CHUNK);
     let mut results: Vec<(gyrofix::sim::Truth, f64, gyrofix::engine::Source)> =
         Vec::with_capacity(CHUNK);

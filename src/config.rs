@@ -57,39 +57,9 @@ impl fmt::Display for Dur {
     }
 }
 
-/// Which GPS attitude format the attitude input carries.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum AttitudeFormat {
-    /// Whatever arrives; when several families arrive the one with quality figures wins.
-    #[default]
-    Auto,
-    Ashtech,
-    Posmv,
-    Seapath,
-    Hdt,
-}
+pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, ModelForm};
 
-/// Form of the heading-dependent error model (paper eq. 2).
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum ModelForm {
-    /// `(Θm − Θi)·|cos(h/2)| + Θi`, cusp at 180°.
-    Cos,
-    /// `(Θi − Θm)·|sin(h/2)| + Θm`, cusp at 0° (after the paper's power failure).
-    Sin,
-    /// Picks the form that fits the recent good steps better.
-    #[default]
-    Auto,
-}
-
-/// Lag of the gyro behind the GPS attitude: estimated, or fixed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Lag {
-    Auto,
-    Fixed(f64),
-}
-
+/// Lag is the engine's; how the file spells it is the configuration's.
 impl<'de> Deserialize<'de> for Lag {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         #[derive(Deserialize)]
@@ -122,21 +92,6 @@ impl<'de> Deserialize<'de> for Lag {
             }
         }
     }
-}
-
-/// How the estimator fills a GPS gap after a change of heading.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum EstimatorKind {
-    /// The paper's: `datafrac·previous + (1 − datafrac)·model(h)`, so after a large turn the
-    /// absolute model value replaces the data.
-    #[default]
-    Paper,
-    /// The paper's weights applied to the model's *change* of heading only:
-    /// `previous + (1 − datafrac)·(model(h) − model(h_previous))`, which keeps the offset the GPS
-    /// last saw (drift with time, latitude and temperature, which the model does not know) across
-    /// a turn. Identical to `paper` while the model matches the data.
-    Offset,
 }
 
 /// What the daemon emits before any correction exists.
@@ -513,6 +468,58 @@ impl fmt::Display for ConfigError {
 impl std::error::Error for ConfigError {}
 
 impl Config {
+    /// The engine's parameters, in its units: what `Engine::new` takes.
+    pub fn engine_params(&self) -> crate::engine::Params {
+        use crate::engine::params::{Correction, Params, Screening, Uncertainty};
+        let (s, c, u) = (&self.screening, &self.correction, &self.uncertainty);
+        Params {
+            gyro_allow_missing_checksum: self.gyro.allow_missing_checksum,
+            attitude_allow_missing_checksum: self.attitude.allow_missing_checksum,
+            attitude_format: self.attitude.format,
+            screening: Screening {
+                mrms_max: s.mrms_max,
+                brms_max: s.brms_max,
+                heading_sd_max: s.heading_sd_max,
+                aiding_min: s.aiding_min,
+                imu_ok: s.imu_ok.clone(),
+                seapath_quality_max: s.seapath_quality_max,
+                seapath_quality_age: s.seapath_quality_age.micros(),
+                pitch_max: s.pitch_max,
+                roll_max: s.roll_max,
+                outlier: s.outlier,
+                outlier_window: s.outlier_window,
+                max_turn_rate: s.max_turn_rate,
+                max_gyro_gap: s.max_gyro_gap.micros(),
+            },
+            correction: Correction {
+                step: c.step.micros(),
+                min_pairs: c.min_pairs,
+                model: c.model,
+                theta_m: c.theta_m,
+                theta_i: c.theta_i,
+                fit_window: c.fit_window.micros(),
+                coverage: c.coverage,
+                coverage_steps: c.coverage_steps,
+                gap_step: c.gap_step.micros(),
+                gps_window: c.gps_window.micros(),
+                gps_timeout: c.gps_timeout.micros(),
+                lag: c.lag,
+                lag_max_s: c.lag_max.as_secs_f64(),
+                restart_gap: c.restart_gap.micros(),
+                change_threshold: c.change_threshold,
+                change_steps: c.change_steps,
+                estimator: c.estimator,
+                apply_speed_error: c.apply_speed_error,
+                max_correction: c.max_correction,
+            },
+            uncertainty: Uncertainty {
+                gps_sd: u.gps_sd,
+                drift_per_hour: u.drift_per_hour,
+                model_sd: u.model_sd,
+            },
+        }
+    }
+
     /// Reads and validates a file.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
@@ -1160,6 +1167,15 @@ mod tests {
 
     fn parse(s: &str) -> Result<Config, ConfigError> {
         Config::parse(s, Path::new("test.toml"))
+    }
+
+    /// The engine's own defaults (for tests without a file) are the configuration's.
+    #[test]
+    fn the_default_config_composes_the_engines_default_params() {
+        assert_eq!(
+            Config::default().engine_params(),
+            crate::engine::Params::default()
+        );
     }
 
     #[test]

@@ -93,7 +93,7 @@ proptest! {
         let mut cfg = Config::default();
         cfg.correction.theta_m = Some(-1.0);
         cfg.correction.theta_i = Some(-2.0);
-        let mut e = Engine::new(&cfg);
+        let mut e = Engine::new(&cfg.engine_params());
         let mut t = DAY334;
         let mut out = SentenceBuf::default();
         let fmts = [
@@ -120,7 +120,7 @@ proptest! {
     #[test]
     fn random_bytes_through_framer_and_engine(bytes in proptest::collection::vec(any::<u8>(), 0..4096), cut in 1usize..64) {
         let mut framer = Framer::new(Framer::DEFAULT_MAX_LEN);
-        let mut e = Engine::new(&Config::default());
+        let mut e = Engine::new(&Config::default().engine_params());
         let mut out = SentenceBuf::default();
         let mut t = DAY334;
         let mut sentences = Vec::new();

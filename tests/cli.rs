@@ -256,7 +256,7 @@ fn replay_can_start_from_a_saved_state() {
     use gyrofix::config::Config;
     use gyrofix::engine::Engine;
     // A state from the first run over the Seapath 200; then the gyro log alone, from that state.
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let mut sink = Vec::new();
     gyrofix::replay::replay(
         &mut e,

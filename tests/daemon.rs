@@ -269,7 +269,7 @@ struct Replay {
 /// output in `fmt` would: what the daemon that wrote the logs must have sent.
 fn replay(cfg: &Config, fmt: &OutputFormat, dir: &Path) -> Replay {
     let mut merge = LogMerge::open(&logs(dir, "gyro"), &logs(dir, "attitude")).unwrap();
-    let mut engine = Engine::new(cfg);
+    let mut engine = Engine::new(&cfg.engine_params());
     let mut sentences = Vec::new();
     let mut last_correction = None;
     merge.for_each(|t, input, _, line| {

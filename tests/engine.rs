@@ -417,7 +417,7 @@ fn the_state_survives_a_restart_through_toml() {
     let text = toml::to_string(&state).unwrap();
     let back: EngineState = toml::from_str(&text).unwrap();
     assert_eq!(back, state);
-    let mut e = Engine::new(&cfg);
+    let mut e = Engine::new(&cfg.engine_params());
     e.restore(&back).unwrap();
     let c = e
         .handle(t + 5 * S, Input::Gyro, hdt("HE", 45.0).as_bytes())
@@ -427,10 +427,10 @@ fn the_state_survives_a_restart_through_toml() {
     // A foreign state is refused, not half-applied.
     let mut bad = state.clone();
     bad.version = 99;
-    assert!(Engine::new(&cfg).restore(&bad).is_err());
+    assert!(Engine::new(&cfg.engine_params()).restore(&bad).is_err());
     let mut wild = state;
     wild.anchor.as_mut().unwrap().correction = 1e9;
-    assert!(Engine::new(&cfg).restore(&wild).is_err());
+    assert!(Engine::new(&cfg.engine_params()).restore(&wild).is_err());
 }
 
 #[test]

@@ -18,7 +18,7 @@ const S330: &str = "NBP1406_s330-2014-08-01";
 const SEAP: &str = "NBP1406_seap-2014-08-01";
 
 fn run(cfg: &Config, attitude: &str) -> (Engine, ReplayCounts, String) {
-    let mut e = Engine::new(cfg);
+    let mut e = Engine::new(&cfg.engine_params());
     let mut out = Vec::new();
     let counts = replay(&mut e, &[data(GYRO)], &[data(attitude)], &mut out).unwrap();
     (e, counts, String::from_utf8(out).unwrap())
@@ -167,14 +167,20 @@ fn files_of_one_input_are_merged_in_time_order() {
     let cfg = Config::default();
     let mut whole = Vec::new();
     replay(
-        &mut Engine::new(&cfg),
+        &mut Engine::new(&cfg.engine_params()),
         &[data(GYRO)],
         &[data(S330)],
         &mut whole,
     )
     .unwrap();
     let mut split = Vec::new();
-    replay(&mut Engine::new(&cfg), &[pb, pa], &[data(S330)], &mut split).unwrap();
+    replay(
+        &mut Engine::new(&cfg.engine_params()),
+        &[pb, pa],
+        &[data(S330)],
+        &mut split,
+    )
+    .unwrap();
     assert!(whole == split, "split replay differs");
     std::fs::remove_dir_all(&dir).ok();
 }

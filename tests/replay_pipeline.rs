@@ -38,7 +38,7 @@ fn simulate(dir: &Path, hours: &str) {
 
 /// The one-thread reference: every line through `Engine::handle`, in `LogMerge`'s order.
 fn sequential(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String) {
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let mut csv = CSV_HEADER.as_bytes().to_vec();
     let mut rows = 0;
     let mut counts = LogMerge::open(gyro, attitude)
@@ -54,7 +54,7 @@ fn sequential(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String) {
 }
 
 fn threaded(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String, ReplayCounts) {
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let mut csv = Vec::new();
     let counts = replay(&mut e, gyro, attitude, &mut csv).unwrap();
     let summary = summary_line(&e, &counts);
@@ -200,7 +200,7 @@ fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
     std::fs::write(dir.join("mixed.log"), mixed).unwrap();
     let gyro = [dir.join("gyro.log")];
     let att = [dir.join("mixed.log")];
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let want = LogMerge::open(&gyro, &att)
         .unwrap()
         .for_each_corrected(|t, input, _, line| e.handle(t, input, line));
@@ -222,7 +222,7 @@ fn compass_headings_under_attitude_are_counted_the_same_on_threads() {
 
 #[test]
 fn a_missing_file_is_an_error_naming_it() {
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let err = replay(
         &mut e,
         &[PathBuf::from("/nonexistent/gyro.log")],
@@ -246,7 +246,7 @@ fn a_closed_output_ends_the_replay_with_an_error() {
     }
     let dir = scratch("pipeline-closed");
     simulate(&dir, "1");
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let err = replay(
         &mut e,
         &[dir.join("gyro.log")],
@@ -299,7 +299,7 @@ fn a_replay_across_clock_steps_gives_what_went_out_live() {
             .map(|s| s.1)
             .sum::<i64>()
     };
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let mut want = CSV_HEADER.as_bytes().to_vec();
     let (mut g, mut a) = (String::new(), String::new());
     let mut ts = [0u8; 27];
@@ -386,7 +386,7 @@ fn file_counts_and_warnings_are_the_same_on_threads() {
     let gyro_files = [dir.join("gyro.log"), dir.join("gps-as-gyro.log")];
     let att_files = [dir.join("a-bad.log")];
 
-    let mut e = Engine::new(&Config::default());
+    let mut e = Engine::new(&Config::default().engine_params());
     let mut want_csv = CSV_HEADER.as_bytes().to_vec();
     let want = LogMerge::open(&gyro_files, &att_files)
         .unwrap()

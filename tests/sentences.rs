@@ -3,7 +3,8 @@
 //! heading, a rejection with the reasons named, or ignored. Adding a line to the file is enough
 //! to test a new sentence.
 
-use gyrofix::config::{Config, ScreeningConfig};
+use gyrofix::config::Config;
+use gyrofix::engine::params::Screening;
 use gyrofix::engine::screen::{attitude_heading, screen};
 use gyrofix::engine::{Engine, Input};
 use gyrofix::sentence::{parse, ParseOptions, Sentence};
@@ -15,7 +16,7 @@ enum Outcome {
     Ignore,
 }
 
-fn attitude_outcome(line: &str, opts: ParseOptions, cfg: &ScreeningConfig) -> Outcome {
+fn attitude_outcome(line: &str, opts: ParseOptions, cfg: &Screening) -> Outcome {
     match parse(line.as_bytes(), opts) {
         Err(r) => Outcome::Reject(vec![r.as_str().to_string()]),
         Ok(s) => match attitude_heading(&s) {
@@ -36,7 +37,7 @@ fn attitude_outcome(line: &str, opts: ParseOptions, cfg: &ScreeningConfig) -> Ou
 fn gyro_outcome(line: &str, opts: ParseOptions) -> Outcome {
     let mut cfg = Config::default();
     cfg.gyro.allow_missing_checksum = opts.allow_missing_checksum;
-    let mut e = Engine::new(&cfg);
+    let mut e = Engine::new(&cfg.engine_params());
     match e.handle(0, Input::Gyro, line.as_bytes()) {
         Some(c) => Outcome::Heading(c.gyro_heading),
         None => {
@@ -68,7 +69,7 @@ fn outcome(role: &str, line: &str, opts: ParseOptions) -> Outcome {
     let cfg = Config::default();
     match role {
         "gyro" => gyro_outcome(line, opts),
-        "attitude" => attitude_outcome(line, opts, &cfg.screening),
+        "attitude" => attitude_outcome(line, opts, &cfg.engine_params().screening),
         "other" => other_outcome(line, opts),
         r => panic!("unknown role {r}"),
     }
@@ -163,11 +164,11 @@ fn the_paper_s_seapath_gate_rejects_reduced_quality() {
         ParseOptions::default(),
     )
     .unwrap();
-    let r = screen(&h, &cfg.screening, Some(&q));
+    let r = screen(&h, &cfg.engine_params().screening, Some(&q));
     assert_eq!(r.names().collect::<Vec<_>>(), vec!["heading quality"]);
     let normal = match parse(b"$PSXN,20,1,0,0,0*3A", ParseOptions::default()).unwrap() {
         Sentence::SeapathQuality(q) => q,
         s => panic!("{s:?}"),
     };
-    assert!(screen(&h, &cfg.screening, Some(&normal)).is_empty());
+    assert!(screen(&h, &cfg.engine_params().screening, Some(&normal)).is_empty());
 }

@@ -36,7 +36,7 @@ fn days_of_box_survey_in_flat_memory_still_tracking_the_truth() {
     };
     let before = live();
     let sim = Simulator::new(cfg).unwrap();
-    let mut engine = Engine::new(&Config::default());
+    let mut engine = Engine::new(&Config::default().engine_params());
     let mut heap_at_day_end = Vec::new();
     let mut day = 0;
     // Day 1 (from the start) and the last day, each scored against the truth.

@@ -676,7 +676,7 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
     let mut sources = [0u64; 4];
     let mut b = Bytes::new(data);
     let cfg = config(&mut b);
-    let mut e = Engine::new(&cfg);
+    let mut e = Engine::new(&cfg.engine_params());
     let mut t: Micros = 1_406_851_200_000_000; // 2014-08-01
     let mut gyro_h = 218.5f64;
     let mut budget = EVENT_BUDGET;
@@ -793,7 +793,7 @@ pub fn engine_run(data: &[u8]) -> [u64; 4] {
             }
             _ => {
                 let state = e.state(t);
-                let mut fresh = Engine::new(&cfg);
+                let mut fresh = Engine::new(&cfg.engine_params());
                 // A state that the engine itself saved must restore (or be refused cleanly).
                 if fresh.restore(&state).is_ok() {
                     e = fresh;

@@ -349,7 +349,7 @@ fn write_report(
     title: String,
     scored: String,
 ) -> Result<PathBuf, String> {
-    let mut engine = crate::engine::Engine::new(cfg);
+    let mut engine = crate::engine::Engine::new(&cfg.engine_params());
     if let Some(s) = warm {
         engine.restore(s)?;
     }

@@ -59,7 +59,7 @@ pub fn fit_days_counted(
     gyro: &[PathBuf],
     attitude: &[PathBuf],
 ) -> Result<(Vec<DayFit>, ReplayCounts), String> {
-    let mut engine = Engine::new(cfg);
+    let mut engine = Engine::new(&cfg.engine_params());
     engine.record_steps(true);
     let mut merge = LogMerge::open(gyro, attitude)?;
     let cov = Coverage {

@@ -46,7 +46,7 @@ impl LogArgs {
 
 /// An engine for `cfg`, started from a saved daemon state when one is given.
 pub fn engine_from(cfg: &Config, state: Option<&Path>) -> Result<Engine, String> {
-    let mut engine = Engine::new(cfg);
+    let mut engine = Engine::new(&cfg.engine_params());
     if let Some(p) = state {
         let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
         let state: EngineState = toml::from_str(&text)

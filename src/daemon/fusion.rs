@@ -531,7 +531,11 @@ mod tests {
     fn the_short_status_says_not_emitting_and_the_gps_age_grows() {
         let clock = OffsetClock::new(SystemClock);
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
+        let mut f = Fusion::new(
+            &cfg,
+            Engine::new(&cfg.engine_params()),
+            Arc::new(clock.clone()),
+        );
         let t = clock.utc();
         for k in 0..40 {
             let at = t + k * MICROS_PER_SEC / 10;
@@ -573,7 +577,11 @@ mod tests {
         use crate::daemon::output::{OutputQueue, OutputSink, OutputTask};
         use crate::daemon::Shutdown;
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock));
+        let mut f = Fusion::new(
+            &cfg,
+            Engine::new(&cfg.engine_params()),
+            Arc::new(SystemClock),
+        );
         let queue = OutputQueue::new(64);
         f.outputs.push(OutputSlot {
             name: "adcp".into(),

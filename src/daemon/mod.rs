@@ -403,7 +403,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     let notifier = notify::Notifier::new(notify);
 
     // The engine, with the state of the last run if it is good.
-    let mut engine = Engine::new(&cfg);
+    let mut engine = Engine::new(&cfg.engine_params());
     if let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) {
         match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
             Ok(Ok(())) => {
@@ -423,7 +423,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
                     clock.utc(),
                     &format!("refused by the engine: {e}"),
                 );
-                engine = Engine::new(&cfg);
+                engine = Engine::new(&cfg.engine_params());
             }
             Err(_) => {
                 state::set_aside(
@@ -431,7 +431,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
                     clock.utc(),
                     "the engine panicked restoring it",
                 );
-                engine = Engine::new(&cfg);
+                engine = Engine::new(&cfg.engine_params());
             }
         }
     }

@@ -125,7 +125,7 @@ pub fn warm_up(
 ) -> Result<(Engine, Warmup), String> {
     let wall = Instant::now();
     let sim_cfg = plan.warmup();
-    let mut engine = Engine::new(cfg);
+    let mut engine = Engine::new(&cfg.engine_params());
     let end = sim_cfg.end();
     let mut gyro_lines = 0;
     for ev in Simulator::new(sim_cfg)? {

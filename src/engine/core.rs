@@ -17,6 +17,7 @@ use super::fit::{fit, fit_auto, Coverage, StepObs};
 use super::gyro_track::GyroTrack;
 use super::lag::LagEstimator;
 use super::model::{ErrorModel, Form};
+use super::params::{EstimatorKind, Lag, ModelForm, Params};
 use super::robust::{robust_mean, RecentRing};
 use super::screen::{attitude_heading, quality_gated, screen, Family};
 use super::speed::speed_error;
@@ -24,7 +25,6 @@ use super::{
     Anchor, Corrected, EngineState, FitRecord, Input, Source, Stats, Status, STATE_VERSION,
 };
 use crate::angle::{diff, wrap360, CircularMean};
-use crate::config::{Config, EstimatorKind, Lag, ModelForm};
 use crate::sentence::{
     self, HeadingKind, Navigation, ParseOptions, Reject, SeapathQuality, Sentence,
 };
@@ -289,7 +289,7 @@ impl UnitCache {
 }
 
 pub struct Engine {
-    cfg: Config,
+    params: Params,
     gyro_opts: ParseOptions,
     att_opts: ParseOptions,
     step_len: Micros,
@@ -362,9 +362,9 @@ pub struct Engine {
 }
 
 impl Engine {
-    pub fn new(cfg: &Config) -> Engine {
-        let c = &cfg.correction;
-        let lag_max = c.lag_max.as_secs_f64();
+    pub fn new(params: &Params) -> Engine {
+        let c = &params.correction;
+        let lag_max = c.lag_max_s;
         let form = match c.model {
             ModelForm::Sin => Form::Sin,
             ModelForm::Cos | ModelForm::Auto => Form::Cos,
@@ -384,17 +384,17 @@ impl Engine {
         };
         Engine {
             gyro_opts: ParseOptions {
-                allow_missing_checksum: cfg.gyro.allow_missing_checksum,
+                allow_missing_checksum: params.gyro_allow_missing_checksum,
             },
             att_opts: ParseOptions {
-                allow_missing_checksum: cfg.attitude.allow_missing_checksum,
+                allow_missing_checksum: params.attitude_allow_missing_checksum,
             },
-            step_len: c.step.micros().max(MICROS_PER_SEC),
-            gap_step_len: c.gap_step.micros().max(MICROS_PER_SEC),
-            max_gap: cfg.screening.max_gyro_gap.micros(),
-            gps_timeout: c.gps_timeout.micros(),
-            restart_gap: c.restart_gap.micros(),
-            quality_age: cfg.screening.seapath_quality_age.micros(),
+            step_len: c.step.max(MICROS_PER_SEC),
+            gap_step_len: c.gap_step.max(MICROS_PER_SEC),
+            max_gap: params.screening.max_gyro_gap,
+            gps_timeout: c.gps_timeout,
+            restart_gap: c.restart_gap,
+            quality_age: params.screening.seapath_quality_age,
             coverage: Coverage {
                 within: c.coverage,
                 steps: c.coverage_steps,
@@ -421,15 +421,15 @@ impl Engine {
             pending: Fifo::with_capacity(64),
             lag_pending: Fifo::with_capacity(64),
             lag: LagEstimator::new(lag_max, 3600.0),
-            candidates: RecentRing::new(cfg.screening.outlier_window),
-            reference: RecentRing::new(cfg.screening.outlier_window),
+            candidates: RecentRing::new(params.screening.outlier_window),
+            reference: RecentRing::new(params.screening.outlier_window),
             outlier_since: None,
             window: GpsWindow {
                 pairs: VecDeque::new(),
                 inv_sqrt_n: 0.0,
                 sum: 0.0,
                 heading: (0.0, 0.0),
-                span: c.gps_window.micros(),
+                span: c.gps_window,
                 model: None,
                 resid: 0.0,
             },
@@ -459,7 +459,7 @@ impl Engine {
             last_source: Source::None,
             last_correction: None,
             last_uncertainty: None,
-            cfg: cfg.clone(),
+            params: params.clone(),
         }
     }
 
@@ -608,7 +608,7 @@ impl Engine {
     }
 
     fn applied_speed_term(&self) -> f64 {
-        if self.cfg.correction.apply_speed_error {
+        if self.params.correction.apply_speed_error {
             self.speed_term().unwrap_or(0.0)
         } else {
             0.0
@@ -638,7 +638,7 @@ impl Engine {
             self.ignored_attitude();
             return;
         };
-        if !family.allowed(self.cfg.attitude.format) {
+        if !family.allowed(self.params.attitude_format) {
             self.reject_line(Input::Attitude, "other format");
             return;
         }
@@ -664,7 +664,7 @@ impl Engine {
             self.reject_line(Input::Attitude, "quality stale");
             return;
         }
-        let reasons = screen(s, &self.cfg.screening, gate.as_ref());
+        let reasons = screen(s, &self.params.screening, gate.as_ref());
         if !reasons.is_empty() {
             for n in reasons.names() {
                 self.reject_line(Input::Attitude, n);
@@ -823,7 +823,7 @@ impl Engine {
         }
         self.steps.clear();
         self.change_run.clear();
-        let c = &self.cfg.correction;
+        let c = &self.params.correction;
         self.known = (c.theta_m.is_some(), c.theta_i.is_some());
         self.gyro.clear();
         self.smooth = None;
@@ -884,7 +884,7 @@ impl Engine {
         if self
             .gyro
             .rate(t_gyro)
-            .is_some_and(|r| r.abs() > self.cfg.screening.max_turn_rate)
+            .is_some_and(|r| r.abs() > self.params.screening.max_turn_rate)
         {
             return self.reject("turn rate");
         }
@@ -897,7 +897,7 @@ impl Engine {
             return self.reject("warming up");
         }
         let med = self.outlier_reference(t_att).unwrap_or(a);
-        if (a - med).abs() > self.cfg.screening.outlier {
+        if (a - med).abs() > self.params.screening.outlier {
             let since = *self.outlier_since.get_or_insert(t_att);
             if t_att - since < OUTLIER_HOLD {
                 return self.reject("outlier");
@@ -907,7 +907,7 @@ impl Engine {
             self.reference.clear();
             self.outlier_since = None;
             let med = self.candidates.median().unwrap_or(a);
-            if (a - med).abs() > self.cfg.screening.outlier {
+            if (a - med).abs() > self.params.screening.outlier {
                 return self.reject("outlier");
             }
         }
@@ -932,7 +932,7 @@ impl Engine {
         self.last_pair_t = Some(t_att);
         if let Some((c, inv_sqrt_n)) = self.window.correction() {
             let (sums, unit) = self.window.heading();
-            let sigma = self.cfg.uncertainty.gps_sd * inv_sqrt_n;
+            let sigma = self.params.uncertainty.gps_sd * inv_sqrt_n;
             self.set_anchor(
                 Anchor {
                     correction: c,
@@ -952,11 +952,11 @@ impl Engine {
     /// is beyond `max_correction` (or NaN): no gyro is off by that much.
     fn a_ghdg(&self, gps: f64, gyro: f64) -> Option<f64> {
         let a = diff(gps, gyro) - self.applied_speed_term();
-        (a.abs() <= self.cfg.correction.max_correction).then_some(a)
+        (a.abs() <= self.params.correction.max_correction).then_some(a)
     }
 
     fn outlier_min(&self) -> usize {
-        OUTLIER_MIN.min(self.cfg.screening.outlier_window)
+        OUTLIER_MIN.min(self.params.screening.outlier_window)
     }
 
     /// The median an a-ghdg at `t` is judged against: of the accepted ones while they are
@@ -984,10 +984,9 @@ impl Engine {
         let Some(a) = self.a_ghdg(gps, h) else {
             return false;
         };
-        let slack =
-            self.gyro.rate(at).map_or(0.0, f64::abs) * self.cfg.correction.lag_max.as_secs_f64();
+        let slack = self.gyro.rate(at).map_or(0.0, f64::abs) * self.params.correction.lag_max_s;
         self.outlier_reference(t)
-            .is_none_or(|m| (a - m).abs() <= self.cfg.screening.outlier + slack)
+            .is_none_or(|m| (a - m).abs() <= self.params.screening.outlier + slack)
     }
 
     fn gps_fresh(&self, t: Micros) -> bool {
@@ -998,7 +997,7 @@ impl Engine {
 
     fn model_sd(&self) -> f64 {
         self.model_rms
-            .unwrap_or(self.cfg.uncertainty.model_sd)
+            .unwrap_or(self.params.uncertainty.model_sd)
             .max(0.05)
     }
 
@@ -1030,10 +1029,10 @@ impl Engine {
     fn estimate(&self, t: Micros, h: (f64, f64)) -> Option<(f64, Source, f64, f64)> {
         if self.gps_fresh(t) {
             let (c, inv_sqrt_n) = self.window.correction_at(h.1, self.usable_model())?;
-            let sigma = self.cfg.uncertainty.gps_sd * inv_sqrt_n;
+            let sigma = self.params.uncertainty.gps_sd * inv_sqrt_n;
             return Some((c, Source::Gps, 1.0, sigma));
         }
-        let u = &self.cfg.uncertainty;
+        let u = &self.params.uncertainty;
         let drift =
             |a: &Anchor| u.drift_per_hour * ((t - a.gps_time).max(0) as f64 * (1.0 / 3.6e9));
         match (self.anchor, self.usable_model()) {
@@ -1041,7 +1040,7 @@ impl Engine {
                 let f = self.datafrac_from(h);
                 let w = a.data_weight * f;
                 let here = m.value_unit(h.1);
-                let c = match self.cfg.correction.estimator {
+                let c = match self.params.correction.estimator {
                     EstimatorKind::Paper => blend(f, a.correction, here),
                     EstimatorKind::Offset => {
                         a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
@@ -1132,7 +1131,7 @@ impl Engine {
         let speed = self.speed_term();
         let (correction, source, uncertainty) = match self.estimate(t, h) {
             Some((c, src, _, sd)) => {
-                let bound = self.cfg.correction.max_correction;
+                let bound = self.params.correction.max_correction;
                 (
                     (c + self.applied_speed_term()).clamp(-bound, bound),
                     src,
@@ -1163,7 +1162,7 @@ impl Engine {
         let mid = start + self.step_len / 2;
         let mut observed = None;
         let mut fitted = false;
-        if acc.pairs.len() >= self.cfg.correction.min_pairs as usize {
+        if acc.pairs.len() >= self.params.correction.min_pairs as usize {
             let mut v = acc.pairs.clone();
             if let (Some((mean, _, _)), Some(h)) =
                 (robust_mean(&mut v, 0.2), acc.pair_heading.mean())
@@ -1203,13 +1202,14 @@ impl Engine {
         // A run of steps far from the model is a change of the gyro's curve (the paper's power
         // failure, day 334 → 335): fit from the run alone from then on.
         if let Some(m) = self.usable_model() {
-            if (obs.correction - m.value(obs.heading)).abs() > self.cfg.correction.change_threshold
+            if (obs.correction - m.value(obs.heading)).abs()
+                > self.params.correction.change_threshold
             {
                 self.change_run.push(obs);
             } else {
                 self.change_run.clear();
             }
-            if self.change_run.len() >= self.cfg.correction.change_steps {
+            if self.change_run.len() >= self.params.correction.change_steps {
                 // A new curve: what the old one said about headings not sailed since is void,
                 // so hold the data there until the new steps cover them.
                 self.reject("curve change");
@@ -1222,7 +1222,7 @@ impl Engine {
         } else {
             self.steps.push_back(obs);
         }
-        let horizon = obs.t - self.cfg.correction.fit_window.micros();
+        let horizon = obs.t - self.params.correction.fit_window;
         while self.steps.front().is_some_and(|s| s.t < horizon) {
             self.steps.pop_front();
         }
@@ -1234,13 +1234,13 @@ impl Engine {
             return;
         }
         let steps = self.steps.make_contiguous();
-        let result = match self.cfg.correction.model {
+        let result = match self.params.correction.model {
             ModelForm::Auto => fit_auto(steps, self.form, self.model, self.coverage),
             ModelForm::Cos => fit(steps, Form::Cos, self.model, self.coverage),
             ModelForm::Sin => fit(steps, Form::Sin, self.model, self.coverage),
         };
         let Some(f) = result else { return };
-        let bound = self.cfg.correction.max_correction;
+        let bound = self.params.correction.max_correction;
         if !(f.model.theta_m.abs() <= bound && f.model.theta_i.abs() <= bound) {
             return self.reject("fit out of bounds");
         }
@@ -1328,7 +1328,7 @@ impl Engine {
                 state.version
             ));
         }
-        let bound = self.cfg.correction.max_correction;
+        let bound = self.params.correction.max_correction;
         let ok = |v: f64| v.is_finite() && v.abs() <= bound;
         if let Some(a) = &state.anchor {
             if !(ok(a.correction)
@@ -1345,7 +1345,7 @@ impl Engine {
             }
         }
         if let Some(l) = state.lag_s {
-            if !(l.is_finite() && l.abs() <= self.cfg.correction.lag_max.as_secs_f64()) {
+            if !(l.is_finite() && l.abs() <= self.params.correction.lag_max_s) {
                 return Err("lag out of range".into());
             }
         }
@@ -1356,7 +1356,7 @@ impl Engine {
         }
         if let Some(m) = state.model {
             // A form fixed by the configuration wins over a saved one.
-            let form = match self.cfg.correction.model {
+            let form = match self.params.correction.model {
                 ModelForm::Cos => Form::Cos,
                 ModelForm::Sin => Form::Sin,
                 ModelForm::Auto => m.form,
@@ -1405,7 +1405,6 @@ mod tests {
 #[cfg(test)]
 mod screening_and_state_tests {
     use super::*;
-    use crate::config::{Config, Lag};
 
     const S: Micros = MICROS_PER_SEC;
     const T0: Micros = 722_995_200 * S; // 1992-11-29, a multiple of 60 s
@@ -1423,8 +1422,8 @@ mod screening_and_state_tests {
             wrap360(h)
         ))
     }
-    fn fixed() -> Config {
-        let mut c = Config::default();
+    fn fixed() -> Params {
+        let mut c = Params::default();
         c.correction.lag = Lag::Fixed(0.0);
         c
     }
@@ -1501,7 +1500,7 @@ mod screening_and_state_tests {
         let yaw = |s: f64| 250.0 + 2.0 * (s * 0.7).sin() + 0.8 * (s * 1.9).sin();
         let mut lags = Vec::new();
         for spikes in [false, true] {
-            let mut e = Engine::new(&Config::default());
+            let mut e = Engine::new(&Params::default());
             let mut out = Vec::new();
             run(
                 &mut e,
@@ -1571,7 +1570,7 @@ mod screening_and_state_tests {
                 (s - 300.0).min(180.0)
             }
         };
-        let errors = |cfg: &Config| {
+        let errors = |cfg: &Params| {
             let mut e = Engine::new(cfg);
             let mut out = Vec::new();
             let gyro = |s: f64| course(s) - m.value(course(s));

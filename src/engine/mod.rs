@@ -9,11 +9,13 @@ pub mod fit;
 pub mod gyro_track;
 pub mod lag;
 pub mod model;
+pub mod params;
 pub mod robust;
 pub mod screen;
 pub mod speed;
 
 pub use self::core::{Engine, StepRecord, CLOCK_BACK};
+pub use self::params::Params;
 
 use crate::sentence::format::SentenceBuf;
 use crate::sentence::{HeadingKind, Talker};
@@ -211,25 +213,6 @@ impl Corrected {
             self.corrected_heading,
             fmt.decimals,
         );
-    }
-}
-
-impl OutputFormat {
-    /// The format an `[[output]]` table asks for.
-    pub fn from_config(o: &crate::config::OutputConfig) -> OutputFormat {
-        use crate::config::OutputSentence;
-        OutputFormat {
-            sentence: match o.sentence {
-                OutputSentence::Mirror => None,
-                OutputSentence::Hdt => Some(SentenceChoice::Hdt),
-                OutputSentence::Ths => Some(SentenceChoice::Ths),
-            },
-            talker: match o.talker.as_bytes() {
-                [a, b] => Some(Talker([*a, *b])),
-                _ => None,
-            },
-            decimals: o.decimals,
-        }
     }
 }
 

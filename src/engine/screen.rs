@@ -4,7 +4,7 @@
 //! pitch/roll limits. (The outlier screen against the recent median needs the gyro, so it
 //! happens after pairing, in the engine.)
 
-use crate::config::{AttitudeFormat, ScreeningConfig};
+use super::params::{AttitudeFormat, Screening};
 use crate::sentence::{SeapathQuality, Sentence, ThsMode};
 
 /// Set of reasons a record failed; a record can fail several at once and each is counted.
@@ -126,7 +126,7 @@ fn rms_fails(v: Option<f64>, max: f64) -> bool {
 
 /// Checks a record's own quality figures. `gate` is the latest Seapath quality record still
 /// young enough to apply; it gates Seapath `$PSXN,23` and the plain HDT of the same input.
-pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>) -> Reasons {
+pub fn screen(s: &Sentence, cfg: &Screening, gate: Option<&SeapathQuality>) -> Reasons {
     let mut r = Reasons::default();
     let (pitch, roll) = match s {
         Sentence::Ashtech(a) => {
@@ -188,10 +188,9 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Config;
     use crate::sentence::{parse, ParseOptions};
 
-    fn reasons(line: &[u8], cfg: &ScreeningConfig) -> Reasons {
+    fn reasons(line: &[u8], cfg: &Screening) -> Reasons {
         screen(&parse(line, ParseOptions::default()).unwrap(), cfg, None)
     }
 
@@ -199,7 +198,7 @@ mod tests {
     /// good; the same record with its RMS figures empty has nothing to be trusted on.
     #[test]
     fn empty_rms_figures_fail_their_limits_and_an_empty_roll_does_not() {
-        let cfg = Config::default().screening;
+        let cfg = Screening::default();
         assert!(reasons(
             b"$PASHR,ATT,310080.0,248.57,+04.22,,0.0027,0.0000,0*2B",
             &cfg
@@ -214,9 +213,11 @@ mod tests {
 
     #[test]
     fn an_infinite_rms_limit_checks_nothing() {
-        let mut cfg = Config::default().screening;
-        cfg.mrms_max = f64::INFINITY;
-        cfg.brms_max = f64::INFINITY;
+        let cfg = Screening {
+            mrms_max: f64::INFINITY,
+            brms_max: f64::INFINITY,
+            ..Screening::default()
+        };
         assert!(reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,,,0*2E", &cfg).is_empty());
         let flagged = reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,,,1*2F", &cfg);
         assert_eq!(flagged.names().collect::<Vec<_>>(), ["reacquisition flag"]);

@@ -45,7 +45,7 @@ pub struct Drive {
 impl Drive {
     pub fn new(cfg: &Config) -> Self {
         Drive {
-            engine: Engine::new(cfg),
+            engine: Engine::new(&cfg.engine_params()),
             out: Vec::new(),
         }
     }
