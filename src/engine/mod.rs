@@ -3,19 +3,29 @@
 //! daemon, the replay, the simulator and the tests all drive this same state machine.
 
 mod core;
+#[cfg(test)]
+mod engine_tests;
 pub mod estimator;
 mod fifo;
 pub mod fit;
+mod gate;
 pub mod gyro_track;
+mod holdover;
 pub mod lag;
 pub mod model;
+mod outlier;
 pub mod params;
 pub mod robust;
+mod saved;
 pub mod screen;
 pub mod speed;
+mod steps;
+mod tally;
+mod window;
 
-pub use self::core::{Engine, StepRecord, CLOCK_BACK};
+pub use self::core::{Engine, CLOCK_BACK};
 pub use self::params::Params;
+pub use self::steps::StepRecord;
 
 use crate::sentence::format::SentenceBuf;
 use crate::sentence::{HeadingKind, Talker};

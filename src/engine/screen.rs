@@ -61,20 +61,28 @@ impl Reasons {
 /// The family an attitude record belongs to. When one input carries several (a Seapath sends
 /// `$PSXN,23` and `$INHDT` with the same heading), the family with quality figures wins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Family {
+pub enum AttitudeFamily {
     Hdt = 0,
     Seapath = 1,
     Ashtech = 2,
     PosMv = 3,
 }
 
-impl Family {
+impl AttitudeFamily {
+    /// Every family, in the order of their values.
+    pub const ALL: [AttitudeFamily; 4] = [
+        AttitudeFamily::Hdt,
+        AttitudeFamily::Seapath,
+        AttitudeFamily::Ashtech,
+        AttitudeFamily::PosMv,
+    ];
+
     /// Higher is preferred.
     pub fn priority(&self) -> u8 {
         match self {
-            Family::Hdt => 0,
-            Family::Seapath => 1,
-            Family::Ashtech | Family::PosMv => 2,
+            AttitudeFamily::Hdt => 0,
+            AttitudeFamily::Seapath => 1,
+            AttitudeFamily::Ashtech | AttitudeFamily::PosMv => 2,
         }
     }
 
@@ -83,22 +91,25 @@ impl Family {
         matches!(
             (format, self),
             (AttitudeFormat::Auto, _)
-                | (AttitudeFormat::Ashtech, Family::Ashtech)
-                | (AttitudeFormat::Posmv, Family::PosMv)
-                | (AttitudeFormat::Seapath, Family::Seapath | Family::Hdt)
-                | (AttitudeFormat::Hdt, Family::Hdt)
+                | (AttitudeFormat::Ashtech, AttitudeFamily::Ashtech)
+                | (AttitudeFormat::Posmv, AttitudeFamily::PosMv)
+                | (
+                    AttitudeFormat::Seapath,
+                    AttitudeFamily::Seapath | AttitudeFamily::Hdt
+                )
+                | (AttitudeFormat::Hdt, AttitudeFamily::Hdt)
         )
     }
 }
 
 /// An attitude record's heading and family, if the sentence is one.
-pub fn attitude_heading(s: &Sentence) -> Option<(f64, Family)> {
+pub fn attitude_heading(s: &Sentence) -> Option<(f64, AttitudeFamily)> {
     match s {
-        Sentence::Ashtech(a) => Some((a.heading, Family::Ashtech)),
-        Sentence::PosMv(p) => Some((p.heading, Family::PosMv)),
-        Sentence::SeapathAttitude(p) => Some((p.heading, Family::Seapath)),
+        Sentence::Ashtech(a) => Some((a.heading, AttitudeFamily::Ashtech)),
+        Sentence::PosMv(p) => Some((p.heading, AttitudeFamily::PosMv)),
+        Sentence::SeapathAttitude(p) => Some((p.heading, AttitudeFamily::Seapath)),
         Sentence::Hdt { heading, .. } | Sentence::Ths { heading, .. } => {
-            Some((*heading, Family::Hdt))
+            Some((*heading, AttitudeFamily::Hdt))
         }
         _ => None,
     }

@@ -1,0 +1,294 @@
+//! The hold-over estimate: the correction while GPS is absent. The paper's estimator is applied
+//! between the *anchor* (the last GPS correction, or the last gap step's estimate) and the
+//! current, lightly smoothed gyro heading, so a course change inside a gap moves the correction
+//! towards the model at once, not at the end of a step. At each gap step the estimate becomes
+//! the new anchor: the paper's recursion
+//! `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
+
+use super::estimator::{blend, datafrac_unit};
+use super::model::ErrorModel;
+use super::params::{EstimatorKind, Params};
+use super::window::heading_degrees;
+use super::{Anchor, Source};
+use crate::angle::CircularMean;
+use crate::time::Micros;
+
+/// Time constant of the heading smoothing the real-time estimator uses: long enough that wave
+/// yaw does not jitter the correction, short against any course change.
+const HEADING_SMOOTHING_S: f64 = 10.0;
+
+/// `1 − e^(−x)`, the weight of a new sample in the heading smoothing. Arrival stamps jitter, so
+/// the interval is new nearly every sentence; at the usual x (under 0.05: 20 ms to 500 ms over
+/// 10 s) five terms of the series are within 3e-11 of it, without a libm call.
+#[inline]
+fn smoothing_weight(x: f64) -> f64 {
+    if (0.0..0.05).contains(&x) {
+        x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0)))))
+    } else {
+        1.0 - (-x).exp()
+    }
+}
+
+/// The correction for one gyro heading, and what it rests on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Estimate {
+    /// Degrees, without the speed-error term.
+    pub(super) correction: f64,
+    pub(super) source: Source,
+    /// Weight left on the GPS data (1 at GPS, 0 for the model alone).
+    pub(super) data_weight: f64,
+    /// One-sigma uncertainty, degrees.
+    pub(super) sigma: f64,
+}
+
+pub(super) struct Holdover {
+    /// The correction the estimator carries on from.
+    anchor: Option<Anchor>,
+    /// The unit vector of the anchor's heading, set with it (see [`Holdover::set_anchor`]).
+    anchor_unit: (f64, f64),
+    /// The window's heading sums the anchor's heading in degrees is still to be worked out
+    /// from (see [`Holdover::anchor`]), when the GPS set it.
+    anchor_heading_sums: Option<(f64, f64)>,
+    /// When the current gap step began, and the mean gyro heading over it.
+    gap_start: Option<Micros>,
+    gap_heading: CircularMean,
+    /// Gap step length.
+    gap_step_len: Micros,
+    /// The smoothed heading's (sin, cos), when it was last updated, and the last smoothing
+    /// weight with the interval it is for.
+    smooth: Option<(f64, f64)>,
+    smooth_t: Micros,
+    smooth_alpha: (Micros, f64),
+}
+
+impl Holdover {
+    /// No anchor yet; gap steps of `gap_step_len`.
+    pub(super) fn new(gap_step_len: Micros) -> Self {
+        Holdover {
+            anchor: None,
+            anchor_unit: (0.0, 1.0),
+            anchor_heading_sums: None,
+            gap_start: None,
+            gap_heading: CircularMean::default(),
+            gap_step_len,
+            smooth: None,
+            smooth_t: 0,
+            smooth_alpha: (0, 1.0),
+        }
+    }
+
+    /// Sets the anchor with the unit vector of its heading, which the estimator works with.
+    pub(super) fn set_anchor(&mut self, a: Anchor, unit: (f64, f64)) {
+        self.anchor = Some(a);
+        self.anchor_unit = unit;
+        self.anchor_heading_sums = None;
+    }
+
+    /// Sets the anchor from the GPS window: its heading in degrees is left as the window's
+    /// heading `sums` until someone asks ([`Holdover::anchor`]), since only a saved state does.
+    pub(super) fn set_gps_anchor(&mut self, a: Anchor, unit: (f64, f64), sums: (f64, f64)) {
+        self.set_anchor(a, unit);
+        self.anchor_heading_sums = Some(sums);
+    }
+
+    /// Drops the anchor (before a restored one is set).
+    pub(super) fn clear_anchor(&mut self) {
+        self.anchor = None;
+    }
+
+    /// The anchor as stored: its heading may not be worked out yet (NaN; see
+    /// [`Holdover::anchor`]).
+    pub(super) fn raw_anchor(&self) -> Option<Anchor> {
+        self.anchor
+    }
+
+    /// The anchor, with its heading in degrees (worked out here if the GPS window set it).
+    pub(super) fn anchor(&self) -> Option<Anchor> {
+        let mut a = self.anchor?;
+        if let Some(sums) = self.anchor_heading_sums {
+            a.heading = heading_degrees(sums);
+        }
+        Some(a)
+    }
+
+    /// The clock stepped to `t` from `before`: the gap step restarts, and the GPS behind the
+    /// anchor keeps its age, measured from the new clock, since that says how far the
+    /// correction may have drifted since.
+    pub(super) fn clock_stepped(&mut self, t: Micros, before: Micros) {
+        self.gap_start = None;
+        if let Some(a) = self.anchor.as_mut() {
+            let age = if before == i64::MIN {
+                0
+            } else {
+                before.saturating_sub(a.gps_time).max(0)
+            };
+            a.gps_time = t.saturating_sub(age);
+        }
+    }
+
+    /// Forgets the smoothed heading (the gyro restarted).
+    pub(super) fn forget_heading(&mut self) {
+        self.smooth = None;
+    }
+
+    /// `datafrac` of the change from the anchor's heading to the heading `(sh, ch)`.
+    fn datafrac_from(&self, (sh, ch): (f64, f64)) -> f64 {
+        let (sa, ca) = self.anchor_unit;
+        datafrac_unit(sh * ca - ch * sa, ch * ca + sh * sa)
+    }
+
+    /// The correction at `t`, GPS being absent, for the gyro heading with unit vector `h`
+    /// (sin, cos), from the anchor and the usable `model` whose error is `model_sd`. Unit
+    /// vectors, not degrees: in a gap this runs on every gyro sentence, and the paper's
+    /// formulas need only the sine and cosine.
+    pub(super) fn estimate(
+        &self,
+        t: Micros,
+        h: (f64, f64),
+        model: Option<ErrorModel>,
+        model_sd: f64,
+        p: &Params,
+    ) -> Option<Estimate> {
+        let u = &p.uncertainty;
+        let drift =
+            |a: &Anchor| u.drift_per_hour * ((t - a.gps_time).max(0) as f64 * (1.0 / 3.6e9));
+        match (self.anchor, model) {
+            (Some(a), Some(m)) => {
+                let f = self.datafrac_from(h);
+                let w = a.data_weight * f;
+                let here = m.value_unit(h.1);
+                let c = match p.correction.estimator {
+                    EstimatorKind::Paper => blend(f, a.correction, here),
+                    EstimatorKind::Offset => {
+                        a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
+                    }
+                };
+                let source = if f == 0.0 {
+                    Source::Model
+                } else {
+                    Source::Estimator
+                };
+                let sigma =
+                    (a.gps_sigma.powi(2) + drift(&a).powi(2) + ((1.0 - w) * model_sd).powi(2))
+                        .sqrt();
+                Some(Estimate {
+                    correction: c,
+                    source,
+                    data_weight: w,
+                    sigma,
+                })
+            }
+            (Some(a), None) => {
+                // No model yet: hold the last GPS value; a course change makes it less certain.
+                let w = a.data_weight * self.datafrac_from(h);
+                let sigma =
+                    (a.gps_sigma.powi(2) + drift(&a).powi(2) + ((1.0 - w) * u.model_sd).powi(2))
+                        .sqrt();
+                Some(Estimate {
+                    correction: a.correction,
+                    source: Source::Estimator,
+                    data_weight: w,
+                    sigma,
+                })
+            }
+            (None, Some(m)) => Some(Estimate {
+                correction: m.value_unit(h.1),
+                source: Source::Model,
+                data_weight: 0.0,
+                sigma: (model_sd.powi(2) + 0.5f64.powi(2)).sqrt(),
+            }),
+            (None, None) => None,
+        }
+    }
+
+    /// Inside a GPS gap (`fresh` false), every gap step the estimate at the gap step's mean
+    /// heading becomes the anchor: the paper's recursion
+    /// `c(n) = datafrac·c(n−1) + (1 − datafrac)·model(h(n))`, at the paper's time scale
+    /// (recursing more often would count every small wander of heading as a step, and forget
+    /// the GPS value that much faster).
+    pub(super) fn gap_step(
+        &mut self,
+        t: Micros,
+        unit: (f64, f64),
+        fresh: bool,
+        model: Option<ErrorModel>,
+        model_sd: f64,
+        p: &Params,
+    ) {
+        if fresh || self.anchor.is_none() {
+            self.gap_start = None;
+            self.gap_heading = CircularMean::default();
+            return;
+        }
+        let start = *self.gap_start.get_or_insert(t);
+        self.gap_heading.add_unit(unit);
+        if t - start < self.gap_step_len {
+            return;
+        }
+        if let (Some(a), Some(h)) = (self.anchor, self.gap_heading.mean()) {
+            let unit = h.to_radians().sin_cos();
+            if let Some(e) = self.estimate(t, unit, model, model_sd, p) {
+                self.set_anchor(
+                    Anchor {
+                        correction: e.correction,
+                        heading: h,
+                        source: e.source,
+                        data_weight: e.data_weight,
+                        ..a
+                    },
+                    unit,
+                );
+            }
+        }
+        self.gap_start = Some(t);
+        self.gap_heading = CircularMean::default();
+    }
+
+    /// Takes the gyro heading with unit vector `(s, c)` at `t` into the smoothed heading.
+    pub(super) fn smooth_heading(&mut self, t: Micros, (s, c): (f64, f64)) {
+        const RESTART_US: Micros = (HEADING_SMOOTHING_S * 3.0 * 1e6) as Micros;
+        let dt_us = (t - self.smooth_t).max(0);
+        // A gyro sends at a fixed rate: the weight is worked out once per interval length,
+        // and used from where it was just worked out rather than read back from `self`.
+        let a = if self.smooth_alpha.0 == dt_us {
+            self.smooth_alpha.1
+        } else {
+            let w = smoothing_weight(dt_us as f64 * (1e-6 / HEADING_SMOOTHING_S));
+            self.smooth_alpha = (dt_us, w);
+            w
+        };
+        self.smooth = Some(match self.smooth {
+            Some((ps, pc)) if dt_us < RESTART_US => (ps + a * (s - ps), pc + a * (c - pc)),
+            _ => (s, c),
+        });
+        self.smooth_t = t;
+    }
+
+    /// The smoothed heading as a unit vector, or `fallback` before there is one.
+    pub(super) fn smoothed(&self, fallback: (f64, f64)) -> (f64, f64) {
+        match self.smooth {
+            Some((s, c)) if s * s + c * c > 1e-12 => {
+                let k = 1.0 / (s * s + c * c).sqrt();
+                (s * k, c * k)
+            }
+            _ => fallback,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::smoothing_weight;
+
+    #[test]
+    fn smoothing_weight_is_one_minus_exp() {
+        for k in 0..=2000 {
+            let x = k as f64 * 1e-4; // 0 to 0.2, both sides of the series' range
+            let want = -(-x).exp_m1();
+            let got = smoothing_weight(x);
+            assert!((got - want).abs() <= 3e-11, "{x}: {got} {want}");
+        }
+        assert_eq!(smoothing_weight(0.0), 0.0);
+        assert!((smoothing_weight(30.0) - 1.0).abs() < 1e-12);
+    }
+}

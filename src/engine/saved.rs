@@ -1,0 +1,95 @@
+//! The saved state: what the engine hands the daemon to keep across a restart (the anchor, the
+//! usable model, the estimated lag, the fit history), and how it takes a saved one back,
+//! refusing one that does not fit this configuration.
+
+use super::core::Engine;
+use super::model::{ErrorModel, Form};
+use super::params::ModelForm;
+use super::steps::FIT_HISTORY;
+use super::{Anchor, EngineState, STATE_VERSION};
+use crate::angle::wrap360;
+use crate::time::Micros;
+
+impl Engine {
+    /// The state to save at `now`.
+    pub fn state(&self, now: Micros) -> EngineState {
+        EngineState {
+            version: STATE_VERSION,
+            saved_at: now,
+            anchor: self.holdover.anchor(),
+            model: self.curve.usable(),
+            lag_s: self
+                .pairing
+                .fixed_lag
+                .is_none()
+                .then(|| self.pairing.lag.estimate())
+                .flatten(),
+            fits: self.curve.fits.iter().cloned().collect(),
+        }
+    }
+
+    /// Restores a saved state; a state that does not fit (version, values out of range) is refused.
+    pub fn restore(&mut self, state: &EngineState) -> Result<(), String> {
+        if state.version != STATE_VERSION {
+            return Err(format!(
+                "state version {} (this gyrofix writes {STATE_VERSION})",
+                state.version
+            ));
+        }
+        let bound = self.params.correction.max_correction;
+        let ok = |v: f64| v.is_finite() && v.abs() <= bound;
+        if let Some(a) = &state.anchor {
+            if !(ok(a.correction)
+                && a.heading.is_finite()
+                && (0.0..=1.0).contains(&a.data_weight)
+                && a.gps_sigma.is_finite())
+            {
+                return Err("anchor correction out of range".into());
+            }
+        }
+        if let Some(m) = &state.model {
+            if !(ok(m.theta_m) && ok(m.theta_i)) {
+                return Err("model parameters out of range".into());
+            }
+        }
+        if let Some(l) = state.lag_s {
+            if !(l.is_finite() && l.abs() <= self.params.correction.lag_max_s) {
+                return Err("lag out of range".into());
+            }
+        }
+        self.holdover.clear_anchor();
+        if let Some(a) = state.anchor {
+            let heading = wrap360(a.heading);
+            self.holdover
+                .set_anchor(Anchor { heading, ..a }, heading.to_radians().sin_cos());
+        }
+        if let Some(m) = state.model {
+            // A form fixed by the configuration wins over a saved one.
+            let form = match self.params.correction.model {
+                ModelForm::Cos => Form::Cos,
+                ModelForm::Sin => Form::Sin,
+                ModelForm::Auto => m.form,
+            };
+            self.curve.latest = Some(ErrorModel { form, ..m });
+            self.curve.known = (true, true);
+            self.curve.form = form;
+        }
+        if let Some(l) = state.lag_s {
+            if self.pairing.fixed_lag.is_none() {
+                self.pairing.lag.seed(l);
+            }
+        }
+        self.curve.fits = state
+            .fits
+            .iter()
+            .rev()
+            .take(FIT_HISTORY)
+            .rev()
+            .cloned()
+            .collect();
+        self.curve.fitted_at = self.curve.fits.back().map(|f| f.at);
+        // Only a start from the state: an engine that has seen the gyro measures its own gaps.
+        self.clock.restored_at = self.clock.last_gyro_t.is_none().then_some(state.saved_at);
+        Ok(())
+    }
+}
