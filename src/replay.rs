@@ -439,7 +439,7 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
     let s = engine.stats();
     let mut line = format!(
         "summary: gyro_lines={} attitude_lines={} gyro_accepted={} attitude_records={} pairs={} accepted={} rows={} bad_log_lines={}",
-        s.gyro_lines, s.attitude_lines, s.gyro_accepted, s.attitude_records, s.pairs, s.accepted, counts.rows, counts.bad_log_lines
+        s.gyro_lines, s.attitude_lines, s.gyro_accepted, s.attitude_records, s.pairs, s.pairs_accepted, counts.rows, counts.bad_log_lines
     );
     let _ = write!(line, " lag_s={:.3}", engine.lag_s());
     match engine.accepted_mean_sd() {
@@ -448,7 +448,7 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
         }
         None => line.push_str(" mean_correction=nan sd_correction=nan"),
     }
-    if let Some(m) = engine.model() {
+    if let Some(m) = engine.usable_model() {
         let _ = write!(
             line,
             " form={} theta_m={:.3} theta_i={:.3}",

@@ -228,7 +228,7 @@ fn no_pairing_while_turning_fast_or_across_gyro_gaps() {
             .unwrap_or(0)
             > 50
     );
-    assert_eq!(d.engine.stats().accepted, 0);
+    assert_eq!(d.engine.stats().pairs_accepted, 0);
     // Gyro every 5 s only: attitude between samples is not paired.
     let mut d = Drive::new(&fixed_lag_cfg());
     for i in 0..100 {
@@ -245,7 +245,7 @@ fn no_pairing_while_turning_fast_or_across_gyro_gaps() {
             .unwrap_or(0)
             > 90
     );
-    assert_eq!(d.engine.stats().accepted, 0);
+    assert_eq!(d.engine.stats().pairs_accepted, 0);
 }
 
 #[test]
@@ -311,7 +311,7 @@ fn auto_notices_the_power_failure_change_of_curve() {
             let h = legs[k % 4];
             t = sail(&mut d, t, 1800.0, &|_| h, &err_of(curve), &|_| true);
         }
-        let m = d.engine.model().unwrap();
+        let m = d.engine.usable_model().unwrap();
         assert_eq!(m.form, curve.form, "{m:?}");
         assert!(
             (m.theta_m - curve.theta_m).abs() < 0.1 && (m.theta_i - curve.theta_i).abs() < 0.1,
@@ -330,7 +330,7 @@ fn learn_the_curve_then_hold_on_000(d: &mut Drive) -> (Micros, f64) {
         let h = legs[k % 4];
         t = sail(d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
     }
-    let m = d.engine.model().expect("the curve learnt");
+    let m = d.engine.usable_model().expect("the curve learnt");
     t = sail(d, t, 600.0, &|_| 0.0, &err_of(CURVE334), &|_| true);
     let held = d.last().correction;
     assert!(
@@ -356,7 +356,7 @@ fn a_gyro_restart_stops_predicting_from_the_old_curve() {
     assert!((c.correction - held).abs() < 0.01, "{c:?}: held {held}");
     assert!(d.engine.stats().rejected.contains_key("gyro restart"));
     assert_eq!(
-        d.engine.model(),
+        d.engine.usable_model(),
         None,
         "no curve in force until one is fitted again"
     );
@@ -391,7 +391,7 @@ fn a_restart_after_a_power_cut_stops_predicting_from_the_old_curve() {
     assert!((c.correction - held).abs() < 0.01, "{c:?}: held {held}");
     assert_eq!(d.engine.stats().rejected.get("gyro restart"), Some(&1));
     assert_eq!(
-        d.engine.model(),
+        d.engine.usable_model(),
         None,
         "no curve in force until one is fitted again"
     );
@@ -399,7 +399,7 @@ fn a_restart_after_a_power_cut_stops_predicting_from_the_old_curve() {
     let d = back_after(60);
     let c = d.last();
     assert!(!d.engine.stats().rejected.contains_key("gyro restart"));
-    assert_eq!(d.engine.model(), state.model);
+    assert_eq!(d.engine.usable_model(), state.model);
     assert!((c.correction - held).abs() > 1.0, "{c:?}: held {held}");
 }
 
@@ -588,7 +588,7 @@ fn box_then_day335(gap: i64, marked: bool) -> (ErrorModel, gyrofix::engine::Stat
         let h = legs[k % 4];
         t = sail(&mut d, t, 1800.0, &|_| h, &err_of(day335), &|_| true);
     }
-    (d.engine.model().unwrap(), d.engine.stats())
+    (d.engine.usable_model().unwrap(), d.engine.stats())
 }
 
 const DAY335_COS: (f64, f64) = (-2.77, -1.34);
@@ -637,7 +637,7 @@ fn a_seapath_that_stops_reporting_its_quality_is_not_trusted() {
     let heading = nmea("PSXN,23,0.1,0.2,103.00,0.0");
     a_minute_at_10_hz(&mut d, &hdt("HE", 100.0), |_| heading.clone());
     let st = d.engine.stats();
-    assert_eq!(st.accepted, 0, "{:?}", st.rejected);
+    assert_eq!(st.pairs_accepted, 0, "{:?}", st.rejected);
     assert_eq!(st.rejected.get("heading quality").copied(), Some(10));
     assert_eq!(st.rejected.get("quality stale").copied(), Some(110));
     for i in 600..1200i64 {
@@ -684,7 +684,7 @@ fn a_seapath_whose_quality_records_cannot_be_read_is_not_trusted() {
             }
         }
         let st = d.engine.stats();
-        assert_eq!(st.accepted, 0, "{garbled}: {:?}", st.rejected);
+        assert_eq!(st.pairs_accepted, 0, "{garbled}: {:?}", st.rejected);
         assert_eq!(
             st.rejected.get("bad quality record").copied(),
             Some(60),

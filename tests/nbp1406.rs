@@ -101,9 +101,9 @@ fn check(attitude: &str) {
     let (mean, _, n) = independent(attitude, lag);
     let (ours, sd) = e.accepted_mean_sd().unwrap();
     assert!(
-        n > 600 && s.accepted as f64 > 0.9 * n as f64,
+        n > 600 && s.pairs_accepted as f64 > 0.9 * n as f64,
         "accepted {} of {n}",
-        s.accepted
+        s.pairs_accepted
     );
     assert!(
         (ours - mean).abs() < 0.02,

@@ -66,7 +66,7 @@ pub fn fit_days_counted(
         within: cfg.correction.coverage,
         steps: cfg.correction.coverage_steps,
     };
-    let mut prior: Option<ErrorModel> = engine.model();
+    let mut prior: Option<ErrorModel> = engine.usable_model();
     let mut rows = Vec::new();
     let mut acc: Option<DayAcc> = None;
     let finish = |acc: DayAcc, prior: &mut Option<ErrorModel>, rows: &mut Vec<DayFit>| {

@@ -74,7 +74,7 @@ impl AttitudeWatch {
 
     /// Called every tick with the engine's counters.
     pub fn check(&mut self, now: Instant, stats: &Stats) -> Option<Notice> {
-        if stats.accepted != self.start.accepted {
+        if stats.pairs_accepted != self.start.pairs_accepted {
             let quiet = now.saturating_duration_since(self.since);
             let notice = self.warned.then_some(Notice::Used { after: quiet });
             self.restart(now, stats);
@@ -143,7 +143,7 @@ mod tests {
     fn engine_stats(accepted: u64, attitude_lines: u64, rejected: &[(&'static str, u64)]) -> Stats {
         // The gyro at twice the attitude's rate.
         Stats {
-            accepted,
+            pairs_accepted: accepted,
             attitude_lines,
             gyro_accepted: 2 * attitude_lines,
             rejected: rejected.iter().copied().collect(),
@@ -196,7 +196,7 @@ mod tests {
         );
         assert_eq!(w.check(t0 + Duration::from_secs(900), &s), None);
         // A pair accepted: said once, and the next stretch starts there.
-        s.accepted = 101;
+        s.pairs_accepted = 101;
         let back = t0 + Duration::from_secs(1000);
         assert_eq!(
             w.check(back, &s),
@@ -240,7 +240,7 @@ mod tests {
         let mut s = engine_stats(0, 0, &[]);
         let mut w = AttitudeWatch::new(AFTER, t0, &s);
         for k in 1..100u64 {
-            s.accepted = k;
+            s.pairs_accepted = k;
             s.attitude_lines = 2 * k;
             assert_eq!(w.check(t0 + Duration::from_secs(10 * k), &s), None);
         }

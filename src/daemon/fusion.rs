@@ -302,7 +302,7 @@ impl Fusion {
                 );
                 s += &format!(
                     "gyro_lines={} attitude_lines={} gyro_accepted={} pairs={} accepted={} ignored={} rejected={{",
-                    stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.accepted, stats.ignored
+                    stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.pairs_accepted, stats.ignored
                 );
                 let r: Vec<String> = stats
                     .rejected
@@ -442,7 +442,7 @@ impl Fusion {
             attitude_lines: stats.attitude_lines,
             attitude_records: stats.attitude_records,
             pairs: stats.pairs,
-            accepted: stats.accepted,
+            accepted: stats.pairs_accepted,
             ignored: stats.ignored,
             rejected: owned(&stats.rejected),
         };

@@ -194,8 +194,9 @@ impl Engine {
         })
     }
 
-    /// The model in force: both parameters known from the data or the configuration.
-    pub fn model(&self) -> Option<ErrorModel> {
+    /// The model the engine predicts with: both parameters known from the data or the
+    /// configuration. (The status shows the latest model, which may have one still unknown.)
+    pub fn usable_model(&self) -> Option<ErrorModel> {
         self.curve.usable()
     }
 
@@ -539,7 +540,7 @@ impl Engine {
         {
             return;
         }
-        self.stats.accepted += 1;
+        self.stats.pairs_accepted += 1;
         let Welford(n, mean, m2) = &mut self.welford;
         *n += 1;
         let d = a - *mean;

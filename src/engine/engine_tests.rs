@@ -238,9 +238,9 @@ fn one_configured_theta_is_not_a_model() {
     c.correction.theta_m = Some(-1.11);
     let e = Engine::new(&c);
     assert_eq!(
-        e.model(),
+        e.usable_model(),
         None,
         "Θi was never given, yet the model is {:?}",
-        e.model()
+        e.usable_model()
     );
 }

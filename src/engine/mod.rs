@@ -110,8 +110,10 @@ pub struct Stats {
     pub attitude_records: u64,
     /// Attitude records paired with the interpolated gyro.
     pub pairs: u64,
-    /// Pairs that passed every screen and feed the correction.
-    pub accepted: u64,
+    /// Pairs that passed every screen and feed the correction (`accepted` in the status and
+    /// the replay summary, which keep their names).
+    #[serde(rename = "accepted")]
+    pub pairs_accepted: u64,
     /// Lines or records dropped, by reason (`checksum`, `brms`, `outlier`, `turn rate`, ...).
     pub rejected: std::collections::BTreeMap<&'static str, u64>,
     /// The part of `rejected` that is about one gyro line itself (a bad checksum, a malformed

@@ -187,7 +187,7 @@ pub fn collect(
     ticker.done();
     c.bad_log_lines = counts.bad_log_lines;
     c.summary = crate::replay::summary_line(&engine, &counts);
-    c.final_model = engine.model();
+    c.final_model = engine.usable_model();
     c.lag_s = engine.lag_s();
     c.counts = counts;
     Ok(c)
