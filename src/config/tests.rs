@@ -261,8 +261,8 @@ fn change_threshold_is_positive() {
     }
 }
 
-/// Found by a review: a number too large for its type is refused by the TOML reader before
-/// serde has a path, and the error named the line but no key.
+/// A number too large for its type is refused by the TOML reader before serde has a path:
+/// the key is still named, from its line.
 #[test]
 fn a_number_too_large_for_its_type_names_its_key() {
     rejected(
@@ -279,10 +279,9 @@ fn a_number_too_large_for_its_type_names_its_key() {
     );
 }
 
-/// Found by a review feeding slips and absurd values: each was accepted, and each made the
-/// daemon quietly wrong (`gps_timeout = "10h"` labelled 30 h of GPS outages `gps` with an
-/// uncertainty of 0.005° while the error was 0.78° RMS) or abort at start (a queue of 10^10
-/// entries is a 1.2 TB allocation).
+/// Slips and absurd values are refused: each would make the daemon quietly wrong (GPS outages
+/// labelled `gps`) or abort at start (a queue allocated at a size no machine has).
+/// One table of cases, a row per slip, hence the length.
 #[test]
 fn slips_and_absurd_values_are_refused_naming_the_key() {
     for (text, line, key, why) in [

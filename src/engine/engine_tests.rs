@@ -96,7 +96,7 @@ fn clock_step_back_keeps_the_gps_age() {
 }
 
 /// Ambiguity errors that the a-ghdg screens reject must not reach the lag estimator either:
-/// one record a minute 40° off put the lag at −2.1 s (correlation 0.93) when they did.
+/// a few records far off would otherwise dominate its correlation and move the lag.
 #[test]
 fn ambiguity_errors_do_not_stop_the_lag_estimate() {
     let yaw = |s: f64| 250.0 + 2.0 * (s * 0.7).sin() + 0.8 * (s * 1.9).sin();
@@ -153,8 +153,8 @@ fn a_minute_of_wrong_ambiguity_does_not_move_the_correction() {
 }
 
 /// With GPS present through a turn and a model known (day 334's, as yesterday's fit would
-/// give it), the correction follows the heading-dependent error: the plain 60-s mean of
-/// a-ghdg lagged it by up to 0.44° (RMS 0.22°) over a 1°/s turn from 000° to 180°.
+/// give it), the correction follows the heading-dependent error rather than lagging it by
+/// half the window, as the plain mean of a-ghdg does.
 #[test]
 fn gps_present_through_a_turn_follows_the_curve() {
     let m = ErrorModel {

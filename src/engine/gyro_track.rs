@@ -30,8 +30,8 @@ struct Sample {
     heading: f64,
     /// The short way from the previous sample's heading to this one, degrees per microsecond
     /// (0 for the first): [`GyroTrack::at_many`] interpolates a hundred instants per record
-    /// with a multiplication each, where a division and two wraps per instant were (24 M of the
-    /// lag estimator's 179 M instructions on a 4-h log). Worked out once a sample, at 20 Hz.
+    /// with a multiplication each, rather than a division and two wraps per instant. Worked out
+    /// once a sample, at 20 Hz.
     slope: f64,
 }
 
