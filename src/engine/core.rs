@@ -88,6 +88,7 @@ struct LastCorrection {
     uncertainty: Option<f64>,
 }
 
+/// The correction engine: one per gyro, fed every line of both inputs in time order.
 pub struct Engine {
     pub(super) params: Params,
     stats: Stats,
