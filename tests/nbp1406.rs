@@ -20,7 +20,7 @@ const S330: &str = "NBP1406_s330-2014-08-01";
 const SEAP: &str = "NBP1406_seap-2014-08-01";
 
 fn run(cfg: &Config, attitude: &str) -> (Engine, ReplayCounts, String) {
-    let mut e = Engine::new(cfg);
+    let mut e = Engine::new(&cfg.engine_params());
     let mut out = Vec::new();
     let counts = replay(&mut e, &[data(GYRO)], &[data(attitude)], &mut out).unwrap();
     (e, counts, String::from_utf8(out).unwrap())
@@ -103,9 +103,9 @@ fn check(attitude: &str) {
     let (mean, _, n) = independent(attitude, lag);
     let (ours, sd) = e.accepted_mean_sd().unwrap();
     assert!(
-        n > 600 && s.accepted as f64 > 0.9 * n as f64,
+        n > 600 && s.pairs_accepted as f64 > 0.9 * n as f64,
         "accepted {} of {n}",
-        s.accepted
+        s.pairs_accepted
     );
     assert!(
         (ours - mean).abs() < 0.02,
@@ -168,13 +168,19 @@ fn files_of_one_input_are_merged_in_time_order() {
     let cfg = Config::default();
     let mut whole = Vec::new();
     replay(
-        &mut Engine::new(&cfg),
+        &mut Engine::new(&cfg.engine_params()),
         &[data(GYRO)],
         &[data(S330)],
         &mut whole,
     )
     .unwrap();
     let mut split = Vec::new();
-    replay(&mut Engine::new(&cfg), &[pb, pa], &[data(S330)], &mut split).unwrap();
+    replay(
+        &mut Engine::new(&cfg.engine_params()),
+        &[pb, pa],
+        &[data(S330)],
+        &mut split,
+    )
+    .unwrap();
     assert!(whole == split, "split replay differs");
 }

@@ -302,7 +302,7 @@ impl Fusion {
                 );
                 s += &format!(
                     "gyro_lines={} attitude_lines={} gyro_accepted={} pairs={} accepted={} ignored={} rejected={{",
-                    stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.accepted, stats.ignored
+                    stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.pairs_accepted, stats.ignored
                 );
                 let r: Vec<String> = stats
                     .rejected
@@ -442,7 +442,7 @@ impl Fusion {
             attitude_lines: stats.attitude_lines,
             attitude_records: stats.attitude_records,
             pairs: stats.pairs,
-            accepted: stats.accepted,
+            accepted: stats.pairs_accepted,
             ignored: stats.ignored,
             rejected: owned(&stats.rejected),
         };
@@ -531,7 +531,11 @@ mod tests {
     fn the_short_status_says_not_emitting_and_the_gps_age_grows() {
         let clock = OffsetClock::new(SystemClock);
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
+        let mut f = Fusion::new(
+            &cfg,
+            Engine::new(&cfg.engine_params()),
+            Arc::new(clock.clone()),
+        );
         let t = clock.utc();
         for k in 0..40 {
             let at = t + k * MICROS_PER_SEC / 10;
@@ -573,7 +577,11 @@ mod tests {
         use crate::daemon::output::{OutputQueue, OutputSink, OutputTask};
         use crate::daemon::Shutdown;
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock));
+        let mut f = Fusion::new(
+            &cfg,
+            Engine::new(&cfg.engine_params()),
+            Arc::new(SystemClock),
+        );
         let queue = OutputQueue::new(64);
         f.outputs.push(OutputSlot {
             name: "adcp".into(),

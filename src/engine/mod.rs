@@ -3,17 +3,29 @@
 //! daemon, the replay, the simulator and the tests all drive this same state machine.
 
 mod core;
+#[cfg(test)]
+mod engine_tests;
 pub mod estimator;
 mod fifo;
 pub mod fit;
+mod gate;
 pub mod gyro_track;
+mod holdover;
 pub mod lag;
 pub mod model;
+mod outlier;
+pub mod params;
 pub mod robust;
+mod saved;
 pub mod screen;
 pub mod speed;
+mod steps;
+mod tally;
+mod window;
 
-pub use self::core::{Engine, StepRecord, CLOCK_BACK};
+pub use self::core::{Engine, CLOCK_BACK};
+pub use self::params::Params;
+pub use self::steps::StepRecord;
 
 use crate::sentence::format::SentenceBuf;
 use crate::sentence::{HeadingKind, Talker};
@@ -98,8 +110,10 @@ pub struct Stats {
     pub attitude_records: u64,
     /// Attitude records paired with the interpolated gyro.
     pub pairs: u64,
-    /// Pairs that passed every screen and feed the correction.
-    pub accepted: u64,
+    /// Pairs that passed every screen and feed the correction (`accepted` in the status and
+    /// the replay summary, which keep their names).
+    #[serde(rename = "accepted")]
+    pub pairs_accepted: u64,
     /// Lines or records dropped, by reason (`checksum`, `brms`, `outlier`, `turn rate`, ...).
     pub rejected: std::collections::BTreeMap<&'static str, u64>,
     /// The part of `rejected` that is about one gyro line itself (a bad checksum, a malformed
@@ -211,25 +225,6 @@ impl Corrected {
             self.corrected_heading,
             fmt.decimals,
         );
-    }
-}
-
-impl OutputFormat {
-    /// The format an `[[output]]` table asks for.
-    pub fn from_config(o: &crate::config::OutputConfig) -> OutputFormat {
-        use crate::config::OutputSentence;
-        OutputFormat {
-            sentence: match o.sentence {
-                OutputSentence::Mirror => None,
-                OutputSentence::Hdt => Some(SentenceChoice::Hdt),
-                OutputSentence::Ths => Some(SentenceChoice::Ths),
-            },
-            talker: match o.talker.as_bytes() {
-                [a, b] => Some(Talker([*a, *b])),
-                _ => None,
-            },
-            decimals: o.decimals,
-        }
     }
 }
 

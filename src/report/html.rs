@@ -143,7 +143,7 @@ pub fn index(
     row(
         &mut b,
         "pairs accepted (passed every screen)",
-        s.accepted.to_string(),
+        s.pairs_accepted.to_string(),
     );
     row(
         &mut b,

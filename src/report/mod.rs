@@ -195,7 +195,7 @@ pub fn collect(
     c.bad_log_lines = counts.bad_log_lines;
     c.stats = engine.stats();
     c.accepted_mean_sd = engine.accepted_mean_sd();
-    c.final_model = engine.model();
+    c.final_model = engine.usable_model();
     c.last_engine_fit = engine.fits().last().cloned();
     c.lag_s = engine.lag_s();
     c.counts = counts;
