@@ -7,7 +7,7 @@ mod daemon_support;
 use daemon_support::*;
 use gyrofix::config::Config;
 use gyrofix::daemon::clock::Clock;
-use gyrofix::daemon::fusion::emits;
+use gyrofix::daemon::engine_task::emits;
 use gyrofix::daemon::input::InputSource;
 use gyrofix::daemon::output::{output_format, OutputSink, OutputSpec};
 use gyrofix::daemon::status::Snapshot;

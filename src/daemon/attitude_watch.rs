@@ -9,7 +9,7 @@
 //! naming what happened to them; and once when pairs are accepted again. Only while the gyro
 //! sends: without it nothing could pair, and the stopped output is reported already.
 //!
-//! Pure: the fusion task passes in the monotonic time and the engine's counters every tick.
+//! Pure: the engine task passes in the monotonic time and the engine's counters every tick.
 
 use crate::engine::Stats;
 use std::collections::BTreeMap;

@@ -6,7 +6,7 @@
 //! lines and partial lines after a reconnect are dropped and counted, never fatal.
 //!
 //! **Timestamps and order.** A sentence is stamped when the read that completes it returns, i.e.
-//! when its last byte has arrived. Stamping and sending into the one channel the fusion task reads
+//! when its last byte has arrived. Stamping and sending into the one channel the engine task reads
 //! happen together under one lock ([`Inlet`]). Without the lock the gyro task could take stamp
 //! t1, the attitude task t2 > t1 and send first, and the engine would see t2 before t1, while a
 //! replay (which merges the two raw logs by timestamp) would feed t1 first: the replay would no
@@ -48,7 +48,7 @@ pub const STEP_TOLERANCE: Micros = 1_000_000;
 const BACKOFF_START: Duration = Duration::from_millis(100);
 const BACKOFF_MAX: Duration = Duration::from_secs(5);
 
-/// One received sentence, as the fusion task and the raw log see it.
+/// One received sentence, as the engine task and the raw log see it.
 #[derive(Debug)]
 pub struct Event {
     pub t: Micros,
@@ -56,7 +56,7 @@ pub struct Event {
     /// From `$` up to, not including, CR LF.
     pub line: Vec<u8>,
     /// When the line arrived, on the monotonic clock: its heading's age is counted from here,
-    /// so a fusion task held up (a blocking journal or notify socket) cannot send it out as new.
+    /// so an engine task held up (a blocking journal or notify socket) cannot send it out as new.
     pub arrived: Instant,
 }
 
@@ -91,7 +91,7 @@ pub struct InputCounters {
     pub bad_bytes: AtomicU64,
     pub partial: AtomicU64,
     pub opens: AtomicU64,
-    /// Sentences dropped because the fusion task's queue was full.
+    /// Sentences dropped because the engine task's queue was full.
     pub dropped: AtomicU64,
     /// The line's [`LineState`], for `gyrofix status`.
     pub state: AtomicU8,
@@ -202,7 +202,7 @@ fn step_threshold(monotonic: Micros) -> Micros {
     STEP_TOLERANCE.max(monotonic / 1000)
 }
 
-/// The single entrance to the fusion task: stamps a sentence and enqueues it in one step.
+/// The single entrance to the engine task: stamps a sentence and enqueues it in one step.
 #[derive(Clone)]
 pub struct Inlet {
     clock: Arc<dyn Clock>,
@@ -226,7 +226,7 @@ impl Inlet {
         }
     }
 
-    /// Stamps `line` now and sends it to the fusion task. Never blocks on the fusion task: a full
+    /// Stamps `line` now and sends it to the engine task. Never blocks on the engine task: a full
     /// queue drops the sentence (counted in `counters.dropped`).
     ///
     /// A step of the clock forward since the last line goes first, as a marker line on the gyro

@@ -2,7 +2,7 @@
 //! to `/run/systemd/journal/socket` from a non-blocking socket of its own.
 //!
 //! Not the `tracing-journald` crate: its socket is a blocking one it keeps to itself, and the
-//! fusion task logs from the loop that emits the heading. A journald that is not reading (busy
+//! engine task logs from the loop that emits the heading. A journald that is not reading (busy
 //! flushing to a slow disk, rotating, being restarted) leaves its socket's queue full after
 //! `net.unix.max_dgram_qlen` datagrams (10 by default), and every blocking send after that
 //! would hold the heading back until it reads again: the failure the notifier (`notify.rs`) was

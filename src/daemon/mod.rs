@@ -3,20 +3,20 @@
 //!
 //! Tasks (one job each, in the modules of the same names):
 //! - [`input`]: one task per input line: open, frame, timestamp, reopen on loss;
-//! - [`fusion`]: owns the engine; formats the corrected sentence for every output;
+//! - [`engine_task`]: owns the engine; formats the corrected sentence for every output;
 //! - [`output`]: one task per output (serial, UDP, stdout) behind its own bounded queue;
 //! - [`rawlog`]: a writer thread for the per-day raw logs, warning before their disk is full
 //!   ([`disk_space`]);
 //! - [`state`]: a writer thread for the engine state, and its loading at start;
 //! - [`status`]: the read-only status socket `gyrofix status` asks; it reads the snapshot the
-//!   fusion task publishes every second, so no client can delay the heading;
+//!   engine task publishes every second, so no client can delay the heading;
 //! - [`notify`]: systemd notifications; [`journal`]: logging to journald, never blocking;
 //!   [`clock`]: the clock seam; [`limit`]: rate-limited warnings;
 //!   [`line_budget`]: the wire time of a serial output.
 //!
 //! ```text
 //!  gyro line ──┐ stamp+send under one lock          ┌─> queue ─> output task (serial)
-//!              ├──────────────> fusion (Engine) ────┼─> queue ─> output task (udp)
+//!              ├──────────────> engine task ────────┼─> queue ─> output task (udp)
 //!  att. line ──┘                   │   │            └─> queue ─> output task (stdout)
 //!                                  │   └─ try_send ─> raw-log thread (files per day)
 //!                                  └─ every interval ─> state thread (atomic TOML)
@@ -29,7 +29,7 @@
 //! place of SIGTERM, and a tap of every emitted [`crate::engine::Corrected`] for a scorer. The same tasks, channels and engine run either way; [`run`] is the daemon
 //! with everything taken from the configuration.
 //!
-//! **Shutdown** (SIGTERM, SIGINT, or the stop signal): `STOPPING=1`, the inputs stop, the fusion
+//! **Shutdown** (SIGTERM, SIGINT, or the stop signal): `STOPPING=1`, the inputs stop, the engine
 //! task handles what was already stamped, the state is saved, the raw logs are flushed and
 //! fsynced; every step has a deadline so the whole takes well under 2 s. SIGHUP reopens the raw
 //! logs (for logrotate).
@@ -37,7 +37,7 @@
 pub mod attitude_watch;
 pub mod clock;
 pub mod disk_space;
-pub mod fusion;
+pub mod engine_task;
 pub mod input;
 pub mod journal;
 pub mod limit;
@@ -60,7 +60,7 @@ use std::time::Duration;
 use tokio::sync::watch;
 use tracing::{error, info, warn};
 
-/// Events stamped but not yet handled by the fusion task before inputs start dropping.
+/// Events stamped but not yet handled by the engine task before inputs start dropping.
 pub const EVENT_QUEUE: usize = 4096;
 
 /// A handle on the shutdown signal, cloned into every task.
@@ -135,9 +135,9 @@ impl Default for Edges {
     }
 }
 
-/// What a run ended with.
+/// What a run ended with: the last status line, for the demo and the tests to check.
 #[derive(Debug, Clone)]
-pub struct Report {
+pub struct RunSummary {
     /// The last status line.
     pub status: String,
 }
@@ -351,7 +351,7 @@ fn serial_source(
 }
 
 /// The daemon with its edges given: see the module documentation.
-pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
+pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
     let Edges {
         clock,
         gyro,
@@ -442,7 +442,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     let shutdown = Shutdown::new(stop_rx);
 
     // Outputs first: READY=1 means they are open (or known to be missing and waited for).
-    let mut fusion = fusion::Fusion::new(&cfg, engine, clock.clone());
+    let mut fusion = engine_task::EngineTask::new(&cfg, engine, clock.clone());
     fusion.status_interval = status_interval;
     fusion.tap = corrected;
     let mut status_task = None;
@@ -457,7 +457,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         }
     }
     // A task that panics reports it here; the daemon then stops with an error, for systemd to
-    // restart it: an input or output dead in a daemon whose fusion task still feeds the watchdog
+    // restart it: an input or output dead in a daemon whose engine task still feeds the watchdog
     // would never come back.
     let (died_tx, mut died_rx) = tokio::sync::mpsc::unbounded_channel::<String>();
     let mut readies = Vec::new();
@@ -466,7 +466,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         let queue = OutputQueue::new(spec.queue);
         let (ready, ready_rx) = tokio::sync::oneshot::channel();
         readies.push(ready_rx);
-        fusion.outputs.push(fusion::OutputSlot {
+        fusion.outputs.push(engine_task::OutputSlot {
             name: spec.name.clone(),
             format: spec.format,
             queue: queue.clone(),
@@ -486,7 +486,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         ));
     }
     let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
-    // READY=1 once the outputs are open, and before the fusion task's first WATCHDOG=1.
+    // READY=1 once the outputs are open, and before the engine task's first WATCHDOG=1.
     notifier.ready();
     notifier.status("running; waiting for the gyro");
 
@@ -615,7 +615,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     info!("stopped");
     match died {
         Some(what) => Err(format!("the {what} task panicked")),
-        None => Ok(Report { status }),
+        None => Ok(RunSummary { status }),
     }
 }
 
@@ -670,7 +670,7 @@ async fn futures_join(rxs: Vec<tokio::sync::oneshot::Receiver<()>>) {
     }
 }
 
-/// A panic hook that reports through tracing at a limited rate: the fusion task catches engine
+/// A panic hook that reports through tracing at a limited rate: the engine task catches engine
 /// panics and carries on, and a panic on every sentence must not flood the journal.
 pub fn install_panic_hook() {
     use std::sync::atomic::{AtomicU64, Ordering::Relaxed};

@@ -1,10 +1,10 @@
 //! systemd notifications (`sd_notify`): `READY=1` once the outputs are open, `WATCHDOG=1` from
-//! the fusion task's own tick (so it stops when the loop that emits the heading stops, and
+//! the engine task's own tick (so it stops when the loop that emits the heading stops, and
 //! systemd restarts us), `STATUS=` lines a person sees in `systemctl status`, `STOPPING=1` at
 //! shutdown. Without `NOTIFY_SOCKET` (not under systemd) every call is a no-op.
 //!
 //! The socket is our own and non-blocking, not the `sd-notify` crate's blocking send: the
-//! fusion task sends from the loop that emits the heading, and a notify socket nobody reads
+//! engine task sends from the loop that emits the heading, and a notify socket nobody reads
 //! (PID 1 busy: a long `daemon-reload`) fills after ten datagrams (`net.unix.max_dgram_qlen`),
 //! after which every blocking send would hold the heading back until PID 1 reads again. A
 //! notification that does not fit is dropped: PID 1 is not listening then anyway.

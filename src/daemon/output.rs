@@ -1,7 +1,7 @@
 //! One task per output: serial line, UDP (unicast or multicast), stdout, or a channel (demo,
 //! tests), each fed by its own bounded queue.
 //!
-//! The fusion task formats the corrected sentence for every output (each with its own
+//! The engine task formats the corrected sentence for every output (each with its own
 //! [`OutputFormat`]) and pushes it into that output's [`OutputQueue`] without waiting: a full
 //! queue drops its oldest sentence (counted), so a slow, blocked or missing output never delays
 //! the engine or the other outputs. An output writes a sentence as soon as it is queued; one that
@@ -12,7 +12,7 @@
 //! one whose write had begun when the port blocked (flow control, a stalled USB adapter, a hung
 //! reader on a virtual port) would go out whenever the port unblocks, seconds late. So each write
 //! is bounded by what is left of its sentence's freshness (`stale_after` from when its gyro line
-//! arrived, not from when it was queued: a fusion task held up would otherwise queue old headings
+//! arrived, not from when it was queued: an engine task held up would otherwise queue old headings
 //! as new). A write that runs out is abandoned and counted in `dropped_stale`; on a tty, the kernel's output
 //! buffer, all of it older still, is discarded (`tcflush(TCOFLUSH)`); and the next write starts
 //! with CR LF, because the abandoned one, or the discarded buffer, may have left half a sentence

@@ -3,7 +3,7 @@
 //! `2026-12-13T09:17:54.123456Z $HEHDT,274.07,T*19`, the NBP1406 / OpenRVDAS layout that
 //! `gyrofix replay` reads.
 //!
-//! It runs on its own thread with blocking file I/O, fed through a bounded channel that the fusion
+//! It runs on its own thread with blocking file I/O, fed through a bounded channel that the engine
 //! task only ever `try_send`s into: a slow, full or read-only disk drops log lines (counted,
 //! reported once, then every minute) and never delays the heading. Lines reach the OS within half
 //! a second (buffered, then flushed on a monotonic deadline), are fsynced every minute, and are
@@ -90,7 +90,7 @@ impl RawLogCounters {
     }
 }
 
-/// The fusion task's handle on the writer.
+/// The engine task's handle on the writer.
 #[derive(Clone)]
 pub struct RawLog {
     tx: SyncSender<Msg>,

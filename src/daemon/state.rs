@@ -3,7 +3,7 @@
 //!
 //! Saving writes `<path>.tmp`, fsyncs it, renames it over `<path>` and fsyncs the directory, so
 //! a crash or power cut at any moment leaves either the old or the new file, never half of one.
-//! It runs on its own thread; the fusion task hands it a snapshot without waiting (a slow disk
+//! It runs on its own thread; the engine task hands it a snapshot without waiting (a slow disk
 //! skips a save, and the next one carries the newer state anyway).
 //!
 //! Loading never fails the daemon: a missing file is a cold start; a file that does not parse,
@@ -99,7 +99,7 @@ enum Msg {
     SaveAndStop(Box<EngineState>, SyncSender<()>),
 }
 
-/// The fusion task's handle on the state writer thread.
+/// The engine task's handle on the state writer thread.
 #[derive(Clone)]
 pub struct StateWriter {
     tx: SyncSender<Msg>,

@@ -1,6 +1,6 @@
 //! The status socket: `gyrofix status` asks the running daemon what it is doing.
 //!
-//! The fusion task builds a [`Snapshot`] every tick (1 s) and on transitions (emitting starts or
+//! The engine task builds a [`Snapshot`] every tick (1 s) and on transitions (emitting starts or
 //! stops, the source changes) and publishes it through a `tokio::sync::watch` channel; publishing
 //! replaces the value and never waits. The socket task only reads the latest snapshot, so however
 //! many clients come, and however badly they behave, they can never delay the heading.
@@ -95,7 +95,7 @@ pub struct InputSnapshot {
     pub bad_bytes: u64,
     /// Lines cut by a reconnect, dropped.
     pub partial: u64,
-    /// Lines dropped because the fusion queue was full.
+    /// Lines dropped because the engine task's queue was full.
     pub dropped: u64,
 }
 

@@ -8,7 +8,7 @@
 //!    hours; a real ship starts from its saved state. The power cut of `powerfail` belongs to the
 //!    survey day, so its warm-up day is the plain box.
 //! 2. **Survey** ([`run_pipeline`]): the daemon itself ([`crate::daemon::run_with`]: the same input
-//!    tasks, fusion task, engine, output queues, raw logs and state writer as `gyrofix run`) restores
+//!    tasks, engine task, engine, output queues, raw logs and state writer as `gyrofix run`) restores
 //!    that state and reads the simulator's lines as byte streams on its two inputs, each line
 //!    sent when the simulated clock reaches its arrival time. The clock is [`SimClock`] on tokio's
 //!    paused, auto-advancing time (a day in seconds) or, for `--live`, the system clock. The

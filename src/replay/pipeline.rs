@@ -41,14 +41,14 @@ const WRITE_CHUNK: usize = 1 << 16;
 struct Rec {
     t: Micros,
     stamp: (u32, u16),
-    what: What,
+    parsed: PackedParse,
 }
 
 /// A record's parse result, small: gyro headings (two lines in three) inline, anything else in
 /// its batch's `others`. A whole `Result<Sentence, Reject>` is 120 bytes, and records cross from
 /// one core to another: at full size that was twice the log's own bytes of memory traffic.
 #[derive(Clone, Copy)]
-enum What {
+enum PackedParse {
     Hdt {
         talker: Talker,
         heading: f64,
@@ -61,22 +61,25 @@ enum What {
     Other(u32),
 }
 
-impl What {
-    fn of(parsed: Result<Sentence, Reject>, others: &mut Vec<Result<Sentence, Reject>>) -> What {
+impl PackedParse {
+    fn of(
+        parsed: Result<Sentence, Reject>,
+        others: &mut Vec<Result<Sentence, Reject>>,
+    ) -> PackedParse {
         match parsed {
-            Ok(Sentence::Hdt { talker, heading }) => What::Hdt { talker, heading },
+            Ok(Sentence::Hdt { talker, heading }) => PackedParse::Hdt { talker, heading },
             Ok(Sentence::Ths {
                 talker,
                 heading,
                 mode,
-            }) => What::Ths {
+            }) => PackedParse::Ths {
                 talker,
                 heading,
                 mode,
             },
             other => {
                 others.push(other);
-                What::Other(others.len() as u32 - 1)
+                PackedParse::Other(others.len() as u32 - 1)
             }
         }
     }
@@ -85,8 +88,8 @@ impl What {
     #[inline]
     fn parsed(self, others: &[Result<Sentence, Reject>]) -> Result<Sentence, Reject> {
         match self {
-            What::Hdt { talker, heading } => Ok(Sentence::Hdt { talker, heading }),
-            What::Ths {
+            PackedParse::Hdt { talker, heading } => Ok(Sentence::Hdt { talker, heading }),
+            PackedParse::Ths {
                 talker,
                 heading,
                 mode,
@@ -95,7 +98,7 @@ impl What {
                 heading,
                 mode,
             }),
-            What::Other(i) => others[i as usize],
+            PackedParse::Other(i) => others[i as usize],
         }
     }
 }
@@ -103,7 +106,7 @@ impl What {
 #[derive(Default)]
 struct Batch {
     recs: Vec<Rec>,
-    /// Parse results that are not gyro headings, in order ([`What::Other`]).
+    /// Parse results that are not gyro headings, in order ([`PackedParse::Other`]).
     others: Vec<Result<Sentence, Reject>>,
     /// Timestamp texts, kept for gyro lines only (the CSV's time column).
     stamps: Vec<u8>,
@@ -128,7 +131,7 @@ fn slice(stamps: &[u8], (at, len): (u32, u16)) -> &[u8] {
 struct Repeat {
     len: usize,
     text: [u8; REPEAT_MAX],
-    what: Option<What>,
+    parsed: Option<PackedParse>,
 }
 
 /// Longest sentence remembered: an HDT or THS with room to spare.
@@ -141,23 +144,23 @@ impl Repeat {
         line: &[u8],
         opts: ParseOptions,
         others: &mut Vec<Result<Sentence, Reject>>,
-    ) -> What {
-        if let Some(what) = self.what {
+    ) -> PackedParse {
+        if let Some(packed) = self.parsed {
             if line.len() == self.len && line == &self.text[..self.len] {
-                return what;
+                return packed;
             }
         }
-        let what = What::of(sentence::parse(line, opts), others);
+        let packed = PackedParse::of(sentence::parse(line, opts), others);
         // Only the inline results are kept: anything else has its place in `others`.
-        self.what = match what {
-            What::Hdt { .. } | What::Ths { .. } if line.len() <= REPEAT_MAX => {
+        self.parsed = match packed {
+            PackedParse::Hdt { .. } | PackedParse::Ths { .. } if line.len() <= REPEAT_MAX => {
                 self.len = line.len();
                 self.text[..line.len()].copy_from_slice(line);
-                Some(what)
+                Some(packed)
             }
             _ => None,
         };
-        what
+        packed
     }
 }
 
@@ -192,11 +195,11 @@ fn read_file(
             } else {
                 (0, 0)
             };
-            let what = repeat.parse(lines.bytes(l.sentence), opts, &mut b.others);
+            let parsed = repeat.parse(lines.bytes(l.sentence), opts, &mut b.others);
             b.recs.push(Rec {
                 t: l.t,
                 stamp,
-                what,
+                parsed,
             });
         }
         let last = b.recs.len() < BATCH;
@@ -269,14 +272,14 @@ fn run_engine(
         let rec = &s.cur.recs[s.at];
         // A gyro heading goes in as it is (no `Sentence` built to be taken apart again);
         // an attitude file's HDT (a Seapath's `$INHDT`) is attitude, through `handle_parsed`.
-        let corrected = match (s.input, rec.what) {
-            (Input::Gyro, What::Hdt { talker, heading }) => {
+        let corrected = match (s.input, rec.parsed) {
+            (Input::Gyro, PackedParse::Hdt { talker, heading }) => {
                 s.talkers.note(talker);
                 engine.handle_gyro_heading(rec.t, heading, HeadingKind::Hdt, talker)
             }
             (
                 Input::Gyro,
-                What::Ths {
+                PackedParse::Ths {
                     talker,
                     heading,
                     mode,
@@ -285,7 +288,7 @@ fn run_engine(
                 s.talkers.note(talker);
                 engine.handle_gyro_heading(rec.t, heading, HeadingKind::Ths(mode), talker)
             }
-            (input, what) => engine.handle_parsed(rec.t, input, what.parsed(&s.cur.others)),
+            (input, packed) => engine.handle_parsed(rec.t, input, packed.parsed(&s.cur.others)),
         };
         if let Some(c) = corrected {
             let text = slice(&s.cur.stamps, rec.stamp);

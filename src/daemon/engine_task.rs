@@ -1,4 +1,4 @@
-//! The fusion task: owns the [`Engine`], the only place where sentences meet the correction.
+//! The engine task: owns the [`Engine`], the only place where sentences meet the correction.
 //!
 //! For each event (in timestamp order, see `input.rs`) it asks the engine for the corrected
 //! heading, formats it once per output and pushes it into each output's queue without waiting,
@@ -44,14 +44,14 @@ pub fn emits(c: &Corrected, startup: StartupPolicy) -> bool {
     !(startup == StartupPolicy::Silent && c.source == Source::None)
 }
 
-/// One output as the fusion task sees it.
+/// One output as the engine task sees it.
 pub struct OutputSlot {
     pub name: String,
     pub format: OutputFormat,
     pub queue: Arc<OutputQueue>,
 }
 
-pub struct Fusion {
+pub struct EngineTask {
     pub engine: Engine,
     pub clock: Arc<dyn Clock>,
     pub outputs: Vec<OutputSlot>,
@@ -81,9 +81,9 @@ pub struct Fusion {
     dirty: bool,
 }
 
-impl Fusion {
-    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>) -> Fusion {
-        Fusion {
+impl EngineTask {
+    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>) -> EngineTask {
+        EngineTask {
             engine,
             clock,
             outputs: Vec::new(),
@@ -109,7 +109,11 @@ impl Fusion {
     }
 
     /// Runs until shutdown (or until every input is gone); returns the engine for a last look.
-    pub async fn run(mut self, mut rx: mpsc::Receiver<Event>, mut shutdown: Shutdown) -> Fusion {
+    pub async fn run(
+        mut self,
+        mut rx: mpsc::Receiver<Event>,
+        mut shutdown: Shutdown,
+    ) -> EngineTask {
         let mut tick = tokio::time::interval(Duration::from_secs(1));
         tick.set_missed_tick_behavior(MissedTickBehavior::Delay);
         let mut last_state = Instant::now();
@@ -512,8 +516,8 @@ mod tests {
     use crate::engine::Input;
     use crate::time::MICROS_PER_SEC;
 
-    /// Hands `line` to the fusion task as the inlet would: stamped `t`, arrived at `arrived`.
-    fn feed(f: &mut Fusion, t: Micros, input: Input, line: &[u8], arrived: Instant) -> bool {
+    /// Hands `line` to the engine task as the inlet would: stamped `t`, arrived at `arrived`.
+    fn feed(f: &mut EngineTask, t: Micros, input: Input, line: &[u8], arrived: Instant) -> bool {
         let limit = || RateLimit::new(Duration::from_secs(60));
         let line = line.to_vec();
         let ev = Event {
@@ -531,7 +535,7 @@ mod tests {
     fn the_short_status_says_not_emitting_and_the_gps_age_grows() {
         let clock = OffsetClock::new(SystemClock);
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
+        let mut f = EngineTask::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
         let t = clock.utc();
         for k in 0..40 {
             let at = t + k * MICROS_PER_SEC / 10;
@@ -565,7 +569,7 @@ mod tests {
         assert!((84.0..=90.0).contains(&age), "{quiet}");
     }
 
-    /// A line handled late (the fusion task held up by a blocking journal or notify socket)
+    /// A line handled late (the engine task held up by a blocking journal or notify socket)
     /// goes out only while its heading is fresh, counted from its arrival: before, its age
     /// started when it was queued, and a 4 s old heading went out as new.
     #[tokio::test(start_paused = true)]
@@ -573,7 +577,7 @@ mod tests {
         use crate::daemon::output::{OutputQueue, OutputSink, OutputTask};
         use crate::daemon::Shutdown;
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock));
+        let mut f = EngineTask::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock));
         let queue = OutputQueue::new(64);
         f.outputs.push(OutputSlot {
             name: "adcp".into(),
@@ -596,7 +600,7 @@ mod tests {
         let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
         let t = SystemClock.utc();
         let arrived = Instant::now();
-        tokio::time::sleep(Duration::from_secs(3)).await; // the fusion task was held up
+        tokio::time::sleep(Duration::from_secs(3)).await; // the engine task was held up
                                                           // The first came 3 s ago, the second just now.
         assert!(feed(&mut f, t, Input::Gyro, b"$HEHDT,100.00,T*1E", arrived));
         let now = Instant::now();
