@@ -51,28 +51,63 @@ pub struct OutputSlot {
     pub queue: Arc<OutputQueue>,
 }
 
-pub struct EngineTask {
-    pub engine: Engine,
-    pub clock: Arc<dyn Clock>,
+/// What the engine task is wired to: what `run_with` starts around it. The default is wired to
+/// nothing (no outputs, no writers, no status socket), for tests.
+pub struct Wiring {
     pub outputs: Vec<OutputSlot>,
     pub rawlog: Option<RawLog>,
     pub state: Option<StateWriter>,
     pub notifier: Notifier,
-    pub startup: StartupPolicy,
-    pub stale_after: Duration,
-    pub state_interval: Duration,
+    /// How often the status line is written.
     pub status_interval: Duration,
-    /// Attitude lines unused this long are warned about (`attitude.unused_warning`).
-    pub unused_warning: Duration,
     /// Every emitted correction, for a scorer (`Edges::corrected`).
     pub tap: Option<mpsc::Sender<Corrected>>,
-    pub gyro: Arc<InputCounters>,
-    pub attitude: Arc<InputCounters>,
-    pub panics: Arc<AtomicU64>,
     /// Where snapshots for `gyrofix status` go (none: no status socket).
     pub status_tx: Option<watch::Sender<Arc<Snapshot>>>,
-    /// The gyro's and the attitude line's ports, as the status shows them.
+    /// The gyro's and the attitude line's ports, as the status shows them (empty: no such line).
     pub ports: [String; 2],
+    /// The gyro's and the attitude line's input counters, shared with their input tasks.
+    pub counters: [Arc<InputCounters>; 2],
+}
+
+impl Default for Wiring {
+    fn default() -> Self {
+        Wiring {
+            outputs: Vec::new(),
+            rawlog: None,
+            state: None,
+            notifier: Notifier::new(false),
+            status_interval: Duration::from_secs(60),
+            tap: None,
+            status_tx: None,
+            ports: Default::default(),
+            counters: Default::default(),
+        }
+    }
+}
+
+pub struct EngineTask {
+    engine: Engine,
+    clock: Arc<dyn Clock>,
+    outputs: Vec<OutputSlot>,
+    rawlog: Option<RawLog>,
+    state: Option<StateWriter>,
+    notifier: Notifier,
+    startup: StartupPolicy,
+    stale_after: Duration,
+    state_interval: Duration,
+    status_interval: Duration,
+    /// Attitude lines unused this long are warned about (`attitude.unused_warning`).
+    unused_warning: Duration,
+    /// Every emitted correction, for a scorer (`Edges::corrected`).
+    tap: Option<mpsc::Sender<Corrected>>,
+    gyro: Arc<InputCounters>,
+    attitude: Arc<InputCounters>,
+    panics: Arc<AtomicU64>,
+    /// Where snapshots for `gyrofix status` go (none: no status socket).
+    status_tx: Option<watch::Sender<Arc<Snapshot>>>,
+    /// The gyro's and the attitude line's ports, as the status shows them.
+    ports: [String; 2],
     started: Instant,
     /// Timestamp of the last event handled, for the GPS age between events.
     last_t: Option<Micros>,
@@ -82,30 +117,44 @@ pub struct EngineTask {
 }
 
 impl EngineTask {
-    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>) -> EngineTask {
-        EngineTask {
+    /// The task, wired; the status socket gets its first snapshot at once.
+    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>, wiring: Wiring) -> EngineTask {
+        let Wiring {
+            outputs,
+            rawlog,
+            state,
+            notifier,
+            status_interval,
+            tap,
+            status_tx,
+            ports,
+            counters: [gyro, attitude],
+        } = wiring;
+        let mut task = EngineTask {
             engine,
             clock,
-            outputs: Vec::new(),
-            rawlog: None,
-            state: None,
-            notifier: Notifier::new(false),
+            outputs,
+            rawlog,
+            state,
+            notifier,
             startup: cfg.policy.startup,
             stale_after: cfg.policy.stale_after.0,
             state_interval: cfg.state.interval.0.max(Duration::from_secs(1)),
-            status_interval: Duration::from_secs(60),
+            status_interval,
             unused_warning: cfg.attitude.unused_warning.0,
-            tap: None,
-            gyro: Arc::default(),
-            attitude: Arc::default(),
+            tap,
+            gyro,
+            attitude,
             panics: Arc::default(),
-            status_tx: None,
-            ports: Default::default(),
+            status_tx,
+            ports,
             started: Instant::now(),
             last_t: None,
             last_source: None,
             dirty: false,
-        }
+        };
+        task.publish(false);
+        task
     }
 
     /// Runs until shutdown (or until every input is gone); returns the engine for a last look.
@@ -535,7 +584,12 @@ mod tests {
     fn the_short_status_says_not_emitting_and_the_gps_age_grows() {
         let clock = OffsetClock::new(SystemClock);
         let cfg = Config::default();
-        let mut f = EngineTask::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
+        let mut f = EngineTask::new(
+            &cfg,
+            Engine::new(&cfg),
+            Arc::new(clock.clone()),
+            Wiring::default(),
+        );
         let t = clock.utc();
         for k in 0..40 {
             let at = t + k * MICROS_PER_SEC / 10;
@@ -577,9 +631,8 @@ mod tests {
         use crate::daemon::output::{OutputQueue, OutputSink, OutputTask};
         use crate::daemon::Shutdown;
         let cfg = Config::default();
-        let mut f = EngineTask::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock));
         let queue = OutputQueue::new(64);
-        f.outputs.push(OutputSlot {
+        let adcp = OutputSlot {
             name: "adcp".into(),
             format: crate::daemon::output::output_format(
                 &Config::parse("[[output]]\nkind = \"stdout\"\n", std::path::Path::new("t"))
@@ -587,7 +640,12 @@ mod tests {
                     .output[0],
             ),
             queue: queue.clone(),
-        });
+        };
+        let wiring = Wiring {
+            outputs: vec![adcp],
+            ..Wiring::default()
+        };
+        let mut f = EngineTask::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock), wiring);
         let (tx, mut rx) = mpsc::channel(64);
         let (stop_tx, stop_rx) = watch::channel(false);
         let task = OutputTask {

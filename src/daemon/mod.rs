@@ -52,11 +52,13 @@ use crate::config::Config;
 use crate::engine::{Engine, Input};
 use crate::sentence::framer::Framer;
 use clock::{Clock, SystemClock};
-use input::{Inlet, InputSource, InputTask};
+use engine_task::{EngineTask, OutputSlot, Wiring};
+use input::{Inlet, InputCounters, InputSource, InputTask};
 use output::{OutputQueue, OutputSpec, OutputTask};
 use std::os::unix::fs::FileTypeExt;
 use std::sync::Arc;
 use std::time::Duration;
+use tokio::signal::unix::{signal, Signal, SignalKind};
 use tokio::sync::watch;
 use tracing::{error, info, warn};
 
@@ -140,6 +142,8 @@ impl Default for Edges {
 pub struct RunSummary {
     /// The last status line.
     pub status: String,
+    /// Why the run stopped (a panicked task ends it with an error instead).
+    pub stopped: StopReason,
 }
 
 /// The daemon as `gyrofix run` runs it: everything from the configuration, refused at once
@@ -350,7 +354,22 @@ fn serial_source(
     }))
 }
 
-/// The daemon with its edges given: see the module documentation.
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StopReason {
+    /// SIGTERM or SIGINT (`systemctl stop`, a Ctrl-C), by name.
+    Signal(&'static str),
+    /// The caller's stop ([`Edges::stop`]: the demo's end, a test).
+    Requested,
+    /// Every input ended (streams at their end), and with them the engine task.
+    InputsEnded,
+    /// A task panicked: fatal, the run ends with an error so that systemd restarts the daemon.
+    TaskPanicked(String),
+}
+
+/// The daemon with its edges given: see the module documentation. Four phases: preflight
+/// (what to read and write, refused before anything opens), start-up, run (until a
+/// [`StopReason`]), stop.
 pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
     let Edges {
         clock,
@@ -364,13 +383,62 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
         corrected,
     } = edges;
     // Signals first, so a SIGTERM during start-up is a clean stop, not the default death.
-    use tokio::signal::unix::{signal, SignalKind};
-    let sig = |k: SignalKind| if signals { signal(k).ok() } else { None };
-    let (mut term, mut int, mut hup) = (
-        sig(SignalKind::terminate()),
-        sig(SignalKind::interrupt()),
-        sig(SignalKind::hangup()),
-    );
+    let mut signals = Signals::listen(signals);
+    let lines = preflight_edges(&cfg, gyro, attitude, outputs)?;
+    let wiring = StartWiring {
+        clock,
+        notifier: notify::Notifier::new(notify),
+        status_interval,
+        corrected,
+    };
+    let mut running = start_up(&cfg, lines, wiring).await;
+    let reason = running.run(&mut signals, stop).await;
+    running.stop(reason).await
+}
+
+/// The signals the daemon answers, when it listens to them ([`Edges::signals`]).
+struct Signals {
+    term: Option<Signal>,
+    int: Option<Signal>,
+    hup: Option<Signal>,
+}
+
+impl Signals {
+    fn listen(on: bool) -> Signals {
+        let sig = |k: SignalKind| if on { signal(k).ok() } else { None };
+        Signals {
+            term: sig(SignalKind::terminate()),
+            int: sig(SignalKind::interrupt()),
+            hup: sig(SignalKind::hangup()),
+        }
+    }
+}
+
+/// Resolves once `s` is received; never when the daemon does not listen to it.
+async fn recv(s: &mut Option<Signal>) {
+    match s {
+        Some(s) => {
+            s.recv().await;
+        }
+        None => std::future::pending().await,
+    }
+}
+
+/// What a run reads and writes, settled before anything opens.
+struct Lines {
+    gyro: InputSource,
+    attitude: Option<InputSource>,
+    outputs: Vec<OutputSpec>,
+}
+
+/// Preflight: the edges not given come from the configuration, and what cannot work (a
+/// required port missing, an output that cannot be built) is refused here, with nothing opened.
+fn preflight_edges(
+    cfg: &Config,
+    gyro: Option<InputSource>,
+    attitude: Option<InputSource>,
+    outputs: Option<Vec<OutputSpec>>,
+) -> Result<Lines, String> {
     let gyro = match gyro {
         Some(g) => g,
         None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
@@ -400,77 +468,160 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
     if outputs.is_empty() {
         warn!("{NO_OUTPUT}");
     }
-    let notifier = notify::Notifier::new(notify);
+    Ok(Lines {
+        gyro,
+        attitude,
+        outputs,
+    })
+}
 
-    // The engine, with the state of the last run if it is good.
-    let mut engine = Engine::new(&cfg);
-    if let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) {
-        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
-            Ok(Ok(())) => {
-                let st = engine.status();
-                info!(
-                    saved_at = %crate::time::iso_string(s.saved_at),
-                    correction = ?st.correction,
-                    form = st.form,
-                    theta_m = ?st.theta_m,
-                    theta_i = ?st.theta_i,
-                    "state restored"
-                )
-            }
-            Ok(Err(e)) => {
-                state::set_aside(
-                    &cfg.state.path,
-                    clock.utc(),
-                    &format!("refused by the engine: {e}"),
-                );
-                engine = Engine::new(&cfg);
-            }
-            Err(_) => {
-                state::set_aside(
-                    &cfg.state.path,
-                    clock.utc(),
-                    "the engine panicked restoring it",
-                );
-                engine = Engine::new(&cfg);
-            }
+/// The edges the start-up hands on to the engine task.
+struct StartWiring {
+    clock: Arc<dyn Clock>,
+    notifier: notify::Notifier,
+    status_interval: Duration,
+    corrected: Option<tokio::sync::mpsc::Sender<crate::engine::Corrected>>,
+}
+
+/// The engine, with the state of the last run if it is good; a state it refuses (or panics on)
+/// is set aside, and the engine starts afresh.
+fn restored_engine(cfg: &Config, clock: &dyn Clock) -> Engine {
+    let fresh = || Engine::new(cfg);
+    let mut engine = fresh();
+    let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) else {
+        return engine;
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
+        Ok(Ok(())) => {
+            let st = engine.status();
+            info!(
+                saved_at = %crate::time::iso_string(s.saved_at),
+                correction = ?st.correction,
+                form = st.form,
+                theta_m = ?st.theta_m,
+                theta_i = ?st.theta_i,
+                "state restored"
+            );
+            engine
+        }
+        Ok(Err(e)) => {
+            state::set_aside(
+                &cfg.state.path,
+                clock.utc(),
+                &format!("refused by the engine: {e}"),
+            );
+            fresh()
+        }
+        Err(_) => {
+            state::set_aside(
+                &cfg.state.path,
+                clock.utc(),
+                "the engine panicked restoring it",
+            );
+            fresh()
         }
     }
+}
 
+/// A daemon started: the handles the run and the stop need.
+struct Running {
+    notifier: notify::Notifier,
+    stop_tx: watch::Sender<bool>,
+    rawlog: rawlog::RawLog,
+    status_task: Option<tokio::task::JoinHandle<()>>,
+    input_tasks: Vec<tokio::task::AbortHandle>,
+    output_tasks: Vec<tokio::task::AbortHandle>,
+    engine_task: tokio::task::JoinHandle<EngineTask>,
+    /// The engine task's end when it came before the stop ([`StopReason::InputsEnded`]).
+    engine_ended: Option<Result<EngineTask, tokio::task::JoinError>>,
+    /// The name of each task that panicked.
+    died: tokio::sync::mpsc::UnboundedReceiver<String>,
+}
+
+/// Start-up: the engine, the writer threads, the status socket, the outputs (READY=1 once they
+/// are open), then the inputs and the engine task.
+async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
+    let StartWiring {
+        clock,
+        notifier,
+        status_interval,
+        corrected,
+    } = wiring;
+    let engine = restored_engine(cfg, clock.as_ref());
     let rawlog = rawlog::RawLog::start(cfg.log.dir.clone(), cfg.log.low_space_warning.0);
     let state_writer = state::StateWriter::start(cfg.state.path.clone());
     let (stop_tx, stop_rx) = watch::channel(false);
     let shutdown = Shutdown::new(stop_rx);
 
-    // Outputs first: READY=1 means they are open (or known to be missing and waited for).
-    let mut fusion = engine_task::EngineTask::new(&cfg, engine, clock.clone());
-    fusion.status_interval = status_interval;
-    fusion.tap = corrected;
-    let mut status_task = None;
+    let queues: Vec<Arc<OutputQueue>> = lines
+        .outputs
+        .iter()
+        .map(|spec| OutputQueue::new(spec.queue))
+        .collect();
+    let inputs = [
+        (Input::Gyro, "gyro", Some(lines.gyro), cfg.gyro.timeout.0),
+        (
+            Input::Attitude,
+            "attitude",
+            lines.attitude,
+            cfg.attitude.timeout.0,
+        ),
+    ];
+    let counters: [Arc<InputCounters>; 2] = Default::default();
+    let mut status_server = None;
+    let mut status_tx = None;
     if !cfg.status.socket.as_os_str().is_empty() {
         match status::Server::bind(&cfg.status.socket) {
             Ok(server) => {
-                let (tx, rx) = watch::channel(Arc::new(fusion.snapshot(false)));
-                fusion.status_tx = Some(tx);
-                status_task = Some(tokio::spawn(server.run(rx, shutdown.clone())));
+                let (tx, rx) = watch::channel(Arc::new(status::Snapshot::default()));
+                status_tx = Some(tx);
+                status_server = Some((server, rx));
             }
             Err(e) => warn!("no status socket (`gyrofix status` will not answer): {e}"),
         }
     }
+    let task = EngineTask::new(
+        cfg,
+        engine,
+        clock.clone(),
+        Wiring {
+            outputs: lines
+                .outputs
+                .iter()
+                .zip(&queues)
+                .map(|(spec, queue)| OutputSlot {
+                    name: spec.name.clone(),
+                    format: spec.format,
+                    queue: queue.clone(),
+                })
+                .collect(),
+            rawlog: Some(rawlog.clone()),
+            state: Some(state_writer),
+            notifier: notifier.clone(),
+            status_interval,
+            tap: corrected,
+            status_tx,
+            ports: inputs.each_ref().map(|(_, _, source, _)| match source {
+                Some(InputSource::Serial { path, .. }) => path.display().to_string(),
+                Some(_) => "(stream)".to_string(),
+                None => String::new(),
+            }),
+            counters: counters.clone(),
+        },
+    );
+    let status_task =
+        status_server.map(|(server, rx)| tokio::spawn(server.run(rx, shutdown.clone())));
+
     // A task that panics reports it here; the daemon then stops with an error, for systemd to
     // restart it: an input or output dead in a daemon whose engine task still feeds the watchdog
     // would never come back.
-    let (died_tx, mut died_rx) = tokio::sync::mpsc::unbounded_channel::<String>();
+    let (died_tx, died) = tokio::sync::mpsc::unbounded_channel::<String>();
+    // Outputs first: READY=1 means they are open (or known to be missing and waited for).
     let mut readies = Vec::new();
     let mut output_tasks = Vec::new();
-    for spec in outputs {
-        let queue = OutputQueue::new(spec.queue);
+    for (spec, queue) in lines.outputs.into_iter().zip(queues) {
         let (ready, ready_rx) = tokio::sync::oneshot::channel();
         readies.push(ready_rx);
-        fusion.outputs.push(engine_task::OutputSlot {
-            name: spec.name.clone(),
-            format: spec.format,
-            queue: queue.clone(),
-        });
         let task = OutputTask {
             name: spec.name,
             sink: spec.sink,
@@ -493,24 +644,8 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
     let (ev_tx, ev_rx) = tokio::sync::mpsc::channel(EVENT_QUEUE);
     let inlet = Inlet::new(clock.clone(), ev_tx);
     let mut input_tasks = Vec::new();
-    for (input, name, source, timeout) in [
-        (Input::Gyro, "gyro", Some(gyro), cfg.gyro.timeout.0),
-        (
-            Input::Attitude,
-            "attitude",
-            attitude,
-            cfg.attitude.timeout.0,
-        ),
-    ] {
+    for ((input, name, source, timeout), counters) in inputs.into_iter().zip(counters) {
         let Some(source) = source else { continue };
-        fusion.ports[input as usize] = match &source {
-            InputSource::Serial { path, .. } => path.display().to_string(),
-            _ => "(stream)".to_string(),
-        };
-        let counters = match input {
-            Input::Gyro => fusion.gyro.clone(),
-            Input::Attitude => fusion.attitude.clone(),
-        };
         info!(line = name, source = ?source, "input");
         let task = InputTask {
             input,
@@ -530,30 +665,32 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
     drop(inlet);
     drop(died_tx);
 
-    fusion.rawlog = Some(rawlog.clone());
-    fusion.state = Some(state_writer);
-    fusion.notifier = notifier.clone();
-    let mut fusion_task = tokio::spawn(fusion.run(ev_rx, shutdown.clone()));
-
+    let engine_task = tokio::spawn(task.run(ev_rx, shutdown));
     info!(
         outputs = output_tasks.len(),
         inputs = input_tasks.len(),
         "running"
     );
+    Running {
+        notifier,
+        stop_tx,
+        rawlog,
+        status_task,
+        input_tasks,
+        output_tasks,
+        engine_task,
+        engine_ended: None,
+        died,
+    }
+}
 
-    // Wait for a reason to stop.
-    let mut ended_early = None;
-    let mut died = None;
-    {
-        async fn recv(s: &mut Option<tokio::signal::unix::Signal>) {
-            match s {
-                Some(s) => {
-                    s.recv().await;
-                }
-                None => std::future::pending().await,
-            }
-        }
-        let mut stop = stop;
+impl Running {
+    /// The run: waits for a reason to stop, reopening the raw logs on SIGHUP meanwhile.
+    async fn run(
+        &mut self,
+        signals: &mut Signals,
+        mut stop: Option<watch::Receiver<bool>>,
+    ) -> StopReason {
         let stop_wait = async {
             match &mut stop {
                 Some(s) => {
@@ -565,57 +702,64 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
         tokio::pin!(stop_wait);
         loop {
             tokio::select! {
-                _ = recv(&mut term) => { info!("SIGTERM: shutting down"); break }
-                _ = recv(&mut int) => { info!("SIGINT: shutting down"); break }
-                _ = recv(&mut hup) => { info!("SIGHUP: reopening the raw logs"); rawlog.reopen(); }
-                _ = &mut stop_wait => { info!("stop requested: shutting down"); break }
-                r = &mut fusion_task => { ended_early = Some(r); info!("every input has ended: shutting down"); break }
-                Some(what) = died_rx.recv() => {
+                _ = recv(&mut signals.term) => { info!("SIGTERM: shutting down"); return StopReason::Signal("SIGTERM") }
+                _ = recv(&mut signals.int) => { info!("SIGINT: shutting down"); return StopReason::Signal("SIGINT") }
+                _ = recv(&mut signals.hup) => { info!("SIGHUP: reopening the raw logs"); self.rawlog.reopen(); }
+                _ = &mut stop_wait => { info!("stop requested: shutting down"); return StopReason::Requested }
+                r = &mut self.engine_task => {
+                    self.engine_ended = Some(r);
+                    info!("every input has ended: shutting down");
+                    return StopReason::InputsEnded
+                }
+                Some(what) = self.died.recv() => {
                     error!(task = %what, "a task panicked: stopping, for systemd to restart the daemon");
-                    died = Some(what);
-                    break
+                    return StopReason::TaskPanicked(what)
                 }
             }
         }
     }
 
-    notifier.stopping();
-    let _ = stop_tx.send(true);
-    let fusion = match ended_early {
-        Some(r) => r.ok(),
-        None => tokio::time::timeout(Duration::from_millis(800), fusion_task)
-            .await
-            .ok()
-            .and_then(|r| r.ok()),
-    };
-    let status = match fusion {
-        Some(f) => {
-            let line = f.status_line();
-            info!("final status: {line}");
-            if !f.save_state(Some(Duration::from_millis(500))).await {
-                error!("the state did not reach the disk in time");
+    /// The stop: `STOPPING=1`, the inputs stop, the engine task handles what was stamped, the
+    /// state is saved and the raw logs flushed, each within its deadline.
+    async fn stop(self, reason: StopReason) -> Result<RunSummary, String> {
+        self.notifier.stopping();
+        let _ = self.stop_tx.send(true);
+        let task = match self.engine_ended {
+            Some(r) => r.ok(),
+            None => tokio::time::timeout(Duration::from_millis(800), self.engine_task)
+                .await
+                .ok()
+                .and_then(|r| r.ok()),
+        };
+        let status = match task {
+            Some(t) => {
+                let line = t.status_line();
+                info!("final status: {line}");
+                if !t.save_state(Some(Duration::from_millis(500))).await {
+                    error!("the state did not reach the disk in time");
+                }
+                line
             }
-            line
+            None => {
+                error!("the fusion task did not stop in time: state not saved");
+                String::new()
+            }
+        };
+        if !self.rawlog.shutdown(Duration::from_millis(500)).await {
+            error!("the raw logs were not flushed in time");
         }
-        None => {
-            error!("the fusion task did not stop in time: state not saved");
-            String::new()
+        if let Some(t) = self.status_task {
+            // It removes its socket file on shutdown; give it a moment to.
+            let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
         }
-    };
-    if !rawlog.shutdown(Duration::from_millis(500)).await {
-        error!("the raw logs were not flushed in time");
-    }
-    if let Some(t) = status_task {
-        // It removes its socket file on shutdown; give it a moment to.
-        let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
-    }
-    for t in input_tasks.into_iter().chain(output_tasks) {
-        t.abort();
-    }
-    info!("stopped");
-    match died {
-        Some(what) => Err(format!("the {what} task panicked")),
-        None => Ok(RunSummary { status }),
+        for t in self.input_tasks.into_iter().chain(self.output_tasks) {
+            t.abort();
+        }
+        info!("stopped");
+        match reason {
+            StopReason::TaskPanicked(what) => Err(format!("the {what} task panicked")),
+            stopped => Ok(RunSummary { status, stopped }),
+        }
     }
 }
 
