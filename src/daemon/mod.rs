@@ -44,6 +44,7 @@ pub mod limit;
 pub mod line_budget;
 pub mod notify;
 pub mod output;
+mod preflight;
 pub mod rawlog;
 pub mod state;
 pub mod status;
@@ -55,7 +56,8 @@ use clock::{Clock, SystemClock};
 use engine_task::{EngineTask, OutputSlot, Wiring};
 use input::{Inlet, InputCounters, InputSource, InputTask};
 use output::{OutputQueue, OutputSpec, OutputTask};
-use std::os::unix::fs::FileTypeExt;
+pub use preflight::{preflight, Finding};
+use preflight::{preflight_edges, Lines};
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::signal::unix::{signal, Signal, SignalKind};
@@ -160,200 +162,6 @@ pub async fn run(cfg: Config) -> Result<(), String> {
     run_with(cfg, Edges::default()).await.map(|_| ())
 }
 
-/// What [`run`] would refuse, or warn about, in a configuration before it opens anything: for
-/// `gyrofix check-config`, so that a file it passes is one the daemon starts with (under
-/// `Restart=always` a refused one restarts every second).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Finding {
-    /// The key it is about, dotted (`gyro.port`, `output[1]`).
-    pub key: String,
-    /// The daemon refuses to start; otherwise it starts and warns.
-    pub refused: bool,
-    pub message: String,
-}
-
-pub fn preflight(cfg: &Config) -> Vec<Finding> {
-    let mut out = Vec::new();
-    if cfg.gyro.port.is_none() {
-        out.push(Finding {
-            key: "gyro.port".into(),
-            refused: true,
-            message: "not set: `gyrofix run` refuses to start, there is no heading to correct \
-                      (replay, fit and report need no port)"
-                .into(),
-        });
-    }
-    for (name, key, port, required) in [
-        ("gyro", "gyro.port", &cfg.gyro.port, cfg.gyro.required),
-        (
-            "attitude",
-            "attitude.port",
-            &cfg.attitude.port,
-            cfg.attitude.required,
-        ),
-    ] {
-        match port.as_ref().map(|p| (p, std::fs::metadata(p))) {
-            Some((p, Err(_))) => out.push(Finding {
-                key: key.into(),
-                refused: required,
-                message: if required {
-                    missing_required(name, p)
-                } else {
-                    format!(
-                        "{} does not exist (yet): the daemon waits for it",
-                        p.display()
-                    )
-                },
-            }),
-            // A regular file or a directory never opens as a serial line: the daemon would retry
-            // it every 5 s for as long as it runs.
-            Some((p, Ok(m))) if !m.file_type().is_char_device() => out.push(Finding {
-                key: key.into(),
-                refused: true,
-                message: format!("{} is not a serial device", p.display()),
-            }),
-            _ => {}
-        }
-    }
-    // Two readers of one line split its sentences between them, and two writers send every
-    // sentence twice. One line read and written is a split cable (RX from the instrument, TX to
-    // the ADCP) and works, at one baud rate: the second open sets the line for both.
-    let mut ports: Vec<(String, std::path::PathBuf, bool, u32)> = Vec::new();
-    let named = [
-        (
-            "gyro.port".to_string(),
-            cfg.gyro.port.as_ref(),
-            true,
-            cfg.gyro.baud,
-        ),
-        (
-            "attitude.port".to_string(),
-            cfg.attitude.port.as_ref(),
-            true,
-            cfg.attitude.baud,
-        ),
-    ]
-    .into_iter()
-    .chain(cfg.output.iter().enumerate().map(|(i, o)| {
-        let serial = o.kind == crate::config::OutputKind::Serial;
-        (
-            format!("output[{i}].port"),
-            o.port.as_ref().filter(|_| serial),
-            false,
-            o.baud,
-        )
-    }));
-    for (key, port, input, baud) in named {
-        let Some(p) = port else { continue };
-        let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-        for (first, _, first_input, first_baud) in ports.iter().filter(|(_, q, _, _)| *q == real) {
-            let (refused, why) = if *first_input == input {
-                let what = if input {
-                    "two readers would split its sentences"
-                } else {
-                    "every sentence would go out twice"
-                };
-                (
-                    true,
-                    format!("one line per instrument and per output: {what}"),
-                )
-            } else if *first_baud != baud {
-                (
-                    true,
-                    format!(
-                        "read and written at {first_baud} and {baud} baud: one line has one rate"
-                    ),
-                )
-            } else {
-                (
-                    false,
-                    "read and written: right for a split cable (RX from the instrument, TX to \
-                     the ADCP)"
-                        .to_string(),
-                )
-            };
-            out.push(Finding {
-                key: key.clone(),
-                refused,
-                message: format!("{} is the same line as {first}, {why}", p.display()),
-            });
-        }
-        ports.push((key, real, input, baud));
-    }
-    if cfg.log.dir.exists() && !cfg.log.dir.is_dir() {
-        out.push(Finding {
-            key: "log.dir".into(),
-            refused: true,
-            message: format!("{} is not a directory", cfg.log.dir.display()),
-        });
-    }
-    if cfg.state.path.is_dir() {
-        out.push(Finding {
-            key: "state.path".into(),
-            refused: true,
-            message: format!(
-                "{} is a directory: name the state file in it (state.toml)",
-                cfg.state.path.display()
-            ),
-        });
-    }
-    if cfg.attitude.port.is_none() {
-        out.push(Finding {
-            key: "attitude.port".into(),
-            refused: false,
-            message: NO_ATTITUDE.into(),
-        });
-    }
-    for (i, o) in cfg.output.iter().enumerate() {
-        if let Err(e) = OutputSpec::from_config(i, o) {
-            out.push(Finding {
-                key: format!("output[{i}]"),
-                refused: true,
-                message: e,
-            });
-        }
-    }
-    if cfg.output.is_empty() {
-        out.push(Finding {
-            key: "output".into(),
-            refused: false,
-            message: NO_OUTPUT.into(),
-        });
-    }
-    out
-}
-
-const NO_GYRO: &str = "[gyro] port is not set: there is no heading to correct";
-const NO_ATTITUDE: &str = "no [attitude] port: the correction comes from the model alone";
-const NO_OUTPUT: &str =
-    "no [[output]] configured: the corrected heading goes nowhere (raw logs only)";
-
-fn missing_required(name: &str, path: &std::path::Path) -> String {
-    format!(
-        "[{name}] port {} does not exist (required = true)",
-        path.display()
-    )
-}
-
-fn serial_source(
-    name: &str,
-    port: &Option<std::path::PathBuf>,
-    baud: u32,
-    required: bool,
-) -> Result<Option<InputSource>, String> {
-    let Some(path) = port else { return Ok(None) };
-    if !path.exists() {
-        if required {
-            return Err(missing_required(name, path));
-        }
-        warn!(line = name, port = %path.display(), "port does not exist yet: waiting for it");
-    }
-    Ok(Some(InputSource::Serial {
-        path: path.clone(),
-        baud,
-    }))
-}
-
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum StopReason {
@@ -422,57 +230,6 @@ async fn recv(s: &mut Option<Signal>) {
         }
         None => std::future::pending().await,
     }
-}
-
-/// What a run reads and writes, settled before anything opens.
-struct Lines {
-    gyro: InputSource,
-    attitude: Option<InputSource>,
-    outputs: Vec<OutputSpec>,
-}
-
-/// Preflight: the edges not given come from the configuration, and what cannot work (a
-/// required port missing, an output that cannot be built) is refused here, with nothing opened.
-fn preflight_edges(
-    cfg: &Config,
-    gyro: Option<InputSource>,
-    attitude: Option<InputSource>,
-    outputs: Option<Vec<OutputSpec>>,
-) -> Result<Lines, String> {
-    let gyro = match gyro {
-        Some(g) => g,
-        None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
-            .ok_or(NO_GYRO)?,
-    };
-    let attitude = match attitude {
-        Some(a) => Some(a),
-        None => serial_source(
-            "attitude",
-            &cfg.attitude.port,
-            cfg.attitude.baud,
-            cfg.attitude.required,
-        )?,
-    };
-    if attitude.is_none() {
-        warn!("{NO_ATTITUDE}");
-    }
-    let outputs = match outputs {
-        Some(o) => o,
-        None => cfg
-            .output
-            .iter()
-            .enumerate()
-            .map(|(i, o)| OutputSpec::from_config(i, o))
-            .collect::<Result<_, _>>()?,
-    };
-    if outputs.is_empty() {
-        warn!("{NO_OUTPUT}");
-    }
-    Ok(Lines {
-        gyro,
-        attitude,
-        outputs,
-    })
 }
 
 /// The edges the start-up hands on to the engine task.
@@ -558,7 +315,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         .iter()
         .map(|spec| OutputQueue::new(spec.queue))
         .collect();
-    let inputs = [
+    let inputs: [InputLine; 2] = [
         (Input::Gyro, "gyro", Some(lines.gyro), cfg.gyro.timeout.0),
         (
             Input::Attitude,
@@ -568,18 +325,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         ),
     ];
     let counters: [Arc<InputCounters>; 2] = Default::default();
-    let mut status_server = None;
-    let mut status_tx = None;
-    if !cfg.status.socket.as_os_str().is_empty() {
-        match status::Server::bind(&cfg.status.socket) {
-            Ok(server) => {
-                let (tx, rx) = watch::channel(Arc::new(status::Snapshot::default()));
-                status_tx = Some(tx);
-                status_server = Some((server, rx));
-            }
-            Err(e) => warn!("no status socket (`gyrofix status` will not answer): {e}"),
-        }
-    }
+    let (status_tx, status_server) = bind_status(cfg).unzip();
     let task = EngineTask::new(
         cfg,
         engine,
@@ -617,25 +363,12 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
     // would never come back.
     let (died_tx, died) = tokio::sync::mpsc::unbounded_channel::<String>();
     // Outputs first: READY=1 means they are open (or known to be missing and waited for).
-    let mut readies = Vec::new();
-    let mut output_tasks = Vec::new();
-    for (spec, queue) in lines.outputs.into_iter().zip(queues) {
-        let (ready, ready_rx) = tokio::sync::oneshot::channel();
-        readies.push(ready_rx);
-        let task = OutputTask {
-            name: spec.name,
-            sink: spec.sink,
-            queue,
-            stale_after: cfg.policy.stale_after.0,
-            ready: Some(ready),
-        };
-        let what = format!("output {}", task.name);
-        output_tasks.push(supervise(
-            what,
-            tokio::spawn(task.run(shutdown.clone())),
-            &died_tx,
-        ));
-    }
+    let (output_tasks, readies) = spawn_outputs(
+        cfg,
+        lines.outputs.into_iter().zip(queues),
+        &shutdown,
+        &died_tx,
+    );
     let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
     // READY=1 once the outputs are open, and before the engine task's first WATCHDOG=1.
     notifier.ready();
@@ -643,25 +376,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
 
     let (ev_tx, ev_rx) = tokio::sync::mpsc::channel(EVENT_QUEUE);
     let inlet = Inlet::new(clock.clone(), ev_tx);
-    let mut input_tasks = Vec::new();
-    for ((input, name, source, timeout), counters) in inputs.into_iter().zip(counters) {
-        let Some(source) = source else { continue };
-        info!(line = name, source = ?source, "input");
-        let task = InputTask {
-            input,
-            name,
-            source,
-            timeout: timeout.max(Duration::from_millis(100)),
-            max_len: Framer::DEFAULT_MAX_LEN,
-            inlet: inlet.clone(),
-            counters,
-        };
-        input_tasks.push(supervise(
-            format!("{name} input"),
-            tokio::spawn(task.run(shutdown.clone())),
-            &died_tx,
-        ));
-    }
+    let input_tasks = spawn_inputs(inputs, counters, &inlet, &shutdown, &died_tx);
     drop(inlet);
     drop(died_tx);
 
@@ -682,6 +397,93 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         engine_ended: None,
         died,
     }
+}
+
+/// The status socket, bound, and the channel of its snapshots (none configured, or it cannot be
+/// bound: the daemon runs without it, warned).
+fn bind_status(cfg: &Config) -> Option<(StatusTx, (status::Server, StatusRx))> {
+    if cfg.status.socket.as_os_str().is_empty() {
+        return None;
+    }
+    match status::Server::bind(&cfg.status.socket) {
+        Ok(server) => {
+            let (tx, rx) = watch::channel(Arc::new(status::Snapshot::default()));
+            Some((tx, (server, rx)))
+        }
+        Err(e) => {
+            warn!("no status socket (`gyrofix status` will not answer): {e}");
+            None
+        }
+    }
+}
+
+type StatusTx = watch::Sender<Arc<status::Snapshot>>;
+type StatusRx = watch::Receiver<Arc<status::Snapshot>>;
+
+/// The output tasks, spawned and supervised; each tells its receiver once it has first tried to
+/// open its output, for `READY=1`.
+fn spawn_outputs(
+    cfg: &Config,
+    outputs: impl Iterator<Item = (OutputSpec, Arc<OutputQueue>)>,
+    shutdown: &Shutdown,
+    died_tx: &tokio::sync::mpsc::UnboundedSender<String>,
+) -> (
+    Vec<tokio::task::AbortHandle>,
+    Vec<tokio::sync::oneshot::Receiver<()>>,
+) {
+    let mut readies = Vec::new();
+    let mut output_tasks = Vec::new();
+    for (spec, queue) in outputs {
+        let (ready, ready_rx) = tokio::sync::oneshot::channel();
+        readies.push(ready_rx);
+        let task = OutputTask {
+            name: spec.name,
+            sink: spec.sink,
+            queue,
+            stale_after: cfg.policy.stale_after.0,
+            ready: Some(ready),
+        };
+        let what = format!("output {}", task.name);
+        output_tasks.push(supervise(
+            what,
+            tokio::spawn(task.run(shutdown.clone())),
+            died_tx,
+        ));
+    }
+    (output_tasks, readies)
+}
+
+/// One input: which, its name, its source (none: not configured) and its timeout.
+type InputLine = (Input, &'static str, Option<InputSource>, Duration);
+
+/// The input tasks, spawned and supervised, each with its counters.
+fn spawn_inputs(
+    inputs: [InputLine; 2],
+    counters: [Arc<InputCounters>; 2],
+    inlet: &Inlet,
+    shutdown: &Shutdown,
+    died_tx: &tokio::sync::mpsc::UnboundedSender<String>,
+) -> Vec<tokio::task::AbortHandle> {
+    let mut input_tasks = Vec::new();
+    for ((input, name, source, timeout), counters) in inputs.into_iter().zip(counters) {
+        let Some(source) = source else { continue };
+        info!(line = name, source = ?source, "input");
+        let task = InputTask {
+            input,
+            name,
+            source,
+            timeout: timeout.max(Duration::from_millis(100)),
+            max_len: Framer::DEFAULT_MAX_LEN,
+            inlet: inlet.clone(),
+            counters,
+        };
+        input_tasks.push(supervise(
+            format!("{name} input"),
+            tokio::spawn(task.run(shutdown.clone())),
+            died_tx,
+        ));
+    }
+    input_tasks
 }
 
 impl Running {

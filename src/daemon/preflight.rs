@@ -1,0 +1,255 @@
+//! Preflight: what cannot work in a configuration, found before anything opens, for
+//! `gyrofix check-config` ([`preflight`]) and for the first phase of [`super::run_with`]
+//! ([`preflight_edges`]), so that the two refuse the same things.
+
+use super::input::InputSource;
+use super::output::OutputSpec;
+use crate::config::Config;
+use std::os::unix::fs::FileTypeExt;
+use tracing::warn;
+
+/// What [`super::run`] would refuse, or warn about, in a configuration before it opens anything: for
+/// `gyrofix check-config`, so that a file it passes is one the daemon starts with (under
+/// `Restart=always` a refused one restarts every second).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finding {
+    /// The key it is about, dotted (`gyro.port`, `output[1]`).
+    pub key: String,
+    /// The daemon refuses to start; otherwise it starts and warns.
+    pub refused: bool,
+    pub message: String,
+}
+
+pub fn preflight(cfg: &Config) -> Vec<Finding> {
+    let mut out = Vec::new();
+    if cfg.gyro.port.is_none() {
+        out.push(Finding {
+            key: "gyro.port".into(),
+            refused: true,
+            message: "not set: `gyrofix run` refuses to start, there is no heading to correct \
+                      (replay, fit and report need no port)"
+                .into(),
+        });
+    }
+    for (name, key, port, required) in [
+        ("gyro", "gyro.port", &cfg.gyro.port, cfg.gyro.required),
+        (
+            "attitude",
+            "attitude.port",
+            &cfg.attitude.port,
+            cfg.attitude.required,
+        ),
+    ] {
+        match port.as_ref().map(|p| (p, std::fs::metadata(p))) {
+            Some((p, Err(_))) => out.push(Finding {
+                key: key.into(),
+                refused: required,
+                message: if required {
+                    missing_required(name, p)
+                } else {
+                    format!(
+                        "{} does not exist (yet): the daemon waits for it",
+                        p.display()
+                    )
+                },
+            }),
+            // A regular file or a directory never opens as a serial line: the daemon would retry
+            // it every 5 s for as long as it runs.
+            Some((p, Ok(m))) if !m.file_type().is_char_device() => out.push(Finding {
+                key: key.into(),
+                refused: true,
+                message: format!("{} is not a serial device", p.display()),
+            }),
+            _ => {}
+        }
+    }
+    // Two readers of one line split its sentences between them, and two writers send every
+    // sentence twice. One line read and written is a split cable (RX from the instrument, TX to
+    // the ADCP) and works, at one baud rate: the second open sets the line for both.
+    let mut ports: Vec<(String, std::path::PathBuf, bool, u32)> = Vec::new();
+    let named = [
+        (
+            "gyro.port".to_string(),
+            cfg.gyro.port.as_ref(),
+            true,
+            cfg.gyro.baud,
+        ),
+        (
+            "attitude.port".to_string(),
+            cfg.attitude.port.as_ref(),
+            true,
+            cfg.attitude.baud,
+        ),
+    ]
+    .into_iter()
+    .chain(cfg.output.iter().enumerate().map(|(i, o)| {
+        let serial = o.kind == crate::config::OutputKind::Serial;
+        (
+            format!("output[{i}].port"),
+            o.port.as_ref().filter(|_| serial),
+            false,
+            o.baud,
+        )
+    }));
+    for (key, port, input, baud) in named {
+        let Some(p) = port else { continue };
+        let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+        for (first, _, first_input, first_baud) in ports.iter().filter(|(_, q, _, _)| *q == real) {
+            let (refused, why) = if *first_input == input {
+                let what = if input {
+                    "two readers would split its sentences"
+                } else {
+                    "every sentence would go out twice"
+                };
+                (
+                    true,
+                    format!("one line per instrument and per output: {what}"),
+                )
+            } else if *first_baud != baud {
+                (
+                    true,
+                    format!(
+                        "read and written at {first_baud} and {baud} baud: one line has one rate"
+                    ),
+                )
+            } else {
+                (
+                    false,
+                    "read and written: right for a split cable (RX from the instrument, TX to \
+                     the ADCP)"
+                        .to_string(),
+                )
+            };
+            out.push(Finding {
+                key: key.clone(),
+                refused,
+                message: format!("{} is the same line as {first}, {why}", p.display()),
+            });
+        }
+        ports.push((key, real, input, baud));
+    }
+    if cfg.log.dir.exists() && !cfg.log.dir.is_dir() {
+        out.push(Finding {
+            key: "log.dir".into(),
+            refused: true,
+            message: format!("{} is not a directory", cfg.log.dir.display()),
+        });
+    }
+    if cfg.state.path.is_dir() {
+        out.push(Finding {
+            key: "state.path".into(),
+            refused: true,
+            message: format!(
+                "{} is a directory: name the state file in it (state.toml)",
+                cfg.state.path.display()
+            ),
+        });
+    }
+    if cfg.attitude.port.is_none() {
+        out.push(Finding {
+            key: "attitude.port".into(),
+            refused: false,
+            message: NO_ATTITUDE.into(),
+        });
+    }
+    for (i, o) in cfg.output.iter().enumerate() {
+        if let Err(e) = OutputSpec::from_config(i, o) {
+            out.push(Finding {
+                key: format!("output[{i}]"),
+                refused: true,
+                message: e,
+            });
+        }
+    }
+    if cfg.output.is_empty() {
+        out.push(Finding {
+            key: "output".into(),
+            refused: false,
+            message: NO_OUTPUT.into(),
+        });
+    }
+    out
+}
+
+pub(super) const NO_GYRO: &str = "[gyro] port is not set: there is no heading to correct";
+pub(super) const NO_ATTITUDE: &str =
+    "no [attitude] port: the correction comes from the model alone";
+pub(super) const NO_OUTPUT: &str =
+    "no [[output]] configured: the corrected heading goes nowhere (raw logs only)";
+
+fn missing_required(name: &str, path: &std::path::Path) -> String {
+    format!(
+        "[{name}] port {} does not exist (required = true)",
+        path.display()
+    )
+}
+
+fn serial_source(
+    name: &str,
+    port: &Option<std::path::PathBuf>,
+    baud: u32,
+    required: bool,
+) -> Result<Option<InputSource>, String> {
+    let Some(path) = port else { return Ok(None) };
+    if !path.exists() {
+        if required {
+            return Err(missing_required(name, path));
+        }
+        warn!(line = name, port = %path.display(), "port does not exist yet: waiting for it");
+    }
+    Ok(Some(InputSource::Serial {
+        path: path.clone(),
+        baud,
+    }))
+}
+
+/// What a run reads and writes, settled before anything opens.
+pub(super) struct Lines {
+    pub gyro: InputSource,
+    pub attitude: Option<InputSource>,
+    pub outputs: Vec<OutputSpec>,
+}
+
+/// Preflight: the edges not given come from the configuration, and what cannot work (a
+/// required port missing, an output that cannot be built) is refused here, with nothing opened.
+pub(super) fn preflight_edges(
+    cfg: &Config,
+    gyro: Option<InputSource>,
+    attitude: Option<InputSource>,
+    outputs: Option<Vec<OutputSpec>>,
+) -> Result<Lines, String> {
+    let gyro = match gyro {
+        Some(g) => g,
+        None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
+            .ok_or(NO_GYRO)?,
+    };
+    let attitude = match attitude {
+        Some(a) => Some(a),
+        None => serial_source(
+            "attitude",
+            &cfg.attitude.port,
+            cfg.attitude.baud,
+            cfg.attitude.required,
+        )?,
+    };
+    if attitude.is_none() {
+        warn!("{NO_ATTITUDE}");
+    }
+    let outputs = match outputs {
+        Some(o) => o,
+        None => cfg
+            .output
+            .iter()
+            .enumerate()
+            .map(|(i, o)| OutputSpec::from_config(i, o))
+            .collect::<Result<_, _>>()?,
+    };
+    if outputs.is_empty() {
+        warn!("{NO_OUTPUT}");
+    }
+    Ok(Lines {
+        gyro,
+        attitude,
+        outputs,
+    })
+}
