@@ -213,7 +213,8 @@ fn survey_lines(r: &SurveyResult) -> String {
     )
 }
 
-/// `gyrofix demo`.
+/// `gyrofix demo`. Long because it is the demo's script, step by step, each step's output
+/// printed where it happens.
 pub fn run(args: &DemoArgs) -> Result<(), String> {
     init_logging();
     let plan = args.plan();

@@ -163,7 +163,8 @@ fn duration(s: f64) -> String {
     }
 }
 
-/// The snapshot as the table `gyrofix status` prints.
+/// The snapshot as the table `gyrofix status` prints: long because it is the table, top to
+/// bottom.
 pub fn render(s: &Snapshot) -> String {
     let mut o = String::new();
     let _ = writeln!(

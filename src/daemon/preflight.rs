@@ -31,6 +31,54 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
                 .into(),
         });
     }
+    check_input_ports(cfg, &mut out);
+    check_shared_lines(cfg, &mut out);
+    if cfg.log.dir.exists() && !cfg.log.dir.is_dir() {
+        out.push(Finding {
+            key: "log.dir".into(),
+            refused: true,
+            message: format!("{} is not a directory", cfg.log.dir.display()),
+        });
+    }
+    if cfg.state.path.is_dir() {
+        out.push(Finding {
+            key: "state.path".into(),
+            refused: true,
+            message: format!(
+                "{} is a directory: name the state file in it (state.toml)",
+                cfg.state.path.display()
+            ),
+        });
+    }
+    if cfg.attitude.port.is_none() {
+        out.push(Finding {
+            key: "attitude.port".into(),
+            refused: false,
+            message: NO_ATTITUDE.into(),
+        });
+    }
+    for (i, o) in cfg.output.iter().enumerate() {
+        if let Err(e) = OutputSpec::from_config(i, o) {
+            out.push(Finding {
+                key: format!("output[{i}]"),
+                refused: true,
+                message: e,
+            });
+        }
+    }
+    if cfg.output.is_empty() {
+        out.push(Finding {
+            key: "output".into(),
+            refused: false,
+            message: NO_OUTPUT.into(),
+        });
+    }
+    out
+}
+
+/// The input ports: one that does not exist is waited for, or refused when required; one that
+/// is not a character device never opens as a serial line.
+fn check_input_ports(cfg: &Config, out: &mut Vec<Finding>) {
     for (name, key, port, required) in [
         ("gyro", "gyro.port", &cfg.gyro.port, cfg.gyro.required),
         (
@@ -63,6 +111,10 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
             _ => {}
         }
     }
+}
+
+/// Ports named twice, by the inputs and the serial outputs.
+fn check_shared_lines(cfg: &Config, out: &mut Vec<Finding>) {
     // Two readers of one line split its sentences between them, and two writers send every
     // sentence twice. One line read and written is a split cable (RX from the instrument, TX to
     // the ADCP) and works, at one baud rate: the second open sets the line for both.
@@ -128,47 +180,6 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
         }
         ports.push((key, real, input, baud));
     }
-    if cfg.log.dir.exists() && !cfg.log.dir.is_dir() {
-        out.push(Finding {
-            key: "log.dir".into(),
-            refused: true,
-            message: format!("{} is not a directory", cfg.log.dir.display()),
-        });
-    }
-    if cfg.state.path.is_dir() {
-        out.push(Finding {
-            key: "state.path".into(),
-            refused: true,
-            message: format!(
-                "{} is a directory: name the state file in it (state.toml)",
-                cfg.state.path.display()
-            ),
-        });
-    }
-    if cfg.attitude.port.is_none() {
-        out.push(Finding {
-            key: "attitude.port".into(),
-            refused: false,
-            message: NO_ATTITUDE.into(),
-        });
-    }
-    for (i, o) in cfg.output.iter().enumerate() {
-        if let Err(e) = OutputSpec::from_config(i, o) {
-            out.push(Finding {
-                key: format!("output[{i}]"),
-                refused: true,
-                message: e,
-            });
-        }
-    }
-    if cfg.output.is_empty() {
-        out.push(Finding {
-            key: "output".into(),
-            refused: false,
-            message: NO_OUTPUT.into(),
-        });
-    }
-    out
 }
 
 pub(super) const NO_GYRO: &str = "[gyro] port is not set: there is no heading to correct";

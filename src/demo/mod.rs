@@ -252,6 +252,8 @@ const INPUT_CHANNEL: usize = 256;
 /// Corrected sentences held for the scorer; it reads them as they come, so this never fills.
 const OUTPUT_CHANNEL: usize = 1 << 16;
 
+/// The survey through the daemon's own `run_with`. Long because it is the wiring of one run
+/// (feeders, daemon, scorer, progress, stop) whose channels and tasks only make sense together.
 async fn survey(
     cfg: Config,
     plan: Plan,

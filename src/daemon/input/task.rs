@@ -53,6 +53,9 @@ pub fn open_serial(
 }
 
 impl InputTask {
+    /// Reads the line until shutdown. Long because each arm is the whole life of one kind of
+    /// source (open, read, reopen), with the log state that tells each transition once held
+    /// across its loop; split up, that state would have to travel between the parts.
     pub async fn run(self, mut shutdown: Shutdown) {
         let InputTask {
             input,

@@ -71,6 +71,8 @@ enum Writer {
 }
 
 impl OutputTask {
+    /// Writes sentences until shutdown. Long because each arm is the whole life of one kind of
+    /// sink (for a serial port: open, write, reopen with backoff), and reads best in one place.
     pub async fn run(mut self, mut shutdown: Shutdown) {
         let sink = std::mem::replace(&mut self.sink, OutputSink::Stdout);
         match sink {
@@ -205,6 +207,9 @@ impl OutputTask {
     /// `resync`: the wire may hold a torn sentence, so the next write starts with CR LF. Set here
     /// when a write is abandoned (and, on a serial port, when one fails), cleared when one
     /// completes; the caller keeps it across reopens of the port.
+    ///
+    /// Long because one write's steps (the line budget, the bounded write, the flush of a torn
+    /// sentence, the counters) share the sentence's deadline and are clearest in order.
     async fn write_loop(
         &self,
         mut w: Writer,
