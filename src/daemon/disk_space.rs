@@ -105,8 +105,8 @@ impl SpaceWatch {
     }
 }
 
-/// A size of disk space: `12.3 GB`, or `31 MB` below a gigabyte (a drill's tmpfs said
-/// `0.0 GB free` with 5 h left).
+/// A size of disk space: `12.3 GB`, or `31 MB` below a gigabyte, where one decimal of a GB
+/// would read as none left.
 pub fn size(bytes: u64) -> String {
     if bytes >= 1_000_000_000 {
         format!("{:.1} GB", bytes as f64 / 1e9)

@@ -624,8 +624,8 @@ mod tests {
     }
 
     /// A line handled late (the engine task held up by a blocking journal or notify socket)
-    /// goes out only while its heading is fresh, counted from its arrival: before, its age
-    /// started when it was queued, and a 4 s old heading went out as new.
+    /// goes out only while its heading is fresh, counted from its arrival, not from when it was
+    /// queued: otherwise a heading seconds old goes out as new.
     #[tokio::test(start_paused = true)]
     async fn a_line_handled_late_is_not_sent_as_fresh() {
         use crate::daemon::output::{OutputQueue, OutputSink, OutputTask};

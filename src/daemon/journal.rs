@@ -5,8 +5,8 @@
 //! engine task logs from the loop that emits the heading. A journald that is not reading (busy
 //! flushing to a slow disk, rotating, being restarted) leaves its socket's queue full after
 //! `net.unix.max_dgram_qlen` datagrams (10 by default), and every blocking send after that
-//! would hold the heading back until it reads again: the failure the notifier (`notify.rs`) was
-//! rewritten for. Here a message that does not fit is dropped and counted, and the next one that
+//! would hold the heading back until it reads again, as it would the notifier's (`notify.rs`).
+//! Here a message that does not fit is dropped and counted, and the next one that
 //! gets through says how many were lost (`GYROFIX_JOURNAL_DROPPED=`, and in its text).
 //!
 //! The fields are those `tracing-journald` writes, so the same `journalctl` filters work:

@@ -91,7 +91,7 @@ mod tests {
 
     #[test]
     fn one_hdt_at_4800_baud_takes_the_design_figure() {
-        // DESIGN §2: "one 4800-baud HDT takes 40 ms on the wire" (20 bytes × 10 bits / 4800).
+        // docs/design.md §2: "one 4800-baud HDT takes 40 ms on the wire" (20 bytes × 10 bits / 4800).
         let b = LineBudget::new(4800, Instant::now());
         assert_eq!(b.wire_time(HDT), Duration::from_nanos(41_666_660));
     }

@@ -31,9 +31,9 @@ const FSYNC_EVERY: Duration = Duration::from_secs(60);
 const RETRY_EVERY: Duration = Duration::from_secs(10);
 const REPORT_EVERY: Duration = Duration::from_secs(60);
 const SPACE_EVERY: Duration = Duration::from_secs(60);
-/// Writing must have gone on this long without a failure before "writing again" is said. At the
-/// edge of a full disk one short write still fits and the next file's does not: the 20-min drill's
-/// journal had "failing" and "writing again" three times within a second.
+/// Writing must have gone on this long without a failure before "writing again" is said: at the
+/// edge of a full disk one short write still fits and the next file's does not, and the journal
+/// would flap.
 const STEADY: Duration = Duration::from_secs(10);
 /// Lines held for the writer before new ones are dropped (minutes of input at 20 Hz).
 pub const CHANNEL: usize = 16_384;
@@ -522,9 +522,8 @@ mod tests {
         std::fs::remove_dir_all(d).unwrap();
     }
 
-    /// Found by the soak drill: with the disk still full, the retry after 10 s put a line into the
-    /// 64 KiB buffer, counted it written and logged "raw log writing again"; the flush half a second
-    /// later failed and threw the buffer away uncounted. A line is written when it reaches the OS.
+    /// A line is written when it reaches the OS, not when it is buffered: with the disk still
+    /// full, a buffered line is lost with the flush, and must count as dropped.
     /// (A log file that is /dev/full: every write is buffered fine, every flush fails, ENOSPC.)
     #[test]
     fn lines_lost_with_a_buffer_the_disk_refused_count_as_dropped() {
@@ -545,11 +544,9 @@ mod tests {
         std::fs::remove_dir_all(d).unwrap();
     }
 
-    /// Found by the soak drill (scripts/soak.sh): a full disk took a flush halfway through a line
-    /// (the stamp reached the file, the rest did not), and the first line written after the disk
-    /// was freed was appended to that fragment, `...35.464084Z2026-...56.164229Z $HEHDT,...`,
-    /// so a good sentence was lost to the replay. The same happens when the daemon is killed or
-    /// the PC loses power mid-flush and the restart appends to the day's file.
+    /// A file whose last line was cut short (a full disk mid-flush, a kill or a power loss) gets
+    /// a line end before the next line is appended, or the first good sentence after it is glued
+    /// to the fragment and lost to the replay.
     #[test]
     fn a_torn_last_line_is_ended_before_appending() {
         let d = fresh_dir("gyrofix-rawlog-torn");
@@ -605,7 +602,7 @@ mod tests {
     }
 
     /// A disk at the edge of full takes one write and refuses the next: one episode, reported
-    /// once, until the writing has gone on for [`STEADY`] (the drill's journal flapped).
+    /// once, until the writing has gone on for [`STEADY`], so that the journal does not flap.
     #[test]
     fn a_disk_at_the_edge_of_full_is_one_episode() {
         let d = fresh_dir("gyrofix-rawlog-edge");

@@ -443,9 +443,9 @@ async fn survey(
 
 /// The configuration the demo runs with: the built-in defaults, with the raw logs and the state
 /// file in `dir`. On the simulated clock the state is saved every hour of ship time rather than
-/// every minute: at some 15 000× real time a minute is 4 ms, and an fsynced save every 4 ms
-/// would keep the state writer's queue full, so that the last save at shutdown misses its
-/// deadline.
+/// every minute: at thousands of times real time a minute of ship time is milliseconds, and an
+/// fsynced save that often would keep the state writer's queue full, so that the last save at
+/// shutdown misses its deadline.
 pub fn demo_config(dir: &Path, pace: Pace) -> Config {
     let mut cfg = Config::default();
     cfg.log.dir = dir.join("raw");

@@ -4,7 +4,7 @@
 
 use crate::engine::Corrected;
 
-/// The CSV header of `gyrofix replay`; the first five columns are an interface (DESIGN §6).
+/// The CSV header of `gyrofix replay`; the first five columns are an interface (docs/design.md §6).
 pub const CSV_HEADER: &str =
     "time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error\n";
 
@@ -35,7 +35,7 @@ pub fn push_row(out: &mut Vec<u8>, time: &[u8], c: &Corrected) {
 /// repeat the row above (a gyro repeats its heading sentence after sentence, the correction and
 /// its uncertainty change with the GPS records, the speed error once a second): copying the text
 /// back is cheaper than writing the number again. The rows go straight into the buffer, with
-/// fixed-size copies where it can: a call to memcpy per piece cost more than the digits.
+/// fixed-size copies where it can rather than a call to memcpy per piece.
 pub struct RowWriter {
     row: Row,
     cells: [Cell; 5],

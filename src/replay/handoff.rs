@@ -5,10 +5,9 @@
 //! fast stage fills its queue and waits for the slow one. With a channel that wakes a waiting
 //! sender as soon as one slot is free (std's `sync_channel`), the fast stage then sleeps and
 //! wakes once per batch, and every wake-up takes the core from the slow stage it waits for, the
-//! engine, cold caches and all (48-hour box survey: about 2 800 sleeps a replay, the engine
-//! preempted about as often). Here a waiting sender is woken only when the queue has drained to
-//! half, and a waiting receiver only when it has filled to half (or the sender is gone): the
-//! same memory, about 700 sleeps, 8 % less CPU. The cost: a receiver waiting on an input that
+//! engine, cold caches and all. Here a waiting sender is woken only when the queue has drained
+//! to half, and a waiting receiver only when it has filled to half (or the sender is gone): the
+//! same memory, far fewer sleeps, less CPU. The cost: a receiver waiting on an input that
 //! trickles in (a pipe held open) gets it half a queue at a time; the end always flushes.
 
 use std::collections::VecDeque;

@@ -29,9 +29,9 @@ use std::thread;
 /// Records per batch: large enough that a hand-over is rare next to the parsing.
 const BATCH: usize = 2048;
 /// Batches in flight per queue: deep enough that a reader runs well ahead of the engine. The
-/// attitude file is the slow one to parse; with 4 the gyro reader and the writer were often
-/// blocked while the engine waited for it, a core idle (48-hour box, best of 20 interleaved:
-/// 1.13 s at 4, 0.95 s at 12; about 5 MB more memory, the same for any length of log).
+/// attitude file is the slow one to parse, and a shallow queue leaves the gyro reader and the
+/// writer blocked while the engine waits for it, a core idle; the memory it costs is the same
+/// for any length of log.
 const DEPTH: usize = 12;
 /// CSV bytes gathered before a write.
 const WRITE_CHUNK: usize = 1 << 16;
@@ -46,7 +46,7 @@ struct Rec {
 
 /// A record's parse result, small: gyro headings (two lines in three) inline, anything else in
 /// its batch's `others`. A whole `Result<Sentence, Reject>` is 120 bytes, and records cross from
-/// one core to another: at full size that was twice the log's own bytes of memory traffic.
+/// one core to another: kept small, they cost that much less memory traffic.
 #[derive(Clone, Copy)]
 enum PackedParse {
     Hdt {
@@ -124,9 +124,9 @@ fn slice(stamps: &[u8], (at, len): (u32, u16)) -> &[u8] {
 }
 
 /// The last gyro heading sentence parsed, by its text: a gyro repeats its sentence line after
-/// line (three lines in four of the 48-hour box survey, and as often in real logs: a heading of
-/// 0.1° resolution sent at 20 Hz changes a few times a second), and parsing is pure, so the
-/// same bytes give the same result without the checksum and the number being worked again.
+/// line (a heading of 0.1° resolution sent at 20 Hz changes a few times a second), and parsing
+/// is pure, so the same bytes give the same result without the checksum and the number being
+/// worked again.
 #[derive(Default)]
 struct Repeat {
     len: usize,

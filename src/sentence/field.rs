@@ -453,7 +453,7 @@ mod overflow_tests {
 
     #[test]
     fn a_number_too_long_to_be_finite_is_a_bad_field() {
-        // Found by the fuzz smoke in CI: `$PSXN,23,888…8880.35,-1,23` with 400 eights.
+        // Hundreds of digits overflow to infinity: a bad field, not a number.
         let long = format!("{}0.35", "8".repeat(400));
         assert_eq!(f64_field(long.as_bytes()), Err(Reject::BadField));
         assert_eq!(

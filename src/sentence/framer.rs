@@ -8,7 +8,7 @@
 //! A sentence runs from `$` or `!` up to, not including, the next CR or LF (CR LF, LF alone and CR
 //! alone all end a line). The framer never fails and never ends the stream, because a serial line
 //! carries whatever the adapter, a reconnect or a wrong baud rate produces (`LinesCodec` gives up on
-//! one non-UTF-8 byte: DESIGN §7). What it drops it counts, in [`FramerStats`]:
+//! one non-UTF-8 byte: docs/design.md §7). What it drops it counts, in [`FramerStats`]:
 //!
 //! - `garbage_bytes`: bytes outside any sentence, except CR, LF, space and tab, which are the
 //!   normal padding between sentences;

@@ -91,8 +91,8 @@ pub fn parse_vtg(data: &[u8]) -> Result<Navigation, Reject> {
 pub const SPEED_MAX_KN: f64 = 100.0;
 
 /// A speed over ground, knots: empty is `None`, a negative one is no speed (`BadField`): the
-/// speed error of paper eq. 1 would change sign with it. Nor is one over [`SPEED_MAX_KN`]: a
-/// review's 99999 kn made a speed error of 8980°, which, applied, rejected every pair.
+/// speed error of paper eq. 1 would change sign with it. Nor is one over [`SPEED_MAX_KN`]: its
+/// speed error, applied, would reject every pair.
 fn opt_speed(s: &[u8]) -> Result<Option<f64>, Reject> {
     match opt_f64(s)? {
         Some(v) if !(0.0..=SPEED_MAX_KN).contains(&v) => Err(Reject::BadField),

@@ -79,7 +79,7 @@ mod tests {
         assert_eq!(sentence("$PSXN,20,1,0,0,0*3A"), q(1, 0, 0, 0));
         assert_eq!(sentence("$PSXN,20,1,0,1,0*3B"), q(1, 0, 1, 0));
         assert_eq!(parse(b"20,0,0,2,0"), q(0, 0, 2, 0));
-        // What a review fed in: each a quality report nobody can read.
+        // Each a quality report nobody can read.
         for bad in [
             "20,0,0,,0",
             "20,0,0,x,0",
