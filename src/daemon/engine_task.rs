@@ -1,6 +1,6 @@
 //! The engine task: owns the [`Engine`], the only place where sentences meet the correction.
 //!
-//! For each event (in timestamp order, see `input.rs`) it asks the engine for the corrected
+//! For each event (in timestamp order, see `input/mod.rs`) it asks the engine for the corrected
 //! heading, formats it once per output and pushes it into each output's queue without waiting,
 //! then hands the line to the raw-log writer (`try_send`: the disk never delays the heading).
 //! Nothing is emitted without a fresh gyro sentence, so a stale heading is never repeated; under

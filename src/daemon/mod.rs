@@ -149,7 +149,7 @@ pub struct RunSummary {
 }
 
 /// The daemon as `gyrofix run` runs it: everything from the configuration, refused at once
-/// when [`preflight`] finds what cannot work.
+/// when [`preflight()`] finds what cannot work.
 pub async fn run(cfg: Config) -> Result<(), String> {
     let refused: Vec<String> = preflight(&cfg)
         .into_iter()

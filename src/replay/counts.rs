@@ -97,7 +97,7 @@ impl FileCounts {
 
 /// The address (`HEHDT`) of a heading from a compass's talker — HE (north-seeking gyro), HN
 /// (non-north-seeking), HC (magnetic) — by its text alone, checksum or not, so that the replay
-/// and [`LogMerge`] count alike: what an attitude file should not hold.
+/// and [`LogMerge`](super::LogMerge) count alike: what an attitude file should not hold.
 #[inline]
 pub(crate) fn compass_heading(sentence: &[u8]) -> Option<[u8; 5]> {
     match sentence {

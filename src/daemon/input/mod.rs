@@ -26,6 +26,8 @@
 //! exclusivity is the default and a leftover holder would lock us out; modem-line ioctls that
 //! fail on ptys ("Not a typewriter") are ignored by tokio-serial; the baud rate is set and, on a
 //! pty, ignored.
+//!
+//! [`Framer`]: crate::sentence::framer::Framer
 
 mod inlet;
 mod task;

@@ -40,6 +40,8 @@
 //!
 //! UDP sends one plain NMEA sentence per datagram (IEC 61162-450 style, without its header); a
 //! send error (unreachable network) is counted and reported at a limited rate, never retried.
+//!
+//! [`LineBudget`]: crate::daemon::line_budget::LineBudget
 
 mod queue;
 mod task;
