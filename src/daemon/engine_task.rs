@@ -658,8 +658,8 @@ mod tests {
         let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
         let t = SystemClock.utc();
         let arrived = Instant::now();
-        tokio::time::sleep(Duration::from_secs(3)).await; // the engine task was held up
-                                                          // The first came 3 s ago, the second just now.
+        // The engine task was held up: the first line came 3 s ago, the second just now.
+        tokio::time::sleep(Duration::from_secs(3)).await;
         assert!(feed(&mut f, t, Input::Gyro, b"$HEHDT,100.00,T*1E", arrived));
         let now = Instant::now();
         assert!(feed(&mut f, t + 1, Input::Gyro, b"$HEHDT,100.10,T*1F", now));
