@@ -3,20 +3,20 @@
 //!
 //! Tasks (one job each, in the modules of the same names):
 //! - [`input`]: one task per input line: open, frame, timestamp, reopen on loss;
-//! - [`fusion`]: owns the engine; formats the corrected sentence for every output;
+//! - [`engine_task`]: owns the engine; formats the corrected sentence for every output;
 //! - [`output`]: one task per output (serial, UDP, stdout) behind its own bounded queue;
 //! - [`rawlog`]: a writer thread for the per-day raw logs, warning before their disk is full
 //!   ([`disk_space`]);
 //! - [`state`]: a writer thread for the engine state, and its loading at start;
 //! - [`status`]: the read-only status socket `gyrofix status` asks; it reads the snapshot the
-//!   fusion task publishes every second, so no client can delay the heading;
+//!   engine task publishes every second, so no client can delay the heading;
 //! - [`notify`]: systemd notifications; [`journal`]: logging to journald, never blocking;
 //!   [`clock`]: the clock seam; [`limit`]: rate-limited warnings;
 //!   [`line_budget`]: the wire time of a serial output.
 //!
 //! ```text
 //!  gyro line ──┐ stamp+send under one lock          ┌─> queue ─> output task (serial)
-//!              ├──────────────> fusion (Engine) ────┼─> queue ─> output task (udp)
+//!              ├──────────────> engine task ────────┼─> queue ─> output task (udp)
 //!  att. line ──┘                   │   │            └─> queue ─> output task (stdout)
 //!                                  │   └─ try_send ─> raw-log thread (files per day)
 //!                                  └─ every interval ─> state thread (atomic TOML)
@@ -29,7 +29,7 @@
 //! place of SIGTERM, and a tap of every emitted [`crate::engine::Corrected`] for a scorer. The same tasks, channels and engine run either way; [`run`] is the daemon
 //! with everything taken from the configuration.
 //!
-//! **Shutdown** (SIGTERM, SIGINT, or the stop signal): `STOPPING=1`, the inputs stop, the fusion
+//! **Shutdown** (SIGTERM, SIGINT, or the stop signal): `STOPPING=1`, the inputs stop, the engine
 //! task handles what was already stamped, the state is saved, the raw logs are flushed and
 //! fsynced; every step has a deadline so the whole takes well under 2 s. SIGHUP reopens the raw
 //! logs (for logrotate).
@@ -37,13 +37,14 @@
 pub mod attitude_watch;
 pub mod clock;
 pub mod disk_space;
-pub mod fusion;
+pub mod engine_task;
 pub mod input;
 pub mod journal;
 pub mod limit;
 pub mod line_budget;
 pub mod notify;
 pub mod output;
+mod preflight;
 pub mod rawlog;
 pub mod state;
 pub mod status;
@@ -52,15 +53,18 @@ use crate::config::Config;
 use crate::engine::{Engine, Input};
 use crate::sentence::framer::Framer;
 use clock::{Clock, SystemClock};
-use input::{Inlet, InputSource, InputTask};
+use engine_task::{EngineTask, OutputSlot, Wiring};
+use input::{Inlet, InputCounters, InputSource, InputTask};
 use output::{OutputQueue, OutputSpec, OutputTask};
-use std::os::unix::fs::FileTypeExt;
+pub use preflight::{preflight, Finding};
+use preflight::{preflight_edges, Lines};
 use std::sync::Arc;
 use std::time::Duration;
+use tokio::signal::unix::{signal, Signal, SignalKind};
 use tokio::sync::watch;
 use tracing::{error, info, warn};
 
-/// Events stamped but not yet handled by the fusion task before inputs start dropping.
+/// Events stamped but not yet handled by the engine task before inputs start dropping.
 pub const EVENT_QUEUE: usize = 4096;
 
 /// A handle on the shutdown signal, cloned into every task.
@@ -135,15 +139,17 @@ impl Default for Edges {
     }
 }
 
-/// What a run ended with.
+/// What a run ended with: the last status line, for the demo and the tests to check.
 #[derive(Debug, Clone)]
-pub struct Report {
+pub struct RunSummary {
     /// The last status line.
     pub status: String,
+    /// Why the run stopped (a panicked task ends it with an error instead).
+    pub stopped: StopReason,
 }
 
 /// The daemon as `gyrofix run` runs it: everything from the configuration, refused at once
-/// when [`preflight`] finds what cannot work.
+/// when [`preflight()`] finds what cannot work.
 pub async fn run(cfg: Config) -> Result<(), String> {
     let refused: Vec<String> = preflight(&cfg)
         .into_iter()
@@ -156,202 +162,23 @@ pub async fn run(cfg: Config) -> Result<(), String> {
     run_with(cfg, Edges::default()).await.map(|_| ())
 }
 
-/// What [`run`] would refuse, or warn about, in a configuration before it opens anything: for
-/// `gyrofix check-config`, so that a file it passes is one the daemon starts with (under
-/// `Restart=always` a refused one restarts every second).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Finding {
-    /// The key it is about, dotted (`gyro.port`, `output[1]`).
-    pub key: String,
-    /// The daemon refuses to start; otherwise it starts and warns.
-    pub refused: bool,
-    pub message: String,
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StopReason {
+    /// SIGTERM or SIGINT (`systemctl stop`, a Ctrl-C), by name.
+    Signal(&'static str),
+    /// The caller's stop ([`Edges::stop`]: the demo's end, a test).
+    Requested,
+    /// Every input ended (streams at their end), and with them the engine task.
+    InputsEnded,
+    /// A task panicked: fatal, the run ends with an error so that systemd restarts the daemon.
+    TaskPanicked(String),
 }
 
-pub fn preflight(cfg: &Config) -> Vec<Finding> {
-    let mut out = Vec::new();
-    if cfg.gyro.port.is_none() {
-        out.push(Finding {
-            key: "gyro.port".into(),
-            refused: true,
-            message: "not set: `gyrofix run` refuses to start, there is no heading to correct \
-                      (replay, fit and report need no port)"
-                .into(),
-        });
-    }
-    for (name, key, port, required) in [
-        ("gyro", "gyro.port", &cfg.gyro.port, cfg.gyro.required),
-        (
-            "attitude",
-            "attitude.port",
-            &cfg.attitude.port,
-            cfg.attitude.required,
-        ),
-    ] {
-        match port.as_ref().map(|p| (p, std::fs::metadata(p))) {
-            Some((p, Err(_))) => out.push(Finding {
-                key: key.into(),
-                refused: required,
-                message: if required {
-                    missing_required(name, p)
-                } else {
-                    format!(
-                        "{} does not exist (yet): the daemon waits for it",
-                        p.display()
-                    )
-                },
-            }),
-            // A regular file or a directory never opens as a serial line: the daemon would retry
-            // it every 5 s for as long as it runs.
-            Some((p, Ok(m))) if !m.file_type().is_char_device() => out.push(Finding {
-                key: key.into(),
-                refused: true,
-                message: format!("{} is not a serial device", p.display()),
-            }),
-            _ => {}
-        }
-    }
-    // Two readers of one line split its sentences between them, and two writers send every
-    // sentence twice. One line read and written is a split cable (RX from the instrument, TX to
-    // the ADCP) and works, at one baud rate: the second open sets the line for both.
-    let mut ports: Vec<(String, std::path::PathBuf, bool, u32)> = Vec::new();
-    let named = [
-        (
-            "gyro.port".to_string(),
-            cfg.gyro.port.as_ref(),
-            true,
-            cfg.gyro.baud,
-        ),
-        (
-            "attitude.port".to_string(),
-            cfg.attitude.port.as_ref(),
-            true,
-            cfg.attitude.baud,
-        ),
-    ]
-    .into_iter()
-    .chain(cfg.output.iter().enumerate().map(|(i, o)| {
-        let serial = o.kind == crate::config::OutputKind::Serial;
-        (
-            format!("output[{i}].port"),
-            o.port.as_ref().filter(|_| serial),
-            false,
-            o.baud,
-        )
-    }));
-    for (key, port, input, baud) in named {
-        let Some(p) = port else { continue };
-        let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-        for (first, _, first_input, first_baud) in ports.iter().filter(|(_, q, _, _)| *q == real) {
-            let (refused, why) = if *first_input == input {
-                let what = if input {
-                    "two readers would split its sentences"
-                } else {
-                    "every sentence would go out twice"
-                };
-                (
-                    true,
-                    format!("one line per instrument and per output: {what}"),
-                )
-            } else if *first_baud != baud {
-                (
-                    true,
-                    format!(
-                        "read and written at {first_baud} and {baud} baud: one line has one rate"
-                    ),
-                )
-            } else {
-                (
-                    false,
-                    "read and written: right for a split cable (RX from the instrument, TX to \
-                     the ADCP)"
-                        .to_string(),
-                )
-            };
-            out.push(Finding {
-                key: key.clone(),
-                refused,
-                message: format!("{} is the same line as {first}, {why}", p.display()),
-            });
-        }
-        ports.push((key, real, input, baud));
-    }
-    if cfg.log.dir.exists() && !cfg.log.dir.is_dir() {
-        out.push(Finding {
-            key: "log.dir".into(),
-            refused: true,
-            message: format!("{} is not a directory", cfg.log.dir.display()),
-        });
-    }
-    if cfg.state.path.is_dir() {
-        out.push(Finding {
-            key: "state.path".into(),
-            refused: true,
-            message: format!(
-                "{} is a directory: name the state file in it (state.toml)",
-                cfg.state.path.display()
-            ),
-        });
-    }
-    if cfg.attitude.port.is_none() {
-        out.push(Finding {
-            key: "attitude.port".into(),
-            refused: false,
-            message: NO_ATTITUDE.into(),
-        });
-    }
-    for (i, o) in cfg.output.iter().enumerate() {
-        if let Err(e) = OutputSpec::from_config(i, o) {
-            out.push(Finding {
-                key: format!("output[{i}]"),
-                refused: true,
-                message: e,
-            });
-        }
-    }
-    if cfg.output.is_empty() {
-        out.push(Finding {
-            key: "output".into(),
-            refused: false,
-            message: NO_OUTPUT.into(),
-        });
-    }
-    out
-}
-
-const NO_GYRO: &str = "[gyro] port is not set: there is no heading to correct";
-const NO_ATTITUDE: &str = "no [attitude] port: the correction comes from the model alone";
-const NO_OUTPUT: &str =
-    "no [[output]] configured: the corrected heading goes nowhere (raw logs only)";
-
-fn missing_required(name: &str, path: &std::path::Path) -> String {
-    format!(
-        "[{name}] port {} does not exist (required = true)",
-        path.display()
-    )
-}
-
-fn serial_source(
-    name: &str,
-    port: &Option<std::path::PathBuf>,
-    baud: u32,
-    required: bool,
-) -> Result<Option<InputSource>, String> {
-    let Some(path) = port else { return Ok(None) };
-    if !path.exists() {
-        if required {
-            return Err(missing_required(name, path));
-        }
-        warn!(line = name, port = %path.display(), "port does not exist yet: waiting for it");
-    }
-    Ok(Some(InputSource::Serial {
-        path: path.clone(),
-        baud,
-    }))
-}
-
-/// The daemon with its edges given: see the module documentation.
-pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
+/// The daemon with its edges given: see the module documentation. Four phases: preflight
+/// (what to read and write, refused before anything opens), start-up, run (until a
+/// [`StopReason`]), stop.
+pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
     let Edges {
         clock,
         gyro,
@@ -364,113 +191,251 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         corrected,
     } = edges;
     // Signals first, so a SIGTERM during start-up is a clean stop, not the default death.
-    use tokio::signal::unix::{signal, SignalKind};
-    let sig = |k: SignalKind| if signals { signal(k).ok() } else { None };
-    let (mut term, mut int, mut hup) = (
-        sig(SignalKind::terminate()),
-        sig(SignalKind::interrupt()),
-        sig(SignalKind::hangup()),
-    );
-    let gyro = match gyro {
-        Some(g) => g,
-        None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
-            .ok_or(NO_GYRO)?,
+    let mut signals = Signals::listen(signals);
+    let lines = preflight_edges(&cfg, gyro, attitude, outputs)?;
+    let wiring = StartWiring {
+        clock,
+        notifier: notify::Notifier::new(notify),
+        status_interval,
+        corrected,
     };
-    let attitude = match attitude {
-        Some(a) => Some(a),
-        None => serial_source(
-            "attitude",
-            &cfg.attitude.port,
-            cfg.attitude.baud,
-            cfg.attitude.required,
-        )?,
-    };
-    if attitude.is_none() {
-        warn!("{NO_ATTITUDE}");
-    }
-    let outputs = match outputs {
-        Some(o) => o,
-        None => cfg
-            .output
-            .iter()
-            .enumerate()
-            .map(|(i, o)| OutputSpec::from_config(i, o))
-            .collect::<Result<_, _>>()?,
-    };
-    if outputs.is_empty() {
-        warn!("{NO_OUTPUT}");
-    }
-    let notifier = notify::Notifier::new(notify);
+    let mut running = start_up(&cfg, lines, wiring).await;
+    let reason = running.run(&mut signals, stop).await;
+    running.stop(reason).await
+}
 
-    // The engine, with the state of the last run if it is good.
-    let mut engine = Engine::new(&cfg.engine_params());
-    if let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) {
-        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
-            Ok(Ok(())) => {
-                let st = engine.status();
-                info!(
-                    saved_at = %crate::time::iso_string(s.saved_at),
-                    correction = ?st.correction,
-                    form = st.form,
-                    theta_m = ?st.theta_m,
-                    theta_i = ?st.theta_i,
-                    "state restored"
-                )
-            }
-            Ok(Err(e)) => {
-                state::set_aside(
-                    &cfg.state.path,
-                    clock.utc(),
-                    &format!("refused by the engine: {e}"),
-                );
-                engine = Engine::new(&cfg.engine_params());
-            }
-            Err(_) => {
-                state::set_aside(
-                    &cfg.state.path,
-                    clock.utc(),
-                    "the engine panicked restoring it",
-                );
-                engine = Engine::new(&cfg.engine_params());
-            }
+/// The signals the daemon answers, when it listens to them ([`Edges::signals`]).
+struct Signals {
+    term: Option<Signal>,
+    int: Option<Signal>,
+    hup: Option<Signal>,
+}
+
+impl Signals {
+    fn listen(on: bool) -> Signals {
+        let sig = |k: SignalKind| if on { signal(k).ok() } else { None };
+        Signals {
+            term: sig(SignalKind::terminate()),
+            int: sig(SignalKind::interrupt()),
+            hup: sig(SignalKind::hangup()),
         }
     }
+}
 
+/// Resolves once `s` is received; never when the daemon does not listen to it.
+async fn recv(s: &mut Option<Signal>) {
+    match s {
+        Some(s) => {
+            s.recv().await;
+        }
+        None => std::future::pending().await,
+    }
+}
+
+/// The edges the start-up hands on to the engine task.
+struct StartWiring {
+    clock: Arc<dyn Clock>,
+    notifier: notify::Notifier,
+    status_interval: Duration,
+    corrected: Option<tokio::sync::mpsc::Sender<crate::engine::Corrected>>,
+}
+
+/// The engine, with the state of the last run if it is good; a state it refuses (or panics on)
+/// is set aside, and the engine starts afresh.
+fn restored_engine(cfg: &Config, clock: &dyn Clock) -> Engine {
+    let fresh = || Engine::new(&cfg.engine_params());
+    let mut engine = fresh();
+    let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) else {
+        return engine;
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
+        Ok(Ok(())) => {
+            let st = engine.status();
+            info!(
+                saved_at = %crate::time::iso_string(s.saved_at),
+                correction = ?st.correction,
+                form = st.form,
+                theta_m = ?st.theta_m,
+                theta_i = ?st.theta_i,
+                "state restored"
+            );
+            engine
+        }
+        Ok(Err(e)) => {
+            state::set_aside(
+                &cfg.state.path,
+                clock.utc(),
+                &format!("refused by the engine: {e}"),
+            );
+            fresh()
+        }
+        Err(_) => {
+            state::set_aside(
+                &cfg.state.path,
+                clock.utc(),
+                "the engine panicked restoring it",
+            );
+            fresh()
+        }
+    }
+}
+
+/// A daemon started: the handles the run and the stop need.
+struct Running {
+    notifier: notify::Notifier,
+    stop_tx: watch::Sender<bool>,
+    rawlog: rawlog::RawLog,
+    status_task: Option<tokio::task::JoinHandle<()>>,
+    input_tasks: Vec<tokio::task::AbortHandle>,
+    output_tasks: Vec<tokio::task::AbortHandle>,
+    engine_task: tokio::task::JoinHandle<EngineTask>,
+    /// The engine task's end when it came before the stop ([`StopReason::InputsEnded`]).
+    engine_ended: Option<Result<EngineTask, tokio::task::JoinError>>,
+    /// The name of each task that panicked.
+    died: tokio::sync::mpsc::UnboundedReceiver<String>,
+}
+
+/// Start-up: the engine, the writer threads, the status socket, the outputs (READY=1 once they
+/// are open), then the inputs and the engine task.
+async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
+    let StartWiring {
+        clock,
+        notifier,
+        status_interval,
+        corrected,
+    } = wiring;
+    let engine = restored_engine(cfg, clock.as_ref());
     let rawlog = rawlog::RawLog::start(cfg.log.dir.clone(), cfg.log.low_space_warning.0);
     let state_writer = state::StateWriter::start(cfg.state.path.clone());
     let (stop_tx, stop_rx) = watch::channel(false);
     let shutdown = Shutdown::new(stop_rx);
 
+    let queues: Vec<Arc<OutputQueue>> = lines
+        .outputs
+        .iter()
+        .map(|spec| OutputQueue::new(spec.queue))
+        .collect();
+    let inputs: [InputLine; 2] = [
+        (Input::Gyro, "gyro", Some(lines.gyro), cfg.gyro.timeout.0),
+        (
+            Input::Attitude,
+            "attitude",
+            lines.attitude,
+            cfg.attitude.timeout.0,
+        ),
+    ];
+    let counters: [Arc<InputCounters>; 2] = Default::default();
+    let (status_tx, status_server) = bind_status(cfg).unzip();
+    let task = EngineTask::new(
+        cfg,
+        engine,
+        clock.clone(),
+        Wiring {
+            outputs: lines
+                .outputs
+                .iter()
+                .zip(&queues)
+                .map(|(spec, queue)| OutputSlot {
+                    name: spec.name.clone(),
+                    format: spec.format,
+                    queue: queue.clone(),
+                })
+                .collect(),
+            rawlog: Some(rawlog.clone()),
+            state: Some(state_writer),
+            notifier: notifier.clone(),
+            status_interval,
+            tap: corrected,
+            status_tx,
+            ports: inputs.each_ref().map(|(_, _, source, _)| match source {
+                Some(InputSource::Serial { path, .. }) => path.display().to_string(),
+                Some(_) => "(stream)".to_string(),
+                None => String::new(),
+            }),
+            counters: counters.clone(),
+        },
+    );
+    let status_task =
+        status_server.map(|(server, rx)| tokio::spawn(server.run(rx, shutdown.clone())));
+
+    // A task that panics reports it here; the daemon then stops with an error, for systemd to
+    // restart it: an input or output dead in a daemon whose engine task still feeds the watchdog
+    // would never come back.
+    let (died_tx, died) = tokio::sync::mpsc::unbounded_channel::<String>();
     // Outputs first: READY=1 means they are open (or known to be missing and waited for).
-    let mut fusion = fusion::Fusion::new(&cfg, engine, clock.clone());
-    fusion.status_interval = status_interval;
-    fusion.tap = corrected;
-    let mut status_task = None;
-    if !cfg.status.socket.as_os_str().is_empty() {
-        match status::Server::bind(&cfg.status.socket) {
-            Ok(server) => {
-                let (tx, rx) = watch::channel(Arc::new(fusion.snapshot(false)));
-                fusion.status_tx = Some(tx);
-                status_task = Some(tokio::spawn(server.run(rx, shutdown.clone())));
-            }
-            Err(e) => warn!("no status socket (`gyrofix status` will not answer): {e}"),
+    let (output_tasks, readies) = spawn_outputs(
+        cfg,
+        lines.outputs.into_iter().zip(queues),
+        &shutdown,
+        &died_tx,
+    );
+    let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
+    // READY=1 once the outputs are open, and before the engine task's first WATCHDOG=1.
+    notifier.ready();
+    notifier.status("running; waiting for the gyro");
+
+    let (ev_tx, ev_rx) = tokio::sync::mpsc::channel(EVENT_QUEUE);
+    let inlet = Inlet::new(clock.clone(), ev_tx);
+    let input_tasks = spawn_inputs(inputs, counters, &inlet, &shutdown, &died_tx);
+    drop(inlet);
+    drop(died_tx);
+
+    let engine_task = tokio::spawn(task.run(ev_rx, shutdown));
+    info!(
+        outputs = output_tasks.len(),
+        inputs = input_tasks.len(),
+        "running"
+    );
+    Running {
+        notifier,
+        stop_tx,
+        rawlog,
+        status_task,
+        input_tasks,
+        output_tasks,
+        engine_task,
+        engine_ended: None,
+        died,
+    }
+}
+
+/// The status socket, bound, and the channel of its snapshots (none configured, or it cannot be
+/// bound: the daemon runs without it, warned).
+fn bind_status(cfg: &Config) -> Option<(StatusTx, (status::Server, StatusRx))> {
+    if cfg.status.socket.as_os_str().is_empty() {
+        return None;
+    }
+    match status::Server::bind(&cfg.status.socket) {
+        Ok(server) => {
+            let (tx, rx) = watch::channel(Arc::new(status::Snapshot::default()));
+            Some((tx, (server, rx)))
+        }
+        Err(e) => {
+            warn!("no status socket (`gyrofix status` will not answer): {e}");
+            None
         }
     }
-    // A task that panics reports it here; the daemon then stops with an error, for systemd to
-    // restart it: an input or output dead in a daemon whose fusion task still feeds the watchdog
-    // would never come back.
-    let (died_tx, mut died_rx) = tokio::sync::mpsc::unbounded_channel::<String>();
+}
+
+type StatusTx = watch::Sender<Arc<status::Snapshot>>;
+type StatusRx = watch::Receiver<Arc<status::Snapshot>>;
+
+/// The output tasks, spawned and supervised; each tells its receiver once it has first tried to
+/// open its output, for `READY=1`.
+fn spawn_outputs(
+    cfg: &Config,
+    outputs: impl Iterator<Item = (OutputSpec, Arc<OutputQueue>)>,
+    shutdown: &Shutdown,
+    died_tx: &tokio::sync::mpsc::UnboundedSender<String>,
+) -> (
+    Vec<tokio::task::AbortHandle>,
+    Vec<tokio::sync::oneshot::Receiver<()>>,
+) {
     let mut readies = Vec::new();
     let mut output_tasks = Vec::new();
-    for spec in outputs {
-        let queue = OutputQueue::new(spec.queue);
+    for (spec, queue) in outputs {
         let (ready, ready_rx) = tokio::sync::oneshot::channel();
         readies.push(ready_rx);
-        fusion.outputs.push(fusion::OutputSlot {
-            name: spec.name.clone(),
-            format: spec.format,
-            queue: queue.clone(),
-        });
         let task = OutputTask {
             name: spec.name,
             sink: spec.sink,
@@ -482,35 +447,26 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         output_tasks.push(supervise(
             what,
             tokio::spawn(task.run(shutdown.clone())),
-            &died_tx,
+            died_tx,
         ));
     }
-    let _ = tokio::time::timeout(Duration::from_secs(5), futures_join(readies)).await;
-    // READY=1 once the outputs are open, and before the fusion task's first WATCHDOG=1.
-    notifier.ready();
-    notifier.status("running; waiting for the gyro");
+    (output_tasks, readies)
+}
 
-    let (ev_tx, ev_rx) = tokio::sync::mpsc::channel(EVENT_QUEUE);
-    let inlet = Inlet::new(clock.clone(), ev_tx);
+/// One input: which, its name, its source (none: not configured) and its timeout.
+type InputLine = (Input, &'static str, Option<InputSource>, Duration);
+
+/// The input tasks, spawned and supervised, each with its counters.
+fn spawn_inputs(
+    inputs: [InputLine; 2],
+    counters: [Arc<InputCounters>; 2],
+    inlet: &Inlet,
+    shutdown: &Shutdown,
+    died_tx: &tokio::sync::mpsc::UnboundedSender<String>,
+) -> Vec<tokio::task::AbortHandle> {
     let mut input_tasks = Vec::new();
-    for (input, name, source, timeout) in [
-        (Input::Gyro, "gyro", Some(gyro), cfg.gyro.timeout.0),
-        (
-            Input::Attitude,
-            "attitude",
-            attitude,
-            cfg.attitude.timeout.0,
-        ),
-    ] {
+    for ((input, name, source, timeout), counters) in inputs.into_iter().zip(counters) {
         let Some(source) = source else { continue };
-        fusion.ports[input as usize] = match &source {
-            InputSource::Serial { path, .. } => path.display().to_string(),
-            _ => "(stream)".to_string(),
-        };
-        let counters = match input {
-            Input::Gyro => fusion.gyro.clone(),
-            Input::Attitude => fusion.attitude.clone(),
-        };
         info!(line = name, source = ?source, "input");
         let task = InputTask {
             input,
@@ -524,36 +480,19 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         input_tasks.push(supervise(
             format!("{name} input"),
             tokio::spawn(task.run(shutdown.clone())),
-            &died_tx,
+            died_tx,
         ));
     }
-    drop(inlet);
-    drop(died_tx);
+    input_tasks
+}
 
-    fusion.rawlog = Some(rawlog.clone());
-    fusion.state = Some(state_writer);
-    fusion.notifier = notifier.clone();
-    let mut fusion_task = tokio::spawn(fusion.run(ev_rx, shutdown.clone()));
-
-    info!(
-        outputs = output_tasks.len(),
-        inputs = input_tasks.len(),
-        "running"
-    );
-
-    // Wait for a reason to stop.
-    let mut ended_early = None;
-    let mut died = None;
-    {
-        async fn recv(s: &mut Option<tokio::signal::unix::Signal>) {
-            match s {
-                Some(s) => {
-                    s.recv().await;
-                }
-                None => std::future::pending().await,
-            }
-        }
-        let mut stop = stop;
+impl Running {
+    /// The run: waits for a reason to stop, reopening the raw logs on SIGHUP meanwhile.
+    async fn run(
+        &mut self,
+        signals: &mut Signals,
+        mut stop: Option<watch::Receiver<bool>>,
+    ) -> StopReason {
         let stop_wait = async {
             match &mut stop {
                 Some(s) => {
@@ -565,57 +504,64 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
         tokio::pin!(stop_wait);
         loop {
             tokio::select! {
-                _ = recv(&mut term) => { info!("SIGTERM: shutting down"); break }
-                _ = recv(&mut int) => { info!("SIGINT: shutting down"); break }
-                _ = recv(&mut hup) => { info!("SIGHUP: reopening the raw logs"); rawlog.reopen(); }
-                _ = &mut stop_wait => { info!("stop requested: shutting down"); break }
-                r = &mut fusion_task => { ended_early = Some(r); info!("every input has ended: shutting down"); break }
-                Some(what) = died_rx.recv() => {
+                _ = recv(&mut signals.term) => { info!("SIGTERM: shutting down"); return StopReason::Signal("SIGTERM") }
+                _ = recv(&mut signals.int) => { info!("SIGINT: shutting down"); return StopReason::Signal("SIGINT") }
+                _ = recv(&mut signals.hup) => { info!("SIGHUP: reopening the raw logs"); self.rawlog.reopen(); }
+                _ = &mut stop_wait => { info!("stop requested: shutting down"); return StopReason::Requested }
+                r = &mut self.engine_task => {
+                    self.engine_ended = Some(r);
+                    info!("every input has ended: shutting down");
+                    return StopReason::InputsEnded
+                }
+                Some(what) = self.died.recv() => {
                     error!(task = %what, "a task panicked: stopping, for systemd to restart the daemon");
-                    died = Some(what);
-                    break
+                    return StopReason::TaskPanicked(what)
                 }
             }
         }
     }
 
-    notifier.stopping();
-    let _ = stop_tx.send(true);
-    let fusion = match ended_early {
-        Some(r) => r.ok(),
-        None => tokio::time::timeout(Duration::from_millis(800), fusion_task)
-            .await
-            .ok()
-            .and_then(|r| r.ok()),
-    };
-    let status = match fusion {
-        Some(f) => {
-            let line = f.status_line();
-            info!("final status: {line}");
-            if !f.save_state(Some(Duration::from_millis(500))).await {
-                error!("the state did not reach the disk in time");
+    /// The stop: `STOPPING=1`, the inputs stop, the engine task handles what was stamped, the
+    /// state is saved and the raw logs flushed, each within its deadline.
+    async fn stop(self, reason: StopReason) -> Result<RunSummary, String> {
+        self.notifier.stopping();
+        let _ = self.stop_tx.send(true);
+        let task = match self.engine_ended {
+            Some(r) => r.ok(),
+            None => tokio::time::timeout(Duration::from_millis(800), self.engine_task)
+                .await
+                .ok()
+                .and_then(|r| r.ok()),
+        };
+        let status = match task {
+            Some(t) => {
+                let line = t.status_line();
+                info!("final status: {line}");
+                if !t.save_state(Some(Duration::from_millis(500))).await {
+                    error!("the state did not reach the disk in time");
+                }
+                line
             }
-            line
+            None => {
+                error!("the fusion task did not stop in time: state not saved");
+                String::new()
+            }
+        };
+        if !self.rawlog.shutdown(Duration::from_millis(500)).await {
+            error!("the raw logs were not flushed in time");
         }
-        None => {
-            error!("the fusion task did not stop in time: state not saved");
-            String::new()
+        if let Some(t) = self.status_task {
+            // It removes its socket file on shutdown; give it a moment to.
+            let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
         }
-    };
-    if !rawlog.shutdown(Duration::from_millis(500)).await {
-        error!("the raw logs were not flushed in time");
-    }
-    if let Some(t) = status_task {
-        // It removes its socket file on shutdown; give it a moment to.
-        let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
-    }
-    for t in input_tasks.into_iter().chain(output_tasks) {
-        t.abort();
-    }
-    info!("stopped");
-    match died {
-        Some(what) => Err(format!("the {what} task panicked")),
-        None => Ok(Report { status }),
+        for t in self.input_tasks.into_iter().chain(self.output_tasks) {
+            t.abort();
+        }
+        info!("stopped");
+        match reason {
+            StopReason::TaskPanicked(what) => Err(format!("the {what} task panicked")),
+            stopped => Ok(RunSummary { status, stopped }),
+        }
     }
 }
 
@@ -670,7 +616,7 @@ async fn futures_join(rxs: Vec<tokio::sync::oneshot::Receiver<()>>) {
     }
 }
 
-/// A panic hook that reports through tracing at a limited rate: the fusion task catches engine
+/// A panic hook that reports through tracing at a limited rate: the engine task catches engine
 /// panics and carries on, and a panic on every sentence must not flood the journal.
 pub fn install_panic_hook() {
     use std::sync::atomic::{AtomicU64, Ordering::Relaxed};

@@ -4,7 +4,7 @@
 use super::*;
 use gyrofix::config::Config;
 use gyrofix::daemon::clock::Clock;
-use gyrofix::daemon::fusion::emits;
+use gyrofix::daemon::engine_task::emits;
 use gyrofix::daemon::input::InputSource;
 use gyrofix::daemon::output::{output_format, OutputSink, OutputSpec};
 use gyrofix::daemon::Edges;
