@@ -1,5 +1,5 @@
 //! Framing and parsing cost per sentence type, and the `nmea` crate on the same HDT line for
-//! comparison. DESIGN §2 asks for ≥ 2 million sentences/s on one core in replay; the parse target
+//! comparison. docs/design.md §2 asks for ≥ 2 million sentences/s on one core in replay; the parse target
 //! is well under 100 ns for an HDT.
 //!
 //! `cargo bench --bench parse -- --warm-up-time 1 --measurement-time 3`

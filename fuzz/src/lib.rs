@@ -3,7 +3,7 @@
 //! it must use nothing but `gyrofix` and `std`).
 //!
 //! Every harness panics when an invariant breaks; libFuzzer reports the panic as a crash. The
-//! invariants are those of DESIGN §2 ("bad input: never panics, never emits a malformed or
+//! invariants are those of docs/design.md §2 ("bad input: never panics, never emits a malformed or
 //! out-of-range sentence") made concrete:
 //! - nothing panics (no overflow, no index out of range, no `unwrap` on bad input);
 //! - the framer only emits `$`/`!` + printable ASCII, at most `max_len` bytes, and what it emits
