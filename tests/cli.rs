@@ -43,8 +43,10 @@ fn replay_writes_the_csv_and_ends_with_a_summary() {
         "pairs=",
         "accepted=",
         "lag_s=",
-        "mean_correction=",
-        "sd_correction=",
+        "mean_pair_a_ghdg=",
+        "sd_pair_a_ghdg=",
+        "mean_csv_correction=",
+        "sd_csv_correction=",
     ] {
         assert!(summary.contains(key), "{key} missing from {summary}");
     }

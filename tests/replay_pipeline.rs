@@ -8,7 +8,9 @@ mod common;
 
 use gyrofix::config::Config;
 use gyrofix::engine::{Engine, Input};
-use gyrofix::replay::{push_row, replay, summary_line, LogMerge, ReplayCounts, CSV_HEADER};
+use gyrofix::replay::{
+    push_row, replay, summary_line, LogMerge, ReplayCounts, Welford, CSV_HEADER,
+};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -35,15 +37,18 @@ fn sequential(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String) {
     let mut e = Engine::new(&Config::default().engine_params());
     let mut csv = CSV_HEADER.as_bytes().to_vec();
     let mut rows = 0;
+    let mut row_correction = Welford::default();
     let mut counts = LogMerge::open(gyro, attitude)
         .unwrap()
         .for_each(|t, input, ts, line| {
             if let Some(c) = e.handle(t, input, line) {
                 push_row(&mut csv, ts, &c);
                 rows += 1;
+                row_correction.push(c.correction);
             }
         });
     counts.rows = rows;
+    counts.row_correction = row_correction;
     (csv, summary_line(&e, &counts))
 }
 

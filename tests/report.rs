@@ -601,7 +601,8 @@ fn the_summary_is_a_table_of_labelled_figures_not_the_raw_line() {
         "the raw summary line is on the page"
     );
     for key in [
-        "mean_correction",
+        "mean_pair_a_ghdg",
+        "mean_csv_correction",
         "gyro_lines=",
         "attitude_records",
         "lag_s",
@@ -618,11 +619,11 @@ fn the_summary_is_a_table_of_labelled_figures_not_the_raw_line() {
         format!("pairs accepted (passed every screen) {}", s["accepted"]),
         format!(
             "mean of the accepted GPS − gyro pairs {:.3}°",
-            num("mean_correction")
+            num("mean_pair_a_ghdg")
         ),
         format!(
             "standard deviation of the accepted GPS − gyro pairs {:.3}°",
-            num("sd_correction")
+            num("sd_pair_a_ghdg")
         ),
         format!("gyro lag behind the GPS {:.2} s", num("lag_s")),
     ];

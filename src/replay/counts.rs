@@ -15,6 +15,8 @@ pub struct ReplayCounts {
     /// Lines without a timestamp the reader could parse.
     pub bad_log_lines: u64,
     pub rows: u64,
+    /// The CSV's `correction` column over those rows: what was added to the gyro.
+    pub row_correction: Welford,
     /// Each file, in the order given (gyro files first).
     pub files: Vec<FileCounts>,
 }
@@ -161,11 +163,41 @@ impl Talkers {
     }
 }
 
+/// A running mean and standard deviation (Welford's), of the values it was given.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Welford {
+    n: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Welford {
+    pub fn push(&mut self, x: f64) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+
+    /// Mean and sample standard deviation (0 for one value); `None` for none.
+    pub fn mean_sd(&self) -> Option<(f64, f64)> {
+        (self.n > 0).then(|| {
+            let sd = if self.n > 1 {
+                (self.m2 / (self.n - 1) as f64).sqrt()
+            } else {
+                0.0
+            };
+            (self.mean, sd)
+        })
+    }
+}
+
 impl ReplayCounts {
     pub(super) fn of(files: Vec<FileCounts>, rows: u64) -> ReplayCounts {
         ReplayCounts {
             bad_log_lines: files.iter().map(|f| f.bad).sum(),
             rows,
+            row_correction: Welford::default(),
             files,
         }
     }

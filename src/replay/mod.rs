@@ -18,7 +18,7 @@ mod lines;
 mod order;
 mod pipeline;
 
-pub use counts::{FileCounts, ReplayCounts, Talkers};
+pub use counts::{FileCounts, ReplayCounts, Talkers, Welford};
 pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
@@ -144,6 +144,7 @@ impl LogMerge {
             order.set_head(i, lf.head.as_ref().map(|h| h.t));
         }
         let mut rows = 0;
+        let mut row_correction = Welford::default();
         while let Some(i) = order.first() {
             let lf = &mut self.files[i];
             let h = lf.head.take().expect("head");
@@ -159,6 +160,7 @@ impl LogMerge {
             );
             if let Some(c) = c {
                 rows += 1;
+                row_correction.push(c.correction);
                 lf.counts.talkers.note(c.gyro_talker);
             }
             order.take(i);
@@ -173,7 +175,10 @@ impl LogMerge {
                 lf.counts.clone()
             })
             .collect();
-        ReplayCounts::of(files, rows)
+        ReplayCounts {
+            row_correction,
+            ..ReplayCounts::of(files, rows)
+        }
     }
 }
 
@@ -196,6 +201,12 @@ fn inputs<'a>(
 }
 
 /// The `summary:` line `gyrofix replay` ends with on stderr: `key=value` fields.
+///
+/// Two pairs of figures that are easy to take one for the other: `mean_pair_a_ghdg` and
+/// `sd_pair_a_ghdg` are of the accepted GPS − gyro pairs (a-ghdg, degrees), one per attitude
+/// record; `mean_csv_correction` and `sd_csv_correction` are of the CSV's `correction` column,
+/// one per row, which is those pairs averaged over `gps_window` and, in gaps, the estimator or
+/// the model: its spread is much smaller.
 pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
     use std::fmt::Write as _;
     let s = engine.stats();
@@ -204,11 +215,19 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
         s.gyro_lines, s.attitude_lines, s.gyro_accepted, s.attitude_records, s.pairs, s.pairs_accepted, counts.rows, counts.bad_log_lines
     );
     let _ = write!(line, " lag_s={:.3}", engine.lag_s());
-    match engine.accepted_mean_sd() {
-        Some((m, sd)) => {
-            let _ = write!(line, " mean_correction={m:.4} sd_correction={sd:.4}");
+    let pairs = engine.accepted_mean_sd();
+    for (name, figures) in [
+        ("pair_a_ghdg", pairs),
+        ("csv_correction", counts.row_correction.mean_sd()),
+    ] {
+        match figures {
+            Some((m, sd)) => {
+                let _ = write!(line, " mean_{name}={m:.4} sd_{name}={sd:.4}");
+            }
+            None => {
+                let _ = write!(line, " mean_{name}=nan sd_{name}=nan");
+            }
         }
-        None => line.push_str(" mean_correction=nan sd_correction=nan"),
     }
     if let Some(m) = engine.usable_model() {
         let _ = write!(

@@ -381,6 +381,7 @@ pub fn replay_all(
 
         let mut writer = RowWriter::new();
         let mut rows = 0u64;
+        let mut row_correction = super::counts::Welford::default();
         let mut written = out.write_all(CSV_HEADER.as_bytes());
         for batch in row_rx {
             if written.is_err() {
@@ -388,6 +389,7 @@ pub fn replay_all(
             }
             for (c, at, len) in &batch.rows {
                 writer.push(slice(&batch.stamps, (*at, *len)), c);
+                row_correction.push(c.correction);
             }
             rows += batch.rows.len() as u64;
             let _ = row_free_tx.send(batch);
@@ -406,6 +408,9 @@ pub fn replay_all(
             .and_then(|_| out.write_all(writer.take()))
             .and_then(|_| out.flush())
             .map_err(|e| format!("writing the CSV: {e}"))?;
-        Ok(ReplayCounts::of(files, rows))
+        Ok(ReplayCounts {
+            row_correction,
+            ..ReplayCounts::of(files, rows)
+        })
     })
 }
