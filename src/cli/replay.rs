@@ -4,13 +4,37 @@ use std::path::PathBuf;
 
 /// Post-process raw logs: one CSV row per accepted gyro sentence.
 ///
-/// Columns: time (the gyro line's timestamp as in the log), gyro_heading, correction (a-ghdg,
-/// GPS − gyro, degrees), corrected_heading, source (gps | estimator | model | none),
-/// uncertainty (1σ, degrees), speed_error (paper eq. 1, degrees, when position and speed are
-/// logged). The last line on stderr is `summary:` with key=value counts and figures; before it,
-/// `gyrofix: warning:` lines name a file that was mostly lines gyrofix could not read, logs that
-/// look given under the wrong input, and gyro files that carried more than one talker. A read
-/// error fails the replay once the CSV and the summary of what it read are written.
+/// The CSV's columns, in order:
+///
+/// time: UTC, the gyro line's timestamp exactly as logged.
+///
+/// gyro_heading: degrees true, [0, 360): the gyro's heading.
+///
+/// correction: degrees, GPS − gyro (a-ghdg), added to the gyro heading: positive when the gyro
+/// reads low.
+///
+/// corrected_heading: degrees true, [0, 360): gyro_heading + correction.
+///
+/// source: no unit, where the correction came from: gps (the GPS pairs of the last
+/// gps_window), estimator (in a GPS gap: the last GPS value blended toward the model), model
+/// (the model alone), none (no correction yet: correction 0).
+///
+/// uncertainty: degrees, 1σ of the correction; grows with the time since the last good GPS.
+///
+/// speed_error: degrees, the gyro speed error of paper eq. 1, 0.0635·S·cos C·sec L (S knots,
+/// C course, L latitude, from the logged GGA/RMC/VTG; empty without them). Positive on
+/// northerly courses, negative on southerly ones: −0.505 at 9 kn on 215° at 22°S. It is added
+/// to correction, as it stands, only with `apply_speed_error = true` in [correction] (for a
+/// gyro whose own speed compensation is off); otherwise it is only reported and correction
+/// does not contain it.
+///
+/// The last line on stderr is `summary:` with key=value counts and figures: mean_pair_a_ghdg
+/// and sd_pair_a_ghdg are of the accepted GPS − gyro pairs (degrees, one per attitude record),
+/// mean_csv_correction and sd_csv_correction of the correction column above (one per row).
+/// Before it, `gyrofix: warning:` lines name a file that was mostly lines gyrofix could not
+/// read, logs that look given under the wrong input, and gyro files that carried more than one
+/// talker. A read error fails the replay once the CSV and the summary of what it read are
+/// written.
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
     #[command(flatten)]
