@@ -49,7 +49,7 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
         return Err(refused.join("\n"));
     }
     let ok = format!(
-        "{}: ok ({} output{}, step {}, model {:?}, attitude format {:?})\n",
+        "{}: ok ({} output{}, step {}, model {}, attitude format {})\n",
         args.file.display(),
         cfg.output.len(),
         if cfg.output.len() == 1 { "" } else { "s" },

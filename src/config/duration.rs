@@ -28,24 +28,57 @@ impl Dur {
 
 impl<'de> Deserialize<'de> for Dur {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let s = String::deserialize(d)?;
-        // humantime reads `M` as months and `y` as years: "5M" for five minutes would be a
-        // timeout of five months, accepted without a word. Nothing here is set in those.
-        let long = s
-            .split(|c: char| !c.is_ascii_alphabetic())
-            .find(|u| matches!(*u, "M" | "month" | "months" | "y" | "year" | "years"));
-        if let Some(u) = long {
-            return Err(serde::de::Error::custom(format!(
-                "`{s}`: `{u}` is months or years, longer than any gyrofix setting (minutes are \
-                 \"min\" or \"m\"); write e.g. \"60s\" or \"15min\""
-            )));
-        }
-        humantime::parse_duration(s.trim()).map(Dur).map_err(|e| {
-            serde::de::Error::custom(format!(
-                "`{s}` is not a duration ({e}); write e.g. \"60s\" or \"15min\""
-            ))
-        })
+        d.deserialize_str(DurVisitor)
     }
+}
+
+/// What a duration key takes, in the words a type error quotes (see `super::words`).
+pub(super) const A_DURATION: &str = "a duration";
+
+struct DurVisitor;
+
+impl serde::de::Visitor<'_> for DurVisitor {
+    type Value = Dur;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(A_DURATION)
+    }
+
+    fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Dur, E> {
+        parse(s).map_err(E::custom)
+    }
+}
+
+/// A duration as the file writes it: each number joined to its unit (`"10s"`, `"1h30m"`),
+/// the parts of one duration optionally spaced (`"1h 30min"`).
+fn parse(s: &str) -> Result<Dur, String> {
+    // humantime reads `M` as months and `y` as years: "5M" for five minutes would be a
+    // timeout of five months, accepted without a word. Nothing here is set in those.
+    let long = s
+        .split(|c: char| !c.is_ascii_alphabetic())
+        .find(|u| matches!(*u, "M" | "month" | "months" | "y" | "year" | "years"));
+    if let Some(u) = long {
+        return Err(format!(
+            "`{s}`: `{u}` is months or years, longer than any gyrofix setting (minutes are \
+             \"min\" or \"m\"); write e.g. \"60s\" or \"15min\""
+        ));
+    }
+    // humantime joins what spaces part: "1 0s" would be ten seconds, "10 s" too. A number
+    // without its unit is a slip of the keyboard, not a way of writing a duration.
+    let parts = s.split_whitespace().count();
+    let bare = s.split_whitespace().any(|part| {
+        !part.starts_with(|c: char| c.is_ascii_digit())
+            || !part.ends_with(|c: char| c.is_ascii_alphabetic())
+    });
+    if bare && parts > 1 {
+        return Err(format!(
+            "`{s}` is not one duration: write each number joined to its unit, like \"10s\", \
+             \"2min\" or \"1h30m\" (spaces may part the units: \"1h 30min\")"
+        ));
+    }
+    humantime::parse_duration(s.trim())
+        .map(Dur)
+        .map_err(|e| format!("`{s}` is not a duration ({e}); write e.g. \"60s\" or \"15min\""))
 }
 
 impl fmt::Display for Dur {
@@ -77,7 +110,7 @@ impl<'de> Deserialize<'de> for Lag {
             Raw::Str(s) => {
                 let t = s.trim();
                 let (neg, t) = t.strip_prefix('-').map_or((false, t), |r| (true, r));
-                let d = humantime::parse_duration(t).map_err(|_| {
+                let d = parse(t).map(|d| d.0).map_err(|_| {
                     serde::de::Error::custom(format!(
                         "`{s}` is neither \"auto\" nor a duration like \"1.2s\" or \"-300ms\""
                     ))

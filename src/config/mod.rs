@@ -7,6 +7,7 @@
 mod bounds;
 mod duration;
 mod locate;
+mod words;
 
 pub use self::duration::Dur;
 pub(crate) use self::locate::find_key_line;
@@ -474,6 +475,13 @@ impl Config {
             };
             if message.is_empty() {
                 message = "invalid".into();
+            }
+            if let Some(k) = &key {
+                let value = line
+                    .and_then(|l| text.lines().nth(l - 1))
+                    .and_then(|l| l.split_once('='))
+                    .map(|(_, v)| v.split('#').next().unwrap_or(v));
+                message = words::in_words(&message, k, value);
             }
             ConfigError {
                 file: path.to_owned(),
