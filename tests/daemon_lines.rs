@@ -107,6 +107,31 @@ fn unplugged_lines_come_back_without_a_restart() {
     assert_eq!(log_count(&log, "cannot open", "attitude"), 1, "{log}");
 }
 
+/// A line that never sends anything after it is opened has not fallen silent: the daemon says
+/// it has had no data since the open, once its `timeout` has passed since that open, and never
+/// that it went silent.
+#[test]
+fn a_line_that_never_spoke_is_not_called_silent() {
+    let rig = Rig::new("never", SERIAL_OUT);
+    rig.edit_config(|text| text.replacen("timeout = \"3s\"", "timeout = \"1s\"", 1));
+    let (_out, _lines) = rig.output();
+    // No feeder: the gyro and the attitude unit stay mute.
+    let started = Instant::now();
+    let d = rig.daemon();
+    let said = |log: &str| log_count(log, "no data since it was opened 1s ago; reopening", "gyro");
+    assert!(
+        wait_until(Duration::from_secs(15), || said(&d.log()) >= 1),
+        "{}",
+        d.log()
+    );
+    assert!(started.elapsed() >= Duration::from_secs(1));
+    // Reopened again and again meanwhile, and told once.
+    std::thread::sleep(Duration::from_millis(2500));
+    let log = d.log();
+    assert_eq!(said(&log), 1, "{log}");
+    assert_eq!(log_count(&log, "silent", "gyro"), 0, "{log}");
+}
+
 /// A line that stays open but goes silent (the gyro stops talking, no hang-up, no error) is
 /// reopened after its `timeout`, and again for as long as it stays silent; the transition is
 /// logged once, `gyrofix status` shows it silent with its open count going up, nothing goes out

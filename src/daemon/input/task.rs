@@ -154,11 +154,22 @@ impl InputTask {
                         End::Shutdown => return,
                         End::Silent => {
                             if !problem {
-                                warn!(
-                                    line = name,
-                                    timeout_s = timeout.as_secs_f64(),
-                                    "silent; reopening"
-                                );
+                                // A line that has sent nothing since this open has not fallen
+                                // silent: it has not started (off, wrong baud, RX unwired).
+                                if counters.bytes.load(Relaxed) == before {
+                                    warn!(
+                                        line = name,
+                                        timeout_s = timeout.as_secs_f64(),
+                                        "no data since it was opened {} ago; reopening",
+                                        humantime::format_duration(timeout)
+                                    );
+                                } else {
+                                    warn!(
+                                        line = name,
+                                        timeout_s = timeout.as_secs_f64(),
+                                        "silent; reopening"
+                                    );
+                                }
                                 problem = true;
                             }
                             Duration::ZERO
