@@ -48,6 +48,8 @@ mod preflight;
 pub mod rawlog;
 pub mod state;
 pub mod status;
+#[cfg(test)]
+pub(crate) mod test_log;
 
 use crate::config::Config;
 use crate::engine::{Engine, Input};

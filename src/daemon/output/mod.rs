@@ -46,7 +46,9 @@
 mod queue;
 mod task;
 
-pub use queue::{OutputCounters, OutputQueue, LINE_USE_NONE, LINE_USE_WARN, LINE_WAIT_MAX};
+pub use queue::{
+    OutputCounters, OutputQueue, OutputState, LINE_USE_NONE, LINE_USE_WARN, LINE_WAIT_MAX,
+};
 pub use task::OutputTask;
 
 use crate::config::{OutputConfig, OutputKind, OutputSentence};

@@ -3,7 +3,7 @@
 
 use crate::sentence::format::SentenceBuf;
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicU64, AtomicU8, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::sync::Notify;
@@ -23,6 +23,58 @@ pub struct OutputCounters {
     /// [`LINE_USE_NONE`] until a minute has passed, and on other outputs.
     pub line_use_permille: AtomicU64,
     pub errors: AtomicU64,
+    /// The output's [`OutputState`], for `gyrofix status` and the status line.
+    pub state: AtomicU8,
+}
+
+/// Where an output is, as `gyrofix status` shows it (the outputs' counterpart of the inputs'
+/// `LineState`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum OutputState {
+    /// Not opened yet.
+    Starting = 0,
+    /// Open, and the last write went through (or none was due).
+    Open = 1,
+    /// Not open (the port is missing or cannot be opened, a write failed, the UDP socket cannot
+    /// be made): retrying with backoff. Sentences meanwhile are dropped as stale.
+    Retrying = 2,
+    /// Open, but writes do not finish within `stale_after` (flow control, a reader that stopped).
+    Blocked = 3,
+}
+
+impl OutputState {
+    /// The word `gyrofix status --json` and the status line use.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            OutputState::Starting => "starting",
+            OutputState::Open => "open",
+            OutputState::Retrying => "retrying",
+            OutputState::Blocked => "blocked",
+        }
+    }
+
+    /// The words `gyrofix status` prints.
+    pub fn words(self) -> &'static str {
+        match self {
+            OutputState::Starting => "starting",
+            OutputState::Open => "open",
+            OutputState::Retrying => "not open, retrying",
+            OutputState::Blocked => "blocked",
+        }
+    }
+
+    /// The state a word of [`OutputState::as_str`] names.
+    pub fn named(s: &str) -> Option<OutputState> {
+        [
+            OutputState::Starting,
+            OutputState::Open,
+            OutputState::Retrying,
+            OutputState::Blocked,
+        ]
+        .into_iter()
+        .find(|x| x.as_str() == s)
+    }
 }
 
 /// `line_use_permille` before there is a figure.
@@ -44,19 +96,34 @@ impl Default for OutputCounters {
             dropped_line: AtomicU64::new(0),
             line_use_permille: AtomicU64::new(LINE_USE_NONE),
             errors: AtomicU64::new(0),
+            state: AtomicU8::new(OutputState::Starting as u8),
         }
     }
 }
 
 impl OutputCounters {
+    pub fn output_state(&self) -> OutputState {
+        match self.state.load(Relaxed) {
+            1 => OutputState::Open,
+            2 => OutputState::Retrying,
+            3 => OutputState::Blocked,
+            _ => OutputState::Starting,
+        }
+    }
+
+    pub(super) fn set_state(&self, s: OutputState) {
+        self.state.store(s as u8, Relaxed);
+    }
+
     pub fn summary(&self) -> String {
         format!(
-            "written={} dropped_full={} dropped_stale={} dropped_line={} errors={}",
+            "written={} dropped_full={} dropped_stale={} dropped_line={} errors={} state={}",
             self.written.load(Relaxed),
             self.dropped_full.load(Relaxed),
             self.dropped_stale.load(Relaxed),
             self.dropped_line.load(Relaxed),
-            self.errors.load(Relaxed)
+            self.errors.load(Relaxed),
+            self.output_state().as_str()
         )
     }
 }

@@ -2,7 +2,7 @@
 //! UDP, stdout, a writer or a channel), never a stale one, reopening a lost serial port; see
 //! the module documentation of [`super`] for the rules.
 
-use super::queue::{OutputCounters, OutputQueue, LINE_USE_WARN, LINE_WAIT_MAX};
+use super::queue::{OutputCounters, OutputQueue, OutputState, LINE_USE_WARN, LINE_WAIT_MAX};
 use super::OutputSink;
 use crate::daemon::input::{open_serial, wait_backoff, Waited};
 use crate::daemon::limit::RateLimit;
@@ -15,6 +15,11 @@ use std::time::Duration;
 use tokio::io::{AsyncWrite, AsyncWriteExt};
 use tokio::time::Instant;
 use tracing::{info, warn};
+
+/// While an output stays not open or blocked, the journal says so again this often (as the
+/// state writer repeats `cannot save the state`): a warning logged once at start-up and never
+/// again reads, days later, as an output that is fine.
+pub const STATE_REPEAT: Duration = Duration::from_secs(600);
 
 /// A serial output's line: the wire time of what was written, and the warnings about it.
 struct Line {
@@ -78,6 +83,7 @@ impl OutputTask {
         match sink {
             OutputSink::Udp { addr } => self.run_udp(addr, &mut shutdown).await,
             OutputSink::Channel(tx) => {
+                self.queue.counters.set_state(OutputState::Open);
                 self.ready();
                 loop {
                     let (_, s) = tokio::select! {
@@ -92,6 +98,7 @@ impl OutputTask {
                 }
             }
             OutputSink::Stdout => {
+                self.queue.counters.set_state(OutputState::Open);
                 self.ready();
                 self.write_loop(
                     Writer::Stdout(tokio::io::stdout()),
@@ -103,6 +110,7 @@ impl OutputTask {
                 .await;
             }
             OutputSink::Writer(w) => {
+                self.queue.counters.set_state(OutputState::Open);
                 self.ready();
                 self.write_loop(
                     Writer::Other(w),
@@ -116,6 +124,9 @@ impl OutputTask {
             OutputSink::Serial { path, baud } => {
                 let mut backoff = Duration::from_millis(100);
                 let mut failing = false;
+                // While the port cannot be opened: since when, and when that was last said.
+                let mut failing_since = Instant::now();
+                let mut failing_said = Instant::now();
                 let mut first = true;
                 let mut limit = RateLimit::new(Duration::from_secs(60));
                 // The next write starts with CR LF (see the module documentation). Kept across
@@ -131,6 +142,7 @@ impl OutputTask {
                         Ok(p) => {
                             // A new port: nothing of ours waits in its buffer.
                             line.budget.cleared(Instant::now());
+                            self.queue.counters.set_state(OutputState::Open);
                             if failing {
                                 info!(output = %self.name, "open again");
                             } else if first {
@@ -152,6 +164,8 @@ impl OutputTask {
                             {
                                 return;
                             }
+                            // Not open until it is reopened.
+                            self.queue.counters.set_state(OutputState::Retrying);
                             // A port that opens but cannot be written is retried ever more slowly;
                             // one that worked for a while is reopened at once.
                             if self.queue.counters.written.load(Relaxed) != before {
@@ -163,9 +177,20 @@ impl OutputTask {
                             backoff = (backoff * 2).min(Duration::from_secs(5));
                         }
                         Err(e) => {
+                            self.queue.counters.set_state(OutputState::Retrying);
                             if !failing {
                                 warn!(output = %self.name, error = %e, "cannot open; retrying with backoff up to 5s");
                                 failing = true;
+                                failing_since = Instant::now();
+                                failing_said = failing_since;
+                            } else if failing_said.elapsed() >= STATE_REPEAT {
+                                failing_said = Instant::now();
+                                warn!(
+                                    output = %self.name,
+                                    error = %e,
+                                    for_s = failing_since.elapsed().as_secs(),
+                                    "still not open; retrying (nothing goes out on it)"
+                                );
                             }
                             self.ready();
                             // Sentences queued meanwhile would be stale when it comes back.
@@ -221,6 +246,9 @@ impl OutputTask {
         // Set when a write ran out of time, until one completes: the "blocked" and "writing
         // again" warnings, once each per blocked stretch on this open port.
         let mut blocked = false;
+        // When the blocked stretch began, and when it was last said.
+        let mut blocked_since = Instant::now();
+        let mut blocked_said = Instant::now();
         loop {
             let (at, s) = tokio::select! {
                 x = self.next() => x,
@@ -287,6 +315,7 @@ impl OutputTask {
                     if blocked {
                         info!(output = %self.name, "writing again");
                         blocked = false;
+                        self.queue.counters.set_state(OutputState::Open);
                     }
                 }
                 Ok(Err(e)) => {
@@ -321,6 +350,16 @@ impl OutputTask {
                             "blocked: sentences not written within stale_after are dropped"
                         );
                         blocked = true;
+                        blocked_since = Instant::now();
+                        blocked_said = blocked_since;
+                        self.queue.counters.set_state(OutputState::Blocked);
+                    } else if blocked_said.elapsed() >= STATE_REPEAT {
+                        blocked_said = Instant::now();
+                        warn!(
+                            output = %self.name,
+                            for_s = blocked_since.elapsed().as_secs(),
+                            "still blocked: sentences not written within stale_after are dropped"
+                        );
                     }
                 }
             }
@@ -337,6 +376,7 @@ impl OutputTask {
             match tokio::net::UdpSocket::bind(bind).await {
                 Ok(s) => break s,
                 Err(e) => {
+                    self.queue.counters.set_state(OutputState::Retrying);
                     warn!(output = %self.name, error = %e, "cannot create socket; retrying");
                     self.ready();
                     if shutdown.sleep(Duration::from_secs(5)).await {
@@ -352,6 +392,7 @@ impl OutputTask {
                 let _ = sock.set_multicast_loop_v4(true);
             }
         }
+        self.queue.counters.set_state(OutputState::Open);
         info!(output = %self.name, "open");
         self.ready();
         let mut limit = RateLimit::new(Duration::from_secs(60));
@@ -419,6 +460,7 @@ mod tests {
         tokio::time::sleep(Duration::from_millis(200)).await;
         assert_eq!(c.dropped_stale.load(Relaxed), 1);
         assert_eq!(c.written.load(Relaxed), 0);
+        assert_eq!(c.output_state(), OutputState::Blocked);
 
         queue.push(second);
         let mut want = first.as_bytes()[..10].to_vec();
@@ -432,6 +474,7 @@ mod tests {
         );
         tokio::time::sleep(Duration::from_millis(10)).await;
         assert_eq!(c.written.load(Relaxed), 1);
+        assert_eq!(c.output_state(), OutputState::Open);
 
         // Written again: no more CR LF in front.
         let third = hdt(102.0);
@@ -441,6 +484,39 @@ mod tests {
         assert_eq!(got, third.as_bytes());
         stop_tx.send(true).unwrap();
         h.await.unwrap();
+    }
+
+    /// A serial output whose port does not exist says so at once, and again every
+    /// STATE_REPEAT while it lasts, and its state reads `retrying`; what was queued for it meanwhile
+    /// is dropped stale.
+    #[tokio::test(start_paused = true)]
+    async fn an_output_that_cannot_open_says_so_while_it_lasts() {
+        let (_guard, log) = crate::daemon::test_log::capture();
+        let queue = OutputQueue::new(8);
+        assert_eq!(queue.counters.output_state(), OutputState::Starting);
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let task = OutputTask {
+            name: "adcp".into(),
+            sink: OutputSink::Serial {
+                path: "/nonexistent/gyrofix-test-adcp".into(),
+                baud: 4800,
+            },
+            queue: queue.clone(),
+            stale_after: Duration::from_secs(2),
+            ready: None,
+        };
+        let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        assert_eq!(queue.counters.output_state(), OutputState::Retrying);
+        assert!(queue.counters.summary().ends_with("state=retrying"));
+        // 25 minutes not open: said at the start, then at 10 and 20 minutes.
+        tokio::time::sleep(Duration::from_secs(25 * 60)).await;
+        stop_tx.send(true).unwrap();
+        h.await.unwrap();
+        let text = log.text();
+        assert_eq!(text.matches("cannot open; retrying").count(), 1, "{text}");
+        assert_eq!(text.matches("still not open; retrying").count(), 2, "{text}");
+        assert_eq!(queue.counters.output_state(), OutputState::Retrying);
     }
 
     /// A serial output on a pseudo-terminal at 4800 baud, fed `hz` sentences a second for
