@@ -178,7 +178,9 @@ pub fn render(s: &Snapshot) -> String {
         o,
         "source       {}{}",
         s.source,
-        if s.emitting {
+        if s.emitting && s.uncorrected {
+            ", emitting UNCORRECTED (pass-through)"
+        } else if s.emitting {
             ", emitting"
         } else {
             ", NOT emitting (no fresh gyro heading)"
@@ -195,15 +197,27 @@ pub fn render(s: &Snapshot) -> String {
         None => "no good attitude record yet".to_string(),
     };
     let _ = writeln!(o, "GPS          {gps}");
-    let _ = writeln!(
-        o,
-        "model        {}  Θm {}  Θi {}  fitted {}",
-        s.model.form,
-        opt(s.model.theta_m, |v| format!("{v:+.2}°")),
-        opt(s.model.theta_i, |v| format!("{v:+.2}°")),
-        s.model.fitted_at.as_deref().unwrap_or("not in this run")
-    );
-    let _ = writeln!(o, "lag          {:.3} s", s.lag_s);
+    if s.model.theta_m.is_none() && s.model.theta_i.is_none() {
+        let _ = writeln!(o, "model        none yet");
+    } else {
+        let known = |v: Option<f64>| v.map_or_else(|| "unknown".to_string(), |v| format!("{v:+.2}°"));
+        let _ = writeln!(
+            o,
+            "model        {}  Θm {}  Θi {}  fitted {}",
+            s.model.form,
+            known(s.model.theta_m),
+            known(s.model.theta_i),
+            s.model.fitted_at.as_deref().unwrap_or("not in this run")
+        );
+    }
+    match s.lag_s {
+        Some(l) => {
+            let _ = writeln!(o, "lag          {l:.3} s");
+        }
+        None => {
+            let _ = writeln!(o, "lag          unknown (not estimated yet)");
+        }
+    }
     let _ = writeln!(o, "inputs");
     for i in &s.inputs {
         let _ = writeln!(o, "  {:<9}  {:<12}  {}", i.name, i.state, i.port);
@@ -237,9 +251,15 @@ pub fn render(s: &Snapshot) -> String {
             .line_use
             .map(|u| format!("; line {:.0} % used", u * 100.0))
             .unwrap_or_default();
+        // The state first, as the inputs' (an older daemon's answer has none).
+        let state = match crate::daemon::output::OutputState::named(&x.state) {
+            Some(st) => st.words(),
+            None if x.state.is_empty() => "?",
+            None => x.state.as_str(),
+        };
         let _ = writeln!(
             o,
-            "  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
+            "  {state:<18}  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
             x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
         );
     }
@@ -291,7 +311,7 @@ mod tests {
             correction: Some(-0.734),
             uncertainty: Some(0.41),
             gps_age_s: Some(5400.0),
-            lag_s: 0.25,
+            lag_s: Some(0.25),
             model: ModelSnapshot {
                 form: "cos".into(),
                 theta_m: Some(0.62),
@@ -347,5 +367,60 @@ mod tests {
         // What --json prints is what the table is made from.
         let back: Snapshot = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
         assert_eq!(back, s);
+    }
+
+    /// Nothing unknown is shown as a number, an uncorrected heading going out is said out loud,
+    /// and every output says whether it is open.
+    #[test]
+    fn renders_the_unknown_as_unknown_and_the_uncorrected_out_loud() {
+        let s = Snapshot {
+            emitting: true,
+            uncorrected: true,
+            source: "none".into(),
+            lag_s: None,
+            model: ModelSnapshot {
+                form: "cos".into(),
+                ..Default::default()
+            },
+            outputs: vec![
+                OutputSnapshot {
+                    name: "output[0] serial /dev/ttyADCP @ 4800".into(),
+                    state: "retrying".into(),
+                    dropped_stale: 75,
+                    ..Default::default()
+                },
+                OutputSnapshot {
+                    name: "output[1] udp 127.0.0.1:5000".into(),
+                    state: "open".into(),
+                    ..Default::default()
+                },
+            ],
+            ..Default::default()
+        };
+        let t = render(&s);
+        for want in [
+            "source       none, emitting UNCORRECTED (pass-through)\n",
+            "model        none yet\n",
+            "lag          unknown",
+            "  not open, retrying  output[0] serial /dev/ttyADCP @ 4800: written 0, dropped 0 (queue full) + 75 (stale)",
+            "  open                output[1] udp 127.0.0.1:5000: written 0",
+        ] {
+            assert!(t.contains(want), "{want:?} not in\n{t}");
+        }
+        assert!(!t.contains("0.000 s"), "{t}");
+        let json = serde_json::to_value(&s).unwrap();
+        assert_eq!(json["lag_s"], serde_json::Value::Null);
+        assert_eq!(json["uncorrected"], true);
+        assert_eq!(json["outputs"][0]["state"], "retrying");
+        // One parameter known, the other not: the other reads unknown.
+        let half = Snapshot {
+            model: ModelSnapshot {
+                form: "cos".into(),
+                theta_m: Some(0.5),
+                ..Default::default()
+            },
+            ..s
+        };
+        assert!(render(&half).contains("Θm +0.50°  Θi unknown"), "{}", render(&half));
     }
 }

@@ -26,7 +26,7 @@ use super::status::{
     EngineSnapshot, InputSnapshot, ModelSnapshot, OutputSnapshot, RawLogSnapshot, Snapshot,
 };
 use super::Shutdown;
-use crate::config::{Config, StartupPolicy};
+use crate::config::{AttitudeFormat, Config, StartupPolicy};
 use crate::engine::{Corrected, Engine, OutputFormat, Source};
 use crate::sentence::format::SentenceBuf;
 use crate::time::{iso_string, Micros};
@@ -94,6 +94,10 @@ pub struct EngineTask {
     state: Option<StateWriter>,
     notifier: Notifier,
     startup: StartupPolicy,
+    /// `attitude.format`, named in the unused-attitude warning.
+    attitude_format: AttitudeFormat,
+    /// What the attitude lines looked like since the last accepted pair, by kind.
+    looks: Looks,
     stale_after: Duration,
     state_interval: Duration,
     status_interval: Duration,
@@ -112,6 +116,8 @@ pub struct EngineTask {
     /// Timestamp of the last event handled, for the GPS age between events.
     last_t: Option<Micros>,
     last_source: Option<Source>,
+    /// Whether headings go out, as of the last snapshot (for the status line).
+    emitting: bool,
     /// A transition since the last snapshot: publish now rather than at the next tick.
     dirty: bool,
 }
@@ -138,6 +144,8 @@ impl EngineTask {
             state,
             notifier,
             startup: cfg.policy.startup,
+            attitude_format: cfg.attitude.format,
+            looks: Looks::default(),
             stale_after: cfg.policy.stale_after.0,
             state_interval: cfg.state.interval.0.max(Duration::from_secs(1)),
             status_interval,
@@ -151,6 +159,7 @@ impl EngineTask {
             started: Instant::now(),
             last_t: None,
             last_source: None,
+            emitting: false,
             dirty: false,
         };
         task.publish(false);
@@ -203,7 +212,11 @@ impl EngineTask {
                         if self.handle(ev, &mut panic_limit, &mut drop_limit) {
                             last_gyro = Some(arrived);
                             if !emitting {
-                                info!("gyro heading: emitting");
+                                if self.uncorrected_now(true) {
+                                    warn!("gyro heading: emitting UNCORRECTED (pass-through: no correction yet)");
+                                } else {
+                                    info!("gyro heading: emitting");
+                                }
                                 emitting = true;
                                 self.dirty = true;
                                 self.notifier.status("emitting the corrected heading");
@@ -239,6 +252,9 @@ impl EngineTask {
             arrived,
         } = ev;
         self.last_t = Some(t);
+        if input == crate::engine::Input::Attitude {
+            self.looks.count(&line);
+        }
         let engine = &mut self.engine;
         let out = match catch_unwind(AssertUnwindSafe(|| engine.handle(t, input, &line))) {
             Ok(c) => c,
@@ -253,6 +269,11 @@ impl EngineTask {
         let mut emitted = false;
         if let Some(c) = out {
             if self.last_source != Some(c.source) {
+                // The start is `none`: a first sentence without a correction is no change.
+                let was = self.last_source.unwrap_or(Source::None);
+                if was != c.source {
+                    self.log_source_change(was, &c);
+                }
                 self.last_source = Some(c.source);
                 self.dirty = true;
             }
@@ -283,24 +304,99 @@ impl EngineTask {
         emitted
     }
 
+    /// One journal line for a change of the correction's source, with the correction and its
+    /// uncertainty: what the ADCP gets from now on.
+    fn log_source_change(&self, was: Source, c: &Corrected) {
+        let (from, to) = (was.as_str(), c.source.as_str());
+        if c.source == Source::None {
+            let what = match self.startup {
+                StartupPolicy::PassThrough => "the gyro heading goes out UNCORRECTED (pass-through)",
+                StartupPolicy::Silent => "nothing goes out (startup = silent)",
+            };
+            warn!(from, to, "source {from} -> {to}: no correction; {what}");
+        } else {
+            info!(
+                from,
+                to,
+                correction = c.correction,
+                uncertainty = c.uncertainty,
+                "source {from} -> {to}: correction {:+.3}° ± {:.3}°",
+                c.correction,
+                c.uncertainty
+            );
+        }
+    }
+
+    /// True when what goes out now is the gyro's own heading: emitting, no correction, and the
+    /// start-up policy passes it through.
+    fn uncorrected_now(&self, emitting: bool) -> bool {
+        emitting
+            && self.startup == StartupPolicy::PassThrough
+            && self.source_now() == Some(Source::None)
+    }
+
+    /// The source as it is now (see [`Engine::source_at`]); `None` when the engine panicked.
+    fn source_now(&self) -> Option<Source> {
+        let now = self.clock.utc();
+        catch_unwind(AssertUnwindSafe(|| self.engine.source_at(now))).ok()
+    }
+
+    /// What the correction comes from now, in words, for the unused-attitude warning.
+    fn source_words(&self) -> String {
+        match self.source_now() {
+            Some(Source::Gps) => "the GPS".into(),
+            Some(Source::Estimator) => "the estimator (the last GPS value carried on)".into(),
+            Some(Source::Model) => "the model".into(),
+            Some(Source::None) => match self.startup {
+                StartupPolicy::PassThrough => {
+                    "nowhere: there is none, and the gyro heading goes out UNCORRECTED".into()
+                }
+                StartupPolicy::Silent => {
+                    "nowhere: there is none, and nothing goes out (startup = silent)".into()
+                }
+            },
+            None => "an engine that panicked".into(),
+        }
+    }
+
     /// Says once when attitude lines keep coming and none is used, and once when they are again.
-    fn watch_attitude(&self, watch: &mut AttitudeWatch) {
+    fn watch_attitude(&mut self, watch: &mut AttitudeWatch) {
         let Ok(stats) = catch_unwind(AssertUnwindSafe(|| self.engine.stats())) else {
             return;
         };
+        if stats.pairs_accepted != self.looks.pairs_accepted {
+            self.looks = Looks {
+                pairs_accepted: stats.pairs_accepted,
+                ..Looks::default()
+            };
+        }
         match watch.check(Instant::now(), &stats) {
             Some(Notice::Unused {
                 quiet,
                 lines,
                 records,
                 reasons,
-            }) => warn!(
-                for_s = (quiet.as_secs_f64() * 10.0).round() / 10.0,
-                lines,
-                records,
-                what_became_of_them = %Notice::reasons_text(records, &reasons),
-                "attitude lines arriving but none used: the correction comes from the estimator and the model"
-            ),
+            }) => {
+                let format = format!("{:?}", self.attitude_format).to_lowercase();
+                let looks = self.looks.most();
+                let mismatch = match looks {
+                    Some(k) if !k.fits(self.attitude_format) => format!(
+                        "; the lines look like {} but attitude.format is \"{format}\"",
+                        k.words()
+                    ),
+                    _ => String::new(),
+                };
+                warn!(
+                    for_s = (quiet.as_secs_f64() * 10.0).round() / 10.0,
+                    lines,
+                    records,
+                    what_became_of_them = %Notice::reasons_text(records, &reasons),
+                    looks_like = looks.map_or("nothing parsable", |k| k.words()),
+                    format = %format,
+                    "attitude lines arriving but none used: the correction comes from {}{mismatch}",
+                    self.source_words()
+                )
+            }
             Some(Notice::Used { after }) => info!(
                 after_s = (after.as_secs_f64() * 10.0).round() / 10.0,
                 "attitude used again: the correction comes from the GPS"
@@ -336,23 +432,45 @@ impl EngineTask {
     /// The one-line status: source, correction, uncertainty, GPS age, lines read, rejects, drops.
     pub fn status_line(&self) -> String {
         let mut s = String::new();
+        let now = self.clock.utc();
         match catch_unwind(AssertUnwindSafe(|| {
-            (self.engine.status(), self.engine.stats())
+            (
+                self.engine.status(),
+                self.engine.stats(),
+                self.engine.source_at(now),
+                self.engine.known_lag_s(),
+            )
         })) {
-            Ok((st, stats)) => {
-                let f =
-                    |v: Option<f64>, d: usize| v.map_or("-".to_string(), |x| format!("{x:+.d$}"));
+            Ok((st, stats, source, lag)) => {
+                // Nothing unknown reads as a number: `-` for no value yet, `unknown` for a lag
+                // or a model parameter not estimated yet.
+                let f = |v: Option<f64>, d: usize, none: &str| {
+                    v.map_or(none.to_string(), |x| format!("{x:+.d$}"))
+                };
                 s += &format!(
-                    "source={} correction={} uncertainty={} gps_age_s={} form={} theta_m={} theta_i={} ",
-                    st.source.as_str(),
-                    f(st.correction, 3),
+                    "source={}{} correction={} uncertainty={} gps_age_s={} lag_s={} ",
+                    source.as_str(),
+                    if self.uncorrected_now(self.emitting) {
+                        " output=UNCORRECTED"
+                    } else {
+                        ""
+                    },
+                    f(st.correction, 3, "-"),
                     st.uncertainty.map_or("-".into(), |x| format!("{x:.3}")),
                     self.gps_age_now(st.gps_age_s)
                         .map_or("-".into(), |x| format!("{x:.1}")),
-                    st.form,
-                    f(st.theta_m, 2),
-                    f(st.theta_i, 2),
+                    lag.map_or("unknown".into(), |x| format!("{x:.3}")),
                 );
+                if st.theta_m.is_none() && st.theta_i.is_none() {
+                    s += "model=none_yet ";
+                } else {
+                    s += &format!(
+                        "form={} theta_m={} theta_i={} ",
+                        st.form,
+                        f(st.theta_m, 2, "unknown"),
+                        f(st.theta_i, 2, "unknown"),
+                    );
+                }
                 s += &format!(
                     "gyro_lines={} attitude_lines={} gyro_accepted={} pairs={} accepted={} ignored={} rejected={{",
                     stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.pairs_accepted, stats.ignored
@@ -397,6 +515,7 @@ impl EngineTask {
     /// Publishes a fresh [`Snapshot`] (when there is a status socket).
     fn publish(&mut self, emitting: bool) {
         self.dirty = false;
+        self.emitting = emitting;
         if self.status_tx.is_none() {
             return;
         }
@@ -428,11 +547,18 @@ impl EngineTask {
         let empty = crate::engine::Stats::default();
         let stats = engine.as_ref().map_or(&empty, |e| &e.1);
         if let Some((st, _)) = &engine {
-            snap.source = st.source.as_str().into();
+            snap.source = self
+                .source_now()
+                .unwrap_or(st.source)
+                .as_str()
+                .into();
+            snap.uncorrected = self.uncorrected_now(emitting);
             snap.correction = st.correction;
             snap.uncertainty = st.uncertainty;
             snap.gps_age_s = self.gps_age_now(st.gps_age_s);
-            snap.lag_s = st.lag_s;
+            snap.lag_s = catch_unwind(AssertUnwindSafe(|| self.engine.known_lag_s()))
+                .ok()
+                .flatten();
             snap.model = ModelSnapshot {
                 form: st.form.into(),
                 theta_m: st.theta_m,
@@ -477,6 +603,7 @@ impl EngineTask {
                 let c = &o.queue.counters;
                 OutputSnapshot {
                     name: o.name.clone(),
+                    state: c.output_state().as_str().into(),
                     written: c.written.load(Relaxed),
                     dropped_full: c.dropped_full.load(Relaxed),
                     dropped_stale: c.dropped_stale.load(Relaxed),
@@ -527,15 +654,20 @@ impl EngineTask {
 
     /// The short status for `systemctl status`.
     fn notify_status(&self, emitting: bool) -> String {
-        match catch_unwind(AssertUnwindSafe(|| self.engine.status())) {
-            Ok(st) => format!(
+        let now = self.clock.utc();
+        match catch_unwind(AssertUnwindSafe(|| {
+            (self.engine.status(), self.engine.source_at(now))
+        })) {
+            Ok((st, source)) => format!(
                 "{}{} correction {} ±{}, GPS {} ago; gyro {} attitude {} sentences",
-                if emitting {
-                    ""
-                } else {
+                if !emitting {
                     "NOT EMITTING (no fresh gyro heading); last: "
+                } else if self.uncorrected_now(emitting) {
+                    "emitting UNCORRECTED (pass-through): "
+                } else {
+                    ""
                 },
-                st.source.as_str(),
+                source.as_str(),
                 st.correction.map_or("-".into(), |x| format!("{x:+.2}°")),
                 st.uncertainty.map_or("-".into(), |x| format!("{x:.2}°")),
                 self.gps_age_now(st.gps_age_s)
@@ -545,6 +677,105 @@ impl EngineTask {
             ),
             Err(_) => "engine status unavailable".into(),
         }
+    }
+}
+
+/// What an attitude line looks like, by its sentence type: how the unused-attitude warning
+/// names lines that do not match `attitude.format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LineKind {
+    Ashtech,
+    PosMv,
+    Seapath,
+    Hdt,
+    Navigation,
+}
+
+impl LineKind {
+    const ALL: [LineKind; 5] = [
+        LineKind::Ashtech,
+        LineKind::PosMv,
+        LineKind::Seapath,
+        LineKind::Hdt,
+        LineKind::Navigation,
+    ];
+
+    /// The kind of `line` by its address (and, for `$PASHR`, its first field); `None` for a type
+    /// no attitude format reads.
+    fn of(line: &[u8]) -> Option<LineKind> {
+        let rest = line.strip_prefix(b"$")?;
+        let comma = rest.iter().position(|&b| b == b',')?;
+        let (address, fields) = (&rest[..comma], &rest[comma + 1..]);
+        if address == b"PASHR" {
+            let first = fields.split(|&b| b == b',' || b == b'*').next()?;
+            return Some(if crate::sentence::posmv::is_time(first) {
+                LineKind::PosMv
+            } else {
+                LineKind::Ashtech
+            });
+        }
+        if address == b"PSXN" {
+            return Some(LineKind::Seapath);
+        }
+        if address.len() != 5 {
+            return None;
+        }
+        match &address[2..] {
+            b"PAT" => Some(LineKind::Ashtech),
+            b"HDT" | b"THS" => Some(LineKind::Hdt),
+            b"GGA" | b"RMC" | b"VTG" => Some(LineKind::Navigation),
+            _ => None,
+        }
+    }
+
+    fn words(self) -> &'static str {
+        match self {
+            LineKind::Ashtech => "Ashtech $PASHR,ATT / $GPPAT",
+            LineKind::PosMv => "POS MV $PASHR (a time in field 1)",
+            LineKind::Seapath => "Seapath $PSXN",
+            LineKind::Hdt => "plain $--HDT / $--THS headings",
+            LineKind::Navigation => "navigation only ($--GGA, $--RMC, $--VTG: no heading)",
+        }
+    }
+
+    /// Whether `attitude.format = f` reads lines of this kind.
+    fn fits(self, f: AttitudeFormat) -> bool {
+        match (self, f) {
+            (LineKind::Navigation, _) => false,
+            (_, AttitudeFormat::Auto) => true,
+            (LineKind::Ashtech, AttitudeFormat::Ashtech)
+            | (LineKind::PosMv, AttitudeFormat::Posmv)
+            | (LineKind::Seapath, AttitudeFormat::Seapath)
+            | (LineKind::Hdt, AttitudeFormat::Hdt) => true,
+            _ => false,
+        }
+    }
+}
+
+/// Attitude lines counted by [`LineKind`] since the engine last accepted a pair.
+#[derive(Debug, Default)]
+struct Looks {
+    counts: [u64; 5],
+    /// The engine's accepted pairs when the count began.
+    pairs_accepted: u64,
+}
+
+impl Looks {
+    fn count(&mut self, line: &[u8]) {
+        if let Some(k) = LineKind::of(line) {
+            self.counts[k as usize] += 1;
+        }
+    }
+
+    /// The commonest kind of line carrying a heading; navigation only when there is none.
+    fn most(&self) -> Option<LineKind> {
+        let best = |kinds: &mut dyn Iterator<Item = LineKind>| {
+            kinds
+                .filter(|&k| self.counts[k as usize] > 0)
+                .max_by_key(|&k| self.counts[k as usize])
+        };
+        best(&mut LineKind::ALL.into_iter().filter(|&k| k != LineKind::Navigation))
+            .or_else(|| best(&mut std::iter::once(LineKind::Navigation)))
     }
 }
 
@@ -621,6 +852,127 @@ mod tests {
             .unwrap();
         // The last GPS record was 3.7 s after `t`, the step 90 s: about 86 s.
         assert!((84.0..=90.0).contains(&age), "{quiet}");
+    }
+
+    /// A task on `clock` with the configuration `text` (empty: the defaults).
+    fn task_on(clock: &OffsetClock<SystemClock>, text: &str) -> EngineTask {
+        let cfg = Config::parse(text, std::path::Path::new("t")).unwrap();
+        EngineTask::new(
+            &cfg,
+            Engine::new(&cfg.engine_params()),
+            Arc::new(clock.clone()),
+            Wiring::default(),
+        )
+    }
+
+    /// `n` gyro sentences at 10 Hz from `t`, with an Ashtech record on every fifth when `gps`.
+    fn play(f: &mut EngineTask, t: Micros, n: i64, gps: bool) {
+        for k in 0..n {
+            let at = t + k * MICROS_PER_SEC / 10;
+            feed(f, at, Input::Gyro, b"$HEHDT,100.00,T*1E", Instant::now());
+            if gps && k % 5 == 2 {
+                let att = b"$PASHR,ATT,100000.0,101.5000,0.5000,-1.2000,0.0020,0.0150,0*00";
+                feed(f, at + 30_000, Input::Attitude, att, Instant::now());
+            }
+        }
+    }
+
+    /// Before any correction, under pass-through, what goes out is the gyro's own heading, and
+    /// the status says so; a lag and a model not estimated yet read as unknown, not as numbers.
+    #[test]
+    fn the_status_says_uncorrected_and_unknown_as_they_are() {
+        let clock = OffsetClock::new(SystemClock);
+        let mut f = task_on(&clock, "");
+        play(&mut f, clock.utc(), 10, false);
+        f.publish(true);
+        let snap = f.snapshot(true);
+        assert_eq!(snap.source, "none");
+        assert!(snap.uncorrected, "{snap:?}");
+        assert_eq!(snap.lag_s, None, "{snap:?}");
+        let json = serde_json::to_value(&snap).unwrap();
+        assert_eq!(json["lag_s"], serde_json::Value::Null);
+        let line = f.status_line();
+        for want in ["source=none output=UNCORRECTED ", "lag_s=unknown ", "model=none_yet "] {
+            assert!(line.contains(want), "{want:?} not in {line}");
+        }
+        assert!(!line.contains("theta_m=-"), "{line}");
+        assert!(f.notify_status(true).starts_with("emitting UNCORRECTED"));
+        // With GPS, corrected: no longer said.
+        play(&mut f, clock.utc(), 40, true);
+        let snap = f.snapshot(true);
+        assert_eq!(snap.source, "gps");
+        assert!(!snap.uncorrected);
+        assert!(!f.status_line().contains("UNCORRECTED"));
+    }
+
+    /// The snapshot's source is the last gyro sentence's, its GPS age is now's: `gps` must not
+    /// be shown with a GPS age past `gps_timeout` (the lines quiet, the gyro too).
+    #[test]
+    fn source_gps_is_never_shown_past_gps_timeout() {
+        let clock = OffsetClock::new(SystemClock);
+        let mut f = task_on(&clock, "");
+        play(&mut f, clock.utc(), 40, true);
+        assert_eq!(f.snapshot(true).source, "gps");
+        // The last record was 3.7 s after the start, in stamps ahead of the clock.
+        clock.step(15 * MICROS_PER_SEC);
+        let snap = f.snapshot(false);
+        assert!(snap.gps_age_s.unwrap() > 10.0, "{snap:?}");
+        assert_ne!(snap.source, "gps", "{snap:?}");
+        let line = f.status_line();
+        assert!(!line.contains("source=gps"), "{line}");
+        assert!(!f.notify_status(false).contains("last: gps"));
+    }
+
+    /// Every change of source is one journal line with the correction and its uncertainty, not
+    /// one per sentence.
+    #[test]
+    fn each_change_of_source_is_one_journal_line() {
+        let (_guard, log) = crate::daemon::test_log::capture();
+        let clock = OffsetClock::new(SystemClock);
+        let mut f = task_on(&clock, "");
+        let t = clock.utc();
+        play(&mut f, t, 20, false);
+        play(&mut f, t + 2 * MICROS_PER_SEC, 40, true);
+        // GPS gone: 20 s of gyro alone.
+        play(&mut f, t + 6 * MICROS_PER_SEC, 200, false);
+        let text = log.text();
+        let changes: Vec<&str> = text.lines().filter(|l| l.contains("source ")).collect();
+        assert_eq!(changes.len(), 2, "{text}");
+        assert!(
+            changes[0].contains("source none -> gps: correction +1.500° ± 0."),
+            "{text}"
+        );
+        assert!(changes[1].contains("source gps -> "), "{text}");
+        assert!(changes[1].contains(": correction +1.500° ± "), "{text}");
+    }
+
+    /// The unused-attitude warning names the source that really is in use (here none: the
+    /// heading goes out uncorrected) and what the lines look like when the format is wrong.
+    #[test]
+    fn the_unused_attitude_warning_says_the_source_and_what_the_lines_look_like() {
+        let (_guard, log) = crate::daemon::test_log::capture();
+        let clock = OffsetClock::new(SystemClock);
+        let mut f = task_on(&clock, "[attitude]\nformat = \"ashtech\"\n");
+        let t = clock.utc();
+        let mut watch = AttitudeWatch::new(Duration::ZERO, Instant::now(), &f.engine.stats());
+        for k in 0..30 {
+            let at = t + k * MICROS_PER_SEC / 10;
+            feed(&mut f, at, Input::Gyro, b"$HEHDT,100.00,T*1E", Instant::now());
+            let psxn = b"$PSXN,23,0.58,-1.09,218.83,0.78*1F";
+            feed(&mut f, at + 30_000, Input::Attitude, psxn, Instant::now());
+        }
+        f.watch_attitude(&mut watch);
+        let text = log.text();
+        let w = text
+            .lines()
+            .find(|l| l.contains("attitude lines arriving but none used"))
+            .unwrap_or_else(|| panic!("no warning: {text}"));
+        assert!(!w.contains("the estimator and the model"), "{w}");
+        assert!(w.contains("the gyro heading goes out UNCORRECTED"), "{w}");
+        assert!(
+            w.contains("the lines look like Seapath $PSXN but attitude.format is \"ashtech\""),
+            "{w}"
+        );
     }
 
     /// A line handled late (the engine task held up by a blocking journal or notify socket)

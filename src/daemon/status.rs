@@ -43,16 +43,23 @@ pub struct Snapshot {
     pub uptime_s: f64,
     /// True while corrected headings go out (a fresh gyro sentence within `stale_after`).
     pub emitting: bool,
-    /// Where the correction of the last gyro sentence came from: gps, estimator, model, none.
+    /// Where the correction comes from now: gps, estimator, model, none. That of the last gyro
+    /// sentence, except that `gps` is never shown once the GPS has been absent for
+    /// `gps_timeout` (the next sentence's would not be).
     pub source: String,
+    /// True while what goes out is the gyro's own heading, uncorrected (source `none` under
+    /// `startup = "pass-through"`).
+    #[serde(default)]
+    pub uncorrected: bool,
     /// The correction applied (GPS − gyro), degrees.
     pub correction: Option<f64>,
     /// Its one-sigma uncertainty, degrees.
     pub uncertainty: Option<f64>,
     /// Seconds since the last good GPS attitude pair (None: none yet).
     pub gps_age_s: Option<f64>,
-    /// Lag of the gyro behind the GPS in use, seconds.
-    pub lag_s: f64,
+    /// Lag of the gyro behind the GPS in use, seconds; `None` (null) while `lag = "auto"` has
+    /// no estimate yet.
+    pub lag_s: Option<f64>,
     pub model: ModelSnapshot,
     pub inputs: Vec<InputSnapshot>,
     pub outputs: Vec<OutputSnapshot>,
@@ -102,6 +109,10 @@ pub struct InputSnapshot {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct OutputSnapshot {
     pub name: String,
+    /// starting, open, retrying (not open: the port is missing or cannot be opened), blocked
+    /// (writes do not finish within `stale_after`).
+    #[serde(default)]
+    pub state: String,
     pub written: u64,
     /// Dropped because the queue was full (the output is slower than the gyro, or blocked).
     pub dropped_full: u64,

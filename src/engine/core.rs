@@ -180,6 +180,28 @@ impl Engine {
             .unwrap_or(0.0)
     }
 
+    /// The lag in use when it is known: fixed by the configuration, or estimated; `None` while
+    /// `lag = "auto"` has no estimate yet ([`Engine::lag_s`] then reads 0).
+    pub fn known_lag_s(&self) -> Option<f64> {
+        self.pairing.fixed_lag.or(self.pairing.lag.estimate())
+    }
+
+    /// The source a gyro sentence at `t` would have, as far as the GPS's freshness goes: the
+    /// last sentence's, except that a `gps` one is no longer true once the GPS has been absent
+    /// for `gps_timeout` (the next would come from the estimator, or the model, or nothing).
+    pub fn source_at(&self, t: Micros) -> Source {
+        if self.last.source != Source::Gps || self.gps_fresh(t) {
+            return self.last.source;
+        }
+        if self.holdover.anchor().is_some() {
+            Source::Estimator
+        } else if self.curve.usable().is_some() {
+            Source::Model
+        } else {
+            Source::None
+        }
+    }
+
     /// Mean and standard deviation of the accepted a-ghdg so far.
     pub fn accepted_mean_sd(&self) -> Option<(f64, f64)> {
         let Welford(n, mean, m2) = self.welford;
