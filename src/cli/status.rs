@@ -200,7 +200,8 @@ pub fn render(s: &Snapshot) -> String {
     if s.model.theta_m.is_none() && s.model.theta_i.is_none() {
         let _ = writeln!(o, "model        none yet");
     } else {
-        let known = |v: Option<f64>| v.map_or_else(|| "unknown".to_string(), |v| format!("{v:+.2}°"));
+        let known =
+            |v: Option<f64>| v.map_or_else(|| "unknown".to_string(), |v| format!("{v:+.2}°"));
         let _ = writeln!(
             o,
             "model        {}  Θm {}  Θi {}  fitted {}",
@@ -421,6 +422,10 @@ mod tests {
             },
             ..s
         };
-        assert!(render(&half).contains("Θm +0.50°  Θi unknown"), "{}", render(&half));
+        assert!(
+            render(&half).contains("Θm +0.50°  Θi unknown"),
+            "{}",
+            render(&half)
+        );
     }
 }

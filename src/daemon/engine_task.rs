@@ -310,7 +310,9 @@ impl EngineTask {
         let (from, to) = (was.as_str(), c.source.as_str());
         if c.source == Source::None {
             let what = match self.startup {
-                StartupPolicy::PassThrough => "the gyro heading goes out UNCORRECTED (pass-through)",
+                StartupPolicy::PassThrough => {
+                    "the gyro heading goes out UNCORRECTED (pass-through)"
+                }
                 StartupPolicy::Silent => "nothing goes out (startup = silent)",
             };
             warn!(from, to, "source {from} -> {to}: no correction; {what}");
@@ -421,7 +423,14 @@ impl EngineTask {
             }
         };
         match last {
-            Some(deadline) => w.save_and_stop(s, deadline).await,
+            Some(deadline) => {
+                let saved = w.save_and_stop(s, deadline).await;
+                if saved {
+                    let path = w.path().display();
+                    info!(path = %path, "state saved to {path}");
+                }
+                saved
+            }
             None => {
                 w.offer(s);
                 true
@@ -547,11 +556,7 @@ impl EngineTask {
         let empty = crate::engine::Stats::default();
         let stats = engine.as_ref().map_or(&empty, |e| &e.1);
         if let Some((st, _)) = &engine {
-            snap.source = self
-                .source_now()
-                .unwrap_or(st.source)
-                .as_str()
-                .into();
+            snap.source = self.source_now().unwrap_or(st.source).as_str().into();
             snap.uncorrected = self.uncorrected_now(emitting);
             snap.correction = st.correction;
             snap.uncertainty = st.uncertainty;
@@ -774,8 +779,12 @@ impl Looks {
                 .filter(|&k| self.counts[k as usize] > 0)
                 .max_by_key(|&k| self.counts[k as usize])
         };
-        best(&mut LineKind::ALL.into_iter().filter(|&k| k != LineKind::Navigation))
-            .or_else(|| best(&mut std::iter::once(LineKind::Navigation)))
+        best(
+            &mut LineKind::ALL
+                .into_iter()
+                .filter(|&k| k != LineKind::Navigation),
+        )
+        .or_else(|| best(&mut std::iter::once(LineKind::Navigation)))
     }
 }
 
@@ -892,7 +901,11 @@ mod tests {
         let json = serde_json::to_value(&snap).unwrap();
         assert_eq!(json["lag_s"], serde_json::Value::Null);
         let line = f.status_line();
-        for want in ["source=none output=UNCORRECTED ", "lag_s=unknown ", "model=none_yet "] {
+        for want in [
+            "source=none output=UNCORRECTED ",
+            "lag_s=unknown ",
+            "model=none_yet ",
+        ] {
             assert!(line.contains(want), "{want:?} not in {line}");
         }
         assert!(!line.contains("theta_m=-"), "{line}");
@@ -957,7 +970,13 @@ mod tests {
         let mut watch = AttitudeWatch::new(Duration::ZERO, Instant::now(), &f.engine.stats());
         for k in 0..30 {
             let at = t + k * MICROS_PER_SEC / 10;
-            feed(&mut f, at, Input::Gyro, b"$HEHDT,100.00,T*1E", Instant::now());
+            feed(
+                &mut f,
+                at,
+                Input::Gyro,
+                b"$HEHDT,100.00,T*1E",
+                Instant::now(),
+            );
             let psxn = b"$PSXN,23,0.58,-1.09,218.83,0.78*1F";
             feed(&mut f, at + 30_000, Input::Attitude, psxn, Instant::now());
         }

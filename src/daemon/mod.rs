@@ -252,14 +252,11 @@ fn restored_engine(cfg: &Config, clock: &dyn Clock) -> Engine {
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
         Ok(Ok(())) => {
-            let st = engine.status();
             info!(
+                path = %cfg.state.path.display(),
                 saved_at = %crate::time::iso_string(s.saved_at),
-                correction = ?st.correction,
-                form = st.form,
-                theta_m = ?st.theta_m,
-                theta_i = ?st.theta_i,
-                "state restored"
+                "{}",
+                restored_words(cfg, &s, clock.utc())
             );
             engine
         }
@@ -280,6 +277,61 @@ fn restored_engine(cfg: &Config, clock: &dyn Clock) -> Engine {
             fresh()
         }
     }
+}
+
+/// The start-up line for a restored state: the correction and the model as the file holds
+/// them, in degrees, and what the engine will do with them.
+fn restored_words(
+    cfg: &Config,
+    s: &crate::engine::EngineState,
+    now: crate::time::Micros,
+) -> String {
+    let mut w = String::from("state restored: ");
+    match &s.anchor {
+        Some(a) => {
+            w += &format!(
+                "correction {:+.3}° ± {:.3}° (from {} at {})",
+                a.correction,
+                a.gps_sigma,
+                a.source.as_str(),
+                crate::time::iso_string(a.gps_time)
+            );
+        }
+        None => w += "no correction saved",
+    }
+    match &s.model {
+        Some(m) => {
+            w += &format!(
+                ", model {} Θm {:+.3}° Θi {:+.3}°",
+                m.form.as_str(),
+                m.theta_m,
+                m.theta_i
+            )
+        }
+        None => w += ", model none yet",
+    }
+    match (s.lag_s, cfg.correction.lag) {
+        (Some(l), crate::config::Lag::Auto) => w += &format!(", lag {l:.3} s"),
+        (Some(_), _) => w += ", saved lag not used (lag fixed by the configuration)",
+        (None, _) => {}
+    }
+    // The engine takes the state as a whole, but a daemon that was down longer than
+    // `restart_gap` may find a gyro that restarted (a ship-wide power cut): then, at the first
+    // gyro heading, it treats the model as not known until refitted.
+    let down = now.saturating_sub(s.saved_at);
+    let gap = cfg.correction.restart_gap.0;
+    if down >= gap.as_micros() as i64 {
+        w += &format!(
+            "; down {:.0} min, longer than correction.restart_gap ({} s): the saved model is \
+             not used until refitted (the gyro may have restarted); the correction is held \
+             until GPS is back",
+            down as f64 / 6e7,
+            gap.as_secs()
+        );
+    } else if s.anchor.is_some() {
+        w += "; used until GPS is back";
+    }
+    w
 }
 
 /// A daemon started: the handles the run and the stop need.
@@ -633,4 +685,66 @@ pub fn install_panic_hook() {
             }
         }
     }));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::model::{ErrorModel, Form};
+    use crate::engine::{Anchor, EngineState, Source, STATE_VERSION};
+
+    fn saved(at: crate::time::Micros) -> EngineState {
+        EngineState {
+            version: STATE_VERSION,
+            saved_at: at,
+            anchor: Some(Anchor {
+                correction: 0.0118,
+                heading: 100.0,
+                source: Source::Gps,
+                gps_time: at - 1_000_000,
+                data_weight: 1.0,
+                gps_sigma: 0.05,
+            }),
+            model: Some(ErrorModel {
+                form: Form::Cos,
+                theta_m: 0.62,
+                theta_i: -0.91,
+            }),
+            lag_s: Some(0.25),
+            fits: Vec::new(),
+        }
+    }
+
+    /// The start-up line gives the correction and the model as the file holds them, in
+    /// degrees (the engine's own status has no correction before the first gyro sentence, and
+    /// read `correction=None` as if the saved one were lost), and says when the engine will
+    /// not use them.
+    #[test]
+    fn the_restored_state_is_told_in_degrees_and_what_becomes_of_it() {
+        let cfg = Config::default();
+        let now = 1_800_000_000_000_000;
+        let w = restored_words(&cfg, &saved(now - 60_000_000), now);
+        for want in [
+            "state restored: correction +0.012° ± 0.050°",
+            "model cos Θm +0.620° Θi -0.910°",
+            "lag 0.250 s",
+            "used until GPS is back",
+        ] {
+            assert!(w.contains(want), "{want:?} not in {w}");
+        }
+        assert!(!w.contains("None"), "{w}");
+        // Down for an hour: longer than restart_gap, and the words say what that means.
+        let w = restored_words(&cfg, &saved(now - 3_600_000_000), now);
+        assert!(
+            w.contains("the saved model is not used until refitted"),
+            "{w}"
+        );
+        let empty = EngineState {
+            anchor: None,
+            model: None,
+            ..saved(now)
+        };
+        let w = restored_words(&cfg, &empty, now);
+        assert!(w.contains("no correction saved, model none yet"), "{w}");
+    }
 }

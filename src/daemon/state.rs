@@ -103,11 +103,13 @@ enum Msg {
 #[derive(Clone)]
 pub struct StateWriter {
     tx: SyncSender<Msg>,
+    path: PathBuf,
 }
 
 impl StateWriter {
     pub fn start(path: PathBuf) -> StateWriter {
         let (tx, rx) = mpsc::sync_channel::<Msg>(2);
+        let file = path.clone();
         std::thread::Builder::new()
             .name("gyrofix-state".into())
             .spawn(move || {
@@ -120,6 +122,7 @@ impl StateWriter {
                     let r = toml::to_string(&*s)
                         .map_err(|e| std::io::Error::other(e.to_string()))
                         .and_then(|t| write_atomic(&path, t.as_bytes()));
+                    let written = r.is_ok();
                     match r {
                         Ok(()) => {
                             if failing.take().is_some() {
@@ -138,13 +141,21 @@ impl StateWriter {
                         }
                     }
                     if let Some(a) = ack {
-                        let _ = a.send(());
+                        // Acknowledged only once on disk: the stop says where it was saved.
+                        if written {
+                            let _ = a.send(());
+                        }
                         return;
                     }
                 }
             })
             .expect("cannot spawn the state thread");
-        StateWriter { tx }
+        StateWriter { tx, path: file }
+    }
+
+    /// The state file it writes.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// Offers a snapshot; skipped if the writer is still busy with earlier ones.
@@ -153,7 +164,7 @@ impl StateWriter {
     }
 
     /// Saves a last snapshot and waits (at most `deadline` of real time) until it is on disk;
-    /// false if it was not.
+    /// false if it was not (in time, or at all: the write failed).
     pub async fn save_and_stop(&self, s: EngineState, deadline: Duration) -> bool {
         let tx = self.tx.clone();
         tokio::task::spawn_blocking(move || {
@@ -183,6 +194,35 @@ mod tests {
         write_atomic(&p, b"a = 2\n").unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "a = 2\n");
         assert!(!d.join("sub/state.toml.tmp").exists());
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    /// `saved_at` is written as ISO 8601 UTC, and a file of the previous version, with integer
+    /// microseconds, still loads.
+    #[test]
+    fn saved_at_is_iso_and_old_files_with_microseconds_still_load() {
+        let d = scratch("iso");
+        let p = d.join("state.toml");
+        let cfg = crate::config::Config::default();
+        let now = 1_800_000_000_123_456;
+        let state = crate::engine::Engine::new(&cfg.engine_params()).state(now);
+        let text = toml::to_string(&state).unwrap();
+        assert!(
+            text.contains("saved_at = \"2027-01-15T08:00:00.123456Z\"\n"),
+            "{text}"
+        );
+        write_atomic(&p, text.as_bytes()).unwrap();
+        let back = load(&p, Duration::from_secs(60), now).expect("loads");
+        assert_eq!(back, state);
+        // As the previous version wrote it.
+        let old = text.replace(
+            "saved_at = \"2027-01-15T08:00:00.123456Z\"",
+            "saved_at = 1800000000123456",
+        );
+        assert_ne!(old, text);
+        write_atomic(&p, old.as_bytes()).unwrap();
+        let back = load(&p, Duration::from_secs(60), now).expect("an old file loads");
+        assert_eq!(back, state);
         std::fs::remove_dir_all(d).unwrap();
     }
 

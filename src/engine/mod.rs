@@ -150,6 +150,9 @@ pub struct Status {
 pub struct EngineState {
     /// [`STATE_VERSION`]; a state of another version is refused.
     pub version: u32,
+    /// Written as ISO 8601 UTC (`2026-12-13T09:17:54.123456Z`); read as that or as the integer
+    /// microseconds since the epoch of earlier versions' files.
+    #[serde(with = "saved::iso_micros")]
     pub saved_at: Micros,
     /// The correction the estimator carries on from.
     pub anchor: Option<Anchor>,

@@ -93,3 +93,35 @@ impl Engine {
         Ok(())
     }
 }
+
+/// `saved_at` in the state file: written as ISO 8601 UTC, read as that or as integer
+/// microseconds since the epoch (what the files of earlier versions hold).
+pub mod iso_micros {
+    use crate::time::{iso_string, parse_iso, Micros};
+    use serde::{de, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(t: &Micros, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&iso_string(*t))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Micros, D::Error> {
+        struct V;
+        impl de::Visitor<'_> for V {
+            type Value = Micros;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an ISO 8601 UTC time or integer microseconds since the epoch")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Micros, E> {
+                Ok(v)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Micros, E> {
+                Micros::try_from(v).map_err(|_| E::custom("saved_at out of range"))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Micros, E> {
+                parse_iso(v.as_bytes())
+                    .ok_or_else(|| E::custom(format!("saved_at `{v}` is not an ISO 8601 time")))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}

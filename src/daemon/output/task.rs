@@ -515,7 +515,11 @@ mod tests {
         h.await.unwrap();
         let text = log.text();
         assert_eq!(text.matches("cannot open; retrying").count(), 1, "{text}");
-        assert_eq!(text.matches("still not open; retrying").count(), 2, "{text}");
+        assert_eq!(
+            text.matches("still not open; retrying").count(),
+            2,
+            "{text}"
+        );
         assert_eq!(queue.counters.output_state(), OutputState::Retrying);
     }
 
