@@ -186,12 +186,19 @@ pub fn render(s: &Snapshot) -> String {
             ", NOT emitting (no fresh gyro heading)"
         }
     );
-    let _ = writeln!(
-        o,
-        "correction   {} ± {}",
-        opt(s.correction, |c| format!("{c:+.3}°")),
-        opt(s.uncertainty, |u| format!("{u:.3}°"))
-    );
+    match s.correction {
+        Some(c) => {
+            let _ = writeln!(
+                o,
+                "correction   {c:+.3}° ± {}",
+                opt(s.uncertainty, |u| format!("{u:.3}°"))
+            );
+        }
+        // An uncertainty without a correction would read as one of 0°.
+        None => {
+            let _ = writeln!(o, "correction   none yet");
+        }
+    }
     let gps = match s.gps_age_s {
         Some(a) => format!("last good attitude record {} ago", duration(a)),
         None => "no good attitude record yet".to_string(),
@@ -378,6 +385,8 @@ mod tests {
             emitting: true,
             uncorrected: true,
             source: "none".into(),
+            // What the engine reports with no correction.
+            uncertainty: Some(3.0),
             lag_s: None,
             model: ModelSnapshot {
                 form: "cos".into(),
@@ -401,6 +410,7 @@ mod tests {
         let t = render(&s);
         for want in [
             "source       none, emitting UNCORRECTED (pass-through)\n",
+            "correction   none yet\n",
             "model        none yet\n",
             "lag          unknown",
             "  not open, retrying  output[0] serial /dev/ttyADCP @ 4800: written 0, dropped 0 (queue full) + 75 (stale)",
