@@ -98,6 +98,7 @@ fn the_status_and_the_journal_tell_the_truth() {
         .filter(|l| l.contains("source none -> gps"))
         .collect();
     assert_eq!(changes.len(), 1, "{log}");
+    eprintln!("{}", changes[0]);
     assert!(changes[0].contains(": correction +1."), "{}", changes[0]);
     assert!(
         log.contains("gyro heading: emitting UNCORRECTED (pass-through"),
@@ -105,6 +106,7 @@ fn the_status_and_the_journal_tell_the_truth() {
     );
     // The final status line: the output's state, and no number for what is unknown.
     let fin = log.lines().find(|l| l.contains("final status:")).unwrap();
+    eprintln!("{fin}");
     assert!(fin.contains("state=retrying}"), "{fin}");
     assert!(!fin.contains("theta_m=-"), "{fin}");
     // Where the state went, and its time as ISO 8601.
@@ -130,6 +132,7 @@ fn the_status_and_the_journal_tell_the_truth() {
     });
     let log = d.term_ok();
     let line = log.lines().find(|l| l.contains("state restored")).unwrap();
+    eprintln!("{line}");
     assert!(line.contains("state restored: correction +1."), "{line}");
     assert!(!line.contains("None"), "{line}");
 }

@@ -11,8 +11,10 @@ use std::time::Duration;
 ///
 /// Shows the source of the correction in use (gps, estimator, model or none), the correction and
 /// its uncertainty, the age of the last good GPS record, each input line's state (open, silent,
-/// reconnecting) with the lines read and rejected by reason, each output with what it dropped,
-/// the error model (form, Θm, Θi, when last fitted) and the lag.
+/// reconnecting) with the lines read and rejected by reason, each output's state (open, not
+/// open and retrying, blocked) with what it dropped, the error model (form, Θm, Θi, when last
+/// fitted) and the lag. What is not known yet reads as such (`none yet`, `unknown`), and a
+/// heading going out uncorrected (`startup = "pass-through"`) says `emitting UNCORRECTED`.
 ///
 /// The daemon answers on a Unix socket (`[status] socket` in the configuration, default
 /// /run/gyrofix/status.sock), readable by root and the gyrofix group only: run it with sudo or
