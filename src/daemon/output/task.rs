@@ -523,6 +523,41 @@ mod tests {
         assert_eq!(queue.counters.output_state(), OutputState::Retrying);
     }
 
+    /// An output that stays blocked says so when it blocks and again every STATE_REPEAT while
+    /// it lasts, not only when a flush happens to let one write through.
+    #[tokio::test(start_paused = true)]
+    async fn an_output_that_stays_blocked_says_so_while_it_lasts() {
+        let (_guard, log) = crate::daemon::test_log::capture();
+        // Room for 10 bytes, and nobody reads.
+        let (w, _r) = tokio::io::duplex(10);
+        let queue = OutputQueue::new(8);
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let task = OutputTask {
+            name: "adcp".into(),
+            sink: OutputSink::Writer(Box::new(w)),
+            queue: queue.clone(),
+            stale_after: Duration::from_secs(2),
+            ready: None,
+        };
+        let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
+        // 11 minutes of a sentence every 2.5 s, none of which can be written.
+        for k in 0..264 {
+            queue.push(hdt(100.0 + k as f64 / 10.0));
+            tokio::time::sleep(Duration::from_millis(2500)).await;
+        }
+        assert_eq!(queue.counters.output_state(), OutputState::Blocked);
+        stop_tx.send(true).unwrap();
+        h.await.unwrap();
+        let text = log.text();
+        assert_eq!(
+            text.matches("blocked: sentences not written").count(),
+            2,
+            "{text}"
+        );
+        assert_eq!(text.matches("still blocked: ").count(), 1, "{text}");
+        assert_eq!(text.matches("writing again").count(), 0, "{text}");
+    }
+
     /// A serial output on a pseudo-terminal at 4800 baud, fed `hz` sentences a second for
     /// `secs` seconds of paused time; returns the counters and the lines that came out.
     async fn feed_a_4800_baud_line(hz: u32, secs: u32) -> (Arc<OutputQueue>, Vec<String>) {
