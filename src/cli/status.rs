@@ -11,8 +11,10 @@ use std::time::Duration;
 ///
 /// Shows the source of the correction in use (gps, estimator, model or none), the correction and
 /// its uncertainty, the age of the last good GPS record, each input line's state (open, silent,
-/// reconnecting) with the lines read and rejected by reason, each output with what it dropped,
-/// the error model (form, Θm, Θi, when last fitted) and the lag.
+/// reconnecting) with the lines read and rejected by reason, each output's state (open, not
+/// open and retrying, blocked) with what it dropped, the error model (form, Θm, Θi, when last
+/// fitted) and the lag. What is not known yet reads as such (`none yet`, `unknown`), and a
+/// heading going out uncorrected (`startup = "pass-through"`) says `emitting UNCORRECTED`.
 ///
 /// The daemon answers on a Unix socket (`[status] socket` in the configuration, default
 /// /run/gyrofix/status.sock), readable by root and the gyrofix group only: run it with sudo or
@@ -178,32 +180,54 @@ pub fn render(s: &Snapshot) -> String {
         o,
         "source       {}{}",
         s.source,
-        if s.emitting {
+        if s.emitting && s.uncorrected {
+            ", emitting UNCORRECTED (pass-through)"
+        } else if s.emitting {
             ", emitting"
         } else {
             ", NOT emitting (no fresh gyro heading)"
         }
     );
-    let _ = writeln!(
-        o,
-        "correction   {} ± {}",
-        opt(s.correction, |c| format!("{c:+.3}°")),
-        opt(s.uncertainty, |u| format!("{u:.3}°"))
-    );
+    match s.correction {
+        Some(c) => {
+            let _ = writeln!(
+                o,
+                "correction   {c:+.3}° ± {}",
+                opt(s.uncertainty, |u| format!("{u:.3}°"))
+            );
+        }
+        // An uncertainty without a correction would read as one of 0°.
+        None => {
+            let _ = writeln!(o, "correction   none yet");
+        }
+    }
     let gps = match s.gps_age_s {
         Some(a) => format!("last good attitude record {} ago", duration(a)),
         None => "no good attitude record yet".to_string(),
     };
     let _ = writeln!(o, "GPS          {gps}");
-    let _ = writeln!(
-        o,
-        "model        {}  Θm {}  Θi {}  fitted {}",
-        s.model.form,
-        opt(s.model.theta_m, |v| format!("{v:+.2}°")),
-        opt(s.model.theta_i, |v| format!("{v:+.2}°")),
-        s.model.fitted_at.as_deref().unwrap_or("not in this run")
-    );
-    let _ = writeln!(o, "lag          {:.3} s", s.lag_s);
+    if s.model.theta_m.is_none() && s.model.theta_i.is_none() {
+        let _ = writeln!(o, "model        none yet");
+    } else {
+        let known =
+            |v: Option<f64>| v.map_or_else(|| "unknown".to_string(), |v| format!("{v:+.2}°"));
+        let _ = writeln!(
+            o,
+            "model        {}  Θm {}  Θi {}  fitted {}",
+            s.model.form,
+            known(s.model.theta_m),
+            known(s.model.theta_i),
+            s.model.fitted_at.as_deref().unwrap_or("not in this run")
+        );
+    }
+    match s.lag_s {
+        Some(l) => {
+            let _ = writeln!(o, "lag          {l:.3} s");
+        }
+        None => {
+            let _ = writeln!(o, "lag          unknown (not estimated yet)");
+        }
+    }
     let _ = writeln!(o, "inputs");
     for i in &s.inputs {
         let _ = writeln!(o, "  {:<9}  {:<12}  {}", i.name, i.state, i.port);
@@ -237,9 +261,15 @@ pub fn render(s: &Snapshot) -> String {
             .line_use
             .map(|u| format!("; line {:.0} % used", u * 100.0))
             .unwrap_or_default();
+        // The state first, as the inputs' (an older daemon's answer has none).
+        let state = match crate::daemon::output::OutputState::named(&x.state) {
+            Some(st) => st.words(),
+            None if x.state.is_empty() => "?",
+            None => x.state.as_str(),
+        };
         let _ = writeln!(
             o,
-            "  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
+            "  {state:<18}  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
             x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
         );
     }
@@ -291,7 +321,7 @@ mod tests {
             correction: Some(-0.734),
             uncertainty: Some(0.41),
             gps_age_s: Some(5400.0),
-            lag_s: 0.25,
+            lag_s: Some(0.25),
             model: ModelSnapshot {
                 form: "cos".into(),
                 theta_m: Some(0.62),
@@ -347,5 +377,67 @@ mod tests {
         // What --json prints is what the table is made from.
         let back: Snapshot = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
         assert_eq!(back, s);
+    }
+
+    /// Nothing unknown is shown as a number, an uncorrected heading going out is said out loud,
+    /// and every output says whether it is open.
+    #[test]
+    fn renders_the_unknown_as_unknown_and_the_uncorrected_out_loud() {
+        let s = Snapshot {
+            emitting: true,
+            uncorrected: true,
+            source: "none".into(),
+            // What the engine reports with no correction.
+            uncertainty: Some(3.0),
+            lag_s: None,
+            model: ModelSnapshot {
+                form: "cos".into(),
+                ..Default::default()
+            },
+            outputs: vec![
+                OutputSnapshot {
+                    name: "output[0] serial /dev/ttyADCP @ 4800".into(),
+                    state: "retrying".into(),
+                    dropped_stale: 75,
+                    ..Default::default()
+                },
+                OutputSnapshot {
+                    name: "output[1] udp 127.0.0.1:5000".into(),
+                    state: "open".into(),
+                    ..Default::default()
+                },
+            ],
+            ..Default::default()
+        };
+        let t = render(&s);
+        for want in [
+            "source       none, emitting UNCORRECTED (pass-through)\n",
+            "correction   none yet\n",
+            "model        none yet\n",
+            "lag          unknown",
+            "  not open, retrying  output[0] serial /dev/ttyADCP @ 4800: written 0, dropped 0 (queue full) + 75 (stale)",
+            "  open                output[1] udp 127.0.0.1:5000: written 0",
+        ] {
+            assert!(t.contains(want), "{want:?} not in\n{t}");
+        }
+        assert!(!t.contains("0.000 s"), "{t}");
+        let json = serde_json::to_value(&s).unwrap();
+        assert_eq!(json["lag_s"], serde_json::Value::Null);
+        assert_eq!(json["uncorrected"], true);
+        assert_eq!(json["outputs"][0]["state"], "retrying");
+        // One parameter known, the other not: the other reads unknown.
+        let half = Snapshot {
+            model: ModelSnapshot {
+                form: "cos".into(),
+                theta_m: Some(0.5),
+                ..Default::default()
+            },
+            ..s
+        };
+        assert!(
+            render(&half).contains("Θm +0.50°  Θi unknown"),
+            "{}",
+            render(&half)
+        );
     }
 }
