@@ -16,11 +16,13 @@ mod handoff;
 mod lines;
 mod order;
 mod pipeline;
+pub mod stamp;
 
 pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
-pub use pipeline::{replay, replay_all};
+pub use pipeline::{replay, replay_all, replay_all_with};
+pub use stamp::{ReadOptions, TimeFormat};
 
 use crate::engine::{Corrected, Engine, Input};
 use crate::sentence::Talker;
@@ -41,7 +43,11 @@ struct Opened {
 /// Opens every file of both inputs, gyro files first, before anything is read: a missing file
 /// or a directory is an error naming it, not a shorter replay, and so is a file given twice
 /// (under either input, by any path to it), whose every line would otherwise count double.
-fn open_all(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<Vec<Opened>, String> {
+fn open_all(
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    opts: &ReadOptions,
+) -> Result<Vec<Opened>, String> {
     use std::os::unix::fs::MetadataExt;
     let mut files: Vec<(Opened, (u64, u64))> = Vec::new();
     for (p, input) in inputs(gyro, attitude) {
@@ -74,7 +80,7 @@ fn open_all(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<Vec<Opened>, Strin
                 flag(input)
             ));
         }
-        let lines = LogLines::new(f);
+        let lines = stamp::open_lines(f, p, opts)?;
         let path = p.clone();
         files.push((Opened { lines, input, path }, id));
     }
@@ -118,6 +124,10 @@ pub struct FileCounts {
     /// first one's address: the gyro's log given as the GPS's.
     pub compass_lines: u64,
     pub compass_first: Option<[u8; 5]>,
+    /// The file's time format (detected, or `--time-format`).
+    pub format: TimeFormat,
+    /// Lines dropped for coming before the first time the file gives (plain, UHDAS).
+    pub untimed: u64,
 }
 
 impl FileCounts {
@@ -132,6 +142,8 @@ impl FileCounts {
             talkers: Talkers::default(),
             compass_lines: 0,
             compass_first: None,
+            format: TimeFormat::Iso,
+            untimed: 0,
         }
     }
 
@@ -149,6 +161,8 @@ impl FileCounts {
         self.bad = lines.bad_lines();
         self.first_bad = lines.first_bad().map(<[u8]>::to_vec);
         self.read_error = lines.read_error().map(|e| e.to_string());
+        self.format = lines.format();
+        self.untimed = lines.untimed();
     }
 
     /// `FILE: 5000 of 5000 lines ...` when more than half of the file's lines were bad.
@@ -274,6 +288,7 @@ impl ReplayCounts {
             .iter()
             .filter_map(FileCounts::mostly_bad)
             .collect();
+        w.extend(stamp::warnings(&self.files));
         for f in &self.files {
             let path = f.path.display();
             if f.input == Input::Gyro && f.lines > 0 && f.talkers.counts().is_empty() {
@@ -337,7 +352,16 @@ pub struct LogMerge {
 
 impl LogMerge {
     pub fn open(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<LogMerge, String> {
-        let files = open_all(gyro, attitude)?
+        Self::open_with(gyro, attitude, &ReadOptions::default())
+    }
+
+    /// [`LogMerge::open`] with `--time-format` and `--year`.
+    pub fn open_with(
+        gyro: &[PathBuf],
+        attitude: &[PathBuf],
+        opts: &ReadOptions,
+    ) -> Result<LogMerge, String> {
+        let files = open_all(gyro, attitude, opts)?
             .into_iter()
             .map(
                 |Opened {
@@ -392,7 +416,7 @@ impl LogMerge {
             let c = f(
                 h.t,
                 lf.input,
-                lf.lines.bytes(h.stamp),
+                lf.lines.stamp_text(&h),
                 lf.lines.bytes(h.sentence),
             );
             if let Some(c) = c {

@@ -9,8 +9,9 @@
 //! A read error ends the file and is kept, for the replay to fail with once it has finished what
 //! it read: an error on a disk or NFS must not pass for the end of the file.
 
+use super::stamp::{Split, TimeFormat, Timer};
 use crate::sentence::checksum::trim_end;
-use crate::time::{IsoParser, Micros};
+use crate::time::{format_iso, IsoParser, Micros};
 use std::io::{ErrorKind, Read};
 use std::ops::Range;
 
@@ -219,6 +220,14 @@ pub struct LogLines<R> {
     bad: u64,
     /// The start of the first bad line: a warning about a file of bad lines shows what they are.
     first_bad: Option<Vec<u8>>,
+    /// The reader of a file in another format than ISO 8601 (`stamp`), and its lines dropped
+    /// for coming before any time the file gives.
+    timer: Option<Timer>,
+    untimed: u64,
+    /// The readers of other stamped layouts, for a line of one in an ISO 8601 file.
+    others: Option<Box<Timer>>,
+    /// The stamp text of the last line of such a file: its time as gyrofix writes it.
+    synth: [u8; 27],
 }
 
 /// Bytes of the first bad line kept.
@@ -231,10 +240,25 @@ impl<R: Read> LogLines<R> {
             iso: IsoParser::default(),
             bad: 0,
             first_bad: None,
+            timer: None,
+            untimed: 0,
+            others: None,
+            synth: [0; 27],
+        }
+    }
+
+    /// The lines of a file in `timer`'s format (`None`: ISO 8601, as [`LogLines::new`]).
+    pub fn with_timer(src: R, timer: Option<Timer>) -> Self {
+        LogLines {
+            timer,
+            ..Self::new(src)
         }
     }
 
     pub fn next_line(&mut self) -> Option<Stamped> {
+        if self.timer.is_some() {
+            return self.next_timed();
+        }
         loop {
             let r = self.reader.next_line()?;
             let line = trim_end(self.reader.bytes(r.clone()));
@@ -248,13 +272,15 @@ impl<R: Read> LogLines<R> {
             } else if let Some(sp) = stamp_end(line) {
                 sp
             } else {
-                self.bad += 1;
-                self.first_bad.get_or_insert_with(|| sample(line));
+                if let Some(s) = self.other_stamp(r.start, end) {
+                    return Some(s);
+                }
                 continue;
             };
             let Some(t) = self.iso.parse(&line[..sp]) else {
-                self.bad += 1;
-                self.first_bad.get_or_insert_with(|| sample(line));
+                if let Some(s) = self.other_stamp(r.start, end) {
+                    return Some(s);
+                }
                 continue;
             };
             let start = sp + 1 + line[sp + 1..].iter().take_while(|&&b| b == b' ').count();
@@ -266,9 +292,82 @@ impl<R: Read> LogLines<R> {
         }
     }
 
+    /// A line of an ISO 8601 file without an ISO 8601 stamp (at `start`, `end` bytes): read by a
+    /// stamp of another layout (USAP, SCS) if it has one, else counted as bad.
+    #[cold]
+    #[inline(never)]
+    fn other_stamp(&mut self, start: usize, end: usize) -> Option<Stamped> {
+        let line = &self.reader.bytes(start..start + end);
+        let other = self
+            .others
+            .get_or_insert_with(|| Box::new(Timer::new(TimeFormat::Usap, 0).expect("usap")));
+        if let Split::Timed { t, sentence } = other.split(line) {
+            format_iso(t, &mut self.synth);
+            return Some(Stamped {
+                t,
+                stamp: start..start,
+                sentence: start + sentence..start + end,
+            });
+        }
+        self.bad += 1;
+        self.first_bad.get_or_insert_with(|| sample(line));
+        None
+    }
+
+    /// [`LogLines::next_line`] for a file in one of `stamp`'s formats. The stamp range is
+    /// empty: [`LogLines::stamp_text`] is the line's time as gyrofix writes it.
+    fn next_timed(&mut self) -> Option<Stamped> {
+        let timer = self.timer.as_mut().expect("a timed file");
+        loop {
+            let r = self.reader.next_line()?;
+            let line = trim_end(self.reader.bytes(r.clone()));
+            let end = line.len();
+            if end == 0 {
+                continue;
+            }
+            match timer.split(line) {
+                Split::Timed { t, sentence } => {
+                    format_iso(t, &mut self.synth);
+                    return Some(Stamped {
+                        t,
+                        stamp: r.start..r.start,
+                        sentence: r.start + sentence..r.start + end,
+                    });
+                }
+                Split::Time => {}
+                Split::Untimed => self.untimed += 1,
+                Split::Bad => {
+                    self.bad += 1;
+                    self.first_bad.get_or_insert_with(|| sample(line));
+                }
+            }
+        }
+    }
+
     /// The bytes of a range of a [`Stamped`] line.
     pub fn bytes(&self, r: Range<usize>) -> &[u8] {
         self.reader.bytes(r)
+    }
+
+    /// The timestamp text of the line [`LogLines::next_line`] returned last: the log's own for
+    /// ISO 8601, the line's time as gyrofix writes it (`2014-08-01T00:00:00.183000Z`) for the
+    /// other formats, whose stamps have no year, or are on a line of their own, or are missing.
+    pub fn stamp_text(&self, s: &Stamped) -> &[u8] {
+        if s.stamp.is_empty() {
+            &self.synth
+        } else {
+            self.reader.bytes(s.stamp.clone())
+        }
+    }
+
+    /// The file's time format.
+    pub fn format(&self) -> TimeFormat {
+        self.timer.as_ref().map_or(TimeFormat::Iso, Timer::format)
+    }
+
+    /// Lines dropped for coming before the first time the file gives (plain, UHDAS).
+    pub fn untimed(&self) -> u64 {
+        self.untimed
     }
 
     /// Lines that were not `<time> <sentence>`.

@@ -185,7 +185,7 @@ fn read_file(
                 counts.note_attitude(lines.bytes(l.sentence.clone()));
             }
             let stamp = if gyro {
-                let s = lines.bytes(l.stamp);
+                let s = lines.stamp_text(&l);
                 let at = b.stamps.len();
                 b.stamps.extend_from_slice(s);
                 (at as u32, s.len() as u16)
@@ -340,8 +340,19 @@ pub fn replay_all(
     attitude: &[PathBuf],
     out: &mut dyn Write,
 ) -> Result<ReplayCounts, String> {
+    replay_all_with(engine, gyro, attitude, &super::ReadOptions::default(), out)
+}
+
+/// [`replay_all`] with `--time-format` and `--year`.
+pub fn replay_all_with(
+    engine: &mut Engine,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    read: &super::ReadOptions,
+    out: &mut dyn Write,
+) -> Result<ReplayCounts, String> {
     // Every file opens before anything runs: a missing one is an error, not a shorter replay.
-    let files = open_all(gyro, attitude)?;
+    let files = open_all(gyro, attitude, read)?;
     let opts = [Input::Gyro, Input::Attitude].map(|i| engine.parse_options(i));
     thread::scope(|scope| {
         let mut readers = Vec::new();
