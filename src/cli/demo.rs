@@ -369,6 +369,7 @@ fn write_report(
     let extra = crate::report::Extra {
         title: Some(title),
         sections: vec![("Scored against the simulator's truth".into(), scored)],
+        ..Default::default()
     };
     let w = crate::report::build(
         cfg,

@@ -4,7 +4,7 @@ use crate::config::{Config, ModelForm};
 use crate::engine::fit::{fit, fit_auto, Coverage, Fit, StepObs};
 use crate::engine::model::{ErrorModel, Form};
 use crate::engine::{Engine, StepRecord};
-use crate::replay::{LogMerge, ReplayCounts};
+use crate::replay::{LogMerge, ReadOptions, ReplayCounts};
 use crate::time::{date_string, day_of, day_of_year, Micros, MICROS_PER_DAY};
 use std::io::Write;
 use std::path::PathBuf;
@@ -59,9 +59,19 @@ pub fn fit_days_counted(
     gyro: &[PathBuf],
     attitude: &[PathBuf],
 ) -> Result<(Vec<DayFit>, ReplayCounts), String> {
+    fit_days_counted_with(cfg, gyro, attitude, &ReadOptions::default())
+}
+
+/// [`fit_days_counted`] with `--time-format` and `--year`.
+pub fn fit_days_counted_with(
+    cfg: &Config,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    read: &ReadOptions,
+) -> Result<(Vec<DayFit>, ReplayCounts), String> {
     let mut engine = Engine::new(cfg);
     engine.record_steps(true);
-    let mut merge = LogMerge::open(gyro, attitude)?;
+    let mut merge = LogMerge::open_with(gyro, attitude, read)?;
     let cov = Coverage {
         within: cfg.correction.coverage,
         steps: cfg.correction.coverage_steps,
@@ -196,7 +206,8 @@ pub fn write_table(rows: &[DayFit], csv: bool, out: &mut dyn Write) -> std::io::
 /// The table of what was read, the warnings, then a read error if one cut a file short.
 pub fn run(args: &FitArgs) -> Result<(), String> {
     let cfg = args.logs.config()?;
-    let (rows, counts) = fit_days_counted(&cfg, &args.logs.gyro, &args.logs.attitude)?;
+    let read = args.logs.read_options();
+    let (rows, counts) = fit_days_counted_with(&cfg, &args.logs.gyro, &args.logs.attitude, &read)?;
     let stdout = std::io::stdout();
     match write_table(&rows, args.csv, &mut stdout.lock()) {
         Ok(()) => {}

@@ -36,9 +36,31 @@ pub struct LogArgs {
     /// without it the built-in defaults apply.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The logs' time format, for every file; without it each file's is told from its first
+    /// lines. iso: `2014-08-01T00:00:00.183Z $HEHDT,...` (gyrofix, OpenRVDAS); usap:
+    /// `14+213:00:00:00.183 $HEHDT,...` (USAP DAS: year, day of year, time); uhdas: UHDAS raw,
+    /// `$UNIXD,<decimal day>,<days since boot>` before the sentences, the year from the file
+    /// name (`km2015_323_07200.gps`) or --year; scs: `08/01/2014,00:00:00.183,$HEHDT,...` (NOAA
+    /// SCS); plain: sentences alone, each timed by the last ZDA/RMC/GGA UTC of its file (arrival
+    /// times, and so the lag, are then unknown; lines before the first UTC are dropped and
+    /// counted). See docs/formats.md.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub time_format: Option<crate::replay::TimeFormat>,
+    /// The year of UHDAS raw files whose name does not give it (decimal day 0 is 1 January
+    /// 00:00 UTC of it); a UHDAS file without either is an error.
+    #[arg(long, value_name = "YYYY")]
+    pub year: Option<i32>,
 }
 
 impl LogArgs {
+    /// How the logs are read: `--time-format`, `--year`.
+    pub fn read_options(&self) -> crate::replay::ReadOptions {
+        crate::replay::ReadOptions {
+            time_format: self.time_format,
+            year: self.year,
+        }
+    }
+
     pub fn config(&self) -> Result<Config, String> {
         load_config(self.config.as_deref())
     }

@@ -26,8 +26,14 @@ pub fn run(args: &ReplayArgs) -> Result<(), String> {
     let mut engine = super::engine_from(&cfg, args.state.as_deref())?;
     let mut out = super::PipeOut::new(std::io::stdout().lock());
     let logs = &args.logs;
-    let counts = match crate::replay::replay_all(&mut engine, &logs.gyro, &logs.attitude, &mut out)
-    {
+    let read = logs.read_options();
+    let counts = match crate::replay::replay_all_with(
+        &mut engine,
+        &logs.gyro,
+        &logs.attitude,
+        &read,
+        &mut out,
+    ) {
         Ok(c) => c,
         // `| head`: the reader has what it wanted; a full disk: print's one-line error.
         Err(e) => return out.outcome().unwrap_or(Err(e)),

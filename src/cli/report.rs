@@ -26,7 +26,10 @@ pub fn run(args: &ReportArgs) -> Result<(), String> {
         &args.logs.gyro,
         &args.logs.attitude,
         &args.out,
-        &crate::report::Extra::default(),
+        &crate::report::Extra {
+            read: args.logs.read_options(),
+            ..Default::default()
+        },
     )?;
     say!(
         "report: {} files; open {}",

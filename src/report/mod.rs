@@ -148,11 +148,21 @@ impl Ticker {
 
 /// The engine (fresh, or restored from a saved state) over the logs, gathered for the figures.
 pub fn collect(
-    mut engine: Engine,
+    engine: Engine,
     gyro: &[PathBuf],
     attitude: &[PathBuf],
 ) -> Result<Collected, String> {
-    let mut merge = LogMerge::open(gyro, attitude)?;
+    collect_with(engine, gyro, attitude, &Default::default())
+}
+
+/// [`collect`] with `--time-format` and `--year`.
+pub fn collect_with(
+    mut engine: Engine,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    read: &crate::replay::ReadOptions,
+) -> Result<Collected, String> {
+    let mut merge = LogMerge::open_with(gyro, attitude, read)?;
     engine.record_steps(true);
     let mut c = Collected::default();
     let mut ticker = Ticker::new("report");
@@ -208,6 +218,8 @@ pub struct Extra {
     pub title: Option<String>,
     /// Preformatted text shown first, under its heading.
     pub sections: Vec<(String, String)>,
+    /// How the logs are read (`--time-format`, `--year`).
+    pub read: crate::replay::ReadOptions,
 }
 
 /// The whole report: collect, fit the days, draw, write `dir` (created if missing). A read error
@@ -220,8 +232,9 @@ pub fn build(
     dir: &Path,
     extra: &Extra,
 ) -> Result<Written, String> {
-    let c = collect(engine, gyro, attitude)?;
-    let (days, fit_counts) = crate::cli::fit::fit_days_counted(cfg, gyro, attitude)?;
+    let c = collect_with(engine, gyro, attitude, &extra.read)?;
+    let (days, fit_counts) =
+        crate::cli::fit::fit_days_counted_with(cfg, gyro, attitude, &extra.read)?;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let fig4 = heading::figure(&c, &days);
     let fig6 = timeline::correction_figure(&c);
