@@ -12,16 +12,19 @@
 //! carried more than one talker, is named in a warning ([`ReplayCounts::warnings`]).
 
 mod csv;
+pub mod ensemble;
 mod handoff;
 mod lines;
+pub mod netcdf;
 mod order;
 mod pipeline;
+pub mod sink;
 pub mod stamp;
 
 pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
-pub use pipeline::{replay, replay_all, replay_all_with};
+pub use pipeline::{replay, replay_all, replay_all_with, replay_into};
 pub use stamp::{ReadOptions, TimeFormat};
 
 use crate::engine::{Corrected, Engine, Input};

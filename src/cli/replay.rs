@@ -1,16 +1,23 @@
-//! `gyrofix replay`: raw logs through the engine, CSV on stdout, a `summary:` line on stderr.
+//! `gyrofix replay`: raw logs through the engine, CSV on stdout (or NetCDF, or the ensembles), a
+//! `summary:` line on stderr.
 
 use std::path::PathBuf;
 
 /// Post-process raw logs: one CSV row per accepted gyro sentence.
 ///
-/// Columns: time (the gyro line's timestamp as in the log), gyro_heading, correction (a-ghdg,
-/// GPS − gyro, degrees), corrected_heading, source (gps | estimator | model | none),
-/// uncertainty (1σ, degrees), speed_error (paper eq. 1, degrees, when position and speed are
-/// logged). The last line on stderr is `summary:` with key=value counts and figures; before it,
+/// Columns: time (the gyro line's timestamp as in the log; for logs other than ISO 8601, the
+/// line's UTC written as gyrofix does), gyro_heading, correction (a-ghdg, GPS − gyro,
+/// degrees), corrected_heading, source (gps | estimator | model | none), uncertainty (1σ,
+/// degrees), speed_error (paper eq. 1, degrees, when position and speed are logged). The last
+/// line on stderr is `summary:` with key=value counts and figures; before it,
 /// `gyrofix: warning:` lines name a file that was mostly lines gyrofix could not read, logs that
-/// look given under the wrong input, and gyro files that carried more than one talker. A read
-/// error fails the replay once the CSV and the summary of what it read are written.
+/// look given under the wrong input, gyro files that carried more than one talker, and logs
+/// without arrival times. A read error fails the replay once the output and the summary of what
+/// it read are written.
+///
+/// With --format netcdf --out FILE, the same rows go into a CF-1.8 NetCDF-3 time series
+/// instead; with --ensemble 300s, the output is the correction per ensemble, as UHDAS's
+/// ens_hcorr.asc (dh = gyro − GPS). See docs/formats.md.
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
     #[command(flatten)]
@@ -19,21 +26,88 @@ pub struct ReplayArgs {
     /// then the replay of its raw logs reproduces its output from a warm start too.
     #[arg(long)]
     pub state: Option<PathBuf>,
+    /// What to write: csv (one row per corrected gyro sentence, on stdout or into --out), or
+    /// netcdf (the same rows as a CF-1.8 NetCDF-3 time series: time, gyro_heading, correction,
+    /// corrected_heading, uncertainty, speed_error and source as a flag; needs --out).
+    #[arg(long, value_enum, default_value_t = Format::Csv, value_name = "FORMAT")]
+    pub format: Format,
+    /// Write into FILE instead of stdout (replaced if it exists; a NetCDF file appears only
+    /// once complete).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Instead of the rows, the correction averaged over ensembles of this length (`300s`,
+    /// `5min`), as UHDAS's ens_hcorr.asc: decimal day at the ensemble's end, mean and standard
+    /// deviation of dh = gyro − GPS (UHDAS's sign, the negative of the correction column), the
+    /// rows averaged, and whether the ensemble was filled by the estimator (1) or the model (2)
+    /// for want of GPS rows (0: GPS; 3: uncorrected). A text table, on stdout or into --out.
+    #[arg(long, value_name = "DURATION", value_parser = ensemble_len)]
+    pub ensemble: Option<std::time::Duration>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    Csv,
+    Netcdf,
+}
+
+fn ensemble_len(s: &str) -> Result<std::time::Duration, String> {
+    let d = humantime::parse_duration(s).map_err(|e| e.to_string())?;
+    if d.as_micros() == 0 {
+        return Err("an ensemble lasts more than zero".into());
+    }
+    Ok(d)
 }
 
 pub fn run(args: &ReplayArgs) -> Result<(), String> {
+    if args.format == Format::Netcdf && args.out.is_none() {
+        return Err("--format netcdf needs --out FILE (NetCDF is not written to a pipe)".into());
+    }
+    if args.format == Format::Netcdf && args.ensemble.is_some() {
+        return Err(
+            "--ensemble writes a text table: it goes with --format csv (the default)".into(),
+        );
+    }
     let cfg = args.logs.config()?;
     let mut engine = super::engine_from(&cfg, args.state.as_deref())?;
-    let mut out = super::PipeOut::new(std::io::stdout().lock());
     let logs = &args.logs;
     let read = logs.read_options();
-    let counts = match crate::replay::replay_all_with(
-        &mut engine,
-        &logs.gyro,
-        &logs.attitude,
-        &read,
-        &mut out,
-    ) {
+    let file = match (&args.out, args.format) {
+        (Some(p), Format::Csv) => Some(
+            std::fs::File::create(p)
+                .map(std::io::BufWriter::new)
+                .map_err(|e| format!("{}: {e}", p.display()))?,
+        ),
+        _ => None,
+    };
+    let mut out: super::PipeOut<Box<dyn std::io::Write>> = super::PipeOut::new(match file {
+        Some(f) => Box::new(f),
+        None => Box::new(std::io::stdout().lock()),
+    });
+    let (g, a) = (&logs.gyro, &logs.attitude);
+    let result = match (args.format, args.ensemble, &args.out) {
+        (Format::Netcdf, _, Some(path)) => {
+            let meta = crate::replay::netcdf::Meta {
+                gyro_files: g.clone(),
+                attitude_files: a.clone(),
+                config_file: logs.config.clone(),
+                config_text: match &logs.config {
+                    Some(p) => std::fs::read_to_string(p).unwrap_or_default(),
+                    None => "(none: the built-in defaults)".into(),
+                },
+                config_effective: format!("{cfg:#?}"),
+                command: std::env::args().collect::<Vec<_>>().join(" "),
+            };
+            let mut sink = crate::replay::netcdf::Netcdf::new(path, meta);
+            crate::replay::replay_into(&mut engine, g, a, &read, &mut sink)
+        }
+        (_, Some(len), _) => {
+            let us = i64::try_from(len.as_micros()).unwrap_or(i64::MAX);
+            let mut sink = crate::replay::ensemble::Ensembles::new(&mut out, us);
+            crate::replay::replay_into(&mut engine, g, a, &read, &mut sink)
+        }
+        _ => crate::replay::replay_all_with(&mut engine, g, a, &read, &mut out),
+    };
+    let counts = match result {
         Ok(c) => c,
         // `| head`: the reader has what it wanted; a full disk: print's one-line error.
         Err(e) => return out.outcome().unwrap_or(Err(e)),

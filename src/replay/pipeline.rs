@@ -14,7 +14,6 @@
 //! its file only: the replay goes on with the others, and fails once the CSV of what it read is
 //! out.
 
-use super::csv::{RowWriter, CSV_HEADER};
 use super::handoff::{self, handoff};
 use super::{open_all, FileCounts, LogLines, ReplayCounts, StepOrder, Talkers};
 use crate::engine::{Corrected, Engine, Input};
@@ -33,8 +32,6 @@ const BATCH: usize = 2048;
 /// blocked while the engine waited for it, a core idle (48-hour box, best of 20 interleaved:
 /// 1.13 s at 4, 0.95 s at 12; about 5 MB more memory, the same for any length of log).
 const DEPTH: usize = 12;
-/// CSV bytes gathered before a write.
-const WRITE_CHUNK: usize = 1 << 16;
 
 /// A parsed raw-log line; its timestamp text is `stamp` (offset, length) in its batch.
 #[derive(Clone, Copy)]
@@ -351,6 +348,24 @@ pub fn replay_all_with(
     read: &super::ReadOptions,
     out: &mut dyn Write,
 ) -> Result<ReplayCounts, String> {
+    replay_into(
+        engine,
+        gyro,
+        attitude,
+        read,
+        &mut super::sink::Csv::new(out),
+    )
+}
+
+/// The replay with its rows into `sink` (the CSV, a NetCDF file, the ensembles), on the caller's
+/// thread, in order; [`super::sink::RowSink::finish`]'s error fails it.
+pub fn replay_into<S: super::sink::RowSink>(
+    engine: &mut Engine,
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    read: &super::ReadOptions,
+    sink: &mut S,
+) -> Result<ReplayCounts, String> {
     // Every file opens before anything runs: a missing one is an error, not a shorter replay.
     let files = open_all(gyro, attitude, read)?;
     let opts = [Input::Gyro, Input::Attitude].map(|i| engine.parse_options(i));
@@ -387,21 +402,16 @@ pub fn replay_all_with(
             })
             .map_err(|e| format!("starting the engine thread: {e}"))?;
 
-        let mut writer = RowWriter::new();
         let mut rows = 0u64;
-        let mut written = out.write_all(CSV_HEADER.as_bytes());
         for batch in row_rx {
-            if written.is_err() {
+            if !sink.ok() {
                 break; // dropping the receiver stops the engine thread
             }
             for (c, at, len) in &batch.rows {
-                writer.push(slice(&batch.stamps, (*at, *len)), c);
+                sink.push(slice(&batch.stamps, (*at, *len)), c);
             }
             rows += batch.rows.len() as u64;
             let _ = row_free_tx.send(batch);
-            if writer.len() >= WRITE_CHUNK {
-                written = out.write_all(writer.take());
-            }
         }
         let talkers = join(engine_thread);
         let files: Vec<FileCounts> = readers
@@ -410,10 +420,8 @@ pub fn replay_all_with(
             .zip(talkers)
             .map(|(f, talkers)| FileCounts { talkers, ..f })
             .collect();
-        written
-            .and_then(|_| out.write_all(writer.take()))
-            .and_then(|_| out.flush())
-            .map_err(|e| format!("writing the CSV: {e}"))?;
-        Ok(ReplayCounts::of(files, rows))
+        let counts = ReplayCounts::of(files, rows);
+        sink.finish(&counts)?;
+        Ok(counts)
     })
 }
