@@ -17,6 +17,7 @@ command -v systemd-analyze >/dev/null || need+=(systemd)
 command -v chromium >/dev/null || command -v chromium-browser >/dev/null \
   || command -v google-chrome >/dev/null || need+=(chromium)
 command -v cc >/dev/null || need+=(gcc libc6-dev)
+command -v python3 >/dev/null || need+=(python3)
 
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then
@@ -24,6 +25,21 @@ if [ ${#need[@]} -gt 0 ]; then
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}"
   else
     echo "scripts/test.sh: missing tools; as root: apt-get install ${need[*]}" >&2
+    exit 1
+  fi
+fi
+
+# xarray and scipy (from PyPI): tests/netcdf.rs reads the replay's NetCDF back with them. A
+# Debian python3 refuses pip (PEP 668) or has none: Debian's own packages of them then.
+if ! python3 -c 'import xarray, scipy' 2>/dev/null; then
+  if [ "$(id -u)" = 0 ]; then
+    python3 -m pip install --quiet xarray scipy || {
+      apt-get update -qq
+      DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+        python3-xarray python3-scipy
+    }
+  else
+    echo "scripts/test.sh: missing Python modules; python3 -m pip install xarray scipy" >&2
     exit 1
   fi
 fi
