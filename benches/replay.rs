@@ -28,8 +28,15 @@ fn nmea(body: &str) -> String {
 }
 
 fn make_logs(dir: &std::path::Path, lines: usize) -> (PathBuf, PathBuf) {
-    let g = dir.join(format!("bench-gyro-{lines}.log"));
-    let a = dir.join(format!("bench-attitude-{lines}.log"));
+    // `REPLAY_FORMAT`: the logs in another time format (docs/formats.md), the same sentences.
+    let fmt = std::env::var("REPLAY_FORMAT").unwrap_or_else(|_| "iso".into());
+    let suffix = if fmt == "iso" {
+        String::new()
+    } else {
+        format!("-{fmt}")
+    };
+    let g = dir.join(format!("bench-gyro-{lines}{suffix}.log"));
+    let a = dir.join(format!("bench-attitude-{lines}{suffix}.log"));
     if g.exists() && a.exists() {
         return (g, a);
     }
@@ -47,13 +54,14 @@ fn make_logs(dir: &std::path::Path, lines: usize) -> (PathBuf, PathBuf) {
         let h = (course + 1.5 * (s * 0.6).sin() + 360.0) % 360.0;
         format_iso(t, &mut ts);
         let gyro = (h - 1.8 + 360.0) % 360.0;
-        writeln!(
-            gw,
-            "{} {}",
-            std::str::from_utf8(&ts).unwrap(),
-            nmea(&format!("HEHDT,{gyro:.2},T"))
-        )
-        .unwrap();
+        if fmt == "plain" && i % 20 == 0 {
+            // Plain sentences are timed by the file's own UTC: a ZDA once a second in each.
+            for w in [&mut gw, &mut aw] {
+                writeln!(w, "{}", zda(t)).unwrap();
+            }
+            n += 2;
+        }
+        put(&mut gw, &fmt, &ts, &nmea(&format!("HEHDT,{gyro:.2},T")));
         n += 1;
         if i % 2 == 0 {
             format_iso(t + 20_000, &mut ts);
@@ -61,22 +69,62 @@ fn make_logs(dir: &std::path::Path, lines: usize) -> (PathBuf, PathBuf) {
                 "PASHR,ATT,{:.1},{h:.4},0.50,-1.20,0.0020,0.0150,0",
                 (s % 604800.0)
             ));
-            writeln!(aw, "{} {}", std::str::from_utf8(&ts).unwrap(), rec).unwrap();
+            put(&mut aw, &fmt, &ts, &rec);
             n += 1;
         }
         if i % 20 == 0 {
-            writeln!(
-                aw,
-                "{} {}",
-                std::str::from_utf8(&ts).unwrap(),
-                nmea("GPVTG,215.11,T,239.79,M,9.1,N,16.9,K,A")
-            )
-            .unwrap();
+            put(
+                &mut aw,
+                &fmt,
+                &ts,
+                &nmea("GPVTG,215.11,T,239.79,M,9.1,N,16.9,K,A"),
+            );
             n += 1;
         }
         i += 1;
     }
     (g, a)
+}
+
+/// One log line: `sentence` at the ISO 8601 stamp `ts`, written in the time format `fmt`.
+fn put(w: &mut impl Write, fmt: &str, ts: &[u8; 27], sentence: &str) {
+    let iso = std::str::from_utf8(ts).unwrap();
+    let t = gyrofix::time::parse_iso(ts).unwrap();
+    let (y, mo, d) = (&iso[0..4], &iso[5..7], &iso[8..10]);
+    let year: i64 = y.parse().unwrap();
+    let jan1 = gyrofix::time::days_from_civil(year, 1, 1) * gyrofix::time::MICROS_PER_DAY;
+    match fmt {
+        "iso" => writeln!(w, "{iso} {sentence}"),
+        // 14+213:00:00:00.183
+        "usap" => {
+            let doy = (t - jan1) / gyrofix::time::MICROS_PER_DAY + 1;
+            writeln!(w, "{}+{doy:03}:{} {sentence}", &y[2..], &iso[11..23])
+        }
+        "scs" => writeln!(w, "{mo}/{d}/{y},{},{sentence}", &iso[11..23]),
+        "uhdas" => {
+            let dday = (t - jan1) as f64 / gyrofix::time::MICROS_PER_DAY as f64;
+            writeln!(w, "$UNIXD,{dday:.7},1.0312500\n{sentence}")
+        }
+        "plain" => writeln!(w, "{sentence}"),
+        other => panic!("REPLAY_FORMAT={other}: one of iso, usap, scs, uhdas, plain"),
+    }
+    .unwrap();
+}
+
+/// A `$GPZDA` for the start of `t`'s second.
+fn zda(t: i64) -> String {
+    let mut ts = [0u8; 27];
+    format_iso(t, &mut ts);
+    let s = std::str::from_utf8(&ts).unwrap();
+    nmea(&format!(
+        "GPZDA,{}{}{}.00,{},{},{},,",
+        &s[11..13],
+        &s[14..16],
+        &s[17..19],
+        &s[8..10],
+        &s[5..7],
+        &s[0..4]
+    ))
 }
 
 fn peak_rss_kib() -> Option<u64> {
