@@ -10,7 +10,8 @@
 //! `cargo bench --bench replay` (env `REPLAY_LINES`, default 3 000 000 lines; or
 //! `REPLAY_GYRO` and `REPLAY_ATTITUDE`, raw logs to use instead). The log is made here (a 20 Hz
 //! gyro and a 10 Hz Ashtech receiver with GGA/VTG once a second) and written to the target
-//! directory once.
+//! directory once; `REPLAY_FORMAT=usap|scs|uhdas|plain` writes it in that time format instead
+//! of ISO 8601 (plain: with a ZDA once a second in each file), the sentences the same.
 
 use gyrofix::config::Config;
 use gyrofix::engine::{Corrected, Engine, Input};
@@ -30,10 +31,11 @@ fn nmea(body: &str) -> String {
 fn make_logs(dir: &std::path::Path, lines: usize) -> (PathBuf, PathBuf) {
     // `REPLAY_FORMAT`: the logs in another time format (docs/formats.md), the same sentences.
     let fmt = std::env::var("REPLAY_FORMAT").unwrap_or_else(|_| "iso".into());
-    let suffix = if fmt == "iso" {
-        String::new()
-    } else {
-        format!("-{fmt}")
+    // A UHDAS file's name gives its year (the log starts on 2024-11-30).
+    let suffix = match fmt.as_str() {
+        "iso" => String::new(),
+        "uhdas" => "-uhdas2024_334_75200".into(),
+        other => format!("-{other}"),
     };
     let g = dir.join(format!("bench-gyro-{lines}{suffix}.log"));
     let a = dir.join(format!("bench-attitude-{lines}{suffix}.log"));
