@@ -211,6 +211,13 @@ fn uhdas_raw_files_give_the_rows_of_the_iso_logs() {
         assert!(err.contains("give --year"), "{err}");
     }
     assert_same_as_iso(&g2, &a, &["--year", "2014"], &s);
+    // UHDAS's older clock sentence carries the year: no name or --year needed.
+    let pyrtm = |t: Micros, l: &str| format!("$PYRTM,2014,{},1.25\n{l}\n", dday(t, 2014));
+    let (gp, ap) = (
+        s.rewrite("gyro.raw", GYRO, pyrtm),
+        s.rewrite("sea.raw", SEAP, pyrtm),
+    );
+    assert_same_as_iso(&gp, &ap, &[], &s);
     // Seven decimals, as UHDAS writes: 8.64 ms steps, the same sentences read.
     let g3 = s.rewrite("nbp2014_213_00000.gyr", GYRO, |t, l| {
         format!("$UNIXD,{},1.25\n{l}\n", &dday(t, 2014)[..11])

@@ -44,7 +44,8 @@ pub enum TimeFormat {
     /// US Antarctic Program DAS: `14+213:00:00:00.183 $HEHDT,...` (year, day of year, time).
     Usap,
     /// UHDAS raw: `$UNIXD,<decimal day>,<days since boot>` before the sentences it stamps; the
-    /// year from the file name (`km2015_323_07200.gps`) or `--year`.
+    /// year from the file name (`km2015_323_07200.gps`) or `--year`. (`$PYRTM,<year>,<decimal
+    /// day>,...` and `$UNIXT,<Unix seconds>` too.)
     Uhdas,
     /// NOAA SCS: `08/01/2014,00:00:00.183,$HEHDT,...`.
     Scs,
@@ -305,7 +306,7 @@ fn looks(line: &[u8]) -> Looks {
     let b = line;
     let at = |i: usize| b.get(i).copied().unwrap_or(0);
     let digit = |i: usize| at(i).is_ascii_digit();
-    if b.starts_with(b"$UNIXD,") {
+    if b.starts_with(b"$UNIXD,") || b.starts_with(b"$UNIXT,") || b.starts_with(b"$PYRTM,") {
         return Looks::Is(TimeFormat::Uhdas);
     }
     if (0..4).all(digit) && at(4) == b'-' && at(7) == b'-' && matches!(at(10), b'T' | b' ') {
@@ -396,9 +397,13 @@ pub fn timer_for(
         Some(f) => f,
         None => detect(head, whole).map_err(named)?,
     };
+    // Only `$UNIXD` needs the year from outside; a file of `$PYRTM` or `$UNIXT` does not.
+    let has = |s: &[u8]| memchr::memmem::find(head, s).is_some();
+    let unixd = has(b"$UNIXD,") || !(has(b"$PYRTM,") || has(b"$UNIXT,"));
     let year = match format {
         TimeFormat::Uhdas => match opts.year.or_else(|| uhdas_year(path)) {
             Some(y) => y,
+            None if !unixd => 1970,
             None => {
                 return Err(named(
                     "a UHDAS raw file whose name does not give the year (it is \

@@ -3,13 +3,17 @@
 //! of the file's year and runs on past 365 (366) into the next year; the year is not in the
 //! line but in the file name, `<prefix><YYYY>_<DDD>_<SSSSS>.<ext>` (`km2015_323_07200.gps`).
 //! The days since boot are not used.
+//!
+//! UHDAS's readers (`asc2bin`) know two other clock sentences, read here too: `$PYRTM,<year>,
+//! <decimal day>,<days since boot>` (older nav logs: the year in the line, so no file name is
+//! needed) and `$UNIXT,<Unix seconds>`.
 
 use super::Split;
 use crate::time::{days_from_civil, Micros, MICROS_PER_DAY};
 
 #[derive(Clone, Debug)]
 pub struct Uhdas {
-    /// Microseconds at 1 January 00:00 UTC of the file's year: decimal day 0.
+    /// Microseconds at 1 January 00:00 UTC of the file's year: decimal day 0 of `$UNIXD`.
     year_start: Micros,
     /// The time of the last `$UNIXD` line; `None` before the first (or after a bad one).
     now: Option<Micros>,
@@ -28,12 +32,15 @@ impl Uhdas {
 
     #[inline]
     pub fn split(&mut self, line: &[u8]) -> Split {
-        if let Some(rest) = line.strip_prefix(b"$UNIXD,") {
-            self.now = decimal_day(rest).map(|d| self.year_start + d);
-            return match self.now {
-                Some(_) => Split::Time,
-                None => Split::Bad,
-            };
+        if line.starts_with(b"$UNIX") || line.starts_with(b"$PYRTM,") {
+            if let Some(t) = self.clock(line) {
+                self.now = Some(t);
+                return Split::Time;
+            }
+            if line.len() > 6 && line[6] == b',' {
+                self.now = None;
+                return Split::Bad;
+            }
         }
         if !matches!(line.first(), Some(b'$' | b'!')) {
             return Split::Bad;
@@ -41,6 +48,30 @@ impl Uhdas {
         match self.now {
             Some(t) => Split::Timed { t, sentence: 0 },
             None => Split::Untimed,
+        }
+    }
+}
+
+impl Uhdas {
+    /// The time a clock sentence gives; `None` for a bad one.
+    #[cold]
+    fn clock(&self, line: &[u8]) -> Option<Micros> {
+        let (kind, rest) = line.split_at_checked(7)?;
+        match kind {
+            b"$UNIXD," => Some(self.year_start + decimal_day(rest)?),
+            b"$UNIXT," => {
+                let end = rest.iter().position(|&c| c == b',' || c == b'*');
+                let text = std::str::from_utf8(&rest[..end.unwrap_or(rest.len())]).ok()?;
+                let secs: f64 = text.parse().ok().filter(|s: &f64| s.is_finite())?;
+                Some((secs * 1e6).round() as Micros)
+            }
+            b"$PYRTM," => {
+                let comma = memchr::memchr(b',', rest)?;
+                let year = super::num(&rest[..comma]).filter(|y| (1970..=9999).contains(y))?;
+                let start = days_from_civil(i64::from(year), 1, 1) * MICROS_PER_DAY;
+                Some(start + decimal_day(&rest[comma + 1..])?)
+            }
+            _ => None,
         }
     }
 }
@@ -109,6 +140,28 @@ mod tests {
         assert_eq!(u.split(b"$UNIXD,12a.5,40"), Split::Bad);
         assert_eq!(u.split(b"$X"), Split::Untimed);
         assert_eq!(u.split(b"junk"), Split::Bad);
+        // The other clock sentences UHDAS writes.
+        assert_eq!(
+            u.split(b"$PYRTM,2019,275.8333333333333,75.8928819"),
+            Split::Time
+        );
+        assert_eq!(
+            u.split(b"$X"),
+            Split::Timed {
+                t: t("2019-10-03T20:00:00Z"),
+                sentence: 0
+            }
+        );
+        assert_eq!(u.split(b"$UNIXT,1406851200.183"), Split::Time);
+        assert_eq!(
+            u.split(b"$X"),
+            Split::Timed {
+                t: t("2014-08-01T00:00:00.183Z"),
+                sentence: 0
+            }
+        );
+        assert_eq!(u.split(b"$PYRTM,19,275.8,1"), Split::Bad);
+        assert_eq!(u.split(b"$X"), Split::Untimed);
     }
 
     #[test]
