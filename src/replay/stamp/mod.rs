@@ -473,6 +473,35 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// Whatever the bytes, no reader panics, and a sentence starts inside its line.
+        #[test]
+        fn any_line_in_any_format(
+            lines in proptest::collection::vec(
+                proptest::collection::vec(proptest::sample::select(
+                    b"0123456789+-:/.,$*TZ UNIXDPYRTMGPZDARMCGGA\r".to_vec()), 0..40), 0..20),
+        ) {
+            let text: Vec<u8> = lines.join(&b'\n');
+            let _ = detect(&text, true);
+            let _ = detect(&text, false);
+            for format in TimeFormat::ALL {
+                if let Some(mut timer) = Timer::new(format, 2014) {
+                    for l in &lines {
+                        if let Split::Timed { sentence, .. } = timer.split(l) {
+                            proptest::prop_assert!(sentence <= l.len());
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn plain_sentences_with_a_star_in_the_address_are_not_utc() {
+        let mut t = Timer::new(TimeFormat::Plain, 0).unwrap();
+        assert_eq!(t.split(b"$G*ZDA,000000.00,01,08,2014"), Split::Untimed);
+    }
+
     #[test]
     fn fractions_count_to_the_microsecond() {
         assert_eq!(fraction(b".183 $"), Some((183_000, 4)));

@@ -47,6 +47,9 @@ impl Plain {
             }
             None => &line[1..],
         };
+        if body.len() < 6 {
+            return; // a `*` inside the address
+        }
         let f: Vec<&[u8]> = body.split(|&b| b == b',').collect();
         let Some(tod) = f.get(1).and_then(|s| time_of_day(s)) else {
             return;
