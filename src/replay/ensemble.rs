@@ -75,14 +75,13 @@ as UHDAS's ens_hcorr.asc (docs/formats.md)\n\
 impl<'a> Ensembles<'a> {
     /// Ensembles of `len` (more than zero) into `out`.
     pub fn new(out: &'a mut dyn Write, len: Micros) -> Ensembles<'a> {
-        let written = out.write_all(HEADER.as_bytes());
         Ensembles {
             out,
             len: len.max(1),
             cur: None,
             yearbase: None,
             text: String::new(),
-            written,
+            written: Ok(()),
             ensembles: 0,
         }
     }
@@ -146,6 +145,10 @@ fn num(v: f64) -> String {
 }
 
 impl RowSink for Ensembles<'_> {
+    fn start(&mut self) {
+        self.written = self.out.write_all(HEADER.as_bytes());
+    }
+
     #[inline]
     fn push(&mut self, _: &[u8], c: &Corrected) {
         let k = c.t.div_euclid(self.len);
@@ -203,6 +206,7 @@ mod tests {
     fn ensembles_average_dh_in_uhdas_sign_and_say_when_filled() {
         let mut out = Vec::new();
         let mut e = Ensembles::new(&mut out, 300_000_000);
+        e.start();
         for r in [
             // 00:00-00:05: GPS rows (the estimator's left out).
             row("2014-08-01T00:00:10Z", 1.0, Source::Gps),

@@ -368,6 +368,7 @@ pub fn replay_into<S: super::sink::RowSink>(
 ) -> Result<ReplayCounts, String> {
     // Every file opens before anything runs: a missing one is an error, not a shorter replay.
     let files = open_all(gyro, attitude, read)?;
+    sink.start();
     let opts = [Input::Gyro, Input::Attitude].map(|i| engine.parse_options(i));
     thread::scope(|scope| {
         let mut readers = Vec::new();

@@ -11,6 +11,8 @@ const WRITE_CHUNK: usize = 1 << 16;
 
 /// The rows of a replay, in order. `push` is on the replay's hot path: one call per row.
 pub trait RowSink {
+    /// Once the logs are open, before the first row: a header.
+    fn start(&mut self) {}
     /// One corrected heading; `stamp` is its gyro line's timestamp text.
     fn push(&mut self, stamp: &[u8], c: &Corrected);
     /// `false` once writing has failed: the replay stops.
@@ -27,18 +29,21 @@ pub struct Csv<'a> {
 }
 
 impl<'a> Csv<'a> {
-    /// Writes the header at once.
     pub fn new(out: &'a mut dyn Write) -> Csv<'a> {
-        let written = out.write_all(CSV_HEADER.as_bytes());
         Csv {
             out,
             writer: RowWriter::new(),
-            written,
+            written: Ok(()),
         }
     }
 }
 
 impl RowSink for Csv<'_> {
+    /// The header, once every file has opened (a file that does not leaves stdout empty).
+    fn start(&mut self) {
+        self.written = self.out.write_all(CSV_HEADER.as_bytes());
+    }
+
     #[inline]
     fn push(&mut self, stamp: &[u8], c: &Corrected) {
         self.writer.push(stamp, c);
