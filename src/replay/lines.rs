@@ -9,9 +9,9 @@
 //! A read error ends the file and is kept, for the replay to fail with once it has finished what
 //! it read: an error on a disk or NFS must not pass for the end of the file.
 
-use super::stamp::{Split, TimeFormat, Timer};
+use super::stamp::{Split, StampWriter, TimeFormat, Timer};
 use crate::sentence::checksum::trim_end;
-use crate::time::{format_iso, IsoParser, Micros};
+use crate::time::{IsoParser, Micros};
 use std::io::{ErrorKind, Read};
 use std::ops::Range;
 
@@ -227,7 +227,7 @@ pub struct LogLines<R> {
     /// The readers of other stamped layouts, for a line of one in an ISO 8601 file.
     others: Option<Box<Timer>>,
     /// The stamp text of the last line of such a file: its time as gyrofix writes it.
-    synth: [u8; 27],
+    synth: StampWriter,
 }
 
 /// Bytes of the first bad line kept.
@@ -243,7 +243,7 @@ impl<R: Read> LogLines<R> {
             timer: None,
             untimed: 0,
             others: None,
-            synth: [0; 27],
+            synth: StampWriter::default(),
         }
     }
 
@@ -302,7 +302,7 @@ impl<R: Read> LogLines<R> {
             .others
             .get_or_insert_with(|| Box::new(Timer::new(TimeFormat::Usap, 0).expect("usap")));
         if let Split::Timed { t, sentence } = other.split(line) {
-            format_iso(t, &mut self.synth);
+            self.synth.write(t);
             return Some(Stamped {
                 t,
                 stamp: start..start,
@@ -327,7 +327,7 @@ impl<R: Read> LogLines<R> {
             }
             match timer.split(line) {
                 Split::Timed { t, sentence } => {
-                    format_iso(t, &mut self.synth);
+                    self.synth.write(t);
                     return Some(Stamped {
                         t,
                         stamp: r.start..r.start,
@@ -354,7 +354,7 @@ impl<R: Read> LogLines<R> {
     /// other formats, whose stamps have no year, or are on a line of their own, or are missing.
     pub fn stamp_text(&self, s: &Stamped) -> &[u8] {
         if s.stamp.is_empty() {
-            &self.synth
+            self.synth.text()
         } else {
             self.reader.bytes(s.stamp.clone())
         }

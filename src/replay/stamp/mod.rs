@@ -290,6 +290,56 @@ pub(crate) fn century(yy: u32) -> i64 {
     i64::from(yy) + if yy >= 80 { 1900 } else { 2000 }
 }
 
+/// `format_iso` for a stream of times, as a log's lines come: the date's text is kept while
+/// the day is the same, and only the time of day is written (a tenth of the cost).
+#[derive(Clone, Debug)]
+pub struct StampWriter {
+    day: i64,
+    text: [u8; 27],
+}
+
+impl Default for StampWriter {
+    fn default() -> Self {
+        StampWriter {
+            day: i64::MIN,
+            text: [0; 27],
+        }
+    }
+}
+
+impl StampWriter {
+    /// `2014-08-01T00:00:00.183000Z` for `t`, the same bytes as `format_iso`.
+    #[inline]
+    pub fn write(&mut self, t: Micros) {
+        let day = t.div_euclid(MICROS_PER_DAY);
+        if day != self.day {
+            crate::time::format_iso(t, &mut self.text);
+            self.day = day;
+            return;
+        }
+        let us = t.rem_euclid(MICROS_PER_DAY);
+        let secs = (us / MICROS_PER_SEC) as u32;
+        let pair = |b: &mut [u8], v: u32| {
+            b[0] = b'0' + (v / 10) as u8;
+            b[1] = b'0' + (v % 10) as u8;
+        };
+        pair(&mut self.text[11..13], secs / 3600);
+        pair(&mut self.text[14..16], secs / 60 % 60);
+        pair(&mut self.text[17..19], secs % 60);
+        let mut f = (us % MICROS_PER_SEC) as u32;
+        for i in (20..26).rev() {
+            self.text[i] = b'0' + (f % 10) as u8;
+            f /= 10;
+        }
+    }
+
+    /// The text of the last time written.
+    #[inline]
+    pub fn text(&self) -> &[u8; 27] {
+        &self.text
+    }
+}
+
 /// What one of a file's first lines says about its format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Looks {
@@ -500,6 +550,27 @@ mod tests {
     fn plain_sentences_with_a_star_in_the_address_are_not_utc() {
         let mut t = Timer::new(TimeFormat::Plain, 0).unwrap();
         assert_eq!(t.split(b"$G*ZDA,000000.00,01,08,2014"), Split::Untimed);
+    }
+
+    #[test]
+    fn the_stamp_writer_writes_what_format_iso_does() {
+        let mut w = StampWriter::default();
+        let t0 = crate::time::parse_iso(b"2014-12-31T23:59:58.999999Z").unwrap();
+        for dt in [
+            0,
+            1,
+            999_999,
+            1_000_001,
+            86_399_000_000,
+            86_400_000_000,
+            -5,
+            7_777_777,
+        ] {
+            let mut want = [0u8; 27];
+            crate::time::format_iso(t0 + dt, &mut want);
+            w.write(t0 + dt);
+            assert_eq!(w.text(), &want, "{dt}");
+        }
     }
 
     #[test]

@@ -50,7 +50,11 @@ impl Plain {
         if body.len() < 6 {
             return; // a `*` inside the address
         }
-        let f: Vec<&[u8]> = body.split(|&b| b == b',').collect();
+        // The first ten fields, without allocating (RMC's date is the tenth).
+        let mut f: [&[u8]; 10] = [&[]; 10];
+        for (slot, field) in f.iter_mut().zip(body.split(|&b| b == b',')) {
+            *slot = field;
+        }
         let Some(tod) = f.get(1).and_then(|s| time_of_day(s)) else {
             return;
         };
