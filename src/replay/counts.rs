@@ -3,6 +3,7 @@
 //! under the wrong input, a gyro input with more than one talker.
 
 use super::lines::LogLines;
+use super::stamp::TimeFormat;
 use super::EXPECTED_LINE;
 use crate::engine::Input;
 use crate::sentence::Talker;
@@ -40,6 +41,10 @@ pub struct FileCounts {
     /// first one's address: the gyro's log given as the GPS's.
     pub compass_lines: u64,
     pub compass_first: Option<[u8; 5]>,
+    /// The file's time format (detected, or `--time-format`).
+    pub format: TimeFormat,
+    /// Lines dropped for coming before the first time the file gives (plain, UHDAS).
+    pub untimed: u64,
 }
 
 impl FileCounts {
@@ -54,6 +59,8 @@ impl FileCounts {
             talkers: Talkers::default(),
             compass_lines: 0,
             compass_first: None,
+            format: TimeFormat::Iso,
+            untimed: 0,
         }
     }
 
@@ -71,6 +78,8 @@ impl FileCounts {
         self.bad = lines.bad_lines();
         self.first_bad = lines.first_bad().map(<[u8]>::to_vec);
         self.read_error = lines.read_error().map(|e| e.to_string());
+        self.format = lines.format();
+        self.untimed = lines.untimed();
     }
 
     /// `FILE: 5000 of 5000 lines ...` when more than half of the file's lines were bad.
@@ -226,6 +235,7 @@ impl ReplayCounts {
             .iter()
             .filter_map(FileCounts::mostly_bad)
             .collect();
+        w.extend(super::stamp::warnings(&self.files));
         for f in &self.files {
             let path = f.path.display();
             if f.input == Input::Gyro && f.lines > 0 && f.talkers.counts().is_empty() {

@@ -13,16 +13,21 @@
 
 mod counts;
 mod csv;
+pub mod ensemble;
 mod handoff;
 mod lines;
+pub mod netcdf;
 mod order;
 mod pipeline;
+pub mod sink;
+pub mod stamp;
 
 pub use counts::{FileCounts, ReplayCounts, Talkers, Welford};
 pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
-pub use pipeline::{replay, replay_all};
+pub use pipeline::{replay, replay_all, replay_all_with, replay_into};
+pub use stamp::{ReadOptions, TimeFormat};
 
 use crate::engine::{Corrected, Engine, Input};
 use crate::time::Micros;
@@ -42,7 +47,11 @@ struct Opened {
 /// Opens every file of both inputs, gyro files first, before anything is read: a missing file
 /// or a directory is an error naming it, not a shorter replay, and so is a file given twice
 /// (under either input, by any path to it), whose every line would otherwise count double.
-fn open_all(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<Vec<Opened>, String> {
+fn open_all(
+    gyro: &[PathBuf],
+    attitude: &[PathBuf],
+    opts: &ReadOptions,
+) -> Result<Vec<Opened>, String> {
     use std::os::unix::fs::MetadataExt;
     let mut files: Vec<(Opened, (u64, u64))> = Vec::new();
     for (p, input) in inputs(gyro, attitude) {
@@ -75,7 +84,7 @@ fn open_all(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<Vec<Opened>, Strin
                 flag(input)
             ));
         }
-        let lines = LogLines::new(f);
+        let lines = stamp::open_lines(f, p, opts)?;
         let path = p.clone();
         files.push((Opened { lines, input, path }, id));
     }
@@ -99,7 +108,16 @@ pub struct LogMerge {
 
 impl LogMerge {
     pub fn open(gyro: &[PathBuf], attitude: &[PathBuf]) -> Result<LogMerge, String> {
-        let files = open_all(gyro, attitude)?
+        Self::open_with(gyro, attitude, &ReadOptions::default())
+    }
+
+    /// [`LogMerge::open`] with `--time-format` and `--year`.
+    pub fn open_with(
+        gyro: &[PathBuf],
+        attitude: &[PathBuf],
+        opts: &ReadOptions,
+    ) -> Result<LogMerge, String> {
+        let files = open_all(gyro, attitude, opts)?
             .into_iter()
             .map(
                 |Opened {
@@ -155,7 +173,7 @@ impl LogMerge {
             let c = f(
                 h.t,
                 lf.input,
-                lf.lines.bytes(h.stamp),
+                lf.lines.stamp_text(&h),
                 lf.lines.bytes(h.sentence),
             );
             if let Some(c) = c {
