@@ -472,6 +472,17 @@ impl Default for StatusConfig {
     }
 }
 
+/// `[web]`: the read-only web page for the lab screens (src/web, docs/web.md).
+#[derive(Clone, Debug, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct WebConfig {
+    /// `address:port` the page and its API are served on, e.g. "127.0.0.1:8080", or
+    /// "192.168.1.20:8080" for the lab's network. Empty (the default): no web server. Off by
+    /// default because it is the daemon's only TCP listener: opening one is the operator's
+    /// choice of address, never the package's.
+    pub listen: String,
+}
+
 /// The whole file.
 #[derive(Clone, Debug, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -486,6 +497,7 @@ pub struct Config {
     pub log: LogConfig,
     pub state: StateConfig,
     pub status: StatusConfig,
+    pub web: WebConfig,
 }
 
 /// A configuration error that names where it is.
@@ -563,6 +575,15 @@ impl Config {
             key: Some(key.to_string()),
             message,
         };
+        if !self.web.listen.is_empty() && self.web.listen.parse::<std::net::SocketAddr>().is_err() {
+            return Err(err(
+                "web.listen",
+                format!(
+                    "{:?} is not address:port (\"127.0.0.1:8080\", \"[::1]:8080\"; \"\" for no web page)",
+                    self.web.listen
+                ),
+            ));
+        }
         let c = &self.correction;
         if c.step.0 < Duration::from_secs(1) {
             return Err(err(
