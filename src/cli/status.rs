@@ -1,7 +1,7 @@
 //! `gyrofix status`: asks the running daemon over its status socket and prints what it does.
 
 use crate::config::Config;
-use crate::daemon::status::{query, Snapshot};
+use crate::daemon::status::{query, InputSnapshot, OutputSnapshot, Snapshot};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -150,7 +150,7 @@ fn reasons(m: &BTreeMap<String, u64>) -> String {
     format!("{total} ({})", list.join(", "))
 }
 
-fn duration(s: f64) -> String {
+pub fn duration(s: f64) -> String {
     let s = s.max(0.0);
     if s < 120.0 {
         format!("{s:.1} s")
@@ -163,6 +163,82 @@ fn duration(s: f64) -> String {
     }
 }
 
+/// The head of the table, label and text, in the order `gyrofix status` prints them: the
+/// source, the correction, the GPS, the model and the lag. The web page (src/web) shows the same.
+pub fn fields(s: &Snapshot) -> Vec<(&'static str, String)> {
+    let source = format!(
+        "{}{}",
+        s.source,
+        if s.emitting {
+            ", emitting"
+        } else {
+            ", NOT emitting (no fresh gyro heading)"
+        }
+    );
+    let correction = format!(
+        "{} ± {}",
+        opt(s.correction, |c| format!("{c:+.3}°")),
+        opt(s.uncertainty, |u| format!("{u:.3}°"))
+    );
+    let gps = match s.gps_age_s {
+        Some(a) => format!("last good attitude record {} ago", duration(a)),
+        None => "no good attitude record yet".to_string(),
+    };
+    let model = format!(
+        "{}  Θm {}  Θi {}  fitted {}",
+        s.model.form,
+        opt(s.model.theta_m, |v| format!("{v:+.2}°")),
+        opt(s.model.theta_i, |v| format!("{v:+.2}°")),
+        s.model.fitted_at.as_deref().unwrap_or("not in this run")
+    );
+    vec![
+        ("source", source),
+        ("correction", correction),
+        ("GPS", gps),
+        ("model", model),
+        ("lag", format!("{:.3} s", s.lag_s)),
+    ]
+}
+
+/// One input's two lines of the table, without their indent: its state and port, then its
+/// counts.
+pub fn input_lines(i: &InputSnapshot) -> [String; 2] {
+    [
+        format!("{:<9}  {:<12}  {}", i.name, i.state, i.port),
+        format!(
+            "{:<9}  lines {}, rejected {}; dropped: garbage {} B, overlong {}, bad bytes {}, partial {}, queue full {}; opened {}×",
+            "",
+            i.lines,
+            reasons(&i.rejected),
+            i.garbage_bytes,
+            i.overlong,
+            i.bad_bytes,
+            i.partial,
+            i.dropped,
+            i.opens
+        ),
+    ]
+}
+
+/// One output's line of the table, without its indent.
+pub fn output_line(x: &OutputSnapshot) -> String {
+    // The line's figures only where there is a serial line to speak of: not for UDP or
+    // stdout, nor in a serial output's first minute with nothing dropped.
+    let slow = if x.line_use.is_some() || x.dropped_line > 0 {
+        format!(" + {} (line too slow)", x.dropped_line)
+    } else {
+        String::new()
+    };
+    let line = x
+        .line_use
+        .map(|u| format!("; line {:.0} % used", u * 100.0))
+        .unwrap_or_default();
+    format!(
+        "{}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
+        x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
+    )
+}
+
 /// The snapshot as the table `gyrofix status` prints.
 pub fn render(s: &Snapshot) -> String {
     let mut o = String::new();
@@ -173,74 +249,21 @@ pub fn render(s: &Snapshot) -> String {
         duration(s.uptime_s),
         s.at
     );
-    let _ = writeln!(
-        o,
-        "source       {}{}",
-        s.source,
-        if s.emitting {
-            ", emitting"
-        } else {
-            ", NOT emitting (no fresh gyro heading)"
-        }
-    );
-    let _ = writeln!(
-        o,
-        "correction   {} ± {}",
-        opt(s.correction, |c| format!("{c:+.3}°")),
-        opt(s.uncertainty, |u| format!("{u:.3}°"))
-    );
-    let gps = match s.gps_age_s {
-        Some(a) => format!("last good attitude record {} ago", duration(a)),
-        None => "no good attitude record yet".to_string(),
-    };
-    let _ = writeln!(o, "GPS          {gps}");
-    let _ = writeln!(
-        o,
-        "model        {}  Θm {}  Θi {}  fitted {}",
-        s.model.form,
-        opt(s.model.theta_m, |v| format!("{v:+.2}°")),
-        opt(s.model.theta_i, |v| format!("{v:+.2}°")),
-        s.model.fitted_at.as_deref().unwrap_or("not in this run")
-    );
-    let _ = writeln!(o, "lag          {:.3} s", s.lag_s);
+    for (label, text) in fields(s) {
+        let _ = writeln!(o, "{label:<12} {text}");
+    }
     let _ = writeln!(o, "inputs");
     for i in &s.inputs {
-        let _ = writeln!(o, "  {:<9}  {:<12}  {}", i.name, i.state, i.port);
-        let _ = writeln!(
-            o,
-            "  {:<9}  lines {}, rejected {}; dropped: garbage {} B, overlong {}, bad bytes {}, partial {}, queue full {}; opened {}×",
-            "",
-            i.lines,
-            reasons(&i.rejected),
-            i.garbage_bytes,
-            i.overlong,
-            i.bad_bytes,
-            i.partial,
-            i.dropped,
-            i.opens
-        );
+        for l in input_lines(i) {
+            let _ = writeln!(o, "  {l}");
+        }
     }
     let _ = writeln!(o, "outputs");
     if s.outputs.is_empty() {
         let _ = writeln!(o, "  (none configured)");
     }
     for x in &s.outputs {
-        // The line's figures only where there is a serial line to speak of: not for UDP or
-        // stdout, nor in a serial output's first minute with nothing dropped.
-        let slow = if x.line_use.is_some() || x.dropped_line > 0 {
-            format!(" + {} (line too slow)", x.dropped_line)
-        } else {
-            String::new()
-        };
-        let line = x
-            .line_use
-            .map(|u| format!("; line {:.0} % used", u * 100.0))
-            .unwrap_or_default();
-        let _ = writeln!(
-            o,
-            "  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
-            x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
-        );
+        let _ = writeln!(o, "  {}", output_line(x));
     }
     let e = &s.engine;
     let _ = writeln!(
@@ -277,7 +300,7 @@ pub fn render(s: &Snapshot) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::daemon::status::{InputSnapshot, ModelSnapshot, OutputSnapshot, RawLogSnapshot};
+    use crate::daemon::status::{ModelSnapshot, RawLogSnapshot};
 
     #[test]
     fn renders_a_fitted_model_rejections_and_a_stopped_output() {
