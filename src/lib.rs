@@ -43,3 +43,4 @@ pub mod report;
 pub mod sentence;
 pub mod sim;
 pub mod time;
+pub mod web;

@@ -456,6 +456,28 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
             Err(e) => warn!("no status socket (`gyrofix status` will not answer): {e}"),
         }
     }
+    // The web page (src/web): the same snapshots, and a tap of the corrected headings.
+    let web_task = if cfg.web.listen.is_empty() {
+        None
+    } else {
+        let snapshots = match &fusion.status_tx {
+            Some(tx) => tx.subscribe(),
+            None => {
+                let (tx, rx) = watch::channel(Arc::new(fusion.snapshot(false)));
+                fusion.status_tx = Some(tx);
+                rx
+            }
+        };
+        let (tap, rows) = crate::web::tap(fusion.tap.take());
+        fusion.tap = Some(tap);
+        let feeds = crate::web::Feeds {
+            snapshots,
+            rows,
+            clock: clock.clone(),
+            step: cfg.correction.step.0,
+        };
+        crate::web::start(&cfg.web.listen, feeds, shutdown.clone())
+    };
     // A task that panics reports it here; the daemon then stops with an error, for systemd to
     // restart it: an input or output dead in a daemon whose fusion task still feeds the watchdog
     // would never come back.
@@ -607,6 +629,9 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<Report, String> {
     }
     if let Some(t) = status_task {
         // It removes its socket file on shutdown; give it a moment to.
+        let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
+    }
+    if let Some(t) = web_task {
         let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
     }
     for t in input_tasks.into_iter().chain(output_tasks) {
