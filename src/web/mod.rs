@@ -594,6 +594,10 @@ async fn plot_svg(shared: &Arc<Shared>, name: &'static str, hours: u32) -> Respo
             Ok(series) => series.since(t0),
             Err(_) => Default::default(),
         };
+        // A daemon up for less than the window: the axis starts at its first point (ten
+        // minutes at least), not hours of nothing before it.
+        let first = points.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
+        let t0 = t0.max((first - series::BUCKET_S as f64).min(now - 600.0));
         let snap = s.snapshots.borrow().clone();
         let m = &snap.model;
         let input = plot::Input {

@@ -67,8 +67,8 @@ fn time_axes(i: &Input, ymin: f64, ymax: f64) -> Axes {
 }
 
 fn hours(i: &Input) -> String {
-    let h = (i.t1 - i.t0) / 3600.0;
-    format!("UTC, last {h:.0} h, one point per {BUCKET_S} s")
+    let span = crate::cli::status::duration((i.t1 - i.t0).round());
+    format!("UTC, the last {span}, one point per {BUCKET_S} s")
 }
 
 /// Runs of consecutive points with a value, broken where a point has none or the value jumps
