@@ -6,7 +6,9 @@
 # and serial (onto a pty the drill reads): each is checked sentence by sentence (checksum, length,
 # heading), timed back after every fault, and the two must carry the same sentences. RSS is shown
 # at 5..60 min and judged on its growth over the second half of the first daemon's life (PASS
-# under 1 %; drills of 20 min or more). See scripts/soak_drill.py.
+# under 1 %; drills of 20 min or more). See scripts/soak_drill.py. SOAK_WEB_CLIENTS (default 20;
+# 0 for none) live web pages read the daemon's [web] page for the whole drill, one stalled page
+# beside them (scripts/soak_web.py): the RSS verdict holds with them.
 #
 #   scripts/soak.sh 5          # a short drill
 #   nohup scripts/soak.sh 60 > soak.log 2>&1 &
@@ -65,6 +67,6 @@ trap 'exit 130' INT TERM
 
 mount -t tmpfs -o size="$TMPFS_SIZE" tmpfs "$LOGDIR"
 python3 "$HERE/scripts/soak_drill.py" --bin "$OUT/gyrofix" --work "$OUT" --logdir "$LOGDIR" \
-    --minutes "$MINUTES" &
+    --minutes "$MINUTES" --web-clients "${SOAK_WEB_CLIENTS:-20}" &
 DRILL_PID=$!
 wait "$DRILL_PID"

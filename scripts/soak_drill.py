@@ -390,6 +390,8 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("--logdir", required=True)
     ap.add_argument("--minutes", type=float, default=60)
+    ap.add_argument("--web-clients", type=int, default=0,
+                    help="live web pages on [web] listen for the whole drill (scripts/soak_web.py)")
     a = ap.parse_args()
     # soak.sh's trap sends SIGTERM: unwind through the finally blocks (daemon stopped, ptys closed).
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
@@ -426,6 +428,11 @@ def main():
     ser = SerialOutput(os.path.join(work, "adcp"))
     ser.start()
     config = os.path.join(work, "gyrofix.toml")
+    web_port = None
+    if a.web_clients > 0:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            web_port = s.getsockname()[1]
     with open(config, "w") as f:
         f.write(f"""[gyro]
 port = "{lines['gyro'].link}"
@@ -463,12 +470,16 @@ interval = "10s"
 [status]
 # In the drill's directory: not the host's /run/gyrofix/status.sock.
 socket = "{os.path.join(work, 'status.sock')}"
-""")
+""" + (f"""
+[web]
+listen = "127.0.0.1:{web_port}"
+""" if web_port else ""))
     daemon = Daemon(a.bin, config, work)
     feeder = None
     rss = []  # (realtime, pid, RSS kB, anonymous kB, file-backed kB)
     faults = []  # dicts
     open_faults = {}
+    web = None
     try:
         daemon.start()
         time.sleep(1.0)
@@ -476,6 +487,11 @@ socket = "{os.path.join(work, 'status.sock')}"
         wall0 = time.time()
         feeder = Feeder(events, lines, t0)
         feeder.start()
+        if web_port:
+            web = subprocess.Popen(
+                [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), "soak_web.py"),
+                 "--port", str(web_port), "--clients", str(a.web_clients), "--seconds", str(total)],
+                stdout=subprocess.PIPE, text=True)
         plan = schedule(total)
         log("schedule: " + ", ".join(f"{k}{'(' + x + ')' if x else ''}@{t:.0f}s" for t, k, x in plan))
         next_rss = 0.0
@@ -544,6 +560,13 @@ socket = "{os.path.join(work, 'status.sock')}"
             time.sleep(0.05)
         feeder.stop.set()
         feeder.join(timeout=5)
+        if web:
+            try:
+                out, _ = web.communicate(timeout=60)
+                a.web_result = out.strip().splitlines()[-1] if out.strip() else "no result"
+            except subprocess.TimeoutExpired:
+                web.kill()
+                a.web_result = "the web clients did not finish"
         time.sleep(2.0)  # what is in flight reaches the raw log (flushed within 0.5 s)
         m = daemon.memory()
         if m is not None:
@@ -551,6 +574,8 @@ socket = "{os.path.join(work, 'status.sock')}"
     finally:
         if feeder:
             feeder.stop.set()
+        if web and web.poll() is None:
+            web.kill()
         daemon.stop()
         udp.stop.set()
         ser.stop.set()
@@ -889,6 +914,8 @@ def report(a, work, feeder, outputs, daemon, rss, faults, wall0, wall_end):
         p(f"RSS pid {pid}: first {kbs[0]} kB, after 1 min {warm[0]} kB, end {kbs[-1]} kB, "
           f"max {max(kbs)} kB over {(s[-1][0] - s[0][0]) / 60:.1f} min ({len(s)} samples)")
     kill_at = next((f["start"] for f in faults if f.get("kill")), None)
+    if getattr(a, "web_result", None):
+        p(f"web pages ({a.web_clients}, scripts/soak_web.py): {a.web_result}")
     rss_lines, rss_ok = rss_verdict(rss, wall0, kill_at)
     for line in rss_lines:
         p(line)
