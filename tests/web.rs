@@ -79,6 +79,19 @@ fn snapshot(addr: SocketAddr) -> Snapshot {
     serde_json::from_slice(&r.body).unwrap()
 }
 
+/// `/api/series`, once it answers 200 (a busy server says 503 and "try again").
+fn series(addr: SocketAddr) -> serde_json::Value {
+    for _ in 0..20 {
+        let r = get(addr, "/api/series");
+        if r.status == 200 {
+            return serde_json::from_slice(&r.body).unwrap();
+        }
+        assert_eq!(r.status, 503, "{}", r.text());
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    panic!("/api/series stayed busy");
+}
+
 /// Waits for a correction from the GPS.
 fn wait_gps(addr: SocketAddr) {
     assert!(
@@ -155,15 +168,14 @@ fn the_api_says_what_status_json_says_and_nothing_changes_the_daemon() {
     // The series fills: a point every 10 s, the rates about what the feeder plays.
     assert!(
         wait_until(Duration::from_secs(30), || {
-            let v: serde_json::Value =
-                serde_json::from_slice(&get(addr, "/api/series").body).unwrap();
+            let v = series(addr);
             v["points"]
                 .as_array()
                 .is_some_and(|p| p.iter().any(|p| p["gyro_rate"].as_f64().is_some()))
         }),
         "no points with a rate"
     );
-    let v: serde_json::Value = serde_json::from_slice(&get(addr, "/api/series").body).unwrap();
+    let v = series(addr);
     let p = v["points"].as_array().unwrap().last().unwrap().clone();
     assert!(
         (p["gyro_rate"].as_f64().unwrap() - GYRO_HZ).abs() < 4.0,
@@ -437,7 +449,7 @@ fn chromium_shows_the_live_status_as_status_json_says_it() {
     }
     // Two points with the lines' rates, so the screenshot shows lines in the plots.
     assert!(wait_until(Duration::from_secs(40), || {
-        let v: serde_json::Value = serde_json::from_slice(&get(addr, "/api/series").body).unwrap();
+        let v = series(addr);
         v["points"].as_array().is_some_and(|p| {
             p.iter()
                 .filter(|p| p["gyro_rate"].as_f64().is_some())
@@ -508,6 +520,19 @@ fn chromium_sees_the_gyro_stop() {
     );
     keep("gyro-stopped.png", &b.screenshot());
 
+    // The daemon stalls (SIGSTOP): the page says it has had no update within seconds.
+    d.signal(nix::sys::signal::SIGSTOP);
+    let stalled = b.wait_for(
+        "document.getElementById('conn').className.includes('late') && document.getElementById('verdict-text').textContent.includes('no update from the daemon')",
+        Duration::from_secs(10),
+    );
+    let state = page_state(&mut b);
+    d.signal(nix::sys::signal::SIGCONT);
+    assert!(
+        stalled,
+        "the page did not notice the daemon stalled: {state}"
+    );
+
     // The daemon stops: the page says the connection is lost within seconds.
     d.term_ok();
     assert!(
@@ -518,4 +543,26 @@ fn chromium_sees_the_gyro_stop() {
         "the page did not notice the daemon gone: {}",
         page_state(&mut b)
     );
+}
+
+#[test]
+fn a_listen_that_is_not_address_and_port_is_refused_by_check_config() {
+    let dir = Scratch::new("web-config");
+    for (listen, ok) in [
+        ("8080", false),
+        ("localhost:8080", false),
+        ("127.0.0.1:8080", true),
+        ("[::1]:8080", true),
+        ("", true),
+    ] {
+        let p = dir.path("gyrofix.toml");
+        std::fs::write(&p, format!("[web]\nlisten = {listen:?}\n")).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+            .arg("check-config")
+            .arg(&p)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(!err.contains("web.listen"), ok, "{listen:?}: {err}");
+    }
 }

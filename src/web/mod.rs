@@ -8,8 +8,9 @@
 //! queue drops the row for the plots, never waits). Everything else happens here, on the same
 //! tokio runtime: one feed task turns each snapshot into one server-sent event and offers it to
 //! every page; one sampler task keeps the plotted series ([`series`], bounded, allocated at
-//! start); the plots are drawn on the blocking pool, at most [`HEAVY`] at a time, once per new
-//! point, and served to every client from a cache.
+//! start); the plots are drawn on the blocking pool, at most [`HEAVY`] at a time (a request
+//! waits [`HEAVY_WAIT`] for a turn, then gets 503), once per new point, and served to every
+//! client from a cache.
 //!
 //! **Bounded.** At most [`MAX_CONNECTIONS`] connections (more are closed at once) and
 //! [`MAX_EVENT_CLIENTS`] live pages; request heads of [`MAX_HEAD`] bytes and 32 headers, within
@@ -551,12 +552,19 @@ fn subscribe(shared: &Arc<Shared>, kill: &Arc<Notify>, events: &AtomicBool) -> R
     r
 }
 
-/// Runs `f` on the blocking pool if one of the [`HEAVY`] slots is free.
+/// A request waits this long at most for one of the [`HEAVY`] slots.
+pub const HEAVY_WAIT: Duration = Duration::from_secs(5);
+
+/// Runs `f` on the blocking pool once one of the [`HEAVY`] slots is free (None: none was
+/// within [`HEAVY_WAIT`]).
 async fn heavy<T: Send + 'static>(
     shared: &Shared,
     f: impl FnOnce() -> T + Send + 'static,
 ) -> Option<T> {
-    let permit = shared.heavy.clone().try_acquire_owned().ok()?;
+    let permit = tokio::time::timeout(HEAVY_WAIT, shared.heavy.clone().acquire_owned())
+        .await
+        .ok()?
+        .ok()?;
     let r = tokio::task::spawn_blocking(move || {
         let r = f();
         drop(permit);
