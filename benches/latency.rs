@@ -3,10 +3,14 @@
 //! (`GYROFIX_LATENCY_SECS` to change). In the same run, interleaved, the same measurement through
 //! a plain `socat` relay between two ptys: the floor of two pty hops and one relaying process.
 //!
-//! `cargo bench --bench latency`
+//! `cargo bench --bench latency`; `GYROFIX_LATENCY_WEB_CLIENTS=50 cargo bench --bench latency`
+//! with that many live web pages connected (docs/web.md), each reading its event stream and
+//! fetching the status and the four plots every 5 s (a real page: every 10 s).
 
 #[path = "../tests/daemon_support/mod.rs"]
 mod daemon_support;
+#[path = "../tests/web_support/mod.rs"]
+mod web_support;
 
 use daemon_support::*;
 use std::fs::{File, OpenOptions};
@@ -79,6 +83,15 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(30.0);
     let dir = Scratch::new("latency");
+    let web_clients: usize = std::env::var("GYROFIX_LATENCY_WEB_CLIENTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let web = if web_clients > 0 {
+        "\n[web]\nlisten = \"127.0.0.1:0\"\n"
+    } else {
+        ""
+    };
 
     // The daemon: gyro and attitude ptys in, one serial output pty.
     let gyro = Pty::new(&dir.path("gyro"));
@@ -90,7 +103,7 @@ fn main() {
         config(
             &dir.0,
             &format!(
-                "[[output]]\nkind = \"serial\"\nport = \"{}\"\n",
+                "[[output]]\nkind = \"serial\"\nport = \"{}\"\n{web}",
                 out.link.display()
             ),
         ),
@@ -98,6 +111,22 @@ fn main() {
     .unwrap();
     let mut daemon = Daemon::start(&cfg, &dir.path("stderr.log"));
     let daemon_out = line_ends(out.master.try_clone().unwrap());
+    let web_stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let web_events = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    if web_clients > 0 {
+        daemon.wait_for_log(Duration::from_secs(20), "no web page", |l| {
+            web_support::listen_addr(l).is_some()
+        });
+        let addr = web_support::listen_addr(&daemon.log()).unwrap();
+        for _ in 0..web_clients {
+            web_support::page_client(
+                addr,
+                Duration::from_secs(5),
+                web_stop.clone(),
+                web_events.clone(),
+            );
+        }
+    }
 
     // The floor: socat relaying between two ptys.
     let (a, b) = (dir.path("relay-in"), dir.path("relay-out"));
@@ -169,6 +198,13 @@ fn main() {
         (med(d).as_secs_f64() - med(r).as_secs_f64()) * 1e6
     );
     println!("gyrofix CPU over the run: {cpu:.2} % of a core; RSS {rss0} kB -> {rss1} kB");
+    if web_clients > 0 {
+        web_stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        println!(
+            "web pages: {web_clients}, events they read: {}",
+            web_events.load(std::sync::atomic::Ordering::SeqCst)
+        );
+    }
     let _ = daemon.term();
     let _ = socat.kill();
     let _ = socat.wait();
