@@ -5,8 +5,10 @@
 //! **It never costs the heading.** The server reads what the engine task already publishes: the
 //! latest [`Snapshot`] on its `watch` channel (a replace, never a wait, as for the status socket)
 //! and a tap of the corrected headings (one `try_send` per heading into a bounded queue: a full
-//! queue drops the row for the plots, never waits). Everything else happens here, on the same
-//! tokio runtime: one feed task turns each snapshot into one server-sent event and offers it to
+//! queue drops the row for the plots, never waits). Everything else happens here, on a tokio
+//! runtime of its own on one thread (`gyrofix-web`), so that the daemon's two workers, which carry
+//! the heading, never wait behind a burst of web work (measured: with the server's tasks on those
+//! workers, 50 pages took the heading's p99 latency from 0.3–3 ms to 8 ms): one feed task turns each snapshot into one server-sent event and offers it to
 //! every page; one sampler task keeps the plotted series ([`series`], bounded, allocated at
 //! start); the plots are drawn on the blocking pool, at most [`HEAVY`] at a time (a request
 //! waits [`HEAVY_WAIT`] for a turn, then gets 503), once per new point, and served to every
@@ -119,21 +121,20 @@ pub struct Feeds {
 
 /// The web server. Binds now (so a failure is reported at start), serves in [`Server::run`].
 pub struct Server {
-    listener: TcpListener,
+    listener: std::net::TcpListener,
     addr: SocketAddr,
 }
 
 impl Server {
     /// Binds `listen` (`address:port`). `Err` says why there is no web page; the daemon runs on.
-    /// Call within the runtime.
     pub fn bind(listen: &str) -> Result<Server, String> {
         let addr: SocketAddr = listen
             .parse()
             .map_err(|_| format!("[web] listen {listen:?} is not address:port"))?;
-        let std = std::net::TcpListener::bind(addr).map_err(|e| format!("{addr}: {e}"))?;
-        std.set_nonblocking(true)
+        let listener = std::net::TcpListener::bind(addr).map_err(|e| format!("{addr}: {e}"))?;
+        listener
+            .set_nonblocking(true)
             .map_err(|e| format!("{addr}: {e}"))?;
-        let listener = TcpListener::from_std(std).map_err(|e| format!("{addr}: {e}"))?;
         let addr = listener.local_addr().unwrap_or(addr);
         Ok(Server { listener, addr })
     }
@@ -143,8 +144,15 @@ impl Server {
         self.addr
     }
 
-    /// Serves until shutdown.
+    /// Serves until shutdown, on the runtime it is called on.
     pub async fn run(self, feeds: Feeds, mut shutdown: Shutdown) {
+        let listener = match TcpListener::from_std(self.listener) {
+            Ok(l) => l,
+            Err(e) => {
+                warn!("no web page: {}: {e}", self.addr);
+                return;
+            }
+        };
         info!(listen = %self.addr, "web page");
         let Feeds {
             snapshots,
@@ -176,7 +184,7 @@ impl Server {
         let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
         loop {
             let conn = tokio::select! {
-                c = self.listener.accept() => c,
+                c = listener.accept() => c,
                 _ = shutdown.wait() => break,
             };
             match conn {
@@ -683,17 +691,41 @@ async fn series_doc(shared: &Arc<Shared>, query: &str) -> Response<Body> {
     }
 }
 
-/// Starts the web page of `[web] listen` for [`crate::daemon::run_with`]: binds, and spawns the
-/// server. A failure to bind is a warning: the heading goes on without the page.
+/// Starts the web page of `[web] listen` for [`crate::daemon::run_with`]: binds, and runs the
+/// server on its own thread and current-thread runtime (its drawing on at most [`HEAVY`] more).
+/// A failure to bind is a warning: the heading goes on without the page. The receiver resolves
+/// when the server has stopped (after the shutdown signal).
 pub fn start(
     listen: &str,
     feeds: Feeds,
     shutdown: Shutdown,
-) -> Option<tokio::task::JoinHandle<()>> {
-    match Server::bind(listen) {
-        Ok(server) => Some(tokio::spawn(server.run(feeds, shutdown))),
+) -> Option<tokio::sync::oneshot::Receiver<()>> {
+    let server = match Server::bind(listen) {
+        Ok(s) => s,
         Err(e) => {
             warn!("no web page: {e}");
+            return None;
+        }
+    };
+    let (done, stopped) = tokio::sync::oneshot::channel();
+    let spawned = std::thread::Builder::new()
+        .name("gyrofix-web".into())
+        .spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .max_blocking_threads(HEAVY)
+                .thread_name("gyrofix-web-draw")
+                .build();
+            match rt {
+                Ok(rt) => rt.block_on(server.run(feeds, shutdown)),
+                Err(e) => warn!("no web page: cannot start its runtime: {e}"),
+            }
+            let _ = done.send(());
+        });
+    match spawned {
+        Ok(_) => Some(stopped),
+        Err(e) => {
+            warn!("no web page: cannot start its thread: {e}");
             None
         }
     }
