@@ -45,8 +45,10 @@ fn check_emitted(out: &SentenceBuf) -> Result<(), TestCaseError> {
     prop_assert!(s.ends_with("\r\n"), "{s:?}");
     prop_assert!(s.len() <= 82, "{s:?}");
     let body = &s[1..s.len() - 5];
-    let x = body.bytes().fold(0u8, |a, b| a ^ b);
-    prop_assert_eq!(&s[s.len() - 4..s.len() - 2], format!("{x:02X}"));
+    prop_assert_eq!(
+        &s[s.len() - 4..s.len() - 2],
+        format!("{:02X}", checksum(body))
+    );
     let h: f64 = body.split(',').nth(1).unwrap().parse().unwrap();
     prop_assert!((0.0..360.0).contains(&h), "{s:?}");
     if s[3..6] == *"HDT" {
@@ -93,7 +95,7 @@ proptest! {
         let mut cfg = Config::default();
         cfg.correction.theta_m = Some(-1.0);
         cfg.correction.theta_i = Some(-2.0);
-        let mut e = Engine::new(&cfg);
+        let mut e = Engine::new(&cfg.engine_params());
         let mut t = DAY334;
         let mut out = SentenceBuf::default();
         let fmts = [
@@ -120,7 +122,7 @@ proptest! {
     #[test]
     fn random_bytes_through_framer_and_engine(bytes in proptest::collection::vec(any::<u8>(), 0..4096), cut in 1usize..64) {
         let mut framer = Framer::new(Framer::DEFAULT_MAX_LEN);
-        let mut e = Engine::new(&Config::default());
+        let mut e = Engine::new(&Config::default().engine_params());
         let mut out = SentenceBuf::default();
         let mut t = DAY334;
         let mut sentences = Vec::new();

@@ -4,6 +4,8 @@
 //! interpolated gyro over the same lines — within 0.02°. Pairing at the estimated lag must
 //! roughly halve the scatter of a-ghdg.
 
+mod common;
+
 use gyrofix::config::{Config, Lag};
 use gyrofix::engine::Engine;
 use gyrofix::replay::{replay, summary_line, ReplayCounts};
@@ -18,7 +20,7 @@ const S330: &str = "NBP1406_s330-2014-08-01";
 const SEAP: &str = "NBP1406_seap-2014-08-01";
 
 fn run(cfg: &Config, attitude: &str) -> (Engine, ReplayCounts, String) {
-    let mut e = Engine::new(cfg);
+    let mut e = Engine::new(&cfg.engine_params());
     let mut out = Vec::new();
     let counts = replay(&mut e, &[data(GYRO)], &[data(attitude)], &mut out).unwrap();
     (e, counts, String::from_utf8(out).unwrap())
@@ -101,9 +103,9 @@ fn check(attitude: &str) {
     let (mean, _, n) = independent(attitude, lag);
     let (ours, sd) = e.accepted_mean_sd().unwrap();
     assert!(
-        n > 600 && s.accepted as f64 > 0.9 * n as f64,
+        n > 600 && s.pairs_accepted as f64 > 0.9 * n as f64,
         "accepted {} of {n}",
-        s.accepted
+        s.pairs_accepted
     );
     assert!(
         (ours - mean).abs() < 0.02,
@@ -156,8 +158,7 @@ fn the_seapath_leads_the_gyro_by_about_a_second_and_the_lag_halves_the_scatter()
 fn files_of_one_input_are_merged_in_time_order() {
     // The gyro log cut in two, given in the wrong order: the replay must be the same as over the
     // whole file.
-    let dir = std::env::temp_dir().join(format!("gyrofix-merge-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("merge");
     let text = std::fs::read_to_string(data(GYRO)).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     let (a, b) = lines.split_at(2345);
@@ -167,14 +168,19 @@ fn files_of_one_input_are_merged_in_time_order() {
     let cfg = Config::default();
     let mut whole = Vec::new();
     replay(
-        &mut Engine::new(&cfg),
+        &mut Engine::new(&cfg.engine_params()),
         &[data(GYRO)],
         &[data(S330)],
         &mut whole,
     )
     .unwrap();
     let mut split = Vec::new();
-    replay(&mut Engine::new(&cfg), &[pb, pa], &[data(S330)], &mut split).unwrap();
+    replay(
+        &mut Engine::new(&cfg.engine_params()),
+        &[pb, pa],
+        &[data(S330)],
+        &mut split,
+    )
+    .unwrap();
     assert!(whole == split, "split replay differs");
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -59,14 +59,14 @@ pub fn fit_days_counted(
     gyro: &[PathBuf],
     attitude: &[PathBuf],
 ) -> Result<(Vec<DayFit>, ReplayCounts), String> {
-    let mut engine = Engine::new(cfg);
+    let mut engine = Engine::new(&cfg.engine_params());
     engine.record_steps(true);
     let mut merge = LogMerge::open(gyro, attitude)?;
     let cov = Coverage {
         within: cfg.correction.coverage,
         steps: cfg.correction.coverage_steps,
     };
-    let mut prior: Option<ErrorModel> = engine.model();
+    let mut prior: Option<ErrorModel> = engine.usable_model();
     let mut rows = Vec::new();
     let mut acc: Option<DayAcc> = None;
     let finish = |acc: DayAcc, prior: &mut Option<ErrorModel>, rows: &mut Vec<DayFit>| {

@@ -8,7 +8,7 @@
 //!    hours; a real ship starts from its saved state. The power cut of `powerfail` belongs to the
 //!    survey day, so its warm-up day is the plain box.
 //! 2. **Survey** ([`run_pipeline`]): the daemon itself ([`crate::daemon::run_with`]: the same input
-//!    tasks, fusion task, engine, output queues, raw logs and state writer as `gyrofix run`) restores
+//!    tasks, engine task, engine, output queues, raw logs and state writer as `gyrofix run`) restores
 //!    that state and reads the simulator's lines as byte streams on its two inputs, each line
 //!    sent when the simulated clock reaches its arrival time. The clock is [`SimClock`] on tokio's
 //!    paused, auto-advancing time (a day in seconds) or, for `--live`, the system clock. The
@@ -125,7 +125,7 @@ pub fn warm_up(
 ) -> Result<(Engine, Warmup), String> {
     let wall = Instant::now();
     let sim_cfg = plan.warmup();
-    let mut engine = Engine::new(cfg);
+    let mut engine = Engine::new(&cfg.engine_params());
     let end = sim_cfg.end();
     let mut gyro_lines = 0;
     for ev in Simulator::new(sim_cfg)? {
@@ -252,6 +252,8 @@ const INPUT_CHANNEL: usize = 256;
 /// Corrected sentences held for the scorer; it reads them as they come, so this never fills.
 const OUTPUT_CHANNEL: usize = 1 << 16;
 
+/// The survey through the daemon's own `run_with`. Long because it is the wiring of one run
+/// (feeders, daemon, scorer, progress, stop) whose channels and tasks only make sense together.
 async fn survey(
     cfg: Config,
     plan: Plan,
@@ -441,9 +443,9 @@ async fn survey(
 
 /// The configuration the demo runs with: the built-in defaults, with the raw logs and the state
 /// file in `dir`. On the simulated clock the state is saved every hour of ship time rather than
-/// every minute: at some 15 000× real time a minute is 4 ms, and an fsynced save every 4 ms
-/// would keep the state writer's queue full, so that the last save at shutdown misses its
-/// deadline.
+/// every minute: at thousands of times real time a minute of ship time is milliseconds, and an
+/// fsynced save that often would keep the state writer's queue full, so that the last save at
+/// shutdown misses its deadline.
 pub fn demo_config(dir: &Path, pace: Pace) -> Config {
     let mut cfg = Config::default();
     cfg.log.dir = dir.join("raw");

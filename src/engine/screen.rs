@@ -4,7 +4,7 @@
 //! pitch/roll limits. (The outlier screen against the recent median needs the gyro, so it
 //! happens after pairing, in the engine.)
 
-use crate::config::{AttitudeFormat, ScreeningConfig};
+use super::params::{AttitudeFormat, Screening};
 use crate::sentence::{SeapathQuality, Sentence, ThsMode};
 
 /// Set of reasons a record failed; a record can fail several at once and each is counted.
@@ -61,20 +61,28 @@ impl Reasons {
 /// The family an attitude record belongs to. When one input carries several (a Seapath sends
 /// `$PSXN,23` and `$INHDT` with the same heading), the family with quality figures wins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Family {
+pub enum AttitudeFamily {
     Hdt = 0,
     Seapath = 1,
     Ashtech = 2,
     PosMv = 3,
 }
 
-impl Family {
+impl AttitudeFamily {
+    /// Every family, in the order of their values.
+    pub const ALL: [AttitudeFamily; 4] = [
+        AttitudeFamily::Hdt,
+        AttitudeFamily::Seapath,
+        AttitudeFamily::Ashtech,
+        AttitudeFamily::PosMv,
+    ];
+
     /// Higher is preferred.
     pub fn priority(&self) -> u8 {
         match self {
-            Family::Hdt => 0,
-            Family::Seapath => 1,
-            Family::Ashtech | Family::PosMv => 2,
+            AttitudeFamily::Hdt => 0,
+            AttitudeFamily::Seapath => 1,
+            AttitudeFamily::Ashtech | AttitudeFamily::PosMv => 2,
         }
     }
 
@@ -83,22 +91,25 @@ impl Family {
         matches!(
             (format, self),
             (AttitudeFormat::Auto, _)
-                | (AttitudeFormat::Ashtech, Family::Ashtech)
-                | (AttitudeFormat::Posmv, Family::PosMv)
-                | (AttitudeFormat::Seapath, Family::Seapath | Family::Hdt)
-                | (AttitudeFormat::Hdt, Family::Hdt)
+                | (AttitudeFormat::Ashtech, AttitudeFamily::Ashtech)
+                | (AttitudeFormat::Posmv, AttitudeFamily::PosMv)
+                | (
+                    AttitudeFormat::Seapath,
+                    AttitudeFamily::Seapath | AttitudeFamily::Hdt
+                )
+                | (AttitudeFormat::Hdt, AttitudeFamily::Hdt)
         )
     }
 }
 
 /// An attitude record's heading and family, if the sentence is one.
-pub fn attitude_heading(s: &Sentence) -> Option<(f64, Family)> {
+pub fn attitude_heading(s: &Sentence) -> Option<(f64, AttitudeFamily)> {
     match s {
-        Sentence::Ashtech(a) => Some((a.heading, Family::Ashtech)),
-        Sentence::PosMv(p) => Some((p.heading, Family::PosMv)),
-        Sentence::SeapathAttitude(p) => Some((p.heading, Family::Seapath)),
+        Sentence::Ashtech(a) => Some((a.heading, AttitudeFamily::Ashtech)),
+        Sentence::PosMv(p) => Some((p.heading, AttitudeFamily::PosMv)),
+        Sentence::SeapathAttitude(p) => Some((p.heading, AttitudeFamily::Seapath)),
         Sentence::Hdt { heading, .. } | Sentence::Ths { heading, .. } => {
-            Some((*heading, Family::Hdt))
+            Some((*heading, AttitudeFamily::Hdt))
         }
         _ => None,
     }
@@ -126,7 +137,7 @@ fn rms_fails(v: Option<f64>, max: f64) -> bool {
 
 /// Checks a record's own quality figures. `gate` is the latest Seapath quality record still
 /// young enough to apply; it gates Seapath `$PSXN,23` and the plain HDT of the same input.
-pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>) -> Reasons {
+pub fn screen(s: &Sentence, cfg: &Screening, gate: Option<&SeapathQuality>) -> Reasons {
     let mut r = Reasons::default();
     let (pitch, roll) = match s {
         Sentence::Ashtech(a) => {
@@ -188,10 +199,9 @@ pub fn screen(s: &Sentence, cfg: &ScreeningConfig, gate: Option<&SeapathQuality>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Config;
     use crate::sentence::{parse, ParseOptions};
 
-    fn reasons(line: &[u8], cfg: &ScreeningConfig) -> Reasons {
+    fn reasons(line: &[u8], cfg: &Screening) -> Reasons {
         screen(&parse(line, ParseOptions::default()).unwrap(), cfg, None)
     }
 
@@ -199,7 +209,7 @@ mod tests {
     /// good; the same record with its RMS figures empty has nothing to be trusted on.
     #[test]
     fn empty_rms_figures_fail_their_limits_and_an_empty_roll_does_not() {
-        let cfg = Config::default().screening;
+        let cfg = Screening::default();
         assert!(reasons(
             b"$PASHR,ATT,310080.0,248.57,+04.22,,0.0027,0.0000,0*2B",
             &cfg
@@ -214,9 +224,11 @@ mod tests {
 
     #[test]
     fn an_infinite_rms_limit_checks_nothing() {
-        let mut cfg = Config::default().screening;
-        cfg.mrms_max = f64::INFINITY;
-        cfg.brms_max = f64::INFINITY;
+        let cfg = Screening {
+            mrms_max: f64::INFINITY,
+            brms_max: f64::INFINITY,
+            ..Screening::default()
+        };
         assert!(reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,,,0*2E", &cfg).is_empty());
         let flagged = reasons(b"$PASHR,ATT,310080.0,248.57,+04.22,,,,1*2F", &cfg);
         assert_eq!(flagged.names().collect::<Vec<_>>(), ["reacquisition flag"]);

@@ -1,7 +1,17 @@
 //! Test harness for the daemon: real pseudo-terminals (openpty) for the serial lines, the real
 //! `gyrofix` binary, a feeder thread that plays a gyro and an Ashtech attitude receiver, and
-//! readers that collect what comes out.
+//! readers that collect what comes out. It carries tests/common inside it (the sentence
+//! builders, the scratch directory, polling) and re-exports what it needs of it, because
+//! benches/latency.rs includes this module by path, alone: a test binary declares only
+//! `mod daemon_support;` and imports `daemon_support::*`.
 #![allow(dead_code)]
+
+pub mod in_process;
+pub mod rig;
+#[allow(unused_imports)]
+pub use in_process::*;
+#[allow(unused_imports)]
+pub use rig::*;
 
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use nix::pty::openpty;
@@ -11,7 +21,7 @@ use std::io::{Read, Write};
 use std::os::fd::{AsFd, AsRawFd, OwnedFd};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::SeqCst};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::SeqCst};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -19,32 +29,36 @@ pub const GYRO_HZ: f64 = 20.0;
 /// GPS heading minus gyro heading that the feeder plays: the correction the daemon must find.
 pub const TRUE_CORRECTION: f64 = 1.5;
 
-/// `$body*hh`.
-pub fn nmea(body: &str) -> String {
-    let cs = body.bytes().fold(0u8, |a, b| a ^ b);
-    format!("${body}*{cs:02X}")
-}
+#[path = "../common/mod.rs"]
+pub mod common;
 
-/// An HDT sentence (no line end) from `talker`, the heading to the hundredth: what a gyro
-/// (`HE`) sends, and what the daemon writes in the HDT format.
-pub fn hdt(talker: &str, heading: f64) -> String {
-    nmea(&format!("{talker}HDT,{heading:.2},T"))
-}
+#[allow(unused_imports)]
+pub use common::{checksum, find_tool, hdt, nmea, require_tool, wait_until, Scratch};
+
+/// What the played Ashtech receiver sends after the heading: pitch, roll, MRMS, BRMS, then the
+/// reacquisition flag, good (0).
+const ATT_TAIL: &str = "0.0390,-0.9052,0.0024,0.0144,0";
 
 /// The Ashtech `$PASHR,ATT` record (no line end) the played receiver sends `t` s into a run: time
 /// of week 300000 + `t`, GPS heading `heading`, the rest fixed and good.
 pub fn att(t: f64, heading: f64) -> String {
-    nmea(&format!(
-        "PASHR,ATT,{:.4},{heading:.4},0.0390,-0.9052,0.0024,0.0144,0",
-        300_000.0 + t
-    ))
+    common::pashr_att(&format!("{:.4}", 300_000.0 + t), heading, ATT_TAIL)
+}
+
+/// The same receiver's record at time of week `tow` while it reacquires its ambiguities (flag 1).
+pub fn att_reacquiring(tow: f64, heading: f64) -> String {
+    common::pashr_att(
+        &format!("{tow:.4}"),
+        heading,
+        "0.0390,-0.9052,0.0024,0.0144,1",
+    )
 }
 
 /// A valid heading sentence we emitted: (talker, type, heading).
 pub fn parse_heading(s: &str) -> Option<(String, String, f64)> {
     let body = s.strip_prefix('$')?;
     let (body, cs) = body.rsplit_once('*')?;
-    let want = body.bytes().fold(0u8, |a, b| a ^ b);
+    let want = checksum(body);
     if cs.len() != 2 || u8::from_str_radix(cs, 16).ok()? != want || cs != cs.to_uppercase() {
         return None;
     }
@@ -73,6 +87,8 @@ pub struct Pty {
     pub link: PathBuf,
     /// Tells this pty's reader threads to close their copies of the master.
     unplugged: Arc<AtomicBool>,
+    /// This pty's reader threads still holding a copy of the master.
+    readers: Arc<AtomicUsize>,
 }
 
 impl Pty {
@@ -94,6 +110,7 @@ impl Pty {
             _slave: p.slave,
             link: link.to_owned(),
             unplugged: Arc::default(),
+            readers: Arc::default(),
         }
     }
 
@@ -115,14 +132,20 @@ impl Pty {
     pub fn unplug(self) {
         let _ = std::fs::remove_file(&self.link);
         self.unplugged.store(true, SeqCst);
-        // The readers poll the flag every 100 ms and close their copies of the master.
-        std::thread::sleep(Duration::from_millis(250));
+        // The readers poll the flag every 100 ms and close their copies of the master; the line
+        // hangs up once the last copy (this one, dropped on return) is closed.
+        assert!(
+            wait_until(Duration::from_secs(10), || self.readers.load(SeqCst) == 0),
+            "the pty's readers did not close the master"
+        );
     }
 
     /// Collects the lines written to the slave side (what the daemon sends).
     pub fn reader(&self) -> Lines {
         let f = self.master.try_clone().expect("dup");
         let stop = self.unplugged.clone();
+        let readers = self.readers.clone();
+        readers.fetch_add(1, SeqCst);
         let lines = Lines::default();
         let l = lines.clone();
         std::thread::spawn(move || {
@@ -136,11 +159,13 @@ impl Pty {
                     continue;
                 }
                 match r.read(&mut buf) {
-                    Ok(0) => return,
+                    Ok(0) => break,
                     Ok(n) => l.push_bytes(&buf[..n], &mut cur),
                     Err(_) => std::thread::sleep(Duration::from_millis(20)),
                 }
             }
+            drop(f);
+            readers.fetch_sub(1, SeqCst);
         });
         lines
     }
@@ -289,6 +314,7 @@ impl Feeder {
                     }
                 }
                 n += 1;
+                // The instruments' own pace: 20 Hz, on a schedule that does not drift.
                 let next = start + period * n as u32;
                 if let Some(d) = next.checked_duration_since(Instant::now()) {
                     std::thread::sleep(d);
@@ -310,29 +336,6 @@ impl Feeder {
 impl Drop for Feeder {
     fn drop(&mut self) {
         self.stop();
-    }
-}
-
-/// A scratch directory removed at the end.
-pub struct Scratch(pub PathBuf);
-
-impl Scratch {
-    pub fn new(name: &str) -> Scratch {
-        let p = std::env::temp_dir().join(format!("gyrofix-test-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        Scratch(p)
-    }
-    pub fn path(&self, s: &str) -> PathBuf {
-        self.0.join(s)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if std::env::var_os("GYROFIX_KEEP_TEST_DIRS").is_none() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
     }
 }
 
@@ -482,18 +485,6 @@ pub fn wait_timeout(c: &mut Child, d: Duration) -> Option<ExitStatus> {
         std::thread::sleep(Duration::from_millis(10));
     }
     None
-}
-
-/// Polls `f` until it holds or `d` passes (generous: a loaded CI machine is slow).
-pub fn wait_until(d: Duration, mut f: impl FnMut() -> bool) -> bool {
-    let end = Instant::now() + d;
-    while Instant::now() < end {
-        if f() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    f()
 }
 
 /// The corrections (emitted − gyro, wrapped) in a list of our HDT sentences, for a gyro played by

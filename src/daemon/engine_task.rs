@@ -1,6 +1,6 @@
-//! The fusion task: owns the [`Engine`], the only place where sentences meet the correction.
+//! The engine task: owns the [`Engine`], the only place where sentences meet the correction.
 //!
-//! For each event (in timestamp order, see `input.rs`) it asks the engine for the corrected
+//! For each event (in timestamp order, see `input/mod.rs`) it asks the engine for the corrected
 //! heading, formats it once per output and pushes it into each output's queue without waiting,
 //! then hands the line to the raw-log writer (`try_send`: the disk never delays the heading).
 //! Nothing is emitted without a fresh gyro sentence, so a stale heading is never repeated; under
@@ -44,35 +44,70 @@ pub fn emits(c: &Corrected, startup: StartupPolicy) -> bool {
     !(startup == StartupPolicy::Silent && c.source == Source::None)
 }
 
-/// One output as the fusion task sees it.
+/// One output as the engine task sees it.
 pub struct OutputSlot {
     pub name: String,
     pub format: OutputFormat,
     pub queue: Arc<OutputQueue>,
 }
 
-pub struct Fusion {
-    pub engine: Engine,
-    pub clock: Arc<dyn Clock>,
+/// What the engine task is wired to: what `run_with` starts around it. The default is wired to
+/// nothing (no outputs, no writers, no status socket), for tests.
+pub struct Wiring {
     pub outputs: Vec<OutputSlot>,
     pub rawlog: Option<RawLog>,
     pub state: Option<StateWriter>,
     pub notifier: Notifier,
-    pub startup: StartupPolicy,
-    pub stale_after: Duration,
-    pub state_interval: Duration,
+    /// How often the status line is written.
     pub status_interval: Duration,
-    /// Attitude lines unused this long are warned about (`attitude.unused_warning`).
-    pub unused_warning: Duration,
     /// Every emitted correction, for a scorer (`Edges::corrected`).
     pub tap: Option<mpsc::Sender<Corrected>>,
-    pub gyro: Arc<InputCounters>,
-    pub attitude: Arc<InputCounters>,
-    pub panics: Arc<AtomicU64>,
     /// Where snapshots for `gyrofix status` go (none: no status socket).
     pub status_tx: Option<watch::Sender<Arc<Snapshot>>>,
-    /// The gyro's and the attitude line's ports, as the status shows them.
+    /// The gyro's and the attitude line's ports, as the status shows them (empty: no such line).
     pub ports: [String; 2],
+    /// The gyro's and the attitude line's input counters, shared with their input tasks.
+    pub counters: [Arc<InputCounters>; 2],
+}
+
+impl Default for Wiring {
+    fn default() -> Self {
+        Wiring {
+            outputs: Vec::new(),
+            rawlog: None,
+            state: None,
+            notifier: Notifier::new(false),
+            status_interval: Duration::from_secs(60),
+            tap: None,
+            status_tx: None,
+            ports: Default::default(),
+            counters: Default::default(),
+        }
+    }
+}
+
+pub struct EngineTask {
+    engine: Engine,
+    clock: Arc<dyn Clock>,
+    outputs: Vec<OutputSlot>,
+    rawlog: Option<RawLog>,
+    state: Option<StateWriter>,
+    notifier: Notifier,
+    startup: StartupPolicy,
+    stale_after: Duration,
+    state_interval: Duration,
+    status_interval: Duration,
+    /// Attitude lines unused this long are warned about (`attitude.unused_warning`).
+    unused_warning: Duration,
+    /// Every emitted correction, for a scorer (`Edges::corrected`).
+    tap: Option<mpsc::Sender<Corrected>>,
+    gyro: Arc<InputCounters>,
+    attitude: Arc<InputCounters>,
+    panics: Arc<AtomicU64>,
+    /// Where snapshots for `gyrofix status` go (none: no status socket).
+    status_tx: Option<watch::Sender<Arc<Snapshot>>>,
+    /// The gyro's and the attitude line's ports, as the status shows them.
+    ports: [String; 2],
     started: Instant,
     /// Timestamp of the last event handled, for the GPS age between events.
     last_t: Option<Micros>,
@@ -81,35 +116,53 @@ pub struct Fusion {
     dirty: bool,
 }
 
-impl Fusion {
-    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>) -> Fusion {
-        Fusion {
+impl EngineTask {
+    /// The task, wired; the status socket gets its first snapshot at once.
+    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>, wiring: Wiring) -> EngineTask {
+        let Wiring {
+            outputs,
+            rawlog,
+            state,
+            notifier,
+            status_interval,
+            tap,
+            status_tx,
+            ports,
+            counters: [gyro, attitude],
+        } = wiring;
+        let mut task = EngineTask {
             engine,
             clock,
-            outputs: Vec::new(),
-            rawlog: None,
-            state: None,
-            notifier: Notifier::new(false),
+            outputs,
+            rawlog,
+            state,
+            notifier,
             startup: cfg.policy.startup,
             stale_after: cfg.policy.stale_after.0,
             state_interval: cfg.state.interval.0.max(Duration::from_secs(1)),
-            status_interval: Duration::from_secs(60),
+            status_interval,
             unused_warning: cfg.attitude.unused_warning.0,
-            tap: None,
-            gyro: Arc::default(),
-            attitude: Arc::default(),
+            tap,
+            gyro,
+            attitude,
             panics: Arc::default(),
-            status_tx: None,
-            ports: Default::default(),
+            status_tx,
+            ports,
             started: Instant::now(),
             last_t: None,
             last_source: None,
             dirty: false,
-        }
+        };
+        task.publish(false);
+        task
     }
 
     /// Runs until shutdown (or until every input is gone); returns the engine for a last look.
-    pub async fn run(mut self, mut rx: mpsc::Receiver<Event>, mut shutdown: Shutdown) -> Fusion {
+    pub async fn run(
+        mut self,
+        mut rx: mpsc::Receiver<Event>,
+        mut shutdown: Shutdown,
+    ) -> EngineTask {
         let mut tick = tokio::time::interval(Duration::from_secs(1));
         tick.set_missed_tick_behavior(MissedTickBehavior::Delay);
         let mut last_state = Instant::now();
@@ -302,7 +355,7 @@ impl Fusion {
                 );
                 s += &format!(
                     "gyro_lines={} attitude_lines={} gyro_accepted={} pairs={} accepted={} ignored={} rejected={{",
-                    stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.accepted, stats.ignored
+                    stats.gyro_lines, stats.attitude_lines, stats.gyro_accepted, stats.pairs, stats.pairs_accepted, stats.ignored
                 );
                 let r: Vec<String> = stats
                     .rejected
@@ -442,7 +495,7 @@ impl Fusion {
             attitude_lines: stats.attitude_lines,
             attitude_records: stats.attitude_records,
             pairs: stats.pairs,
-            accepted: stats.accepted,
+            accepted: stats.pairs_accepted,
             ignored: stats.ignored,
             rejected: owned(&stats.rejected),
         };
@@ -512,8 +565,8 @@ mod tests {
     use crate::engine::Input;
     use crate::time::MICROS_PER_SEC;
 
-    /// Hands `line` to the fusion task as the inlet would: stamped `t`, arrived at `arrived`.
-    fn feed(f: &mut Fusion, t: Micros, input: Input, line: &[u8], arrived: Instant) -> bool {
+    /// Hands `line` to the engine task as the inlet would: stamped `t`, arrived at `arrived`.
+    fn feed(f: &mut EngineTask, t: Micros, input: Input, line: &[u8], arrived: Instant) -> bool {
         let limit = || RateLimit::new(Duration::from_secs(60));
         let line = line.to_vec();
         let ev = Event {
@@ -531,7 +584,12 @@ mod tests {
     fn the_short_status_says_not_emitting_and_the_gps_age_grows() {
         let clock = OffsetClock::new(SystemClock);
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(clock.clone()));
+        let mut f = EngineTask::new(
+            &cfg,
+            Engine::new(&cfg.engine_params()),
+            Arc::new(clock.clone()),
+            Wiring::default(),
+        );
         let t = clock.utc();
         for k in 0..40 {
             let at = t + k * MICROS_PER_SEC / 10;
@@ -565,17 +623,16 @@ mod tests {
         assert!((84.0..=90.0).contains(&age), "{quiet}");
     }
 
-    /// A line handled late (the fusion task held up by a blocking journal or notify socket)
-    /// goes out only while its heading is fresh, counted from its arrival: before, its age
-    /// started when it was queued, and a 4 s old heading went out as new.
+    /// A line handled late (the engine task held up by a blocking journal or notify socket)
+    /// goes out only while its heading is fresh, counted from its arrival, not from when it was
+    /// queued: otherwise a heading seconds old goes out as new.
     #[tokio::test(start_paused = true)]
     async fn a_line_handled_late_is_not_sent_as_fresh() {
         use crate::daemon::output::{OutputQueue, OutputSink, OutputTask};
         use crate::daemon::Shutdown;
         let cfg = Config::default();
-        let mut f = Fusion::new(&cfg, Engine::new(&cfg), Arc::new(SystemClock));
         let queue = OutputQueue::new(64);
-        f.outputs.push(OutputSlot {
+        let adcp = OutputSlot {
             name: "adcp".into(),
             format: crate::daemon::output::output_format(
                 &Config::parse("[[output]]\nkind = \"stdout\"\n", std::path::Path::new("t"))
@@ -583,7 +640,17 @@ mod tests {
                     .output[0],
             ),
             queue: queue.clone(),
-        });
+        };
+        let wiring = Wiring {
+            outputs: vec![adcp],
+            ..Wiring::default()
+        };
+        let mut f = EngineTask::new(
+            &cfg,
+            Engine::new(&cfg.engine_params()),
+            Arc::new(SystemClock),
+            wiring,
+        );
         let (tx, mut rx) = mpsc::channel(64);
         let (stop_tx, stop_rx) = watch::channel(false);
         let task = OutputTask {
@@ -596,8 +663,8 @@ mod tests {
         let h = tokio::spawn(task.run(Shutdown::new(stop_rx)));
         let t = SystemClock.utc();
         let arrived = Instant::now();
-        tokio::time::sleep(Duration::from_secs(3)).await; // the fusion task was held up
-                                                          // The first came 3 s ago, the second just now.
+        // The engine task was held up: the first line came 3 s ago, the second just now.
+        tokio::time::sleep(Duration::from_secs(3)).await;
         assert!(feed(&mut f, t, Input::Gyro, b"$HEHDT,100.00,T*1E", arrived));
         let now = Instant::now();
         assert!(feed(&mut f, t + 1, Input::Gyro, b"$HEHDT,100.10,T*1F", now));

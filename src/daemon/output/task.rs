@@ -1,256 +1,20 @@
-//! One task per output: serial line, UDP (unicast or multicast), stdout, or a channel (demo,
-//! tests), each fed by its own bounded queue.
-//!
-//! The fusion task formats the corrected sentence for every output (each with its own
-//! [`OutputFormat`]) and pushes it into that output's [`OutputQueue`] without waiting: a full
-//! queue drops its oldest sentence (counted), so a slow, blocked or missing output never delays
-//! the engine or the other outputs. An output writes a sentence as soon as it is queued; one that
-//! has waited longer than `policy.stale_after` (the port was blocked) is dropped instead of being
-//! written late, since a stale heading is worse than none.
-//!
-//! **A port that blocks mid-write.** Ageing a sentence when it leaves the queue is not enough: the
-//! one whose write had begun when the port blocked (flow control, a stalled USB adapter, a hung
-//! reader on a virtual port) would go out whenever the port unblocks, seconds late. So each write
-//! is bounded by what is left of its sentence's freshness (`stale_after` from when its gyro line
-//! arrived, not from when it was queued: a fusion task held up would otherwise queue old headings
-//! as new). A write that runs out is abandoned and counted in `dropped_stale`; on a tty, the kernel's output
-//! buffer, all of it older still, is discarded (`tcflush(TCOFLUSH)`); and the next write starts
-//! with CR LF, because the abandoned one, or the discarded buffer, may have left half a sentence
-//! on the wire, which the ADCP's parser would otherwise glue to the next one. On the normal path a
-//! write completes at its first poll, so the bound costs neither a syscall nor a timer.
-//!
-//! That "start on a fresh line" flag belongs to the serial output's task, not to one open port:
-//! a blocked port often ends in a write error (the adapter pulled, the line hung up) and a reopen,
-//! and the first sentence on the reopened line must still start with CR LF, or it is glued to the
-//! torn one at the ADCP. A write error on a serial port sets the flag too, since the far end may
-//! hold part of a sentence whatever the error (bytes the adapter sent before it went away).
-//!
-//! What the bound cannot see: bytes the kernel accepted but has not sent yet. A write blocks only
-//! once the tty's output buffer (on a pty, the reader's input buffer, tens of KB) is full; what is
-//! in it goes out late when the port drains, unless a later write times out and discards it.
-//!
-//! **A line too slow for the sentences.** The commonest way for bytes to pile up in that buffer
-//! is a baud rate that cannot carry the sentence rate (a 25 Hz gyro's HDT at 4800 baud), and then
-//! nothing ever blocks: every sentence just waits longer behind the others. So a serial output
-//! keeps a [`LineBudget`], the wire time of what it wrote at its baud rate, and drops
-//! (`dropped_line`) a sentence that would wait more than [`LINE_WAIT_MAX`] behind earlier ones, or
-//! leave the wire after it is stale: the ADCP gets the newest headings the line can carry, never a
-//! growing backlog. It warns when that happens, and when a minute's sentences used more than
-//! [`LINE_USE_WARN`] of the line, before anything is dropped.
-//!
-//! UDP sends one plain NMEA sentence per datagram (IEC 61162-450 style, without its header); a
-//! send error (unreachable network) is counted and reported at a limited rate, never retried.
+//! An output's task: takes sentences from its queue and writes them to its sink (serial line,
+//! UDP, stdout, a writer or a channel), never a stale one, reopening a lost serial port; see
+//! the module documentation of [`super`] for the rules.
 
-use super::input::{open_serial, wait_backoff, Waited};
-use super::limit::RateLimit;
-use super::line_budget::LineBudget;
-use super::Shutdown;
-use crate::config::{OutputConfig, OutputKind, OutputSentence};
-use crate::engine::{OutputFormat, SentenceChoice};
+use super::queue::{OutputCounters, OutputQueue, LINE_USE_WARN, LINE_WAIT_MAX};
+use super::OutputSink;
+use crate::daemon::input::{open_serial, wait_backoff, Waited};
+use crate::daemon::limit::RateLimit;
+use crate::daemon::line_budget::LineBudget;
+use crate::daemon::Shutdown;
 use crate::sentence::format::SentenceBuf;
-use crate::sentence::Talker;
-use std::collections::VecDeque;
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::Ordering::Relaxed;
+use std::sync::Arc;
 use std::time::Duration;
 use tokio::io::{AsyncWrite, AsyncWriteExt};
-use tokio::sync::{mpsc, Notify};
 use tokio::time::Instant;
 use tracing::{info, warn};
-
-/// The engine's format for one configured output.
-pub fn output_format(o: &OutputConfig) -> OutputFormat {
-    OutputFormat {
-        sentence: match o.sentence {
-            OutputSentence::Mirror => None,
-            OutputSentence::Hdt => Some(SentenceChoice::Hdt),
-            OutputSentence::Ths => Some(SentenceChoice::Ths),
-        },
-        talker: match o.talker.as_bytes() {
-            [a, b] if o.talker != "mirror" => Some(Talker([*a, *b])),
-            _ => None,
-        },
-        decimals: o.decimals,
-    }
-}
-
-/// Where an output's sentences go.
-pub enum OutputSink {
-    Serial {
-        path: PathBuf,
-        baud: u32,
-    },
-    Udp {
-        addr: std::net::SocketAddr,
-    },
-    Stdout,
-    /// Any writer (a simulator's instrument, a file).
-    Writer(Box<dyn AsyncWrite + Send + Sync + Unpin>),
-    /// Whole sentences (with CR LF) into a channel; a full channel drops.
-    Channel(mpsc::Sender<Vec<u8>>),
-}
-
-impl std::fmt::Debug for OutputSink {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            OutputSink::Serial { path, baud } => write!(f, "serial {} @ {baud}", path.display()),
-            OutputSink::Udp { addr } => write!(f, "udp {addr}"),
-            OutputSink::Stdout => write!(f, "stdout"),
-            OutputSink::Writer(_) => write!(f, "writer"),
-            OutputSink::Channel(_) => write!(f, "channel"),
-        }
-    }
-}
-
-/// One output as the daemon runs it.
-pub struct OutputSpec {
-    pub name: String,
-    pub sink: OutputSink,
-    pub format: OutputFormat,
-    pub queue: usize,
-}
-
-impl OutputSpec {
-    pub fn from_config(i: usize, o: &OutputConfig) -> Result<OutputSpec, String> {
-        let sink = match o.kind {
-            OutputKind::Serial => OutputSink::Serial {
-                path: o
-                    .port
-                    .clone()
-                    .ok_or_else(|| format!("output[{i}]: a serial output needs a port"))?,
-                baud: o.baud,
-            },
-            OutputKind::Udp => {
-                let a = o
-                    .addr
-                    .as_deref()
-                    .ok_or_else(|| format!("output[{i}]: a udp output needs addr"))?;
-                OutputSink::Udp {
-                    addr: a
-                        .parse()
-                        .map_err(|e| format!("output[{i}].addr `{a}`: {e}"))?,
-                }
-            }
-            OutputKind::Stdout => OutputSink::Stdout,
-        };
-        let name = format!("output[{i}] {sink:?}");
-        Ok(OutputSpec {
-            name,
-            sink,
-            format: output_format(o),
-            queue: o.queue,
-        })
-    }
-}
-
-#[derive(Debug)]
-pub struct OutputCounters {
-    pub queued: AtomicU64,
-    pub written: AtomicU64,
-    /// Dropped because the queue was full (the output is slower than the gyro).
-    pub dropped_full: AtomicU64,
-    /// Dropped because they waited longer than `stale_after`.
-    pub dropped_stale: AtomicU64,
-    /// Dropped because the serial line's baud rate cannot carry them in time.
-    pub dropped_line: AtomicU64,
-    /// Share of the serial line the sentences used over the last minute, in thousandths;
-    /// [`LINE_USE_NONE`] until a minute has passed, and on other outputs.
-    pub line_use_permille: AtomicU64,
-    pub errors: AtomicU64,
-}
-
-/// `line_use_permille` before there is a figure.
-pub const LINE_USE_NONE: u64 = u64::MAX;
-/// Longest a sentence may wait on a serial line behind earlier ones: six HDTs at 4800 baud, so
-/// that a burst after a stall of a quarter second still goes out whole (the soak drill's serial
-/// output is at 4800 baud), and 0.75° of heading in a 3°/s turn at most.
-pub const LINE_WAIT_MAX: Duration = Duration::from_millis(250);
-/// A minute's share of the line above which the output warns that it is near its limit.
-pub const LINE_USE_WARN: f64 = 0.9;
-
-impl Default for OutputCounters {
-    fn default() -> Self {
-        OutputCounters {
-            queued: AtomicU64::new(0),
-            written: AtomicU64::new(0),
-            dropped_full: AtomicU64::new(0),
-            dropped_stale: AtomicU64::new(0),
-            dropped_line: AtomicU64::new(0),
-            line_use_permille: AtomicU64::new(LINE_USE_NONE),
-            errors: AtomicU64::new(0),
-        }
-    }
-}
-
-impl OutputCounters {
-    pub fn summary(&self) -> String {
-        format!(
-            "written={} dropped_full={} dropped_stale={} dropped_line={} errors={}",
-            self.written.load(Relaxed),
-            self.dropped_full.load(Relaxed),
-            self.dropped_stale.load(Relaxed),
-            self.dropped_line.load(Relaxed),
-            self.errors.load(Relaxed)
-        )
-    }
-}
-
-/// A bounded queue that drops its oldest entry when full, pushed to without ever waiting.
-pub struct OutputQueue {
-    items: Mutex<VecDeque<(Instant, SentenceBuf)>>,
-    notify: Notify,
-    cap: usize,
-    pub counters: OutputCounters,
-}
-
-impl OutputQueue {
-    pub fn new(cap: usize) -> Arc<OutputQueue> {
-        Arc::new(OutputQueue {
-            items: Mutex::new(VecDeque::with_capacity(cap.max(1))),
-            notify: Notify::new(),
-            cap: cap.max(1),
-            counters: OutputCounters::default(),
-        })
-    }
-
-    /// Queues a sentence whose heading arrived now. Returns false when the oldest sentence had
-    /// to be dropped to make room.
-    pub fn push(&self, s: SentenceBuf) -> bool {
-        self.push_arrived(s, Instant::now())
-    }
-
-    /// Queues a sentence whose heading arrived at `arrived`: its freshness (`stale_after`)
-    /// counts from then, not from when it was queued.
-    pub fn push_arrived(&self, s: SentenceBuf, arrived: Instant) -> bool {
-        let mut q = self.items.lock().unwrap_or_else(|p| p.into_inner());
-        let mut room = true;
-        if q.len() >= self.cap {
-            q.pop_front();
-            self.counters.dropped_full.fetch_add(1, Relaxed);
-            room = false;
-        }
-        q.push_back((arrived, s));
-        drop(q);
-        self.counters.queued.fetch_add(1, Relaxed);
-        self.notify.notify_one();
-        room
-    }
-
-    async fn pop(&self) -> (Instant, SentenceBuf) {
-        loop {
-            if let Some(x) = self
-                .items
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .pop_front()
-            {
-                return x;
-            }
-            self.notify.notified().await;
-        }
-    }
-}
 
 /// A serial output's line: the wire time of what was written, and the warnings about it.
 struct Line {
@@ -307,6 +71,8 @@ enum Writer {
 }
 
 impl OutputTask {
+    /// Writes sentences until shutdown. Long because each arm is the whole life of one kind of
+    /// sink (for a serial port: open, write, reopen with backoff), and reads best in one place.
     pub async fn run(mut self, mut shutdown: Shutdown) {
         let sink = std::mem::replace(&mut self.sink, OutputSink::Stdout);
         match sink {
@@ -403,15 +169,7 @@ impl OutputTask {
                             }
                             self.ready();
                             // Sentences queued meanwhile would be stale when it comes back.
-                            while let Some(_x) = self
-                                .queue
-                                .items
-                                .lock()
-                                .unwrap_or_else(|p| p.into_inner())
-                                .pop_front()
-                            {
-                                self.queue.counters.dropped_stale.fetch_add(1, Relaxed);
-                            }
+                            self.queue.drop_all_stale();
                             match wait_backoff(&path, backoff, &mut shutdown).await {
                                 Waited::Shutdown => return,
                                 Waited::Appeared => backoff = Duration::from_millis(100),
@@ -449,6 +207,9 @@ impl OutputTask {
     /// `resync`: the wire may hold a torn sentence, so the next write starts with CR LF. Set here
     /// when a write is abandoned (and, on a serial port, when one fails), cleared when one
     /// completes; the caller keeps it across reopens of the port.
+    ///
+    /// Long because one write's steps (the line budget, the bounded write, the flush of a torn
+    /// sentence, the counters) share the sentence's deadline and are clearest in order.
     async fn write_loop(
         &self,
         mut w: Writer,
@@ -619,7 +380,8 @@ impl OutputTask {
 mod tests {
     use super::*;
     use crate::sentence::format::format_heading;
-    use crate::sentence::HeadingKind;
+    use crate::sentence::{HeadingKind, Talker};
+    use std::sync::atomic::AtomicU64;
     use tokio::io::AsyncReadExt;
 
     fn hdt(h: f64) -> SentenceBuf {
