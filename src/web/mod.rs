@@ -8,11 +8,10 @@
 //! queue drops the row for the plots, never waits). Everything else happens here, on a tokio
 //! runtime of its own on one thread (`gyrofix-web`), so that the daemon's two workers, which carry
 //! the heading, never wait behind a burst of web work (measured: with the server's tasks on those
-//! workers, 50 pages took the heading's p99 latency from 0.3–3 ms to 8 ms): one feed task turns each snapshot into one server-sent event and offers it to
-//! every page; one sampler task keeps the plotted series ([`series`], bounded, allocated at
-//! start); the plots are drawn on the blocking pool, at most [`HEAVY`] at a time (a request
-//! waits [`HEAVY_WAIT`] for a turn, then gets 503), once per new point, and served to every
-//! client from a cache.
+//! workers, 50 pages took the heading's p99 latency from 0.3–3 ms to 8 ms): one feed task turns
+//! each snapshot into one server-sent event and offers it to every page; one sampler task keeps
+//! the plotted series ([`series`], bounded, allocated at start); the plots are drawn on the web
+//! thread itself, one at a time, once per new point, and served to every client from a cache.
 //!
 //! **Bounded.** At most [`MAX_CONNECTIONS`] connections (more are closed at once) and
 //! [`MAX_EVENT_CLIENTS`] live pages; request heads of [`MAX_HEAD`] bytes and 32 headers, within
@@ -74,8 +73,6 @@ pub const EVENT_LIFETIME: Duration = Duration::from_secs(3600);
 pub const SEND_BUFFER: usize = 64 * 1024;
 /// Corrected headings the tap holds for the sampler (a second of 20 Hz is 20).
 pub const TAP_QUEUE: usize = 1024;
-/// Plots or series documents made at once; more are refused (503) or served from the cache.
-pub const HEAVY: usize = 2;
 /// Windows the page offers, hours.
 pub const WINDOWS: [u32; 2] = [6, 24];
 
@@ -169,7 +166,6 @@ impl Server {
             latest: Mutex::new(Bytes::new()),
             last_change: Mutex::new(Instant::now()),
             plots: Mutex::new(HashMap::new()),
-            heavy: Arc::new(Semaphore::new(HEAVY)),
             connections: AtomicUsize::new(0),
             dropped_slow: AtomicU64::new(0),
             refused: AtomicU64::new(0),
@@ -241,7 +237,6 @@ struct Shared {
     last_change: Mutex<Instant>,
     /// (plot, hours) → (generation, SVG).
     plots: Mutex<PlotCache>,
-    heavy: Arc<Semaphore>,
     connections: AtomicUsize,
     dropped_slow: AtomicU64,
     refused: AtomicU64,
@@ -560,33 +555,11 @@ fn subscribe(shared: &Arc<Shared>, kill: &Arc<Notify>, events: &AtomicBool) -> R
     r
 }
 
-/// A request waits this long at most for one of the [`HEAVY`] slots.
-pub const HEAVY_WAIT: Duration = Duration::from_secs(5);
-
-/// Runs `f` on the blocking pool once one of the [`HEAVY`] slots is free (None: none was
-/// within [`HEAVY_WAIT`]).
-async fn heavy<T: Send + 'static>(
-    shared: &Shared,
-    f: impl FnOnce() -> T + Send + 'static,
-) -> Option<T> {
-    let permit = tokio::time::timeout(HEAVY_WAIT, shared.heavy.clone().acquire_owned())
-        .await
-        .ok()?
-        .ok()?;
-    let r = tokio::task::spawn_blocking(move || {
-        let r = f();
-        drop(permit);
-        r
-    })
-    .await;
-    r.ok()
-}
-
-fn busy() -> Response<Body> {
-    let mut r = reply(StatusCode::SERVICE_UNAVAILABLE, TEXT, "busy: try again\n");
-    r.headers_mut()
-        .insert("retry-after", HeaderValue::from_static("1"));
-    r
+/// Runs `f`, a drawing or a series document, on the web thread itself: it holds up only the
+/// other pages, never the heading, and one thread that allocates keeps the memory flat (the
+/// blocking pool's threads come and go, and each that allocates grows the heap).
+fn heavy<T>(f: impl FnOnce() -> T) -> T {
+    f()
 }
 
 async fn plot_svg(shared: &Arc<Shared>, name: &'static str, hours: u32) -> Response<Body> {
@@ -603,7 +576,7 @@ async fn plot_svg(shared: &Arc<Shared>, name: &'static str, hours: u32) -> Respo
         }
     }
     let s = shared.clone();
-    let drawn = heavy(shared, move || {
+    let drawn = heavy(move || {
         let now = s.clock.utc() as f64 / 1e6;
         let t0 = now - hours as f64 * 3600.0;
         let (points, steps) = match s.series.lock() {
@@ -628,12 +601,8 @@ async fn plot_svg(shared: &Arc<Shared>, name: &'static str, hours: u32) -> Respo
             p.insert((name, hours), (generation, svg.clone()));
         }
         svg
-    })
-    .await;
-    match (drawn, cached) {
-        (Some(svg), _) | (None, Some((_, svg))) => reply(StatusCode::OK, SVG, svg),
-        (None, None) => busy(),
-    }
+    });
+    reply(StatusCode::OK, SVG, drawn)
 }
 
 /// `/api/series?since=UNIX_SECONDS` (or `hours=6|24`; default the last 6 h).
@@ -653,7 +622,7 @@ async fn series_doc(shared: &Arc<Shared>, query: &str) -> Response<Body> {
         None => now - hours(query) as f64 * 3600.0,
     };
     let s = shared.clone();
-    let doc = heavy(shared, move || {
+    let doc = heavy(move || {
         let (points, steps) = match s.series.lock() {
             Ok(series) => series.since(since),
             Err(_) => Default::default(),
@@ -683,16 +652,12 @@ async fn series_doc(shared: &Arc<Shared>, query: &str) -> Response<Body> {
         let mut text = doc.to_string();
         text.push('\n');
         text
-    })
-    .await;
-    match doc {
-        Some(d) => reply(StatusCode::OK, JSON, d),
-        None => busy(),
-    }
+    });
+    reply(StatusCode::OK, JSON, doc)
 }
 
 /// Starts the web page of `[web] listen` for [`crate::daemon::run_with`]: binds, and runs the
-/// server on its own thread and current-thread runtime (its drawing on at most [`HEAVY`] more).
+/// server on its own thread and current-thread runtime.
 /// A failure to bind is a warning: the heading goes on without the page. The receiver resolves
 /// when the server has stopped (after the shutdown signal).
 pub fn start(
@@ -713,7 +678,7 @@ pub fn start(
         .spawn(move || {
             let rt = tokio::runtime::Builder::new_current_thread()
                 .enable_all()
-                .max_blocking_threads(HEAVY)
+                .max_blocking_threads(1)
                 .thread_name("gyrofix-web-draw")
                 .build();
             match rt {
