@@ -4,7 +4,8 @@
 //! snapshots (the input lines' counts, the GPS age).
 //!
 //! Memory: [`POINTS`] points and [`STEPS`] steps, allocated in full at start, so it stays flat
-//! however long the daemon runs (about 1 MB together; see [`Series::bytes`]).
+//! however long the daemon runs (1.6 MB together, its pages touched as the ring fills; see
+//! [`Series::bytes`]).
 
 use crate::daemon::status::Snapshot;
 use crate::engine::{Corrected, Source};
