@@ -1,7 +1,7 @@
 //! `gyrofix status`: asks the running daemon over its status socket and prints what it does.
 
 use crate::config::Config;
-use crate::daemon::status::{query, Snapshot};
+use crate::daemon::status::{query, InputSnapshot, OutputSnapshot, Snapshot};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -152,7 +152,7 @@ fn reasons(m: &BTreeMap<String, u64>) -> String {
     format!("{total} ({})", list.join(", "))
 }
 
-fn duration(s: f64) -> String {
+pub fn duration(s: f64) -> String {
     let s = s.max(0.0);
     if s < 120.0 {
         format!("{s:.1} s")
@@ -165,20 +165,11 @@ fn duration(s: f64) -> String {
     }
 }
 
-/// The snapshot as the table `gyrofix status` prints: long because it is the table, top to
-/// bottom.
-pub fn render(s: &Snapshot) -> String {
-    let mut o = String::new();
-    let _ = writeln!(
-        o,
-        "gyrofix {}, up {}, at {}",
-        s.version,
-        duration(s.uptime_s),
-        s.at
-    );
-    let _ = writeln!(
-        o,
-        "source       {}{}",
+/// The head of the table, label and text, in the order `gyrofix status` prints them: the
+/// source, the correction, the GPS, the model and the lag. The web page (src/web) shows the same.
+pub fn fields(s: &Snapshot) -> Vec<(&'static str, String)> {
+    let source = format!(
+        "{}{}",
         s.source,
         if s.emitting && s.uncorrected {
             ", emitting UNCORRECTED (pass-through)"
@@ -188,52 +179,48 @@ pub fn render(s: &Snapshot) -> String {
             ", NOT emitting (no fresh gyro heading)"
         }
     );
-    match s.correction {
-        Some(c) => {
-            let _ = writeln!(
-                o,
-                "correction   {c:+.3}° ± {}",
-                opt(s.uncertainty, |u| format!("{u:.3}°"))
-            );
-        }
+    let correction = match s.correction {
+        Some(c) => format!("{c:+.3}° ± {}", opt(s.uncertainty, |u| format!("{u:.3}°"))),
         // An uncertainty without a correction would read as one of 0°.
-        None => {
-            let _ = writeln!(o, "correction   none yet");
-        }
-    }
+        None => "none yet".to_string(),
+    };
     let gps = match s.gps_age_s {
         Some(a) => format!("last good attitude record {} ago", duration(a)),
         None => "no good attitude record yet".to_string(),
     };
-    let _ = writeln!(o, "GPS          {gps}");
-    if s.model.theta_m.is_none() && s.model.theta_i.is_none() {
-        let _ = writeln!(o, "model        none yet");
+    let model = if s.model.theta_m.is_none() && s.model.theta_i.is_none() {
+        "none yet".to_string()
     } else {
         let known =
             |v: Option<f64>| v.map_or_else(|| "unknown".to_string(), |v| format!("{v:+.2}°"));
-        let _ = writeln!(
-            o,
-            "model        {}  Θm {}  Θi {}  fitted {}",
+        format!(
+            "{}  Θm {}  Θi {}  fitted {}",
             s.model.form,
             known(s.model.theta_m),
             known(s.model.theta_i),
             s.model.fitted_at.as_deref().unwrap_or("not in this run")
-        );
-    }
-    match s.lag_s {
-        Some(l) => {
-            let _ = writeln!(o, "lag          {l:.3} s");
-        }
-        None => {
-            let _ = writeln!(o, "lag          unknown (not estimated yet)");
-        }
-    }
-    let _ = writeln!(o, "inputs");
-    for i in &s.inputs {
-        let _ = writeln!(o, "  {:<9}  {:<12}  {}", i.name, i.state, i.port);
-        let _ = writeln!(
-            o,
-            "  {:<9}  lines {}, rejected {}; dropped: garbage {} B, overlong {}, bad bytes {}, partial {}, queue full {}; opened {}×",
+        )
+    };
+    let lag = match s.lag_s {
+        Some(l) => format!("{l:.3} s"),
+        None => "unknown (not estimated yet)".to_string(),
+    };
+    vec![
+        ("source", source),
+        ("correction", correction),
+        ("GPS", gps),
+        ("model", model),
+        ("lag", lag),
+    ]
+}
+
+/// One input's two lines of the table, without their indent: its state and port, then its
+/// counts.
+pub fn input_lines(i: &InputSnapshot) -> [String; 2] {
+    [
+        format!("{:<9}  {:<12}  {}", i.name, i.state, i.port),
+        format!(
+            "{:<9}  lines {}, rejected {}; dropped: garbage {} B, overlong {}, bad bytes {}, partial {}, queue full {}; opened {}×",
             "",
             i.lines,
             reasons(&i.rejected),
@@ -243,35 +230,60 @@ pub fn render(s: &Snapshot) -> String {
             i.partial,
             i.dropped,
             i.opens
-        );
+        ),
+    ]
+}
+
+/// One output's line of the table, without its indent.
+pub fn output_line(x: &OutputSnapshot) -> String {
+    // The line's figures only where there is a serial line to speak of: not for UDP or
+    // stdout, nor in a serial output's first minute with nothing dropped.
+    let slow = if x.line_use.is_some() || x.dropped_line > 0 {
+        format!(" + {} (line too slow)", x.dropped_line)
+    } else {
+        String::new()
+    };
+    let line = x
+        .line_use
+        .map(|u| format!("; line {:.0} % used", u * 100.0))
+        .unwrap_or_default();
+    // The state first, as the inputs' (an older daemon's answer has none).
+    let state = match crate::daemon::output::OutputState::named(&x.state) {
+        Some(st) => st.words(),
+        None if x.state.is_empty() => "?",
+        None => x.state.as_str(),
+    };
+    format!(
+        "{state:<18}  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
+        x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
+    )
+}
+
+/// The snapshot as the table `gyrofix status` prints.
+pub fn render(s: &Snapshot) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "gyrofix {}, up {}, at {}",
+        s.version,
+        duration(s.uptime_s),
+        s.at
+    );
+    for (label, text) in fields(s) {
+        let _ = writeln!(o, "{label:<12} {text}");
+    }
+    let _ = writeln!(o, "inputs");
+    for i in &s.inputs {
+        for l in input_lines(i) {
+            let _ = writeln!(o, "  {l}");
+        }
     }
     let _ = writeln!(o, "outputs");
     if s.outputs.is_empty() {
         let _ = writeln!(o, "  (none configured)");
     }
     for x in &s.outputs {
-        // The line's figures only where there is a serial line to speak of: not for UDP or
-        // stdout, nor in a serial output's first minute with nothing dropped.
-        let slow = if x.line_use.is_some() || x.dropped_line > 0 {
-            format!(" + {} (line too slow)", x.dropped_line)
-        } else {
-            String::new()
-        };
-        let line = x
-            .line_use
-            .map(|u| format!("; line {:.0} % used", u * 100.0))
-            .unwrap_or_default();
-        // The state first, as the inputs' (an older daemon's answer has none).
-        let state = match crate::daemon::output::OutputState::named(&x.state) {
-            Some(st) => st.words(),
-            None if x.state.is_empty() => "?",
-            None => x.state.as_str(),
-        };
-        let _ = writeln!(
-            o,
-            "  {state:<18}  {}: written {}, dropped {} (queue full) + {} (stale){slow}, errors {}{line}",
-            x.name, x.written, x.dropped_full, x.dropped_stale, x.errors
-        );
+        let _ = writeln!(o, "  {}", output_line(x));
     }
     let e = &s.engine;
     let _ = writeln!(
@@ -308,7 +320,7 @@ pub fn render(s: &Snapshot) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::daemon::status::{InputSnapshot, ModelSnapshot, OutputSnapshot, RawLogSnapshot};
+    use crate::daemon::status::{ModelSnapshot, RawLogSnapshot};
 
     #[test]
     fn renders_a_fitted_model_rejections_and_a_stopped_output() {

@@ -224,6 +224,15 @@ const TIMEOUT_LONG: &str = "a line silent this long is reopened, and a port that
 /// Every bound, in the order they are checked (the first broken is reported).
 const BOUNDS: &[Row] = &[
     Row {
+        keys: &["web.listen"],
+        bound: Bound::Rule(|c| {
+            let l = &c.web.listen;
+            (!l.is_empty() && l.parse::<std::net::SocketAddr>().is_err()).then(|| {
+                format!("{l:?} is not address:port (\"127.0.0.1:8080\", \"[::1]:8080\"; \"\" for no web page)")
+            })
+        }),
+    },
+    Row {
         keys: &["correction.step"],
         bound: Bound::Rule(|c| {
             let step = c.correction.step;

@@ -340,6 +340,8 @@ struct Running {
     stop_tx: watch::Sender<bool>,
     rawlog: rawlog::RawLog,
     status_task: Option<tokio::task::JoinHandle<()>>,
+    /// Resolves when the web server (its own thread) has stopped.
+    web_task: Option<tokio::sync::oneshot::Receiver<()>>,
     input_tasks: Vec<tokio::task::AbortHandle>,
     output_tasks: Vec<tokio::task::AbortHandle>,
     engine_task: tokio::task::JoinHandle<EngineTask>,
@@ -380,6 +382,21 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
     ];
     let counters: [Arc<InputCounters>; 2] = Default::default();
     let (status_tx, status_server) = bind_status(cfg).unzip();
+    // The web page (src/web): the same snapshots (a channel of their own without a status
+    // socket), and a tap of the corrected headings.
+    let (status_tx, corrected, web_feeds) = if cfg.web.listen.is_empty() {
+        (status_tx, corrected, None)
+    } else {
+        let tx = status_tx.unwrap_or_else(|| watch::channel(Arc::default()).0);
+        let (tap, rows) = crate::web::tap(corrected);
+        let feeds = crate::web::Feeds {
+            snapshots: tx.subscribe(),
+            rows,
+            clock: clock.clone(),
+            step: cfg.correction.step.0,
+        };
+        (Some(tx), Some(tap), Some(feeds))
+    };
     let task = EngineTask::new(
         cfg,
         engine,
@@ -411,6 +428,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
     );
     let status_task =
         status_server.map(|(server, rx)| tokio::spawn(server.run(rx, shutdown.clone())));
+    let web_task = web_feeds.and_then(|f| crate::web::start(&cfg.web.listen, f, shutdown.clone()));
 
     // A task that panics reports it here; the daemon then stops with an error, for systemd to
     // restart it: an input or output dead in a daemon whose engine task still feeds the watchdog
@@ -445,6 +463,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         stop_tx,
         rawlog,
         status_task,
+        web_task,
         input_tasks,
         output_tasks,
         engine_task,
@@ -606,6 +625,9 @@ impl Running {
         }
         if let Some(t) = self.status_task {
             // It removes its socket file on shutdown; give it a moment to.
+            let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
+        }
+        if let Some(t) = self.web_task {
             let _ = tokio::time::timeout(Duration::from_millis(100), t).await;
         }
         for t in self.input_tasks.into_iter().chain(self.output_tasks) {
