@@ -14,6 +14,7 @@ pub mod marker;
 pub mod position;
 pub mod posmv;
 pub mod seapath;
+pub mod tag_block;
 pub mod ths;
 
 /// The two-character talker of a `$ttSSS` sentence (`HE`, `GP`, `IN`, ...).
