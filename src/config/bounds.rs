@@ -70,7 +70,8 @@ impl Config {
                 });
             }
         }
-        self.validate_outputs(text, path)
+        self.validate_outputs(text, path)?;
+        self.validate_sources(text, path)
     }
 
     /// The `[[output]]` tables: what each kind needs, and what the formatter can emit.

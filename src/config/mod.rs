@@ -7,9 +7,11 @@
 mod bounds;
 mod duration;
 mod locate;
+mod sources;
 
 pub use self::duration::Dur;
 pub(crate) use self::locate::find_key_line;
+pub use self::sources::{InputKeys, Source, UdpSource};
 pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, ModelForm};
 
 use self::locate::{key_at_line, line_of, unknown_field};
@@ -58,6 +60,16 @@ pub struct GyroConfig {
     pub timeout: Dur,
     /// Fail at start if the port does not exist (otherwise wait for it).
     pub required: bool,
+    /// `ADDR:PORT` to listen on for NMEA datagrams, instead of `port` (docs/network-inputs.md).
+    pub udp: Option<String>,
+    /// Multicast group a `udp` input joins.
+    pub group: Option<String>,
+    /// Local interface address the group is joined on (default: the kernel's choice).
+    pub interface: Option<String>,
+    /// Source addresses a `udp` input accepts (empty: any).
+    pub allow: Vec<String>,
+    /// `HOST:PORT` of an NMEA server to connect to, instead of `port`.
+    pub tcp: Option<String>,
 }
 
 impl Default for GyroConfig {
@@ -68,6 +80,11 @@ impl Default for GyroConfig {
             allow_missing_checksum: false,
             timeout: Dur::secs(5),
             required: false,
+            udp: None,
+            group: None,
+            interface: None,
+            allow: Vec::new(),
+            tcp: None,
         }
     }
 }
@@ -83,6 +100,12 @@ pub struct AttitudeConfig {
     pub required: bool,
     /// Attitude lines arriving this long without one pair accepted: warned once, with why.
     pub unused_warning: Dur,
+    /// The network sources, as for `[gyro]`.
+    pub udp: Option<String>,
+    pub group: Option<String>,
+    pub interface: Option<String>,
+    pub allow: Vec<String>,
+    pub tcp: Option<String>,
 }
 
 impl Default for AttitudeConfig {
@@ -95,6 +118,11 @@ impl Default for AttitudeConfig {
             timeout: Dur::secs(30),
             required: false,
             unused_warning: Dur::secs(600),
+            udp: None,
+            group: None,
+            interface: None,
+            allow: Vec::new(),
+            tcp: None,
         }
     }
 }
