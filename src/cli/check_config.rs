@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 mod places;
 mod ports;
+mod sources;
 
 /// Validate a configuration file before the daemon reads it.
 ///
@@ -31,6 +32,7 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
     let mut findings = crate::daemon::preflight(&cfg);
     findings.extend(ports::outputs(&cfg));
     findings.extend(places::check(&cfg));
+    findings.extend(sources::bind(&cfg));
     let at = |key: &str| {
         let line = ports::array_key_line(&text, key)
             .or_else(|| find_key_line(&text, key))

@@ -349,6 +349,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
             status_tx,
             ports: inputs.each_ref().map(|(_, _, source, _)| match source {
                 Some(InputSource::Serial { path, .. }) => path.display().to_string(),
+                Some(s @ (InputSource::Udp(_) | InputSource::Tcp(_))) => format!("{s:?}"),
                 Some(_) => "(stream)".to_string(),
                 None => String::new(),
             }),

@@ -22,11 +22,12 @@ pub struct Finding {
 
 pub fn preflight(cfg: &Config) -> Vec<Finding> {
     let mut out = Vec::new();
-    if cfg.gyro.port.is_none() {
+    let [gyro_source, attitude_source] = cfg.sources();
+    if gyro_source.is_none() {
         out.push(Finding {
             key: "gyro.port".into(),
             refused: true,
-            message: "not set: `gyrofix run` refuses to start, there is no heading to correct \
+            message: "not set (nor `udp`, nor `tcp`): `gyrofix run` refuses to start, there is no heading to correct \
                       (replay, fit and report need no port)"
                 .into(),
         });
@@ -50,7 +51,7 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
             ),
         });
     }
-    if cfg.attitude.port.is_none() {
+    if attitude_source.is_none() {
         out.push(Finding {
             key: "attitude.port".into(),
             refused: false,
@@ -195,13 +196,21 @@ fn missing_required(name: &str, path: &std::path::Path) -> String {
     )
 }
 
-fn serial_source(
+/// The input's source from the configuration: a serial port (checked as below), or a network
+/// one (src/daemon/input/udp.rs, tcp.rs), opened by its task.
+fn input_source(
     name: &str,
-    port: &Option<std::path::PathBuf>,
-    baud: u32,
+    source: Option<crate::config::Source>,
     required: bool,
 ) -> Result<Option<InputSource>, String> {
-    let Some(path) = port else { return Ok(None) };
+    use crate::config::Source;
+    let (path, baud) = match source {
+        None => return Ok(None),
+        Some(Source::Udp(u)) => return Ok(Some(InputSource::Udp(u))),
+        Some(Source::Tcp(a)) => return Ok(Some(InputSource::Tcp(a))),
+        Some(Source::Serial { path, baud }) => (path, baud),
+    };
+    let path = &path;
     if !path.exists() {
         if required {
             return Err(missing_required(name, path));
@@ -229,19 +238,14 @@ pub(super) fn preflight_edges(
     attitude: Option<InputSource>,
     outputs: Option<Vec<OutputSpec>>,
 ) -> Result<Lines, String> {
+    let [gyro_source, attitude_source] = cfg.sources();
     let gyro = match gyro {
         Some(g) => g,
-        None => serial_source("gyro", &cfg.gyro.port, cfg.gyro.baud, cfg.gyro.required)?
-            .ok_or(NO_GYRO)?,
+        None => input_source("gyro", gyro_source, cfg.gyro.required)?.ok_or(NO_GYRO)?,
     };
     let attitude = match attitude {
         Some(a) => Some(a),
-        None => serial_source(
-            "attitude",
-            &cfg.attitude.port,
-            cfg.attitude.baud,
-            cfg.attitude.required,
-        )?,
+        None => input_source("attitude", attitude_source, cfg.attitude.required)?,
     };
     if attitude.is_none() {
         warn!("{NO_ATTITUDE}");

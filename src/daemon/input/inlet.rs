@@ -131,6 +131,18 @@ impl Inlet {
         );
     }
 
+    /// [`Inlet::submit`], unless the engine task's queue is more than half full: then the
+    /// sentence is dropped (counted in `counters.dropped`). For inputs that can flood (a network
+    /// input receives as fast as anyone sends), so that the half of the queue left is always
+    /// there for the gyro, whose headings must never wait or be lost for another line's flood.
+    pub fn submit_or_shed(&self, input: Input, line: &[u8], counters: &InputCounters) {
+        if self.tx.capacity() < self.tx.max_capacity() / 2 {
+            counters.dropped.fetch_add(1, Relaxed);
+            return;
+        }
+        self.submit(input, line, counters);
+    }
+
     fn send(&self, st: &mut InletState, ev: Event, counters: &InputCounters) {
         let input = ev.input;
         if self.tx.try_send(ev).is_err() {

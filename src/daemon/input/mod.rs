@@ -31,10 +31,13 @@
 
 mod inlet;
 mod task;
+mod tcp;
+mod udp;
 
 pub use inlet::{Inlet, STEP_TOLERANCE};
 pub use task::InputTask;
 pub(crate) use task::{open_serial, wait_backoff, Waited};
+pub use udp::{bind as bind_udp, MAX_DATAGRAM};
 
 use crate::engine::Input;
 use crate::sentence::framer::FramerStats;
@@ -66,6 +69,10 @@ pub enum InputSource {
     Reader(Box<dyn AsyncRead + Send + Sync + Unpin>),
     /// Chunks of bytes from a channel; the channel closing ends the line.
     Bytes(mpsc::Receiver<Vec<u8>>),
+    /// NMEA datagrams, plain or IEC 61162-450, received on a socket (src/daemon/input/udp.rs).
+    Udp(crate::config::UdpSource),
+    /// A connection to an NMEA server, `HOST:PORT`, reconnected with backoff (tcp.rs).
+    Tcp(String),
 }
 
 impl std::fmt::Debug for InputSource {
@@ -74,6 +81,10 @@ impl std::fmt::Debug for InputSource {
             InputSource::Serial { path, baud } => write!(f, "serial {} @ {baud}", path.display()),
             InputSource::Reader(_) => write!(f, "reader"),
             InputSource::Bytes(_) => write!(f, "channel"),
+            InputSource::Udp(u) => {
+                write!(f, "{}", crate::config::Source::Udp(u.clone()).describe())
+            }
+            InputSource::Tcp(a) => write!(f, "tcp {a}"),
         }
     }
 }
@@ -88,8 +99,15 @@ pub struct InputCounters {
     pub bad_bytes: AtomicU64,
     pub partial: AtomicU64,
     pub opens: AtomicU64,
-    /// Sentences dropped because the engine task's queue was full.
+    /// Sentences dropped because the engine task's queue was full (for a network input: half
+    /// full, so that a flood on it never takes the gyro's room).
     pub dropped: AtomicU64,
+    /// Datagrams from a sender not in a udp input's `allow` list, dropped.
+    pub not_allowed: AtomicU64,
+    /// Datagrams longer than [`MAX_DATAGRAM`], dropped whole.
+    pub oversize: AtomicU64,
+    /// 61162-450 lines whose tag block was damaged (checksum, cut short), dropped.
+    pub bad_tag: AtomicU64,
     /// The line's [`LineState`], for `gyrofix status`.
     pub state: AtomicU8,
 }
@@ -145,8 +163,24 @@ impl InputCounters {
         self.partial.store(now.partial, Relaxed);
     }
 
-    /// `sentences=.. garbage=.. overlong=.. bad_bytes=.. partial=..`
+    /// `sentences=.. garbage=.. overlong=.. bad_bytes=.. partial=..`, and for a network input
+    /// what it dropped of its datagrams, when it dropped any.
     pub fn summary(&self) -> String {
+        let mut s = self.line_summary();
+        for (name, n) in [
+            ("not_allowed", &self.not_allowed),
+            ("oversize", &self.oversize),
+            ("bad_tag", &self.bad_tag),
+        ] {
+            let n = n.load(Relaxed);
+            if n > 0 {
+                s += &format!(" {name}={n}");
+            }
+        }
+        s
+    }
+
+    fn line_summary(&self) -> String {
         format!(
             "sentences={} garbage_bytes={} overlong={} bad_bytes={} partial={} opens={} dropped={}",
             self.sentences.load(Relaxed),

@@ -11,8 +11,8 @@ use std::time::Duration;
 use tokio::io::{AsyncRead, AsyncReadExt};
 use tracing::{debug, info, warn};
 
-const BACKOFF_START: Duration = Duration::from_millis(100);
-const BACKOFF_MAX: Duration = Duration::from_secs(5);
+pub(super) const BACKOFF_START: Duration = Duration::from_millis(100);
+pub(super) const BACKOFF_MAX: Duration = Duration::from_secs(5);
 
 /// One input line's task.
 pub struct InputTask {
@@ -26,13 +26,13 @@ pub struct InputTask {
     pub counters: Arc<InputCounters>,
 }
 
-enum Port {
+pub(super) enum Port {
     Serial(tokio_serial::SerialStream),
     Reader(Box<dyn AsyncRead + Send + Sync + Unpin>),
 }
 
 /// Why reading stopped.
-enum End {
+pub(super) enum End {
     Shutdown,
     HangUp,
     Error(std::io::Error),
@@ -72,6 +72,7 @@ impl InputTask {
             timeout,
             inlet: &inlet,
             counters: &counters,
+            shed: matches!(source, InputSource::Udp(_) | InputSource::Tcp(_)),
         };
         let mut framer = Framer::new(max_len);
         let mut buf = vec![0u8; 4096];
@@ -221,6 +222,12 @@ impl InputTask {
                     }
                 }
             }
+            InputSource::Udp(spec) => {
+                super::udp::run(&line, spec, &mut framer, &mut shutdown).await
+            }
+            InputSource::Tcp(addr) => {
+                super::tcp::run(&line, &addr, &mut framer, &mut buf, &mut shutdown).await
+            }
             InputSource::Bytes(mut rx) => loop {
                 tokio::select! {
                     chunk = rx.recv() => match chunk {
@@ -281,19 +288,32 @@ pub(crate) async fn wait_backoff(
 }
 
 /// What every read of one input's task shares, whichever port it reads.
-struct Line<'a> {
-    input: Input,
-    name: &'static str,
+pub(super) struct Line<'a> {
+    pub(super) input: Input,
+    pub(super) name: &'static str,
     /// Silence longer than this ends the read (the line is reopened).
-    timeout: Duration,
-    inlet: &'a Inlet,
-    counters: &'a InputCounters,
+    pub(super) timeout: Duration,
+    pub(super) inlet: &'a Inlet,
+    pub(super) counters: &'a InputCounters,
+    /// A network input, which may flood: [`Inlet::submit_or_shed`].
+    pub(super) shed: bool,
+}
+
+impl Line<'_> {
+    /// Hands a framed sentence to the inlet.
+    pub(super) fn submit(&self, s: &[u8]) {
+        if self.shed {
+            self.inlet.submit_or_shed(self.input, s, self.counters)
+        } else {
+            self.inlet.submit(self.input, s, self.counters)
+        }
+    }
 }
 
 /// Reads `port` until it hangs up, fails, falls silent or shutdown comes; framed sentences go
 /// to the inlet. `problem` is the task's "a loss or silence was reported" flag, cleared (and
 /// "receiving again" said) when data flows.
-async fn read_loop(
+pub(super) async fn read_loop(
     line: &Line<'_>,
     port: &mut Port,
     framer: &mut Framer,
@@ -302,11 +322,10 @@ async fn read_loop(
     problem: &mut bool,
 ) -> End {
     let Line {
-        input,
         name,
         timeout,
-        inlet,
         counters,
+        ..
     } = *line;
     loop {
         let read = async {
@@ -329,7 +348,7 @@ async fn read_loop(
                 }
                 counters.set_state(LineState::Open);
                 counters.bytes.fetch_add(n as u64, Relaxed);
-                framer.push(&buf[..n], |s| inlet.submit(input, s, counters));
+                framer.push(&buf[..n], |s| line.submit(s));
                 counters.publish(framer.stats());
             }
             Ok(Err(e)) if e.kind() == std::io::ErrorKind::Interrupted => continue,
