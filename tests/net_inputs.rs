@@ -43,19 +43,28 @@ struct UdpAttitude {
 
 impl UdpAttitude {
     fn start(port: u16, make: fn(u64, String) -> Vec<u8>) -> UdpAttitude {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        UdpAttitude::start_to(sock, ([127, 0, 0, 1], port).into(), make)
+    }
+
+    /// The same from `sock` to `to`.
+    fn start_to(
+        sock: UdpSocket,
+        to: std::net::SocketAddr,
+        make: fn(u64, String) -> Vec<u8>,
+    ) -> UdpAttitude {
         let (stop, sent) = (
             Arc::new(AtomicBool::new(false)),
             Arc::new(AtomicU64::new(0)),
         );
         let (s, n) = (stop.clone(), sent.clone());
         let thread = std::thread::spawn(move || {
-            let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
             let start = Instant::now();
             let mut i = 0u64;
             while !s.load(SeqCst) {
                 let t = i as f64 / 10.0;
                 let rec = att(t, steady(t) + TRUE_CORRECTION);
-                if sock.send_to(&make(i, rec), ("127.0.0.1", port)).is_ok() {
+                if sock.send_to(&make(i, rec), to).is_ok() {
                     n.fetch_add(1, SeqCst);
                 }
                 i += 1;
@@ -258,6 +267,46 @@ fn a_sender_not_allowed_is_counted_and_dropped() {
     assert!(last_corrections(&lines, 10).iter().all(|c| c.abs() < 1e-9));
 }
 
+/// 61162-450 is multicast: the group joined on the loopback interface, sent to with a TTL of 0
+/// from 127.0.0.1, so nothing leaves the machine. Linux delivers multicast on `lo` even without
+/// its MULTICAST flag (so on the kernel this was written on); a kernel that does not fails this
+/// test with the message below rather than skip it: the test never changes the machine.
+#[test]
+fn a_multicast_group_joined_on_loopback_is_read() {
+    let port = free_udp_port();
+    let group = "239.192.0.1";
+    let rig = rig_with_attitude(
+        "net-mcast",
+        &format!(
+            "udp = \"{group}:{port}\"\ngroup = \"{group}\"\ninterface = \"127.0.0.1\"\n\
+             allow = [\"127.0.0.1\"]"
+        ),
+    );
+    let (_out, lines) = rig.output();
+    let d = rig.daemon_listening();
+    let mut gyro = gyro_only(&rig);
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_multicast_ttl_v4(0).unwrap();
+    sock.set_multicast_loop_v4(true).unwrap();
+    let to = (group.parse::<std::net::Ipv4Addr>().unwrap(), port).into();
+    let mut udp = UdpAttitude::start_to(sock, to, |i, rec| {
+        format!("UdPbC\0{}{rec}\r\n", tag_block(&format!("s:GP0001,n:{i}"))).into_bytes()
+    });
+    let ok = wait_until(Duration::from_secs(40), || {
+        let c = last_corrections(&lines, 5);
+        c.len() == 5 && c.iter().all(|c| (c - TRUE_CORRECTION).abs() < 0.05)
+    });
+    udp.stop();
+    gyro.stop();
+    assert!(
+        ok,
+        "nothing sent to {group} on 127.0.0.1 reached the daemon: multicast on the loopback \
+         interface is not available on this kernel (`ip link set lo multicast on` may make it \
+         so; this test does not change the machine). Daemon log:\n{}",
+        d.log()
+    );
+}
+
 /// A gyro's NMEA server on 127.0.0.1 that plays 20 Hz HDT to one connection at a time, for as
 /// long as `up`; when `up` goes false it drops the connection and stops listening.
 fn gyro_server(listener: TcpListener, up: Arc<AtomicBool>, sent: Arc<AtomicU64>) {
@@ -429,4 +478,71 @@ fn a_flood_on_the_attitude_udp_input_costs_counted_drops_never_a_gyro_heading() 
     assert!(attitude_counter(&log, "garbage_bytes") > 0, "{log}");
     // Memory stays bounded: the queue is bounded, and nothing grows with what is dropped.
     assert!(rss1 < rss0 + 16 * 1024, "VmRSS {rss0} kB -> {rss1} kB");
+}
+
+/// `gyrofix check-config FILE`: (success, stdout + stderr).
+fn check_config(dir: &Scratch, text: &str) -> (bool, String) {
+    let f = dir.path("check.toml");
+    std::fs::write(&f, text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .arg("check-config")
+        .arg(&f)
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (
+        out.status.success(),
+        text.replace(&dir.0.display().to_string(), "{d}"),
+    )
+}
+
+#[test]
+fn check_config_refuses_two_sources_and_one_source_for_two_inputs_and_tries_the_bind() {
+    let dir = Scratch::new("net-check");
+    let base = config(&dir.0, "[[output]]\nkind = \"stdout\"\n");
+    let att = format!("port = \"{}/att\"", dir.0.display());
+    let gyro = format!("port = \"{}/gyro\"", dir.0.display());
+
+    // Two sources in one table: the second key, with its line.
+    let two = base.replace(&att, &format!("{att}\nudp = \"127.0.0.1:10110\""));
+    let (ok, out) = check_config(&dir, &two);
+    assert!(!ok, "{out}");
+    assert!(
+        out.contains("{d}/check.toml:7: key `attitude.udp`: [attitude] has both `port` and `udp`"),
+        "{out}"
+    );
+
+    // One udp port for both inputs.
+    let port = free_udp_port();
+    let both = base
+        .replace(&gyro, &format!("udp = \"127.0.0.1:{port}\""))
+        .replace(&att, &format!("udp = \"0.0.0.0:{port}\""));
+    let (ok, out) = check_config(&dir, &both);
+    assert!(!ok, "{out}");
+    assert!(
+        out.contains(&format!(
+            "{{d}}/check.toml:6: key `attitude.udp`: udp port {port} is the same as gyro.udp"
+        )),
+        "{out}"
+    );
+
+    // A free address binds: ok. One taken (say by the running daemon) is a warning.
+    let one = base.replace(&att, &format!("udp = \"127.0.0.1:{port}\""));
+    let (ok, out) = check_config(&dir, &one);
+    assert!(ok, "{out}");
+    assert!(!out.contains("attitude.udp"), "{out}");
+    let holder = UdpSocket::bind(("127.0.0.1", port)).unwrap();
+    let (ok, out) = check_config(&dir, &one);
+    assert!(ok, "{out}");
+    assert!(
+        out.contains(&format!(
+            "{{d}}/check.toml:6: key `attitude.udp`: warning: 127.0.0.1:{port} is in use"
+        )),
+        "{out}"
+    );
+    drop(holder);
 }
