@@ -3,6 +3,11 @@
 //! (`GYROFIX_LATENCY_SECS` to change). In the same run, interleaved, the same measurement through
 //! a plain `socat` relay between two ptys: the floor of two pty hops and one relaying process.
 //!
+//! Then a second daemon, its attitude receiver on udp (127.0.0.1 only), measured quiet and then
+//! while its udp input is flooded at 10 000 datagrams a second (`GYROFIX_LATENCY_FLOOD_RATE`),
+//! a third each valid records, garbage and oversize datagrams: the heading must not wait for the
+//! flood (issue 27: p99 within 2x of quiet). `GYROFIX_LATENCY_FLOOD_RATE=0` skips it.
+//!
 //! `cargo bench --bench latency`
 
 #[path = "../tests/daemon_support/mod.rs"]
@@ -11,7 +16,9 @@ mod daemon_support;
 use daemon_support::*;
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
-use std::sync::mpsc;
+use std::net::UdpSocket;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::SeqCst};
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 /// Instants at which each line ended on `r`.
@@ -172,4 +179,136 @@ fn main() {
     let _ = daemon.term();
     let _ = socat.kill();
     let _ = socat.wait();
+    let rate: u64 = std::env::var("GYROFIX_LATENCY_FLOOD_RATE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10_000);
+    if rate > 0 {
+        flood_run(&dir, secs, rate);
+    }
+}
+
+/// A daemon with its attitude on udp: the heading latency quiet, then under a flood of `rate`
+/// datagrams a second on that input.
+fn flood_run(dir: &Scratch, secs: f64, rate: u64) {
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let gyro = Pty::new(&dir.path("gyro2"));
+    let out = Pty::new(&dir.path("out2"));
+    let cfg = dir.path("gyrofix-udp.toml");
+    let text = config(
+        &dir.0,
+        &format!(
+            "[[output]]\nkind = \"serial\"\nport = \"{}\"\n",
+            out.link.display()
+        ),
+    )
+    .replace(
+        &format!("port = \"{}/gyro\"", dir.0.display()),
+        &format!("port = \"{}\"", gyro.link.display()),
+    )
+    .replace(
+        &format!("port = \"{}/att\"", dir.0.display()),
+        &format!("udp = \"127.0.0.1:{port}\""),
+    )
+    .replace(
+        &format!("dir = \"{}/log\"", dir.0.display()),
+        &format!("dir = \"{}/log2\"", dir.0.display()),
+    )
+    .replace("status.sock", "status2.sock");
+    std::fs::write(&cfg, text).unwrap();
+    let mut daemon = Daemon::start(&cfg, &dir.path("stderr-udp.log"));
+    let daemon_out = line_ends(out.master.try_clone().unwrap());
+    std::thread::sleep(Duration::from_millis(1500));
+    let att = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut g = gyro.master.try_clone().unwrap();
+    let n = (secs * 20.0) as u32;
+    let mut measure = |t0: f64| {
+        let mut d = Vec::new();
+        let start = Instant::now();
+        let period = Duration::from_millis(50);
+        while daemon_out.try_recv().is_ok() {}
+        for i in 0..n {
+            let t = t0 + i as f64 / 20.0;
+            let h = gyro_heading(t);
+            if i % 2 == 0 {
+                let s = nmea(&format!(
+                    "PASHR,ATT,{:.4},{:.4},0.0390,-0.9052,0.0024,0.0144,0",
+                    3e5 + t,
+                    h + TRUE_CORRECTION
+                ));
+                let _ = att.send_to(format!("{s}\r\n").as_bytes(), ("127.0.0.1", port));
+            }
+            let s = format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T")));
+            g.write_all(s.as_bytes()).unwrap();
+            let t0 = Instant::now();
+            if let Ok(t1) = daemon_out.recv_timeout(Duration::from_millis(45)) {
+                d.push(t1.saturating_duration_since(t0));
+            }
+            while daemon_out.try_recv().is_ok() {}
+            if let Some(w) = (start + period * (i + 1)).checked_duration_since(Instant::now()) {
+                std::thread::sleep(w);
+            }
+        }
+        d
+    };
+    let quiet = measure(0.0);
+    let (cpu0, rss0) = cpu_and_rss(daemon.child.id());
+    let stop = Arc::new(AtomicBool::new(false));
+    let flooded = Arc::new(AtomicU64::new(0));
+    let (s, f) = (stop.clone(), flooded.clone());
+    let flooder = std::thread::spawn(move || flood(port, rate, &s, &f));
+    let wall = Instant::now();
+    let loud = measure(secs);
+    stop.store(true, SeqCst);
+    flooder.join().unwrap();
+    let (cpu1, rss1) = cpu_and_rss(daemon.child.id());
+    let cpu = (cpu1 - cpu0) as f64 / 100.0 / wall.elapsed().as_secs_f64() * 100.0;
+    println!(
+        "attitude on udp, {secs} s quiet then {secs} s flooded at {rate} datagrams/s \
+         ({} sent):",
+        flooded.load(SeqCst)
+    );
+    let p99 = |mut v: Vec<Duration>| {
+        v.sort();
+        v.get(((v.len().max(1) - 1) as f64 * 0.99).round() as usize)
+            .copied()
+            .unwrap_or_default()
+    };
+    let ratio = p99(loud.clone()).as_secs_f64() / p99(quiet.clone()).as_secs_f64();
+    report("gyrofix run, udp, quiet", quiet);
+    report("gyrofix run, udp, flooded", loud);
+    println!("p99 flooded / quiet: {ratio:.2} (issue 27: within 2)");
+    println!("gyrofix CPU during the flood: {cpu:.1} % of a core; RSS {rss0} kB -> {rss1} kB");
+    let _ = daemon.term();
+}
+
+/// Sends `rate` datagrams a second to 127.0.0.1:`port` in bursts every 10 ms until `stop`: a
+/// third valid Ashtech records, a third garbage, a third oversize (2000 bytes).
+fn flood(port: u16, rate: u64, stop: &AtomicBool, sent: &AtomicU64) {
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let valid = format!(
+        "{}\r\n",
+        nmea("PASHR,ATT,300000.0000,101.5000,0.0390,-0.9052,0.0024,0.0144,0")
+    );
+    let garbage = b"\xff\xfe garbage, nothing like NMEA \x00\x01".to_vec();
+    let oversize = vec![b'$'; 2000];
+    let kinds = [valid.into_bytes(), garbage, oversize];
+    let burst = (rate / 100).max(1);
+    let start = Instant::now();
+    let mut n = 0u64;
+    while !stop.load(SeqCst) {
+        for _ in 0..burst {
+            let _ = sock.send_to(&kinds[(n % 3) as usize], ("127.0.0.1", port));
+            n += 1;
+        }
+        sent.store(n, SeqCst);
+        let next = start + Duration::from_millis(10 * n / burst);
+        if let Some(w) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(w);
+        }
+    }
 }
