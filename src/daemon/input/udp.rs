@@ -110,6 +110,9 @@ pub(super) async fn run(
         counters.set_state(LineState::Open);
         counters.bytes.fetch_add(n as u64, Relaxed);
         datagram(line, &spec.allow, from, &buf[..n], framer);
+        // A flood keeps the socket always ready, and tokio would let this task read a whole
+        // burst before the gyro's task and the engine's run: let them in after each datagram.
+        tokio::task::yield_now().await;
     }
 }
 
