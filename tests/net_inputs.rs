@@ -26,7 +26,12 @@ fn free_udp_port() -> u16 {
 /// A rig whose attitude input is `source` (TOML lines) instead of its pty, the gyro on its pty
 /// playing a steady 100°.
 fn rig_with_attitude(name: &str, source: &str) -> Rig {
-    let rig = Rig::new(name, SERIAL_OUT);
+    rig_with_attitude_out(name, source, SERIAL_OUT)
+}
+
+/// The same with the outputs `outputs`.
+fn rig_with_attitude_out(name: &str, source: &str, outputs: &str) -> Rig {
+    let rig = Rig::new(name, outputs);
     let att = format!("port = \"{}\"", rig.dir.path("att").display());
     rig.edit_config(|c| c.replace(&att, source));
     rig
@@ -442,7 +447,13 @@ pub fn flood(port: u16, rate: u64, secs: f64) -> u64 {
 #[test]
 fn a_flood_on_the_attitude_udp_input_costs_counted_drops_never_a_gyro_heading() {
     let port = free_udp_port();
-    let rig = rig_with_attitude("net-flood", &format!("udp = \"127.0.0.1:{port}\""));
+    // The output line fast enough that its own budget (a 4800 baud line drops sentences that
+    // would wait on it, when a loaded machine delivers them in a bunch) is not what is tested.
+    let rig = rig_with_attitude_out(
+        "net-flood",
+        &format!("udp = \"127.0.0.1:{port}\""),
+        &format!("{SERIAL_OUT}baud = 115200\n"),
+    );
     let (_out, lines) = rig.output();
     let mut d = rig.daemon_listening();
     let mut gyro = gyro_only(&rig);
