@@ -1,0 +1,458 @@
+//! The engine task: owns the [`Engine`], the only place where sentences meet the correction.
+//!
+//! For each event (in timestamp order, see `input/mod.rs`) it asks the engine for the corrected
+//! heading, formats it once per output and pushes it into each output's queue without waiting,
+//! then hands the line to the raw-log writer (`try_send`: the disk never delays the heading).
+//! Nothing is emitted without a fresh gyro sentence, so a stale heading is never repeated; under
+//! `policy.startup = "silent"` nothing is emitted either until a correction exists (source
+//! `none` is suppressed).
+//!
+//! A one-second monotonic tick sends `WATCHDOG=1` (only while this loop really turns), offers the
+//! engine state to the state writer every `state.interval`, notices gyro silence (logged once),
+//! and writes a one-line status every minute. It also publishes a [`Snapshot`] for
+//! `gyrofix status` every tick and on transitions (emitting starts or stops, the source changes)
+//! through a `watch` channel: a replace, never a wait (see `status.rs`). An engine panic on some line is caught, counted and
+//! reported at a limited rate, so one bad line cannot stop the heading.
+
+use super::attitude_watch::{AttitudeWatch, Notice};
+use super::clock::Clock;
+use super::input::{Event, InputCounters};
+use super::limit::RateLimit;
+use super::notify::Notifier;
+use super::output::{OutputQueue, LINE_USE_NONE};
+use super::rawlog::RawLog;
+use super::state::StateWriter;
+use super::status::{
+    EngineSnapshot, InputSnapshot, ModelSnapshot, OutputSnapshot, RawLogSnapshot, Snapshot,
+};
+use super::Shutdown;
+use crate::config::{AttitudeFormat, Config, StartupPolicy};
+use crate::engine::{Corrected, Engine, OutputFormat, Source};
+use crate::sentence::format::SentenceBuf;
+use crate::time::{iso_string, Micros};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::{mpsc, watch};
+use tokio::time::{Instant, MissedTickBehavior};
+use tracing::{error, info, warn};
+
+/// Whether a corrected heading is emitted at all under the start-up policy. The replay and the
+/// tests use the same rule, so that they reproduce what the daemon wrote.
+pub fn emits(c: &Corrected, startup: StartupPolicy) -> bool {
+    !(startup == StartupPolicy::Silent && c.source == Source::None)
+}
+
+/// One output as the engine task sees it.
+pub struct OutputSlot {
+    pub name: String,
+    pub format: OutputFormat,
+    pub queue: Arc<OutputQueue>,
+}
+
+/// What the engine task is wired to: what `run_with` starts around it. The default is wired to
+/// nothing (no outputs, no writers, no status socket), for tests.
+pub struct Wiring {
+    pub outputs: Vec<OutputSlot>,
+    pub rawlog: Option<RawLog>,
+    pub state: Option<StateWriter>,
+    pub notifier: Notifier,
+    /// How often the status line is written.
+    pub status_interval: Duration,
+    /// Every emitted correction, for a scorer (`Edges::corrected`).
+    pub tap: Option<mpsc::Sender<Corrected>>,
+    /// Where snapshots for `gyrofix status` go (none: no status socket).
+    pub status_tx: Option<watch::Sender<Arc<Snapshot>>>,
+    /// The gyro's and the attitude line's ports, as the status shows them (empty: no such line).
+    pub ports: [String; 2],
+    /// The gyro's and the attitude line's input counters, shared with their input tasks.
+    pub counters: [Arc<InputCounters>; 2],
+}
+
+impl Default for Wiring {
+    fn default() -> Self {
+        Wiring {
+            outputs: Vec::new(),
+            rawlog: None,
+            state: None,
+            notifier: Notifier::new(false),
+            status_interval: Duration::from_secs(60),
+            tap: None,
+            status_tx: None,
+            ports: Default::default(),
+            counters: Default::default(),
+        }
+    }
+}
+
+pub struct EngineTask {
+    engine: Engine,
+    clock: Arc<dyn Clock>,
+    outputs: Vec<OutputSlot>,
+    rawlog: Option<RawLog>,
+    state: Option<StateWriter>,
+    notifier: Notifier,
+    startup: StartupPolicy,
+    /// `attitude.format`, named in the unused-attitude warning.
+    attitude_format: AttitudeFormat,
+    /// What the attitude lines looked like since the last accepted pair, by kind.
+    looks: Looks,
+    stale_after: Duration,
+    state_interval: Duration,
+    status_interval: Duration,
+    /// Attitude lines unused this long are warned about (`attitude.unused_warning`).
+    unused_warning: Duration,
+    /// Every emitted correction, for a scorer (`Edges::corrected`).
+    tap: Option<mpsc::Sender<Corrected>>,
+    gyro: Arc<InputCounters>,
+    attitude: Arc<InputCounters>,
+    panics: Arc<AtomicU64>,
+    /// Where snapshots for `gyrofix status` go (none: no status socket).
+    status_tx: Option<watch::Sender<Arc<Snapshot>>>,
+    /// The gyro's and the attitude line's ports, as the status shows them.
+    ports: [String; 2],
+    started: Instant,
+    /// Timestamp of the last event handled, for the GPS age between events.
+    last_t: Option<Micros>,
+    last_source: Option<Source>,
+    /// Whether headings go out, as of the last snapshot (for the status line).
+    emitting: bool,
+    /// A transition since the last snapshot: publish now rather than at the next tick.
+    dirty: bool,
+}
+
+impl EngineTask {
+    /// The task, wired; the status socket gets its first snapshot at once.
+    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>, wiring: Wiring) -> EngineTask {
+        let Wiring {
+            outputs,
+            rawlog,
+            state,
+            notifier,
+            status_interval,
+            tap,
+            status_tx,
+            ports,
+            counters: [gyro, attitude],
+        } = wiring;
+        let mut task = EngineTask {
+            engine,
+            clock,
+            outputs,
+            rawlog,
+            state,
+            notifier,
+            startup: cfg.policy.startup,
+            attitude_format: cfg.attitude.format,
+            looks: Looks::default(),
+            stale_after: cfg.policy.stale_after.0,
+            state_interval: cfg.state.interval.0.max(Duration::from_secs(1)),
+            status_interval,
+            unused_warning: cfg.attitude.unused_warning.0,
+            tap,
+            gyro,
+            attitude,
+            panics: Arc::default(),
+            status_tx,
+            ports,
+            started: Instant::now(),
+            last_t: None,
+            last_source: None,
+            emitting: false,
+            dirty: false,
+        };
+        task.publish(false);
+        task
+    }
+
+    /// Runs until shutdown (or until every input is gone); returns the engine for a last look.
+    pub async fn run(
+        mut self,
+        mut rx: mpsc::Receiver<Event>,
+        mut shutdown: Shutdown,
+    ) -> EngineTask {
+        let mut tick = tokio::time::interval(Duration::from_secs(1));
+        tick.set_missed_tick_behavior(MissedTickBehavior::Delay);
+        let mut last_state = Instant::now();
+        let mut last_status = Instant::now();
+        let mut last_gyro: Option<Instant> = None;
+        let mut emitting = false;
+        let mut panic_limit = RateLimit::new(Duration::from_secs(60));
+        let mut drop_limit = RateLimit::new(Duration::from_secs(60));
+        let mut attitude_watch =
+            AttitudeWatch::new(self.unused_warning, Instant::now(), &self.engine.stats());
+        loop {
+            tokio::select! {
+                // The tick first: it fires once a second and takes microseconds, and a flood of
+                // input can then never starve the watchdog.
+                biased;
+                _ = tick.tick() => {
+                    self.notifier.watchdog();
+                    if emitting && last_gyro.is_some_and(|t| t.elapsed() > self.stale_after) {
+                        warn!(stale_after_s = self.stale_after.as_secs_f64(), "no fresh gyro heading: output stopped (never repeats a stale heading)");
+                        emitting = false;
+                        self.dirty = true;
+                        self.notifier.status("no fresh gyro heading: output stopped");
+                    }
+                    if last_state.elapsed() >= self.state_interval {
+                        last_state = Instant::now();
+                        self.save_state(None).await;
+                    }
+                    if last_status.elapsed() >= self.status_interval {
+                        last_status = Instant::now();
+                        self.log_status(emitting);
+                    }
+                    self.watch_attitude(&mut attitude_watch);
+                    self.publish(emitting);
+                }
+                ev = rx.recv() => match ev {
+                    Some(ev) => {
+                        let arrived = ev.arrived;
+                        if self.handle(ev, &mut panic_limit, &mut drop_limit) {
+                            last_gyro = Some(arrived);
+                            if !emitting {
+                                if self.uncorrected_now(true) {
+                                    warn!("gyro heading: emitting UNCORRECTED (pass-through: no correction yet)");
+                                } else {
+                                    info!("gyro heading: emitting");
+                                }
+                                emitting = true;
+                                self.dirty = true;
+                                self.notifier.status("emitting the corrected heading");
+                            }
+                        }
+                        if self.dirty {
+                            self.publish(emitting);
+                        }
+                    }
+                    None => break,
+                },
+                _ = shutdown.wait() => break,
+            }
+        }
+        // What the inputs stamped before the shutdown still goes to the log and the engine.
+        while let Ok(ev) = rx.try_recv() {
+            self.handle(ev, &mut panic_limit, &mut drop_limit);
+        }
+        self
+    }
+
+    /// One event. Returns true when a corrected heading was emitted.
+    fn handle(
+        &mut self,
+        ev: Event,
+        panic_limit: &mut RateLimit,
+        drop_limit: &mut RateLimit,
+    ) -> bool {
+        let Event {
+            t,
+            input,
+            line,
+            arrived,
+        } = ev;
+        self.last_t = Some(t);
+        if input == crate::engine::Input::Attitude {
+            self.looks.count(&line);
+        }
+        let engine = &mut self.engine;
+        let out = match catch_unwind(AssertUnwindSafe(|| engine.handle(t, input, &line))) {
+            Ok(c) => c,
+            Err(p) => {
+                self.panics.fetch_add(1, Relaxed);
+                if let Some(n) = panic_limit.check() {
+                    error!(?input, line = %String::from_utf8_lossy(&line), panic = panic_message(&p), suppressed = n, "engine panicked on a line; line skipped");
+                }
+                None
+            }
+        };
+        let mut emitted = false;
+        if let Some(c) = out {
+            if self.last_source != Some(c.source) {
+                // The start is `none`: a first sentence without a correction is no change.
+                let was = self.last_source.unwrap_or(Source::None);
+                if was != c.source {
+                    self.log_source_change(was, &c);
+                }
+                self.last_source = Some(c.source);
+                self.dirty = true;
+            }
+            if emits(&c, self.startup) {
+                emitted = true;
+                if let Some(t) = &self.tap {
+                    let _ = t.try_send(c);
+                }
+                let mut buf = SentenceBuf::default();
+                for o in &self.outputs {
+                    let ok =
+                        catch_unwind(AssertUnwindSafe(|| c.format(&o.format, &mut buf))).is_ok();
+                    if !ok || buf.is_empty() {
+                        self.panics.fetch_add(1, Relaxed);
+                        continue;
+                    }
+                    if !o.queue.push_arrived(buf, arrived) {
+                        if let Some(n) = drop_limit.check() {
+                            warn!(output = %o.name, suppressed = n, "output queue full: oldest sentence dropped");
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(r) = &self.rawlog {
+            r.submit(t, input, line);
+        }
+        emitted
+    }
+
+    /// One journal line for a change of the correction's source, with the correction and its
+    /// uncertainty: what the ADCP gets from now on.
+    fn log_source_change(&self, was: Source, c: &Corrected) {
+        let (from, to) = (was.as_str(), c.source.as_str());
+        if c.source == Source::None {
+            let what = match self.startup {
+                StartupPolicy::PassThrough => {
+                    "the gyro heading goes out UNCORRECTED (pass-through)"
+                }
+                StartupPolicy::Silent => "nothing goes out (startup = silent)",
+            };
+            warn!(from, to, "source {from} -> {to}: no correction; {what}");
+        } else {
+            info!(
+                from,
+                to,
+                correction = c.correction,
+                uncertainty = c.uncertainty,
+                "source {from} -> {to}: correction {:+.3}° ± {:.3}°",
+                c.correction,
+                c.uncertainty
+            );
+        }
+    }
+
+    /// True when what goes out now is the gyro's own heading: emitting, no correction, and the
+    /// start-up policy passes it through.
+    fn uncorrected_now(&self, emitting: bool) -> bool {
+        emitting
+            && self.startup == StartupPolicy::PassThrough
+            && self.source_now() == Some(Source::None)
+    }
+
+    /// The source as it is now (see [`Engine::source_at`]); `None` when the engine panicked.
+    fn source_now(&self) -> Option<Source> {
+        let now = self.clock.utc();
+        catch_unwind(AssertUnwindSafe(|| self.engine.source_at(now))).ok()
+    }
+
+    /// What the correction comes from now, in words, for the unused-attitude warning.
+    fn source_words(&self) -> String {
+        match self.source_now() {
+            Some(Source::Gps) => "the GPS".into(),
+            Some(Source::Estimator) => "the estimator (the last GPS value carried on)".into(),
+            Some(Source::Model) => "the model".into(),
+            Some(Source::None) => match self.startup {
+                StartupPolicy::PassThrough => {
+                    "nowhere: there is none, and the gyro heading goes out UNCORRECTED".into()
+                }
+                StartupPolicy::Silent => {
+                    "nowhere: there is none, and nothing goes out (startup = silent)".into()
+                }
+            },
+            None => "an engine that panicked".into(),
+        }
+    }
+
+    /// Says once when attitude lines keep coming and none is used, and once when they are again.
+    fn watch_attitude(&mut self, watch: &mut AttitudeWatch) {
+        let Ok(stats) = catch_unwind(AssertUnwindSafe(|| self.engine.stats())) else {
+            return;
+        };
+        if stats.pairs_accepted != self.looks.pairs_accepted {
+            self.looks = Looks {
+                pairs_accepted: stats.pairs_accepted,
+                ..Looks::default()
+            };
+        }
+        match watch.check(Instant::now(), &stats) {
+            Some(Notice::Unused {
+                quiet,
+                lines,
+                records,
+                reasons,
+            }) => {
+                let format = format!("{:?}", self.attitude_format).to_lowercase();
+                let looks = self.looks.most();
+                let mismatch = match looks {
+                    Some(k) if !k.fits(self.attitude_format) => format!(
+                        "; the lines look like {} but attitude.format is \"{format}\"",
+                        k.words()
+                    ),
+                    _ => String::new(),
+                };
+                warn!(
+                    for_s = (quiet.as_secs_f64() * 10.0).round() / 10.0,
+                    lines,
+                    records,
+                    what_became_of_them = %Notice::reasons_text(records, &reasons),
+                    looks_like = looks.map_or("nothing parsable", |k| k.words()),
+                    format = %format,
+                    "attitude lines arriving but none used: the correction comes from {}{mismatch}",
+                    self.source_words()
+                )
+            }
+            Some(Notice::Used { after }) => info!(
+                after_s = (after.as_secs_f64() * 10.0).round() / 10.0,
+                "attitude used again: the correction comes from the GPS"
+            ),
+            None => {}
+        }
+    }
+
+    /// Hands a snapshot to the state writer. The last one (at shutdown) is waited for, at most
+    /// `last` of real time; returns false if it did not reach the disk by then.
+    pub async fn save_state(&self, last: Option<Duration>) -> bool {
+        let Some(w) = &self.state else { return true };
+        let now = self.clock.utc();
+        let s = match catch_unwind(AssertUnwindSafe(|| self.engine.state(now))) {
+            Ok(s) => s,
+            Err(p) => {
+                error!(
+                    panic = panic_message(&p),
+                    "engine state() panicked: state not saved"
+                );
+                return false;
+            }
+        };
+        match last {
+            Some(deadline) => {
+                let saved = w.save_and_stop(s, deadline).await;
+                if saved {
+                    let path = w.path().display();
+                    info!(path = %path, "state saved to {path}");
+                }
+                saved
+            }
+            None => {
+                w.offer(s);
+                true
+            }
+        }
+    }
+}
+
+fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "?".into()
+    }
+}
+
+mod looks;
+mod snapshot;
+
+use looks::Looks;
+
+#[cfg(test)]
+mod tests;
