@@ -5,29 +5,12 @@
 //! The tests run as root (here and in CI): the places refused are ones no user can write (/proc,
 //! a path under a regular file, a directory that does not exist), not ones only root may.
 
+mod common;
+
+use common::Scratch;
+
 use std::path::{Path, PathBuf};
 use std::process::Output;
-
-/// A scratch directory of its own for each test, removed at the end.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Scratch {
-        let d = std::env::temp_dir().join(format!("gyrofix-check-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
-    }
-    fn path(&self, p: &str) -> PathBuf {
-        self.0.join(p)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// A configuration that passes (a gyro port that is a character device, an attitude port, the
 /// log and state under `dir`, no status socket) with `extra` appended.

@@ -5,6 +5,10 @@
 //! file and a clock step back are read as in gyrofix's own logs. Sample lines follow each
 //! format's description (and UHDAS's file naming) in docs/formats.md.
 
+mod common;
+
+use common::Scratch;
+
 use gyrofix::time::{civil_from_days, days_from_civil, parse_iso, Micros, MICROS_PER_DAY};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -18,34 +22,13 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-struct Scratch(PathBuf);
-
 impl Scratch {
-    fn new(name: &str) -> Scratch {
-        let d = std::env::temp_dir().join(format!("gyrofix-formats-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
     /// Writes `name` with each (time, sentence) of the NBP1406 file `from` through `f`.
     fn rewrite(&self, name: &str, from: &str, f: impl Fn(Micros, &str) -> String) -> PathBuf {
         let out: String = lines(from).iter().map(|(t, s)| f(*t, s)).collect();
         let p = self.path(name);
         std::fs::write(&p, out).unwrap();
         p
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
     }
 }
 
