@@ -1,5 +1,6 @@
 //! The daemon's start-up, told in its own words.
 
+use super::restore::restored_words;
 use super::*;
 use crate::engine::model::{ErrorModel, Form};
 use crate::engine::{Anchor, EngineState, Source, STATE_VERSION};
