@@ -12,6 +12,8 @@
 //! gyro and a 10 Hz Ashtech receiver with GGA/VTG once a second) and written to the target
 //! directory once; `REPLAY_FORMAT=usap|scs|uhdas|plain` writes it in that time format instead
 //! of ISO 8601 (plain: with a ZDA once a second in each file), the sentences the same.
+//! `REPLAY_STAGES=0` leaves out the stages alone (`scripts/bench-formats.sh` times a 30-day
+//! cruise in each format that way).
 
 use gyrofix::config::Config;
 use gyrofix::engine::{Corrected, Engine, Input};
@@ -179,7 +181,9 @@ fn main() {
         peak_rss_kib().unwrap_or(0)
     );
 
-    stages(&g, &a);
+    if std::env::var("REPLAY_STAGES").as_deref() != Ok("0") {
+        stages(&g, &a);
+    }
 }
 
 /// Each stage of the replay alone, on one core: reading and merging the lines, parsing them,
