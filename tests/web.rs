@@ -185,6 +185,16 @@ fn the_api_says_what_status_json_says_and_nothing_changes_the_daemon() {
         (p["correction"].as_f64().unwrap() - TRUE_CORRECTION).abs() < 0.2,
         "{p}"
     );
+    // The live Fig. 4 carries the engine's good steps (2 s here): the robust mean a-ghdg the
+    // feeder's GPS and gyro make, at the gyro's heading (100° ± 5° of yaw).
+    let steps = v["steps"].as_array().unwrap();
+    assert!(steps.len() >= 2, "{v}");
+    for s in steps {
+        let c = s["correction"].as_f64().unwrap();
+        let h = s["heading"].as_f64().unwrap();
+        assert!((c - TRUE_CORRECTION).abs() < 0.1, "{s}");
+        assert!((94.9..=105.1).contains(&h), "{s}");
+    }
     let future = get(addr, "/api/series?since=4102444800");
     let v: serde_json::Value = serde_json::from_slice(&future.body).unwrap();
     assert_eq!(v["points"].as_array().unwrap().len(), 0);

@@ -65,7 +65,7 @@ use restore::restored_engine;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::signal::unix::{signal, Signal, SignalKind};
-use tokio::sync::watch;
+use tokio::sync::{mpsc, watch};
 use tracing::{error, info, warn};
 
 /// Events stamped but not yet handled by the engine task before inputs start dropping.
@@ -294,18 +294,19 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
     let (status_tx, status_server) = bind_status(cfg).unzip();
     // The web page (src/web): the same snapshots (a channel of their own without a status
     // socket), and a tap of the corrected headings.
-    let (status_tx, corrected, web_feeds) = if cfg.web.listen.is_empty() {
-        (status_tx, corrected, None)
+    let (status_tx, corrected, steps, web_feeds) = if cfg.web.listen.is_empty() {
+        (status_tx, corrected, None, None)
     } else {
         let tx = status_tx.unwrap_or_else(|| watch::channel(Arc::default()).0);
         let (tap, rows) = crate::web::tap(corrected);
+        let (steps_tx, steps) = mpsc::channel(crate::web::STEP_QUEUE);
         let feeds = crate::web::Feeds {
             snapshots: tx.subscribe(),
             rows,
             clock: clock.clone(),
-            step: cfg.correction.step.0,
+            steps,
         };
-        (Some(tx), Some(tap), Some(feeds))
+        (Some(tx), Some(tap), Some(steps_tx), Some(feeds))
     };
     let task = EngineTask::new(
         cfg,
@@ -327,6 +328,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
             notifier: notifier.clone(),
             status_interval,
             tap: corrected,
+            steps,
             status_tx,
             ports: inputs.each_ref().map(|(_, _, source, _)| match source {
                 Some(InputSource::Serial { path, .. }) => path.display().to_string(),

@@ -33,13 +33,13 @@ pub mod view;
 use crate::daemon::clock::Clock;
 use crate::daemon::status::Snapshot;
 use crate::daemon::Shutdown;
-use crate::engine::Corrected;
+use crate::engine::{Corrected, StepRecord};
 use bytes::Bytes;
 use http_body::{Frame, SizeHint};
 use hyper::header::{HeaderValue, ALLOW, CACHE_CONTROL, CONTENT_TYPE};
 use hyper::{Method, Request, Response, StatusCode};
 use hyper_util::rt::{TokioIo, TokioTimer};
-use series::{Sampler, Series};
+use series::{Point, Sampler, Series, Step};
 use std::collections::HashMap;
 use std::convert::Infallible;
 use std::net::SocketAddr;
@@ -73,6 +73,8 @@ pub const EVENT_LIFETIME: Duration = Duration::from_secs(3600);
 pub const SEND_BUFFER: usize = 64 * 1024;
 /// Corrected headings the tap holds for the sampler (a second of 20 Hz is 20).
 pub const TAP_QUEUE: usize = 1024;
+/// Good GPS steps waiting for the sampler (one a minute by default; a tick offers a few).
+pub const STEP_QUEUE: usize = 64;
 /// Windows the page offers, hours.
 pub const WINDOWS: [u32; 2] = [6, 24];
 
@@ -112,8 +114,8 @@ pub struct Feeds {
     /// The tap of corrected headings ([`tap`]).
     pub rows: mpsc::Receiver<Corrected>,
     pub clock: Arc<dyn Clock>,
-    /// `[correction] step`: the length of a GPS step on the live Fig. 4.
-    pub step: Duration,
+    /// The good GPS steps the engine closes, for the live Fig. 4.
+    pub steps: mpsc::Receiver<StepRecord>,
 }
 
 /// The web server. Binds now (so a failure is reported at start), serves in [`Server::run`].
@@ -155,7 +157,7 @@ impl Server {
             snapshots,
             rows,
             clock,
-            step,
+            steps,
         } = feeds;
         let shared = Arc::new(Shared {
             snapshots,
@@ -166,17 +168,17 @@ impl Server {
             latest: Mutex::new(Bytes::new()),
             last_change: Mutex::new(Instant::now()),
             plots: Mutex::new(HashMap::new()),
+            scratch: Mutex::new(Scratch {
+                points: Vec::with_capacity(series::COLUMNS + 1),
+                steps: Vec::with_capacity(series::STEPS),
+            }),
             connections: AtomicUsize::new(0),
             dropped_slow: AtomicU64::new(0),
             refused: AtomicU64::new(0),
         });
+        warm_up(&shared);
         let feed = tokio::spawn(feed(shared.clone(), shutdown.clone()));
-        let sampler = tokio::spawn(sample(
-            shared.clone(),
-            rows,
-            step.as_secs().max(1),
-            shutdown.clone(),
-        ));
+        let sampler = tokio::spawn(sample(shared.clone(), rows, steps, shutdown.clone()));
         let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
         loop {
             let conn = tokio::select! {
@@ -237,6 +239,8 @@ struct Shared {
     last_change: Mutex<Instant>,
     /// (plot, hours) → (generation, SVG).
     plots: Mutex<PlotCache>,
+    /// Reused by every drawing (one at a time, on the web thread).
+    scratch: Mutex<Scratch>,
     connections: AtomicUsize,
     dropped_slow: AtomicU64,
     refused: AtomicU64,
@@ -319,14 +323,15 @@ fn publish(shared: &Shared, age_s: f64) {
     });
 }
 
-/// Keeps the plotted series: each corrected heading into the open bucket, each second a tick.
+/// Keeps the plotted series: each corrected heading into the open bucket, each second a tick,
+/// each good GPS step of the engine onto the live Fig. 4.
 async fn sample(
     shared: Arc<Shared>,
     mut rows: mpsc::Receiver<Corrected>,
-    step_s: u64,
+    mut steps: mpsc::Receiver<StepRecord>,
     mut shutdown: Shutdown,
 ) {
-    let mut sampler = Sampler::new(step_s);
+    let mut sampler = Sampler::default();
     let mut tick = tokio::time::interval(Duration::from_secs(1));
     tick.set_missed_tick_behavior(MissedTickBehavior::Delay);
     tick.tick().await;
@@ -347,6 +352,11 @@ async fn sample(
                 Some(c) => sampler.add(&c),
                 None => open = false,
             },
+            Some(r) = steps.recv() => {
+                if let (Some(step), Ok(mut s)) = (Step::from_record(&r), shared.series.lock()) {
+                    s.push_step(step);
+                }
+            }
         }
     }
 }
@@ -577,32 +587,81 @@ async fn plot_svg(shared: &Arc<Shared>, name: &'static str, hours: u32) -> Respo
     }
     let s = shared.clone();
     let drawn = heavy(move || {
-        let now = s.clock.utc() as f64 / 1e6;
-        let t0 = now - hours as f64 * 3600.0;
-        let (points, steps) = match s.series.lock() {
-            Ok(series) => series.since(t0),
-            Err(_) => Default::default(),
-        };
-        // A daemon up for less than the window: the axis starts at its first point (ten
-        // minutes at least), not hours of nothing before it.
-        let first = points.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
-        let t0 = t0.max((first - series::BUCKET_S as f64).min(now - 600.0));
-        let snap = s.snapshots.borrow().clone();
-        let m = &snap.model;
-        let input = plot::Input {
-            points: &points,
-            steps: &steps,
-            t0,
-            t1: now,
-            model: plot::model(&m.form, m.theta_m, m.theta_i),
-        };
-        let svg = Bytes::from(plot::draw(name, &input).unwrap_or_default());
+        let svg = draw(&s, name, hours);
         if let Ok(mut p) = s.plots.lock() {
             p.insert((name, hours), (generation, svg.clone()));
         }
         svg
     });
     reply(StatusCode::OK, SVG, drawn)
+}
+
+/// Draws plot `name` over the last `hours`, from the window's points merged into at most
+/// [`series::COLUMNS`] columns (in the scratch buffers, reused from draw to draw).
+fn draw(s: &Shared, name: &'static str, hours: u32) -> Bytes {
+    let now = s.clock.utc() as f64 / 1e6;
+    let window = hours as f64 * 3600.0;
+    let t0 = now - window;
+    let Ok(mut scratch) = s.scratch.lock() else {
+        return Bytes::new();
+    };
+    let Scratch { points, steps } = &mut *scratch;
+    let step_s = match s.series.lock() {
+        Ok(series) => {
+            if name == "fig4" {
+                points.clear();
+                series.steps_since(t0, steps);
+                series::BUCKET_S as f64
+            } else {
+                steps.clear();
+                series.columns(t0, window / series::COLUMNS as f64, points)
+            }
+        }
+        Err(_) => return Bytes::new(),
+    };
+    // A daemon up for less than the window: the axis starts at its first point (ten minutes
+    // at least), not hours of nothing before it.
+    let first = points.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
+    let t0 = if name == "fig4" {
+        t0
+    } else {
+        t0.max((first - step_s).min(now - 600.0))
+    };
+    let snap = s.snapshots.borrow().clone();
+    let m = &snap.model;
+    let input = plot::Input {
+        points,
+        step_s,
+        steps,
+        t0,
+        t1: now,
+        model: plot::model(&m.form, m.theta_m, m.theta_i),
+    };
+    Bytes::from(plot::draw(name, &input).unwrap_or_default())
+}
+
+/// Draws every plot once from the busiest series the ring can hold, then empties the ring and
+/// the cache: the ring's pages and the largest drawings are behind the server before the
+/// first page asks, so that its memory is flat from then on.
+fn warm_up(s: &Shared) {
+    let now = s.clock.utc() as f64 / 1e6;
+    if let Ok(mut series) = s.series.lock() {
+        series.fill_busiest(now);
+    }
+    for name in plot::NAMES {
+        for h in WINDOWS {
+            std::hint::black_box(draw(s, name, h));
+        }
+    }
+    if let Ok(mut series) = s.series.lock() {
+        series.clear();
+    }
+}
+
+/// The buffers a drawing gathers its points and steps in.
+struct Scratch {
+    points: Vec<Point>,
+    steps: Vec<Step>,
 }
 
 /// `/api/series?since=UNIX_SECONDS` (or `hours=6|24`; default the last 6 h).

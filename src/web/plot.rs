@@ -3,7 +3,7 @@
 //! `gyrofix report`. Each is drawn at most once per new point and window, and served from a
 //! cache to every client (see `mod.rs`).
 
-use super::series::{Point, Step, BUCKET_S};
+use super::series::{Point, Step};
 use crate::engine::model::{ErrorModel, Form};
 use crate::engine::Source;
 use crate::report::source_colour;
@@ -20,7 +20,9 @@ const NO_HEADING_FILL: &str = "#e0e0e0";
 
 /// Everything one drawing needs.
 pub struct Input<'a> {
+    /// The window's points, merged into columns (`Series::columns`) `step_s` seconds wide.
     pub points: &'a [Point],
+    pub step_s: f64,
     pub steps: &'a [Step],
     /// The window, Unix seconds.
     pub t0: f64,
@@ -68,13 +70,15 @@ fn time_axes(i: &Input, ymin: f64, ymax: f64) -> Axes {
 
 fn hours(i: &Input) -> String {
     let span = crate::cli::status::duration((i.t1 - i.t0).round());
-    format!("UTC, the last {span}, one point per {BUCKET_S} s")
+    let step = crate::cli::status::duration(i.step_s.round());
+    format!("UTC, the last {span}, one point per {step}")
 }
 
 /// Runs of consecutive points with a value, broken where a point has none or the value jumps
 /// by more than `wrap` (a heading across north).
 fn runs(
     pts: &[Point],
+    step_s: f64,
     ax: &Axes,
     v: impl Fn(&Point) -> Option<f64>,
     wrap: f64,
@@ -89,9 +93,8 @@ fn runs(
             continue;
         };
         // A gap in time (the daemon restarted, the clock stepped) breaks the line too.
-        let broken = last.is_some_and(|(t, ly)| {
-            (y - ly).abs() > wrap || p.t - t > 2.5 * BUCKET_S as f64 || p.t < t
-        });
+        let broken =
+            last.is_some_and(|(t, ly)| (y - ly).abs() > wrap || p.t - t > 2.5 * step_s || p.t < t);
         if broken {
             out.push(std::mem::take(&mut cur));
         }
@@ -104,8 +107,8 @@ fn runs(
 }
 
 /// Shades the buckets with no GPS in the correction (and, greyer, those with no heading).
-fn shade_gaps(svg: &mut Svg, ax: &Axes, pts: &[Point]) {
-    let wpx = ax.px(BUCKET_S as f64 * 1e6) - ax.px(0.0);
+fn shade_gaps(svg: &mut Svg, ax: &Axes, pts: &[Point], step_s: f64) {
+    let wpx = ax.px(step_s * 1e6) - ax.px(0.0);
     for p in pts {
         let fill = if p.n == 0 {
             NO_HEADING_FILL
@@ -144,11 +147,11 @@ fn heading(i: &Input) -> String {
         "heading (° true)",
     );
     ax.marks(&mut svg);
-    shade_gaps(&mut svg, &ax, i.points);
-    for r in runs(i.points, &ax, |p| p.gyro, 180.0) {
+    shade_gaps(&mut svg, &ax, i.points, i.step_s);
+    for r in runs(i.points, i.step_s, &ax, |p| p.gyro, 180.0) {
         svg.polyline(&r, "#999999", 1.5, "");
     }
-    for r in runs(i.points, &ax, |p| p.corrected, 180.0) {
+    for r in runs(i.points, i.step_s, &ax, |p| p.corrected, 180.0) {
         svg.polyline(&r, "#1f77b4", 1.5, "");
     }
     svg.end_marks();
@@ -195,7 +198,7 @@ fn correction(i: &Input) -> String {
         "correction (°)",
     );
     ax.marks(&mut svg);
-    shade_gaps(&mut svg, &ax, i.points);
+    shade_gaps(&mut svg, &ax, i.points, i.step_s);
     // The ±1 σ band, one polygon per run.
     let band = |p: &Point| p.correction.zip(p.uncertainty);
     let mut run: Vec<&Point> = Vec::new();
@@ -216,7 +219,7 @@ fn correction(i: &Input) -> String {
         if band(p).is_none()
             || run
                 .last()
-                .is_some_and(|q| p.t - q.t > 2.5 * BUCKET_S as f64 || p.t < q.t)
+                .is_some_and(|q| p.t - q.t > 2.5 * i.step_s || p.t < q.t)
         {
             flush(&mut svg, &mut run);
         }
@@ -229,6 +232,7 @@ fn correction(i: &Input) -> String {
         let name = src.as_str();
         for r in runs(
             i.points,
+            i.step_s,
             &ax,
             |p| p.correction.filter(|_| p.source == name),
             f64::INFINITY,
@@ -364,6 +368,7 @@ fn rates(i: &Input) -> String {
     for (colour, v) in [("#1f77b4", 0usize), ("#d62728", 1)] {
         for r in runs(
             i.points,
+            i.step_s,
             &ax,
             |p| if v == 0 { p.gyro_rate } else { p.attitude_rate },
             f64::INFINITY,
@@ -413,6 +418,7 @@ mod tests {
         for (p, s, m) in [(&pts[..], &steps[..], m), (&[][..], &[][..], None)] {
             let i = Input {
                 points: p,
+                step_s: 10.0,
                 steps: s,
                 t0: 1000.0,
                 t1: 4600.0,
@@ -430,6 +436,7 @@ mod tests {
             "../etc/passwd",
             &Input {
                 points: &[],
+                step_s: 10.0,
                 steps: &[],
                 t0: 0.0,
                 t1: 1.0,

@@ -1,14 +1,15 @@
 //! What the page plots: a bounded ring of 10-second points over the last 24 hours, and the
 //! GPS steps of the live Fig. 4, fed by the sampler task from a tap of the corrected headings
-//! (one `try_send` per heading from the engine task: a full tap drops, never waits) and from the
-//! snapshots (the input lines' counts, the GPS age).
+//! (one `try_send` per heading from the engine task: a full tap drops, never waits), from the
+//! snapshots (the input lines' counts, the GPS age), and from the engine's own good steps (the
+//! ones its fit takes, offered once a second).
 //!
 //! Memory: [`POINTS`] points and [`STEPS`] steps, allocated in full at start, so it stays flat
 //! however long the daemon runs (1.6 MB together, its pages touched as the ring fills; see
 //! [`Series::bytes`]).
 
 use crate::daemon::status::Snapshot;
-use crate::engine::{Corrected, Source};
+use crate::engine::{Corrected, Source, StepRecord};
 use crate::report::series::source_index;
 use crate::time::Micros;
 use serde::Serialize;
@@ -54,8 +55,8 @@ pub struct Point {
     pub attitude_rate: Option<f64>,
 }
 
-/// A step of `[correction] step` whose every correction came from the GPS: its mean
-/// correction at its mean gyro heading, a point of the live Fig. 4.
+/// A good GPS step of the engine (`[correction] step`): the robust mean a-ghdg of its pairs at
+/// their mean gyro heading, a point of the live Fig. 4, as `gyrofix fit` sees it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Step {
     /// Its end, Unix seconds.
@@ -80,6 +81,17 @@ impl Default for Series {
             steps: VecDeque::with_capacity(STEPS),
             generation: 0,
         }
+    }
+}
+
+impl Step {
+    /// The engine's step, when it is a good one (it has a robust mean and a heading).
+    pub fn from_record(r: &StepRecord) -> Option<Step> {
+        Some(Step {
+            t: r.end as f64 / 1e6,
+            heading: r.pair_heading?,
+            correction: r.observed?,
+        })
     }
 }
 
@@ -117,10 +129,178 @@ impl Series {
         )
     }
 
+    /// The points from `t0` on, merged into columns of at least `width_s` seconds (a whole
+    /// number of buckets) for a plot: a plot [`COLUMNS`] wide then draws the same amount
+    /// however long its window, so its memory and time do not grow with the window. Written
+    /// into `out` (cleared first); returns the columns' width, seconds. Columns start on whole
+    /// multiples of the width, so a redraw merges the same buckets.
+    pub fn columns(&self, t0: f64, width_s: f64, out: &mut Vec<Point>) -> f64 {
+        out.clear();
+        let per = (width_s / BUCKET_S as f64).ceil().max(1.0);
+        let w = per * BUCKET_S as f64;
+        let mut acc = Column::default();
+        let mut key = None;
+        for p in self.points.iter().filter(|p| p.t >= t0) {
+            // The bucket's end is its `t`: the column of its start.
+            let k = ((p.t - BUCKET_S as f64) / w).floor() as i64;
+            if key.is_some_and(|q| q != k) {
+                out.push(acc.point());
+                acc = Column::default();
+            }
+            key = Some(k);
+            acc.add(p);
+        }
+        if key.is_some() {
+            out.push(acc.point());
+        }
+        w
+    }
+
+    /// The steps from `t0` on, into `out` (cleared first).
+    pub fn steps_since(&self, t0: f64, out: &mut Vec<Step>) {
+        out.clear();
+        out.extend(self.steps.iter().filter(|s| s.t >= t0).copied());
+    }
+
+    /// Fills the ring with the busiest day it can hold, ending at `now` (Unix seconds): every
+    /// point with values, the source changing at every point, a gap every third, and the full
+    /// count of steps. The server draws every plot from it once at start, then [`Series::clear`]s
+    /// it: the ring's pages and the largest drawings are then behind it, and its memory does
+    /// not grow as the real series fills.
+    pub fn fill_busiest(&mut self, now: f64) {
+        self.clear();
+        for k in 0..POINTS {
+            let t = now - (POINTS - k) as f64 * BUCKET_S as f64;
+            let x = k as f64;
+            self.points.push_back(Point {
+                t,
+                n: if k % 3 == 0 { 0 } else { 200 },
+                gyro: Some((x * 7.3) % 360.0),
+                corrected: Some((x * 7.3 + 181.0) % 360.0),
+                correction: Some((x * 0.37).sin() * 3.0),
+                correction_min: Some(-3.5),
+                correction_max: Some(3.5),
+                uncertainty: Some(0.5 + (x * 0.11).cos().abs()),
+                source: SOURCE_NAMES[k % 4],
+                gps_share: (k % 2) as f64,
+                emitting: k % 5 != 0,
+                gps_age_s: Some(x),
+                gyro_rate: Some(20.0 + (x * 0.3).sin()),
+                attitude_rate: Some(10.0 + (x * 0.2).cos()),
+            });
+        }
+        for k in 0..STEPS {
+            self.steps.push_back(Step {
+                t: now - (STEPS - k) as f64 * 60.0,
+                heading: (k as f64 * 11.7) % 360.0,
+                correction: (k as f64 * 0.21).sin() * 3.0,
+            });
+        }
+    }
+
+    /// Empties the ring, keeping its memory.
+    pub fn clear(&mut self) {
+        self.points.clear();
+        self.steps.clear();
+    }
+
     /// The memory the ring holds, bytes (its capacity, which it never grows past).
     pub fn bytes(&self) -> usize {
         self.points.capacity() * std::mem::size_of::<Point>()
             + self.steps.capacity() * std::mem::size_of::<Step>()
+    }
+}
+
+/// Columns a plot draws at most: about one per pixel of its width.
+pub const COLUMNS: usize = 720;
+
+/// Sums over the points of one column.
+#[derive(Default)]
+struct Column {
+    last: Point,
+    n: u32,
+    gyro: (f64, f64),
+    corrected: (f64, f64),
+    correction: (f64, u32),
+    min: Option<f64>,
+    max: Option<f64>,
+    uncertainty: (f64, u32),
+    gps: f64,
+    by_source: [u32; 4],
+    emitting: bool,
+    rates: [(f64, u32); 2],
+    points: u32,
+}
+
+impl Column {
+    fn add(&mut self, p: &Point) {
+        let w = p.n as f64;
+        if self.points == 0 {
+            self.emitting = true;
+        }
+        self.points += 1;
+        self.last = *p;
+        self.n += p.n;
+        for (sum, v) in [(&mut self.gyro, p.gyro), (&mut self.corrected, p.corrected)] {
+            if let Some(v) = v {
+                let (s, c) = unit(v);
+                sum.0 += w * s;
+                sum.1 += w * c;
+            }
+        }
+        for (sum, v) in [
+            (&mut self.correction, p.correction),
+            (&mut self.uncertainty, p.uncertainty),
+        ] {
+            if let Some(v) = v {
+                sum.0 += w * v;
+                sum.1 += p.n;
+            }
+        }
+        self.min = opt_fold(self.min, p.correction_min, f64::min);
+        self.max = opt_fold(self.max, p.correction_max, f64::max);
+        self.gps += w * p.gps_share;
+        if let Some(i) = SOURCE_NAMES.iter().position(|s| *s == p.source) {
+            self.by_source[i] += p.n;
+        }
+        self.emitting &= p.emitting;
+        for (sum, v) in self.rates.iter_mut().zip([p.gyro_rate, p.attitude_rate]) {
+            if let Some(v) = v {
+                sum.0 += v;
+                sum.1 += 1;
+            }
+        }
+    }
+
+    fn point(&self) -> Point {
+        let mean = |(s, n): (f64, u32)| (n > 0).then(|| s / n as f64);
+        let main = (0..4)
+            .max_by_key(|&i| (self.by_source[i], 4 - i))
+            .unwrap_or(3);
+        let some = self.n > 0;
+        Point {
+            t: self.last.t,
+            n: self.n,
+            gyro: circular(self.gyro).filter(|_| some),
+            corrected: circular(self.corrected).filter(|_| some),
+            correction: mean(self.correction),
+            correction_min: self.min,
+            correction_max: self.max,
+            uncertainty: mean(self.uncertainty),
+            source: if some { SOURCE_NAMES[main] } else { "none" },
+            gps_share: if some { self.gps / self.n as f64 } else { 0.0 },
+            emitting: self.emitting,
+            gps_age_s: self.last.gps_age_s,
+            gyro_rate: mean(self.rates[0]),
+            attitude_rate: mean(self.rates[1]),
+        }
+    }
+}
+
+fn opt_fold(a: Option<f64>, b: Option<f64>, f: fn(f64, f64) -> f64) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(f(a, b)),
+        (a, b) => a.or(b),
     }
 }
 
@@ -201,25 +381,12 @@ impl Acc {
             ..Point::default()
         }
     }
-
-    /// A step of the live Fig. 4: only when every correction in it came from the GPS.
-    pub fn step(&self, t: f64) -> Option<Step> {
-        let all_gps = self.n > 0 && self.by_source[source_index(Source::Gps)] == self.n;
-        all_gps.then(|| Step {
-            t,
-            heading: circular(self.gyro).unwrap_or(0.0),
-            correction: self.correction / self.n as f64,
-        })
-    }
 }
 
-/// Closes buckets and steps: the sampler task's state between ticks.
+/// Closes buckets: the sampler task's state between ticks.
 #[derive(Debug)]
 pub struct Sampler {
     bucket: Acc,
-    step: Acc,
-    /// Seconds a step lasts (`[correction] step`, at least 1).
-    step_s: u64,
     ticks: u64,
     /// Emitting at every tick of the bucket so far.
     emitting: bool,
@@ -227,35 +394,28 @@ pub struct Sampler {
     last_lines: Option<([Option<u64>; 2], u64)>,
 }
 
-impl Sampler {
-    pub fn new(step_s: u64) -> Sampler {
+impl Default for Sampler {
+    fn default() -> Sampler {
         Sampler {
             bucket: Acc::default(),
-            step: Acc::default(),
-            step_s: step_s.max(1),
             ticks: 0,
             emitting: true,
             last_lines: None,
         }
     }
+}
 
+impl Sampler {
     pub fn add(&mut self, c: &Corrected) {
         self.bucket.add(c);
-        self.step.add(c);
     }
 
     /// One second has passed, with `snap` the latest snapshot and `now` the daemon's clock:
-    /// closes the bucket every [`BUCKET_S`] ticks and the step every `step_s`.
+    /// closes the bucket every [`BUCKET_S`] ticks.
     pub fn tick(&mut self, snap: &Snapshot, now: Micros, series: &mut Series) {
         self.ticks += 1;
         self.emitting &= snap.emitting;
         let t = now as f64 / 1e6;
-        if self.ticks % self.step_s == 0 {
-            if let Some(s) = self.step.step(t) {
-                series.push_step(s);
-            }
-            self.step = Acc::default();
-        }
         if self.ticks % BUCKET_S == 0 {
             let mut p = self.bucket.point(t);
             p.emitting = self.emitting;
@@ -324,7 +484,7 @@ mod tests {
 
     #[test]
     fn a_bucket_averages_headings_across_north_and_counts_its_sources_and_rates() {
-        let mut sampler = Sampler::new(2);
+        let mut sampler = Sampler::default();
         let mut series = Series::default();
         let snap = |lines: u64| Snapshot {
             emitting: true,
@@ -361,8 +521,86 @@ mod tests {
         assert_eq!((q.source, q.gps_share), ("model", 0.0));
         assert_eq!(q.gyro_rate, Some(20.0));
         assert_eq!(q.attitude_rate, None);
-        // Steps of 2 s: the first five all GPS, the next five from the model.
-        assert_eq!(series.steps.len(), 5);
-        assert!((series.steps[0].correction - 1.5).abs() < 1e-9);
+        assert!(
+            series.steps.is_empty(),
+            "steps come from the engine, not the sampler"
+        );
+    }
+
+    #[test]
+    fn a_window_is_merged_into_at_most_a_plots_columns_with_weighted_means() {
+        let mut s = Series::default();
+        s.fill_busiest(1_000_000.0);
+        let mut out = Vec::new();
+        let t0 = 1_000_000.0 - 24.0 * 3600.0;
+        let w = s.columns(t0, 24.0 * 3600.0 / COLUMNS as f64, &mut out);
+        assert_eq!(w, 120.0);
+        assert!(out.len() <= COLUMNS + 1, "{}", out.len());
+        assert_eq!(
+            out.iter().map(|p| p.n).sum::<u32>(),
+            s.points.iter().map(|p| p.n).sum::<u32>()
+        );
+        // Three buckets by hand: 10 corrections of 1.0 (gps), 30 of 2.0 (model), and an empty one.
+        let mut s = Series::default();
+        for (k, (n, c, src)) in [(10, 1.0, "gps"), (30, 2.0, "model"), (0, 0.0, "none")]
+            .into_iter()
+            .enumerate()
+        {
+            s.push(Point {
+                t: 40.0 + 10.0 * k as f64,
+                n,
+                correction: (n > 0).then_some(c),
+                correction_min: (n > 0).then_some(c),
+                correction_max: (n > 0).then_some(c),
+                gyro: (n > 0).then_some(if k == 0 { 359.0 } else { 1.0 }),
+                source: src,
+                gps_share: if src == "gps" { 1.0 } else { 0.0 },
+                emitting: true,
+                gyro_rate: Some(20.0 + k as f64),
+                ..Point::default()
+            });
+        }
+        assert_eq!(s.columns(0.0, 30.0, &mut out), 30.0);
+        assert_eq!(out.len(), 1, "{out:?}");
+        let c = out[0];
+        assert_eq!((c.t, c.n, c.source), (60.0, 40, "model"));
+        assert!((c.correction.unwrap() - 1.75).abs() < 1e-12);
+        assert_eq!((c.correction_min, c.correction_max), (Some(1.0), Some(2.0)));
+        assert!((c.gps_share - 0.25).abs() < 1e-12);
+        let g = c.gyro.unwrap();
+        assert!(
+            !(0.6..359.4).contains(&g),
+            "the mean of 359° and 1° is near north: {g}"
+        );
+        assert_eq!(c.gyro_rate, Some(21.0));
+    }
+
+    #[test]
+    fn only_the_engines_good_steps_go_on_fig4() {
+        let good = StepRecord {
+            start: 0,
+            end: 60_000_000,
+            gyro_heading: Some(10.0),
+            pair_heading: Some(10.5),
+            pairs: 600,
+            observed: Some(1.25),
+            fitted: true,
+            correction: Some(1.2),
+            source: Source::Gps,
+            latitude: None,
+        };
+        assert_eq!(
+            Step::from_record(&good),
+            Some(Step {
+                t: 60.0,
+                heading: 10.5,
+                correction: 1.25
+            })
+        );
+        let bad = StepRecord {
+            observed: None,
+            ..good
+        };
+        assert_eq!(Step::from_record(&bad), None);
     }
 }

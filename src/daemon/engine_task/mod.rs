@@ -27,7 +27,7 @@ use super::status::{
 };
 use super::Shutdown;
 use crate::config::{AttitudeFormat, Config, StartupPolicy};
-use crate::engine::{Corrected, Engine, OutputFormat, Source};
+use crate::engine::{Corrected, Engine, OutputFormat, Source, StepRecord};
 use crate::sentence::format::SentenceBuf;
 use crate::time::{iso_string, Micros};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -62,6 +62,8 @@ pub struct Wiring {
     pub status_interval: Duration,
     /// Every emitted correction, for a scorer (`Edges::corrected`).
     pub tap: Option<mpsc::Sender<Corrected>>,
+    /// Every good GPS step the engine closes (the web page's live Fig. 4).
+    pub steps: Option<mpsc::Sender<StepRecord>>,
     /// Where snapshots for `gyrofix status` go (none: no status socket).
     pub status_tx: Option<watch::Sender<Arc<Snapshot>>>,
     /// The gyro's and the attitude line's ports, as the status shows them (empty: no such line).
@@ -79,6 +81,7 @@ impl Default for Wiring {
             notifier: Notifier::new(false),
             status_interval: Duration::from_secs(60),
             tap: None,
+            steps: None,
             status_tx: None,
             ports: Default::default(),
             counters: Default::default(),
@@ -105,6 +108,8 @@ pub struct EngineTask {
     unused_warning: Duration,
     /// Every emitted correction, for a scorer (`Edges::corrected`).
     tap: Option<mpsc::Sender<Corrected>>,
+    /// Every good GPS step, offered once a second (`try_send`: a full queue drops).
+    steps: Option<mpsc::Sender<StepRecord>>,
     gyro: Arc<InputCounters>,
     attitude: Arc<InputCounters>,
     panics: Arc<AtomicU64>,
@@ -132,10 +137,15 @@ impl EngineTask {
             notifier,
             status_interval,
             tap,
+            steps,
             status_tx,
             ports,
             counters: [gyro, attitude],
         } = wiring;
+        let mut engine = engine;
+        if steps.is_some() {
+            engine.record_steps(true);
+        }
         let mut task = EngineTask {
             engine,
             clock,
@@ -151,6 +161,7 @@ impl EngineTask {
             status_interval,
             unused_warning: cfg.attitude.unused_warning.0,
             tap,
+            steps,
             gyro,
             attitude,
             panics: Arc::default(),
@@ -204,6 +215,7 @@ impl EngineTask {
                         self.log_status(emitting);
                     }
                     self.watch_attitude(&mut attitude_watch);
+                    self.offer_steps();
                     self.publish(emitting);
                 }
                 ev = rx.recv() => match ev {
@@ -358,6 +370,17 @@ impl EngineTask {
                 }
             },
             None => "an engine that panicked".into(),
+        }
+    }
+
+    /// Offers the good GPS steps closed since the last tick to the web page: the steps the fit
+    /// itself takes (a robust mean of the pairs, at the pairs' mean gyro heading).
+    fn offer_steps(&mut self) {
+        let Some(tx) = &self.steps else { return };
+        for s in self.engine.take_steps() {
+            if s.observed.is_some() && s.pair_heading.is_some() {
+                let _ = tx.try_send(s);
+            }
         }
     }
 
