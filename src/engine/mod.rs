@@ -8,6 +8,9 @@ mod engine_tests;
 pub mod estimator;
 mod fifo;
 pub mod fit;
+pub mod fleet;
+#[cfg(test)]
+mod fleet_tests;
 mod gate;
 pub mod gyro_track;
 mod holdover;
@@ -24,6 +27,7 @@ mod tally;
 mod window;
 
 pub use self::core::{Engine, CLOCK_BACK};
+pub use self::fleet::{Fleet, FleetOut, FleetParams};
 pub use self::params::Params;
 pub use self::steps::StepRecord;
 
