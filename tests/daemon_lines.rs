@@ -324,7 +324,8 @@ async fn a_sentence_cut_by_a_reconnect_is_counted_partial() {
     let (tx, mut rx) = tokio::sync::mpsc::channel(4096);
     let task = InputTask {
         input: gyrofix::engine::Input::Gyro,
-        name: "gyro",
+        unit: 0,
+        name: "gyro".into(),
         source: InputSource::Serial {
             path: link.clone(),
             baud: 4800,

@@ -51,6 +51,7 @@ pub mod state;
 pub mod status;
 #[cfg(test)]
 pub(crate) mod test_log;
+pub mod units;
 
 use crate::config::Config;
 use crate::engine::Input;
@@ -61,7 +62,7 @@ use input::{Inlet, InputCounters, InputSource, InputTask};
 use output::{OutputQueue, OutputSpec, OutputTask};
 pub use preflight::{preflight, Finding};
 use preflight::{preflight_edges, Lines};
-use restore::restored_engine;
+use restore::restored_fleet;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::signal::unix::{signal, Signal, SignalKind};
@@ -112,6 +113,9 @@ pub struct Edges {
     pub gyro: Option<InputSource>,
     /// `None`: the `[attitude] port` of the configuration (none configured: no attitude line).
     pub attitude: Option<InputSource>,
+    /// Sources for other inputs, `(kind, place among them, source)`, in place of the
+    /// configured ones (the demo's second gyro and receiver).
+    pub inputs: Vec<(Input, u8, InputSource)>,
     /// `None`: the `[[output]]`s of the configuration.
     pub outputs: Option<Vec<OutputSpec>>,
     /// Listen to SIGTERM, SIGINT and SIGHUP.
@@ -133,6 +137,7 @@ impl Default for Edges {
             clock: Arc::new(SystemClock),
             gyro: None,
             attitude: None,
+            inputs: Vec::new(),
             outputs: None,
             signals: true,
             notify: true,
@@ -187,6 +192,7 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
         clock,
         gyro,
         attitude,
+        inputs,
         outputs,
         signals,
         notify,
@@ -196,7 +202,10 @@ pub async fn run_with(cfg: Config, edges: Edges) -> Result<RunSummary, String> {
     } = edges;
     // Signals first, so a SIGTERM during start-up is a clean stop, not the default death.
     let mut signals = Signals::listen(signals);
-    let lines = preflight_edges(&cfg, gyro, attitude, outputs)?;
+    let mut given = inputs;
+    given.extend(gyro.map(|g| (Input::Gyro, 0, g)));
+    given.extend(attitude.map(|a| (Input::Attitude, 0, a)));
+    let lines = preflight_edges(&cfg, given, outputs)?;
     let wiring = StartWiring {
         clock,
         notifier: notify::Notifier::new(notify),
@@ -270,9 +279,24 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         status_interval,
         corrected,
     } = wiring;
-    let engine = restored_engine(cfg, clock.as_ref());
-    let rawlog = rawlog::RawLog::start(cfg.log.dir.clone(), cfg.log.low_space_warning.0);
-    let state_writer = state::StateWriter::start(cfg.state.path.clone());
+    let params = units::fleet_params(cfg);
+    let engine = restored_fleet(cfg, &params, clock.as_ref());
+    let (gyro_units, attitude_units) = units::units(cfg);
+    let names = |v: &[units::Unit]| v.iter().map(|u| u.name.clone()).collect::<Vec<_>>();
+    let rawlog = rawlog::RawLog::start_named(
+        cfg.log.dir.clone(),
+        cfg.log.low_space_warning.0,
+        &names(&gyro_units),
+        &names(&attitude_units),
+    );
+    let mut states = Vec::new();
+    for g in 0..engine.gyros() {
+        for r in 0..engine.receivers() {
+            states.push(state::StateWriter::start(restore::state_path(
+                cfg, &params, g, r,
+            )));
+        }
+    }
     let (stop_tx, stop_rx) = watch::channel(false);
     let shutdown = Shutdown::new(stop_rx);
 
@@ -281,16 +305,31 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         .iter()
         .map(|spec| OutputQueue::new(spec.queue))
         .collect();
-    let inputs: [InputLine; 2] = [
-        (Input::Gyro, "gyro", Some(lines.gyro), cfg.gyro.timeout.0),
-        (
-            Input::Attitude,
-            "attitude",
-            lines.attitude,
-            cfg.attitude.timeout.0,
-        ),
-    ];
-    let counters: [Arc<InputCounters>; 2] = Default::default();
+    let gyros = gyro_units
+        .iter()
+        .zip(lines.gyros)
+        .map(|(u, s)| (Input::Gyro, u, Some(s)));
+    let attitudes = attitude_units
+        .iter()
+        .zip(lines.attitudes)
+        .map(|(u, s)| (Input::Attitude, u, s));
+    let inputs: Vec<InputLine> = gyros
+        .chain(attitudes)
+        .map(|(input, u, source)| {
+            let unit = match input {
+                Input::Gyro => gyro_units.iter().position(|g| g.name == u.name),
+                Input::Attitude => attitude_units.iter().position(|a| a.name == u.name),
+            };
+            (
+                input,
+                unit.unwrap_or(0) as u8,
+                Arc::from(u.name.as_str()),
+                source,
+                u.timeout,
+            )
+        })
+        .collect();
+    let counters: Vec<Arc<InputCounters>> = inputs.iter().map(|_| Arc::default()).collect();
     let (status_tx, status_server) = bind_status(cfg).unzip();
     // The web page (src/web): the same snapshots (a channel of their own without a status
     // socket), and a tap of the corrected headings.
@@ -324,18 +363,22 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
                 })
                 .collect(),
             rawlog: Some(rawlog.clone()),
-            state: Some(state_writer),
+            state: None,
+            states,
             notifier: notifier.clone(),
             status_interval,
             tap: corrected,
             steps,
             status_tx,
-            ports: inputs.each_ref().map(|(_, _, source, _)| match source {
-                Some(InputSource::Serial { path, .. }) => path.display().to_string(),
-                Some(s @ (InputSource::Udp(_) | InputSource::Tcp(_))) => format!("{s:?}"),
-                Some(_) => "(stream)".to_string(),
-                None => String::new(),
-            }),
+            ports: inputs
+                .iter()
+                .map(|(_, _, _, source, _)| match source {
+                    Some(InputSource::Serial { path, .. }) => path.display().to_string(),
+                    Some(s @ (InputSource::Udp(_) | InputSource::Tcp(_))) => format!("{s:?}"),
+                    Some(_) => "(stream)".to_string(),
+                    None => String::new(),
+                })
+                .collect(),
             counters: counters.clone(),
         },
     );
@@ -439,24 +482,26 @@ fn spawn_outputs(
     (output_tasks, readies)
 }
 
-/// One input: which, its name, its source (none: not configured) and its timeout.
-type InputLine = (Input, &'static str, Option<InputSource>, Duration);
+/// One input: which kind, its place among them, its name, its source (none: not configured)
+/// and its timeout.
+type InputLine = (Input, u8, Arc<str>, Option<InputSource>, Duration);
 
 /// The input tasks, spawned and supervised, each with its counters.
 fn spawn_inputs(
-    inputs: [InputLine; 2],
-    counters: [Arc<InputCounters>; 2],
+    inputs: Vec<InputLine>,
+    counters: Vec<Arc<InputCounters>>,
     inlet: &Inlet,
     shutdown: &Shutdown,
     died_tx: &tokio::sync::mpsc::UnboundedSender<String>,
 ) -> Vec<tokio::task::AbortHandle> {
     let mut input_tasks = Vec::new();
-    for ((input, name, source, timeout), counters) in inputs.into_iter().zip(counters) {
+    for ((input, unit, name, source, timeout), counters) in inputs.into_iter().zip(counters) {
         let Some(source) = source else { continue };
-        info!(line = name, source = ?source, "input");
+        info!(line = %name, source = ?source, "input");
         let task = InputTask {
             input,
-            name,
+            unit,
+            name: name.clone(),
             source,
             timeout: timeout.max(Duration::from_millis(100)),
             max_len: Framer::DEFAULT_MAX_LEN,
@@ -520,7 +565,7 @@ impl Running {
                 .and_then(|r| r.ok()),
         };
         let status = match task {
-            Some(t) => {
+            Some(mut t) => {
                 let line = t.status_line();
                 info!("final status: {line}");
                 if !t.save_state(Some(Duration::from_millis(500))).await {

@@ -5,6 +5,7 @@
 use super::input::InputSource;
 use super::output::OutputSpec;
 use crate::config::Config;
+use crate::engine::Input;
 use std::os::unix::fs::FileTypeExt;
 use tracing::warn;
 
@@ -225,29 +226,46 @@ fn input_source(
 
 /// What a run reads and writes, settled before anything opens.
 pub(super) struct Lines {
-    pub gyro: InputSource,
-    pub attitude: Option<InputSource>,
+    /// One per configured gyro, in priority order.
+    pub gyros: Vec<InputSource>,
+    /// One per configured receiver, in priority order (`None`: that entry has no source: the
+    /// single `[attitude]` table left out, a ship without one).
+    pub attitudes: Vec<Option<InputSource>>,
     pub outputs: Vec<OutputSpec>,
 }
 
 /// Preflight: the edges not given come from the configuration, and what cannot work (a
 /// required port missing, an output that cannot be built) is refused here, with nothing opened.
+/// `given` replaces the configured source of an input (`(kind, unit)`), for the demo and tests.
 pub(super) fn preflight_edges(
     cfg: &Config,
-    gyro: Option<InputSource>,
-    attitude: Option<InputSource>,
+    given: Vec<(Input, u8, InputSource)>,
     outputs: Option<Vec<OutputSpec>>,
 ) -> Result<Lines, String> {
-    let [gyro_source, attitude_source] = cfg.sources();
-    let gyro = match gyro {
-        Some(g) => g,
-        None => input_source("gyro", gyro_source, cfg.gyro.required)?.ok_or(NO_GYRO)?,
+    let mut given = given;
+    let mut take = |input: Input, unit: usize| {
+        given
+            .iter()
+            .position(|(i, u, _)| *i == input && *u as usize == unit)
+            .map(|k| given.swap_remove(k).2)
     };
-    let attitude = match attitude {
-        Some(a) => Some(a),
-        None => input_source("attitude", attitude_source, cfg.attitude.required)?,
-    };
-    if attitude.is_none() {
+    let (gyro_units, attitude_units) = super::units::units(cfg);
+    let mut gyros = Vec::new();
+    for (g, u) in gyro_units.into_iter().enumerate() {
+        let source = match take(Input::Gyro, g) {
+            Some(s) => s,
+            None => input_source(&u.name, u.source, u.required)?.ok_or(NO_GYRO)?,
+        };
+        gyros.push(source);
+    }
+    let mut attitudes = Vec::new();
+    for (r, u) in attitude_units.into_iter().enumerate() {
+        attitudes.push(match take(Input::Attitude, r) {
+            Some(s) => Some(s),
+            None => input_source(&u.name, u.source, u.required)?,
+        });
+    }
+    if attitudes.iter().all(Option::is_none) {
         warn!("{NO_ATTITUDE}");
     }
     let outputs = match outputs {
@@ -263,8 +281,8 @@ pub(super) fn preflight_edges(
         warn!("{NO_OUTPUT}");
     }
     Ok(Lines {
-        gyro,
-        attitude,
+        gyros,
+        attitudes,
         outputs,
     })
 }

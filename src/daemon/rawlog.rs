@@ -1,5 +1,6 @@
 //! The raw-log writer: every received sentence, stamped as the engine saw it, one file per input
-//! per UTC day under `[log] dir` (`gyro-2026-12-13.log`, `attitude-2026-12-13.log`), each line
+//! per UTC day under `[log] dir`, named after the input (`gyro-2026-12-13.log`,
+//! `attitude-2026-12-13.log`; with several, `gyro2-2026-12-13.log` and so on), each line
 //! `2026-12-13T09:17:54.123456Z $HEHDT,274.07,T*19`, the NBP1406 / OpenRVDAS layout that
 //! `gyrofix replay` reads.
 //!
@@ -41,7 +42,8 @@ pub const CHANNEL: usize = 16_384;
 enum Msg {
     Line {
         t: Micros,
-        input: Input,
+        /// Index into the writer's names: the gyros, then the attitude receivers.
+        stream: usize,
         line: Vec<u8>,
     },
     Reopen,
@@ -94,6 +96,8 @@ impl RawLogCounters {
 #[derive(Clone)]
 pub struct RawLog {
     tx: SyncSender<Msg>,
+    /// Gyros configured: a receiver's stream comes after them.
+    gyros: usize,
     pub counters: Arc<RawLogCounters>,
 }
 
@@ -101,19 +105,43 @@ impl RawLog {
     /// Starts the writer thread; it warns when less than `low_space` of logging is left on the
     /// disk (zero: never).
     pub fn start(dir: PathBuf, low_space: Duration) -> RawLog {
+        Self::start_named(dir, low_space, &["gyro".into()], &["attitude".into()])
+    }
+
+    /// [`RawLog::start`] for inputs of these names (in their priority order).
+    pub fn start_named(
+        dir: PathBuf,
+        low_space: Duration,
+        gyros: &[String],
+        attitudes: &[String],
+    ) -> RawLog {
         let (tx, rx) = mpsc::sync_channel(CHANNEL);
         let counters = Arc::new(RawLogCounters::default());
         let c = counters.clone();
+        let names: Vec<String> = gyros.iter().chain(attitudes).cloned().collect();
         std::thread::Builder::new()
             .name("gyrofix-rawlog".into())
-            .spawn(move || Writer::new(dir, c, low_space).run(rx))
+            .spawn(move || Writer::new(dir, c, low_space, names).run(rx))
             .expect("cannot spawn the raw-log thread");
-        RawLog { tx, counters }
+        RawLog {
+            tx,
+            gyros: gyros.len(),
+            counters,
+        }
     }
 
-    /// Queues one line; never blocks.
+    /// Queues one line of the primary `input`; never blocks.
     pub fn submit(&self, t: Micros, input: Input, line: Vec<u8>) {
-        match self.tx.try_send(Msg::Line { t, input, line }) {
+        self.submit_unit(t, input, 0, line)
+    }
+
+    /// Queues one line of `input`'s `unit` (0: the primary); never blocks.
+    pub fn submit_unit(&self, t: Micros, input: Input, unit: u8, line: Vec<u8>) {
+        let stream = match input {
+            Input::Gyro => unit as usize,
+            Input::Attitude => self.gyros + unit as usize,
+        };
+        match self.tx.try_send(Msg::Line { t, stream, line }) {
             Ok(()) => {}
             Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
                 self.counters.dropped.fetch_add(1, Relaxed);
@@ -149,7 +177,9 @@ struct Open {
 
 struct Writer {
     dir: PathBuf,
-    files: [Option<Open>; 2],
+    /// Each stream's name, which its files are named after.
+    names: Vec<String>,
+    files: Vec<Option<Open>>,
     counters: Arc<RawLogCounters>,
     dirty: bool,
     flush_at: Option<Instant>,
@@ -167,20 +197,18 @@ struct Writer {
     space_at: Instant,
 }
 
-fn slot(input: Input) -> usize {
-    match input {
-        Input::Gyro => 0,
-        Input::Attitude => 1,
-    }
-}
-
-/// `gyro-2026-12-13.log`.
+/// `gyro-2026-12-13.log`: the primary input's file of `day`.
 pub fn file_name(input: Input, day: i64) -> String {
     let which = match input {
         Input::Gyro => "gyro",
         Input::Attitude => "attitude",
     };
-    format!("{which}-{}.log", date_string(day))
+    named_file(which, day)
+}
+
+/// `<name>-2026-12-13.log`.
+pub fn named_file(name: &str, day: i64) -> String {
+    format!("{name}-{}.log", date_string(day))
 }
 
 /// A file whose last line was cut short (a flush the disk refused halfway, a kill or a power loss
@@ -213,10 +241,16 @@ fn close(o: Open, counters: &RawLogCounters) -> std::io::Result<()> {
 }
 
 impl Writer {
-    fn new(dir: PathBuf, counters: Arc<RawLogCounters>, low_space: Duration) -> Writer {
+    fn new(
+        dir: PathBuf,
+        counters: Arc<RawLogCounters>,
+        low_space: Duration,
+        names: Vec<String>,
+    ) -> Writer {
         Writer {
             dir,
-            files: [None, None],
+            files: names.iter().map(|_| None).collect(),
+            names,
             counters,
             dirty: false,
             flush_at: None,
@@ -250,7 +284,7 @@ impl Writer {
                 info!("raw logs reopened");
             }
             match msg {
-                Some(Msg::Line { t, input, line }) => self.write(t, input, &line),
+                Some(Msg::Line { t, stream, line }) => self.write(t, stream, &line),
                 Some(Msg::Reopen) => {} // the flag did it
                 Some(Msg::Shutdown(ack)) => {
                     // Everything queued before the shutdown is already written (FIFO).
@@ -305,13 +339,16 @@ impl Writer {
         }
     }
 
-    fn write(&mut self, t: Micros, input: Input, line: &[u8]) {
+    fn write(&mut self, t: Micros, stream: usize, line: &[u8]) {
         if self.retry_at.is_some_and(|at| Instant::now() < at) {
             self.counters.dropped.fetch_add(1, Relaxed);
             return;
         }
         let day = day_of(t);
-        let i = slot(input);
+        let i = stream;
+        if i >= self.files.len() {
+            return;
+        }
         if self.files[i].as_ref().is_some_and(|o| o.day != day) {
             if let Some(o) = self.files[i].take() {
                 let path = o.path.clone();
@@ -321,7 +358,7 @@ impl Writer {
             }
         }
         if self.files[i].is_none() {
-            let path = self.dir.join(file_name(input, day));
+            let path = self.dir.join(named_file(&self.names[i], day));
             let opened = std::fs::create_dir_all(&self.dir)
                 .and_then(|_| {
                     OpenOptions::new()
@@ -419,7 +456,7 @@ impl Writer {
         self.dirty = false;
         let fsync = self.last_fsync.elapsed() >= FSYNC_EVERY;
         let mut all_ok = true;
-        for i in 0..2 {
+        for i in 0..self.files.len() {
             let Some(o) = self.files[i].as_mut() else {
                 continue;
             };
@@ -452,7 +489,7 @@ impl Writer {
     fn close_all(&mut self) {
         self.flush_at = None;
         self.dirty = false;
-        for i in 0..2 {
+        for i in 0..self.files.len() {
             if let Some(o) = self.files[i].take() {
                 let path = o.path.clone();
                 if let Err(e) = close(o, &self.counters) {
@@ -497,6 +534,41 @@ mod tests {
             "attitude-2026-12-13.log"
         );
         assert_eq!(trim_eol(b"$HEHDT,274.07,T*19\r\n"), b"$HEHDT,274.07,T*19");
+        assert_eq!(named_file("sperry2", day_of(t)), "sperry2-2026-12-13.log");
+    }
+
+    /// Each input of several has its own file, by its name.
+    #[test]
+    fn several_inputs_each_log_under_their_names() {
+        let d = fresh_dir("gyrofix-rawlog-named");
+        let rt = runtime();
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let log = RawLog::start_named(
+            d.clone(),
+            Duration::ZERO,
+            &names(&["sperry", "anschutz"]),
+            &names(&["seapath", "seapath2"]),
+        );
+        let t = crate::time::parse_iso(b"2026-12-13T09:00:00Z").unwrap();
+        log.submit_unit(t, Input::Gyro, 1, b"$HEHDT,183.00,T*17".to_vec());
+        log.submit_unit(t + 1, Input::Attitude, 1, b"$X".to_vec());
+        log.submit_unit(t + 2, Input::Gyro, 0, b"$Y".to_vec());
+        rt.block_on(log.shutdown(Duration::from_secs(5)));
+        let read = |n: &str| std::fs::read_to_string(d.join(n)).unwrap();
+        assert_eq!(
+            read("anschutz-2026-12-13.log"),
+            "2026-12-13T09:00:00.000000Z $HEHDT,183.00,T*17\n"
+        );
+        assert_eq!(
+            read("seapath2-2026-12-13.log"),
+            "2026-12-13T09:00:00.000001Z $X\n"
+        );
+        assert_eq!(
+            read("sperry-2026-12-13.log"),
+            "2026-12-13T09:00:00.000002Z $Y\n"
+        );
+        assert!(!d.join("seapath-2026-12-13.log").exists());
+        std::fs::remove_dir_all(d).unwrap();
     }
 
     /// The first flush looks at the disk: the free space is published for the status, and the
@@ -615,7 +687,12 @@ mod tests {
             std::os::unix::fs::symlink(to, &path).unwrap();
         };
         let counters = Arc::new(RawLogCounters::default());
-        let mut w = Writer::new(d.clone(), counters.clone(), Duration::ZERO);
+        let mut w = Writer::new(
+            d.clone(),
+            counters.clone(),
+            Duration::ZERO,
+            vec!["gyro".into(), "attitude".into()],
+        );
         let hdt = b"$HEHDT,183.00,T*17";
         // Each line opens the file anew, as after the failure that closed it: here the disk
         // takes it or not.
@@ -623,7 +700,7 @@ mod tests {
             point(to);
             w.files[0] = None;
             w.retry_at = None; // the retry is due
-            w.write(t, Input::Gyro, hdt);
+            w.write(t, 0, hdt);
             w.flush();
         };
         line(&mut w, Path::new("/dev/full"));
@@ -656,11 +733,17 @@ mod tests {
         let (tx, rx) = mpsc::sync_channel(1);
         let log = RawLog {
             tx: tx.clone(),
+            gyros: 1,
             counters: counters.clone(),
         };
-        let mut w = Writer::new(d.clone(), counters.clone(), Duration::ZERO);
+        let mut w = Writer::new(
+            d.clone(),
+            counters.clone(),
+            Duration::ZERO,
+            vec!["gyro".into(), "attitude".into()],
+        );
         let hdt = b"$HEHDT,183.00,T*17".to_vec();
-        w.write(t, Input::Gyro, &hdt);
+        w.write(t, 0, &hdt);
         w.flush();
         let path = d.join(file_name(Input::Gyro, day_of(t)));
         std::fs::rename(&path, d.join("rotated.log")).unwrap(); // logrotate

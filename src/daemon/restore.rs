@@ -4,42 +4,82 @@
 use super::clock::Clock;
 use super::state;
 use crate::config::Config;
-use crate::engine::Engine;
+use crate::engine::{Engine, Fleet, FleetParams, Params};
+use std::path::{Path, PathBuf};
 use tracing::info;
 
-/// The engine, with the state of the last run if it is good; a state it refuses (or panics on)
-/// is set aside, and the engine starts afresh.
-pub(super) fn restored_engine(cfg: &Config, clock: &dyn Clock) -> Engine {
-    let fresh = || Engine::new(&cfg.engine_params());
-    let mut engine = fresh();
-    let Some(s) = state::load(&cfg.state.path, cfg.state.max_age.0, clock.utc()) else {
-        return engine;
+/// Where the engine pairing gyro `g` with receiver `r` keeps its state: `[state] path` for the
+/// primary pair (so a ship with one gyro and one receiver keeps today's file), and beside it
+/// `<stem>-<gyro>-<receiver>.<ext>` for the others.
+pub fn state_path(cfg: &Config, p: &FleetParams, g: usize, r: usize) -> PathBuf {
+    let base = &cfg.state.path;
+    if (g, r) == (0, 0) {
+        return base.clone();
+    }
+    let stem = base
+        .file_stem()
+        .map_or("state".into(), |s| s.to_string_lossy().into_owned());
+    let name = match base.extension() {
+        Some(e) => format!(
+            "{stem}-{}-{}.{}",
+            p.gyros[g].name,
+            p.receivers[r].name,
+            e.to_string_lossy()
+        ),
+        None => format!("{stem}-{}-{}", p.gyros[g].name, p.receivers[r].name),
     };
+    base.with_file_name(name)
+}
+
+/// The fleet, each engine with the state of the last run if it is good; a state an engine
+/// refuses (or panics on) is set aside, and that engine starts afresh.
+pub(super) fn restored_fleet(cfg: &Config, p: &FleetParams, clock: &dyn Clock) -> Fleet {
+    let mut fleet = Fleet::new(p);
+    let several = fleet.gyros() * fleet.receivers() > 1;
+    for g in 0..fleet.gyros() {
+        for r in 0..fleet.receivers() {
+            let path = state_path(cfg, p, g, r);
+            let which = if several {
+                format!("{}/{}: ", p.gyros[g].name, p.receivers[r].name)
+            } else {
+                String::new()
+            };
+            if let Some(e) = restored_engine(cfg, &path, &p.engine_params(g, r), clock, &which) {
+                *fleet.engine_mut(g, r) = e;
+            }
+        }
+    }
+    fleet
+}
+
+/// The engine of `params`, restored from the state at `path` if it is good; `None`: no good
+/// state there, the fresh engine stands.
+fn restored_engine(
+    cfg: &Config,
+    path: &Path,
+    params: &Params,
+    clock: &dyn Clock,
+    which: &str,
+) -> Option<Engine> {
+    let mut engine = Engine::new(params);
+    let s = state::load(path, cfg.state.max_age.0, clock.utc())?;
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.restore(&s))) {
         Ok(Ok(())) => {
             info!(
-                path = %cfg.state.path.display(),
+                path = %path.display(),
                 saved_at = %crate::time::iso_string(s.saved_at),
-                "{}",
+                "{which}{}",
                 restored_words(cfg, &s, clock.utc())
             );
-            engine
+            Some(engine)
         }
         Ok(Err(e)) => {
-            state::set_aside(
-                &cfg.state.path,
-                clock.utc(),
-                &format!("refused by the engine: {e}"),
-            );
-            fresh()
+            state::set_aside(path, clock.utc(), &format!("refused by the engine: {e}"));
+            None
         }
         Err(_) => {
-            state::set_aside(
-                &cfg.state.path,
-                clock.utc(),
-                "the engine panicked restoring it",
-            );
-            fresh()
+            state::set_aside(path, clock.utc(), "the engine panicked restoring it");
+            None
         }
     }
 }

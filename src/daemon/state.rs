@@ -165,13 +165,18 @@ impl StateWriter {
 
     /// Saves a last snapshot and waits (at most `deadline` of real time) until it is on disk;
     /// false if it was not (in time, or at all: the write failed).
-    pub async fn save_and_stop(&self, s: EngineState, deadline: Duration) -> bool {
+    /// The save starts at once, not when the result is awaited: several writers stopped one
+    /// after another then share one deadline.
+    pub fn save_and_stop(
+        &self,
+        s: EngineState,
+        deadline: Duration,
+    ) -> impl std::future::Future<Output = bool> {
         let tx = self.tx.clone();
-        tokio::task::spawn_blocking(move || {
+        let saving = tokio::task::spawn_blocking(move || {
             super::send_and_wait(&tx, |ack| Msg::SaveAndStop(Box::new(s), ack), deadline)
-        })
-        .await
-        .unwrap_or(false)
+        });
+        async move { saving.await.unwrap_or(false) }
     }
 }
 

@@ -67,6 +67,49 @@ pub struct Snapshot {
     pub engine: EngineSnapshot,
     pub rawlog: Option<RawLogSnapshot>,
     pub engine_panics: u64,
+    /// The gyro the output follows (by name; none before its first sentence).
+    #[serde(default)]
+    pub following: Option<String>,
+    /// Switches of the gyro followed since the start, and the last, in words.
+    #[serde(default)]
+    pub switches: u64,
+    #[serde(default)]
+    pub last_switch: Option<String>,
+    /// Every gyro, in priority order.
+    #[serde(default)]
+    pub gyros: Vec<GyroUnitSnapshot>,
+    /// Every attitude receiver, in priority order.
+    #[serde(default)]
+    pub receivers: Vec<ReceiverSnapshot>,
+}
+
+/// One gyro's part: its health and its own correction.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GyroUnitSnapshot {
+    pub name: String,
+    /// An accepted sentence within `stale_after`.
+    pub healthy: bool,
+    /// The output follows it.
+    pub followed: bool,
+    /// Where its correction comes from now (gps, estimator, model, none).
+    pub source: String,
+    pub correction: Option<f64>,
+    pub uncertainty: Option<f64>,
+    /// The receiver its correction comes from.
+    pub receiver: String,
+}
+
+/// One attitude receiver's part.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ReceiverSnapshot {
+    pub name: String,
+    /// Its records pass screening now (the followed gyro's correction from it is from the GPS).
+    pub good: bool,
+    /// The followed gyro's correction comes from it.
+    pub in_use: bool,
+    /// How much more than the primary it reads (antenna alignment), degrees, learnt while
+    /// both are good; none until known. The primary's is 0.
+    pub offset_deg: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

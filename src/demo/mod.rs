@@ -313,6 +313,7 @@ async fn survey(
         clock,
         gyro: Some(InputSource::Bytes(grx)),
         attitude: Some(InputSource::Bytes(arx)),
+        inputs: Vec::new(),
         outputs: Some(outputs),
         signals: pace == Pace::Live,
         notify: false,

@@ -21,6 +21,7 @@
 //! carries its own correction, so the corrected heading does not jump at a switch.
 
 use super::{Corrected, Engine, Input, Params, Source, StepRecord};
+use crate::angle::wrap180;
 use crate::sentence::{self, ParseOptions, Reject, Sentence};
 use crate::time::Micros;
 
@@ -259,6 +260,14 @@ impl Fleet {
         i: usize,
         parsed: Result<Sentence, Reject>,
     ) -> Option<FleetOut> {
+        if let Ok(Sentence::ClockStep { .. }) = parsed {
+            // The daemon's marker of a step of its clock, on the primary gyro's line: every
+            // engine must know the gap in the stamps is no silence.
+            for (_, _, e) in self.engines_mut() {
+                e.handle_parsed(t, Input::Gyro, parsed);
+            }
+            return None;
+        }
         match input {
             Input::Attitude => {
                 for row in &mut self.engines {
@@ -401,15 +410,5 @@ impl Fleet {
         for (_, _, e) in self.engines_mut() {
             e.finish();
         }
-    }
-}
-
-/// `x` in (−180, 180].
-fn wrap180(x: f64) -> f64 {
-    let y = x.rem_euclid(360.0);
-    if y > 180.0 {
-        y - 360.0
-    } else {
-        y
     }
 }

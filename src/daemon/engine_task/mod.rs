@@ -27,7 +27,8 @@ use super::status::{
 };
 use super::Shutdown;
 use crate::config::{AttitudeFormat, Config, StartupPolicy};
-use crate::engine::{Corrected, Engine, OutputFormat, Source, StepRecord};
+use crate::engine::fleet::SwitchWhy;
+use crate::engine::{Corrected, Engine, Fleet, OutputFormat, Source, StepRecord};
 use crate::sentence::format::SentenceBuf;
 use crate::time::{iso_string, Micros};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -66,10 +67,14 @@ pub struct Wiring {
     pub steps: Option<mpsc::Sender<StepRecord>>,
     /// Where snapshots for `gyrofix status` go (none: no status socket).
     pub status_tx: Option<watch::Sender<Arc<Snapshot>>>,
-    /// The gyro's and the attitude line's ports, as the status shows them (empty: no such line).
-    pub ports: [String; 2],
-    /// The gyro's and the attitude line's input counters, shared with their input tasks.
-    pub counters: [Arc<InputCounters>; 2],
+    /// Each input's port as the status shows it (empty: no such line), the gyros first, then
+    /// the attitude receivers, in the fleet's order.
+    pub ports: Vec<String>,
+    /// Each input's counters, shared with its input task, in the same order.
+    pub counters: Vec<Arc<InputCounters>>,
+    /// Every engine's state writer, in the fleet's order (gyro by gyro, each receiver in turn);
+    /// empty: none saved. `state` is the primary pair's, when this is empty.
+    pub states: Vec<StateWriter>,
 }
 
 impl Default for Wiring {
@@ -83,18 +88,20 @@ impl Default for Wiring {
             tap: None,
             steps: None,
             status_tx: None,
-            ports: Default::default(),
-            counters: Default::default(),
+            ports: Vec::new(),
+            counters: Vec::new(),
+            states: Vec::new(),
         }
     }
 }
 
 pub struct EngineTask {
-    engine: Engine,
+    engine: Fleet,
     clock: Arc<dyn Clock>,
     outputs: Vec<OutputSlot>,
     rawlog: Option<RawLog>,
-    state: Option<StateWriter>,
+    /// Each engine's state writer, by [`Fleet::engines_mut`]'s order.
+    states: Vec<StateWriter>,
     notifier: Notifier,
     startup: StartupPolicy,
     /// `attitude.format`, named in the unused-attitude warning.
@@ -110,13 +117,16 @@ pub struct EngineTask {
     tap: Option<mpsc::Sender<Corrected>>,
     /// Every good GPS step, offered once a second (`try_send`: a full queue drops).
     steps: Option<mpsc::Sender<StepRecord>>,
-    gyro: Arc<InputCounters>,
-    attitude: Arc<InputCounters>,
+    /// Each input's counters and port: the gyros, then the receivers.
+    counters: Vec<Arc<InputCounters>>,
     panics: Arc<AtomicU64>,
     /// Where snapshots for `gyrofix status` go (none: no status socket).
     status_tx: Option<watch::Sender<Arc<Snapshot>>>,
-    /// The gyro's and the attitude line's ports, as the status shows them.
-    ports: [String; 2],
+    ports: Vec<String>,
+    /// Switches of the gyro followed so far.
+    switches: u64,
+    /// The last one, in words, for the status.
+    last_switch: Option<String>,
     started: Instant,
     /// Timestamp of the last event handled, for the GPS age between events.
     last_t: Option<Micros>,
@@ -129,7 +139,7 @@ pub struct EngineTask {
 
 impl EngineTask {
     /// The task, wired; the status socket gets its first snapshot at once.
-    pub fn new(cfg: &Config, engine: Engine, clock: Arc<dyn Clock>, wiring: Wiring) -> EngineTask {
+    pub fn new(cfg: &Config, engine: Fleet, clock: Arc<dyn Clock>, wiring: Wiring) -> EngineTask {
         let Wiring {
             outputs,
             rawlog,
@@ -139,19 +149,27 @@ impl EngineTask {
             tap,
             steps,
             status_tx,
-            ports,
-            counters: [gyro, attitude],
+            mut ports,
+            mut counters,
+            mut states,
         } = wiring;
         let mut engine = engine;
         if steps.is_some() {
             engine.record_steps(true);
+        }
+        // A test wired with nothing: no ports, fresh counters, the one writer it gave.
+        let inputs = engine.gyros() + engine.receivers();
+        ports.resize(inputs, String::new());
+        counters.resize_with(inputs, Arc::default);
+        if states.is_empty() {
+            states.extend(state);
         }
         let mut task = EngineTask {
             engine,
             clock,
             outputs,
             rawlog,
-            state,
+            states,
             notifier,
             startup: cfg.policy.startup,
             attitude_format: cfg.attitude.format,
@@ -162,11 +180,12 @@ impl EngineTask {
             unused_warning: cfg.attitude.unused_warning.0,
             tap,
             steps,
-            gyro,
-            attitude,
+            counters,
             panics: Arc::default(),
             status_tx,
             ports,
+            switches: 0,
+            last_switch: None,
             started: Instant::now(),
             last_t: None,
             last_source: None,
@@ -192,7 +211,7 @@ impl EngineTask {
         let mut panic_limit = RateLimit::new(Duration::from_secs(60));
         let mut drop_limit = RateLimit::new(Duration::from_secs(60));
         let mut attitude_watch =
-            AttitudeWatch::new(self.unused_warning, Instant::now(), &self.engine.stats());
+            AttitudeWatch::new(self.unused_warning, Instant::now(), &self.engine().stats());
         loop {
             tokio::select! {
                 // The tick first: it fires once a second and takes microseconds, and a flood of
@@ -260,6 +279,7 @@ impl EngineTask {
         let Event {
             t,
             input,
+            unit,
             line,
             arrived,
         } = ev;
@@ -268,8 +288,12 @@ impl EngineTask {
             self.looks.count(&line);
         }
         let engine = &mut self.engine;
-        let out = match catch_unwind(AssertUnwindSafe(|| engine.handle(t, input, &line))) {
-            Ok(c) => c,
+        let unit_i = (unit as usize).min(match input {
+            crate::engine::Input::Gyro => engine.gyros() - 1,
+            crate::engine::Input::Attitude => engine.receivers() - 1,
+        });
+        let out = match catch_unwind(AssertUnwindSafe(|| engine.handle(t, input, unit_i, &line))) {
+            Ok(c) => c.map(|o| o.corrected),
             Err(p) => {
                 self.panics.fetch_add(1, Relaxed);
                 if let Some(n) = panic_limit.check() {
@@ -278,6 +302,7 @@ impl EngineTask {
                 None
             }
         };
+        self.log_switches();
         let mut emitted = false;
         if let Some(c) = out {
             if self.last_source != Some(c.source) {
@@ -311,7 +336,7 @@ impl EngineTask {
             }
         }
         if let Some(r) = &self.rawlog {
-            r.submit(t, input, line);
+            r.submit_unit(t, input, unit, line);
         }
         emitted
     }
@@ -386,7 +411,7 @@ impl EngineTask {
 
     /// Says once when attitude lines keep coming and none is used, and once when they are again.
     fn watch_attitude(&mut self, watch: &mut AttitudeWatch) {
-        let Ok(stats) = catch_unwind(AssertUnwindSafe(|| self.engine.stats())) else {
+        let Ok(stats) = catch_unwind(AssertUnwindSafe(|| self.engine().stats())) else {
             return;
         };
         if stats.pairs_accepted != self.looks.pairs_accepted {
@@ -430,34 +455,88 @@ impl EngineTask {
         }
     }
 
-    /// Hands a snapshot to the state writer. The last one (at shutdown) is waited for, at most
-    /// `last` of real time; returns false if it did not reach the disk by then.
-    pub async fn save_state(&self, last: Option<Duration>) -> bool {
-        let Some(w) = &self.state else { return true };
+    /// Hands each engine's snapshot to its state writer. The last ones (at shutdown) are waited
+    /// for, at most `last` of real time; returns false if one did not reach the disk by then.
+    pub async fn save_state(&mut self, last: Option<Duration>) -> bool {
         let now = self.clock.utc();
-        let s = match catch_unwind(AssertUnwindSafe(|| self.engine.state(now))) {
-            Ok(s) => s,
-            Err(p) => {
-                error!(
-                    panic = panic_message(&p),
-                    "engine state() panicked: state not saved"
-                );
-                return false;
-            }
-        };
-        match last {
-            Some(deadline) => {
-                let saved = w.save_and_stop(s, deadline).await;
-                if saved {
-                    let path = w.path().display();
-                    info!(path = %path, "state saved to {path}");
+        let mut all = true;
+        let mut states = Vec::new();
+        for (_, _, e) in self.engine.engines_mut() {
+            states.push(catch_unwind(AssertUnwindSafe(|| e.state(now))));
+        }
+        let mut saving = Vec::new();
+        for (w, s) in self.states.iter().zip(states) {
+            let s = match s {
+                Ok(s) => s,
+                Err(p) => {
+                    error!(
+                        panic = panic_message(&p),
+                        "engine state() panicked: state not saved"
+                    );
+                    all = false;
+                    continue;
                 }
-                saved
+            };
+            match last {
+                Some(deadline) => {
+                    saving.push((w.path().display().to_string(), w.save_and_stop(s, deadline)))
+                }
+                None => w.offer(s),
             }
-            None => {
-                w.offer(s);
-                true
+        }
+        for (path, saved) in saving {
+            if saved.await {
+                info!(path = %path, "state saved to {path}");
+            } else {
+                all = false;
             }
+        }
+        all
+    }
+
+    /// The engine behind the output now: the gyro followed, with the receiver its correction
+    /// comes from (the primary pair before the first sentence).
+    pub fn engine(&self) -> &Engine {
+        let g = self.engine.active().unwrap_or(0);
+        self.engine.engine(g, self.engine.chosen(g))
+    }
+
+    /// The whole fleet.
+    pub fn fleet(&self) -> &Fleet {
+        &self.engine
+    }
+
+    /// Says once, in the journal, each switch of the gyro the output follows.
+    fn log_switches(&mut self) {
+        for s in self.engine.take_switches() {
+            let name = |g: usize| self.engine.params().gyros[g].name.clone();
+            let to = name(s.to);
+            let words = match (s.why, s.from) {
+                (SwitchWhy::Start, _) => format!("output follows {to}"),
+                (SwitchWhy::Failed, Some(f)) => format!(
+                    "gyro {} failed (no accepted sentence for {:.1} s): output follows {to}",
+                    name(f),
+                    self.stale_after.as_secs_f64()
+                ),
+                (SwitchWhy::Returned, Some(f)) => format!(
+                    "gyro {to} healthy for {:.0} s: output returns to it from {}",
+                    self.engine.params().hold as f64 / 1e6,
+                    name(f)
+                ),
+                (_, None) => format!("output follows {to}"),
+            };
+            if self.engine.gyros() > 1 || s.why != SwitchWhy::Start {
+                if s.why == SwitchWhy::Failed {
+                    warn!(from = s.from.map(name), to = %to, "{words}");
+                } else {
+                    info!(from = s.from.map(name), to = %to, "{words}");
+                }
+            }
+            if s.why != SwitchWhy::Start {
+                self.switches += 1;
+            }
+            self.last_switch = Some(format!("{} {words}", iso_string(s.t)));
+            self.dirty = true;
         }
     }
 }

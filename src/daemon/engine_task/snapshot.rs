@@ -2,6 +2,7 @@
 //! web page read, and what systemd is told.
 
 use super::*;
+use crate::daemon::status::{GyroUnitSnapshot, ReceiverSnapshot};
 
 impl EngineTask {
     /// The one-line status: source, correction, uncertainty, GPS age, lines read, rejects, drops.
@@ -10,10 +11,10 @@ impl EngineTask {
         let now = self.clock.utc();
         match catch_unwind(AssertUnwindSafe(|| {
             (
-                self.engine.status(),
-                self.engine.stats(),
+                self.engine().status(),
+                self.engine().stats(),
                 self.engine.source_at(now),
-                self.engine.known_lag_s(),
+                self.engine().known_lag_s(),
             )
         })) {
             Ok((st, stats, source, lag)) => {
@@ -60,11 +61,23 @@ impl EngineTask {
             }
             Err(_) => s += "engine status unavailable ",
         }
-        s += &format!(
-            "gyro_in{{{}}} attitude_in{{{}}} ",
-            self.gyro.summary(),
-            self.attitude.summary()
-        );
+        if self.engine.gyros() > 1 {
+            let g = self.engine.active().unwrap_or(0);
+            s += &format!(
+                "following={} switches={} ",
+                self.engine.params().gyros[g].name,
+                self.switches
+            );
+        }
+        for (i, name) in self.input_names().iter().enumerate() {
+            // The primary lines keep their old keys (`gyro_in`, `attitude_in`).
+            let key = match (i, self.engine.gyros()) {
+                (0, _) => "gyro".to_string(),
+                (i, g) if i == g => "attitude".to_string(),
+                _ => name.clone(),
+            };
+            s += &format!("{key}_in{{{}}} ", self.counters[i].summary());
+        }
         for (i, o) in self.outputs.iter().enumerate() {
             s += &format!("out{i}{{{}}} ", o.queue.counters.summary());
         }
@@ -104,7 +117,7 @@ impl EngineTask {
     pub fn snapshot(&self, emitting: bool) -> Snapshot {
         let now = self.clock.utc();
         let engine = catch_unwind(AssertUnwindSafe(|| {
-            (self.engine.status(), self.engine.stats())
+            (self.engine().status(), self.engine().stats())
         }))
         .ok();
         let owned = |m: &std::collections::BTreeMap<&'static str, u64>| {
@@ -127,7 +140,7 @@ impl EngineTask {
             snap.correction = st.correction;
             snap.uncertainty = st.uncertainty;
             snap.gps_age_s = self.gps_age_now(st.gps_age_s);
-            snap.lag_s = catch_unwind(AssertUnwindSafe(|| self.engine.known_lag_s()))
+            snap.lag_s = catch_unwind(AssertUnwindSafe(|| self.engine().known_lag_s()))
                 .ok()
                 .flatten();
             snap.model = ModelSnapshot {
@@ -137,23 +150,18 @@ impl EngineTask {
                 fitted_at: st.fitted_at.map(iso_string),
             };
         }
-        for (i, (name, c, lines, rejected)) in [
-            ("gyro", &self.gyro, stats.gyro_lines, &stats.gyro_rejected),
-            (
-                "attitude",
-                &self.attitude,
-                stats.attitude_lines,
-                &stats.attitude_rejected,
-            ),
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        let units = self.unit_stats();
+        for (i, name) in self.input_names().into_iter().enumerate() {
             if self.ports[i].is_empty() {
                 continue;
             }
+            let c = &self.counters[i];
+            let (lines, rejected) = match &units {
+                Some(u) => (u[i].0, &u[i].1),
+                None => (0, &empty.gyro_rejected),
+            };
             snap.inputs.push(InputSnapshot {
-                name: name.into(),
+                name,
                 port: self.ports[i].clone(),
                 state: c.line_state().as_str().into(),
                 opens: c.opens.load(Relaxed),
@@ -187,6 +195,7 @@ impl EngineTask {
                 }
             })
             .collect();
+        self.units_into(&mut snap, now);
         snap.engine = EngineSnapshot {
             gyro_lines: stats.gyro_lines,
             gyro_accepted: stats.gyro_accepted,
@@ -204,6 +213,81 @@ impl EngineTask {
             left_s: r.counters.left().map(|l| l.as_secs()),
         });
         snap
+    }
+
+    /// Every input's name: the gyros, then the attitude receivers.
+    pub(super) fn input_names(&self) -> Vec<String> {
+        let p = self.engine.params();
+        p.gyros
+            .iter()
+            .map(|u| u.name.clone())
+            .chain(p.receivers.iter().map(|u| u.name.clone()))
+            .collect()
+    }
+
+    /// Each input's lines and rejects, as the engines of its row (a gyro) or column (a
+    /// receiver) counted them: every engine of a row sees the same gyro lines.
+    fn unit_stats(&self) -> Option<Vec<(u64, std::collections::BTreeMap<&'static str, u64>)>> {
+        catch_unwind(AssertUnwindSafe(|| {
+            let f = &self.engine;
+            let gyros = (0..f.gyros()).map(|g| {
+                let s = f.engine(g, 0).stats();
+                (s.gyro_lines, s.gyro_rejected)
+            });
+            let receivers = (0..f.receivers()).map(|r| {
+                let s = f.engine(0, r).stats();
+                (s.attitude_lines, s.attitude_rejected)
+            });
+            gyros.chain(receivers).collect()
+        }))
+        .ok()
+    }
+
+    /// Each gyro's and receiver's part in the output: which gyro is followed, each one's health
+    /// and correction, each receiver's offset from the primary.
+    fn units_into(&self, snap: &mut Snapshot, now: Micros) {
+        let f = &self.engine;
+        let p = f.params();
+        let active = f.active();
+        snap.following = active.map(|g| p.gyros[g].name.clone());
+        snap.switches = self.switches;
+        snap.last_switch = self.last_switch.clone();
+        let Ok(units) = catch_unwind(AssertUnwindSafe(|| {
+            let gyros: Vec<GyroUnitSnapshot> = (0..f.gyros())
+                .map(|g| {
+                    let r = f.chosen(g);
+                    let st = f.engine(g, r).status();
+                    GyroUnitSnapshot {
+                        name: p.gyros[g].name.clone(),
+                        healthy: f.healthy(g, now),
+                        followed: active == Some(g),
+                        source: f.engine(g, r).source_at(now).as_str().into(),
+                        correction: st.correction,
+                        uncertainty: st.uncertainty,
+                        receiver: p.receivers[r].name.clone(),
+                    }
+                })
+                .collect();
+            let g = active.unwrap_or(0);
+            let receivers: Vec<ReceiverSnapshot> = (0..f.receivers())
+                .map(|r| ReceiverSnapshot {
+                    name: p.receivers[r].name.clone(),
+                    good: f.engine(g, r).source_at(now) == Source::Gps,
+                    in_use: f.chosen(g) == r,
+                    // The fleet keeps `primary − receiver` in correction terms: the receiver
+                    // reads that much more than the primary.
+                    offset_deg: if r == 0 {
+                        Some(0.0)
+                    } else {
+                        f.offset(r).known().map(|o| -o)
+                    },
+                })
+                .collect();
+            (gyros, receivers)
+        })) else {
+            return;
+        };
+        (snap.gyros, snap.receivers) = units;
     }
 
     /// The engine's GPS age is as of its last event: the time since is added, so the age keeps
@@ -227,7 +311,7 @@ impl EngineTask {
     pub(super) fn notify_status(&self, emitting: bool) -> String {
         let now = self.clock.utc();
         match catch_unwind(AssertUnwindSafe(|| {
-            (self.engine.status(), self.engine.source_at(now))
+            (self.engine().status(), self.engine.source_at(now))
         })) {
             Ok((st, source)) => format!(
                 "{}{} correction {} ±{}, GPS {} ago; gyro {} attitude {} sentences",
@@ -243,8 +327,8 @@ impl EngineTask {
                 st.uncertainty.map_or("-".into(), |x| format!("{x:.2}°")),
                 self.gps_age_now(st.gps_age_s)
                     .map_or("never".into(), |x| format!("{x:.0} s")),
-                self.gyro.sentences.load(Relaxed),
-                self.attitude.sentences.load(Relaxed)
+                self.counters[0].sentences.load(Relaxed),
+                self.counters[self.engine.gyros()].sentences.load(Relaxed)
             ),
             Err(_) => "engine status unavailable".into(),
         }

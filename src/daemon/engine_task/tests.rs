@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::daemon::clock::{OffsetClock, SystemClock};
-use crate::engine::Input;
+use crate::engine::{FleetParams, Input};
 use crate::time::MICROS_PER_SEC;
 
 /// Hands `line` to the engine task as the inlet would: stamped `t`, arrived at `arrived`.
@@ -10,6 +10,7 @@ fn feed(f: &mut EngineTask, t: Micros, input: Input, line: &[u8], arrived: Insta
     let limit = || RateLimit::new(Duration::from_secs(60));
     let line = line.to_vec();
     let ev = Event {
+        unit: 0,
         t,
         input,
         line,
@@ -26,7 +27,7 @@ fn the_short_status_says_not_emitting_and_the_gps_age_grows() {
     let cfg = Config::default();
     let mut f = EngineTask::new(
         &cfg,
-        Engine::new(&cfg.engine_params()),
+        Fleet::new(&FleetParams::single(cfg.engine_params())),
         Arc::new(clock.clone()),
         Wiring::default(),
     );
@@ -68,7 +69,7 @@ fn task_on(clock: &OffsetClock<SystemClock>, text: &str) -> EngineTask {
     let cfg = Config::parse(text, std::path::Path::new("t")).unwrap();
     EngineTask::new(
         &cfg,
-        Engine::new(&cfg.engine_params()),
+        Fleet::new(&FleetParams::single(cfg.engine_params())),
         Arc::new(clock.clone()),
         Wiring::default(),
     )
@@ -167,7 +168,7 @@ fn the_unused_attitude_warning_says_the_source_and_what_the_lines_look_like() {
     let clock = OffsetClock::new(SystemClock);
     let mut f = task_on(&clock, "[attitude]\nformat = \"ashtech\"\n");
     let t = clock.utc();
-    let mut watch = AttitudeWatch::new(Duration::ZERO, Instant::now(), &f.engine.stats());
+    let mut watch = AttitudeWatch::new(Duration::ZERO, Instant::now(), &f.engine().stats());
     for k in 0..30 {
         let at = t + k * MICROS_PER_SEC / 10;
         feed(
@@ -218,7 +219,7 @@ async fn a_line_handled_late_is_not_sent_as_fresh() {
     };
     let mut f = EngineTask::new(
         &cfg,
-        Engine::new(&cfg.engine_params()),
+        Fleet::new(&FleetParams::single(cfg.engine_params())),
         Arc::new(SystemClock),
         wiring,
     );

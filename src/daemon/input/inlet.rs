@@ -86,7 +86,7 @@ impl Inlet {
     /// A step of the clock forward since the last line goes first, as a marker line on the gyro
     /// input ([`marker`]): the engine then knows the gap in the stamps is no silence, and the
     /// marker reaches the gyro raw log like any line, so a replay knows it too.
-    pub fn submit(&self, input: Input, line: &[u8], counters: &InputCounters) {
+    pub fn submit(&self, input: Input, unit: u8, line: &[u8], counters: &InputCounters) {
         let mut st = self.state.lock().unwrap_or_else(|p| p.into_inner());
         let now = self.clock.utc();
         let mono = Instant::now();
@@ -110,6 +110,7 @@ impl Inlet {
                     Event {
                         t,
                         input: Input::Gyro,
+                        unit: 0,
                         line: marker,
                         arrived: mono,
                     },
@@ -124,6 +125,7 @@ impl Inlet {
             Event {
                 t,
                 input,
+                unit,
                 line,
                 arrived: mono,
             },
@@ -135,12 +137,12 @@ impl Inlet {
     /// sentence is dropped (counted in `counters.dropped`). For inputs that can flood (a network
     /// input receives as fast as anyone sends), so that the half of the queue left is always
     /// there for the gyro, whose headings must never wait or be lost for another line's flood.
-    pub fn submit_or_shed(&self, input: Input, line: &[u8], counters: &InputCounters) {
+    pub fn submit_or_shed(&self, input: Input, unit: u8, line: &[u8], counters: &InputCounters) {
         if self.tx.capacity() < self.tx.max_capacity() / 2 {
             counters.dropped.fetch_add(1, Relaxed);
             return;
         }
-        self.submit(input, line, counters);
+        self.submit(input, unit, line, counters);
     }
 
     fn send(&self, st: &mut InletState, ev: Event, counters: &InputCounters) {
@@ -177,12 +179,12 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(16);
         let inlet = Inlet::new(Arc::new(clock.clone()), tx);
         let c = InputCounters::default();
-        inlet.submit(Input::Gyro, b"$A", &c);
-        inlet.submit(Input::Attitude, b"$B", &c); // same instant: one microsecond later
+        inlet.submit(Input::Gyro, 0, b"$A", &c);
+        inlet.submit(Input::Attitude, 0, b"$B", &c); // same instant: one microsecond later
         clock.step(-500_000); // a sub-second step back: absorbed
-        inlet.submit(Input::Gyro, b"$C", &c);
+        inlet.submit(Input::Gyro, 0, b"$C", &c);
         clock.step(-3_600_000_000); // an hour back: followed
-        inlet.submit(Input::Gyro, b"$D", &c);
+        inlet.submit(Input::Gyro, 0, b"$D", &c);
         let t: Vec<Micros> = std::iter::from_fn(|| rx.try_recv().ok())
             .map(|e| e.t)
             .collect();
@@ -208,13 +210,13 @@ mod tests {
         let (clock, inlet, mut rx) = sim_inlet();
         let c = InputCounters::default();
         let tick = Duration::from_millis(50);
-        inlet.submit(Input::Gyro, b"$A", &c);
+        inlet.submit(Input::Gyro, 0, b"$A", &c);
         tokio::time::advance(tick).await;
         clock.step(600_000_000);
         // The attitude line is the first after the step: the marker still goes to the gyro.
-        inlet.submit(Input::Attitude, b"$B", &c);
+        inlet.submit(Input::Attitude, 0, b"$B", &c);
         tokio::time::advance(tick).await;
-        inlet.submit(Input::Gyro, b"$C", &c);
+        inlet.submit(Input::Gyro, 0, b"$C", &c);
         let t0 = 1_000_000_000_000;
         let t1 = t0 + 50_000 + 600_000_000;
         assert_eq!(
@@ -232,22 +234,22 @@ mod tests {
     async fn steps_back_jitter_and_a_slewing_clock_are_not_marked() {
         let (clock, inlet, mut rx) = sim_inlet();
         let c = InputCounters::default();
-        inlet.submit(Input::Gyro, b"$A", &c);
+        inlet.submit(Input::Gyro, 0, b"$A", &c);
         // Forward by less than STEP_TOLERANCE, back by an hour: no marker.
         tokio::time::advance(Duration::from_millis(50)).await;
         clock.step(900_000);
-        inlet.submit(Input::Gyro, b"$B", &c);
+        inlet.submit(Input::Gyro, 0, b"$B", &c);
         tokio::time::advance(Duration::from_millis(50)).await;
         clock.step(-3_600_000_000);
-        inlet.submit(Input::Gyro, b"$C", &c);
+        inlet.submit(Input::Gyro, 0, b"$C", &c);
         // An hour's silence of both lines with the clock slewed 2.5 s ahead (700 ppm, more than
         // NTP's 500): no step. 5 s ahead is one.
         tokio::time::advance(Duration::from_secs(3600)).await;
         clock.step(2_500_000);
-        inlet.submit(Input::Gyro, b"$D", &c);
+        inlet.submit(Input::Gyro, 0, b"$D", &c);
         tokio::time::advance(Duration::from_secs(3600)).await;
         clock.step(5_000_000);
-        inlet.submit(Input::Gyro, b"$E", &c);
+        inlet.submit(Input::Gyro, 0, b"$E", &c);
         let lines: Vec<String> = events(&mut rx).into_iter().map(|e| e.2).collect();
         assert_eq!(
             lines,
@@ -261,7 +263,7 @@ mod tests {
         let inlet = Inlet::new(Arc::new(Fixed), tx);
         let c = InputCounters::default();
         for _ in 0..5 {
-            inlet.submit(Input::Gyro, b"$X", &c);
+            inlet.submit(Input::Gyro, 0, b"$X", &c);
         }
         assert_eq!(c.dropped.load(Relaxed), 3);
     }

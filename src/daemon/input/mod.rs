@@ -53,6 +53,9 @@ use tokio::time::Instant;
 pub struct Event {
     pub t: Micros,
     pub input: Input,
+    /// Which of the inputs of that kind (0: the primary; a clock-step marker is the primary
+    /// gyro's).
+    pub unit: u8,
     /// From `$` up to, not including, CR LF.
     pub line: Vec<u8>,
     /// When the line arrived, on the monotonic clock: its heading's age is counted from here,

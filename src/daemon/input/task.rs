@@ -17,7 +17,11 @@ pub(super) const BACKOFF_MAX: Duration = Duration::from_secs(5);
 /// One input line's task.
 pub struct InputTask {
     pub input: Input,
-    pub name: &'static str,
+    /// Its place among the inputs of its kind (0: the primary), which the engine task's fleet
+    /// keys its engines by.
+    pub unit: u8,
+    /// The entry's `name`, in every journal line about it.
+    pub name: Arc<str>,
     pub source: InputSource,
     /// Silence longer than this reopens the line.
     pub timeout: Duration,
@@ -59,6 +63,7 @@ impl InputTask {
     pub async fn run(self, mut shutdown: Shutdown) {
         let InputTask {
             input,
+            unit,
             name,
             source,
             timeout,
@@ -66,8 +71,10 @@ impl InputTask {
             inlet,
             counters,
         } = self;
+        let name: &str = &name;
         let line = Line {
             input,
+            unit,
             name,
             timeout,
             inlet: &inlet,
@@ -245,7 +252,7 @@ impl InputTask {
                         Some(c) => {
                             counters.set_state(LineState::Open);
                             counters.bytes.fetch_add(c.len() as u64, Relaxed);
-                            framer.push(&c, |s| inlet.submit(input, s, &counters));
+                            framer.push(&c, |s| inlet.submit(input, unit, s, &counters));
                             counters.publish(framer.stats());
                         }
                         None => {
@@ -301,7 +308,8 @@ pub(crate) async fn wait_backoff(
 /// What every read of one input's task shares, whichever port it reads.
 pub(super) struct Line<'a> {
     pub(super) input: Input,
-    pub(super) name: &'static str,
+    pub(super) unit: u8,
+    pub(super) name: &'a str,
     /// Silence longer than this ends the read (the line is reopened).
     pub(super) timeout: Duration,
     pub(super) inlet: &'a Inlet,
@@ -314,9 +322,10 @@ impl Line<'_> {
     /// Hands a framed sentence to the inlet.
     pub(super) fn submit(&self, s: &[u8]) {
         if self.shed {
-            self.inlet.submit_or_shed(self.input, s, self.counters)
+            self.inlet
+                .submit_or_shed(self.input, self.unit, s, self.counters)
         } else {
-            self.inlet.submit(self.input, s, self.counters)
+            self.inlet.submit(self.input, self.unit, s, self.counters)
         }
     }
 }
