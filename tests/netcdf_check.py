@@ -57,7 +57,7 @@ def main(nc_path, csv_path):
             problems.append(f"{name}'s standard_name is not platform_orientation")
     meanings = str(ds["source"].attrs.get("flag_meanings", "")).split()
     values = [int(v) for v in np.atleast_1d(ds["source"].attrs.get("flag_values", []))]
-    if meanings != ["gps", "estimator", "model", "none"] or values != [0, 1, 2, 3]:
+    if meanings != ["gps", "estimator", "model", "none", "backup"] or values != [0, 1, 2, 3, 4]:
         problems.append(f"source flags: {values} {meanings}")
 
     # Rows.

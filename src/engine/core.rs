@@ -694,6 +694,12 @@ impl Engine {
     }
 
     /// The counters so far.
+    /// Attitude records that passed screening so far (what [`Stats::attitude_records`] says,
+    /// without building the whole [`Stats`]).
+    pub fn attitude_records(&self) -> u64 {
+        self.stats.attitude_records
+    }
+
     pub fn stats(&self) -> Stats {
         let mut s = self.stats.clone();
         self.tally.fill(&mut s);

@@ -20,10 +20,14 @@
 //! after it has been healthy for `hold`, so a flapping line does not flap the output. Each gyro
 //! carries its own correction, so the corrected heading does not jump at a switch.
 
+use super::screen::attitude_heading;
 use super::{Corrected, Engine, Input, Params, Source, StepRecord};
 use crate::angle::wrap180;
-use crate::sentence::{self, ParseOptions, Reject, Sentence};
+use crate::sentence::{self, HeadingKind, ParseOptions, Reject, Sentence, Talker};
 use crate::time::Micros;
+
+/// A receiver whose last record passed screening longer ago than this is not the backup's.
+const RECORD_FRESH: Micros = 2_000_000;
 
 /// Offset samples a receiver's mean is held to: about 10 min of a 20 Hz gyro, after which it
 /// follows a slow change of the alignment rather than growing ever stiffer.
@@ -58,6 +62,9 @@ pub struct FleetParams {
     pub stale_after: Micros,
     /// A preferred gyro is returned to after it has been healthy this long.
     pub hold: Micros,
+    /// With no gyro healthy, the best receiver's heading goes out, aligned to the primary
+    /// (`[policy] backup = "attitude"`).
+    pub backup: bool,
 }
 
 impl FleetParams {
@@ -76,6 +83,7 @@ impl FleetParams {
             engine,
             stale_after: 2_000_000,
             hold: 60_000_000,
+            backup: false,
         }
     }
 
@@ -161,6 +169,10 @@ pub struct Fleet {
     chosen: Vec<usize>,
     offsets: Vec<Offset>,
     switches: Vec<Switch>,
+    /// Each receiver's last record that passed screening, by the primary gyro's engine.
+    last_record: Vec<Option<Micros>>,
+    /// The last heading sentence's kind and talker, which a backup heading mirrors.
+    last_kind: (HeadingKind, Talker),
 }
 
 impl Fleet {
@@ -179,6 +191,8 @@ impl Fleet {
             chosen: vec![0; ng],
             offsets: vec![Offset::default(); nr],
             switches: Vec::new(),
+            last_record: vec![None; nr],
+            last_kind: (HeadingKind::Hdt, Talker::HE),
             params: params.clone(),
         }
     }
@@ -270,10 +284,15 @@ impl Fleet {
         }
         match input {
             Input::Attitude => {
+                let before = self.engines[0][i].attitude_records();
                 for row in &mut self.engines {
                     row[i].handle_parsed(t, input, parsed);
                 }
-                None
+                if self.engines[0][i].attitude_records() == before {
+                    return None;
+                }
+                self.last_record[i] = Some(t);
+                self.backup(t, i, parsed.ok()?)
             }
             Input::Gyro => {
                 let row = &mut self.engines[i];
@@ -317,6 +336,8 @@ impl Fleet {
         };
         self.chosen[g] = r;
         let mut c = outs[r]?;
+        self.last_kind = (c.gyro_kind, c.gyro_talker);
+        self.last_kind = (c.gyro_kind, c.gyro_talker);
         if r > 0 {
             if let Some(off) = self.offsets[r].known() {
                 c.correction += off;
@@ -329,6 +350,48 @@ impl Fleet {
             gyro: g,
             receiver: r,
             corrected: c,
+        })
+    }
+
+    /// Receiver `i`'s record at `t` passed screening: with `backup` on and no gyro healthy, it
+    /// goes out if `i` is the first receiver with a fresh record, aligned to the primary.
+    fn backup(&mut self, t: Micros, i: usize, s: Sentence) -> Option<FleetOut> {
+        if !self.params.backup {
+            return None;
+        }
+        let stale = self.params.stale_after;
+        if self.health.iter().any(|h| h.healthy(t, stale)) {
+            return None;
+        }
+        let best = self
+            .last_record
+            .iter()
+            .position(|l| l.is_some_and(|l| t - l <= RECORD_FRESH && l <= t))?;
+        if best != i {
+            return None;
+        }
+        let (heading, _) = attitude_heading(&s)?;
+        let offset = if i == 0 {
+            0.0
+        } else {
+            self.offsets[i].known()?
+        };
+        let (kind, talker) = self.last_kind;
+        let g = self.active.unwrap_or(0);
+        Some(FleetOut {
+            gyro: g,
+            receiver: i,
+            corrected: Corrected {
+                t,
+                gyro_heading: f64::NAN,
+                correction: 0.0,
+                corrected_heading: (heading + offset).rem_euclid(360.0),
+                source: Source::Backup,
+                uncertainty: self.params.engine.uncertainty.gps_sd,
+                speed_error: None,
+                gyro_kind: kind,
+                gyro_talker: talker,
+            },
         })
     }
 

@@ -43,6 +43,7 @@ fn params(gyros: usize, receivers: usize) -> FleetParams {
         engine,
         stale_after: 2 * S,
         hold: 60 * S,
+        backup: false,
     }
 }
 
@@ -228,4 +229,43 @@ fn a_receiver_reacquiring_hands_over_to_the_next_aligned_to_the_primary() {
         .fold(0.0, f64::max);
     assert!(worst < 0.05, "the correction moved {worst}°");
     assert!(after.iter().all(|o| diff(o.3, truth(o.0)).abs() < 0.05));
+}
+
+#[test]
+fn with_every_gyro_gone_the_backup_carries_the_receivers_heading_aligned_to_the_primary() {
+    let mut p = params(2, 2);
+    p.backup = true;
+    let mut fleet = Fleet::new(&p);
+    let mut sea = Ship::new();
+    sea.gyro_off = [Some((900.0, 1500.0)), Some((900.0, 1500.0))];
+    // The primary receiver reacquires for the second half of the gap: the second carries on.
+    sea.rx_bad[0] = Some((1200.0, 1500.0));
+    let out = run(&mut fleet, &mut sea, 1800.0);
+    let gap: Vec<_> = out
+        .iter()
+        .filter(|o| o.0 > 903 * S && o.0 < 1500 * S)
+        .collect();
+    assert!(
+        gap.iter().all(|o| o.4 == Source::Backup),
+        "{:?}",
+        gap.first()
+    );
+    // At the receivers' 10 Hz, from the primary, then (aligned) from the second.
+    assert!(gap.len() > 5_900, "{}", gap.len());
+    assert!(gap.iter().filter(|o| o.0 < 1199 * S).all(|o| o.2 == 0));
+    assert!(gap.iter().filter(|o| o.0 > 1203 * S).all(|o| o.2 == 1));
+    let worst = gap
+        .iter()
+        .map(|o| diff(o.3, truth(o.0)).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.03, "backup {worst}° off the ship's heading");
+    // Before and after: the gyros, corrected.
+    let after: Vec<_> = out.iter().filter(|o| o.0 > 1501 * S).collect();
+    assert!(!after.is_empty() && after.iter().all(|o| o.4 == Source::Gps));
+    // Off by default: nothing goes out without a gyro.
+    let mut fleet = Fleet::new(&params(2, 2));
+    let mut sea = Ship::new();
+    sea.gyro_off = [Some((900.0, 1500.0)), Some((900.0, 1500.0))];
+    let out = run(&mut fleet, &mut sea, 1200.0);
+    assert!(out.iter().all(|o| o.0 < 901 * S && o.4 != Source::Backup));
 }

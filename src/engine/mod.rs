@@ -54,6 +54,9 @@ pub enum Source {
     Model,
     /// No correction exists yet: the gyro passes through.
     None,
+    /// No gyro is healthy: the heading is an attitude receiver's, aligned to the primary
+    /// (`[policy] backup = "attitude"`), not a corrected gyro's.
+    Backup,
 }
 
 impl Source {
@@ -63,6 +66,7 @@ impl Source {
             Source::Estimator => "estimator",
             Source::Model => "model",
             Source::None => "none",
+            Source::Backup => "backup",
         }
     }
 }

@@ -160,7 +160,8 @@ impl RowSink for Ensembles<'_> {
             Source::Gps => 0,
             Source::Estimator => 1,
             Source::Model => 2,
-            Source::None => 3,
+            // A backup heading is no gyro corrected: counted with the rows without a correction.
+            Source::None | Source::Backup => 3,
         };
         if i < 3 {
             acc[i].add(c.correction);

@@ -26,7 +26,7 @@
 //! | `corrected_heading` | double | `degree` | `platform_orientation` |
 //! | `uncertainty` | double | `degree` | `platform_orientation standard_error` |
 //! | `speed_error` | double | `degree` | — (NaN where not known) |
-//! | `source` | byte | — (a flag) | — ; `flag_values` 0 1 2 3, `flag_meanings` `gps estimator model none` |
+//! | `source` | byte | — (a flag) | — ; `flag_values` 0 1 2 3 4, `flag_meanings` `gps estimator model none backup` |
 
 use super::sink::RowSink;
 use super::ReplayCounts;
@@ -51,7 +51,7 @@ pub struct Meta {
 }
 
 /// The `source` flag's values, in [`Source`]'s order.
-pub const FLAG_MEANINGS: &str = "gps estimator model none";
+pub const FLAG_MEANINGS: &str = "gps estimator model none backup";
 
 fn flag(s: Source) -> i8 {
     match s {
@@ -59,6 +59,7 @@ fn flag(s: Source) -> i8 {
         Source::Estimator => 1,
         Source::Model => 2,
         Source::None => 3,
+        Source::Backup => 4,
     }
 }
 
@@ -204,7 +205,7 @@ impl Netcdf {
                 ),
             ],
         )?;
-        ds.add_var_attr_i8("source", "flag_values", vec![0, 1, 2, 3])?;
+        ds.add_var_attr_i8("source", "flag_values", vec![0, 1, 2, 3, 4])?;
 
         let m = &self.meta;
         let list = |v: &[PathBuf]| {

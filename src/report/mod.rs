@@ -294,5 +294,6 @@ pub fn source_colour(s: Source) -> &'static str {
         Source::Estimator => "#f46d43",
         Source::Model => "#7b3294",
         Source::None => "#999999",
+        Source::Backup => "#2c7bb6",
     }
 }

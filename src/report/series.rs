@@ -40,7 +40,8 @@ pub fn source_index(s: Source) -> usize {
         Source::Gps => 0,
         Source::Estimator => 1,
         Source::Model => 2,
-        Source::None => 3,
+        // A backup heading (no gyro healthy) carries no correction: drawn and counted as none.
+        Source::None | Source::Backup => 3,
     }
 }
 

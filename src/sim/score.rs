@@ -93,7 +93,8 @@ fn source_index(s: Source) -> usize {
         Source::Gps => 0,
         Source::Estimator => 1,
         Source::Model => 2,
-        Source::None => 3,
+        // No gyro corrected: scored with the rows without a correction.
+        Source::None | Source::Backup => 3,
     }
 }
 

@@ -345,7 +345,15 @@ impl EngineTask {
     /// uncertainty: what the ADCP gets from now on.
     fn log_source_change(&self, was: Source, c: &Corrected) {
         let (from, to) = (was.as_str(), c.source.as_str());
-        if c.source == Source::None {
+        if c.source == Source::Backup {
+            warn!(
+                from,
+                to,
+                "source {from} -> backup: no gyro is healthy; the GPS heading goes out instead, \
+                 aligned to the primary receiver ([policy] backup = \"attitude\"), until a gyro \
+                 is back"
+            );
+        } else if c.source == Source::None {
             let what = match self.startup {
                 StartupPolicy::PassThrough => {
                     "the gyro heading goes out UNCORRECTED (pass-through)"
@@ -386,6 +394,9 @@ impl EngineTask {
             Some(Source::Gps) => "the GPS".into(),
             Some(Source::Estimator) => "the estimator (the last GPS value carried on)".into(),
             Some(Source::Model) => "the model".into(),
+            Some(Source::Backup) => {
+                "nowhere: no gyro is healthy, and the GPS heading goes out instead (backup)".into()
+            }
             Some(Source::None) => match self.startup {
                 StartupPolicy::PassThrough => {
                     "nowhere: there is none, and the gyro heading goes out UNCORRECTED".into()
