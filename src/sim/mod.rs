@@ -19,6 +19,8 @@
 
 pub mod coverage;
 pub mod faults;
+#[cfg(test)]
+mod golden;
 pub mod gps;
 pub mod gyro;
 pub mod nmea;
