@@ -2,7 +2,8 @@
 //! (a changed byte, a wrong checksum, bytes of noise, non-ASCII among them), truncated lines,
 //! wild headings that claim to be good (ambiguity errors, tens of degrees off, in bursts) and
 //! stray records flagged bad inside good periods. One generator of its own, so that switching
-//! faults off changes nothing else.
+//! faults off changes nothing else, and one per lane of instruments ([`Faults::for_unit`]), so
+//! that the second gyro's and receiver's faults leave the first's as they were.
 
 use super::nmea::checksum_ok;
 use super::rng::{Rng, Stream};
@@ -49,9 +50,15 @@ const NOISE: [char; 16] = [
 ];
 
 impl Faults {
+    #[cfg(test)]
     pub fn new(seed: u64, on: bool) -> Faults {
+        Faults::for_unit(seed, 0, on)
+    }
+
+    /// The faults of one lane of instruments (0: the primary gyro and receiver).
+    pub fn for_unit(seed: u64, unit: usize, on: bool) -> Faults {
         Faults {
-            rng: Rng::new(seed, Stream::Faults),
+            rng: Rng::for_unit(seed, Stream::Faults, unit),
             on,
             rates: FaultRates::default(),
             wild_left: 0,

@@ -6,6 +6,10 @@
 //! of one epoch follow each other at the line's speed (19200 baud). Heading noise is 0.05° (one
 //! sigma). Whether the record is good, flagged or absent comes from [`super::outages`]; the faults
 //! (wild headings, stray flags, empty records, damaged lines) from [`super::faults`].
+//!
+//! A second receiver ([`Receiver::unit`] 1) reads the ship's heading plus its antenna's
+//! misalignment, [`SECOND_ANTENNA_OFFSET`], with noise and timing of its own stream; its
+//! coverage is its own [`super::outages::Outages`].
 
 use super::faults::Faults;
 use super::nmea::{finish, push_angle, push_fixed, push_heading, push_hhmmss, push_units};
@@ -18,6 +22,9 @@ use crate::time::{Micros, MICROS_PER_SEC};
 
 /// One sigma of the attitude heading, degrees (the paper's 3DF: 1 mrad).
 pub const HEADING_NOISE: f64 = 0.05;
+/// What the second receiver's heading reads above the ship's, degrees: the offset between R/V
+/// Palmer's two Seapaths on NBP1406.
+pub const SECOND_ANTENNA_OFFSET: f64 = 0.84;
 /// Time one character takes on a 19200-baud line (10 bits), microseconds.
 const CHAR_US: Micros = 521;
 
@@ -93,11 +100,14 @@ pub(crate) struct Receiver {
     talker: &'static str,
     power_cut: Option<(Micros, Micros)>,
     antenna_height: f64,
+    /// Added to the ship's heading: zero for the primary, [`SECOND_ANTENNA_OFFSET`] for the second.
+    heading_offset: f64,
 }
 
 impl Receiver {
-    pub fn new(cfg: &SimConfig) -> Receiver {
-        let mut rng = Rng::new(cfg.seed, Stream::Attitude);
+    /// Receiver `unit` (0: the primary).
+    pub fn unit(cfg: &SimConfig, unit: usize) -> Receiver {
+        let mut rng = Rng::for_unit(cfg.seed, Stream::Attitude, unit);
         let antenna_height = rng.range(15.0, 22.0);
         Receiver {
             rng,
@@ -113,6 +123,11 @@ impl Receiver {
             },
             power_cut: cfg.power_cut(),
             antenna_height,
+            heading_offset: if unit == 0 {
+                0.0
+            } else {
+                SECOND_ANTENNA_OFFSET
+            },
         }
     }
 
@@ -167,9 +182,11 @@ impl Receiver {
         match state {
             GpsState::Good | GpsState::Flagged => {
                 let mut flagged = state == GpsState::Flagged;
-                let mut heading = wrap360(ship.heading + d.noise);
+                // + 0.0 for the primary: exactly the ship's heading.
+                let aligned = ship.heading + self.heading_offset;
+                let mut heading = wrap360(aligned + d.noise);
                 if flagged {
-                    heading = wrap360(ship.heading + faults.range(-3.0, 3.0));
+                    heading = wrap360(aligned + faults.range(-3.0, 3.0));
                 } else if let Some(off) = faults.wild_offset() {
                     heading = wrap360(heading + off);
                 } else if faults.stray_flag() {

@@ -19,6 +19,10 @@
 //!
 //! Stationary at 52°S the drift and diurnal terms add to peak-to-peak swings of up to about 0.8°
 //! over days, Fig. 2's figure.
+//!
+//! A second gyro ([`SECOND_GYRO`]) has curves of its own and a constant bias, its correction
+//! about 1° smaller in size than the first's at every heading (its raw heading about 1° lower), with drift phases and jitter of its own
+//! stream. The primary gyro can fail (`SimConfig::gyro_fail`): silent, as in the power cut.
 
 use super::rng::{Rng, Stream};
 use super::ship::Sines;
@@ -66,6 +70,36 @@ pub const DAY_335: Curve = Curve {
     theta_m: -2.77,
     theta_i: -1.34,
 };
+/// One gyro's error curves: before and after the power failure, and a constant bias added to both.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorCurves {
+    pub before: Curve,
+    pub after: Curve,
+    pub bias: f64,
+}
+
+/// The primary gyro: Table 2.
+pub const FIRST_GYRO: ErrorCurves = ErrorCurves {
+    before: DAY_334,
+    after: DAY_335,
+    bias: 0.0,
+};
+/// The second gyro: a correction 0.96° (at 0°) to 1.04° (at 180°) smaller in size than the
+/// first's before the power failure, 1.04–1.12° after it.
+pub const SECOND_GYRO: ErrorCurves = ErrorCurves {
+    before: Curve {
+        form: CurveForm::Cos,
+        theta_m: -0.25,
+        theta_i: -1.95,
+    },
+    after: Curve {
+        form: CurveForm::Sin,
+        theta_m: -1.75,
+        theta_i: -0.40,
+    },
+    bias: 0.1,
+};
+
 /// Latitude at which the latitude term is zero: day 334's noon latitude, 67°05′S.
 pub const LATITUDE_REF: f64 = 67.0 + 5.0 / 60.0;
 /// Amplitude of the diurnal term, degrees.
@@ -89,12 +123,14 @@ pub struct GyroModel {
     power_cut: Option<(Micros, Micros)>,
     before: Curve,
     after: Curve,
+    /// Added to the curve (zero for the primary gyro).
+    pub bias: f64,
     start: Micros,
     drift: Sines<3>,
 }
 
 impl GyroModel {
-    pub(crate) fn new(cfg: &SimConfig, rng: &mut Rng) -> GyroModel {
+    pub(crate) fn new(cfg: &SimConfig, curves: ErrorCurves, rng: &mut Rng) -> GyroModel {
         let day = 3600.0 * 24.0;
         let drift = Sines::random(
             rng,
@@ -107,8 +143,9 @@ impl GyroModel {
         );
         GyroModel {
             power_cut: cfg.power_cut(),
-            before: DAY_334,
-            after: DAY_335,
+            before: curves.before,
+            after: curves.after,
+            bias: curves.bias,
             start: cfg.start,
             drift,
         }
@@ -140,9 +177,9 @@ impl GyroModel {
         DIURNAL_AMPLITUDE * (std::f64::consts::TAU * (day_frac - 0.5)).cos()
     }
 
-    /// Everything but the curve: latitude, drift, diurnal.
+    /// Everything but the curve: latitude, drift, diurnal, bias.
     pub fn offset(&self, t: Micros, latitude: f64) -> f64 {
-        Self::latitude_term(latitude) + self.drift(t) + Self::diurnal(t)
+        Self::latitude_term(latitude) + self.drift(t) + Self::diurnal(t) + self.bias
     }
 
     /// The correction (true − gyro) at `t` for gyro heading `h` at `latitude`, without jitter.
@@ -174,15 +211,24 @@ pub(crate) struct Gyro {
     /// (time, true heading, lag error) at the last reading, reset after a power cut.
     last: Option<(Micros, f64, f64)>,
     jitter: f64,
-    power_cut: Option<(Micros, Micros)>,
+    /// When it sends nothing: the power cut, and (the primary only) its failure.
+    silent: [Option<(Micros, Micros)>; 2],
     /// Seeds the per-sentence timing jitter.
     timing_key: u64,
 }
 
 impl Gyro {
+    /// The primary gyro.
+    #[cfg(test)]
     pub fn new(cfg: &SimConfig) -> Gyro {
-        let mut rng = Rng::new(cfg.seed, Stream::Gyro);
-        let model = GyroModel::new(cfg, &mut rng);
+        Gyro::unit(cfg, 0)
+    }
+
+    /// Gyro `unit` (0: the primary, [`FIRST_GYRO`]; 1: [`SECOND_GYRO`]).
+    pub fn unit(cfg: &SimConfig, unit: usize) -> Gyro {
+        let mut rng = Rng::for_unit(cfg.seed, Stream::Gyro, unit);
+        let curves = if unit == 0 { FIRST_GYRO } else { SECOND_GYRO };
+        let model = GyroModel::new(cfg, curves, &mut rng);
         let jitter = JITTER_SD * rng.normal();
         let timing_key = rng.u64();
         Gyro {
@@ -195,22 +241,32 @@ impl Gyro {
             step: ((cfg.gyro_resolution * 100.0).round() as i64).max(1),
             last: None,
             jitter,
-            power_cut: cfg.power_cut(),
+            silent: [
+                cfg.power_cut(),
+                if unit == 0 {
+                    cfg.gyro_fail_window()
+                } else {
+                    None
+                },
+            ],
             timing_key,
         }
     }
 
     /// Time of the next sentence (nominal rate, up to 2 ms of serial timing jitter), skipping the
-    /// power cut. Call [`Gyro::advance`] once it has been used.
+    /// power cut and the failure. Call [`Gyro::advance`] once it has been used.
     pub fn next_time(&mut self) -> Micros {
         loop {
             let nominal = self.start + (self.k as f64 * self.period).round() as Micros;
-            if let Some((c0, c1)) = self.power_cut {
-                if nominal >= c0 && nominal < c1 {
-                    self.k += 1;
-                    self.last = None;
-                    continue;
-                }
+            if self
+                .silent
+                .iter()
+                .flatten()
+                .any(|&(c0, c1)| nominal >= c0 && nominal < c1)
+            {
+                self.k += 1;
+                self.last = None;
+                continue;
             }
             // Deterministic jitter from the index, so that peeking twice gives the same time.
             let j = (splitmix_u64(self.k ^ self.timing_key) % 2000) as Micros;
@@ -287,6 +343,23 @@ mod tests {
     }
 
     #[test]
+    fn second_gyros_correction_is_about_a_degree_smaller() {
+        let total = |c: &ErrorCurves, after: bool, h: f64| {
+            (if after { c.after } else { c.before }).at(h) + c.bias
+        };
+        for after in [false, true] {
+            for k in 0..360 {
+                let h = k as f64;
+                let d = total(&SECOND_GYRO, after, h) - total(&FIRST_GYRO, after, h);
+                assert!((0.95..=1.13).contains(&d), "after {after}, {h}°: {d}");
+            }
+        }
+        assert!(
+            (total(&SECOND_GYRO, false, 0.0) - total(&FIRST_GYRO, false, 0.0) - 0.96).abs() < 1e-9
+        );
+    }
+
+    #[test]
     fn latitude_term_reproduces_fig_3() {
         let d = GyroModel::latitude_term(-61.0) - GyroModel::latitude_term(-52.0);
         assert!((d + 1.5).abs() < 1e-9, "{d}");
@@ -307,7 +380,7 @@ mod tests {
             ..SimConfig::default()
         };
         let mut rng = Rng::new(1, Stream::Gyro);
-        let m = GyroModel::new(&cfg, &mut rng);
+        let m = GyroModel::new(&cfg, FIRST_GYRO, &mut rng);
         let (c0, _) = cfg.power_cut().unwrap();
         assert_eq!(m.curve(c0 - 1), DAY_334);
         assert_eq!(m.curve(c0), DAY_335);

@@ -30,7 +30,8 @@
 //! good records 31 % of the time). With faults off the flagged records are not sent, so the
 //! receiver is silent through the whole spell; `Truth::gps_available` does not change.
 //!
-//! The deck is a fixed-size array, refilled in place each day: constant memory.
+//! The deck is a fixed-size array, refilled in place each day: constant memory. A second receiver
+//! ([`Outages::for_unit`]) draws its own deck: the same figures, its gaps at other times.
 
 use super::rng::{Rng, Stream};
 use crate::time::{Micros, MICROS_PER_DAY, MICROS_PER_SEC};
@@ -113,8 +114,19 @@ pub struct Outages {
 
 impl Outages {
     pub fn new(seed: u64, start: Micros, power_cut: Option<(Micros, Micros)>) -> Outages {
+        Outages::for_unit(seed, 0, start, power_cut)
+    }
+
+    /// The coverage of receiver `unit` (0: the primary, as [`Outages::new`]): the same deck, drawn
+    /// from a stream of its own, so its gaps fall elsewhere. The power cut is the ship's.
+    pub fn for_unit(
+        seed: u64,
+        unit: usize,
+        start: Micros,
+        power_cut: Option<(Micros, Micros)>,
+    ) -> Outages {
         let mut o = Outages {
-            rng: Rng::new(seed, Stream::Outages),
+            rng: Rng::for_unit(seed, Stream::Outages, unit),
             start,
             block: -1,
             spans: Box::new([EMPTY; SPANS]),

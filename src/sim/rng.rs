@@ -1,6 +1,7 @@
 //! The simulator's random numbers: PCG-64 (`rand_pcg`), seeded explicitly, one independent
 //! stream per concern so that, for one seed, switching faults off leaves the ship, the gyro and
-//! the GPS coverage exactly as they were.
+//! the GPS coverage exactly as they were. A second gyro or receiver draws from streams of its own
+//! ([`Rng::for_unit`]), so adding it leaves the first one's numbers exactly as they were.
 
 use rand_core::RngCore;
 use rand_pcg::Pcg64;
@@ -34,10 +35,16 @@ fn splitmix(mut z: u64) -> u64 {
 
 impl Rng {
     pub(crate) fn new(seed: u64, stream: Stream) -> Rng {
+        Rng::for_unit(seed, stream, 0)
+    }
+
+    /// The stream of `stream` for instrument `unit` (0 = the primary, whose numbers are those of
+    /// [`Rng::new`]); other units take PCG stream numbers of their own, 16 apart.
+    pub(crate) fn for_unit(seed: u64, stream: Stream, unit: usize) -> Rng {
         let hi = splitmix(seed ^ 0x005E_ED0F_6790_F1C5);
         let lo = splitmix(hi ^ seed);
         let state = ((hi as u128) << 64) | lo as u128;
-        Rng(Pcg64::new(state, stream as u128))
+        Rng(Pcg64::new(state, stream as u128 + 16 * unit as u128))
     }
 
     pub(crate) fn u64(&mut self) -> u64 {
@@ -104,6 +111,13 @@ mod tests {
         assert_eq!(xa, xb);
         assert_ne!(xa, xc);
         assert_ne!(xa, xd);
+        let mut e = Rng::for_unit(7, Stream::Ship, 0);
+        let mut f = Rng::for_unit(7, Stream::Ship, 1);
+        let xe: Vec<u64> = (0..8).map(|_| e.u64()).collect();
+        let xf: Vec<u64> = (0..8).map(|_| f.u64()).collect();
+        assert_eq!(xa, xe);
+        assert_ne!(xa, xf);
+        assert_ne!(xc, xf);
     }
 
     #[test]
