@@ -30,6 +30,8 @@ pub mod outages;
 mod rng;
 pub mod score;
 pub mod ship;
+#[cfg(test)]
+mod two_units;
 
 use crate::engine::Input;
 use crate::time::Micros;

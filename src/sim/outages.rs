@@ -378,6 +378,28 @@ mod tests {
         assert!(sd < 0.05, "sd {sd}");
     }
 
+    /// The second receiver: the same figures, its gaps at other times.
+    #[test]
+    fn a_second_receiver_has_the_same_figures_and_other_gaps() {
+        let (mut a, mut b) = (Outages::new(7, 0, None), Outages::for_unit(7, 1, 0, None));
+        let mut m = CoverageMeter::new(0, 120);
+        let (mut only_a, mut only_b) = (0, 0);
+        let mut t = 0;
+        while t < MICROS_PER_DAY {
+            let (sa, sb) = (a.at(t).0, b.at(t).0);
+            if sb != GpsState::Silent {
+                m.record(t, sb == GpsState::Good);
+            }
+            only_a += (sa == GpsState::Good && sb != GpsState::Good) as u32;
+            only_b += (sb == GpsState::Good && sa != GpsState::Good) as u32;
+            t += MICROS_PER_SEC / 2;
+        }
+        let st = m.finish(MICROS_PER_DAY);
+        assert_eq!((st.gaps_over_1min, st.gaps_over_10min), (29, 6), "{st}");
+        // Each good for hours when the other is not (2 Hz samples).
+        assert!(only_a > 7200 && only_b > 7200, "{only_a} {only_b}");
+    }
+
     #[test]
     fn power_cut_silences_then_flags() {
         let s = MICROS_PER_SEC;
