@@ -1,9 +1,13 @@
 //! `gyrofix simulate`: writes a simulated run as the daemon's raw logs plus the truth.
 //!
-//! `DIR/gyro.log` and `DIR/attitude.log` hold one line per sentence in the raw-log format
-//! (`1992-11-29T00:00:00.000123Z $HEHDT,181.20,T*1F`, LF); `DIR/truth.csv` one row per gyro line:
-//! `time,true_heading,gyro_heading,true_correction,gps_available,speed_kn,latitude`. Streaming and
-//! buffered: a month of simulated time writes in constant memory.
+//! One raw log per instrument, named as the daemon's default configuration names them:
+//! `DIR/gyro.log` and `DIR/attitude.log`, and with `--gyros 2` / `--receivers 2` also
+//! `DIR/gyro2.log` / `DIR/attitude2.log`. One line per sentence in the raw-log format
+//! (`1992-11-29T00:00:00.000123Z $HEHDT,181.20,T*1F`, LF). `DIR/truth.csv` has one row per gyro
+//! line: `time,true_heading,gyro_heading,true_correction,gps_available,speed_kn,latitude`, and
+//! with two gyros a last column `gyro` naming the gyro of the row (`gyro` or `gyro2`), so a
+//! scorer can score whichever gyro the output follows. Streaming and buffered: a month of
+//! simulated time writes in constant memory.
 
 use crate::engine::Input;
 use crate::sim::{AttitudeKind, Scenario, SimConfig, Simulator, Truth};
@@ -14,8 +18,9 @@ use std::path::{Path, PathBuf};
 
 /// Write a simulated run (ship, gyro with its errors, GPS with outages) as raw logs plus the truth.
 ///
-/// Writes DIR/gyro.log and DIR/attitude.log in the daemon's raw-log format, and DIR/truth.csv
-/// (time, true_heading, gyro_heading, true_correction, gps_available, speed_kn, latitude), to try
+/// Writes DIR/gyro.log and DIR/attitude.log in the daemon's raw-log format (and gyro2.log,
+/// attitude2.log for second units), and DIR/truth.csv (time, true_heading, gyro_heading,
+/// true_correction, gps_available, speed_kn, latitude, and gyro with two gyros), to try
 /// `gyrofix replay` and `gyrofix fit` without a ship.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct SimulateArgs {
@@ -43,6 +48,29 @@ pub struct SimulateArgs {
     /// No bad records or damaged lines.
     #[arg(long)]
     pub no_faults: bool,
+    /// Gyros, 1 or 2: the second (gyro2.log) reads about 1° lower, with its own error curve.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub gyros: usize,
+    /// Attitude receivers, 1 or 2: the second (attitude2.log) reads +0.84°, with its own gaps.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub receivers: usize,
+    /// The primary gyro sends nothing for HOURS from START_H hours into the run.
+    #[arg(long, value_name = "START_H,HOURS", value_parser = parse_gyro_fail)]
+    pub gyro_fail: Option<(f64, f64)>,
+}
+
+/// `START_H,HOURS`, e.g. `1,0.5`.
+fn parse_gyro_fail(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("expected START_H,HOURS (hours into the run, then how long), not {s:?}");
+    let (a, b) = s.split_once(',').ok_or_else(bad)?;
+    let num = |x: &str| x.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    match (num(a), num(b)) {
+        (Some(at), Some(hours)) if at >= 0.0 && hours > 0.0 => Ok((at, hours)),
+        (Some(_), Some(_)) => Err(format!(
+            "{s:?}: the start must be 0 or more and the duration more than 0 hours"
+        )),
+        _ => Err(bad()),
+    }
 }
 
 impl SimulateArgs {
@@ -55,12 +83,15 @@ impl SimulateArgs {
             attitude_hz: self.attitude_hz,
             attitude_format: self.attitude_format,
             faults: !self.no_faults,
+            gyros: self.gyros,
+            receivers: self.receivers,
+            gyro_fail: self.gyro_fail,
             ..SimConfig::default()
         }
     }
 }
 
-/// What a run wrote.
+/// What a run wrote (all gyros', all receivers' lines).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Written {
     pub gyro_lines: u64,
@@ -84,60 +115,111 @@ fn log_line(w: &mut impl Write, t: crate::time::Micros, line: &str) -> std::io::
     w.write_all(b"\n")
 }
 
-fn truth_row(w: &mut impl Write, t: &Truth) -> std::io::Result<()> {
+/// One row of truth.csv; `gyro` names the gyro with two of them, and is `None` with one.
+fn truth_row(w: &mut impl Write, t: &Truth, gyro: Option<&str>) -> std::io::Result<()> {
     let mut ts = [0u8; 27];
     format_iso(t.t, &mut ts);
     w.write_all(&ts)?;
-    writeln!(
+    write!(
         w,
         ",{:.4},{:.2},{:.4},{},{:.2},{:.6}",
         t.true_heading, t.gyro_heading, t.true_correction, t.gps_available, t.speed_kn, t.latitude
-    )
+    )?;
+    if let Some(g) = gyro {
+        write!(w, ",{g}")?;
+    }
+    w.write_all(b"\n")
 }
 
 pub const TRUTH_HEADER: &str =
     "time,true_heading,gyro_heading,true_correction,gps_available,speed_kn,latitude";
+/// With two gyros: the same columns, then the gyro of the row.
+pub const TRUTH_HEADER_GYROS: &str =
+    "time,true_heading,gyro_heading,true_correction,gps_available,speed_kn,latitude,gyro";
+
+/// The name of instrument `unit` of a kind (`gyro`, `gyro2`; `attitude`, `attitude2`): the
+/// daemon's default configuration names, and the stem of its raw log.
+pub fn unit_name(input: Input, unit: usize) -> String {
+    let kind = match input {
+        Input::Gyro => "gyro",
+        Input::Attitude => "attitude",
+    };
+    if unit == 0 {
+        kind.to_string()
+    } else {
+        format!("{kind}{}", unit + 1)
+    }
+}
+
+/// An open raw log and its file name.
+struct Log {
+    name: String,
+    w: BufWriter<File>,
+}
+
+fn logs(dir: &Path, input: Input, n: usize) -> Result<Vec<Log>, String> {
+    (0..n)
+        .map(|u| {
+            let name = format!("{}.log", unit_name(input, u));
+            Ok(Log {
+                w: create(dir, &name)?,
+                name,
+            })
+        })
+        .collect()
+}
 
 /// Runs the simulation into `dir` (created if missing) and says how many lines it wrote.
 pub fn write_run(cfg: SimConfig, dir: &Path) -> Result<Written, String> {
     let sim = Simulator::new(cfg)?;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let mut gyro = create(dir, "gyro.log")?;
-    let mut att = create(dir, "attitude.log")?;
+    let mut gyros = logs(dir, Input::Gyro, cfg.gyros)?;
+    let mut atts = logs(dir, Input::Attitude, cfg.receivers)?;
     let mut truth = create(dir, "truth.csv")?;
     let io = |name: &str, e: std::io::Error| format!("{}: {e}", dir.join(name).display());
-    writeln!(truth, "{TRUTH_HEADER}").map_err(|e| io("truth.csv", e))?;
+    let header = if cfg.gyros > 1 {
+        TRUTH_HEADER_GYROS
+    } else {
+        TRUTH_HEADER
+    };
+    writeln!(truth, "{header}").map_err(|e| io("truth.csv", e))?;
+    let gyro_names: Vec<String> = (0..cfg.gyros).map(|u| unit_name(Input::Gyro, u)).collect();
     let mut n = Written::default();
     for ev in sim {
         match ev.input {
             Input::Gyro => {
-                log_line(&mut gyro, ev.t, &ev.line).map_err(|e| io("gyro.log", e))?;
+                let log = &mut gyros[ev.unit];
+                log_line(&mut log.w, ev.t, &ev.line).map_err(|e| io(&log.name, e))?;
                 if let Some(t) = &ev.truth {
-                    truth_row(&mut truth, t).map_err(|e| io("truth.csv", e))?;
+                    let name = (cfg.gyros > 1).then(|| gyro_names[ev.unit].as_str());
+                    truth_row(&mut truth, t, name).map_err(|e| io("truth.csv", e))?;
                 }
                 n.gyro_lines += 1;
             }
             Input::Attitude => {
-                log_line(&mut att, ev.t, &ev.line).map_err(|e| io("attitude.log", e))?;
+                let log = &mut atts[ev.unit];
+                log_line(&mut log.w, ev.t, &ev.line).map_err(|e| io(&log.name, e))?;
                 n.attitude_lines += 1;
             }
         }
     }
-    for (name, w) in [
-        ("gyro.log", &mut gyro),
-        ("attitude.log", &mut att),
-        ("truth.csv", &mut truth),
-    ] {
-        w.flush().map_err(|e| io(name, e))?;
+    for log in gyros.iter_mut().chain(atts.iter_mut()) {
+        log.w.flush().map_err(|e| io(&log.name, e))?;
     }
+    truth.flush().map_err(|e| io("truth.csv", e))?;
     Ok(n)
 }
 
 /// `gyrofix simulate ...`.
 pub fn run(args: &SimulateArgs) -> Result<(), String> {
     let n = write_run(args.config(), &args.out)?;
+    let units = if (args.gyros, args.receivers) == (1, 1) {
+        String::new()
+    } else {
+        format!(" ({} gyros, {} receivers)", args.gyros, args.receivers)
+    };
     say!(
-        "simulate: {} {} h, seed {}: {} gyro lines, {} attitude lines in {}",
+        "simulate: {} {} h, seed {}{units}: {} gyro lines, {} attitude lines in {}",
         args.scenario,
         args.hours,
         args.seed,
@@ -204,6 +286,9 @@ mod tests {
             attitude_hz: 2.0,
             attitude_format: AttitudeKind::Ashtech,
             no_faults: true,
+            gyros: 1,
+            receivers: 1,
+            gyro_fail: None,
         };
         run(&args).unwrap();
         let gyro = std::fs::read_to_string(dir.join("gyro.log")).unwrap();
@@ -234,6 +319,126 @@ mod tests {
             .lines()
             .all(|l| l.len() > 28 && l.as_bytes()[27] == b' '));
         assert!(!gyro.contains('\r'));
+        let mut files: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        files.sort();
+        assert_eq!(files, ["attitude.log", "gyro.log", "truth.csv"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn parses_the_unit_flags() {
+        let c = Cli::parse_from([
+            "gyrofix",
+            "--out",
+            "o",
+            "--gyros",
+            "2",
+            "--receivers",
+            "2",
+            "--gyro-fail",
+            "1,0.5",
+        ]);
+        let cfg = c.args.config();
+        assert_eq!((cfg.gyros, cfg.receivers), (2, 2));
+        assert_eq!(cfg.gyro_fail, Some((1.0, 0.5)));
+        assert_eq!(parse_gyro_fail(" 2.5 , 3 "), Ok((2.5, 3.0)));
+        for bad in ["1", "1;2", "a,2", "1,", "1,inf"] {
+            assert_eq!(
+                parse_gyro_fail(bad).unwrap_err(),
+                format!("expected START_H,HOURS (hours into the run, then how long), not {bad:?}")
+            );
+        }
+        for bad in ["-1,2", "1,0", "1,-2"] {
+            assert!(
+                parse_gyro_fail(bad).unwrap_err().contains("0 or more"),
+                "{bad}"
+            );
+        }
+        let e = Cli::try_parse_from(["gyrofix", "--out", "o", "--gyro-fail", "x"])
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("START_H,HOURS"), "{e}");
+        // Three gyros parse, and the configuration says what is wrong.
+        let three = Cli::parse_from(["gyrofix", "--out", "o", "--gyros", "3"]);
+        assert_eq!(
+            write_run(three.args.config(), Path::new("/nonexistent/never")).unwrap_err(),
+            "gyros must be 1 or 2, not 3"
+        );
+        assert_eq!(unit_name(Input::Gyro, 0), "gyro");
+        assert_eq!(unit_name(Input::Attitude, 1), "attitude2");
+    }
+
+    #[test]
+    fn two_gyros_and_two_receivers_write_four_logs_and_name_the_gyro_in_the_truth() {
+        let dir = std::env::temp_dir().join(format!("gyrofix-sim2-{}", std::process::id()));
+        let one = SimConfig {
+            hours: 0.05,
+            seed: 3,
+            ..SimConfig::default()
+        };
+        let n = write_run(
+            SimConfig {
+                gyros: 2,
+                receivers: 2,
+                gyro_fail: Some((0.02, 0.01)),
+                ..one
+            },
+            &dir,
+        )
+        .unwrap();
+        let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+        let (g1, g2, a1, a2, truth) = (
+            read("gyro.log"),
+            read("gyro2.log"),
+            read("attitude.log"),
+            read("attitude2.log"),
+            read("truth.csv"),
+        );
+        // 180 s at 5 Hz, less 36 s of failure for the primary.
+        assert_eq!((g1.lines().count(), g2.lines().count()), (720, 900));
+        assert_eq!(n.gyro_lines, 1620);
+        assert_eq!(
+            n.attitude_lines as usize,
+            a1.lines().count() + a2.lines().count()
+        );
+        assert!(a2.lines().count() > 300, "{}", a2.lines().count());
+        assert!(g2.lines().all(|l| l[28..].starts_with("$HEHDT,")));
+        let rows: Vec<&str> = truth.lines().collect();
+        assert_eq!(rows[0], TRUTH_HEADER_GYROS);
+        assert_eq!(rows.len(), 1 + 1620);
+        // Each gyro's rows in its own log's order and with its own printed heading.
+        for (name, log) in [("gyro", &g1), ("gyro2", &g2)] {
+            let mine: Vec<Vec<&str>> = rows[1..]
+                .iter()
+                .map(|r| r.split(',').collect::<Vec<&str>>())
+                .filter(|c| c[7] == name)
+                .collect();
+            assert_eq!(mine.len(), log.lines().count(), "{name}");
+            for (c, l) in mine.iter().zip(log.lines()) {
+                assert_eq!(c.len(), 8);
+                assert_eq!(c[0], &l[..27]);
+                assert_eq!(
+                    c[2].parse::<f64>().unwrap(),
+                    l[35..41].parse::<f64>().unwrap()
+                );
+            }
+        }
+        // The primary's log is as a one-gyro run writes it, up to the failure.
+        let solo = dir.join("solo");
+        write_run(one, &solo).unwrap();
+        let s1 = std::fs::read_to_string(solo.join("gyro.log")).unwrap();
+        let before: Vec<&str> = s1.lines().take(360).collect();
+        assert_eq!(g1.lines().take(360).collect::<Vec<_>>(), before);
+        assert_eq!(
+            std::fs::read_to_string(solo.join("truth.csv"))
+                .unwrap()
+                .lines()
+                .next(),
+            Some(TRUTH_HEADER)
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
