@@ -2,7 +2,7 @@
 //! (a changed byte, a wrong checksum, bytes of noise, non-ASCII among them), truncated lines,
 //! wild headings that claim to be good (ambiguity errors, tens of degrees off, in bursts) and
 //! stray records flagged bad inside good periods. One generator of its own, so that switching
-//! faults off changes nothing else, and one per lane of instruments ([`Faults::for_unit`]), so
+//! faults off changes nothing else, and one per lane of instruments (`Faults::for_unit`), so
 //! that the second gyro's and receiver's faults leave the first's as they were.
 
 use super::nmea::checksum_ok;

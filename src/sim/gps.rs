@@ -7,7 +7,7 @@
 //! sigma). Whether the record is good, flagged or absent comes from [`super::outages`]; the faults
 //! (wild headings, stray flags, empty records, damaged lines) from [`super::faults`].
 //!
-//! A second receiver ([`Receiver::unit`] 1) reads the ship's heading plus its antenna's
+//! A second receiver (`Receiver::unit` 1) reads the ship's heading plus its antenna's
 //! misalignment, [`SECOND_ANTENNA_OFFSET`], with noise and timing of its own stream; its
 //! coverage is its own [`super::outages::Outages`].
 

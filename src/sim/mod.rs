@@ -1,17 +1,26 @@
 //! A deterministic simulated ship: the lines the gyro and the GPS attitude receiver send, exactly
 //! as the daemon would log them, with the truth beside every gyro line.
 //!
+//! A ship may carry a second gyro and a second receiver (`SimConfig::gyros`, `receivers`; issue
+//! 27), to exercise `engine::fleet`: each event says which unit of its kind sent it
+//! ([`SimEvent::unit`], 0 the primary) and every gyro line carries its own gyro's truth. The
+//! second units run in a `lane` of their own, so the primary's lines are byte for byte those of
+//! a one-gyro, one-receiver ship; the primary gyro can fail for a while (`gyro_fail`).
+//!
 //! Pure: no clock, no files, no global state; a seed fixes everything. Streaming: [`Simulator`] is
 //! an iterator of [`SimEvent`]s in non-decreasing time order whose state has a fixed size (the
 //! ship keeps two plan segments, the coverage process one day's deck in a fixed array, each
-//! instrument a few numbers, and at most four lines wait to be handed out), so a 30-day run takes
+//! instrument a few numbers, and at most four lines per receiver wait to be handed out), so a 30-day run takes
 //! the memory of a one-hour run.
 //!
 //! The pieces, one module each:
+//! - `config`: the scenarios, the attitude formats, [`SimConfig`] and its checks;
+//! - `lane`: a gyro and a receiver on their copy of the ship, merged in time order;
 //! - [`ship`]: legs and eased turns, autopilot wander, wave yaw, speed, position;
 //! - [`gyro`]: the paper's heading-dependent error (Table 2), drift with latitude (Fig. 3) and time
-//!   (Fig. 2), diurnal term, first-order lag, 0.1° quantisation, the power cut;
-//! - [`gps`]: the attitude receiver (0.05° noise, latency, three formats, GGA and VTG);
+//!   (Fig. 2), diurnal term, first-order lag, 0.1° quantisation, the power cut; the second gyro;
+//! - [`gps`]: the attitude receiver (0.05° noise, latency, three formats, GGA and VTG), and the
+//!   second one's +0.84° antenna offset;
 //! - [`outages`]: its coverage at 68°S (29 gaps over a minute a day, 6 over ten, 43 % good
 //!   15-minute intervals); [`coverage`] measures the same figures from records;
 //! - [`faults`]: damaged lines, wild headings, stray flags;
