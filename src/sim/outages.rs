@@ -30,7 +30,8 @@
 //! good records 31 % of the time). With faults off the flagged records are not sent, so the
 //! receiver is silent through the whole spell; `Truth::gps_available` does not change.
 //!
-//! The deck is a fixed-size array, refilled in place each day: constant memory.
+//! The deck is a fixed-size array, refilled in place each day: constant memory. A second receiver
+//! ([`Outages::for_unit`]) draws its own deck: the same figures, its gaps at other times.
 
 use super::rng::{Rng, Stream};
 use crate::time::{Micros, MICROS_PER_DAY, MICROS_PER_SEC};
@@ -113,8 +114,19 @@ pub struct Outages {
 
 impl Outages {
     pub fn new(seed: u64, start: Micros, power_cut: Option<(Micros, Micros)>) -> Outages {
+        Outages::for_unit(seed, 0, start, power_cut)
+    }
+
+    /// The coverage of receiver `unit` (0: the primary, as [`Outages::new`]): the same deck, drawn
+    /// from a stream of its own, so its gaps fall elsewhere. The power cut is the ship's.
+    pub fn for_unit(
+        seed: u64,
+        unit: usize,
+        start: Micros,
+        power_cut: Option<(Micros, Micros)>,
+    ) -> Outages {
         let mut o = Outages {
-            rng: Rng::new(seed, Stream::Outages),
+            rng: Rng::for_unit(seed, Stream::Outages, unit),
             start,
             block: -1,
             spans: Box::new([EMPTY; SPANS]),
@@ -364,6 +376,28 @@ mod tests {
         );
         assert!((mean - 0.43).abs() < 0.01, "mean {mean}");
         assert!(sd < 0.05, "sd {sd}");
+    }
+
+    /// The second receiver: the same figures, its gaps at other times.
+    #[test]
+    fn a_second_receiver_has_the_same_figures_and_other_gaps() {
+        let (mut a, mut b) = (Outages::new(7, 0, None), Outages::for_unit(7, 1, 0, None));
+        let mut m = CoverageMeter::new(0, 120);
+        let (mut only_a, mut only_b) = (0, 0);
+        let mut t = 0;
+        while t < MICROS_PER_DAY {
+            let (sa, sb) = (a.at(t).0, b.at(t).0);
+            if sb != GpsState::Silent {
+                m.record(t, sb == GpsState::Good);
+            }
+            only_a += (sa == GpsState::Good && sb != GpsState::Good) as u32;
+            only_b += (sb == GpsState::Good && sa != GpsState::Good) as u32;
+            t += MICROS_PER_SEC / 2;
+        }
+        let st = m.finish(MICROS_PER_DAY);
+        assert_eq!((st.gaps_over_1min, st.gaps_over_10min), (29, 6), "{st}");
+        // Each good for hours when the other is not (2 Hz samples).
+        assert!(only_a > 7200 && only_b > 7200, "{only_a} {only_b}");
     }
 
     #[test]
