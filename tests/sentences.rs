@@ -36,7 +36,7 @@ fn attitude_outcome(line: &str, opts: ParseOptions, cfg: &Screening) -> Outcome 
 /// Gyro lines go through the whole engine: an accepted one comes back as a corrected heading.
 fn gyro_outcome(line: &str, opts: ParseOptions) -> Outcome {
     let mut cfg = Config::default();
-    cfg.gyro.allow_missing_checksum = opts.allow_missing_checksum;
+    cfg.gyro[0].allow_missing_checksum = opts.allow_missing_checksum;
     let mut e = Engine::new(&cfg.engine_params());
     match e.handle(0, Input::Gyro, line.as_bytes()) {
         Some(c) => Outcome::Heading(c.gyro_heading),

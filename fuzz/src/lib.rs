@@ -540,7 +540,7 @@ pub fn config(b: &mut Bytes) -> Config {
     c.restart_gap = dur([300, 2, 30, 86_400][usize::from((k >> 6) & 3)]);
     c.change_steps = usize::from(h % 6) + 1;
     c.change_threshold = [0.75, 0.01, 5.0][usize::from(h % 3)];
-    cfg.attitude.format = [
+    cfg.attitude[0].format = [
         AttitudeFormat::Auto,
         AttitudeFormat::Ashtech,
         AttitudeFormat::Posmv,
@@ -550,8 +550,8 @@ pub fn config(b: &mut Bytes) -> Config {
         AttitudeFormat::Auto,
         AttitudeFormat::Auto,
     ][usize::from(k % 8)];
-    cfg.attitude.allow_missing_checksum = h & 0x40 != 0;
-    cfg.gyro.allow_missing_checksum = h & 0x20 != 0;
+    cfg.attitude[0].allow_missing_checksum = h & 0x40 != 0;
+    cfg.gyro[0].allow_missing_checksum = h & 0x20 != 0;
     cfg.policy.startup = if f & 0x80 != 0 && g & 0x80 != 0 {
         StartupPolicy::Silent
     } else {

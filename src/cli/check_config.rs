@@ -57,7 +57,7 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
         if cfg.output.len() == 1 { "" } else { "s" },
         cfg.correction.step,
         cfg.correction.model,
-        cfg.attitude.format
+        cfg.attitude[0].format
     );
     super::print(ok.as_bytes())
 }

@@ -38,17 +38,21 @@ impl Bound {
     /// The message when `c` breaks the bound.
     fn broken(&self, c: &Config) -> Option<String> {
         match self {
-            Bound::AtLeast { value, min, why } => {
-                let v = value(c);
-                (v.0 < *min).then(|| format!("{v} is shorter than {}: {why}", Dur(*min)))
-            }
-            Bound::AtMost { value, max, why } => {
-                let v = value(c);
-                (v.0 > *max).then(|| format!("{v} is longer than {}: {why}", Dur(*max)))
-            }
+            Bound::AtLeast { value, min, why } => at_least(value(c), *min, why),
+            Bound::AtMost { value, max, why } => at_most(value(c), *max, why),
             Bound::Rule(rule) => rule(c),
         }
     }
+}
+
+/// A duration at least `min`; else the message, with `why`.
+fn at_least(v: Dur, min: Duration, why: &str) -> Option<String> {
+    (v.0 < min).then(|| format!("{v} is shorter than {}: {why}", Dur(min)))
+}
+
+/// A duration at most `max`; else the message, with `why`.
+fn at_most(v: Dur, max: Duration, why: &str) -> Option<String> {
+    (v.0 > max).then(|| format!("{v} is longer than {}: {why}", Dur(max)))
 }
 
 impl Config {
@@ -70,8 +74,42 @@ impl Config {
                 });
             }
         }
+        self.validate_inputs(text, path)?;
         self.validate_outputs(text, path)?;
+        self.validate_units(text, path)?;
         self.validate_sources(text, path)
+    }
+
+    /// Every `[gyro]` and `[attitude]` entry's own keys, named by its table (`gyro.baud`, or
+    /// `gyro[1].baud` for the second `[[gyro]]`).
+    fn validate_inputs(&self, text: &str, path: &Path) -> Result<(), ConfigError> {
+        let gyros = (self.gyro.iter()).map(|g| (&g.port, g.baud, g.timeout));
+        let receivers = (self.attitude.iter()).map(|a| (&a.port, a.baud, a.timeout));
+        let tables = self.gyro_tables().into_iter().chain(self.attitude_tables());
+        for ((port_set, rate, timeout), table) in gyros.chain(receivers).zip(tables) {
+            let broken = [
+                ("baud", baud(rate)),
+                ("port", port(port_set)),
+                (
+                    "timeout",
+                    at_least(timeout, Duration::from_secs(1), TIMEOUT_SHORT),
+                ),
+                (
+                    "timeout",
+                    at_most(timeout, Duration::from_secs(3600), TIMEOUT_LONG),
+                ),
+            ];
+            if let Some((k, Some(message))) = broken.into_iter().find(|(_, m)| m.is_some()) {
+                let key = format!("{table}.{k}");
+                return Err(ConfigError {
+                    file: path.to_owned(),
+                    line: find_key_line(text, &key),
+                    key: Some(key),
+                    message,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The `[[output]]` tables: what each kind needs, and what the formatter can emit.
@@ -216,7 +254,7 @@ fn gps_timeout_covers(c: &Config, lag_name: &str, lag: Duration) -> Option<Strin
     })
 }
 
-/// Why a line is reopened: shared by both inputs' timeouts.
+/// Why a line is reopened: shared by every input's timeout.
 const TIMEOUT_SHORT: &str = "a line silent this long is closed and reopened, so it would be \
                              reopened between its own sentences, over and over";
 const TIMEOUT_LONG: &str = "a line silent this long is reopened, and a port that stopped \
@@ -398,54 +436,6 @@ const BOUNDS: &[Row] = &[
         }),
     },
     Row {
-        keys: &["gyro.baud"],
-        bound: Bound::Rule(|c| baud(c.gyro.baud)),
-    },
-    Row {
-        keys: &["attitude.baud"],
-        bound: Bound::Rule(|c| baud(c.attitude.baud)),
-    },
-    Row {
-        keys: &["gyro.port"],
-        bound: Bound::Rule(|c| port(&c.gyro.port)),
-    },
-    Row {
-        keys: &["attitude.port"],
-        bound: Bound::Rule(|c| port(&c.attitude.port)),
-    },
-    Row {
-        keys: &["gyro.timeout"],
-        bound: Bound::AtLeast {
-            value: |c| c.gyro.timeout,
-            min: Duration::from_secs(1),
-            why: TIMEOUT_SHORT,
-        },
-    },
-    Row {
-        keys: &["gyro.timeout"],
-        bound: Bound::AtMost {
-            value: |c| c.gyro.timeout,
-            max: Duration::from_secs(3600),
-            why: TIMEOUT_LONG,
-        },
-    },
-    Row {
-        keys: &["attitude.timeout"],
-        bound: Bound::AtLeast {
-            value: |c| c.attitude.timeout,
-            min: Duration::from_secs(1),
-            why: TIMEOUT_SHORT,
-        },
-    },
-    Row {
-        keys: &["attitude.timeout"],
-        bound: Bound::AtMost {
-            value: |c| c.attitude.timeout,
-            max: Duration::from_secs(3600),
-            why: TIMEOUT_LONG,
-        },
-    },
-    Row {
         keys: &["screening.max_gyro_gap"],
         bound: Bound::AtLeast {
             value: |c| c.screening.max_gyro_gap,
@@ -608,6 +598,24 @@ const BOUNDS: &[Row] = &[
             value: |c| c.policy.stale_after,
             max: Duration::from_secs(60),
             why: "a heading that old is no heading for an ADCP",
+        },
+    },
+    Row {
+        keys: &["policy.hold"],
+        bound: Bound::AtLeast {
+            value: |c| c.policy.hold,
+            min: Duration::from_secs(1),
+            why: "a preferred gyro is returned to once it has been healthy this long, so a line \
+                  that drops out and comes back would move the output back and forth with it",
+        },
+    },
+    Row {
+        keys: &["policy.hold"],
+        bound: Bound::AtMost {
+            value: |c| c.policy.hold,
+            max: Duration::from_secs(3600),
+            why: "the output would stay on a worse gyro that long after the preferred one came \
+                  back (a slip for a minute?)",
         },
     },
     Row {

@@ -5,24 +5,11 @@
 /// headers above it; `None` when the line sets no key.
 pub(super) fn key_at_line(text: &str, line: usize) -> Option<String> {
     let mut table = String::new();
-    let mut arrays: Vec<(String, usize)> = Vec::new();
+    let mut headers = Headers::default();
     for (i, raw) in text.lines().enumerate() {
         let l = strip_comment(raw);
-        if let Some(name) = l.strip_prefix("[[").and_then(|r| r.strip_suffix("]]")) {
-            let name = name.trim().to_string();
-            let n = match arrays.iter_mut().find(|(a, _)| *a == name) {
-                Some((_, n)) => {
-                    *n += 1;
-                    *n
-                }
-                None => {
-                    arrays.push((name.clone(), 0));
-                    0
-                }
-            };
-            table = format!("{name}[{n}]");
-        } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
-            table = name.trim().to_string();
+        if let Some(name) = headers.table(l) {
+            table = name;
         } else if i + 1 == line {
             let (k, _) = l.split_once('=')?;
             let k = k.trim().trim_matches('"');
@@ -37,6 +24,36 @@ pub(super) fn key_at_line(text: &str, line: usize) -> Option<String> {
         }
     }
     None
+}
+
+/// The table headers met walking down a file, numbering the arrays of tables.
+#[derive(Default)]
+struct Headers {
+    /// Each `[[name]]` met, and the index of its last table.
+    arrays: Vec<(String, usize)>,
+}
+
+impl Headers {
+    /// The table a header line (comment stripped) opens: `gyro` for `[gyro]`, `gyro[1]` for
+    /// the second `[[gyro]]`; `None` for a line that is no header.
+    fn table(&mut self, l: &str) -> Option<String> {
+        if let Some(name) = l.strip_prefix("[[").and_then(|r| r.strip_suffix("]]")) {
+            let name = name.trim();
+            let n = match self.arrays.iter_mut().find(|(a, _)| a == name) {
+                Some((_, n)) => {
+                    *n += 1;
+                    *n
+                }
+                None => {
+                    self.arrays.push((name.to_string(), 0));
+                    0
+                }
+            };
+            return Some(format!("{name}[{n}]"));
+        }
+        let name = l.strip_prefix('[')?.strip_suffix(']')?;
+        Some(name.trim().to_string())
+    }
 }
 
 /// The key an "unknown field" message from serde names.
@@ -60,7 +77,8 @@ fn strip_comment(line: &str) -> &str {
 }
 
 /// Line of `table.key` in the text, for errors found after parsing; the table's line when the
-/// key is not set (it has its default).
+/// key is not set (it has its default). The `i`-th `[[name]]` table is `name[i]`, as in
+/// `gyro[1].udp`.
 pub(crate) fn find_key_line(text: &str, dotted: &str) -> Option<usize> {
     let (key, table) = key_and_table_lines(text, dotted);
     key.or(table)
@@ -77,10 +95,11 @@ fn key_and_table_lines(text: &str, dotted: &str) -> (Option<usize>, Option<usize
     };
     let mut current = String::new();
     let mut table_line = None;
+    let mut headers = Headers::default();
     for (i, raw) in text.lines().enumerate() {
         let l = strip_comment(raw);
-        if l.starts_with('[') {
-            current = l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+        if let Some(name) = headers.table(l) {
+            current = name;
             if current == table {
                 table_line = Some(i + 1);
             }

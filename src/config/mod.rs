@@ -8,11 +8,13 @@ mod bounds;
 mod duration;
 mod locate;
 mod sources;
+mod units;
 mod words;
 
 pub use self::duration::Dur;
 pub(crate) use self::locate::find_key_line;
 pub use self::sources::{InputKeys, Source, UdpSource};
+pub use self::units::NAME_MAX;
 pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, ModelForm};
 
 use self::locate::{key_at_line, line_of, unknown_field};
@@ -53,6 +55,10 @@ pub enum OutputKind {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct GyroConfig {
+    /// Names its raw log files (`<name>-YYYY-MM-DD.log`), status and journal lines: 1 to 32
+    /// letters, digits, `-` or `_`. Unset: `gyro` for the first, `gyro2`, `gyro3`... after.
+    #[serde(default, deserialize_with = "units::name")]
+    pub name: String,
     /// Serial device; prefer `/dev/serial/by-id/...` (ttyUSBn numbers move).
     pub port: Option<PathBuf>,
     pub baud: u32,
@@ -71,11 +77,15 @@ pub struct GyroConfig {
     pub allow: Vec<String>,
     /// `HOST:PORT` of an NMEA server to connect to, instead of `port`.
     pub tcp: Option<String>,
+    /// Written as one of `[[gyro]]`: messages name it `gyro[i]`, not `gyro`.
+    #[serde(skip)]
+    pub(crate) listed: bool,
 }
 
 impl Default for GyroConfig {
     fn default() -> Self {
         GyroConfig {
+            name: "gyro".into(),
             port: None,
             baud: 4800,
             allow_missing_checksum: false,
@@ -86,6 +96,7 @@ impl Default for GyroConfig {
             interface: None,
             allow: Vec::new(),
             tcp: None,
+            listed: false,
         }
     }
 }
@@ -93,6 +104,9 @@ impl Default for GyroConfig {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct AttitudeConfig {
+    /// As for `[gyro]`; unset: `attitude`, `attitude2`...
+    #[serde(default, deserialize_with = "units::name")]
+    pub name: String,
     pub port: Option<PathBuf>,
     pub baud: u32,
     pub format: AttitudeFormat,
@@ -107,11 +121,15 @@ pub struct AttitudeConfig {
     pub interface: Option<String>,
     pub allow: Vec<String>,
     pub tcp: Option<String>,
+    /// Written as one of `[[attitude]]`.
+    #[serde(skip)]
+    pub(crate) listed: bool,
 }
 
 impl Default for AttitudeConfig {
     fn default() -> Self {
         AttitudeConfig {
+            name: "attitude".into(),
             port: None,
             baud: 19200,
             format: AttitudeFormat::Auto,
@@ -124,6 +142,7 @@ impl Default for AttitudeConfig {
             interface: None,
             allow: Vec::new(),
             tcp: None,
+            listed: false,
         }
     }
 }
@@ -312,6 +331,9 @@ pub struct OutputPolicy {
     /// No gyro sentence for this long: emit nothing (never repeat a stale heading).
     pub stale_after: Dur,
     pub startup: StartupPolicy,
+    /// A preferred gyro (earlier in the file) must be healthy this long before the output
+    /// returns to it, so that a flapping line does not flap the output.
+    pub hold: Dur,
 }
 
 impl Default for OutputPolicy {
@@ -319,6 +341,7 @@ impl Default for OutputPolicy {
         OutputPolicy {
             stale_after: Dur::secs(2),
             startup: StartupPolicy::PassThrough,
+            hold: Dur::secs(60),
         }
     }
 }
@@ -391,11 +414,16 @@ pub struct WebConfig {
 }
 
 /// The whole file.
-#[derive(Clone, Debug, Deserialize, PartialEq, Default)]
+#[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
-    pub gyro: GyroConfig,
-    pub attitude: AttitudeConfig,
+    /// `[gyro]`, or several `[[gyro]]` in priority order (the output follows the first
+    /// healthy one); never empty.
+    #[serde(deserialize_with = "units::one_or_many")]
+    pub gyro: Vec<GyroConfig>,
+    /// `[attitude]`, or several `[[attitude]]` in priority order; never empty.
+    #[serde(deserialize_with = "units::one_or_many")]
+    pub attitude: Vec<AttitudeConfig>,
     pub screening: ScreeningConfig,
     pub correction: CorrectionConfig,
     pub uncertainty: UncertaintyConfig,
@@ -405,6 +433,25 @@ pub struct Config {
     pub state: StateConfig,
     pub status: StatusConfig,
     pub web: WebConfig,
+}
+
+impl Default for Config {
+    /// One gyro and one attitude receiver, each with its defaults: a file without `[gyro]`.
+    fn default() -> Self {
+        Config {
+            gyro: vec![GyroConfig::default()],
+            attitude: vec![AttitudeConfig::default()],
+            screening: ScreeningConfig::default(),
+            correction: CorrectionConfig::default(),
+            uncertainty: UncertaintyConfig::default(),
+            output: Vec::new(),
+            policy: OutputPolicy::default(),
+            log: LogConfig::default(),
+            state: StateConfig::default(),
+            status: StatusConfig::default(),
+            web: WebConfig::default(),
+        }
+    }
 }
 
 /// A configuration error that names where it is.
@@ -432,14 +479,16 @@ impl fmt::Display for ConfigError {
 impl std::error::Error for ConfigError {}
 
 impl Config {
-    /// The engine's parameters, in its units: what `Engine::new` takes.
+    /// The engine's parameters, in its units: what `Engine::new` takes, for the primary pair
+    /// (the first gyro and the first attitude receiver); [`Config::fleet_params`] has them all.
     pub fn engine_params(&self) -> crate::engine::Params {
         use crate::engine::params::{Correction, Params, Screening, Uncertainty};
         let (s, c, u) = (&self.screening, &self.correction, &self.uncertainty);
+        let (g, a) = (&self.gyro[0], &self.attitude[0]);
         Params {
-            gyro_allow_missing_checksum: self.gyro.allow_missing_checksum,
-            attitude_allow_missing_checksum: self.attitude.allow_missing_checksum,
-            attitude_format: self.attitude.format,
+            gyro_allow_missing_checksum: g.allow_missing_checksum,
+            attitude_allow_missing_checksum: a.allow_missing_checksum,
+            attitude_format: a.format,
             screening: Screening {
                 mrms_max: s.mrms_max,
                 brms_max: s.brms_max,
@@ -498,7 +547,7 @@ impl Config {
     /// Parses and validates `text`, reporting errors against `path`.
     pub fn parse(text: &str, path: &Path) -> Result<Config, ConfigError> {
         let de = toml::Deserializer::new(text);
-        let cfg: Config = serde_path_to_error::deserialize(de).map_err(|e| {
+        let mut cfg: Config = serde_path_to_error::deserialize(de).map_err(|e| {
             let key = e.path().to_string();
             let inner = e.into_inner();
             let line = inner.span().map(|s| line_of(text, s.start));
@@ -513,6 +562,9 @@ impl Config {
                 }
                 k => Some(k.to_string()),
             };
+            // An error the reader gives no span for (one raised past its own call): the line
+            // of the key, or of its table.
+            let line = line.or_else(|| key.as_deref().and_then(|k| find_key_line(text, k)));
             if message.is_empty() {
                 message = "invalid".into();
             }
@@ -530,6 +582,7 @@ impl Config {
                 message,
             }
         })?;
+        cfg.name_units();
         cfg.validate(text, path)?;
         Ok(cfg)
     }

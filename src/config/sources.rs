@@ -11,8 +11,9 @@ use std::path::{Path, PathBuf};
 
 /// One input table's source keys, as written.
 pub struct InputKeys<'a> {
-    /// `gyro` or `attitude`: the table.
-    pub table: &'static str,
+    /// The table as the file writes it: `gyro`, `attitude`, or `gyro[1]` for the second of
+    /// several `[[gyro]]`.
+    pub table: String,
     pub port: &'a Option<PathBuf>,
     pub baud: u32,
     pub udp: &'a Option<String>,
@@ -62,12 +63,15 @@ impl Source {
 }
 
 impl Config {
-    /// The two input tables' source keys.
-    pub fn input_keys(&self) -> [InputKeys<'_>; 2] {
-        let (g, a) = (&self.gyro, &self.attitude);
-        [
-            InputKeys {
-                table: "gyro",
+    /// Every input table's source keys: the gyros, then the attitude receivers, in the file's
+    /// order.
+    pub fn input_keys(&self) -> Vec<InputKeys<'_>> {
+        let gyros = self
+            .gyro
+            .iter()
+            .zip(self.gyro_tables())
+            .map(|(g, table)| InputKeys {
+                table,
                 port: &g.port,
                 baud: g.baud,
                 udp: &g.udp,
@@ -75,9 +79,10 @@ impl Config {
                 interface: &g.interface,
                 allow: &g.allow,
                 tcp: &g.tcp,
-            },
-            InputKeys {
-                table: "attitude",
+            });
+        let receivers =
+            (self.attitude.iter().zip(self.attitude_tables())).map(|(a, table)| InputKeys {
+                table,
                 port: &a.port,
                 baud: a.baud,
                 udp: &a.udp,
@@ -85,17 +90,31 @@ impl Config {
                 interface: &a.interface,
                 allow: &a.allow,
                 tcp: &a.tcp,
-            },
-        ]
+            });
+        gyros.chain(receivers).collect()
     }
 
-    /// The gyro's and the attitude line's sources (`None`: not set), as checked by
-    /// [`Config::parse`].
-    pub fn sources(&self) -> [Option<Source>; 2] {
-        self.input_keys().map(|k| {
-            k.source()
-                .unwrap_or_else(|(_, m)| panic!("unchecked source: {m}"))
-        })
+    /// Each gyro's source (`None`: not set), as checked by [`Config::parse`].
+    pub fn gyro_sources(&self) -> Vec<Option<Source>> {
+        let mut all = self.checked_sources();
+        all.truncate(self.gyro.len());
+        all
+    }
+
+    /// Each attitude receiver's source (`None`: not set), as checked by [`Config::parse`].
+    pub fn attitude_sources(&self) -> Vec<Option<Source>> {
+        self.checked_sources().split_off(self.gyro.len())
+    }
+
+    /// Every input's source, in [`Config::input_keys`] order.
+    fn checked_sources(&self) -> Vec<Option<Source>> {
+        let keys = self.input_keys();
+        keys.iter()
+            .map(|k| {
+                k.source()
+                    .unwrap_or_else(|(_, m)| panic!("unchecked source: {m}"))
+            })
+            .collect()
     }
 
     pub(super) fn validate_sources(&self, text: &str, path: &Path) -> Result<(), ConfigError> {
@@ -153,6 +172,15 @@ impl InputKeys<'_> {
         }
     }
 
+    /// The table as messages name it: `[gyro]`, or `gyro[1]` (the second `[[gyro]]`).
+    fn header(&self) -> String {
+        if self.table.contains('[') {
+            self.table.clone()
+        } else {
+            format!("[{}]", self.table)
+        }
+    }
+
     /// The source these keys name, or the key that is wrong and why.
     pub fn source(&self) -> Result<Option<Source>, (&'static str, String)> {
         let set: Vec<&'static str> = [
@@ -167,9 +195,9 @@ impl InputKeys<'_> {
             return Err((
                 second,
                 format!(
-                    "[{}] has both `{first}` and `{second}`: an input reads exactly one source \
+                    "{} has both `{first}` and `{second}`: an input reads exactly one source \
                      (port, udp or tcp)",
-                    self.table
+                    self.header()
                 ),
             ));
         }
@@ -336,7 +364,8 @@ mod tests {
         let ok = "[gyro]\nudp = \"127.0.0.1:10110\"\n[attitude]\nudp = \"127.0.0.1:10111\"\n\
                   group = \"239.192.0.1\"\ninterface = \"127.0.0.1\"\nallow = [\"127.0.0.1\"]\n";
         let c = Config::parse(ok, Path::new("f.toml")).unwrap();
-        let [g, a] = c.sources();
+        let (g, a) = (c.gyro_sources(), c.attitude_sources());
+        let [g, a] = [g[0].clone(), a[0].clone()];
         assert_eq!(g.unwrap().describe(), "udp 127.0.0.1:10110");
         assert_eq!(a.unwrap().describe(), "udp 239.192.0.1 on 127.0.0.1:10111");
     }

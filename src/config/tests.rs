@@ -469,7 +469,7 @@ fn months_and_years_are_refused_with_the_minute_spelled_out() {
         );
     }
     assert_eq!(
-        parse("[gyro]\ntimeout = \"5m\"\n").unwrap().gyro.timeout,
+        parse("[gyro]\ntimeout = \"5m\"\n").unwrap().gyro[0].timeout,
         Dur::secs(300)
     );
     parse("[state]\nmax_age = \"2weeks\"\n").unwrap();
@@ -519,7 +519,7 @@ fn lag_and_enums() {
     .unwrap();
     assert_eq!(c.correction.lag, Lag::Fixed(-0.3));
     assert_eq!(c.correction.model, ModelForm::Sin);
-    assert_eq!(c.attitude.format, AttitudeFormat::Seapath);
+    assert_eq!(c.attitude[0].format, AttitudeFormat::Seapath);
     let e = parse("[attitude]\nformat = \"garmin\"\n").unwrap_err();
     assert_eq!(e.key.as_deref(), Some("attitude.format"));
 }
@@ -532,8 +532,8 @@ fn the_example_config_is_valid_and_is_the_defaults() {
         output: c.output.clone(),
         ..Config::default()
     };
-    expect.gyro.port = c.gyro.port.clone();
-    expect.attitude.port = c.attitude.port.clone();
+    expect.gyro[0].port = c.gyro[0].port.clone();
+    expect.attitude[0].port = c.attitude[0].port.clone();
     assert_eq!(
         c, expect,
         "config/gyrofix.toml must show the built-in defaults"

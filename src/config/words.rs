@@ -291,7 +291,7 @@ mod tests {
                 Path::new("t.toml"),
             )
             .unwrap();
-            assert_eq!(c.attitude.format.to_string(), *w);
+            assert_eq!(c.attitude[0].format.to_string(), *w);
         }
         for w in choices("correction.estimator").unwrap() {
             let c = Config::parse(

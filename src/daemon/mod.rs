@@ -282,12 +282,12 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         .map(|spec| OutputQueue::new(spec.queue))
         .collect();
     let inputs: [InputLine; 2] = [
-        (Input::Gyro, "gyro", Some(lines.gyro), cfg.gyro.timeout.0),
+        (Input::Gyro, "gyro", Some(lines.gyro), cfg.gyro[0].timeout.0),
         (
             Input::Attitude,
             "attitude",
             lines.attitude,
-            cfg.attitude.timeout.0,
+            cfg.attitude[0].timeout.0,
         ),
     ];
     let counters: [Arc<InputCounters>; 2] = Default::default();

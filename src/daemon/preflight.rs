@@ -22,7 +22,10 @@ pub struct Finding {
 
 pub fn preflight(cfg: &Config) -> Vec<Finding> {
     let mut out = Vec::new();
-    let [gyro_source, attitude_source] = cfg.sources();
+    let [gyro_source, attitude_source] = [
+        cfg.gyro_sources()[0].clone(),
+        cfg.attitude_sources()[0].clone(),
+    ];
     if gyro_source.is_none() {
         out.push(Finding {
             key: "gyro.port".into(),
@@ -81,12 +84,12 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
 /// is not a character device never opens as a serial line.
 fn check_input_ports(cfg: &Config, out: &mut Vec<Finding>) {
     for (name, key, port, required) in [
-        ("gyro", "gyro.port", &cfg.gyro.port, cfg.gyro.required),
+        ("gyro", "gyro.port", &cfg.gyro[0].port, cfg.gyro[0].required),
         (
             "attitude",
             "attitude.port",
-            &cfg.attitude.port,
-            cfg.attitude.required,
+            &cfg.attitude[0].port,
+            cfg.attitude[0].required,
         ),
     ] {
         match port.as_ref().map(|p| (p, std::fs::metadata(p))) {
@@ -123,15 +126,15 @@ fn check_shared_lines(cfg: &Config, out: &mut Vec<Finding>) {
     let named = [
         (
             "gyro.port".to_string(),
-            cfg.gyro.port.as_ref(),
+            cfg.gyro[0].port.as_ref(),
             true,
-            cfg.gyro.baud,
+            cfg.gyro[0].baud,
         ),
         (
             "attitude.port".to_string(),
-            cfg.attitude.port.as_ref(),
+            cfg.attitude[0].port.as_ref(),
             true,
-            cfg.attitude.baud,
+            cfg.attitude[0].baud,
         ),
     ]
     .into_iter()
@@ -238,14 +241,17 @@ pub(super) fn preflight_edges(
     attitude: Option<InputSource>,
     outputs: Option<Vec<OutputSpec>>,
 ) -> Result<Lines, String> {
-    let [gyro_source, attitude_source] = cfg.sources();
+    let [gyro_source, attitude_source] = [
+        cfg.gyro_sources()[0].clone(),
+        cfg.attitude_sources()[0].clone(),
+    ];
     let gyro = match gyro {
         Some(g) => g,
-        None => input_source("gyro", gyro_source, cfg.gyro.required)?.ok_or(NO_GYRO)?,
+        None => input_source("gyro", gyro_source, cfg.gyro[0].required)?.ok_or(NO_GYRO)?,
     };
     let attitude = match attitude {
         Some(a) => Some(a),
-        None => input_source("attitude", attitude_source, cfg.attitude.required)?,
+        None => input_source("attitude", attitude_source, cfg.attitude[0].required)?,
     };
     if attitude.is_none() {
         warn!("{NO_ATTITUDE}");

@@ -9,7 +9,9 @@ use crate::daemon::Finding;
 
 pub(super) fn bind(cfg: &Config) -> Vec<Finding> {
     let mut out = Vec::new();
-    for (keys, source) in cfg.input_keys().iter().zip(cfg.sources()) {
+    let sources = cfg.gyro_sources().into_iter().chain(cfg.attitude_sources());
+    // Every gyro's and receiver's, each named by its table (`gyro`, `gyro[1]`).
+    for (keys, source) in cfg.input_keys().iter().zip(sources) {
         let Some(Source::Udp(u)) = source else {
             continue;
         };
