@@ -614,8 +614,8 @@ const BOUNDS: &[Row] = &[
         bound: Bound::AtMost {
             value: |c| c.policy.hold,
             max: Duration::from_secs(3600),
-            why: "the output would stay on a worse gyro that long after the preferred one came \
-                  back (a slip for a minute?)",
+            why: "the output would stay on a gyro further down the list for that long after \
+                  the preferred one is back, which is no longer a hold but a switch by hand",
         },
     },
     Row {

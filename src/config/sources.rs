@@ -125,11 +125,32 @@ impl Config {
             message,
         };
         let mut seen: Vec<(String, Source)> = Vec::new();
-        for keys in self.input_keys() {
+        for (i, keys) in self.input_keys().into_iter().enumerate() {
             let source = keys
                 .source()
                 .map_err(|(k, m)| err(format!("{}.{k}", keys.table), m))?;
-            let Some(source) = source else { continue };
+            // The primary pair's missing sources are the preflight's: `run` refuses a missing
+            // gyro, warns of a missing receiver, and replay needs neither. A later entry without
+            // one has nothing to read and is a slip.
+            let first = i == 0 || i == self.gyro.len();
+            let Some(source) = source else {
+                if first {
+                    continue;
+                }
+                return Err(err(
+                    format!("{}.port", keys.table),
+                    format!(
+                        "{} has no `port`, `udp` or `tcp`: every {} after the first reads a line \
+                         of its own (or leave the table out)",
+                        keys.header(),
+                        if i < self.gyro.len() {
+                            "gyro"
+                        } else {
+                            "attitude receiver"
+                        }
+                    ),
+                ));
+            };
             let key = format!("{}.{}", keys.table, keys.source_key());
             for (first, other) in &seen {
                 if let Some(why) = same_source(other, &source) {

@@ -74,7 +74,8 @@ where
             }
             if all.len() > MAX_UNITS {
                 return Err(de::Error::custom(format!(
-                    "{} [[{kind}]] tables: at most {MAX_UNITS}",
+                    "{} [[{kind}]] tables: at most {MAX_UNITS} (the daemon runs an engine for \
+                     every gyro and receiver pair)",
                     all.len()
                 )));
             }
