@@ -1,6 +1,7 @@
 //! `gyrofix check-config` on the places the daemon opens: the `[[output]]` serial ports, the raw-log
 //! directory, the state file's directory and the status socket's directory. A file check-config
-//! passes must be one the daemon can write with; each case here used to print `ok`.
+//! passes must be one the daemon can write with; each case here used to print `ok`. And the
+//! inputs: several gyros and receivers named in the summary, and each udp address tried.
 //!
 //! The tests run as root (here and in CI): the places refused are ones no user can write (/proc,
 //! a path under a regular file, a directory that does not exist), not ones only root may.
@@ -348,5 +349,70 @@ fn a_permission_refused_to_another_user_is_a_warning() {
         ),
     ] {
         assert!(line.contains(want), "{want:?} not in {line}");
+    }
+}
+
+/// Several gyros and receivers (issue 27): a file with two gyros passes and names both, in the
+/// file's order (their priority).
+#[test]
+fn two_gyros_and_two_receivers_are_named_in_the_summary() {
+    let dir = Scratch::new("fleet");
+    let text = format!(
+        "[[gyro]]\nname = \"sperry\"\nport = \"/dev/null\"\n\n\
+         [[gyro]]\nname = \"raytheon\"\ntcp = \"127.0.0.1:4001\"\n\n\
+         [[attitude]]\nport = \"/dev/zero\"\nformat = \"posmv\"\n\n\
+         [[attitude]]\ntcp = \"127.0.0.1:4002\"\nformat = \"seapath\"\n\n\
+         [policy]\nhold = \"2min\"\n\n\
+         [log]\ndir = \"{d}/log\"\n\n[state]\npath = \"{d}/state/state.toml\"\n\n\
+         [status]\nsocket = \"\"\n",
+        d = dir.0.display()
+    );
+    let (file, out, stdout, stderr) = check(&dir, "fleet", &text);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(
+        stdout,
+        format!(
+            "{}: ok (0 outputs, step 1m, model auto, attitude format posmv; gyros sperry, \
+             raytheon; attitude receivers attitude (posmv), attitude2 (seapath))\n",
+            file.display()
+        )
+    );
+}
+
+/// Every entry's udp address is tried, and one that cannot be bound is refused under that
+/// entry's key and line.
+#[test]
+fn an_address_that_cannot_be_bound_is_refused_for_every_entry() {
+    let dir = Scratch::new("fleet-bind");
+    // 203.0.113.0/24 is TEST-NET-3, for documentation: no interface of a test machine has it
+    // (this sandbox has one in TEST-NET-1).
+    let text = format!(
+        "[[gyro]]\nport = \"/dev/null\"\n\n\
+         [[gyro]]\nname = \"aft\"\nudp = \"203.0.113.1:10110\"\n\n\
+         [attitude]\nudp = \"203.0.113.2:10111\"\n\n\
+         [log]\ndir = \"{d}/log\"\n\n[state]\npath = \"{d}/state/state.toml\"\n\n\
+         [status]\nsocket = \"\"\n",
+        d = dir.0.display()
+    );
+    let (file, out, stdout, stderr) = check(&dir, "bind", &text);
+    assert!(!out.status.success(), "{stdout}");
+    for (key, line, addr) in [
+        (
+            "gyro[1].udp",
+            line_of(&text, 0, "udp = "),
+            "203.0.113.1:10110",
+        ),
+        (
+            "attitude.udp",
+            line_of(&text, line_of(&text, 0, "udp = "), "udp = "),
+            "203.0.113.2:10111",
+        ),
+    ] {
+        let want = format!(
+            "{}:{line}: key `{key}`: cannot listen on udp {addr}: Cannot assign requested \
+             address (os error 99)",
+            file.display()
+        );
+        assert!(stderr.contains(&want), "{want:?} not in {stderr}");
     }
 }

@@ -51,13 +51,31 @@ pub fn run(args: &CheckConfigArgs) -> Result<(), String> {
         return Err(refused.join("\n"));
     }
     let ok = format!(
-        "{}: ok ({} output{}, step {}, model {}, attitude format {})\n",
+        "{}: ok ({} output{}, step {}, model {}, attitude format {}{})\n",
         args.file.display(),
         cfg.output.len(),
         if cfg.output.len() == 1 { "" } else { "s" },
         cfg.correction.step,
         cfg.correction.model,
-        cfg.attitude[0].format
+        cfg.attitude[0].format,
+        units(&cfg)
     );
     super::print(ok.as_bytes())
+}
+
+/// The gyros and receivers by name, in priority order, when there are several of either (a
+/// file with one of each reads as it always has).
+fn units(cfg: &Config) -> String {
+    let mut out = String::new();
+    if cfg.gyro.len() > 1 {
+        let names: Vec<&str> = cfg.gyro.iter().map(|g| g.name.as_str()).collect();
+        out += &format!("; gyros {}", names.join(", "));
+    }
+    if cfg.attitude.len() > 1 {
+        let names: Vec<String> = (cfg.attitude.iter())
+            .map(|a| format!("{} ({})", a.name, a.format))
+            .collect();
+        out += &format!("; attitude receivers {}", names.join(", "));
+    }
+    out
 }
