@@ -393,3 +393,27 @@ fn the_fleet_carries_every_entry_and_the_policy() {
         (single.stale_after, single.hold)
     );
 }
+
+/// The commented example in config/gyrofix.toml, uncommented, is a valid file.
+#[test]
+fn the_example_configs_fleet_is_valid() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gyrofix.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let example: String = (text.lines())
+        .skip_while(|l| *l != "#   [[gyro]]")
+        .take_while(|l| l.starts_with('#'))
+        .filter_map(|l| l.strip_prefix("#   "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let hold = example.lines().last().unwrap().to_string();
+    let example = format!(
+        "{}[policy]\n{hold}\n",
+        &example[..example.len() - hold.len() - 1]
+    );
+    let c = parse(&example).unwrap();
+    assert_eq!(
+        names(&c),
+        (vec!["sperry", "raytheon"], vec!["posmv", "seapath"])
+    );
+    assert_eq!(c.policy.hold, Dur::secs(60));
+}
