@@ -547,7 +547,7 @@ impl Config {
     /// Parses and validates `text`, reporting errors against `path`.
     pub fn parse(text: &str, path: &Path) -> Result<Config, ConfigError> {
         let de = toml::Deserializer::new(text);
-        let mut cfg: Config = serde_path_to_error::deserialize(de).map_err(|e| {
+        let cfg: Config = serde_path_to_error::deserialize(de).map_err(|e| {
             let key = e.path().to_string();
             let inner = e.into_inner();
             let line = inner.span().map(|s| line_of(text, s.start));
@@ -582,7 +582,6 @@ impl Config {
                 message,
             }
         })?;
-        cfg.name_units();
         cfg.validate(text, path)?;
         Ok(cfg)
     }

@@ -27,12 +27,29 @@ pub(super) trait Unit {
     /// Records that the file wrote it as one of an array of tables (`[[gyro]]`), so that
     /// messages name it `gyro[1]` as serde does.
     fn set_listed(&mut self);
+    /// Its name: empty when the file leaves it unset.
+    fn name_mut(&mut self) -> &mut String;
+
+    /// The `i`-th entry as read: named, if the file left it unnamed, by its position.
+    fn read(mut self, i: usize) -> Self
+    where
+        Self: Sized,
+    {
+        let name = self.name_mut();
+        if name.is_empty() {
+            *name = default_name(Self::KIND, i);
+        }
+        self
+    }
 }
 
 impl Unit for GyroConfig {
     const KIND: &'static str = "gyro";
     fn set_listed(&mut self) {
         self.listed = true;
+    }
+    fn name_mut(&mut self) -> &mut String {
+        &mut self.name
     }
 }
 
@@ -41,10 +58,14 @@ impl Unit for AttitudeConfig {
     fn set_listed(&mut self) {
         self.listed = true;
     }
+    fn name_mut(&mut self) -> &mut String {
+        &mut self.name
+    }
 }
 
 /// `deserialize_with` for `gyro` and `attitude`: one table is one entry, an array of tables
-/// (or an array of inline tables) is several, at least one and at most [`MAX_UNITS`].
+/// (or an array of inline tables) is several, at least one and at most [`MAX_UNITS`]; an entry
+/// left unnamed is named by its position.
 pub(super) fn one_or_many<'de, D, T>(d: D) -> Result<Vec<T>, D::Error>
 where
     D: Deserializer<'de>,
@@ -60,7 +81,7 @@ where
         }
 
         fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Vec<T>, A::Error> {
-            T::deserialize(MapAccessDeserializer::new(map)).map(|t| vec![t])
+            T::deserialize(MapAccessDeserializer::new(map)).map(|t| vec![t.read(0)])
         }
 
         fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Vec<T>, A::Error> {
@@ -80,7 +101,11 @@ where
                 )));
             }
             all.iter_mut().for_each(Unit::set_listed);
-            Ok(all)
+            Ok(all
+                .into_iter()
+                .enumerate()
+                .map(|(i, t)| t.read(i))
+                .collect())
         }
     }
 
@@ -166,59 +191,26 @@ impl Config {
             .collect()
     }
 
-    /// Gives every entry the file left unnamed its default name.
-    pub(super) fn name_units(&mut self) {
-        for (i, g) in self.gyro.iter_mut().enumerate() {
-            if g.name.is_empty() {
-                g.name = default_name("gyro", i);
-            }
-        }
-        for (i, a) in self.attitude.iter_mut().enumerate() {
-            if a.name.is_empty() {
-                a.name = default_name("attitude", i);
-            }
-        }
-    }
-
-    /// The entries' count and names: at least one of each, at most [`MAX_UNITS`], every name
-    /// a file name and used once across gyros and receivers (they share one log directory).
-    /// What the reader already refused is checked again here for a `Config` built in code.
+    /// The entries' names, each used once across gyros and receivers (they share one log
+    /// directory). Their count and spelling were refused by the reader.
     pub(super) fn validate_units(&self, text: &str, path: &Path) -> Result<(), ConfigError> {
-        let err = |key: String, message: String| ConfigError {
-            file: path.to_owned(),
-            line: find_key_line(text, &key),
-            key: Some(key),
-            message,
-        };
-        for (kind, n) in [("gyro", self.gyro.len()), ("attitude", self.attitude.len())] {
-            if n == 0 {
-                return Err(err(kind.into(), format!("at least one {kind}")));
-            }
-            if n > MAX_UNITS {
-                return Err(err(
-                    kind.into(),
-                    format!("{n} {kind}s: at most {MAX_UNITS}"),
-                ));
-            }
-        }
         let names = self.gyro.iter().map(|g| &g.name);
         let names = names.chain(self.attitude.iter().map(|a| &a.name));
         let tables = self.gyro_tables().into_iter().chain(self.attitude_tables());
         let mut seen: Vec<(&String, String)> = Vec::new();
         for (name, table) in names.zip(tables) {
-            let key = format!("{table}.name");
-            if let Some(m) = name_problem(name) {
-                return Err(err(key, m));
-            }
             if let Some((_, first)) = seen.iter().find(|(n, _)| *n == name) {
-                return Err(err(
-                    key,
-                    format!(
+                let key = format!("{table}.name");
+                return Err(ConfigError {
+                    file: path.to_owned(),
+                    line: find_key_line(text, &key),
+                    key: Some(key),
+                    message: format!(
                         "`{name}` is already the name of {first}: each gyro and attitude \
                          receiver needs a name of its own (it names their raw log files, \
                          status and journal lines)"
                     ),
-                ));
+                });
             }
             seen.push((name, table));
         }
