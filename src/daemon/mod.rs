@@ -279,7 +279,7 @@ async fn start_up(cfg: &Config, lines: Lines, wiring: StartWiring) -> Running {
         status_interval,
         corrected,
     } = wiring;
-    let params = units::fleet_params(cfg);
+    let params = cfg.fleet_params();
     let engine = restored_fleet(cfg, &params, clock.as_ref());
     let (gyro_units, attitude_units) = units::units(cfg);
     let names = |v: &[units::Unit]| v.iter().map(|u| u.name.clone()).collect::<Vec<_>>();

@@ -23,7 +23,10 @@ pub struct Finding {
 
 pub fn preflight(cfg: &Config) -> Vec<Finding> {
     let mut out = Vec::new();
-    let [gyro_source, attitude_source] = cfg.sources();
+    let [gyro_source, attitude_source] = [
+        cfg.gyro_sources()[0].clone(),
+        cfg.attitude_sources()[0].clone(),
+    ];
     if gyro_source.is_none() {
         out.push(Finding {
             key: "gyro.port".into(),
@@ -82,12 +85,12 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
 /// is not a character device never opens as a serial line.
 fn check_input_ports(cfg: &Config, out: &mut Vec<Finding>) {
     for (name, key, port, required) in [
-        ("gyro", "gyro.port", &cfg.gyro.port, cfg.gyro.required),
+        ("gyro", "gyro.port", &cfg.gyro[0].port, cfg.gyro[0].required),
         (
             "attitude",
             "attitude.port",
-            &cfg.attitude.port,
-            cfg.attitude.required,
+            &cfg.attitude[0].port,
+            cfg.attitude[0].required,
         ),
     ] {
         match port.as_ref().map(|p| (p, std::fs::metadata(p))) {
@@ -124,15 +127,15 @@ fn check_shared_lines(cfg: &Config, out: &mut Vec<Finding>) {
     let named = [
         (
             "gyro.port".to_string(),
-            cfg.gyro.port.as_ref(),
+            cfg.gyro[0].port.as_ref(),
             true,
-            cfg.gyro.baud,
+            cfg.gyro[0].baud,
         ),
         (
             "attitude.port".to_string(),
-            cfg.attitude.port.as_ref(),
+            cfg.attitude[0].port.as_ref(),
             true,
-            cfg.attitude.baud,
+            cfg.attitude[0].baud,
         ),
     ]
     .into_iter()

@@ -1,9 +1,8 @@
 //! The configured gyros and attitude receivers as the daemon starts them: each one's name,
-//! source, whether it is required, its silence timeout, and the fleet they make, in priority
-//! order (the order in the file).
+//! source, whether it is required and its silence timeout, in priority order (the order in the
+//! file; see docs/sensors.md).
 
 use crate::config::{Config, Source};
-use crate::engine::FleetParams;
 use std::time::Duration;
 
 /// One input as the daemon starts it.
@@ -16,26 +15,27 @@ pub struct Unit {
 
 /// The gyros, then the attitude receivers.
 pub fn units(cfg: &Config) -> (Vec<Unit>, Vec<Unit>) {
-    let [g, a] = cfg.sources();
-    (
-        vec![Unit {
-            name: "gyro".into(),
-            source: g,
-            required: cfg.gyro.required,
-            timeout: cfg.gyro.timeout.0,
-        }],
-        vec![Unit {
-            name: "attitude".into(),
-            source: a,
-            required: cfg.attitude.required,
-            timeout: cfg.attitude.timeout.0,
-        }],
-    )
-}
-
-/// The fleet the configuration describes.
-pub fn fleet_params(cfg: &Config) -> FleetParams {
-    let mut p = FleetParams::single(cfg.engine_params());
-    p.stale_after = cfg.policy.stale_after.micros();
-    p
+    let gyros = cfg
+        .gyro
+        .iter()
+        .zip(cfg.gyro_sources())
+        .map(|(g, source)| Unit {
+            name: g.name.clone(),
+            source,
+            required: g.required,
+            timeout: g.timeout.0,
+        })
+        .collect();
+    let attitudes = cfg
+        .attitude
+        .iter()
+        .zip(cfg.attitude_sources())
+        .map(|(a, source)| Unit {
+            name: a.name.clone(),
+            source,
+            required: a.required,
+            timeout: a.timeout.0,
+        })
+        .collect();
+    (gyros, attitudes)
 }

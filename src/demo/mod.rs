@@ -453,6 +453,8 @@ pub fn demo_config(dir: &Path, pace: Pace) -> Config {
     cfg.state.path = dir.join("state").join("state.toml");
     // The demo's daemon is private: a status socket beside its files, not the system's.
     cfg.status.socket = dir.join("status.sock");
+    // The demo scores one corrected sentence per gyro line; a backup heading answers none.
+    cfg.policy.backup = crate::config::BackupPolicy::None;
     if pace == Pace::Simulated {
         cfg.state.interval = crate::config::Dur(Duration::from_secs(3600));
     }

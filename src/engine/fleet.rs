@@ -21,7 +21,7 @@
 //! carries its own correction, so the corrected heading does not jump at a switch.
 
 use super::screen::attitude_heading;
-use super::{Corrected, Engine, Input, Params, Source, StepRecord};
+use super::{Corrected, Engine, Input, Params, Source, Status, StepRecord};
 use crate::angle::wrap180;
 use crate::sentence::{self, HeadingKind, ParseOptions, Reject, Sentence, Talker};
 use crate::time::Micros;
@@ -173,6 +173,8 @@ pub struct Fleet {
     last_record: Vec<Option<Micros>>,
     /// The last heading sentence's kind and talker, which a backup heading mirrors.
     last_kind: (HeadingKind, Talker),
+    /// Switches made (the start counts one) and when the first was.
+    switches_seen: Option<(u32, Micros)>,
 }
 
 impl Fleet {
@@ -193,6 +195,7 @@ impl Fleet {
             switches: Vec::new(),
             last_record: vec![None; nr],
             last_kind: (HeadingKind::Hdt, Talker::HE),
+            switches_seen: None,
             params: params.clone(),
         }
     }
@@ -337,12 +340,10 @@ impl Fleet {
         self.chosen[g] = r;
         let mut c = outs[r]?;
         self.last_kind = (c.gyro_kind, c.gyro_talker);
-        self.last_kind = (c.gyro_kind, c.gyro_talker);
-        if r > 0 {
-            if let Some(off) = self.offsets[r].known() {
-                c.correction += off;
-                c.corrected_heading = (c.gyro_heading + c.correction).rem_euclid(360.0);
-            }
+        let off = self.aligned(r);
+        if off != 0.0 {
+            c.correction += off;
+            c.corrected_heading = (c.gyro_heading + c.correction).rem_euclid(360.0);
         }
         self.gyro_ok(t, g);
         self.pick(t, g);
@@ -412,7 +413,14 @@ impl Fleet {
             Some(a) if a == g => None,
             Some(a) => {
                 let better_healthy = (0..g).any(|k| self.health[k].healthy(t, stale));
-                if !self.health[a].healthy(t, stale) && !better_healthy {
+                // At the start every line opens within moments: a preferred gyro heard within
+                // `stale_after` of the first takes over at once, without waiting for the hold.
+                let starting = self
+                    .switches_seen
+                    .is_some_and(|(n, at)| n == 1 && t - at <= stale);
+                if g < a && starting {
+                    Some(SwitchWhy::Start)
+                } else if !self.health[a].healthy(t, stale) && !better_healthy {
                     Some(SwitchWhy::Failed)
                 } else if g < a
                     && self.health[g]
@@ -426,6 +434,11 @@ impl Fleet {
             }
         };
         if let Some(why) = why {
+            self.switches_seen = Some(match self.switches_seen {
+                None => (1, t),
+                Some((n, at)) if why == SwitchWhy::Start => (n, at),
+                Some((n, _)) => (n + 1, t),
+            });
             self.switches.push(Switch {
                 t,
                 from: self.active,
@@ -436,14 +449,51 @@ impl Fleet {
         }
     }
 
-    /// The source a sentence of the gyro followed would have at `t`.
+    /// The source a sentence of the gyro followed would have at `t` (`backup` while the
+    /// backup heading goes out).
     pub fn source_at(&self, t: Micros) -> Source {
+        if self.backup_now(t) {
+            return Source::Backup;
+        }
         let g = self.active.unwrap_or(0);
         let row = &self.engines[g];
         if row.iter().any(|e| e.source_at(t) == Source::Gps) {
             return Source::Gps;
         }
         row[self.chosen[g]].source_at(t)
+    }
+
+    /// Whether a backup heading goes out at `t`: it is on, no gyro is healthy, and a receiver
+    /// has a fresh record.
+    fn backup_now(&self, t: Micros) -> bool {
+        let stale = self.params.stale_after;
+        self.params.backup
+            && !self.health.iter().any(|h| h.healthy(t, stale))
+            && self
+                .last_record
+                .iter()
+                .any(|l| l.is_some_and(|l| t - l <= RECORD_FRESH && l <= t))
+    }
+
+    /// How much gyro `g`'s correction from receiver `r` is moved to be the primary's.
+    fn aligned(&self, r: usize) -> f64 {
+        if r == 0 {
+            0.0
+        } else {
+            self.offsets[r].known().unwrap_or(0.0)
+        }
+    }
+
+    /// Gyro `g`'s status as its output has it: its chosen receiver's engine, with the
+    /// correction and the model moved onto the primary receiver's reference.
+    pub fn status(&self, g: usize) -> Status {
+        let r = self.chosen[g];
+        let mut st = self.engines[g][r].status();
+        let off = self.aligned(r);
+        st.correction = st.correction.map(|c| c + off);
+        st.theta_m = st.theta_m.map(|c| c + off);
+        st.theta_i = st.theta_i.map(|c| c + off);
+        st
     }
 
     /// Turns step recording on in every engine.

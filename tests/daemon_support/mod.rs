@@ -359,6 +359,8 @@ lag = "0s"
 
 [policy]
 stale_after = "2s"
+# These tests watch the output stop when the gyro does; the backup has tests of its own.
+backup = "none"
 
 [log]
 dir = "{d}/log"

@@ -11,7 +11,7 @@ impl EngineTask {
         let now = self.clock.utc();
         match catch_unwind(AssertUnwindSafe(|| {
             (
-                self.engine().status(),
+                self.engine.status(self.engine.active().unwrap_or(0)),
                 self.engine().stats(),
                 self.engine.source_at(now),
                 self.engine().known_lag_s(),
@@ -117,7 +117,10 @@ impl EngineTask {
     pub fn snapshot(&self, emitting: bool) -> Snapshot {
         let now = self.clock.utc();
         let engine = catch_unwind(AssertUnwindSafe(|| {
-            (self.engine().status(), self.engine().stats())
+            (
+                self.engine.status(self.engine.active().unwrap_or(0)),
+                self.engine().stats(),
+            )
         }))
         .ok();
         let owned = |m: &std::collections::BTreeMap<&'static str, u64>| {
@@ -256,7 +259,7 @@ impl EngineTask {
             let gyros: Vec<GyroUnitSnapshot> = (0..f.gyros())
                 .map(|g| {
                     let r = f.chosen(g);
-                    let st = f.engine(g, r).status();
+                    let st = f.status(g);
                     GyroUnitSnapshot {
                         name: p.gyros[g].name.clone(),
                         healthy: f.healthy(g, now),
@@ -311,7 +314,10 @@ impl EngineTask {
     pub(super) fn notify_status(&self, emitting: bool) -> String {
         let now = self.clock.utc();
         match catch_unwind(AssertUnwindSafe(|| {
-            (self.engine().status(), self.engine.source_at(now))
+            (
+                self.engine.status(self.engine.active().unwrap_or(0)),
+                self.engine.source_at(now),
+            )
         })) {
             Ok((st, source)) => format!(
                 "{}{} correction {} ±{}, GPS {} ago; gyro {} attitude {} sentences",
