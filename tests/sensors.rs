@@ -271,7 +271,7 @@ fn gyro1_unplugged_gyro2_carries_the_output_and_gyro1_returns_after_the_hold() {
     });
     let after = (returned - back).as_secs_f64();
     assert!(
-        after >= HOLD_S - 0.5 && after < HOLD_S + 4.0,
+        (HOLD_S - 0.5..HOLD_S + 4.0).contains(&after),
         "returned {after:.1} s after gyro1 was back (hold {HOLD_S} s)"
     );
     std::thread::sleep(Duration::from_secs(1));
