@@ -263,6 +263,16 @@ fn gyro1_unplugged_gyro2_carries_the_output_and_gyro1_returns_after_the_hold() {
         "{:?}",
         took - before
     );
+    // The watchstander's `gyrofix status` names it, and each receiver's offset.
+    let o = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .args(["status", "--socket"])
+        .arg(rig.dir.path("status.sock"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("following    gyro2; 1 switch"), "{text}");
+    assert!(text.contains("  gyro gyro1      NOT healthy"), "{text}");
+    assert!(text.contains("from the primary"), "{text}");
     std::thread::sleep(Duration::from_secs(3));
     rig.ship.gyro_on[0].store(true, SeqCst);
     let back = Instant::now();

@@ -173,6 +173,8 @@ pub fn fields(s: &Snapshot) -> Vec<(&'static str, String)> {
         s.source,
         if s.emitting && s.uncorrected {
             ", emitting UNCORRECTED (pass-through)"
+        } else if s.emitting && s.source == "backup" {
+            ", emitting the GPS heading: no gyro is healthy"
         } else if s.emitting {
             ", emitting"
         } else {
@@ -205,13 +207,66 @@ pub fn fields(s: &Snapshot) -> Vec<(&'static str, String)> {
         Some(l) => format!("{l:.3} s"),
         None => "unknown (not estimated yet)".to_string(),
     };
-    vec![
+    let mut v = vec![
         ("source", source),
         ("correction", correction),
         ("GPS", gps),
         ("model", model),
         ("lag", lag),
-    ]
+    ];
+    if s.gyros.len() > 1 {
+        let following = match &s.following {
+            Some(g) => format!(
+                "{g}; {} switch{} since the start{}",
+                s.switches,
+                if s.switches == 1 { "" } else { "es" },
+                s.last_switch
+                    .as_deref()
+                    .map_or(String::new(), |l| format!(", the last {l}"))
+            ),
+            None => "no gyro heard yet".to_string(),
+        };
+        v.push(("following", following));
+    }
+    v
+}
+
+/// One line per gyro and per attitude receiver, without their indent: each gyro's health and
+/// its own correction, each receiver's state and offset from the primary. Empty with one of
+/// each (the lines above say it all).
+pub fn unit_lines(s: &Snapshot) -> Vec<String> {
+    let mut out = Vec::new();
+    if s.gyros.len() < 2 && s.receivers.len() < 2 {
+        return out;
+    }
+    for g in &s.gyros {
+        out.push(format!(
+            "gyro {:<10} {}{}, correction {} from {} via {}",
+            g.name,
+            if g.healthy { "healthy" } else { "NOT healthy" },
+            if g.followed { ", followed" } else { "" },
+            g.correction.map_or("none yet".into(), |c| format!(
+                "{c:+.3}° ± {}",
+                opt(g.uncertainty, |u| format!("{u:.3}°"))
+            )),
+            g.source,
+            g.receiver
+        ));
+    }
+    for (i, r) in s.receivers.iter().enumerate() {
+        let offset = match (i, r.offset_deg) {
+            (0, _) => "the primary".to_string(),
+            (_, Some(o)) => format!("{o:+.3}° from the primary"),
+            (_, None) => "offset from the primary not known yet".to_string(),
+        };
+        out.push(format!(
+            "attitude {:<6} {}{}, {offset}",
+            r.name,
+            if r.good { "good" } else { "NOT good" },
+            if r.in_use { ", in use" } else { "" },
+        ));
+    }
+    out
 }
 
 /// One input's two lines of the table, without their indent: its state and port, then its
@@ -271,6 +326,13 @@ pub fn render(s: &Snapshot) -> String {
     );
     for (label, text) in fields(s) {
         let _ = writeln!(o, "{label:<12} {text}");
+    }
+    let units = unit_lines(s);
+    if !units.is_empty() {
+        let _ = writeln!(o, "sensors");
+        for l in units {
+            let _ = writeln!(o, "  {l}");
+        }
     }
     let _ = writeln!(o, "inputs");
     for i in &s.inputs {
@@ -451,5 +513,59 @@ mod tests {
             "{}",
             render(&half)
         );
+    }
+
+    #[test]
+    fn several_gyros_and_receivers_each_get_a_line_and_the_followed_one_is_named() {
+        use crate::daemon::status::{GyroUnitSnapshot, ReceiverSnapshot};
+        let gyro = |name: &str, healthy, followed| GyroUnitSnapshot {
+            name: name.into(),
+            healthy,
+            followed,
+            source: "gps".into(),
+            correction: Some(1.5),
+            uncertainty: Some(0.01),
+            receiver: "seapath2".into(),
+        };
+        let s = Snapshot {
+            source: "gps".into(),
+            emitting: true,
+            following: Some("sperry2".into()),
+            switches: 1,
+            last_switch: Some("2026-12-21T04:00:00Z gyro sperry failed".into()),
+            gyros: vec![gyro("sperry", false, false), gyro("sperry2", true, true)],
+            receivers: vec![
+                ReceiverSnapshot {
+                    name: "seapath".into(),
+                    good: false,
+                    in_use: false,
+                    offset_deg: Some(0.0),
+                },
+                ReceiverSnapshot {
+                    name: "seapath2".into(),
+                    good: true,
+                    in_use: true,
+                    offset_deg: Some(0.84),
+                },
+            ],
+            ..Snapshot::default()
+        };
+        let text = render(&s);
+        for want in [
+            "following    sperry2; 1 switch since the start, the last 2026-12-21T04:00:00Z gyro sperry failed\n",
+            "  gyro sperry     NOT healthy, correction +1.500° ± 0.010° from gps via seapath2\n",
+            "  gyro sperry2    healthy, followed, correction +1.500° ± 0.010° from gps via seapath2\n",
+            "  attitude seapath NOT good, the primary\n",
+            "  attitude seapath2 good, in use, +0.840° from the primary\n",
+        ] {
+            assert!(text.contains(want), "{want:?} not in\n{text}");
+        }
+        // One of each: nothing more than before.
+        let one = Snapshot {
+            gyros: vec![gyro("gyro", true, true)],
+            ..Snapshot::default()
+        };
+        assert!(!render(&one).contains("sensors"));
+        assert!(!render(&one).contains("following"));
     }
 }
