@@ -416,3 +416,33 @@ fn an_address_that_cannot_be_bound_is_refused_for_every_entry() {
         assert!(stderr.contains(&want), "{want:?} not in {stderr}");
     }
 }
+
+#[test]
+fn every_gyros_and_receivers_port_is_checked_and_named_by_its_entry() {
+    let dir = Scratch::new("units-ports");
+    let d = dir.0.display();
+    let text = format!(
+        "[[gyro]]\nname = \"a\"\nport = \"/dev/null\"\n\n\
+         [[gyro]]\nname = \"b\"\nport = \"{d}/nope\"\nrequired = true\n\n\
+         [[attitude]]\nport = \"/dev/zero\"\n\n\
+         [[attitude]]\nname = \"rx2\"\nport = \"/dev/null\"\n\n\
+         [log]\ndir = \"{d}/log\"\n\n[state]\npath = \"{d}/state/state.toml\"\n\n\
+         [status]\nsocket = \"\"\n"
+    );
+    let (file, out, _, stderr) = check(&dir, "units", &text);
+    assert!(!out.status.success(), "{stderr}");
+    let f = file.display();
+    assert!(
+        stderr.contains(&format!(
+            "{f}:7: key `gyro[1].port`: [gyro[1]] port {d}/nope does not exist (required = true)"
+        )),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(&format!(
+            "{f}:15: key `attitude[1].port`: /dev/null is the same line as gyro[0].port, one line \
+             per instrument and per output: two readers would split its sentences"
+        )),
+        "{stderr}"
+    );
+}

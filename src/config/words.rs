@@ -130,6 +130,11 @@ impl Wanted {
             A_DURATION => Wanted::Duration,
             "a sequence" => Wanted::List,
             _ => {
+                // `[gyro]` and `[attitude]` are one table or an array of them
+                // (`config/units.rs`): said as the one table.
+                if let Some(one) = s.strip_prefix("a table [") {
+                    return Some(Wanted::Table(one.split(']').next()?.to_string()));
+                }
                 let table = s.strip_prefix("struct ")?;
                 Wanted::Table(table.trim_end_matches("Config").to_lowercase())
             }

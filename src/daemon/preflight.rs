@@ -84,16 +84,9 @@ pub fn preflight(cfg: &Config) -> Vec<Finding> {
 /// The input ports: one that does not exist is waited for, or refused when required; one that
 /// is not a character device never opens as a serial line.
 fn check_input_ports(cfg: &Config, out: &mut Vec<Finding>) {
-    for (name, key, port, required) in [
-        ("gyro", "gyro.port", &cfg.gyro[0].port, cfg.gyro[0].required),
-        (
-            "attitude",
-            "attitude.port",
-            &cfg.attitude[0].port,
-            cfg.attitude[0].required,
-        ),
-    ] {
-        match port.as_ref().map(|p| (p, std::fs::metadata(p))) {
+    for (name, key, port, required) in input_ports(cfg) {
+        let (name, key) = (name.as_str(), key.as_str());
+        match port.map(|p| (p, std::fs::metadata(p))) {
             Some((p, Err(_))) => out.push(Finding {
                 key: key.into(),
                 refused: required,
@@ -118,36 +111,49 @@ fn check_input_ports(cfg: &Config, out: &mut Vec<Finding>) {
     }
 }
 
+/// Every input's serial port as the messages name it: (the table as written, `gyro` or
+/// `gyro[1]`; its `port` key; the port; required), the gyros first.
+fn input_ports(cfg: &Config) -> Vec<(String, String, Option<&std::path::PathBuf>, bool)> {
+    let gyros = cfg
+        .gyro_tables()
+        .into_iter()
+        .zip(&cfg.gyro)
+        .map(|(t, g)| (t, g.port.as_ref(), g.required));
+    let attitudes = cfg
+        .attitude_tables()
+        .into_iter()
+        .zip(&cfg.attitude)
+        .map(|(t, a)| (t, a.port.as_ref(), a.required));
+    gyros
+        .chain(attitudes)
+        .map(|(t, port, required)| (t.clone(), format!("{t}.port"), port, required))
+        .collect()
+}
+
 /// Ports named twice, by the inputs and the serial outputs.
 fn check_shared_lines(cfg: &Config, out: &mut Vec<Finding>) {
     // Two readers of one line split its sentences between them, and two writers send every
     // sentence twice. One line read and written is a split cable (RX from the instrument, TX to
     // the ADCP) and works, at one baud rate: the second open sets the line for both.
     let mut ports: Vec<(String, std::path::PathBuf, bool, u32)> = Vec::new();
-    let named = [
-        (
-            "gyro.port".to_string(),
-            cfg.gyro[0].port.as_ref(),
-            true,
-            cfg.gyro[0].baud,
-        ),
-        (
-            "attitude.port".to_string(),
-            cfg.attitude[0].port.as_ref(),
-            true,
-            cfg.attitude[0].baud,
-        ),
-    ]
-    .into_iter()
-    .chain(cfg.output.iter().enumerate().map(|(i, o)| {
-        let serial = o.kind == crate::config::OutputKind::Serial;
-        (
-            format!("output[{i}].port"),
-            o.port.as_ref().filter(|_| serial),
-            false,
-            o.baud,
-        )
-    }));
+    let bauds = cfg
+        .gyro
+        .iter()
+        .map(|g| g.baud)
+        .chain(cfg.attitude.iter().map(|a| a.baud));
+    let named = input_ports(cfg)
+        .into_iter()
+        .zip(bauds)
+        .map(|((_, key, port, _), baud)| (key, port, true, baud))
+        .chain(cfg.output.iter().enumerate().map(|(i, o)| {
+            let serial = o.kind == crate::config::OutputKind::Serial;
+            (
+                format!("output[{i}].port"),
+                o.port.as_ref().filter(|_| serial),
+                false,
+                o.baud,
+            )
+        }));
     for (key, port, input, baud) in named {
         let Some(p) = port else { continue };
         let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
