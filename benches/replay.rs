@@ -3,7 +3,8 @@
 //! resident memory, which must not grow with the log's length.
 //!
 //! Then, after the RSS is read, each stage alone on one core: reading and merging the lines,
-//! parsing them, the engine (`Engine::handle_parsed`), the CSV. Their sum over the cores is the
+//! parsing them, the engine (`Fleet::handle_parsed` of one gyro and one receiver, as the replay
+//! runs it), the CSV. Their sum over the cores is the
 //! least wall time any pipeline of these stages can reach on this machine, and the engine alone
 //! the least its engine thread can.
 //!
@@ -16,8 +17,8 @@
 //! cruise in each format that way).
 
 use gyrofix::config::Config;
-use gyrofix::engine::{Corrected, Engine, Input};
-use gyrofix::replay::{replay, LogMerge, RowWriter};
+use gyrofix::engine::{Corrected, Engine, Fleet, FleetParams, Input};
+use gyrofix::replay::{replay, GyroName, LogMerge, RowWriter};
 use gyrofix::sentence;
 use gyrofix::time::format_iso;
 use std::io::{BufWriter, Write};
@@ -205,7 +206,7 @@ fn stages(g: &std::path::Path, a: &std::path::Path) {
         let read = start.elapsed().as_secs_f64();
 
         let mut c = Chunk::default();
-        let mut e = Engine::new(&Config::default().engine_params());
+        let mut e = Fleet::new(&FleetParams::single(Config::default().engine_params()));
         open().for_each(|t, input, stamp, line| {
             c.push(t, input, stamp, line);
             if c.lines.len() == CHUNK {
@@ -213,7 +214,8 @@ fn stages(g: &std::path::Path, a: &std::path::Path) {
             }
         });
         c.run(&mut e, &opts);
-        events = e.stats().gyro_lines + e.stats().attitude_lines;
+        let stats = e.engine(0, 0).stats();
+        events = stats.gyro_lines + stats.attitude_lines;
         for (b, v) in best
             .iter_mut()
             .zip([read, c.spent[0], c.spent[1], c.spent[2]])
@@ -258,7 +260,7 @@ impl Chunk {
         self.lines.push((t, input, at..s, s..self.bytes.len()));
     }
 
-    fn run(&mut self, e: &mut Engine, opts: &[sentence::ParseOptions; 2]) {
+    fn run(&mut self, e: &mut Fleet, opts: &[sentence::ParseOptions; 2]) {
         let start = Instant::now();
         for (t, input, _, line) in &self.lines {
             let parsed = sentence::parse(&self.bytes[line.clone()], opts[*input as usize]);
@@ -266,13 +268,15 @@ impl Chunk {
         }
         let parsed = Instant::now();
         for (i, &(t, input, p)) in self.parsed.iter().enumerate() {
-            if let Some(c) = e.handle_parsed(t, input, p) {
-                self.rows.push((c, i));
+            if let Some(o) = e.handle_parsed(t, input, 0, p) {
+                self.rows.push((o.corrected, i));
             }
         }
         let engine = Instant::now();
+        let name = GyroName::new("gyro");
         for (c, i) in &self.rows {
-            self.csv.push(&self.bytes[self.lines[*i].2.clone()], c);
+            self.csv
+                .push(&self.bytes[self.lines[*i].2.clone()], c, &name);
         }
         std::hint::black_box(self.csv.take());
         let csv = Instant::now();

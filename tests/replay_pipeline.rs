@@ -42,7 +42,7 @@ fn sequential(gyro: &[PathBuf], attitude: &[PathBuf]) -> (Vec<u8>, String) {
         .unwrap()
         .for_each(|t, input, ts, line| {
             if let Some(c) = e.handle(t, input, line) {
-                push_row(&mut csv, ts, &c);
+                push_row(&mut csv, ts, &c, "gyro");
                 rows += 1;
                 row_correction.push(c.correction);
             }
@@ -306,7 +306,7 @@ fn a_replay_across_clock_steps_gives_what_went_out_live() {
         format_iso(t, &mut ts);
         let stamp = std::str::from_utf8(&ts).unwrap();
         if let Some(c) = e.handle(t, *input, sentence.as_bytes()) {
-            push_row(&mut want, stamp.as_bytes(), &c);
+            push_row(&mut want, stamp.as_bytes(), &c, "gyro");
         }
         let log = if *input == Input::Gyro {
             &mut g
@@ -386,7 +386,7 @@ fn file_counts_and_warnings_are_the_same_on_threads() {
         .for_each_corrected(|t, input, ts, line| {
             let c = e.handle(t, input, line);
             if let Some(c) = &c {
-                push_row(&mut want_csv, ts, c);
+                push_row(&mut want_csv, ts, c, "gyro");
             }
             c
         });

@@ -1,10 +1,14 @@
 //! `gyrofix fit`: the Θm/Θi table per UTC day from raw logs, like the paper's Table 2.
+//!
+//! With several gyros and receivers (`--gyro NAME=FILE`), every line runs through the fleet as
+//! in `gyrofix replay`, and the table is the primary pair's: the steps of the engine of the
+//! first gyro with the first receiver, the model of that gyro.
 
 use crate::config::{Config, ModelForm};
 use crate::engine::fit::{fit, fit_auto, Coverage, Fit, StepObs};
 use crate::engine::model::{ErrorModel, Form};
-use crate::engine::{Engine, StepRecord};
-use crate::replay::{LogMerge, ReadOptions, ReplayCounts};
+use crate::engine::{Engine, Fleet, StepRecord};
+use crate::replay::{LogMerge, Logs, ReadOptions, ReplayCounts};
 use crate::time::{date_string, day_of, day_of_year, Micros, MICROS_PER_DAY};
 use std::io::Write;
 use std::path::PathBuf;
@@ -15,6 +19,9 @@ use std::path::PathBuf;
 /// Θi (at 180°), form (cos | sin), good steps, residual RMS (degrees), comment (which parameter
 /// was held and why). A parameter the day's headings do not constrain keeps the previous day's
 /// value.
+///
+/// With several gyros and receivers (--gyro NAME=FILE ...), the fit is of the primary pair:
+/// the first gyro, with the first receiver.
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
     #[command(flatten)]
@@ -69,14 +76,24 @@ pub fn fit_days_counted_with(
     attitude: &[PathBuf],
     read: &ReadOptions,
 ) -> Result<(Vec<DayFit>, ReplayCounts), String> {
-    let mut engine = Engine::new(&cfg.engine_params());
-    engine.record_steps(true);
-    let mut merge = LogMerge::open_with(gyro, attitude, read)?;
+    fit_days_logs(cfg, &Logs::single(gyro, attitude), read)
+}
+
+/// [`fit_days_counted_with`] of several units: the primary pair's days (see [`FitArgs`]).
+pub fn fit_days_logs(
+    cfg: &Config,
+    logs: &Logs,
+    read: &ReadOptions,
+) -> Result<(Vec<DayFit>, ReplayCounts), String> {
+    let params = crate::replay::fleet_params_for(cfg.engine_params(), &logs.gyros, &logs.receivers);
+    let mut fleet = Fleet::new(&params);
+    fleet.engine_mut(0, 0).record_steps(true);
+    let mut merge = LogMerge::open_logs(logs, read)?;
     let cov = Coverage {
         within: cfg.correction.coverage,
         steps: cfg.correction.coverage_steps,
     };
-    let mut prior: Option<ErrorModel> = engine.usable_model();
+    let mut prior: Option<ErrorModel> = fleet.engine(0, 0).usable_model();
     let mut rows = Vec::new();
     let mut acc: Option<DayAcc> = None;
     let finish = |acc: DayAcc, prior: &mut Option<ErrorModel>, rows: &mut Vec<DayFit>| {
@@ -113,13 +130,11 @@ pub fn fit_days_counted_with(
             note_step(a, &s);
         }
     };
-    let counts = merge.for_each_corrected(|t, input, _, line| {
-        let c = engine.handle(t, input, line);
-        take(&mut engine, &mut acc, &mut rows, &mut prior);
-        c
+    let counts = merge.run_fleet(&mut fleet, |fleet, _, _, _| {
+        take(fleet.engine_mut(0, 0), &mut acc, &mut rows, &mut prior);
     });
-    engine.finish();
-    take(&mut engine, &mut acc, &mut rows, &mut prior);
+    fleet.finish();
+    take(fleet.engine_mut(0, 0), &mut acc, &mut rows, &mut prior);
     if let Some(a) = acc.take() {
         finish(a, &mut prior, &mut rows);
     }
@@ -207,7 +222,7 @@ pub fn write_table(rows: &[DayFit], csv: bool, out: &mut dyn Write) -> std::io::
 pub fn run(args: &FitArgs) -> Result<(), String> {
     let cfg = args.logs.config()?;
     let read = args.logs.read_options();
-    let (rows, counts) = fit_days_counted_with(&cfg, &args.logs.gyro, &args.logs.attitude, &read)?;
+    let (rows, counts) = fit_days_logs(&cfg, &args.logs.logs(), &read)?;
     let stdout = std::io::stdout();
     match write_table(&rows, args.csv, &mut stdout.lock()) {
         Ok(()) => {}

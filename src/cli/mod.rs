@@ -18,7 +18,8 @@ pub mod simulate;
 pub mod status;
 
 use crate::config::Config;
-use crate::engine::{Engine, EngineState};
+use crate::engine::{Engine, EngineState, Fleet};
+use crate::replay::{Logs, NamedLog};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -26,12 +27,17 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Debug, Clone)]
 pub struct LogArgs {
     /// Gyro raw-log files (`<UTC time>Z $HEHDT,...` per line: the daemon's
-    /// `gyro-YYYY-MM-DD.log`, or OpenRVDAS logs); several are merged in time order.
-    #[arg(long, num_args = 1.., required = true)]
-    pub gyro: Vec<PathBuf>,
-    /// GPS attitude raw-log files (`attitude-YYYY-MM-DD.log`).
-    #[arg(long, num_args = 1.., required = true)]
-    pub attitude: Vec<PathBuf>,
+    /// `gyro-YYYY-MM-DD.log`, or OpenRVDAS logs); several are merged in time order. Several
+    /// gyros: NAME=FILE (NAME 1-32 of A-Z a-z 0-9 _ -), repeatable; the gyros in the order their
+    /// names first come, the first the primary, and a bare FILE is the gyro named `gyro`.
+    #[arg(long, num_args = 1.., required = true, value_name = "[NAME=]FILE",
+          value_parser = crate::replay::units::parse_named_log)]
+    pub gyro: Vec<NamedLog>,
+    /// GPS attitude raw-log files (`attitude-YYYY-MM-DD.log`); several receivers: NAME=FILE, as
+    /// for --gyro (a bare FILE is the receiver named `attitude`).
+    #[arg(long, num_args = 1.., required = true, value_name = "[NAME=]FILE",
+          value_parser = crate::replay::units::parse_named_log)]
+    pub attitude: Vec<NamedLog>,
     /// Configuration (the daemon's file, so the same screening and model settings apply);
     /// without it the built-in defaults apply.
     #[arg(long)]
@@ -64,6 +70,23 @@ impl LogArgs {
     pub fn config(&self) -> Result<Config, String> {
         load_config(self.config.as_deref())
     }
+
+    /// The files by unit, and the units' names in priority order.
+    pub fn logs(&self) -> Logs {
+        Logs::new(&self.gyro, &self.attitude)
+    }
+}
+
+/// The fleet of `logs`' units for `cfg` ([`crate::replay::fleet_params_for`], the seam to the
+/// configuration's own units), its primary pair's engine started from a saved daemon state when
+/// one is given (a state is one engine's: the other pairs start cold).
+pub fn fleet_from(cfg: &Config, logs: &Logs, state: Option<&Path>) -> Result<Fleet, String> {
+    let params = crate::replay::fleet_params_for(cfg.engine_params(), &logs.gyros, &logs.receivers);
+    let mut fleet = Fleet::new(&params);
+    if state.is_some() {
+        *fleet.engine_mut(0, 0) = engine_from(cfg, state)?;
+    }
+    Ok(fleet)
 }
 
 /// An engine for `cfg`, started from a saved daemon state when one is given.

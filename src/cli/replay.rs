@@ -30,9 +30,20 @@ use std::path::PathBuf;
 /// gyro whose own speed compensation is off); otherwise it is only reported and correction
 /// does not contain it.
 ///
+/// gyro: no unit, the name of the gyro behind the row: `gyro` for logs given without names
+/// (--gyro FILE), otherwise NAME of --gyro NAME=FILE.
+///
+/// Several gyros and receivers: --gyro NAME=FILE and --attitude NAME=FILE, repeatable, the
+/// units in the order their names first come (the first the primary). The rows are those of the
+/// gyro the output follows, as the daemon sends them: the first gyro with an accepted sentence
+/// within the last 2 s, a preferred one again once it has been so for 60 s.
+///
 /// The last line on stderr is `summary:` with key=value counts and figures: mean_pair_a_ghdg
 /// and sd_pair_a_ghdg are of the accepted GPS − gyro pairs (degrees, one per attitude record),
 /// mean_csv_correction and sd_csv_correction of the correction column above (one per row).
+/// With several units, the counts are the primary pair's (the first gyro with the first
+/// receiver), then switches (the output's changes of gyro, the start one of them) and
+/// rows.NAME per gyro.
 /// Before it, `gyrofix: warning:` lines name a file that was mostly lines gyrofix could not
 /// read, logs that look given under the wrong input, gyro files that carried more than one talker,
 /// and logs without arrival times. A read error fails the replay once the output and the summary of what it read
@@ -91,7 +102,8 @@ pub fn run(args: &ReplayArgs) -> Result<(), String> {
         );
     }
     let cfg = args.logs.config()?;
-    let mut engine = super::engine_from(&cfg, args.state.as_deref())?;
+    let units = args.logs.logs();
+    let mut fleet = super::fleet_from(&cfg, &units, args.state.as_deref())?;
     let logs = &args.logs;
     let read = logs.read_options();
     let file = match (&args.out, args.format) {
@@ -106,12 +118,28 @@ pub fn run(args: &ReplayArgs) -> Result<(), String> {
         Some(f) => Box::new(f),
         None => Box::new(std::io::stdout().lock()),
     });
-    let (g, a) = (&logs.gyro, &logs.attitude);
+    // The NetCDF's gyro_files and attitude_files: NAME=FILE when there are several units.
+    let files = |input| {
+        let several = units.gyros.len() > 1 || units.receivers.len() > 1;
+        units
+            .files
+            .iter()
+            .filter(|f| f.input == input)
+            .map(|f| match several {
+                true => PathBuf::from(format!(
+                    "{}={}",
+                    units.name(input, f.unit),
+                    f.path.display()
+                )),
+                false => f.path.clone(),
+            })
+            .collect()
+    };
     let result = match (args.format, args.ensemble, &args.out) {
         (Format::Netcdf, _, Some(path)) => {
             let meta = crate::replay::netcdf::Meta {
-                gyro_files: g.clone(),
-                attitude_files: a.clone(),
+                gyro_files: files(crate::engine::Input::Gyro),
+                attitude_files: files(crate::engine::Input::Attitude),
                 config_file: logs.config.clone(),
                 config_text: match &logs.config {
                     Some(p) => std::fs::read_to_string(p).unwrap_or_default(),
@@ -121,14 +149,17 @@ pub fn run(args: &ReplayArgs) -> Result<(), String> {
                 command: std::env::args().collect::<Vec<_>>().join(" "),
             };
             let mut sink = crate::replay::netcdf::Netcdf::new(path, meta);
-            crate::replay::replay_into(&mut engine, g, a, &read, &mut sink)
+            crate::replay::replay_fleet_into(&mut fleet, &units, &read, &mut sink)
         }
         (_, Some(len), _) => {
             let us = i64::try_from(len.as_micros()).unwrap_or(i64::MAX);
             let mut sink = crate::replay::ensemble::Ensembles::new(&mut out, us);
-            crate::replay::replay_into(&mut engine, g, a, &read, &mut sink)
+            crate::replay::replay_fleet_into(&mut fleet, &units, &read, &mut sink)
         }
-        _ => crate::replay::replay_all_with(&mut engine, g, a, &read, &mut out),
+        _ => {
+            let mut sink = crate::replay::sink::Csv::new(&mut out);
+            crate::replay::replay_fleet_into(&mut fleet, &units, &read, &mut sink)
+        }
     };
     let counts = match result {
         Ok(c) => c,
@@ -136,7 +167,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), String> {
         Err(e) => return out.outcome().unwrap_or(Err(e)),
     };
     crate::replay::print_warnings(&counts);
-    say!("{}", crate::replay::summary_line(&engine, &counts));
+    say!("{}", crate::replay::fleet_summary_line(&fleet, &counts));
     // What was read is accounted for above; the error is the last line.
     counts.read_error().map_or(Ok(()), Err)
 }

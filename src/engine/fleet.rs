@@ -78,6 +78,12 @@ impl FleetParams {
         }
     }
 
+    /// [`FleetParams::single`] with `engine`'s own parameters: a one-pair fleet for an engine
+    /// made elsewhere (restored from a saved state, say) to be put in.
+    pub fn single_of(engine: &Engine) -> FleetParams {
+        FleetParams::single(engine.params.clone())
+    }
+
     /// The parameters of the engine pairing gyro `g` with receiver `r`.
     pub fn engine_params(&self, g: usize, r: usize) -> Params {
         let mut p = self.engine.clone();
@@ -280,6 +286,31 @@ impl Fleet {
                 self.after_gyro(t, i, &outs[..n])
             }
         }
+    }
+
+    /// A heading of gyro `g` already taken apart, as [`Engine::handle_gyro_heading`]: what
+    /// [`Fleet::handle_parsed`] does with an HDT or THS of the gyro, without a [`Sentence`]
+    /// (the replay's fast path).
+    #[inline]
+    pub fn handle_gyro_heading(
+        &mut self,
+        t: Micros,
+        g: usize,
+        heading: f64,
+        kind: sentence::HeadingKind,
+        talker: sentence::Talker,
+    ) -> Option<FleetOut> {
+        let row = &mut self.engines[g];
+        if let [e] = &mut row[..] {
+            let out = e.handle_gyro_heading(t, heading, kind, talker);
+            return self.after_gyro(t, g, std::slice::from_ref(&out));
+        }
+        let mut outs = [None; MAX_UNITS];
+        for (o, e) in outs.iter_mut().zip(row.iter_mut()) {
+            *o = e.handle_gyro_heading(t, heading, kind, talker);
+        }
+        let n = row.len();
+        self.after_gyro(t, g, &outs[..n])
     }
 
     /// Gyro `g`'s sentence at `t` made `outs` (one per receiver's engine): learns the offsets,

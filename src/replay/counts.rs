@@ -16,6 +16,11 @@ pub struct ReplayCounts {
     /// Lines without a timestamp the reader could parse.
     pub bad_log_lines: u64,
     pub rows: u64,
+    /// The rows by gyro, in priority order (one gyro: `[rows]`).
+    pub gyro_rows: Vec<u64>,
+    /// The changes of the gyro the output follows, the start one of them (a fleet's
+    /// [`Switch`](crate::engine::fleet::Switch)es).
+    pub switches: u64,
     /// The CSV's `correction` column over those rows: what was added to the gyro.
     pub row_correction: Welford,
     /// Each file, in the order given (gyro files first).
@@ -206,6 +211,8 @@ impl ReplayCounts {
         ReplayCounts {
             bad_log_lines: files.iter().map(|f| f.bad).sum(),
             rows,
+            gyro_rows: Vec::new(),
+            switches: 0,
             row_correction: Welford::default(),
             files,
         }

@@ -1,12 +1,37 @@
 //! The CSV `gyrofix replay` writes: one row per corrected gyro sentence, numbers with a fixed
 //! number of decimals written by hand (millions of rows: `format!` would be most of the cost).
 //! Both heading columns are rounded within [0, 360): a gyro's 359.9996 is `0.000`, not `360.000`.
+//! The last column is the name of the gyro behind the row (`gyro` when it was given none).
 
 use crate::engine::Corrected;
 
 /// The CSV header of `gyrofix replay`; the first five columns are an interface (docs/design.md §6).
 pub const CSV_HEADER: &str =
-    "time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error\n";
+    "time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error,gyro\n";
+
+/// A gyro's name as the `gyro` column writes it: padded, so that it goes into a row as one
+/// fixed-size copy.
+#[derive(Clone, Copy)]
+pub struct GyroName {
+    text: [u8; NAME],
+    len: u8,
+}
+
+/// Room for a name ([`super::units::NAME_MAX`]).
+const NAME: usize = 32;
+
+impl GyroName {
+    /// `name`, cut to 32 bytes (a unit name is at most that).
+    pub fn new(name: &str) -> GyroName {
+        let b = &name.as_bytes()[..name.len().min(NAME)];
+        let mut text = [0; NAME];
+        text[..b.len()].copy_from_slice(b);
+        GyroName {
+            text,
+            len: b.len() as u8,
+        }
+    }
+}
 
 /// Appends `v` with exactly `decimals` decimals (at most 9). Non-finite values write nothing.
 pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: u32) {
@@ -23,10 +48,11 @@ pub fn push_heading(out: &mut Vec<u8>, h: f64, decimals: u32) {
     out.extend_from_slice(row.bytes());
 }
 
-/// Appends one CSV row for a corrected heading; `time` is the log's timestamp text, verbatim.
-pub fn push_row(out: &mut Vec<u8>, time: &[u8], c: &Corrected) {
+/// Appends one CSV row for a corrected heading of the gyro named `gyro`; `time` is the log's
+/// timestamp text, verbatim.
+pub fn push_row(out: &mut Vec<u8>, time: &[u8], c: &Corrected, gyro: &str) {
     let mut w = RowWriter::new();
-    w.push(time, c);
+    w.push(time, c, &GyroName::new(gyro));
     out.extend_from_slice(w.take());
 }
 
@@ -52,8 +78,8 @@ struct Cell {
 /// Longest cell text that is remembered (longer ones are written every time).
 const CELL: usize = 16;
 /// Room a row needs after its timestamp: five numbers of at most 27 bytes, the source name,
-/// the commas and the newline, and a cell's fixed-size copy past the end.
-const ROW_MAX: usize = 176;
+/// the commas and the newline, and a cell's fixed-size copy past the end; then the gyro's name.
+const ROW_MAX: usize = 176 + NAME + 1;
 /// The buffer a writer starts with; it grows only for a row that would not fit.
 const WRITER_BUF: usize = 1 << 17;
 
@@ -93,8 +119,10 @@ impl RowWriter {
         &self.row.b[..n]
     }
 
-    /// Appends one CSV row for a corrected heading; `time` is the log's timestamp text.
-    pub fn push(&mut self, time: &[u8], c: &Corrected) {
+    /// Appends one CSV row for a corrected heading of gyro `gyro`; `time` is the log's timestamp
+    /// text.
+    #[inline]
+    pub fn push(&mut self, time: &[u8], c: &Corrected, gyro: &GyroName) {
         let row = &mut self.row;
         row.reserve(time.len() + ROW_MAX);
         row.stamp(time);
@@ -115,6 +143,8 @@ impl RowWriter {
         // No speed error writes nothing, as a non-finite value does.
         let speed = c.speed_error.unwrap_or(f64::NAN);
         row.cell(&mut cells[4], speed, |r, v| r.fixed_n::<3>(v));
+        row.byte(b',');
+        row.name(gyro);
         row.byte(b'\n');
     }
 }
@@ -198,6 +228,14 @@ impl Row {
             cell.len = len as u8;
             cell.text.copy_from_slice(&self.b[start..start + CELL]);
         }
+    }
+
+    /// A gyro's name: one fixed-size copy, of which only its length counts.
+    #[inline]
+    fn name(&mut self, g: &GyroName) {
+        let at = self.n;
+        self.b[at..at + NAME].copy_from_slice(&g.text);
+        self.n = at + g.len as usize;
     }
 
     fn text(&mut self, t: &[u8]) {
@@ -426,8 +464,9 @@ mod tests {
                     gyro_kind: HeadingKind::Hdt,
                     gyro_talker: crate::sentence::Talker(*b"HE"),
                 };
-                w.push(stamps[st], &c);
-                push_row(&mut expect, stamps[st], &c);
+                let name = ["gyro", "sperry-2"][g % 2];
+                w.push(stamps[st], &c, &GyroName::new(name));
+                push_row(&mut expect, stamps[st], &c, name);
             }
             proptest::prop_assert_eq!(w.take(), &expect[..]);
             proptest::prop_assert!(w.is_empty());
@@ -458,7 +497,7 @@ mod tests {
             gyro_talker: crate::sentence::Talker(*b"HE"),
         };
         let mut b = Vec::new();
-        push_row(&mut b, b"2014-08-01T00:00:00.183000Z", &c);
+        push_row(&mut b, b"2014-08-01T00:00:00.183000Z", &c, "gyro");
         String::from_utf8(b).unwrap()
     }
 
@@ -466,7 +505,7 @@ mod tests {
     fn a_gyro_heading_of_359_999999_is_written_0_000() {
         assert_eq!(
             row_of(359.999999, 0.0),
-            "2014-08-01T00:00:00.183000Z,0.000,0.0000,0.0000,gps,0.100,\n"
+            "2014-08-01T00:00:00.183000Z,0.000,0.0000,0.0000,gps,0.100,,gyro\n"
         );
     }
 

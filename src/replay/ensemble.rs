@@ -145,12 +145,12 @@ fn num(v: f64) -> String {
 }
 
 impl RowSink for Ensembles<'_> {
-    fn start(&mut self) {
+    fn start(&mut self, _: &[String]) {
         self.written = self.out.write_all(HEADER.as_bytes());
     }
 
     #[inline]
-    fn push(&mut self, _: &[u8], c: &Corrected) {
+    fn push(&mut self, _: &[u8], _: usize, c: &Corrected) {
         let k = c.t.div_euclid(self.len);
         if self.cur.is_some_and(|(cur, _)| cur != k) {
             self.close();
@@ -206,7 +206,7 @@ mod tests {
     fn ensembles_average_dh_in_uhdas_sign_and_say_when_filled() {
         let mut out = Vec::new();
         let mut e = Ensembles::new(&mut out, 300_000_000);
-        e.start();
+        e.start(&["gyro".into()]);
         for r in [
             // 00:00-00:05: GPS rows (the estimator's left out).
             row("2014-08-01T00:00:10Z", 1.0, Source::Gps),
@@ -220,7 +220,7 @@ mod tests {
             // 00:15-00:20: one uncorrected row.
             row("2014-08-01T00:15:00Z", 0.0, Source::None),
         ] {
-            e.push(b"", &r);
+            e.push(b"", 0, &r);
         }
         e.finish(&ReplayCounts::default()).unwrap();
         assert_eq!(e.ensembles, 3);

@@ -6,6 +6,11 @@
 //! `fit`, `report` and the tests), and [`replay`] runs `gyrofix replay` as a pipeline that parses
 //! each file on its own thread (see `replay/pipeline.rs`) with the same result.
 //!
+//! A ship with several gyros and receivers replays as the daemon runs it: each file is of a
+//! unit (`--gyro NAME=FILE`, [`units`]), every line goes to the [`Fleet`], and the rows are
+//! those of the gyro the output follows. One gyro and one receiver is the fleet of one engine,
+//! whose output is the [`Engine`]'s bit for bit.
+//!
 //! Bad input loses nothing silently: a directory or a file given twice is refused before
 //! anything runs, a read error fails the replay once it has finished what it read
 //! ([`ReplayCounts::read_error`]), and a file that was mostly bad lines, or a gyro input that
@@ -21,15 +26,18 @@ mod order;
 mod pipeline;
 pub mod sink;
 pub mod stamp;
+pub mod units;
 
 pub use counts::{FileCounts, ReplayCounts, Talkers, Welford};
-pub use csv::{push_fixed, push_heading, push_row, RowWriter, CSV_HEADER};
+pub use csv::{push_fixed, push_heading, push_row, GyroName, RowWriter, CSV_HEADER};
 pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
-pub use pipeline::{replay, replay_all, replay_all_with, replay_into};
+pub use pipeline::{replay, replay_all, replay_all_with, replay_fleet_into, replay_into};
 pub use stamp::{ReadOptions, TimeFormat};
+pub use units::{fleet_params_for, Logs, NamedLog, UnitFile};
 
-use crate::engine::{Corrected, Engine, Input};
+use crate::engine::{Corrected, Engine, Fleet, FleetOut, Input};
+use crate::sentence::{self, Sentence, Talker};
 use crate::time::Micros;
 use std::fs::File;
 use std::path::PathBuf;
@@ -37,24 +45,26 @@ use std::path::PathBuf;
 /// A raw-log line as gyrofix reads it, for the warning about a file it could not read.
 pub const EXPECTED_LINE: &str = "2014-08-01T00:00:00.183000Z $HEHDT,...";
 
-/// A log opened for reading, the input it feeds and the path it was given as.
+/// A log opened for reading, the input and unit it feeds and the path it was given as.
 struct Opened {
     lines: LogLines<File>,
     input: Input,
+    unit: usize,
     path: PathBuf,
 }
 
 /// Opens every file of both inputs, gyro files first, before anything is read: a missing file
 /// or a directory is an error naming it, not a shorter replay, and so is a file given twice
 /// (under either input, by any path to it), whose every line would otherwise count double.
-fn open_all(
-    gyro: &[PathBuf],
-    attitude: &[PathBuf],
-    opts: &ReadOptions,
-) -> Result<Vec<Opened>, String> {
+fn open_all(logs: &Logs, opts: &ReadOptions) -> Result<Vec<Opened>, String> {
     use std::os::unix::fs::MetadataExt;
     let mut files: Vec<(Opened, (u64, u64))> = Vec::new();
-    for (p, input) in inputs(gyro, attitude) {
+    for &UnitFile {
+        path: ref p,
+        input,
+        unit,
+    } in &logs.files
+    {
         let named = |e: std::io::Error| format!("{}: {e}", p.display());
         let f = File::open(p).map_err(named)?;
         let meta = f.metadata().map_err(named)?;
@@ -68,10 +78,6 @@ fn open_all(
         // link to it are the same file.
         let id = (meta.dev(), meta.ino());
         if let Some((first, _)) = files.iter().find(|(_, other)| *other == id) {
-            let flag = |i: Input| match i {
-                Input::Gyro => "--gyro",
-                Input::Attitude => "--attitude",
-            };
             let also = if first.path == *p {
                 String::new()
             } else {
@@ -80,13 +86,19 @@ fn open_all(
             return Err(format!(
                 "{}: given twice (under {}{also}, and under {}); each file may be given once",
                 p.display(),
-                flag(first.input),
-                flag(input)
+                logs.flag(first.input, first.unit),
+                logs.flag(input, unit)
             ));
         }
         let lines = stamp::open_lines(f, p, opts)?;
         let path = p.clone();
-        files.push((Opened { lines, input, path }, id));
+        let opened = Opened {
+            lines,
+            input,
+            unit,
+            path,
+        };
+        files.push((opened, id));
     }
     Ok(files.into_iter().map(|(o, _)| o).collect())
 }
@@ -95,6 +107,7 @@ fn open_all(
 struct LogFile {
     lines: LogLines<File>,
     input: Input,
+    unit: usize,
     head: Option<Stamped>,
     counts: FileCounts,
 }
@@ -117,12 +130,18 @@ impl LogMerge {
         attitude: &[PathBuf],
         opts: &ReadOptions,
     ) -> Result<LogMerge, String> {
-        let files = open_all(gyro, attitude, opts)?
+        Self::open_logs(&Logs::single(gyro, attitude), opts)
+    }
+
+    /// The files of several units ([`Logs`]), for [`LogMerge::run_fleet`].
+    pub fn open_logs(logs: &Logs, opts: &ReadOptions) -> Result<LogMerge, String> {
+        let files = open_all(logs, opts)?
             .into_iter()
             .map(
                 |Opened {
                      mut lines,
                      input,
+                     unit,
                      path,
                  }| {
                     let head = lines.next_line();
@@ -130,6 +149,7 @@ impl LogMerge {
                     LogFile {
                         lines,
                         input,
+                        unit,
                         head,
                         counts,
                     }
@@ -152,16 +172,64 @@ impl LogMerge {
     }
 
     /// [`LogMerge::for_each`] for a closure that feeds the line to an engine and returns what it
-    /// corrected: those count as the rows, and their talkers as each file's.
+    /// corrected: those count as the rows, and their talkers as each file's. The counts are a
+    /// one-gyro fleet's: its rows, and the start as the one switch once there is a row.
     pub fn for_each_corrected(
         &mut self,
         mut f: impl FnMut(Micros, Input, &[u8], &[u8]) -> Option<Corrected>,
+    ) -> ReplayCounts {
+        let mut counts = self.merge(1, |t, input, _, stamp, line| {
+            let c = f(t, input, stamp, line);
+            (c.map(|c| c.gyro_talker), c.map(|c| (0, c)))
+        });
+        counts.switches = u64::from(counts.rows > 0);
+        counts
+    }
+
+    /// Every line through `fleet` ([`Fleet::handle_parsed`], with its unit), in the order
+    /// [`LogMerge::for_each`] takes them, then `after(fleet, t, stamp, out)`: `out` is the row
+    /// the output carries, if the line made one. The rows are those, and the talkers of each
+    /// gyro file's headings are its own, whether its gyro was followed or not (as the replay's).
+    pub fn run_fleet(
+        &mut self,
+        fleet: &mut Fleet,
+        mut after: impl FnMut(&mut Fleet, Micros, &[u8], Option<&FleetOut>),
+    ) -> ReplayCounts {
+        let mut counts = self.merge(fleet.gyros(), |t, input, unit, stamp, line| {
+            let parsed = sentence::parse(line, fleet.parse_options(input, unit));
+            let talker = match (input, parsed) {
+                (Input::Gyro, Ok(Sentence::Hdt { talker, .. } | Sentence::Ths { talker, .. })) => {
+                    Some(talker)
+                }
+                _ => None,
+            };
+            let out = fleet.handle_parsed(t, input, unit, parsed);
+            after(fleet, t, stamp, out.as_ref());
+            (talker, out.map(|o| (o.gyro, o.corrected)))
+        });
+        counts.switches = fleet.take_switches().len() as u64;
+        counts
+    }
+
+    /// The merge itself: `f(t, input, unit, stamp, line)` for every line, in order; it returns
+    /// the talker to count for the line's file and the row it made, with the row's gyro.
+    fn merge(
+        &mut self,
+        gyros: usize,
+        mut f: impl FnMut(
+            Micros,
+            Input,
+            usize,
+            &[u8],
+            &[u8],
+        ) -> (Option<Talker>, Option<(usize, Corrected)>),
     ) -> ReplayCounts {
         let mut order = StepOrder::new(self.files.len());
         for (i, lf) in self.files.iter().enumerate() {
             order.set_head(i, lf.head.as_ref().map(|h| h.t));
         }
         let mut rows = 0;
+        let mut gyro_rows = vec![0; gyros];
         let mut row_correction = Welford::default();
         while let Some(i) = order.first() {
             let lf = &mut self.files[i];
@@ -170,16 +238,20 @@ impl LogMerge {
             if lf.input == Input::Attitude {
                 lf.counts.note_attitude(lf.lines.bytes(h.sentence.clone()));
             }
-            let c = f(
+            let (talker, row) = f(
                 h.t,
                 lf.input,
+                lf.unit,
                 lf.lines.stamp_text(&h),
                 lf.lines.bytes(h.sentence),
             );
-            if let Some(c) = c {
+            if let Some(t) = talker {
+                lf.counts.talkers.note(t);
+            }
+            if let Some((g, c)) = row {
                 rows += 1;
+                gyro_rows[g] += 1;
                 row_correction.push(c.correction);
-                lf.counts.talkers.note(c.gyro_talker);
             }
             order.take(i);
             lf.head = lf.lines.next_line();
@@ -195,6 +267,7 @@ impl LogMerge {
             .collect();
         ReplayCounts {
             row_correction,
+            gyro_rows,
             ..ReplayCounts::of(files, rows)
         }
     }
@@ -206,16 +279,6 @@ pub fn print_warnings(counts: &ReplayCounts) {
     for w in counts.warnings() {
         say!("gyrofix: warning: {w}");
     }
-}
-
-/// The files with the input each feeds, gyro files first: the order ties are broken in.
-fn inputs<'a>(
-    gyro: &'a [PathBuf],
-    attitude: &'a [PathBuf],
-) -> impl Iterator<Item = (&'a PathBuf, Input)> {
-    gyro.iter()
-        .map(|p| (p, Input::Gyro))
-        .chain(attitude.iter().map(|p| (p, Input::Attitude)))
 }
 
 /// The `summary:` line `gyrofix replay` ends with on stderr: `key=value` fields.
@@ -260,5 +323,21 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
         let _ = write!(line, " rejected.{}={n}", why.replace(' ', "_"));
     }
     let _ = write!(line, " ignored={}", s.ignored);
+    line
+}
+
+/// [`summary_line`] of a fleet: its primary pair's (gyro 0 with receiver 0), as one engine's;
+/// with more than one gyro or receiver, then `switches=N` (the output's changes of gyro, the
+/// start one of them) and `rows.<gyro>=N` for each gyro, in priority order.
+pub fn fleet_summary_line(fleet: &Fleet, counts: &ReplayCounts) -> String {
+    use std::fmt::Write as _;
+    let mut line = summary_line(fleet.engine(0, 0), counts);
+    if fleet.gyros() > 1 || fleet.receivers() > 1 {
+        let _ = write!(line, " switches={}", counts.switches);
+        for (g, unit) in fleet.params().gyros.iter().enumerate() {
+            let n = counts.gyro_rows.get(g).copied().unwrap_or(0);
+            let _ = write!(line, " rows.{}={n}", unit.name);
+        }
+    }
     line
 }

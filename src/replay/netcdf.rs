@@ -9,7 +9,7 @@
 //! 64-bit integers (the time is seconds as a double, which gives the microsecond back for
 //! centuries around 1970) and compression (a 30-day cruise at 10 Hz is about 1 GB uncompressed).
 //!
-//! The crate writes a whole variable at once, so the rows are gathered in memory (41 bytes a
+//! The crate writes a whole variable at once, so the rows are gathered in memory (42 bytes a
 //! row) and written when the replay ends, into `FILE.part`, renamed to `FILE` once complete: a
 //! failed replay leaves no half-written file under the name asked for. A value not known (the
 //! speed error without position and speed) is NaN, which every reader shows as missing; it is
@@ -27,6 +27,11 @@
 //! | `uncertainty` | double | `degree` | `platform_orientation standard_error` |
 //! | `speed_error` | double | `degree` | — (NaN where not known) |
 //! | `source` | byte | — (a flag) | — ; `flag_values` 0 1 2 3, `flag_meanings` `gps estimator model none` |
+//! | `gyro_index` | byte | — (a flag) | — ; the gyro behind the row: `flag_values` 0 1 ..., `flag_meanings` the gyros' names |
+//!
+//! The CSV's `gyro` column is a name, awkward in NetCDF-3 (a text variable is a character
+//! array): here it is `gyro_index`, a flag like `source`, and the global attribute `gyros`
+//! lists the names in priority order (one gyro given no name: `gyro`).
 
 use super::sink::RowSink;
 use super::ReplayCounts;
@@ -73,6 +78,9 @@ pub struct Netcdf {
     uncertainty: Vec<f64>,
     speed_error: Vec<f64>,
     source: Vec<i8>,
+    /// The gyros' names, in priority order, and each row's gyro.
+    gyros: Vec<String>,
+    gyro_index: Vec<i8>,
 }
 
 impl Netcdf {
@@ -87,6 +95,8 @@ impl Netcdf {
             uncertainty: Vec::new(),
             speed_error: Vec::new(),
             source: Vec::new(),
+            gyros: vec![super::units::DEFAULT_GYRO.into()],
+            gyro_index: Vec::new(),
         }
     }
 
@@ -105,6 +115,8 @@ impl Netcdf {
                 w.write_var_f64(name, v).map_err(|x| e(&x))?;
             }
             w.write_var_i8("source", &self.source).map_err(|x| e(&x))?;
+            w.write_var_i8("gyro_index", &self.gyro_index)
+                .map_err(|x| e(&x))?;
         }
         w.close().map_err(|x| e(&x))?;
         std::fs::rename(&part, &self.path).map_err(|x| e(&x))
@@ -205,6 +217,25 @@ impl Netcdf {
             ],
         )?;
         ds.add_var_attr_i8("source", "flag_values", vec![0, 1, 2, 3])?;
+        ds.add_var_i8("gyro_index", &["time"])?;
+        text(
+            &mut ds,
+            "gyro_index",
+            &[
+                (
+                    "long_name",
+                    "gyro behind the row (the one the output followed)",
+                ),
+                ("flag_meanings", &self.gyros.join(" ")),
+                (
+                    "comment",
+                    "Index into the global attribute gyros, in priority order (0: the primary). \
+                     A flag, so without units.",
+                ),
+            ],
+        )?;
+        let indices = (0..self.gyros.len()).map(|i| i as i8).collect();
+        ds.add_var_attr_i8("gyro_index", "flag_values", indices)?;
 
         let m = &self.meta;
         let list = |v: &[PathBuf]| {
@@ -231,6 +262,7 @@ impl Netcdf {
                     .into(),
             ),
             ("gyro_files", list(&m.gyro_files)),
+            ("gyros", self.gyros.join(" ")),
             ("attitude_files", list(&m.attitude_files)),
             ("time_formats", formats(counts)),
             (
@@ -280,8 +312,13 @@ fn seconds(t: Micros) -> f64 {
 }
 
 impl RowSink for Netcdf {
+    fn start(&mut self, gyros: &[String]) {
+        self.gyros = gyros.to_vec();
+    }
+
     #[inline]
-    fn push(&mut self, _: &[u8], c: &Corrected) {
+    fn push(&mut self, _: &[u8], gyro: usize, c: &Corrected) {
+        self.gyro_index.push(gyro as i8);
         self.time.push(c.t);
         self.gyro.push(c.gyro_heading);
         self.correction.push(c.correction);

@@ -1,10 +1,11 @@
 //! `gyrofix replay` as a pipeline over the machine's cores, with the same result as feeding the
-//! lines to [`Engine::handle`] one by one:
+//! lines to [`Fleet::handle`] one by one (one gyro and one receiver: to [`Engine::handle`]):
 //!
 //! - one reader thread per log file: reads, splits off the timestamp and parses the sentence
-//!   (parsing is pure: [`sentence::parse`] with the engine's [`Engine::parse_options`]);
+//!   (parsing is pure: [`sentence::parse`] with its unit's [`Fleet::parse_options`]);
 //! - the engine thread: merges the files' records in time order (ties as [`super::LogMerge`])
-//!   and runs the engine on them, in order, with [`Engine::handle_parsed`];
+//!   and runs the fleet on them, in order, with [`Fleet::handle_parsed`] (a gyro heading with
+//!   [`Fleet::handle_gyro_heading`]), each with its file's unit;
 //! - the caller's thread: formats the corrected headings as CSV and writes them.
 //!
 //! Records travel in batches over bounded queues ([`super::handoff`], which wakes a waiting
@@ -15,8 +16,8 @@
 //! out.
 
 use super::handoff::{self, handoff};
-use super::{open_all, FileCounts, LogLines, ReplayCounts, StepOrder, Talkers};
-use crate::engine::{Corrected, Engine, Input};
+use super::{open_all, FileCounts, LogLines, Logs, ReplayCounts, StepOrder, Talkers};
+use crate::engine::{Corrected, Engine, Fleet, FleetParams, Input};
 use crate::sentence::{self, HeadingKind, ParseOptions, Reject, Sentence, Talker, ThsMode};
 use crate::time::Micros;
 use std::fs::File;
@@ -109,10 +110,11 @@ struct Batch {
     stamps: Vec<u8>,
 }
 
-/// Corrected headings with their gyro line's timestamp text (offset, length) in `stamps`.
+/// Corrected headings with their gyro line's timestamp text (offset, length) in `stamps`, and
+/// their gyro.
 #[derive(Default)]
 struct RowBatch {
-    rows: Vec<(Corrected, u32, u16)>,
+    rows: Vec<(Corrected, u32, u16, u8)>,
     stamps: Vec<u8>,
 }
 
@@ -211,6 +213,8 @@ fn read_file(
 /// The engine thread's view of one file: the batch being consumed.
 struct Stream {
     input: Input,
+    /// The unit of `input` the file is from.
+    unit: usize,
     rx: handoff::Receiver<Batch>,
     free: Sender<Batch>,
     cur: Batch,
@@ -251,14 +255,14 @@ impl Stream {
     }
 }
 
-/// The engine thread: records in time order through the engine, corrected headings out.
-/// Returns each file's talkers.
+/// The engine thread: records in time order through the fleet, the corrected headings it
+/// carries out. Returns each file's talkers and the fleet's switches.
 fn run_engine(
-    engine: &mut Engine,
+    fleet: &mut Fleet,
     mut streams: Vec<Stream>,
     tx: handoff::Sender<RowBatch>,
     free: Receiver<RowBatch>,
-) -> Vec<Talkers> {
+) -> (Vec<Talkers>, u64) {
     let mut out = RowBatch::default();
     let mut order = StepOrder::new(streams.len());
     for (i, s) in streams.iter_mut().enumerate() {
@@ -272,7 +276,7 @@ fn run_engine(
         let corrected = match (s.input, rec.parsed) {
             (Input::Gyro, PackedParse::Hdt { talker, heading }) => {
                 s.talkers.note(talker);
-                engine.handle_gyro_heading(rec.t, heading, HeadingKind::Hdt, talker)
+                fleet.handle_gyro_heading(rec.t, s.unit, heading, HeadingKind::Hdt, talker)
             }
             (
                 Input::Gyro,
@@ -283,15 +287,18 @@ fn run_engine(
                 },
             ) => {
                 s.talkers.note(talker);
-                engine.handle_gyro_heading(rec.t, heading, HeadingKind::Ths(mode), talker)
+                let kind = HeadingKind::Ths(mode);
+                fleet.handle_gyro_heading(rec.t, s.unit, heading, kind, talker)
             }
-            (input, packed) => engine.handle_parsed(rec.t, input, packed.parsed(&s.cur.others)),
+            (input, packed) => {
+                fleet.handle_parsed(rec.t, input, s.unit, packed.parsed(&s.cur.others))
+            }
         };
-        if let Some(c) = corrected {
+        if let Some(o) = corrected {
             let text = slice(&s.cur.stamps, rec.stamp);
             let at = out.stamps.len() as u32;
             out.stamps.extend_from_slice(text);
-            out.rows.push((c, at, rec.stamp.1));
+            out.rows.push((o.corrected, at, rec.stamp.1, o.gyro as u8));
             if out.rows.len() >= BATCH {
                 let mut next = free.try_recv().unwrap_or_default();
                 next.rows.clear();
@@ -308,7 +315,8 @@ fn run_engine(
     if !out.rows.is_empty() {
         let _ = tx.send(out);
     }
-    streams.into_iter().map(|s| s.talkers).collect()
+    let switches = fleet.take_switches().len() as u64;
+    (streams.into_iter().map(|s| s.talkers).collect(), switches)
 }
 
 /// A thread's result; its panic goes on in the caller.
@@ -361,7 +369,8 @@ pub fn replay_all_with(
 }
 
 /// The replay with its rows into `sink` (the CSV, a NetCDF file, the ensembles), on the caller's
-/// thread, in order; [`super::sink::RowSink::finish`]'s error fails it.
+/// thread, in order; [`super::sink::RowSink::finish`]'s error fails it. One gyro and one
+/// receiver: `engine` runs as the fleet of one engine, as [`replay_fleet_into`] runs any.
 pub fn replay_into<S: super::sink::RowSink>(
     engine: &mut Engine,
     gyro: &[PathBuf],
@@ -369,17 +378,52 @@ pub fn replay_into<S: super::sink::RowSink>(
     read: &super::ReadOptions,
     sink: &mut S,
 ) -> Result<ReplayCounts, String> {
+    let mut fleet = Fleet::new(&FleetParams::single_of(engine));
+    std::mem::swap(engine, fleet.engine_mut(0, 0));
+    let r = replay_fleet_into(&mut fleet, &Logs::single(gyro, attitude), read, sink);
+    std::mem::swap(engine, fleet.engine_mut(0, 0));
+    r
+}
+
+/// [`replay_into`] of several units: each file's lines go to the fleet with its unit (`logs`'
+/// units are the fleet's, in the same order), the rows are the gyro's the output follows.
+pub fn replay_fleet_into<S: super::sink::RowSink>(
+    fleet: &mut Fleet,
+    logs: &Logs,
+    read: &super::ReadOptions,
+    sink: &mut S,
+) -> Result<ReplayCounts, String> {
+    if logs.gyros.len() > fleet.gyros() || logs.receivers.len() > fleet.receivers() {
+        return Err(format!(
+            "{} gyros and {} receivers in the logs, {} and {} in the fleet",
+            logs.gyros.len(),
+            logs.receivers.len(),
+            fleet.gyros(),
+            fleet.receivers()
+        ));
+    }
     // Every file opens before anything runs: a missing one is an error, not a shorter replay.
-    let files = open_all(gyro, attitude, read)?;
-    sink.start();
-    let opts = [Input::Gyro, Input::Attitude].map(|i| engine.parse_options(i));
+    let files = open_all(logs, read)?;
+    let names: Vec<String> = fleet
+        .params()
+        .gyros
+        .iter()
+        .map(|g| g.name.clone())
+        .collect();
+    sink.start(&names);
     thread::scope(|scope| {
         let mut readers = Vec::new();
         let mut streams = Vec::new();
-        for super::Opened { lines, input, path } in files {
+        for super::Opened {
+            lines,
+            input,
+            unit,
+            path,
+        } in files
+        {
             let (tx, rx) = handoff(DEPTH);
             let (free_tx, free_rx) = channel();
-            let o = opts[input as usize];
+            let o = fleet.parse_options(input, unit);
             let counts = FileCounts::new(&path, input);
             readers.push(
                 thread::Builder::new()
@@ -389,6 +433,7 @@ pub fn replay_into<S: super::sink::RowSink>(
             );
             streams.push(Stream {
                 input,
+                unit,
                 rx,
                 free: free_tx,
                 cur: Batch::default(),
@@ -402,24 +447,26 @@ pub fn replay_into<S: super::sink::RowSink>(
         let engine_thread = thread::Builder::new()
             .name("replay-engine".into())
             .spawn_scoped(scope, move || {
-                run_engine(engine, streams, row_tx, row_free_rx)
+                run_engine(fleet, streams, row_tx, row_free_rx)
             })
             .map_err(|e| format!("starting the engine thread: {e}"))?;
 
         let mut rows = 0u64;
+        let mut gyro_rows = vec![0u64; names.len()];
         let mut row_correction = super::counts::Welford::default();
         for batch in row_rx {
             if !sink.ok() {
                 break; // dropping the receiver stops the engine thread
             }
-            for (c, at, len) in &batch.rows {
-                sink.push(slice(&batch.stamps, (*at, *len)), c);
+            for &(ref c, at, len, g) in &batch.rows {
+                sink.push(slice(&batch.stamps, (at, len)), g as usize, c);
                 row_correction.push(c.correction);
+                gyro_rows[g as usize] += 1;
             }
             rows += batch.rows.len() as u64;
             let _ = row_free_tx.send(batch);
         }
-        let talkers = join(engine_thread);
+        let (talkers, switches) = join(engine_thread);
         let files: Vec<FileCounts> = readers
             .into_iter()
             .map(join)
@@ -428,6 +475,8 @@ pub fn replay_into<S: super::sink::RowSink>(
             .collect();
         let counts = ReplayCounts {
             row_correction,
+            gyro_rows,
+            switches,
             ..ReplayCounts::of(files, rows)
         };
         sink.finish(&counts)?;

@@ -13,6 +13,10 @@
 //! ship time ([`series`], bounded in number) and per-day heading bins, never the rows themselves,
 //! so memory stays flat in the length of the logs. The daily fits come from a second pass,
 //! [`crate::cli::fit::fit_days`], the same rows `gyrofix fit` prints.
+//!
+//! Several gyros and receivers (`--gyro NAME=FILE`, [`build_logs`]): the lines run through the
+//! fleet as in `gyrofix replay`; the rows drawn are the output's (the gyro it follows), the
+//! steps, fits, counts and model the primary pair's (the first gyro with the first receiver).
 
 pub mod heading;
 pub mod html;
@@ -21,8 +25,8 @@ pub mod svg;
 pub mod timeline;
 
 use crate::config::Config;
-use crate::engine::{Engine, Source, StepRecord};
-use crate::replay::LogMerge;
+use crate::engine::{Engine, Fleet, FleetParams, Source, StepRecord};
+use crate::replay::{LogMerge, Logs};
 use crate::time::{day_of, iso_string, Micros};
 use series::{source_index, Series};
 use std::collections::BTreeMap;
@@ -164,19 +168,37 @@ pub fn collect(
 
 /// [`collect`] with `--time-format` and `--year`.
 pub fn collect_with(
-    mut engine: Engine,
+    engine: Engine,
     gyro: &[PathBuf],
     attitude: &[PathBuf],
     read: &crate::replay::ReadOptions,
 ) -> Result<Collected, String> {
-    let mut merge = LogMerge::open_with(gyro, attitude, read)?;
-    engine.record_steps(true);
+    collect_logs(engine, &Logs::single(gyro, attitude), read)
+}
+
+/// [`collect_with`] of several units: `engine` is the primary pair's (see the module's
+/// documentation), the others start cold with its parameters.
+pub fn collect_logs(
+    engine: Engine,
+    logs: &Logs,
+    read: &crate::replay::ReadOptions,
+) -> Result<Collected, String> {
+    let base = FleetParams::single_of(&engine).engine;
+    let mut fleet = Fleet::new(&crate::replay::fleet_params_for(
+        base,
+        &logs.gyros,
+        &logs.receivers,
+    ));
+    *fleet.engine_mut(0, 0) = engine;
+    let mut merge = LogMerge::open_logs(logs, read)?;
+    fleet.engine_mut(0, 0).record_steps(true);
     let mut c = Collected::default();
     let mut ticker = Ticker::new("report");
-    let counts = merge.for_each_corrected(|t, input, _, line| {
+    let counts = merge.run_fleet(&mut fleet, |fleet, t, _, row| {
         ticker.tick(t);
-        let corrected = engine.handle(t, input, line);
-        if let Some(out) = corrected {
+        if let Some(row) = row {
+            let out = row.corrected;
+            let engine = fleet.engine(row.gyro, row.receiver);
             c.first.get_or_insert(t);
             c.last = Some(t);
             c.rows += 1;
@@ -192,12 +214,12 @@ pub fn collect_with(
             c.series
                 .add_row(t, out.correction, out.source, out.gyro_heading, xtrack);
         }
-        for s in engine.take_steps() {
+        for s in fleet.engine_mut(0, 0).take_steps() {
             c.step(&s);
         }
-        corrected
     });
-    engine.finish();
+    fleet.finish();
+    let engine = fleet.engine_mut(0, 0);
     for s in engine.take_steps() {
         c.step(&s);
     }
@@ -241,9 +263,19 @@ pub fn build(
     dir: &Path,
     extra: &Extra,
 ) -> Result<Written, String> {
-    let c = collect_with(engine, gyro, attitude, &extra.read)?;
-    let (days, fit_counts) =
-        crate::cli::fit::fit_days_counted_with(cfg, gyro, attitude, &extra.read)?;
+    build_logs(cfg, engine, &Logs::single(gyro, attitude), dir, extra)
+}
+
+/// [`build`] of several units (see the module's documentation).
+pub fn build_logs(
+    cfg: &Config,
+    engine: Engine,
+    logs: &Logs,
+    dir: &Path,
+    extra: &Extra,
+) -> Result<Written, String> {
+    let c = collect_logs(engine, logs, &extra.read)?;
+    let (days, fit_counts) = crate::cli::fit::fit_days_logs(cfg, logs, &extra.read)?;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let fig4 = heading::figure(&c, &days);
     let fig6 = timeline::correction_figure(&c);
