@@ -5,9 +5,10 @@ with the CSV of the same replay, row by row (tests/netcdf.rs runs it).
 
 The CSV has fixed decimals (headings 3 and 4, the correction 4, the uncertainty and the speed
 error 3) and headings rounded within [0, 360); the NetCDF has the engine's doubles, so each is
-compared within half the CSV's last digit, headings modulo 360. Also checked: CF-1.8, units on
-every variable but the flag, the flag's values and meanings, and the global attributes naming
-the inputs and the configuration. Prints `ok: N rows` and exits 0, or one line per problem and
+compared within half the CSV's last digit, headings modulo 360, and the CSV's gyro column with
+the gyro_index flag's meaning. Also checked: CF-1.8, units on every variable but the flags, the
+flags' values and meanings (gyro_index's are the global attribute gyros), and the global
+attributes naming the inputs and the configuration. Prints `ok: N rows` and exits 0, or one line per problem and
 exits 1; a missing module is one line naming the pip package, exit 2.
 """
 
@@ -44,7 +45,7 @@ def main(nc_path, csv_path):
     # Attributes.
     if ds.attrs.get("Conventions") != "CF-1.8":
         problems.append(f"Conventions is {ds.attrs.get('Conventions')!r}")
-    for key in ("gyro_files", "attitude_files", "config_file", "configuration"):
+    for key in ("gyro_files", "attitude_files", "gyros", "config_file", "configuration"):
         if not str(ds.attrs.get(key, "")).strip():
             problems.append(f"global attribute {key} missing or empty")
     for name in ["time", *DECIMALS]:
@@ -59,6 +60,11 @@ def main(nc_path, csv_path):
     values = [int(v) for v in np.atleast_1d(ds["source"].attrs.get("flag_values", []))]
     if meanings != ["gps", "estimator", "model", "none"] or values != [0, 1, 2, 3]:
         problems.append(f"source flags: {values} {meanings}")
+    gyros = str(ds.attrs.get("gyros", "")).split()
+    gyro_meanings = str(ds["gyro_index"].attrs.get("flag_meanings", "")).split()
+    gyro_values = [int(v) for v in np.atleast_1d(ds["gyro_index"].attrs.get("flag_values", []))]
+    if gyro_meanings != gyros or gyro_values != list(range(len(gyros))):
+        problems.append(f"gyro_index flags: {gyro_values} {gyro_meanings}, gyros {gyros}")
 
     # Rows.
     n = ds.sizes.get("time", 0)
@@ -68,6 +74,7 @@ def main(nc_path, csv_path):
     times = ds["time"].values
     cols = {name: ds[name].values for name in DECIMALS}
     source = ds["source"].values
+    gyro_index = ds["gyro_index"].values
     for i, row in enumerate(rows[: min(n, len(rows))]):
         want = np.datetime64(row["time"].rstrip("Z"), "us")
         got_us = round(float(secs[i]) * 1e6)
@@ -89,6 +96,8 @@ def main(nc_path, csv_path):
                 problems.append(f"row {i}: {name} {v!r} against {text}")
         if meanings and meanings[int(source[i])] != row["source"]:
             problems.append(f"row {i}: source {source[i]} against {row['source']}")
+        if gyro_meanings and gyro_meanings[int(gyro_index[i])] != row["gyro"]:
+            problems.append(f"row {i}: gyro_index {gyro_index[i]} against {row['gyro']}")
         if len(problems) > 20:
             break
     for p in problems[:20]:

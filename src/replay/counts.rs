@@ -32,6 +32,8 @@ pub struct ReplayCounts {
 pub struct FileCounts {
     pub path: PathBuf,
     pub input: Input,
+    /// The unit of `input` it is from (0: the first, or the only one).
+    pub unit: usize,
     /// Lines with a timestamp, handed on to the engine.
     pub lines: u64,
     /// Lines without a timestamp that parses, or too long to be a log line.
@@ -57,6 +59,7 @@ impl FileCounts {
         FileCounts {
             path: path.to_path_buf(),
             input,
+            unit: 0,
             lines: 0,
             bad: 0,
             first_bad: None,
@@ -261,10 +264,20 @@ impl ReplayCounts {
                 ));
             }
         }
+        let gyros = self.files.iter().map(|f| f.unit + 1).max().unwrap_or(0);
+        for g in 0..gyros {
+            self.talker_warnings(g, &mut w);
+        }
+        w
+    }
+
+    /// The talker warnings of gyro `g`'s files: a gyro's headings all from one GPS's talker, or
+    /// from more than one talker (two gyros' talkers are their own).
+    fn talker_warnings(&self, g: usize, w: &mut Vec<String>) {
         let talkers: Vec<(&FileCounts, Talker, u64)> = self
             .files
             .iter()
-            .filter(|f| f.input == Input::Gyro)
+            .filter(|f| f.input == Input::Gyro && f.unit == g)
             .flat_map(|f| f.talkers.counts().into_iter().map(move |(t, n)| (f, t, n)))
             .collect();
         let mut distinct: Vec<Talker> = talkers.iter().map(|x| x.1).collect();
@@ -293,7 +306,6 @@ impl ReplayCounts {
                 list.join(", ")
             ));
         }
-        w
     }
 }
 

@@ -145,7 +145,10 @@ impl LogMerge {
                      path,
                  }| {
                     let head = lines.next_line();
-                    let counts = FileCounts::new(&path, input);
+                    let counts = FileCounts {
+                        unit,
+                        ..FileCounts::new(&path, input)
+                    };
                     LogFile {
                         lines,
                         input,

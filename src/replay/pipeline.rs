@@ -424,7 +424,10 @@ pub fn replay_fleet_into<S: super::sink::RowSink>(
             let (tx, rx) = handoff(DEPTH);
             let (free_tx, free_rx) = channel();
             let o = fleet.parse_options(input, unit);
-            let counts = FileCounts::new(&path, input);
+            let counts = FileCounts {
+                unit,
+                ..FileCounts::new(&path, input)
+            };
             readers.push(
                 thread::Builder::new()
                     .name("replay-read".into())
