@@ -62,7 +62,7 @@ pub struct ReplayArgs {
     pub state: Option<PathBuf>,
     /// What to write: csv (one row per corrected gyro sentence, on stdout or into --out), or
     /// netcdf (the same rows as a CF-1.8 NetCDF-3 time series: time, gyro_heading, correction,
-    /// corrected_heading, uncertainty, speed_error and source as a flag; needs --out).
+    /// corrected_heading, uncertainty, speed_error, source and gyro_index as flags; needs --out).
     #[arg(long, value_enum, default_value_t = Format::Csv, value_name = "FORMAT")]
     pub format: Format,
     /// Write into FILE instead of stdout (replaced if it exists; a NetCDF file appears only
