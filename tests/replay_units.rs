@@ -291,3 +291,68 @@ fn the_same_file_under_two_names_is_refused() {
         assert!(o.stdout.is_empty(), "{cmd}");
     }
 }
+
+/// The threaded replay of several units and [`LogMerge::run_fleet`] (every line parsed and fed
+/// through `Fleet::handle_parsed` on one thread) give the same CSV and counts: the pipeline's
+/// fast path for gyro headings (`Fleet::handle_gyro_heading`) is `handle_parsed`'s gyro branch.
+#[test]
+fn the_threaded_replay_of_several_units_is_the_one_thread_merge() {
+    use gyrofix::engine::Fleet;
+    use gyrofix::replay::{
+        fleet_params_for, parse_named_log, push_row, replay_fleet_into, sink::Csv, LogMerge, Logs,
+        ReadOptions, CSV_HEADER,
+    };
+    let s = Scratch::new("units-threads");
+    let [g1, g2, a] = write_logs(&s);
+    // A second receiver, 0.3° off the first's alignment, silent for a while.
+    let mut a2 = String::new();
+    for k in 0..END_S * 2 {
+        let t = T0 + k * S / 2 + 200_000;
+        if !(1200 * S..1500 * S).contains(&(t - T0)) {
+            let _ = writeln!(a2, "{} {}", iso_string(t), att(ship(t) + 0.3));
+        }
+    }
+    let a2_path = s.path("a2.log");
+    std::fs::write(&a2_path, a2).unwrap();
+    let named = |x: String| parse_named_log(&x).unwrap();
+    let logs = Logs::new(
+        &[
+            named(format!("gyro1={}", text(&g1))),
+            named(format!("gyro2={}", text(&g2))),
+        ],
+        &[
+            named(format!("seapath={}", text(&a))),
+            named(format!("ashtech={}", text(&a2_path))),
+        ],
+    );
+    let params = fleet_params_for(
+        gyrofix::config::Config::default().engine_params(),
+        &logs.gyros,
+        &logs.receivers,
+    );
+    let read = ReadOptions::default();
+
+    let mut threaded = Vec::new();
+    let mut fleet = Fleet::new(&params);
+    let got = replay_fleet_into(&mut fleet, &logs, &read, &mut Csv::new(&mut threaded)).unwrap();
+
+    let mut want_csv = CSV_HEADER.as_bytes().to_vec();
+    let mut one = Fleet::new(&params);
+    let want =
+        LogMerge::open_logs(&logs, &read)
+            .unwrap()
+            .run_fleet(&mut one, |f, _, stamp, row| {
+                if let Some(r) = row {
+                    let name = &f.params().gyros[r.gyro].name;
+                    push_row(&mut want_csv, stamp, &r.corrected, name);
+                }
+            });
+    assert!(threaded == want_csv, "the CSVs differ");
+    assert_eq!(got, want);
+    assert_eq!(got.switches, 3);
+    assert_eq!(got.gyro_rows.iter().sum::<u64>(), got.rows);
+    assert_eq!(
+        gyrofix::replay::fleet_summary_line(&fleet, &got),
+        gyrofix::replay::fleet_summary_line(&one, &want)
+    );
+}

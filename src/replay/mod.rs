@@ -34,7 +34,7 @@ pub use lines::{LineReader, LogLines, Stamped};
 pub use order::{StepOrder, CLOCK_BACK};
 pub use pipeline::{replay, replay_all, replay_all_with, replay_fleet_into, replay_into};
 pub use stamp::{ReadOptions, TimeFormat};
-pub use units::{fleet_params_for, Logs, NamedLog, UnitFile};
+pub use units::{fleet_params_for, parse_named_log, Logs, NamedLog, UnitFile};
 
 use crate::engine::{Corrected, Engine, Fleet, FleetOut, Input};
 use crate::sentence::{self, Sentence, Talker};
