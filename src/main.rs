@@ -39,6 +39,10 @@ enum Command {
     /// The whole pipeline on simulated instruments, scored against the simulator's truth.
     Demo(cli::demo::DemoArgs),
     /// Figures (SVG) and an index.html from logs: the paper's Fig. 4, Fig. 6 and Table 2.
+    ///
+    /// With several gyros and receivers (--gyro NAME=FILE ...), the rows drawn are the
+    /// output's (the gyro it follows, as replay's), the steps, daily fits and counts those of
+    /// the primary pair (the first gyro with the first receiver).
     Report(cli::report::ReportArgs),
     Status(cli::status::StatusArgs),
     /// Write the man pages.
