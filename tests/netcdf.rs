@@ -140,7 +140,11 @@ fn a_replay_without_rows_is_an_empty_netcdf() {
     let s = Scratch::new("empty");
     let gyro = s.path("empty.log");
     std::fs::write(&gyro, "").unwrap();
-    let (_, said) = both(&s, &gyro, &data("NBP1406_seap-2014-08-01"), &[]);
+    // A silent gyro beside a working GPS would get the backup heading, as the daemon does.
+    let cfg = s.path("gyrofix.toml");
+    std::fs::write(&cfg, "[policy]\nbackup = \"none\"\n").unwrap();
+    let att = data("NBP1406_seap-2014-08-01");
+    let (_, said) = both(&s, &gyro, &att, &["--config", cfg.to_str().unwrap()]);
     assert_eq!(said.trim(), "ok: 0 rows");
 }
 
