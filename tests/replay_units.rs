@@ -175,7 +175,7 @@ fn the_rows_follow_the_second_gyro_through_the_first_ones_hole_and_return_after_
         );
     }
 
-    // The summary: the start and the two switches, and each gyro's rows.
+    // The summary: the two switches (the start is none), and each gyro's rows.
     let summary = err.lines().last().unwrap();
     assert!(summary.starts_with("summary: "), "{err}");
     let field = |k: &str| -> String {
@@ -184,7 +184,7 @@ fn the_rows_follow_the_second_gyro_through_the_first_ones_hole_and_return_after_
             .find_map(|f| f.strip_prefix(&format!("{k}=")).map(str::to_string))
             .unwrap_or_else(|| panic!("no {k} in {summary}"))
     };
-    assert_eq!(field("switches"), "3", "{summary}");
+    assert_eq!(field("switches"), "2", "{summary}");
     let (r1, r2) = (
         runs[0].2 + 1 + runs[2].2 - runs[2].1 + 1,
         runs[1].2 - runs[1].1 + 1,
@@ -205,14 +205,20 @@ fn without_names_the_csv_says_gyro_and_the_summary_is_one_engines() {
     let o = gyrofix(&["replay", "--gyro", text(&g1), "--attitude", text(&a)]);
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
-    assert!(rows(&o).iter().all(|r| r.gyro == "gyro"));
+    // gyro1's hole is carried by the GPS heading (the default backup), whose rows name no gyro.
+    let all = rows(&o);
+    let (named, backup): (Vec<&Row>, Vec<&Row>) = all.iter().partition(|r| r.gyro == "gyro");
+    assert!(named.len() > 10_000, "{}", named.len());
+    assert!(!backup.is_empty() && backup.iter().all(|r| r.gyro.is_empty()));
     let summary = err.lines().last().unwrap();
     assert!(!summary.contains("switches=") && !summary.contains("rows.gyro"));
     // One named gyro is that gyro's name, with one engine's summary still.
     let named = format!("sperry={}", text(&g1));
     let o = gyrofix(&["replay", "--gyro", &named, "--attitude", text(&a)]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(rows(&o).iter().all(|r| r.gyro == "sperry"));
+    assert!(rows(&o)
+        .iter()
+        .all(|r| r.gyro == "sperry" || r.gyro.is_empty()));
 }
 
 #[test]
@@ -349,7 +355,7 @@ fn the_threaded_replay_of_several_units_is_the_one_thread_merge() {
             });
     assert!(threaded == want_csv, "the CSVs differ");
     assert_eq!(got, want);
-    assert_eq!(got.switches, 3);
+    assert_eq!(got.switches, 2);
     assert_eq!(got.gyro_rows.iter().sum::<u64>(), got.rows);
     assert_eq!(
         gyrofix::replay::fleet_summary_line(&fleet, &got),

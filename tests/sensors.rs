@@ -306,7 +306,51 @@ fn gyro1_unplugged_gyro2_carries_the_output_and_gyro1_returns_after_the_hold() {
     for n in ["gyro1-", "gyro2-", "seapath1-", "seapath2-"] {
         assert!(logs.iter().any(|l| l.starts_with(n)), "{n}: {logs:?}");
     }
+
+    // The replay of those four logs is the live output, switches and all.
+    rig.ship.stop.store(true, SeqCst);
+    std::thread::sleep(Duration::from_millis(500));
+    rig.wait(20, "every sentence written has come in", |s| {
+        s.outputs[0].written == rig.out.len() as u64
+    });
     rig.daemon.term_ok();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_gyrofix"));
+    cmd.arg("replay")
+        .arg("--config")
+        .arg(rig.dir.path("gyrofix.toml"));
+    for (flag, name) in [
+        ("--gyro", "gyro1"),
+        ("--gyro", "gyro2"),
+        ("--attitude", "seapath1"),
+        ("--attitude", "seapath2"),
+    ] {
+        for l in logs.iter().filter(|l| l.starts_with(&format!("{name}-"))) {
+            cmd.arg(flag)
+                .arg(format!("{name}={}", rig.dir.path("log").join(l).display()));
+        }
+    }
+    let r = cmd.output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = String::from_utf8(r.stdout).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let live = headings(&rig.out.all());
+    assert_eq!(rows.len(), live.len(), "replay rows against live sentences");
+    for (i, (row, l)) in rows.iter().zip(&live).enumerate() {
+        let r: f64 = row[3].parse().unwrap();
+        assert!(
+            wrap180(r - l).abs() <= 0.0051,
+            "row {i}: replay {r} vs live {l}"
+        );
+    }
+    let by_gyro = |g: &str| rows.iter().filter(|r| r[7] == g).count();
+    assert!(by_gyro("gyro2") > 40, "{}", by_gyro("gyro2"));
+    assert_eq!(by_gyro("gyro1") + by_gyro("gyro2"), rows.len());
+    let summary = String::from_utf8_lossy(&r.stderr);
+    assert!(summary.contains(" switches=2 "), "{summary}");
 }
 
 #[test]

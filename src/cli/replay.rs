@@ -46,7 +46,7 @@ use std::path::PathBuf;
 /// and sd_pair_a_ghdg are of the accepted GPS − gyro pairs (degrees, one per attitude record),
 /// mean_csv_correction and sd_csv_correction of the correction column above (one per row).
 /// With several units, the counts are the primary pair's (the first gyro with the first
-/// receiver), then switches (the output's changes of gyro, the start one of them) and
+/// receiver), then switches (the output's changes of gyro, after the start) and
 /// rows.NAME per gyro.
 /// Before it, `gyrofix: warning:` lines name a file that was mostly lines gyrofix could not
 /// read, logs that look given under the wrong input, gyro files that carried more than one talker,

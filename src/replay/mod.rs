@@ -210,7 +210,11 @@ impl LogMerge {
             after(fleet, t, stamp, out.as_ref());
             (talker, out.map(|o| (o.gyro, o.corrected)))
         });
-        counts.switches = fleet.take_switches().len() as u64;
+        counts.switches = fleet
+            .take_switches()
+            .iter()
+            .filter(|s| s.why != crate::engine::fleet::SwitchWhy::Start)
+            .count() as u64;
         counts
     }
 
@@ -330,8 +334,8 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
 }
 
 /// [`summary_line`] of a fleet: its primary pair's (gyro 0 with receiver 0), as one engine's;
-/// with more than one gyro or receiver, then `switches=N` (the output's changes of gyro, the
-/// start one of them) and `rows.<gyro>=N` for each gyro, in priority order.
+/// with more than one gyro or receiver, then `switches=N` (the output's changes of gyro after
+/// the start, as `gyrofix status` counts them) and `rows.<gyro>=N` for each gyro, in priority order.
 pub fn fleet_summary_line(fleet: &Fleet, counts: &ReplayCounts) -> String {
     use std::fmt::Write as _;
     let mut line = summary_line(fleet.engine(0, 0), counts);

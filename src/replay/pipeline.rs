@@ -314,7 +314,11 @@ fn run_engine(
     if !out.rows.is_empty() {
         let _ = tx.send(out);
     }
-    let switches = fleet.take_switches().len() as u64;
+    let switches = fleet
+        .take_switches()
+        .iter()
+        .filter(|s| s.why != crate::engine::fleet::SwitchWhy::Start)
+        .count() as u64;
     (streams.into_iter().map(|s| s.talkers).collect(), switches)
 }
 
