@@ -243,3 +243,82 @@ fn stationary_after_warm_up_beats_raw() {
     let s = scenario_score(Scenario::Stationary, 24.0);
     check_common(&s);
 }
+
+/// Issue 27: two gyros and two receivers, the primary gyro silent for an hour of the survey,
+/// through the daemon's pipeline as `gyrofix demo --gyros 2 --receivers 2 --gyro-fail 0.25,1`
+/// runs it. The output carries on from gyro2 within `stale_after` of the failure, as well as
+/// before, without a step at either switch, and returns to the primary after the hold.
+#[test]
+fn the_output_is_carried_through_the_primary_gyro_s_hour_of_failure() {
+    let plan = Plan {
+        scenario: Scenario::Box,
+        hours: 1.5,
+        warmup_hours: 2.0,
+        gyros: 2,
+        receivers: 2,
+        gyro_fail: Some((0.25, 1.0)),
+        ..Plan::default()
+    };
+    let dir = Scratch::new("demo-failover");
+    let cfg = demo::plan_config(&dir, demo::Pace::Simulated, &plan);
+    let warm = demo::warm_up_fleet(&cfg, &plan, &mut demo::progress::Progress::hidden()).unwrap();
+    warm.save().unwrap();
+    // Every gyro × receiver engine has its state where the daemon restores it.
+    assert_eq!(warm.states.len(), 4);
+    for name in [
+        "state.toml",
+        "state-gyro-attitude2.toml",
+        "state-gyro2-attitude.toml",
+        "state-gyro2-attitude2.toml",
+    ] {
+        assert!(dir.join("state").join(name).is_file(), "{name}");
+    }
+    let r = demo::run_pipeline(
+        cfg.clone(),
+        &plan,
+        demo::Pace::Simulated,
+        demo::progress::Progress::hidden(),
+    )
+    .unwrap();
+    let f = r.failover.clone().expect("two gyros");
+    eprintln!(
+        "{}{}",
+        gyrofix::cli::demo::table(&r.score),
+        gyrofix::cli::demo::failover_table(&f, &cfg)
+    );
+    assert_eq!((r.missing_outputs, r.unmatched_outputs), (0, 0), "{r:?}");
+    let stale_s = cfg.policy.stale_after.0.as_secs_f64();
+    // The failure hour: gyro2 answers from stale_after after its start to its end, 5 Hz.
+    assert_eq!(f.during_by_gyro[0], 0, "{f:?}");
+    assert!(f.during_by_gyro[1] >= 17_980, "{f:?}");
+    // No silence longer than stale_after + 0.5 s at the switch, and none but a damaged line's
+    // elsewhere.
+    assert!(f.longest_gap_at_switch_s <= stale_s + 0.5, "{f:?}");
+    assert!(f.longest_gap_elsewhere_s < 1.0, "{f:?}");
+    // As good during the failure as over the whole survey.
+    assert!(
+        (f.during.rms_deg - r.score.corrected.rms_deg).abs() <= 0.1,
+        "during {} overall {}",
+        f.during.rms_deg,
+        r.score.corrected.rms_deg
+    );
+    assert!(
+        r.score.corrected.rms_deg < 0.2,
+        "{}",
+        r.score.corrected.rms_deg
+    );
+    // The fleet's rule: away when the primary has been silent for stale_after, back when it
+    // has been healthy for the hold. Two switches, each without a step beyond the ship's turn.
+    let (off, on) = plan.survey().gyro_fail_window().unwrap();
+    assert_eq!(f.switches.len(), 2, "{f:?}");
+    let (away, back) = (f.switches[0], f.switches[1]);
+    assert_eq!((away.from, away.to, back.from, back.to), (0, 1, 1, 0));
+    let s = |d: i64| d as f64 / 1e6;
+    assert!(
+        (stale_s..stale_s + 0.5).contains(&s(away.t - off)),
+        "{away:?}"
+    );
+    let hold_s = cfg.policy.hold.0.as_secs_f64();
+    assert!((hold_s..hold_s + 0.5).contains(&s(back.t - on)), "{back:?}");
+    assert!(f.largest_step_deg() <= 0.1, "{f:?}");
+}

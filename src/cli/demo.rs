@@ -4,6 +4,7 @@
 //! the corrected sentences against the simulator's truth, and writes the report of the day.
 //! See [`crate::demo`].
 
+use crate::demo::pairing::Failover;
 use crate::demo::progress::Progress;
 use crate::demo::{self, Pace, Plan, SurveyResult};
 use crate::engine::Source;
@@ -44,6 +45,17 @@ pub struct DemoArgs {
     /// Skip the report.
     #[arg(long)]
     pub no_report: bool,
+    /// Gyros on board, 1 or 2: the second (gyro2) has an error curve of its own, its correction
+    /// about 1° smaller. The daemon follows the first healthy one (docs/sensors.md).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub gyros: usize,
+    /// Attitude receivers, 1 or 2: the second (attitude2) reads +0.84°, with gaps of its own.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub receivers: usize,
+    /// The primary gyro sends nothing from START_H hours into the survey for HOURS (needs
+    /// --gyros 2): the table then shows the output carried through by gyro2.
+    #[arg(long, value_name = "START_H,HOURS", value_parser = super::simulate::parse_gyro_fail)]
+    pub gyro_fail: Option<(f64, f64)>,
 }
 
 impl DemoArgs {
@@ -65,6 +77,9 @@ impl DemoArgs {
             } else {
                 crate::sim::PAPER_DAY_334
             },
+            gyros: self.gyros,
+            receivers: self.receivers,
+            gyro_fail: self.gyro_fail,
         }
     }
 }
@@ -146,6 +161,108 @@ fn init_logging() {
         .try_init();
 }
 
+/// One row of the demo's table: `name`, n, RMS and largest error in degrees and in cm/s.
+fn row(out: &mut String, name: &str, e: &ErrorStats) {
+    use std::fmt::Write;
+    if e.n == 0 {
+        let _ = writeln!(
+            out,
+            "{name:<36} {:>8} {:>8} {:>8} {:>10} {:>10}",
+            0, "-", "-", "-", "-"
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "{name:<36} {:>8} {:>8.3} {:>8.3} {:>10.2} {:>10.2}",
+            e.n, e.rms_deg, e.max_deg, e.rms_cms, e.max_cms
+        );
+    }
+}
+
+/// `a, b and c`.
+fn names(v: &[&str]) -> String {
+    match v {
+        [] => String::new(),
+        [a] => a.to_string(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// The rows the table gains with two gyros: the primary's failure carried through (sentences
+/// during it and from which gyro, their error), every switch of the gyro followed with the
+/// output's step beyond the ship's own turn, and the longest silences of the output.
+pub fn failover_table(f: &Failover, cfg: &crate::config::Config) -> String {
+    use std::fmt::Write;
+    let gyro = |g: usize| cfg.gyro.get(g).map_or("?", |u| u.name.as_str());
+    let count = |v: &[u64]| {
+        v.iter()
+            .enumerate()
+            .map(|(g, n)| format!("{n} from {}", gyro(g)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "with {} gyros: sentences out {} ({})",
+        f.by_gyro.len(),
+        f.by_gyro.iter().sum::<u64>(),
+        count(&f.by_gyro)
+    );
+    if let Some((off, on)) = f.window {
+        let hours = (on - off) as f64 / 3.6e9;
+        row(
+            &mut out,
+            &format!("primary gyro failed ({hours} h)"),
+            &f.during,
+        );
+        let _ = writeln!(
+            out,
+            "  {} to {}: sentences out {} ({})",
+            &iso_string(off)[11..19],
+            &iso_string(on)[11..19],
+            f.during_total(),
+            count(&f.during_by_gyro)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "switches of the gyro followed: {} (largest step beyond the ship's turn {:.3}°)",
+        f.switches.len(),
+        f.largest_step_deg()
+    );
+    for s in &f.switches {
+        let _ = writeln!(
+            out,
+            "  {} {} -> {} ({}): {:.1} s since the last sentence, step beyond the ship's turn {:.3}°",
+            &iso_string(s.t)[11..19],
+            gyro(s.from),
+            gyro(s.to),
+            if s.to < s.from { "returned after the hold" } else { "failed" },
+            s.gap_s,
+            s.step_deg
+        );
+    }
+    let _ = writeln!(
+        out,
+        "longest time without a sentence: {:.1} s at a switch (policy.stale_after {:.1} s), {:.1} s elsewhere",
+        f.longest_gap_at_switch_s,
+        cfg.policy.stale_after.0.as_secs_f64(),
+        f.longest_gap_elsewhere_s
+    );
+    let _ = writeln!(
+        out,
+        "lines of a gyro the output did not follow: {}",
+        f.not_followed
+            .iter()
+            .enumerate()
+            .map(|(g, n)| format!("{} {n}", gyro(g)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    out
+}
+
 /// The demo's table: raw gyro, gyrofix and holding the last correction against the truth.
 pub fn table(s: &Score) -> String {
     use std::fmt::Write;
@@ -155,21 +272,6 @@ pub fn table(s: &Score) -> String {
         "{:<36} {:>8} {:>8} {:>8} {:>10} {:>10}",
         "heading error against the truth", "n", "RMS °", "max °", "RMS cm/s", "max cm/s"
     );
-    let row = |out: &mut String, name: &str, e: &ErrorStats| {
-        if e.n == 0 {
-            let _ = writeln!(
-                out,
-                "{name:<36} {:>8} {:>8} {:>8} {:>10} {:>10}",
-                0, "-", "-", "-", "-"
-            );
-        } else {
-            let _ = writeln!(
-                out,
-                "{name:<36} {:>8} {:>8.3} {:>8.3} {:>10.2} {:>10.2}",
-                e.n, e.rms_deg, e.max_deg, e.rms_cms, e.max_cms
-            );
-        }
-    };
     row(&mut out, "raw gyro", &s.raw);
     row(&mut out, "gyrofix", &s.corrected);
     row(&mut out, "  GPS present", &s.corrected_gps);
@@ -225,13 +327,18 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
         ));
     }
     plan.survey().validate()?;
+    if plan.gyro_fail.is_some() && plan.gyros < 2 {
+        return Err(
+            "--gyro-fail needs --gyros 2: with one gyro the output would simply stop".into(),
+        );
+    }
     let dir = out_dir(args)?;
     let pace = if args.live {
         Pace::Live
     } else {
         Pace::Simulated
     };
-    let cfg = demo::demo_config(&dir, pace);
+    let cfg = demo::plan_config(&dir, pace, &plan);
     let tty = demo::stderr_is_terminal();
     say!(
         "gyrofix demo: scenario {}, seed {}, simulated gyro lag {} s{}",
@@ -250,12 +357,10 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     if plan.warmup_hours > 0.0 {
         let w = plan.warmup();
         let mut progress = Progress::new("warm-up", w.start, w.end(), tty);
-        let (e, warm) = demo::warm_up(&cfg, &plan, &mut progress)?;
+        let warm = demo::warm_up_fleet(&cfg, &plan, &mut progress)?;
         progress.finish();
-        let text = toml::to_string(&warm.state).map_err(|e| format!("the warm-up state: {e}"))?;
-        crate::daemon::state::write_atomic(&cfg.state.path, text.as_bytes())
-            .map_err(|e| format!("{}: {e}", cfg.state.path.display()))?;
-        let model = match warm.state.model {
+        warm.save()?;
+        let model = match warm.primary().model {
             Some(m) => format!(
                 "{} model Θm {:.2}°, Θi {:.2}°",
                 m.form.as_str(),
@@ -276,8 +381,20 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
         );
         say!("{note}");
         notes.push(note);
-        drop(e);
-        warm_state = Some(warm.state);
+        if warm.states.len() > 1 {
+            let note = format!(
+                "  every gyro × receiver engine warmed up the same way, {} states beside it: {}",
+                warm.states.len() - 1,
+                warm.states[1..]
+                    .iter()
+                    .map(|(_, _, p, _)| p.file_name().unwrap_or_default().to_string_lossy())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            say!("{note}");
+            notes.push(note);
+        }
+        warm_state = Some(warm.primary().clone());
     } else {
         let note = "no warm-up: the engine starts cold (it holds the last GPS correction in gaps until Θm and Θi are both known)";
         say!("{note}");
@@ -305,6 +422,23 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
             );
         }
     }
+    if plan.several() {
+        say!(
+            "  {} gyros ({}) and {} attitude receivers ({}), in priority order; the output follows the first healthy gyro and returns to a preferred one after it has been healthy for {} s",
+            plan.gyros,
+            names(&cfg.gyro.iter().map(|g| g.name.as_str()).collect::<Vec<_>>()),
+            plan.receivers,
+            names(&cfg.attitude.iter().map(|a| a.name.as_str()).collect::<Vec<_>>()),
+            cfg.policy.hold.0.as_secs()
+        );
+    }
+    if let Some((off, on)) = s.gyro_fail_window() {
+        say!(
+            "  the primary gyro sends nothing from {} to {}",
+            &iso_string(off)[11..19],
+            &iso_string(on.min(s.end()))[11..19]
+        );
+    }
     let progress = Progress::new("survey", s.start, s.end(), tty);
     let r = demo::run_pipeline(cfg.clone(), &plan, pace, progress)?;
     let line = survey_lines(&r);
@@ -312,7 +446,10 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     notes.push(line);
     say!("daemon: {}", r.status);
 
-    let table = table(&r.score);
+    let mut table = table(&r.score);
+    if let Some(f) = &r.failover {
+        table += &failover_table(f, &cfg);
+    }
     // The file first, so that a failing stdout still leaves the table on disk. A closed stdout
     // (`| head`) does not end the demo: the summary and the report are its products too.
     std::fs::write(dir.join("summary.txt"), &table)
@@ -330,14 +467,21 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
     say!("demo: files in {}", dir.display());
     if !r.interrupted && (r.missing_outputs > 0 || r.unmatched_outputs > 0) {
         return Err(format!(
-            "{} well-formed gyro lines got no corrected sentence and {} sentences matched no gyro line",
+            "{} well-formed lines of the gyro followed got no corrected sentence and {} sentences matched no gyro line",
             r.missing_outputs, r.unmatched_outputs
         ));
     }
-    say!(
-        "every well-formed gyro line got exactly one corrected sentence ({})",
-        r.outputs
-    );
+    if r.failover.is_some() {
+        say!(
+            "every well-formed line of the gyro followed got exactly one corrected sentence ({})",
+            r.outputs
+        );
+    } else {
+        say!(
+            "every well-formed gyro line got exactly one corrected sentence ({})",
+            r.outputs
+        );
+    }
     Ok(())
 }
 

@@ -60,7 +60,7 @@ pub struct SimulateArgs {
 }
 
 /// `START_H,HOURS`, e.g. `1,0.5`.
-fn parse_gyro_fail(s: &str) -> Result<(f64, f64), String> {
+pub(crate) fn parse_gyro_fail(s: &str) -> Result<(f64, f64), String> {
     let bad = || format!("expected START_H,HOURS (hours into the run, then how long), not {s:?}");
     let (a, b) = s.split_once(',').ok_or_else(bad)?;
     let num = |x: &str| x.trim().parse::<f64>().ok().filter(|v| v.is_finite());

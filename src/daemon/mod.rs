@@ -63,6 +63,7 @@ use output::{OutputQueue, OutputSpec, OutputTask};
 pub use preflight::{preflight, Finding};
 use preflight::{preflight_edges, Lines};
 use restore::restored_fleet;
+pub use restore::state_path;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::signal::unix::{signal, Signal, SignalKind};

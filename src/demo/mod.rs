@@ -24,16 +24,17 @@ use crate::daemon::clock::{Clock, SimClock, SystemClock};
 use crate::daemon::input::InputSource;
 use crate::daemon::output::{OutputSink, OutputSpec};
 use crate::daemon::{run_with, Edges};
-use crate::engine::{Corrected, Engine, EngineState, Input, OutputFormat, Source};
+use crate::engine::{Corrected, Engine, EngineState, Fleet, Input, OutputFormat};
 use crate::sentence::{self, ParseOptions, Sentence};
 use crate::sim::score::{Score, Scorer};
 use crate::sim::{Scenario, SimConfig, Simulator, Truth, PAPER_DAY_334};
 use crate::time::{Micros, MICROS_PER_SEC};
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub mod pairing;
 pub mod progress;
 
 use progress::Progress;
@@ -54,6 +55,13 @@ pub struct Plan {
     pub faults: bool,
     /// Start of the survey (UTC). The paper's day 334 by default.
     pub start: Micros,
+    /// Gyros and attitude receivers on board, 1 or 2 each (the simulator's `gyros`,
+    /// `receivers`): the daemon then runs the fleet of `engine::fleet` on four lines.
+    pub gyros: usize,
+    pub receivers: usize,
+    /// `(start, hours)` into the survey: the primary gyro sends nothing (the simulator's
+    /// `gyro_fail`); the output should carry on from the second gyro.
+    pub gyro_fail: Option<(f64, f64)>,
 }
 
 impl Default for Plan {
@@ -66,6 +74,9 @@ impl Default for Plan {
             gyro_lag_s: 0.0,
             faults: true,
             start: PAPER_DAY_334,
+            gyros: 1,
+            receivers: 1,
+            gyro_fail: None,
         }
     }
 }
@@ -80,8 +91,16 @@ impl Plan {
             start: self.start,
             faults: self.faults,
             gyro_lag_s: self.gyro_lag_s,
+            gyros: self.gyros,
+            receivers: self.receivers,
+            gyro_fail: self.gyro_fail,
             ..SimConfig::default()
         }
+    }
+
+    /// More than one gyro or receiver: the fleet's demo (issue 27).
+    pub fn several(&self) -> bool {
+        self.gyros > 1 || self.receivers > 1
     }
 
     /// The warm-up's simulator: the hours before the survey, the same ship type (the box for
@@ -98,6 +117,9 @@ impl Plan {
             start: self.start - (self.warmup_hours * 3600.0 * 1e6).round() as Micros,
             faults: self.faults,
             gyro_lag_s: self.gyro_lag_s,
+            // The same instruments, all healthy: the failure is the survey's event.
+            gyros: self.gyros,
+            receivers: self.receivers,
             ..SimConfig::default()
         }
     }
@@ -144,6 +166,81 @@ pub fn warm_up(
             wall: wall.elapsed(),
         },
     ))
+}
+
+/// What the fleet's warm-up left: every gyro×receiver engine's state, and where the daemon
+/// will look for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FleetWarmup {
+    /// `(gyro, receiver, path, state)` in the fleet's order; `(0, 0)` is at `[state] path`, the
+    /// others at `<stem>-<gyro>-<receiver>.<ext>` beside it ([`crate::daemon::state_path`]).
+    pub states: Vec<(usize, usize, PathBuf, EngineState)>,
+    /// Gyro lines of every gyro.
+    pub gyro_lines: u64,
+    pub wall: Duration,
+}
+
+impl FleetWarmup {
+    /// The primary pair's state (gyro 0 with receiver 0), which the report restores.
+    pub fn primary(&self) -> &EngineState {
+        &self.states[0].3
+    }
+
+    /// Writes every state where the daemon restores it, as its own state writer does (TOML,
+    /// written atomically).
+    pub fn save(&self) -> Result<(), String> {
+        for (_, _, path, state) in &self.states {
+            let text = toml::to_string(state).map_err(|e| format!("the warm-up state: {e}"))?;
+            crate::daemon::state::write_atomic(path, text.as_bytes())
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs the warm-up hours through a [`Fleet`] of the daemon's own parameters
+/// (`cfg.fleet_params()`) at full speed, every line of every unit to its engines, as a ship's
+/// earlier days would; each engine's state at the end is what the daemon restores. With one gyro
+/// and one receiver the fleet is the one engine of [`warm_up`], bit for bit.
+pub fn warm_up_fleet(
+    cfg: &Config,
+    plan: &Plan,
+    progress: &mut Progress,
+) -> Result<FleetWarmup, String> {
+    let wall = Instant::now();
+    let sim_cfg = plan.warmup();
+    let params = cfg.fleet_params();
+    if params.gyros.len() != sim_cfg.gyros || params.receivers.len() != sim_cfg.receivers {
+        return Err(format!(
+            "the demo's configuration has {} gyros and {} receivers, its simulator {} and {}",
+            params.gyros.len(),
+            params.receivers.len(),
+            sim_cfg.gyros,
+            sim_cfg.receivers
+        ));
+    }
+    let mut fleet = Fleet::new(&params);
+    let end = sim_cfg.end();
+    let mut gyro_lines = 0;
+    for ev in Simulator::new(sim_cfg)? {
+        fleet.handle(ev.t, ev.input, ev.unit, ev.line.as_bytes());
+        if ev.input == Input::Gyro {
+            gyro_lines += 1;
+        }
+        progress.update(ev.t);
+    }
+    let mut states = Vec::new();
+    for g in 0..fleet.gyros() {
+        for r in 0..fleet.receivers() {
+            let path = crate::daemon::state_path(cfg, &params, g, r);
+            states.push((g, r, path, fleet.engine(g, r).state(end)));
+        }
+    }
+    Ok(FleetWarmup {
+        states,
+        gyro_lines,
+        wall: wall.elapsed(),
+    })
 }
 
 /// True when the engine will accept this gyro line (and so emit one corrected sentence for it):
@@ -197,8 +294,10 @@ pub struct SurveyResult {
     /// Sentences that would not parse, came without a gyro line waiting for them, or disagree
     /// with the daemon's tap of the correction.
     pub unmatched_outputs: u64,
-    /// Well-formed gyro lines that got no sentence.
+    /// Well-formed lines of the gyro the output followed that got no sentence.
     pub missing_outputs: u64,
+    /// With two gyros: how the output was carried through the primary's failure.
+    pub failover: Option<pairing::Failover>,
     /// Ship time covered, seconds.
     pub ship_s: f64,
     pub wall: Duration,
@@ -270,12 +369,22 @@ async fn survey(
         Pace::Live => Arc::new(SystemClock),
     };
     let base = tokio::time::Instant::now();
-    let (gtx, grx) = mpsc::channel::<Vec<u8>>(INPUT_CHANNEL);
-    let (atx, arx) = mpsc::channel::<Vec<u8>>(INPUT_CHANNEL);
+    // One byte stream per instrument: unit 0 of each kind on `Edges.gyro` and
+    // `Edges.attitude`, the second ones on `Edges.inputs`.
+    let channel = |_| mpsc::channel::<Vec<u8>>(INPUT_CHANNEL);
+    let (gtxs, mut grxs): (Vec<_>, Vec<_>) = (0..sim_cfg.gyros).map(channel).unzip();
+    let (atxs, mut arxs): (Vec<_>, Vec<_>) = (0..sim_cfg.receivers).map(channel).unzip();
+    let mut inputs = Vec::new();
+    for (input, rxs) in [(Input::Gyro, &mut grxs), (Input::Attitude, &mut arxs)] {
+        for (u, rx) in rxs.split_off(1).into_iter().enumerate() {
+            inputs.push((input, u as u8 + 1, InputSource::Bytes(rx)));
+        }
+    }
+    let (grx, arx) = (grxs.pop(), arxs.pop());
     let (otx, mut orx) = mpsc::channel::<Vec<u8>>(OUTPUT_CHANNEL);
-    // The truth of every well-formed gyro line, queued before the line is sent, so that it is
-    // always there when the sentence answering it comes back.
-    let (ttx, mut trx) = mpsc::unbounded_channel::<Truth>();
+    // The truth of every well-formed gyro line and its gyro, queued before the line is sent, so
+    // that it is always there when the sentence answering it comes back.
+    let (ttx, mut trx) = mpsc::unbounded_channel::<(usize, Truth)>();
     // The daemon's tap of every emitted correction: the source, which HDT does not carry.
     let (ctx, mut crx) = mpsc::channel::<Corrected>(OUTPUT_CHANNEL);
     let (stop_tx, stop_rx) = watch::channel(false);
@@ -311,9 +420,9 @@ async fn survey(
     }
     let edges = Edges {
         clock,
-        gyro: Some(InputSource::Bytes(grx)),
-        attitude: Some(InputSource::Bytes(arx)),
-        inputs: Vec::new(),
+        gyro: grx.map(InputSource::Bytes),
+        attitude: arx.map(InputSource::Bytes),
+        inputs,
         outputs: Some(outputs),
         signals: pace == Pace::Live,
         notify: false,
@@ -321,42 +430,28 @@ async fn survey(
         status_interval: Duration::from_secs(3600),
         corrected: Some(ctx),
     };
+    let mut pairing = pairing::Pairing::new(
+        sim_cfg.gyros,
+        sim_cfg.gyro_fail_window(),
+        cfg.policy.stale_after.micros(),
+    );
     let daemon = tokio::spawn(run_with(cfg, edges));
 
     let scorer = tokio::spawn(async move {
-        let mut scorer = Scorer::new();
-        let (mut outputs, mut unmatched, mut tap_differs) = (0u64, 0u64, 0u64);
         while let Some(s) = orx.recv().await {
-            outputs += 1;
-            let truth = trx.try_recv().ok();
-            // The tap is fed before the outputs, so its entry for this sentence is waiting.
-            let tapped = crx.try_recv().ok();
-            match (parse_heading(&s), truth) {
-                (Some(h), Some(t)) => {
-                    // Scored on the sentence as the ADCP gets it (two decimals); the tap says
-                    // where the correction came from, and must agree with the wire.
-                    let source = match tapped {
-                        Some(c) => {
-                            if crate::angle::diff(c.corrected_heading, h).abs() > 0.006 {
-                                tap_differs += 1;
-                            }
-                            c.source
-                        }
-                        None => {
-                            tap_differs += 1;
-                            Source::None
-                        }
-                    };
-                    scorer.add(&t, h, source);
-                }
-                _ => unmatched += 1,
+            // Every line sent so far has its truth queued; the tap is fed before the outputs,
+            // so its entry for this sentence is waiting.
+            while let Ok((unit, t)) = trx.try_recv() {
+                pairing.line(unit, t);
             }
+            // Scored on the sentence as the ADCP gets it (two decimals); the tap says which
+            // line it answers and where the correction came from, and must agree with the wire.
+            pairing.sentence(parse_heading(&s), crx.try_recv().ok());
         }
-        let mut missing = 0u64;
-        while trx.try_recv().is_ok() {
-            missing += 1;
+        while let Ok((unit, t)) = trx.try_recv() {
+            pairing.line(unit, t);
         }
-        (scorer.score(), outputs, unmatched + tap_differs, missing)
+        pairing.finish()
     });
 
     let fed = Arc::new(Fed::default());
@@ -373,16 +468,16 @@ async fn survey(
                     if gyro_line_ok(std::str::from_utf8(&bytes).unwrap_or("")) {
                         if let Some(t) = ev.truth {
                             counts.gyro_expected.fetch_add(1, Relaxed);
-                            let _ = ttx.send(t);
+                            let _ = ttx.send((ev.unit, t));
                         }
                     }
                     bytes.extend_from_slice(b"\r\n");
-                    gtx.send(bytes).await.is_ok()
+                    gtxs[ev.unit].send(bytes).await.is_ok()
                 }
                 Input::Attitude => {
                     counts.attitude_lines.fetch_add(1, Relaxed);
                     bytes.extend_from_slice(b"\r\n");
-                    atx.send(bytes).await.is_ok()
+                    atxs[ev.unit].send(bytes).await.is_ok()
                 }
             };
             counts.last_t.store(ev.t, Relaxed);
@@ -393,7 +488,7 @@ async fn survey(
         }
         progress.finish();
         // The lines stay open: their end would stop the daemon before the clock is real again.
-        (gtx, atx)
+        (gtxs, atxs)
     });
 
     // The feeder ends with the simulation; the daemon ends first on Ctrl-C (--live).
@@ -422,19 +517,20 @@ async fn survey(
             (r, true)
         }
     };
-    let (score, outputs, unmatched, missing) = scorer
+    let paired = scorer
         .await
         .map_err(|e| format!("the scoring task failed: {e}"))?;
     use std::sync::atomic::Ordering::Relaxed;
     let last_t = fed.last_t.load(Relaxed).max(start);
     Ok(SurveyResult {
-        score,
+        score: paired.score,
         gyro_lines: fed.gyro_lines.load(Relaxed),
         gyro_expected: fed.gyro_expected.load(Relaxed),
         attitude_lines: fed.attitude_lines.load(Relaxed),
-        outputs,
-        unmatched_outputs: unmatched,
-        missing_outputs: missing,
+        outputs: paired.outputs,
+        unmatched_outputs: paired.unmatched,
+        missing_outputs: paired.missing,
+        failover: (sim_cfg.gyros > 1).then_some(paired.failover),
         ship_s: (last_t - start) as f64 / MICROS_PER_SEC as f64,
         wall: wall.elapsed(),
         status: report.status,
@@ -453,11 +549,38 @@ pub fn demo_config(dir: &Path, pace: Pace) -> Config {
     cfg.state.path = dir.join("state").join("state.toml");
     // The demo's daemon is private: a status socket beside its files, not the system's.
     cfg.status.socket = dir.join("status.sock");
-    // The demo scores one corrected sentence per gyro line; a backup heading answers none.
+    // No backup heading: it goes out only while no gyro is healthy, when no gyro line is sent,
+    // and the simulator gives its truth only with gyro lines, so such a sentence would have
+    // nothing to be scored against (and with one gyro, its gaps would hide the power cut).
     cfg.policy.backup = crate::config::BackupPolicy::None;
     if pace == Pace::Simulated {
         cfg.state.interval = crate::config::Dur(Duration::from_secs(3600));
     }
+    cfg
+}
+
+/// [`demo_config`] with the plan's instruments: `plan.gyros` gyros named `gyro`, `gyro2` and
+/// `plan.receivers` receivers named `attitude`, `attitude2` (the names of the simulator's files,
+/// and so of the daemon's raw logs), in priority order. One of each: `demo_config` unchanged.
+pub fn plan_config(dir: &Path, pace: Pace, plan: &Plan) -> Config {
+    let mut cfg = demo_config(dir, pace);
+    let name = |kind: &str, i: usize| match i {
+        0 => kind.to_string(),
+        _ => format!("{kind}{}", i + 1),
+    };
+    let (gyro, attitude) = (cfg.gyro[0].clone(), cfg.attitude[0].clone());
+    cfg.gyro = (0..plan.gyros.max(1))
+        .map(|i| crate::config::GyroConfig {
+            name: name("gyro", i),
+            ..gyro.clone()
+        })
+        .collect();
+    cfg.attitude = (0..plan.receivers.max(1))
+        .map(|i| crate::config::AttitudeConfig {
+            name: name("attitude", i),
+            ..attitude.clone()
+        })
+        .collect();
     cfg
 }
 
