@@ -114,6 +114,14 @@ fn bad_arguments_are_refused() {
         assert!(!r.status.success(), "{fault:?} not refused");
         assert!(err.contains(says), "{fault:?}: {err}");
     }
+    // A failure of the only gyro would only stop the output: refused, before any work.
+    let r = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
+        .args(["demo", "--no-report", "--hours=0.01", "--gyro-fail=0,1", "--out"])
+        .arg(scratch.join("one-gyro"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success() && err.contains("--gyro-fail needs --gyros 2"), "{err}");
 }
 
 /// The figures for the README: each scenario after a day's warm-up, through the pure engine

@@ -2,7 +2,9 @@
 //! engine up on the preceding day, runs a survey day (the `powerfail` box by default: course
 //! changes, GPS gaps, the gyro's power cut) through the daemon on a fast simulated clock, scores
 //! the corrected sentences against the simulator's truth, and writes the report of the day.
-//! See [`crate::demo`].
+//! With `--gyros 2 --receivers 2 --gyro-fail START_H,HOURS` the ship has two of each and the
+//! primary gyro falls silent: the table gains the rows of [`failover_table`]. See
+//! [`crate::demo`].
 
 use crate::demo::pairing::Failover;
 use crate::demo::progress::Progress;

@@ -1,23 +1,29 @@
 //! `gyrofix demo`: the real pipeline on simulated instruments.
 //!
 //! Two phases, both on the simulator of [`crate::sim`]:
-//! 1. **Warm-up** ([`warm_up`]): the day before the survey runs through the pure [`Engine`] at
-//!    full speed, as a ship's earlier days would have, and its [`EngineState`] is saved where
-//!    `[state] path` points. Without it the engine holds the last GPS correction in gaps until
-//!    courses near 0° and near 180° have constrained both Θm and Θi, which on a box survey takes
-//!    hours; a real ship starts from its saved state. The power cut of `powerfail` belongs to the
-//!    survey day, so its warm-up day is the plain box.
+//! 1. **Warm-up** ([`warm_up_fleet`]): the day before the survey runs through a [`Fleet`] of the
+//!    daemon's own parameters at full speed, as a ship's earlier days would have, and every
+//!    gyro×receiver engine's [`EngineState`] is saved where the daemon restores it (`[state] path`
+//!    for the primary pair, `<stem>-<gyro>-<receiver>.<ext>` beside it for the others). Without it
+//!    the engine holds the last GPS correction in gaps until courses near 0° and near 180° have
+//!    constrained both Θm and Θi, which on a box survey takes hours; a real ship starts from its
+//!    saved state. The power cut of `powerfail` and the primary gyro's failure belong to the
+//!    survey day, so the warm-up day is the plain box with every instrument healthy.
 //! 2. **Survey** ([`run_pipeline`]): the daemon itself ([`crate::daemon::run_with`]: the same input
-//!    tasks, engine task, engine, output queues, raw logs and state writer as `gyrofix run`) restores
-//!    that state and reads the simulator's lines as byte streams on its two inputs, each line
-//!    sent when the simulated clock reaches its arrival time. The clock is [`SimClock`] on tokio's
-//!    paused, auto-advancing time (a day in seconds) or, for `--live`, the system clock. The
-//!    corrected sentences come back on a channel output, are parsed, and are paired in order
-//!    with the truth of the gyro lines they answer (one sentence per well-formed gyro line, which
-//!    is checked), and scored with [`crate::sim::score::Scorer`].
+//!    tasks, engine task, fleet, output queues, raw logs and state writers as `gyrofix run`)
+//!    restores those states and reads the simulator's lines as byte streams, one per instrument
+//!    (one gyro and one receiver, or with `--gyros 2 --receivers 2` four), each line sent when
+//!    the simulated clock reaches its arrival time. The clock is [`SimClock`] on tokio's paused,
+//!    auto-advancing time (a day in seconds) or, for `--live`, the system clock. The corrected
+//!    sentences come back on a channel output, are parsed, and are paired with the truth of the
+//!    gyro line each answers, whichever gyro that was ([`pairing`]: by the daemon's tap of the
+//!    line's stamp and heading), and scored with [`crate::sim::score::Scorer`]. With one gyro
+//!    every well-formed gyro line must get one sentence; with two, every line of the gyro the
+//!    output follows, and [`pairing::Failover`] says how the output was carried through the
+//!    primary's failure.
 //!
-//! [`replay_score`] does the same scoring with the pure engine over the simulator's lines (no
-//! tasks, no clock), for the scenario tests.
+//! [`warm_up`] and [`replay_score`] do the same with the pure engine of one gyro and one
+//! receiver over the simulator's lines (no tasks, no clock), for the scenario tests.
 
 use crate::config::Config;
 use crate::daemon::clock::{Clock, SimClock, SystemClock};
@@ -139,7 +145,7 @@ pub struct Warmup {
 }
 
 /// Runs the warm-up hours through a fresh engine at full speed and returns the engine and its
-/// state at the end.
+/// state at the end (one gyro and one receiver: the scenario tests' [`replay_score`]).
 pub fn warm_up(
     cfg: &Config,
     plan: &Plan,
