@@ -1,6 +1,7 @@
 //! `gyrofix demo` through the real binary, and the scenarios through the pure engine after the
 //! demo's warm-up: the corrected heading beats the raw gyro by a wide margin everywhere, and
-//! beats holding the last correction inside the GPS gaps where the ship changes course.
+//! beats holding the last correction inside the GPS gaps where the ship changes course; and the
+//! failover demo (two gyros, two receivers, the primary silent for an hour), in the fast tier.
 
 //!
 //! The ten 24-h scenario runs (five tests) are the slow tier (`#[ignore]`): plain `cargo test`
@@ -116,12 +117,21 @@ fn bad_arguments_are_refused() {
     }
     // A failure of the only gyro would only stop the output: refused, before any work.
     let r = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .args(["demo", "--no-report", "--hours=0.01", "--gyro-fail=0,1", "--out"])
+        .args([
+            "demo",
+            "--no-report",
+            "--hours=0.01",
+            "--gyro-fail=0,1",
+            "--out",
+        ])
         .arg(scratch.join("one-gyro"))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&r.stderr);
-    assert!(!r.status.success() && err.contains("--gyro-fail needs --gyros 2"), "{err}");
+    assert!(
+        !r.status.success() && err.contains("--gyro-fail needs --gyros 2"),
+        "{err}"
+    );
 }
 
 /// The figures for the README: each scenario after a day's warm-up, through the pure engine
