@@ -30,17 +30,21 @@ fn replay(extra: &[&str]) -> String {
 fn each_ensemble_is_the_mean_dh_of_its_rows_in_uhdas_sign() {
     let csv = replay(&[]);
     let table = replay(&["--ensemble", "300s"]);
-    assert!(table.contains("% yearbase 2014: dday is decimal days since 2014-01-01 00:00 UTC"));
-    assert!(table.contains("% dday mean_dh std_dh n filled\n"));
-    // The CSV's rows by ensemble: (k, source) -> -corrections.
+    assert!(table.contains("% yearbase 2014: enddday is decimal days since 2014-01-01 00:00 UTC"));
+    // UHDAS's eight columns, in its order, then gyrofix's own.
+    assert!(table.contains(
+        "% enddday, mean head, last head, dhfix, stddh, ndh, badmask(bad==1) persist_win filled_by\n"
+    ));
+    // The CSV's rows by ensemble: (k, source) -> -corrections, and the last gyro heading.
     let mut by: std::collections::BTreeMap<i64, Vec<(String, f64)>> = Default::default();
+    let mut last_head: std::collections::BTreeMap<i64, f64> = Default::default();
     for row in csv.lines().skip(1) {
         let f: Vec<&str> = row.split(',').collect();
         let t = gyrofix::time::parse_iso(f[0].as_bytes()).unwrap();
         let dh = -f[2].parse::<f64>().unwrap();
-        by.entry(t.div_euclid(300_000_000))
-            .or_default()
-            .push((f[4].to_string(), dh));
+        let k = t.div_euclid(300_000_000);
+        by.entry(k).or_default().push((f[4].to_string(), dh));
+        last_head.insert(k, f[1].parse().unwrap());
     }
     let lines: Vec<Vec<&str>> = table
         .lines()
@@ -49,12 +53,19 @@ fn each_ensemble_is_the_mean_dh_of_its_rows_in_uhdas_sign() {
         .collect();
     assert_eq!(lines.len(), by.len());
     let mut filled = 0;
+    let mut run = 0;
     for (line, (k, rows)) in lines.iter().zip(&by) {
+        assert_eq!(line.len(), 9, "{line:?}");
         let year0 = gyrofix::time::days_from_civil(2014, 1, 1) as f64;
         let dday = ((k + 1) * 300) as f64 / 86_400.0 - year0;
         assert!(
-            (line[0].parse::<f64>().unwrap() - dday).abs() < 1e-8,
+            (line[0].parse::<f64>().unwrap() - dday).abs() < 6e-8,
             "{line:?}"
+        );
+        assert!(
+            (line[2].parse::<f64>().unwrap() - last_head[k]).abs() < 0.0051,
+            "{line:?} last head {}",
+            last_head[k]
         );
         let gps: Vec<f64> = rows.iter().filter(|r| r.0 == "gps").map(|r| r.1).collect();
         let (used, flag) = if gps.is_empty() {
@@ -80,17 +91,20 @@ fn each_ensemble_is_the_mean_dh_of_its_rows_in_uhdas_sign() {
         let n = used.len() as f64;
         let mean = used.iter().sum::<f64>() / n;
         let sd = (used.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        // The CSV's four decimals and the table's.
+        // The CSV's four decimals and the table's two, as UHDAS writes them.
         assert!(
-            (line[1].parse::<f64>().unwrap() - mean).abs() < 1.1e-4,
+            (line[3].parse::<f64>().unwrap() - mean).abs() < 0.0051,
             "{line:?} {mean}"
         );
         assert!(
-            (line[2].parse::<f64>().unwrap() - sd).abs() < 1.1e-4,
+            (line[4].parse::<f64>().unwrap() - sd).abs() < 0.0051,
             "{line:?} {sd}"
         );
-        assert_eq!(line[3], used.len().to_string());
-        assert_eq!(line[4], flag);
+        assert_eq!(line[5], used.len().to_string());
+        run = if flag == "0" { 0 } else { run + 1 };
+        assert_eq!(line[6], if flag == "0" { "0" } else { "1" }, "{line:?}");
+        assert_eq!(line[7], run.to_string(), "{line:?}");
+        assert_eq!(line[8], flag);
     }
     assert!(
         filled > 0,

@@ -6,21 +6,29 @@
 //! ends on the five minutes, as UHDAS's do). One line per ensemble that has rows, in the order
 //! the replay reached them (after a step back of the logging clock an ensemble may come again):
 //!
+//! The first eight columns are UHDAS's, in its order and sign (its `ens_hcorr.asc` as
+//! `quick_adcp.py` writes it), so that a script reading one reads the other; the ninth is
+//! gyrofix's own:
+//!
 //! ```text
-//! % dday mean_dh std_dh n filled
-//!   212.003472222   -0.8350   0.1708   1500 0
+//! % enddday, mean head, last head, dhfix, stddh, ndh, badmask(bad==1) persist_win filled_by
+//!  212.0034722    250.81    250.57      -1.10     0.24    1500  0    0  0
 //! ```
 //!
-//! - `dday`: the ensemble's end, decimal days since 1 January 00:00 UTC of the `yearbase` in the
-//!   header (the year of the first row), as CODAS times are;
-//! - `mean_dh`: the mean of dh = gyro − GPS heading, degrees: UHDAS's sign, the negative of
+//! - `enddday`: the ensemble's end, decimal days since 1 January 00:00 UTC of the `yearbase` in
+//!   the header (the year of the first row), as CODAS times are;
+//! - `mean head`, `last head`: the gyro's heading, its circular mean over the ensemble and its
+//!   last, degrees (UHDAS: "headings listed are original heading device");
+//! - `dhfix`: the mean of dh = gyro − GPS heading, degrees: UHDAS's sign, the negative of
 //!   gyrofix's correction (a-ghdg = GPS − gyro);
-//! - `std_dh`: its sample standard deviation (NaN for fewer than two rows);
-//! - `n`: the rows averaged;
-//! - `filled`: 0 when the rows are the GPS's (source gps; the ensemble's other rows are then
-//!   left out), 1 or 2 when no row of the ensemble had a GPS correction and the mean is of the
-//!   estimator's (1) or the model's (2) rows, whichever were more; 3 when every row was
-//!   uncorrected (source none): the mean is then NaN and n is 0.
+//! - `stddh`: its sample standard deviation (NaN for fewer than two rows);
+//! - `ndh`: the rows averaged;
+//! - `badmask`: 0 when the rows are the GPS's (source gps; the ensemble's other rows are then
+//!   left out), 1 when no row had a GPS correction (UHDAS's "bad": dh filled in);
+//! - `persist_win`: gyrofix's reading of UHDAS's column: the ensembles in a row without GPS up
+//!   to this one (0 with GPS);
+//! - `filled_by`: 0 GPS, 1 estimator, 2 model (whichever had more rows, when no row had GPS),
+//!   3 every row uncorrected (source none or backup: `dhfix` NaN and `ndh` 0).
 
 use super::sink::RowSink;
 use super::ReplayCounts;
@@ -60,6 +68,10 @@ pub struct Ensembles<'a> {
     len: Micros,
     /// The current ensemble's index `k` and its rows by source: gps, estimator, model, none.
     cur: Option<(i64, [Acc; 4])>,
+    /// The current ensemble's gyro headings: their unit vectors' sum, and the last.
+    heads: ((f64, f64), f64),
+    /// Ensembles in a row without GPS.
+    bad_run: u64,
     yearbase: Option<i64>,
     text: String,
     written: std::io::Result<()>,
@@ -69,8 +81,9 @@ pub struct Ensembles<'a> {
 /// The header's first lines; the yearbase line follows with the first row.
 pub const HEADER: &str = "% gyrofix replay --ensemble: the heading correction per ensemble, \
 as UHDAS's ens_hcorr.asc (docs/formats.md)\n\
+% headings listed are original heading device\n\
 % dh = gyro - GPS heading, degrees: the negative of gyrofix's correction (a-ghdg)\n\
-% filled: 0 GPS, 1 estimator, 2 model (no GPS in the ensemble), 3 uncorrected\n";
+% filled_by: 0 GPS, 1 estimator, 2 model (no GPS in the ensemble), 3 uncorrected\n";
 
 impl<'a> Ensembles<'a> {
     /// Ensembles of `len` (more than zero) into `out`.
@@ -79,6 +92,8 @@ impl<'a> Ensembles<'a> {
             out,
             len: len.max(1),
             cur: None,
+            heads: ((0.0, 0.0), f64::NAN),
+            bad_run: 0,
             yearbase: None,
             text: String::new(),
             written: Ok(()),
@@ -95,8 +110,8 @@ impl<'a> Ensembles<'a> {
             let (y, _, _) = civil_from_days(day_of(k * self.len));
             let _ = write!(
                 self.text,
-                "% yearbase {y}: dday is decimal days since {y}-01-01 00:00 UTC, at the ensemble's end\n\
-                 % dday mean_dh std_dh n filled\n"
+                "% yearbase {y}: enddday is decimal days since {y}-01-01 00:00 UTC, at the ensemble's end\n\
+                 % enddday, mean head, last head, dhfix, stddh, ndh, badmask(bad==1) persist_win filled_by\n"
             );
             y
         });
@@ -114,12 +129,24 @@ impl<'a> Ensembles<'a> {
             (Acc::default(), 3)
         };
         let mean = if a.n > 0 { -a.mean } else { f64::NAN };
+        let ((s, c), last) = std::mem::replace(&mut self.heads, ((0.0, 0.0), f64::NAN));
+        let head = if s.hypot(c) > 1e-9 {
+            s.atan2(c).to_degrees().rem_euclid(360.0)
+        } else {
+            f64::NAN
+        };
+        let bad = filled != 0;
+        self.bad_run = if bad { self.bad_run + 1 } else { 0 };
         let _ = writeln!(
             self.text,
-            "{dday:15.9} {:>9} {:>9} {:6} {filled}",
-            num(mean),
-            num(a.sd()),
-            a.n
+            "{dday:12.7} {:>9} {:>9} {:>10} {:>8} {:7} {:2} {:4} {filled:2}",
+            num2(head),
+            num2(last),
+            num2(mean),
+            num2(a.sd()),
+            a.n,
+            u8::from(bad),
+            self.bad_run
         );
         self.ensembles += 1;
         if self.text.len() >= 1 << 16 {
@@ -135,10 +162,11 @@ impl<'a> Ensembles<'a> {
     }
 }
 
-/// Four decimals, or `NaN` (which MATLAB's `load` and numpy's `loadtxt` read).
-fn num(v: f64) -> String {
+/// Two decimals, as UHDAS writes them, or `NaN` (which MATLAB's `load` and numpy's
+/// `loadtxt` read).
+fn num2(v: f64) -> String {
     if v.is_finite() {
-        format!("{v:.4}")
+        format!("{v:.2}")
     } else {
         "NaN".into()
     }
@@ -154,6 +182,12 @@ impl RowSink for Ensembles<'_> {
         let k = c.t.div_euclid(self.len);
         if self.cur.is_some_and(|(cur, _)| cur != k) {
             self.close();
+        }
+        if c.gyro_heading.is_finite() {
+            let (s, co) = c.gyro_heading.to_radians().sin_cos();
+            self.heads.0 .0 += s;
+            self.heads.0 .1 += co;
+            self.heads.1 = c.gyro_heading;
         }
         let (_, acc) = self.cur.get_or_insert((k, [Acc::default(); 4]));
         let i = match c.source {
@@ -227,14 +261,18 @@ mod tests {
         assert_eq!(e.ensembles, 3);
         let text = String::from_utf8(out).unwrap();
         let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('%')).collect();
-        assert!(text.contains("% yearbase 2014: dday is decimal days since 2014-01-01"));
-        // 2014-08-01 is day 213, decimal day 212; 00:05 is 0.003472222 d.
+        assert!(text.contains("% yearbase 2014: enddday is decimal days since 2014-01-01"));
+        assert!(text.contains(
+            "% enddday, mean head, last head, dhfix, stddh, ndh, badmask(bad==1) persist_win filled_by\n"
+        ));
+        // 2014-08-01 is day 213, decimal day 212; 00:05 is 0.0034722 d. The third has no GPS
+        // either: the second ensemble without it in a row.
         assert_eq!(
             rows,
             [
-                "  212.003472222   -2.0000    1.0000      3 0",
-                "  212.006944444   -0.5000    0.3536      2 2",
-                "  212.013888889       NaN       NaN      0 3",
+                " 212.0034722    100.00    100.00      -2.00     1.00       3  0    0  0",
+                " 212.0069444    100.00    100.00      -0.50     0.35       2  1    1  2",
+                " 212.0138889    100.00    100.00        NaN      NaN       0  1    2  3",
             ]
         );
     }
