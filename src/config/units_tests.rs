@@ -212,8 +212,8 @@ fn an_error_inside_an_array_names_the_entry_and_its_line() {
     );
     assert_eq!(
         err("gyro = 3\n"),
-        "f.toml:1: key `gyro`: invalid type: integer `3`, expected a table [gyro] or tables \
-         [[gyro]]"
+        "f.toml:1: key `gyro`: 3 is a number; give a table: a [name] line, its keys on the \
+         lines below, e.g. [gyro]"
     );
 }
 
