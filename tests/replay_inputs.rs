@@ -261,7 +261,10 @@ fn an_impossible_date_is_a_bad_line() {
     });
     let o = run("replay", &[&g], &[&data(SEAP)], &s);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(rows(&o).is_empty());
+    // No row from the gyro: what rows there are, the GPS heading's, the default backup's.
+    assert!(rows(&o)
+        .iter()
+        .all(|r| r.split(',').nth(4) == Some("backup")));
     let err = stderr(&o);
     assert!(err.contains(" bad_log_lines=5000 "), "{err}");
     assert!(err.contains("5000 of 5000 lines dropped"), "{err}");
@@ -329,7 +332,10 @@ fn logs_under_the_wrong_input_are_named_in_warnings() {
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     assert!(err.lines().any(|l| l == want), "{err}");
-    assert!(rows(&o).is_empty());
+    // No row from the gyro: what rows there are, the GPS heading's, the default backup's.
+    assert!(rows(&o)
+        .iter()
+        .all(|r| r.split(',').nth(4) == Some("backup")));
     // The right way round: none of these.
     let o = run("replay", &[&gyro], &[&att], &s);
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));

@@ -185,7 +185,8 @@ impl LogMerge {
             let c = f(t, input, stamp, line);
             (c.map(|c| c.gyro_talker), c.map(|c| (0, c)))
         });
-        counts.switches = u64::from(counts.rows > 0);
+        // One engine: the output never changes gyro.
+        counts.switches = 0;
         counts
     }
 
