@@ -260,6 +260,13 @@ fn a_sender_not_allowed_is_counted_and_dropped() {
     // The gyro passes through uncorrected: nothing from 127.0.0.1 reaches the engine.
     wait_for_output(&lines, 40, &d, "no output");
     udp.stop();
+    // `gyrofix status --json` counts them too, on the attitude input.
+    let s = poll_status(&rig, Duration::from_secs(10), |s| {
+        s.inputs
+            .iter()
+            .any(|i| i.name == "attitude" && i.not_allowed == udp.sent.load(SeqCst))
+    });
+    assert!(s.is_ok(), "{s:?}");
     gyro.stop();
     let log = settle_and_stop(&rig, &mut d, &lines, gyro.gyro_sent.load(SeqCst));
     assert_eq!(

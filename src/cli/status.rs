@@ -272,10 +272,21 @@ pub fn unit_lines(s: &Snapshot) -> Vec<String> {
 /// One input's two lines of the table, without their indent: its state and port, then its
 /// counts.
 pub fn input_lines(i: &InputSnapshot) -> [String; 2] {
+    // A network input's own drops, only where there are any (a serial line has none).
+    let mut net = String::new();
+    for (what, n) in [
+        ("not allowed", i.not_allowed),
+        ("oversize", i.oversize),
+        ("bad tag block", i.bad_tag),
+    ] {
+        if n > 0 {
+            net += &format!(", {what} {n}");
+        }
+    }
     [
         format!("{:<9}  {:<12}  {}", i.name, i.state, i.port),
         format!(
-            "{:<9}  lines {}, rejected {}; dropped: garbage {} B, overlong {}, bad bytes {}, partial {}, queue full {}; opened {}×",
+            "{:<9}  lines {}, rejected {}; dropped: garbage {} B, overlong {}, bad bytes {}, partial {}, queue full {}{net}; opened {}×",
             "",
             i.lines,
             reasons(&i.rejected),
@@ -567,5 +578,21 @@ mod tests {
         };
         assert!(!render(&one).contains("sensors"));
         assert!(!render(&one).contains("following"));
+    }
+
+    #[test]
+    fn a_network_inputs_own_drops_are_shown_only_when_there_are_some() {
+        let mut i = InputSnapshot {
+            name: "attitude".into(),
+            ..InputSnapshot::default()
+        };
+        assert!(!input_lines(&i)[1].contains("not allowed"));
+        i.not_allowed = 3;
+        i.bad_tag = 1;
+        let l = &input_lines(&i)[1];
+        assert!(
+            l.contains("queue full 0, not allowed 3, bad tag block 1; opened"),
+            "{l}"
+        );
     }
 }

@@ -147,6 +147,14 @@ pub struct InputSnapshot {
     pub partial: u64,
     /// Lines dropped because the engine task's queue was full.
     pub dropped: u64,
+    /// A network input's datagrams dropped: from a sender not in `allow`, over 1472 bytes, or
+    /// with a 61162-450 tag block that failed its checks.
+    #[serde(default)]
+    pub not_allowed: u64,
+    #[serde(default)]
+    pub oversize: u64,
+    #[serde(default)]
+    pub bad_tag: u64,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -176,6 +176,9 @@ impl EngineTask {
                 bad_bytes: c.bad_bytes.load(Relaxed),
                 partial: c.partial.load(Relaxed),
                 dropped: c.dropped.load(Relaxed),
+                not_allowed: c.not_allowed.load(Relaxed),
+                oversize: c.oversize.load(Relaxed),
+                bad_tag: c.bad_tag.load(Relaxed),
             });
         }
         snap.outputs = self
