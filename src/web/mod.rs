@@ -25,6 +25,7 @@
 //! the binary, so there is no path to traverse; no CORS header (same origin only), a strict
 //! Content-Security-Policy, no caching of live data. It listens on the one address configured.
 
+mod draw;
 pub mod metrics;
 pub mod plot;
 pub mod series;
@@ -35,11 +36,12 @@ use crate::daemon::status::Snapshot;
 use crate::daemon::Shutdown;
 use crate::engine::{Corrected, StepRecord};
 use bytes::Bytes;
+use draw::{plot_svg, warm_up, Scratch};
 use http_body::{Frame, SizeHint};
 use hyper::header::{HeaderValue, ALLOW, CACHE_CONTROL, CONTENT_TYPE};
 use hyper::{Method, Request, Response, StatusCode};
 use hyper_util::rt::{TokioIo, TokioTimer};
-use series::{Point, Sampler, Series, Step};
+use series::{Sampler, Series, Step};
 use std::collections::HashMap;
 use std::convert::Infallible;
 use std::net::SocketAddr;
@@ -570,98 +572,6 @@ fn subscribe(shared: &Arc<Shared>, kill: &Arc<Notify>, events: &AtomicBool) -> R
 /// blocking pool's threads come and go, and each that allocates grows the heap).
 fn heavy<T>(f: impl FnOnce() -> T) -> T {
     f()
-}
-
-async fn plot_svg(shared: &Arc<Shared>, name: &'static str, hours: u32) -> Response<Body> {
-    const SVG: &str = "image/svg+xml";
-    let generation = shared.generation.load(Relaxed);
-    let cached = shared
-        .plots
-        .lock()
-        .ok()
-        .and_then(|p| p.get(&(name, hours)).cloned());
-    if let Some((g, svg)) = &cached {
-        if *g == generation {
-            return reply(StatusCode::OK, SVG, svg.clone());
-        }
-    }
-    let s = shared.clone();
-    let drawn = heavy(move || {
-        let svg = draw(&s, name, hours);
-        if let Ok(mut p) = s.plots.lock() {
-            p.insert((name, hours), (generation, svg.clone()));
-        }
-        svg
-    });
-    reply(StatusCode::OK, SVG, drawn)
-}
-
-/// Draws plot `name` over the last `hours`, from the window's points merged into at most
-/// [`series::COLUMNS`] columns (in the scratch buffers, reused from draw to draw).
-fn draw(s: &Shared, name: &'static str, hours: u32) -> Bytes {
-    let now = s.clock.utc() as f64 / 1e6;
-    let window = hours as f64 * 3600.0;
-    let t0 = now - window;
-    let Ok(mut scratch) = s.scratch.lock() else {
-        return Bytes::new();
-    };
-    let Scratch { points, steps } = &mut *scratch;
-    let step_s = match s.series.lock() {
-        Ok(series) => {
-            if name == "fig4" {
-                points.clear();
-                series.steps_since(t0, steps);
-                series::BUCKET_S as f64
-            } else {
-                steps.clear();
-                series.columns(t0, window / series::COLUMNS as f64, points)
-            }
-        }
-        Err(_) => return Bytes::new(),
-    };
-    // A daemon up for less than the window: the axis starts at its first point (ten minutes
-    // at least), not hours of nothing before it.
-    let first = points.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
-    let t0 = if name == "fig4" {
-        t0
-    } else {
-        t0.max((first - step_s).min(now - 600.0))
-    };
-    let snap = s.snapshots.borrow().clone();
-    let m = &snap.model;
-    let input = plot::Input {
-        points,
-        step_s,
-        steps,
-        t0,
-        t1: now,
-        model: plot::model(&m.form, m.theta_m, m.theta_i),
-    };
-    Bytes::from(plot::draw(name, &input).unwrap_or_default())
-}
-
-/// Draws every plot once from the busiest series the ring can hold, then empties the ring and
-/// the cache: the ring's pages and the largest drawings are behind the server before the
-/// first page asks, so that its memory is flat from then on.
-fn warm_up(s: &Shared) {
-    let now = s.clock.utc() as f64 / 1e6;
-    if let Ok(mut series) = s.series.lock() {
-        series.fill_busiest(now);
-    }
-    for name in plot::NAMES {
-        for h in WINDOWS {
-            std::hint::black_box(draw(s, name, h));
-        }
-    }
-    if let Ok(mut series) = s.series.lock() {
-        series.clear();
-    }
-}
-
-/// The buffers a drawing gathers its points and steps in.
-struct Scratch {
-    points: Vec<Point>,
-    steps: Vec<Step>,
 }
 
 /// `/api/series?since=UNIX_SECONDS` (or `hours=6|24`; default the last 6 h).
