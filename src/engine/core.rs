@@ -1,6 +1,6 @@
-//! The engine's dispatch: each line parsed and screened, attitude records paired with the gyro
-//! at the lag, each pair judged and fed to the GPS window and the open step, and each gyro
-//! sentence answered with a corrected heading. The sub-states it drives each have their own
+//! The engine's dispatch: each line parsed and routed (attitude records to `pairing.rs`, which
+//! pairs them with the gyro at the lag and feeds the GPS window and the open step), and each
+//! gyro sentence answered with a corrected heading. The sub-states it drives each have their own
 //! file; see `engine/mod.rs` for the contract.
 //!
 //! Real time, per gyro sentence (the paper post-processed; a daemon cannot wait for a step):
@@ -16,14 +16,14 @@ use super::holdover::{Estimate, Holdover};
 use super::lag::LagEstimator;
 use super::model::ErrorModel;
 use super::outlier::OutlierRef;
+use super::pairing::Pairing;
 use super::params::{Lag, Params};
-use super::screen::{attitude_heading, screen};
 use super::speed::speed_error;
 use super::steps::{Curve, StepAcc, StepRecord, Steps};
 use super::tally::Tally;
 use super::window::GpsWindow;
-use super::{Anchor, Corrected, FitRecord, Input, Source, Stats, Status};
-use crate::angle::{diff, wrap360};
+use super::{Corrected, FitRecord, Input, Source, Stats, Status};
+use crate::angle::wrap360;
 use crate::sentence::{
     self, HeadingKind, Navigation, ParseOptions, Reject, SeapathQuality, Sentence,
 };
@@ -32,8 +32,6 @@ use crate::time::{Micros, MICROS_PER_SEC};
 /// A gyro timestamp this far behind the last one is a clock step back, not jitter (the replay's
 /// merge reads raw logs by the same threshold).
 pub const CLOCK_BACK: Micros = MICROS_PER_SEC;
-/// Attitude records waiting for the gyro to reach their paired instant.
-const PENDING_MAX: usize = 512;
 /// Uncertainty with no correction at all: a gyro is off by 2–3°.
 const NO_CORRECTION_SD: f64 = 3.0;
 
@@ -65,21 +63,9 @@ pub(super) struct Clock {
     last_t: Micros,
 }
 
-/// Attitude records waiting for the gyro, and the lag they are paired at.
-pub(super) struct Pairing {
-    pending: Fifo<(Micros, f64)>,
-    /// The same records, for the lag estimator, which looks further ahead.
-    lag_pending: Fifo<(Micros, f64)>,
-    pub(super) lag: LagEstimator,
-    /// The configured lag, seconds, when it is not estimated.
-    pub(super) fixed_lag: Option<f64>,
-    /// `lag_s()` in whole microseconds, worked out again only when the estimate changes.
-    lag_us: (f64, Micros),
-}
-
 /// Mean and variance of every accepted a-ghdg (Welford's running sums: count, mean, M2).
 #[derive(Default)]
-struct Welford(u64, f64, f64);
+pub(super) struct Welford(pub(super) u64, pub(super) f64, pub(super) f64);
 
 /// What the last gyro sentence was given, for [`Engine::status`].
 struct LastCorrection {
@@ -91,22 +77,22 @@ struct LastCorrection {
 /// The correction engine: one per gyro, fed every line of both inputs in time order.
 pub struct Engine {
     pub(super) params: Params,
-    stats: Stats,
-    tally: Tally,
-    gyro: GyroTrack,
+    pub(super) stats: Stats,
+    pub(super) tally: Tally,
+    pub(super) gyro: GyroTrack,
     unit: UnitCache,
     pub(super) clock: Clock,
     pub(super) pairing: Pairing,
-    outliers: OutlierRef,
-    window: GpsWindow,
-    gate: QualityGate,
-    steps: Steps,
+    pub(super) outliers: OutlierRef,
+    pub(super) window: GpsWindow,
+    pub(super) gate: QualityGate,
+    pub(super) steps: Steps,
     pub(super) curve: Curve,
     pub(super) holdover: Holdover,
-    nav: Navigation,
+    pub(super) nav: Navigation,
     /// `speed_error` of `nav`.
-    speed: Option<f64>,
-    welford: Welford,
+    pub(super) speed: Option<f64>,
+    pub(super) welford: Welford,
     last: LastCorrection,
 }
 
@@ -295,7 +281,7 @@ impl Engine {
         }
     }
 
-    fn on_navigation(&mut self, n: Navigation) {
+    pub(super) fn on_navigation(&mut self, n: Navigation) {
         if n.latitude.is_some() {
             self.nav.latitude = n.latitude;
             self.nav.longitude = n.longitude;
@@ -313,73 +299,11 @@ impl Engine {
     }
 
     /// The speed error the correction includes: paper eq. 1 when configured and known, else 0.
-    fn applied_speed_term(&self) -> f64 {
+    pub(super) fn applied_speed_term(&self) -> f64 {
         if self.params.correction.apply_speed_error {
             self.speed.unwrap_or(0.0)
         } else {
             0.0
-        }
-    }
-
-    fn ignored_attitude(&mut self) {
-        self.stats.ignored += 1;
-        self.stats.attitude_ignored += 1;
-    }
-
-    fn on_attitude(&mut self, t: Micros, s: &Sentence) {
-        match s {
-            Sentence::Navigation(n) => {
-                self.on_navigation(*n);
-                return;
-            }
-            Sentence::SeapathQuality(q) => {
-                self.gate.report(t, *q);
-                self.ignored_attitude();
-                return;
-            }
-            _ => {}
-        }
-        let Some((heading, family)) = attitude_heading(s) else {
-            self.ignored_attitude();
-            return;
-        };
-        if !family.allowed(self.params.attitude_format) {
-            self.tally.reject_line(Input::Attitude, "other format");
-            return;
-        }
-        if self.gate.superseded(t, family) {
-            self.ignored_attitude();
-            return;
-        }
-        let gate = self.gate.current(t);
-        if self.gate.stale(gate, s) {
-            self.tally.reject_line(Input::Attitude, "quality stale");
-            return;
-        }
-        let reasons = screen(s, &self.params.screening, gate.as_ref());
-        if !reasons.is_empty() {
-            for n in reasons.names() {
-                self.tally.reject_line(Input::Attitude, n);
-            }
-            return;
-        }
-        self.stats.attitude_records += 1;
-        self.advance(t);
-        let p = &mut self.pairing;
-        if p.pending.len() >= PENDING_MAX {
-            p.pending.pop_front();
-            self.tally.reject("no gyro");
-        }
-        p.pending.push_back((t, heading));
-        if p.fixed_lag.is_none() {
-            if p.lag_pending.len() >= PENDING_MAX {
-                p.lag_pending.pop_front();
-            }
-            p.lag_pending.push_back((t, heading));
-        }
-        // With a negative lag the gyro may already be there.
-        if let Some(newest) = self.gyro.newest() {
-            self.process_pending(newest);
         }
     }
 
@@ -478,7 +402,7 @@ impl Engine {
     }
 
     /// Closes the step when `t` has moved past it.
-    fn advance(&mut self, t: Micros) {
+    pub(super) fn advance(&mut self, t: Micros) {
         if t > self.clock.last_t {
             self.clock.last_t = t;
         }
@@ -506,117 +430,6 @@ impl Engine {
         let anchor = self.holdover.raw_anchor();
         self.steps
             .log(acc, observed, obs.is_some(), anchor, self.nav.latitude);
-    }
-
-    /// Pairs the records the gyro has now passed (at `gyro_newest`), and feeds the lag
-    /// estimator those it can judge.
-    fn process_pending(&mut self, gyro_newest: Micros) {
-        let lag_s = self.lag_s();
-        if lag_s.to_bits() != self.pairing.lag_us.0.to_bits() {
-            self.pairing.lag_us = (lag_s, (lag_s * 1e6).round() as Micros);
-        }
-        let lag_us = self.pairing.lag_us.1;
-        while let Some(&(ta, g)) = self.pairing.pending.front() {
-            if ta + lag_us > gyro_newest {
-                break;
-            }
-            self.pairing.pending.pop_front();
-            self.pair(ta, ta + lag_us, g);
-        }
-        let reach = self.pairing.lag.reach();
-        let max_gap = self.params.screening.max_gyro_gap;
-        while let Some(&(ta, g)) = self.pairing.lag_pending.front() {
-            if ta + reach > gyro_newest {
-                break;
-            }
-            self.pairing.lag_pending.pop_front();
-            if self.pairing.lag.wants(ta) && self.lag_plausible(ta, g) {
-                self.pairing.lag.update(ta, g, &self.gyro, max_gap);
-            }
-        }
-    }
-
-    /// Pairs the GPS heading of `t_att` with the gyro at `t_gyro`; a pair that passes the
-    /// screens feeds the outlier reference, the step and the GPS window, and sets the anchor.
-    fn pair(&mut self, t_att: Micros, t_gyro: Micros, gps: f64) {
-        let s = &self.params.screening;
-        let gyro_h = match self.gyro.at(t_gyro, s.max_gyro_gap) {
-            Ok(h) => h,
-            Err(m) => return self.tally.reject(m.as_str()),
-        };
-        if self
-            .gyro
-            .rate(t_gyro)
-            .is_some_and(|r| r.abs() > s.max_turn_rate)
-        {
-            return self.tally.reject("turn rate");
-        }
-        self.stats.pairs += 1;
-        let Some(a) = self.a_ghdg(gps, gyro_h) else {
-            return self.tally.reject("too large");
-        };
-        let last_pair = self.window.last_pair;
-        let limit = self.params.screening.outlier;
-        if !self
-            .outliers
-            .judge(t_att, a, last_pair, limit, &mut self.tally)
-        {
-            return;
-        }
-        self.stats.pairs_accepted += 1;
-        let Welford(n, mean, m2) = &mut self.welford;
-        *n += 1;
-        let d = a - *mean;
-        *mean += d / *n as f64;
-        *m2 += d * (a - *mean);
-        // Once for the step's mean heading and the window's.
-        let unit = gyro_h.to_radians().sin_cos();
-        if let Some(acc) = self.steps.open.as_mut() {
-            acc.add_pair(a, unit);
-        }
-        self.window.set_model(self.curve.usable());
-        self.window.push(t_att, a, unit);
-        if let Some((c, inv_sqrt_n)) = self.window.correction() {
-            let (sums, unit) = self.window.heading();
-            let sigma = self.params.uncertainty.gps_sd * inv_sqrt_n;
-            self.holdover.set_gps_anchor(
-                Anchor {
-                    correction: c,
-                    heading: f64::NAN, // from `sums` when asked for: `Holdover::anchor`
-                    source: Source::Gps,
-                    gps_time: t_att,
-                    data_weight: 1.0,
-                    gps_sigma: sigma,
-                },
-                unit,
-                sums,
-            );
-        }
-    }
-
-    /// a-ghdg of a GPS heading against the gyro's, less the applied speed error; `None` when it
-    /// is beyond `max_correction` (or NaN): no gyro is off by that much.
-    fn a_ghdg(&self, gps: f64, gyro: f64) -> Option<f64> {
-        let a = diff(gps, gyro) - self.applied_speed_term();
-        (a.abs() <= self.params.correction.max_correction).then_some(a)
-    }
-
-    /// Whether the attitude record `(t, gps)` may feed the lag estimator: its a-ghdg at the
-    /// current lag passes the screens that pairing applies, widened by what a wrong lag makes
-    /// of the gyro's turning (the lag is what is being found). One record tens of degrees off
-    /// would otherwise dominate the correlation's sums for their whole decay time.
-    fn lag_plausible(&self, t: Micros, gps: f64) -> bool {
-        let at = t + self.pairing.lag_us.1;
-        let Ok(h) = self.gyro.at(at, self.params.screening.max_gyro_gap) else {
-            return true; // the estimator sees the gap itself
-        };
-        let Some(a) = self.a_ghdg(gps, h) else {
-            return false;
-        };
-        let slack = self.gyro.rate(at).map_or(0.0, f64::abs) * self.params.correction.lag_max_s;
-        self.outliers
-            .median_at(t, self.window.last_pair)
-            .is_none_or(|m| (a - m).abs() <= self.params.screening.outlier + slack)
     }
 
     fn gps_fresh(&self, t: Micros) -> bool {

@@ -17,6 +17,7 @@ mod holdover;
 pub mod lag;
 pub mod model;
 mod outlier;
+mod pairing;
 pub mod params;
 pub mod robust;
 mod saved;
