@@ -80,12 +80,12 @@ fn rows(o: &Output) -> Vec<Row> {
     let mut lines = out.lines();
     assert_eq!(
         lines.next(),
-        Some("time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error,gyro")
+        Some("time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error,gyro,lead")
     );
     lines
         .map(|l| {
             let c: Vec<&str> = l.split(',').collect();
-            assert_eq!(c.len(), 8, "{l}");
+            assert_eq!(c.len(), 9, "{l}");
             Row {
                 t: parse_iso(c[0].as_bytes()).unwrap(),
                 corrected: c[3].parse().unwrap(),

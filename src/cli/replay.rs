@@ -15,7 +15,7 @@ use std::path::PathBuf;
 /// correction: degrees, GPS − gyro (a-ghdg), added to the gyro heading: positive when the gyro
 /// reads low.
 ///
-/// corrected_heading: degrees true, [0, 360): gyro_heading + correction.
+/// corrected_heading: degrees true, [0, 360): gyro_heading + correction + lead.
 ///
 /// source: no unit, where the correction came from: gps (the GPS pairs of the last
 /// gps_window), estimator (in a GPS gap: the last GPS value blended toward the model), model
@@ -34,6 +34,10 @@ use std::path::PathBuf;
 ///
 /// gyro: no unit, the name of the gyro behind the row: `gyro` for logs given without names
 /// (--gyro FILE), otherwise NAME of --gyro NAME=FILE.
+///
+/// lead: degrees, what the heading was carried forward by, so that it is the ship's at the
+/// sentence's time and not the gyro's late view of it (`lead` in [correction]; 0.000 when none
+/// is applied).
 ///
 /// Several gyros and receivers: --gyro NAME=FILE and --attitude NAME=FILE, repeatable, the
 /// units in the order their names first come (the first the primary). The rows are those of the

@@ -5,7 +5,7 @@
 //! the key and states the bound. The `[[output]]` tables, keyed by index, have their own loop.
 
 use super::locate::{find_array_key_line, find_key_line, key_line};
-use super::{Config, ConfigError, Dur, Lag, OutputKind};
+use super::{Config, ConfigError, Dur, Lag, LeadMode, OutputKind};
 use std::path::Path;
 use std::time::Duration;
 
@@ -323,6 +323,14 @@ const BOUNDS: &[Row] = &[
             Lag::Fixed(l) if l.abs() > c.correction.lag_max.as_secs_f64() => {
                 Some(format!("{l}s is beyond lag_max ({})", c.correction.lag_max))
             }
+            _ => None,
+        }),
+    },
+    Row {
+        keys: &["correction.lead"],
+        bound: Bound::Rule(|c| match c.correction.lead {
+            // The predictor's taps and history span seconds, not minutes; no gyro lags more.
+            LeadMode::Fixed(l) if l > 5.0 => Some(format!("{l}s is more than 5s")),
             _ => None,
         }),
     },

@@ -1,7 +1,8 @@
-//! Durations as the file writes them (`"60s"`, `"15min"`, `"1h 30min"`), and the gyro's lag,
-//! which is a duration that may be negative, `"auto"`, or a plain number of seconds.
+//! Durations as the file writes them (`"60s"`, `"15min"`, `"1h 30min"`); the gyro's lag,
+//! which is a duration that may be negative, `"auto"`, or a plain number of seconds; and the
+//! lead, `"auto"`, `"off"` or a duration.
 
-use super::Lag;
+use super::{Lag, LeadMode};
 use serde::{Deserialize, Deserializer};
 use std::fmt;
 use std::time::Duration;
@@ -117,6 +118,26 @@ impl<'de> Deserialize<'de> for Lag {
                 })?;
                 let v = d.as_secs_f64();
                 Ok(Lag::Fixed(if neg { -v } else { v }))
+            }
+        }
+    }
+}
+
+/// The lead is the engine's type too; the file writes `"auto"`, `"off"` or a duration.
+impl<'de> Deserialize<'de> for LeadMode {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        const WORDS: &str = "must be \"auto\", \"off\" or a duration like \"1.2s\"";
+        let s = String::deserialize(d).map_err(|_| serde::de::Error::custom(WORDS))?;
+        match s.trim() {
+            "auto" => Ok(LeadMode::Auto),
+            "off" => Ok(LeadMode::Off),
+            t => {
+                let d = parse(t).map_err(|_| {
+                    serde::de::Error::custom(format!(
+                        "`{s}` is not \"auto\", \"off\" or a duration like \"1.2s\""
+                    ))
+                })?;
+                Ok(LeadMode::Fixed(d.0.as_secs_f64()))
             }
         }
     }

@@ -15,7 +15,7 @@ pub use self::duration::Dur;
 pub(crate) use self::locate::find_key_line;
 pub use self::sources::{InputKeys, Source, UdpSource};
 pub use self::units::NAME_MAX;
-pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, ModelForm};
+pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, LeadMode, ModelForm};
 
 use self::locate::{key_at_line, line_of, unknown_field};
 use serde::Deserialize;
@@ -241,6 +241,9 @@ pub struct CorrectionConfig {
     pub lag: Lag,
     /// Largest lag the estimate searches.
     pub lag_max: Dur,
+    /// The corrected heading carried forward by the gyro's lag behind real time: "auto"
+    /// (learnt against the GPS, applied where it helps), "off", or a duration ("1.2s").
+    pub lead: LeadMode,
     /// A gyro silence this long is taken as a restart: the model is refitted from new steps only.
     pub restart_gap: Dur,
     /// A new good step further than this from the model (degrees) counts towards a curve change.
@@ -271,6 +274,7 @@ impl Default for CorrectionConfig {
             gps_timeout: Dur::secs(10),
             lag: Lag::Auto,
             lag_max: Dur::secs(3),
+            lead: LeadMode::Auto,
             restart_gap: Dur::secs(300),
             change_threshold: 0.75,
             change_steps: 5,
@@ -533,6 +537,7 @@ impl Config {
                 gps_timeout: c.gps_timeout.micros(),
                 lag: c.lag,
                 lag_max_s: c.lag_max.as_secs_f64(),
+                lead: c.lead,
                 restart_gap: c.restart_gap.micros(),
                 change_threshold: c.change_threshold,
                 change_steps: c.change_steps,

@@ -457,6 +457,34 @@ fn a_lag_of_the_wrong_type_is_explained_in_words() {
     );
 }
 
+#[test]
+fn the_lead_is_auto_off_or_a_duration_and_a_wrong_one_is_named() {
+    use crate::config::LeadMode;
+    let lead = |v: &str| parse(&format!("[correction]\nlead = {v}\n")).map(|c| c.correction.lead);
+    assert_eq!(Config::default().correction.lead, LeadMode::Auto);
+    assert_eq!(lead("\"off\"").unwrap(), LeadMode::Off);
+    assert_eq!(lead("\"auto\"").unwrap(), LeadMode::Auto);
+    assert_eq!(lead("\"1200ms\"").unwrap(), LeadMode::Fixed(1.2));
+    for v in ["\"soon\"", "1.2", "true"] {
+        let e = lead(v).unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(2), Some("correction.lead")),
+            "{e}"
+        );
+        assert!(
+            e.message.contains("\"auto\", \"off\" or a duration"),
+            "{v}: {e}"
+        );
+    }
+    rejected(
+        "[correction]\nlead = \"8s\"\n",
+        2,
+        "correction.lead",
+        "8s is more than 5s",
+    );
+}
+
 /// humantime's `M` is a month: "5M" meant for minutes must not become a five-month timeout.
 #[test]
 fn months_and_years_are_refused_with_the_minute_spelled_out() {

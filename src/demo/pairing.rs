@@ -292,6 +292,7 @@ mod tests {
             source: Source::Gps,
             uncertainty: 0.01,
             speed_error: None,
+            lead: 0.0,
             gyro_kind: HeadingKind::Hdt,
             gyro_talker: Talker::HE,
         })

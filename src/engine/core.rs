@@ -14,6 +14,7 @@ use super::gate::QualityGate;
 use super::gyro_track::GyroTrack;
 use super::holdover::{Estimate, Holdover};
 use super::lag::LagEstimator;
+use super::lead::Lead;
 use super::model::ErrorModel;
 use super::outlier::OutlierRef;
 use super::pairing::Pairing;
@@ -89,6 +90,7 @@ pub struct Engine {
     pub(super) steps: Steps,
     pub(super) curve: Curve,
     pub(super) holdover: Holdover,
+    pub(super) lead: Lead,
     pub(super) nav: Navigation,
     /// `speed_error` of `nav`.
     pub(super) speed: Option<f64>,
@@ -132,6 +134,9 @@ impl Engine {
             },
             curve: Curve::new(c),
             holdover: Holdover::new(c.gap_step.max(MICROS_PER_SEC)),
+            // No lead beyond what the gyro turns, at the rate pairs are allowed, in the
+            // longest lag searched.
+            lead: Lead::new(c.lead, c.lag_max_s * params.screening.max_turn_rate),
             nav: Navigation::default(),
             speed: None,
             welford: Welford::default(),
@@ -164,6 +169,18 @@ impl Engine {
             .fixed_lag
             .or(self.pairing.lag.estimate())
             .unwrap_or(0.0)
+    }
+
+    /// The gyro's lag behind real time, seconds: its lag behind the attitude plus the attitude's
+    /// own latency (0 where its time tags do not tell); `None` while the lag is not known.
+    pub fn lag_behind_real_time_s(&self) -> Option<f64> {
+        Some(self.known_lag_s()? + self.attitude_latency_s().unwrap_or(0.0))
+    }
+
+    /// The attitude receiver's own latency, seconds: not measured yet (its time tags are
+    /// read by the branch that follows this commit).
+    pub fn attitude_latency_s(&self) -> Option<f64> {
+        None
     }
 
     /// The lag in use when it is known: fixed by the configuration, or estimated; `None` while
@@ -337,6 +354,8 @@ impl Engine {
         self.stats.gyro_accepted += 1;
         self.advance(t);
         self.gyro.push(t, heading);
+        self.lead
+            .gyro(t, heading, self.params.screening.max_gyro_gap);
         let unit = self.unit.get(heading);
         if let Some(acc) = self.steps.open.as_mut() {
             acc.gyro_heading.add_unit(unit);
@@ -358,6 +377,7 @@ impl Engine {
     fn clock_stepped(&mut self, t: Micros) {
         self.tally.reject("clock step");
         self.gyro.clear();
+        self.lead.clear_history();
         self.pairing.pending.clear();
         self.pairing.lag_pending.clear();
         self.pairing.lag.reset_interval();
@@ -397,6 +417,7 @@ impl Engine {
         }
         self.curve.restart(&self.params.correction);
         self.gyro.clear();
+        self.lead.clear_history();
         self.holdover.forget_heading();
         self.outliers.clear();
     }
@@ -481,6 +502,12 @@ impl Engine {
             }
             None => (0.0, Source::None, NO_CORRECTION_SD),
         };
+        // An uncorrected gyro is passed through as it is.
+        let lead = if source == Source::None {
+            0.0
+        } else {
+            self.lead.now(self.lag_behind_real_time_s())
+        };
         self.last = LastCorrection {
             source,
             correction: (source != Source::None).then_some(correction),
@@ -490,10 +517,11 @@ impl Engine {
             t,
             gyro_heading: gyro,
             correction,
-            corrected_heading: wrap360(gyro + correction),
+            corrected_heading: wrap360(gyro + correction + lead),
             source,
             uncertainty,
             speed_error: self.speed,
+            lead,
             gyro_kind: kind,
             gyro_talker: talker,
         }

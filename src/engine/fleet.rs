@@ -421,6 +421,7 @@ impl Fleet {
                 source: Source::Backup,
                 uncertainty: self.params.engine.uncertainty.gps_sd,
                 speed_error: None,
+                lead: 0.0,
                 gyro_kind: kind,
                 gyro_talker: talker,
             },

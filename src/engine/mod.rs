@@ -15,6 +15,7 @@ mod gate;
 pub mod gyro_track;
 mod holdover;
 pub mod lag;
+pub mod lead;
 pub mod model;
 mod outlier;
 mod pairing;
@@ -80,13 +81,16 @@ pub struct Corrected {
     pub gyro_heading: f64,
     /// a-ghdg applied, degrees (GPS − gyro sign).
     pub correction: f64,
-    /// `gyro + correction`, in [0, 360).
+    /// `gyro + correction + lead`, in [0, 360).
     pub corrected_heading: f64,
     pub source: Source,
     /// One-sigma uncertainty of the correction, degrees.
     pub uncertainty: f64,
     /// Gyro speed error of paper eq. 1, degrees, when position and speed are known.
     pub speed_error: Option<f64>,
+    /// What the heading was carried forward by, degrees: the gyro's lag behind real time
+    /// predicted away (`lead.rs`); 0 without one.
+    pub lead: f64,
     /// The gyro sentence's type and talker, which outputs mirror by default.
     pub gyro_kind: HeadingKind,
     pub gyro_talker: Talker,

@@ -157,6 +157,14 @@ impl Engine {
         }
         self.window.set_model(self.curve.usable());
         self.window.push(t_att, a, unit);
+        if let Some((c, _)) = self.window.correction() {
+            // What the lead learns from: this heading at its true instant, in the gyro's frame.
+            let latency = self.attitude_latency_s().unwrap_or(0.0);
+            let t_true = t_att - (latency * 1e6).round() as Micros;
+            let lag = self.lag_behind_real_time_s();
+            self.lead
+                .gps(t_true, gps - self.applied_speed_term() - c, lag);
+        }
         if let Some((c, inv_sqrt_n)) = self.window.correction() {
             let (sums, unit) = self.window.heading();
             let sigma = self.params.uncertainty.gps_sd * inv_sqrt_n;

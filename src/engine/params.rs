@@ -6,6 +6,7 @@
 //! The enums derive `Deserialize` so that the configuration can name them directly: the
 //! spelling in the file and the value the engine acts on are the same type.
 
+pub use super::lead::LeadMode;
 use crate::time::{Micros, MICROS_PER_SEC};
 use serde::Deserialize;
 
@@ -128,6 +129,8 @@ pub struct Correction {
     pub lag: Lag,
     /// Largest lag the estimate searches, seconds.
     pub lag_max_s: f64,
+    /// The corrected heading carried forward to the instant it is sent (`lead.rs`).
+    pub lead: LeadMode,
     /// A gyro silence this long is taken as a restart.
     pub restart_gap: Micros,
     /// A new good step further than this from the model (degrees) counts towards a curve change.
@@ -190,6 +193,7 @@ impl Default for Correction {
             gps_timeout: 10 * MICROS_PER_SEC,
             lag: Lag::Auto,
             lag_max_s: 3.0,
+            lead: LeadMode::Auto,
             restart_gap: 300 * MICROS_PER_SEC,
             change_threshold: 0.75,
             change_steps: 5,

@@ -1,13 +1,14 @@
 //! The CSV `gyrofix replay` writes: one row per corrected gyro sentence, numbers with a fixed
 //! number of decimals written by hand (millions of rows: `format!` would be most of the cost).
 //! Both heading columns are rounded within [0, 360): a gyro's 359.9996 is `0.000`, not `360.000`.
-//! The last column is the name of the gyro behind the row (`gyro` when it was given none).
+//! Then the name of the gyro behind the row (`gyro` when it was given none), and last the lead:
+//! what the heading was carried forward by (`engine/lead.rs`), already in `corrected_heading`.
 
 use crate::engine::Corrected;
 
 /// The CSV header of `gyrofix replay`; the first five columns are an interface (docs/design.md §6).
 pub const CSV_HEADER: &str =
-    "time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error,gyro\n";
+    "time,gyro_heading,correction,corrected_heading,source,uncertainty,speed_error,gyro,lead\n";
 
 /// A gyro's name as the `gyro` column writes it: padded, so that it goes into a row as one
 /// fixed-size copy.
@@ -64,7 +65,7 @@ pub fn push_row(out: &mut Vec<u8>, time: &[u8], c: &Corrected, gyro: &str) {
 /// fixed-size copies where it can rather than a call to memcpy per piece.
 pub struct RowWriter {
     row: Row,
-    cells: [Cell; 5],
+    cells: [Cell; 6],
 }
 
 /// A column's last value (its bits) and its text.
@@ -77,9 +78,9 @@ struct Cell {
 
 /// Longest cell text that is remembered (longer ones are written every time).
 const CELL: usize = 16;
-/// Room a row needs after its timestamp: five numbers of at most 27 bytes, the source name,
+/// Room a row needs after its timestamp: six numbers of at most 27 bytes, the source name,
 /// the commas and the newline, and a cell's fixed-size copy past the end; then the gyro's name.
-const ROW_MAX: usize = 176 + NAME + 1;
+const ROW_MAX: usize = 204 + NAME + 1;
 /// The buffer a writer starts with; it grows only for a row that would not fit.
 const WRITER_BUF: usize = 1 << 17;
 
@@ -100,7 +101,7 @@ impl RowWriter {
         };
         RowWriter {
             row: Row::new(WRITER_BUF),
-            cells: [none; 5],
+            cells: [none; 6],
         }
     }
 
@@ -148,6 +149,8 @@ impl RowWriter {
         if c.source != crate::engine::Source::Backup {
             row.name(gyro);
         }
+        row.byte(b',');
+        row.cell(&mut cells[5], c.lead, |r, v| r.fixed_n::<3>(v));
         row.byte(b'\n');
     }
 }
@@ -464,6 +467,7 @@ mod tests {
                     source: Source::Gps,
                     uncertainty: vals[u],
                     speed_error: (!none).then_some(vals[sp]),
+                    lead: vals[(k + u) % 8],
                     gyro_kind: HeadingKind::Hdt,
                     gyro_talker: crate::sentence::Talker(*b"HE"),
                 };
@@ -496,6 +500,7 @@ mod tests {
             source: Source::Gps,
             uncertainty: 0.1,
             speed_error: None,
+            lead: 0.0,
             gyro_kind: crate::sentence::HeadingKind::Hdt,
             gyro_talker: crate::sentence::Talker(*b"HE"),
         };
@@ -508,7 +513,7 @@ mod tests {
     fn a_gyro_heading_of_359_999999_is_written_0_000() {
         assert_eq!(
             row_of(359.999999, 0.0),
-            "2014-08-01T00:00:00.183000Z,0.000,0.0000,0.0000,gps,0.100,,gyro\n"
+            "2014-08-01T00:00:00.183000Z,0.000,0.0000,0.0000,gps,0.100,,gyro,0.000\n"
         );
     }
 

@@ -232,6 +232,7 @@ mod tests {
             source,
             uncertainty: 0.1,
             speed_error: None,
+            lead: 0.0,
             gyro_kind: HeadingKind::Hdt,
             gyro_talker: Talker::HE,
         }
