@@ -408,6 +408,7 @@ fn assert_marks_inside(out: &Path) {
         "fig4_correction_vs_heading.svg",
         "fig6_correction_vs_time.svg",
         "cross_track_error.svg",
+        "timing.svg",
     ] {
         let svg = std::fs::read_to_string(out.join(f)).unwrap();
         bad.extend(marks_outside_their_axes(f, &svg));

@@ -189,6 +189,22 @@ impl Engine {
         self.pairing.fixed_lag.or(self.pairing.lag.estimate())
     }
 
+    /// The lag estimator's cross-correlation curve, `(lag s, r)` ([`LagEstimator::curve`]).
+    pub fn lag_curve(&self) -> Vec<(f64, f64)> {
+        self.pairing.lag.curve()
+    }
+
+    /// The lead's out-of-sample RMS error against the GPS at the true instant, degrees, with
+    /// the lead and without it (`lead.rs`), once it has scored enough records.
+    pub fn lead_scores(&self) -> Option<(f64, f64)> {
+        Some((self.lead.error_rms()?, self.lead.unled_rms()?))
+    }
+
+    /// Whether the corrected heading is carried forward now (`lead.rs`).
+    pub fn lead_on(&self) -> bool {
+        self.lead.applies(self.lag_behind_real_time_s())
+    }
+
     /// The source a gyro sentence at `t` would have, as far as the GPS's freshness goes: the
     /// last sentence's, except that a `gps` one is no longer true once the GPS has been absent
     /// for `gps_timeout` (the next would come from the estimator, or the model, or nothing).

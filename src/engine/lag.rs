@@ -78,6 +78,27 @@ impl LagEstimator {
         self.peak
     }
 
+    /// The cross-correlation at each candidate lag, `(lag s, r)`, as the sums stand (empty
+    /// before the ship has moved enough to tell): what the report draws.
+    pub fn curve(&self) -> Vec<(f64, f64)> {
+        if self.sxx < MIN_ENERGY {
+            return Vec::new();
+        }
+        let r = |sxy: f64, syy: f64| {
+            let d = (self.sxx * syy).sqrt();
+            if d > 0.0 {
+                sxy / d
+            } else {
+                0.0
+            }
+        };
+        self.lags
+            .iter()
+            .zip(self.sxy.iter().zip(&self.syy))
+            .map(|(&l, (&sxy, &syy))| (l as f64 * 1e-6, r(sxy, syy)))
+            .collect()
+    }
+
     /// Starts from a saved estimate until the data give their own.
     pub fn seed(&mut self, lag_s: f64) {
         self.estimate = Some(lag_s);

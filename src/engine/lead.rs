@@ -123,10 +123,32 @@ struct Fit {
     weight: f64,
     since_solve: u32,
     last_t: Option<Micros>,
-    /// Out-of-sample mean squares of the lead's error and of no lead's, and their weight.
+}
+
+/// Out-of-sample mean squares, against the GPS at the true instant, of the heading's error with
+/// the lead and without it, exponentially forgotten, and their weight.
+#[derive(Default)]
+struct Score {
+    last_t: Option<Micros>,
     mse_lead: f64,
     mse_none: f64,
-    eval_weight: f64,
+    weight: f64,
+}
+
+impl Score {
+    fn add(&mut self, t: Micros, led: f64, unled: f64) {
+        let dt = self.last_t.map_or(0.0, |l| (t - l).max(0) as f64 * 1e-6);
+        self.last_t = Some(t);
+        let w = self.weight * (-dt / MEMORY_S).exp();
+        self.weight = w + 1.0;
+        self.mse_lead = (self.mse_lead * w + led * led) / self.weight;
+        self.mse_none = (self.mse_none * w + unled * unled) / self.weight;
+    }
+
+    /// The lead's mean square error over no lead's, once there is enough to tell.
+    fn gain(&self) -> Option<f64> {
+        (self.weight >= EVAL_MIN && self.mse_none > 0.0).then(|| self.mse_lead / self.mse_none)
+    }
 }
 
 impl Fit {
@@ -140,9 +162,6 @@ impl Fit {
             weight: 0.0,
             since_solve: 0,
             last_t: None,
-            mse_lead: 0.0,
-            mse_none: 0.0,
-            eval_weight: 0.0,
         }
     }
 
@@ -156,13 +175,6 @@ impl Fit {
         let dt = self.last_t.map_or(0.0, |l| (t - l).max(0) as f64 * 1e-6);
         self.last_t = Some(t);
         let keep = (-dt / MEMORY_S).exp();
-        if self.trained {
-            let e = target - self.predict(x);
-            let w = self.eval_weight * keep;
-            self.eval_weight = w + 1.0;
-            self.mse_lead = (self.mse_lead * w + e * e) / self.eval_weight;
-            self.mse_none = (self.mse_none * w + target * target) / self.eval_weight;
-        }
         for i in 0..K {
             self.b[i] = self.b[i] * keep + x[i] * target;
             for j in 0..=i {
@@ -218,12 +230,6 @@ impl Fit {
         }
         w.iter().all(|v| v.is_finite()).then_some(w)
     }
-
-    /// The out-of-sample error of the lead over that of none, once there is enough to tell.
-    fn gain(&self) -> Option<f64> {
-        (self.trained && self.eval_weight >= EVAL_MIN && self.mse_none > 0.0)
-            .then(|| self.mse_lead / self.mse_none)
-    }
 }
 
 /// The lead's state for one gyro.
@@ -231,6 +237,7 @@ pub struct Lead {
     mode: LeadMode,
     grid: Grid,
     fit: Fit,
+    score: Score,
     /// The predictor at the newest grid point, degrees.
     offset: f64,
     /// `auto`: the lead is worth applying (the hysteresis's state).
@@ -254,6 +261,7 @@ impl Lead {
             mode,
             grid,
             fit: Fit::new(),
+            score: Score::default(),
             offset: 0.0,
             helps: false,
             bound,
@@ -268,9 +276,6 @@ impl Lead {
 
     /// A gyro sentence at `t`; `max_gap` is the longest silence interpolated across.
     pub fn gyro(&mut self, t: Micros, heading: f64, max_gap: Micros) {
-        if self.mode == LeadMode::Off {
-            return;
-        }
         let g = &mut self.grid;
         let (t0, h0, y0) = match g.last {
             Some((t0, _, _)) if t <= t0 => return,
@@ -308,6 +313,7 @@ impl Lead {
     fn grid_point(&mut self, k: i64) {
         let mut x = [0.0; K];
         if let LeadMode::Fixed(secs) = self.mode {
+            // The gyro's own view `secs` later is what a fixed lead predicts.
             let h = (secs * 1e6 / DT as f64).round() as i64;
             if h > 0 {
                 if let (true, Some(y)) = (self.grid.features(k - h, &mut x), self.grid.get(k)) {
@@ -327,9 +333,6 @@ impl Lead {
     /// latency), already in the gyro's frame: less the correction and the speed term, for a
     /// gyro `lag_s` behind real time. With `auto`, the sample the predictor learns from.
     pub fn gps(&mut self, t_true: Micros, heading: f64, lag_s: Option<f64>) {
-        if self.mode != LeadMode::Auto {
-            return;
-        }
         let mut x = [0.0; K];
         let (Some(y), true) = (
             self.grid.at(t_true),
@@ -337,43 +340,56 @@ impl Lead {
         ) else {
             return;
         };
-        self.fit
-            .add(t_true, &x, wrap180(heading - y), lag_s.unwrap_or(0.0));
-        if let Some(g) = self.fit.gain() {
-            self.helps = if self.helps {
-                g < GAIN_OFF
+        let target = wrap180(heading - y);
+        // Scored before it is learnt from: out of sample.
+        if self.fit.trained || self.mode == LeadMode::Off {
+            let predicted = if self.fit.trained {
+                self.fit.predict(&x).clamp(-self.bound, self.bound)
             } else {
-                g < GAIN_ON
+                0.0
             };
+            self.score.add(t_true, target - predicted, target);
+        }
+        if self.mode == LeadMode::Auto {
+            self.fit.add(t_true, &x, target, lag_s.unwrap_or(0.0));
+            if let Some(g) = self.score.gain() {
+                self.helps = if self.helps {
+                    g < GAIN_OFF
+                } else {
+                    g < GAIN_ON
+                };
+            }
         }
     }
 
     /// The lead to add to a corrected heading now, degrees, for a gyro `lag_s` behind real time
     /// (`None` while that is unknown).
     pub fn now(&self, lag_s: Option<f64>) -> f64 {
+        if self.applies(lag_s) {
+            self.offset
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether a lead is applied now (it may still be 0.000 on a dead-steady heading).
+    pub fn applies(&self, lag_s: Option<f64>) -> bool {
         match self.mode {
-            LeadMode::Off => 0.0,
-            LeadMode::Fixed(_) => self.offset,
-            LeadMode::Auto => {
-                let worth = lag_s.is_some_and(|l| l >= LEAD_MIN_S) && self.helps;
-                if worth {
-                    self.offset
-                } else {
-                    0.0
-                }
-            }
+            LeadMode::Off => false,
+            LeadMode::Fixed(_) => self.fit.trained,
+            LeadMode::Auto => lag_s.is_some_and(|l| l >= LEAD_MIN_S) && self.helps,
         }
     }
 
     /// Root mean square of the lead's out-of-sample error against the GPS (`auto`, once
     /// scored), degrees: the GPS's own noise included.
     pub fn error_rms(&self) -> Option<f64> {
-        self.fit.gain().map(|_| self.fit.mse_lead.sqrt())
+        self.score.gain().map(|_| self.score.mse_lead.sqrt())
     }
 
     /// The same for no lead at all.
     pub fn unled_rms(&self) -> Option<f64> {
-        self.fit.gain().map(|_| self.fit.mse_none.sqrt())
+        self.score.gain().map(|_| self.score.mse_none.sqrt())
     }
 
     pub fn mode(&self) -> LeadMode {

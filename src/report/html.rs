@@ -257,6 +257,8 @@ pub fn index(
         b.push_str("<h2>Cross-track velocity error</h2>");
         b.push_str(x);
     }
+    b.push_str("<h2>Timing: the lag, the GPS's latency and the lead</h2>");
+    b.push_str(&super::timing::figure(&c.timing));
     b.push_str("<h2>Daily fits (Table 2)</h2>");
     b.push_str(table);
     b.push_str("<p class=\"note\">Θm: correction at heading 0°; Θi: at 180°. cos form (Θm − Θi)·|cos(h/2)| + Θi, sin form (Θi − Θm)·|sin(h/2)| + Θm (Griffiths 1994, eq. 2). A parameter the day's headings do not constrain keeps the previous day's value, or without one the flat fit (Θm = Θi). The summary's real-time model is another fit: the engine's own, refitted as steps arrive over its window of recent steps, and used away from GPS only once the headings have constrained both parameters.</p>");

@@ -7,6 +7,7 @@
 //! - [`timeline`]: correction against time (GPS step means, the engine's correction coloured by
 //!   its source) over the gyro heading (Fig. 6), and the cross-track velocity error the raw gyro
 //!   would have made, speed × sin(correction), when speed is logged (VTG/RMC);
+//! - [`timing`]: the lag's cross-correlation curve, the GPS's latency and the lead's effect;
 //! - [`html`]: the daily Θm/Θi table (Table 2) and the page.
 //!
 //! One streaming pass of the engine over the logs feeds [`Collected`]: per-bucket aggregates of
@@ -23,6 +24,7 @@ pub mod html;
 pub mod series;
 pub mod svg;
 pub mod timeline;
+pub mod timing;
 
 use crate::config::Config;
 use crate::engine::{Engine, Fleet, FleetParams, Source, StepRecord};
@@ -92,6 +94,8 @@ pub struct Collected {
     /// when `final_model` is None.
     pub last_engine_fit: Option<crate::engine::FitRecord>,
     pub lag_s: f64,
+    /// The primary pair's timing at the end.
+    pub timing: timing::Timing,
 }
 
 impl Collected {
@@ -230,6 +234,7 @@ pub fn collect_logs(
     c.final_model = engine.usable_model();
     c.last_engine_fit = engine.fits().last().cloned();
     c.lag_s = engine.lag_s();
+    c.timing = timing::Timing::of(engine);
     c.counts = counts;
     Ok(c)
 }
@@ -293,6 +298,7 @@ pub fn build_logs(
     if let Some(x) = &xtrack {
         write("cross_track_error.svg", x)?;
     }
+    write("timing.svg", &timing::figure(&c.timing))?;
     write(
         "table2_daily_fits.html",
         &html::standalone("Daily fits (Table 2)", &table),
