@@ -28,10 +28,26 @@ pub struct DemoArgs {
     pub warmup_hours: f64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The simulated gyro's first-order lag, seconds. At the simulator's 0.8 s, wave yaw makes
-    /// a ±0.5° gyro error that no correction can remove.
-    #[arg(long, default_value_t = 0.0)]
+    /// The simulated gyro's first-order response (lag) time constant, seconds. At the
+    /// simulator's 0.8 s, wave yaw makes a ±0.5° gyro error that no correction can remove.
+    #[arg(
+        long = "gyro-response",
+        visible_alias = "gyro-lag",
+        default_value_t = 0.0,
+        value_name = "SECS"
+    )]
     pub gyro_lag: f64,
+    /// The simulated gyro's pure delay, seconds (0 to 5): each sentence carries the (lagged)
+    /// heading of SECS before it is sent.
+    #[arg(long, default_value_t = 0.0, value_name = "SECS")]
+    pub gyro_delay: f64,
+    /// How slowly the simulated gyro's heading-dependent error settles after a course change,
+    /// a time constant (e.g. `10min`; 0s: at once), as a real gyro's takes minutes after a turn.
+    #[arg(long, default_value = "0s", value_name = "DURATION", value_parser = super::simulate::parse_settle)]
+    pub gyro_settle: f64,
+    /// Latency of the simulated GPS attitude records, seconds (0 to 5).
+    #[arg(long, default_value_t = 0.2, value_name = "SECS")]
+    pub attitude_latency: f64,
     /// No damaged lines, wild headings or stray flags.
     #[arg(long)]
     pub no_faults: bool,
@@ -71,6 +87,9 @@ impl DemoArgs {
             warmup_hours: self.warmup_hours,
             seed: self.seed,
             gyro_lag_s: self.gyro_lag,
+            gyro_delay_s: self.gyro_delay,
+            gyro_settle_s: self.gyro_settle,
+            attitude_latency_s: self.attitude_latency,
             faults: !self.no_faults,
             start: if self.live {
                 // Whole seconds, so the stamps look like a ship's.
@@ -353,6 +372,17 @@ pub fn run(args: &DemoArgs) -> Result<(), String> {
             ""
         }
     );
+    if plan.gyro_delay_s > 0.0 || plan.gyro_settle_s > 0.0 {
+        say!(
+            "  simulated gyro delay {} s; its heading-dependent error settles after turns {}",
+            plan.gyro_delay_s,
+            if plan.gyro_settle_s > 0.0 {
+                format!("with a {} s time constant", plan.gyro_settle_s)
+            } else {
+                "at once".to_string()
+            }
+        );
+    }
 
     let mut warm_state = None;
     let mut notes = Vec::new();
@@ -532,6 +562,55 @@ fn write_report(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: DemoArgs,
+    }
+
+    #[test]
+    fn the_gyro_response_flags_reach_the_plan_and_the_defaults_are_the_demo_s() {
+        assert_eq!(Cli::parse_from(["gyrofix"]).args.plan(), Plan::default());
+        let p = Cli::parse_from([
+            "gyrofix",
+            "--gyro-lag",
+            "0.8",
+            "--gyro-delay",
+            "0.4",
+            "--gyro-settle",
+            "10min",
+            "--attitude-latency",
+            "0.3",
+        ])
+        .args
+        .plan();
+        let want = (0.8, 0.4, 600.0, 0.3);
+        assert_eq!(
+            (
+                p.gyro_lag_s,
+                p.gyro_delay_s,
+                p.gyro_settle_s,
+                p.attitude_latency_s
+            ),
+            want
+        );
+        // The survey and the warm-up day simulate the same gyro and receiver.
+        for s in [p.survey(), p.warmup()] {
+            assert_eq!(
+                (
+                    s.gyro_lag_s,
+                    s.gyro_delay_s,
+                    s.gyro_settle_s,
+                    s.attitude_latency_s
+                ),
+                want
+            );
+        }
+        let r = Cli::parse_from(["gyrofix", "--gyro-response", "0.5"]).args;
+        assert_eq!(r.plan().gyro_lag_s, 0.5);
+    }
 
     fn scratch(name: &str) -> PathBuf {
         let d =

@@ -57,6 +57,30 @@ pub struct SimulateArgs {
     /// The primary gyro sends nothing for HOURS from START_H hours into the run.
     #[arg(long, value_name = "START_H,HOURS", value_parser = parse_gyro_fail)]
     pub gyro_fail: Option<(f64, f64)>,
+    /// Time constant of the gyro's first-order response, seconds: how far its heading trails a
+    /// turn (rate × SECS) and how much of the wave yaw it smooths away. 0: it follows at once.
+    #[arg(long, default_value_t = 0.8, value_name = "SECS")]
+    pub gyro_response: f64,
+    /// The gyro's pure delay, seconds (0 to 5): each sentence carries the (lagged) heading of
+    /// SECS before it is sent, as a gyro's filtering and output buffering hold it back.
+    #[arg(long, default_value_t = 0.0, value_name = "SECS")]
+    pub gyro_delay: f64,
+    /// How slowly the gyro's heading-dependent error settles after a course change, a time
+    /// constant (e.g. `10min`): a real gyro's error takes minutes to reach its new value after a
+    /// turn. 0s: at once.
+    #[arg(long, default_value = "0s", value_name = "DURATION", value_parser = parse_settle)]
+    pub gyro_settle: f64,
+    /// Latency of the GPS attitude records, seconds (0 to 5): each describes the ship SECS
+    /// before it arrives.
+    #[arg(long, default_value_t = 0.2, value_name = "SECS")]
+    pub attitude_latency: f64,
+}
+
+/// A settling time constant (`10min`, `600s`, `0s`), in seconds.
+pub(crate) fn parse_settle(s: &str) -> Result<f64, String> {
+    humantime::parse_duration(s.trim())
+        .map(|d| d.as_secs_f64())
+        .map_err(|e| format!("{s:?} is not a duration like 10min or 600s ({e})"))
 }
 
 /// `START_H,HOURS`, e.g. `1,0.5`.
@@ -86,6 +110,10 @@ impl SimulateArgs {
             gyros: self.gyros,
             receivers: self.receivers,
             gyro_fail: self.gyro_fail,
+            gyro_lag_s: self.gyro_response,
+            gyro_delay_s: self.gyro_delay,
+            gyro_settle_s: self.gyro_settle,
+            attitude_latency_s: self.attitude_latency,
             ..SimConfig::default()
         }
     }
@@ -275,6 +303,41 @@ mod tests {
     }
 
     #[test]
+    fn parses_the_gyro_response_flags() {
+        let c = Cli::parse_from([
+            "gyrofix",
+            "--out",
+            "o",
+            "--gyro-response",
+            "0.5",
+            "--gyro-delay",
+            "0.4",
+            "--gyro-settle",
+            "10min",
+            "--attitude-latency",
+            "0.35",
+        ]);
+        let cfg = c.args.config();
+        assert_eq!(
+            (
+                cfg.gyro_lag_s,
+                cfg.gyro_delay_s,
+                cfg.gyro_settle_s,
+                cfg.attitude_latency_s
+            ),
+            (0.5, 0.4, 600.0, 0.35)
+        );
+        assert_eq!(parse_settle("1h 30min"), Ok(5400.0));
+        assert!(parse_settle("10").unwrap_err().contains("10min"));
+        // Out of range: parsed, and the configuration says what is wrong.
+        let far = Cli::parse_from(["gyrofix", "--out", "o", "--gyro-delay", "6"]);
+        assert_eq!(
+            write_run(far.args.config(), Path::new("/nonexistent/never")).unwrap_err(),
+            "gyro_delay_s must be in [0, 5], not 6"
+        );
+    }
+
+    #[test]
     fn writes_logs_and_truth() {
         let dir = std::env::temp_dir().join(format!("gyrofix-sim-{}", std::process::id()));
         let args = SimulateArgs {
@@ -289,6 +352,10 @@ mod tests {
             gyros: 1,
             receivers: 1,
             gyro_fail: None,
+            gyro_response: 0.8,
+            gyro_delay: 0.0,
+            gyro_settle: 0.0,
+            attitude_latency: 0.2,
         };
         run(&args).unwrap();
         let gyro = std::fs::read_to_string(dir.join("gyro.log")).unwrap();

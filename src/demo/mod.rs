@@ -57,6 +57,13 @@ pub struct Plan {
     /// The gyro's first-order lag, seconds. The simulator's default 0.8 s turns wave yaw into a
     /// ±0.5° gyro error no correction can remove; the demo's figures use 0.
     pub gyro_lag_s: f64,
+    /// The gyro's pure delay, seconds (the simulator's `gyro_delay_s`; default 0).
+    pub gyro_delay_s: f64,
+    /// Time constant with which the gyro's heading-dependent error settles after a turn,
+    /// seconds (the simulator's `gyro_settle_s`; default 0, at once).
+    pub gyro_settle_s: f64,
+    /// Latency of the attitude records, seconds (the simulator's default 0.2).
+    pub attitude_latency_s: f64,
     /// Damaged lines, wild headings, stray flags (the simulator's faults).
     pub faults: bool,
     /// Start of the survey (UTC). The paper's day 334 by default.
@@ -78,6 +85,9 @@ impl Default for Plan {
             warmup_hours: 24.0,
             seed: 1,
             gyro_lag_s: 0.0,
+            gyro_delay_s: 0.0,
+            gyro_settle_s: 0.0,
+            attitude_latency_s: SimConfig::default().attitude_latency_s,
             faults: true,
             start: PAPER_DAY_334,
             gyros: 1,
@@ -97,6 +107,9 @@ impl Plan {
             start: self.start,
             faults: self.faults,
             gyro_lag_s: self.gyro_lag_s,
+            gyro_delay_s: self.gyro_delay_s,
+            gyro_settle_s: self.gyro_settle_s,
+            attitude_latency_s: self.attitude_latency_s,
             gyros: self.gyros,
             receivers: self.receivers,
             gyro_fail: self.gyro_fail,
@@ -123,6 +136,9 @@ impl Plan {
             start: self.start - (self.warmup_hours * 3600.0 * 1e6).round() as Micros,
             faults: self.faults,
             gyro_lag_s: self.gyro_lag_s,
+            gyro_delay_s: self.gyro_delay_s,
+            gyro_settle_s: self.gyro_settle_s,
+            attitude_latency_s: self.attitude_latency_s,
             // The same instruments, all healthy: the failure is the survey's event.
             gyros: self.gyros,
             receivers: self.receivers,

@@ -131,6 +131,13 @@ pub struct SimConfig {
     pub faults: bool,
     /// Time constant of the gyro's first-order response, seconds (default 0.8).
     pub gyro_lag_s: f64,
+    /// The gyro's pure delay, seconds (default 0): its reading at t is the first-order-lagged
+    /// heading of t − delay (a gyro's filtering and its serial output's buffering).
+    pub gyro_delay_s: f64,
+    /// Time constant with which the heading-dependent error settles after a course change,
+    /// seconds (default 0: at once). The curve term relaxes towards `curve(gyro heading)`, as a
+    /// real gyro's error takes minutes to reach its new value after a turn.
+    pub gyro_settle_s: f64,
     /// Latency of the attitude records, seconds (default 0.2).
     pub attitude_latency_s: f64,
     /// Largest turn rate of a manoeuvre, degrees per second (default 1.0); turns use 70–100 % of it.
@@ -164,6 +171,8 @@ impl Default for SimConfig {
             start: PAPER_DAY_334,
             faults: true,
             gyro_lag_s: 0.8,
+            gyro_delay_s: 0.0,
+            gyro_settle_s: 0.0,
             attitude_latency_s: 0.2,
             max_turn_rate: 1.0,
             gyro_resolution: 0.1,
@@ -197,6 +206,19 @@ impl SimConfig {
             return Err(format!(
                 "gyro_lag_s must be in [0, 10], not {}",
                 self.gyro_lag_s
+            ));
+        }
+        // The ship answers a few seconds back from the newest time asked (`Ship::state`).
+        if !(self.gyro_delay_s.is_finite() && (0.0..=5.0).contains(&self.gyro_delay_s)) {
+            return Err(format!(
+                "gyro_delay_s must be in [0, 5], not {}",
+                self.gyro_delay_s
+            ));
+        }
+        if !(self.gyro_settle_s.is_finite() && (0.0..=86_400.0).contains(&self.gyro_settle_s)) {
+            return Err(format!(
+                "gyro_settle_s must be in [0, 86400] (a day), not {}",
+                self.gyro_settle_s
             ));
         }
         if !(self.attitude_latency_s.is_finite() && (0.0..=5.0).contains(&self.attitude_latency_s))

@@ -1,5 +1,9 @@
-//! The gyrocompass: true heading, lagged by its first-order response, minus its error, quantised
-//! to 0.1° inside and printed with two decimals as `$HEHDT,ddd.dd,T*hh`.
+//! The gyrocompass: true heading, delayed, lagged by its first-order response, minus its error,
+//! quantised to 0.1° inside and printed with two decimals as `$HEHDT,ddd.dd,T*hh`.
+//!
+//! The response (`SimConfig`): a pure delay `gyro_delay_s` (default 0) and a first-order lag
+//! `gyro_lag_s` (default 0.8 s): the reading at t is the lagged heading of t − delay, the lag
+//! solved exactly for a heading that changes linearly between readings.
 //!
 //! The error is written as the correction a-ghdg = true − gyro (the sign of the paper's Table 2
 //! and of the engine):
@@ -9,6 +13,10 @@
 //! - `curve`: the paper's eq. 2 with Table 2's parameters: day 334, cosine form, Θm −1.11°,
 //!   Θi −2.89° (cusp at 180°); after the power failure (the `powerfail` scenario), day 335, sine
 //!   form, Θm −2.77°, Θi −1.34° (cusp at 0°). Evaluated at the gyro's own (lagged) heading.
+//!   With `gyro_settle_s` > 0 the term settles after a course change instead of following the
+//!   heading at once: it relaxes towards `curve(gyro heading)` with that time constant, solved
+//!   exactly for the target held over each reading's interval (0.2 s at 5 Hz); it starts (and
+//!   restarts after the power cut) at its settled value.
 //! - `latitude`: `−k·(sec L − sec 67°05′)`, zero at day 334's noon latitude, with k set so that
 //!   52°S → 61°S moves the correction by −1.5° as in the paper's Fig. 3 (Drake Passage).
 //! - `drift`: three slow sinusoids (periods of about 1, 2 and 4 days, amplitudes 0.05–0.12°,
@@ -206,10 +214,15 @@ pub(crate) struct Gyro {
     period: f64,
     k: u64,
     lag_s: f64,
+    /// The pure delay, microseconds: the heading read at t is the ship's of t − delay.
+    delay: Micros,
+    /// Settling time constant of the curve term, seconds (0: at once).
+    settle_s: f64,
     /// Quantisation step in hundredths of a degree (10 = 0.1°).
     step: i64,
-    /// (time, true heading, lag error) at the last reading, reset after a power cut.
-    last: Option<(Micros, f64, f64)>,
+    /// (time, delayed true heading, lag error, curve term) at the last reading, reset after a
+    /// power cut.
+    last: Option<(Micros, f64, f64, f64)>,
     jitter: f64,
     /// When it sends nothing: the power cut, and (the primary only) its failure.
     silent: [Option<(Micros, Micros)>; 2],
@@ -238,6 +251,8 @@ impl Gyro {
             period: 1e6 / cfg.gyro_hz,
             k: 0,
             lag_s: cfg.gyro_lag_s,
+            delay: (cfg.gyro_delay_s * 1e6).round() as Micros,
+            settle_s: cfg.gyro_settle_s,
             step: ((cfg.gyro_resolution * 100.0).round() as i64).max(1),
             last: None,
             jitter,
@@ -278,13 +293,20 @@ impl Gyro {
         self.k += 1;
     }
 
-    /// The reading at `t` of a ship whose true heading is `heading` at `latitude`.
-    pub fn read(&mut self, t: Micros, heading: f64, latitude: f64) -> Reading {
+    /// The reading at `t` of a ship at `latitude` whose true heading at time u is
+    /// `heading_at(u)`: the gyro asks for it at `t − delay` only.
+    pub fn read(
+        &mut self,
+        t: Micros,
+        mut heading_at: impl FnMut(Micros) -> f64,
+        latitude: f64,
+    ) -> Reading {
+        let heading = heading_at(t - self.delay);
+        let dt = self.last.map(|(t0, ..)| (t - t0) as f64 / 1e6);
         // First-order lag, solved exactly for a heading that changes linearly between readings:
         // e' = −e/τ − ḣ, with e = lagged − true.
-        let err = match self.last {
-            Some((t0, h0, e0)) if self.lag_s > 0.0 => {
-                let dt = (t - t0) as f64 / 1e6;
+        let err = match (self.last, dt) {
+            (Some((_, h0, e0, _)), Some(dt)) if self.lag_s > 0.0 => {
                 let hdot = wrap180(heading - h0) / dt.max(1e-6);
                 let a = (-dt / self.lag_s).exp();
                 e0 * a - self.lag_s * hdot * (1.0 - a)
@@ -292,14 +314,22 @@ impl Gyro {
             _ => 0.0,
         };
         // Jitter: exact AR(1) step of the Gauss–Markov process.
-        if let Some((t0, _, _)) = self.last {
-            let dt = (t - t0) as f64 / 1e6;
+        if let Some(dt) = dt {
             let a = (-dt / JITTER_TAU_S).exp();
             self.jitter = self.jitter * a + JITTER_SD * (1.0 - a * a).sqrt() * self.rng.normal();
         }
-        self.last = Some((t, heading, err));
         let lagged = wrap360(heading + err);
-        let gyro = wrap360(lagged - self.model.correction(t, lagged, latitude) - self.jitter);
+        // The curve term: at once, or relaxing towards its value at the gyro's heading.
+        let target = self.model.curve(t).at(lagged);
+        let curve = match (self.last, dt) {
+            (Some((.., c0)), Some(dt)) if self.settle_s > 0.0 => {
+                target + (c0 - target) * (-dt / self.settle_s).exp()
+            }
+            _ => target,
+        };
+        self.last = Some((t, heading, err, curve));
+        let correction = curve + self.model.offset(t, latitude);
+        let gyro = wrap360(lagged - correction - self.jitter);
         let q = ((gyro * 100.0 / self.step as f64).round() as i64 * self.step).rem_euclid(36_000);
         Reading {
             printed: q as f64 / 100.0,
@@ -398,12 +428,98 @@ mod tests {
         for k in 0..100 {
             let t = cfg.start + k * 200_000;
             let h = wrap360(10.0 + k as f64 * 0.2);
-            let r = g.read(t, h, -LATITUDE_REF);
+            let r = g.read(t, |_| h, -LATITUDE_REF);
             let c = g.model.correction(t, wrap360(h - 0.8), -LATITUDE_REF);
             last = wrap180(h - r.printed) - c;
         }
         // Quantisation 0.1° and jitter 0.02°: within 0.1°.
         assert!((last - 0.8).abs() < 0.1, "{last}");
+    }
+
+    /// The gyro's correction less its offset terms: the curve term plus jitter and quantisation.
+    fn curve_seen(g: &Gyro, t: Micros, h: f64, r: &Reading) -> f64 {
+        wrap180(h - r.printed) - g.model.offset(t, -LATITUDE_REF)
+    }
+
+    #[test]
+    fn a_step_in_heading_shows_up_exactly_the_delay_later() {
+        let cfg = SimConfig {
+            gyro_lag_s: 0.0,
+            gyro_delay_s: 0.4,
+            gyro_resolution: 0.01,
+            ..SimConfig::default()
+        };
+        let mut g = Gyro::new(&cfg);
+        // The ship turns from 10° to 50° at once at `step`.
+        let step = cfg.start + 60_000_000;
+        let ship = |u: Micros| if u < step { 10.0 } else { 50.0 };
+        let delay = 400_000;
+        let mut times: Vec<Micros> = (0..600).map(|k| cfg.start + k * 200_000).collect();
+        times.extend([step + delay - 1, step + delay, step + delay + 1]);
+        times.sort();
+        for t in times {
+            let mut asked = Vec::new();
+            let r = g.read(
+                t,
+                |u| {
+                    asked.push(u);
+                    ship(u)
+                },
+                -LATITUDE_REF,
+            );
+            assert_eq!(asked, [t - delay]);
+            // Uncorrected by the curve, the reading is the heading of 0.4 s before, within the
+            // curve's 1.11°–2.89° and the jitter.
+            let seen = wrap180(r.printed + g.model.correction(t, r.printed, -LATITUDE_REF));
+            let expect = if t < step + delay { 10.0 } else { 50.0 };
+            assert!(
+                (seen - expect).abs() < 0.2,
+                "{t}: {seen}, expected {expect}"
+            );
+        }
+    }
+
+    #[test]
+    fn after_a_turn_the_curve_term_settles_63_percent_in_one_time_constant() {
+        let tau = 600.0;
+        for settle in [0.0, tau] {
+            let cfg = SimConfig {
+                gyro_lag_s: 0.0,
+                gyro_settle_s: settle,
+                gyro_resolution: 0.01,
+                ..SimConfig::default()
+            };
+            let mut g = Gyro::new(&cfg);
+            // An hour at 000° (settled at Θm −1.11°), then 180° (Θi −2.89°) for 52 min, 1 Hz.
+            let turn = cfg.start + 3_600_000_000;
+            let at = |t: Micros| if t < turn { 0.0 } else { 180.0 };
+            let mut seen = Vec::new();
+            for k in 0..(3600 + 3100) {
+                let t = cfg.start + k * 1_000_000;
+                let r = g.read(t, |_| at(t), -LATITUDE_REF);
+                seen.push((t, curve_seen(&g, t, at(t), &r)));
+            }
+            let curve_at = |secs: f64| {
+                let t = turn + (secs * 1e6) as Micros;
+                seen.iter().find(|s| s.0 >= t).unwrap().1
+            };
+            // Jitter 0.02° (one sigma) and the 0.01° step: within 0.08°.
+            assert!((curve_at(-1.0) + 1.11).abs() < 0.08, "{}", curve_at(-1.0));
+            let change = -2.89 - -1.11;
+            if settle == 0.0 {
+                assert!((curve_at(0.0) + 2.89).abs() < 0.08, "{}", curve_at(0.0));
+            } else {
+                // 1 − 1/e of the change after τ, 1 − e^−1/60 after 10 s, 1 − e^−5 after 5τ.
+                let frac = |secs: f64| (curve_at(secs) + 1.11) / change;
+                assert!((frac(tau) - 0.632).abs() < 0.05, "{}", frac(tau));
+                assert!(frac(10.0).abs() < 0.06, "{}", frac(10.0));
+                assert!(
+                    (frac(5.0 * tau) - 0.993).abs() < 0.05,
+                    "{}",
+                    frac(5.0 * tau)
+                );
+            }
+        }
     }
 
     #[test]
@@ -412,7 +528,7 @@ mod tests {
         let mut g = Gyro::new(&cfg);
         for k in 0..2000 {
             let t = cfg.start + k * 200_000;
-            let r = g.read(t, wrap360(k as f64 * 0.1793), -67.0);
+            let r = g.read(t, |_| wrap360(k as f64 * 0.1793), -67.0);
             assert_eq!(r.hundredths % 10, 0);
             assert!((0..36_000).contains(&r.hundredths));
             let line = hdt_line(&r);

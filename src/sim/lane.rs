@@ -72,7 +72,16 @@ impl Lane {
         let gyro = self.gyro.as_mut()?;
         gyro.advance();
         let s = self.ship.state(secs);
-        let r = gyro.read(t, s.heading, s.latitude);
+        // With a delay the gyro asks for an earlier heading (closed form, a few seconds back).
+        let (ship, start) = (&mut self.ship, self.start);
+        let heading_at = |u: Micros| {
+            if u == t {
+                s.heading
+            } else {
+                ship.heading((u - start) as f64 / 1e6)
+            }
+        };
+        let r = gyro.read(t, heading_at, s.latitude);
         // Asks every receiver's coverage, so that each moves on as it did with one receiver.
         let mut gps_available = false;
         for o in self.coverage.iter_mut() {

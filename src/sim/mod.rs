@@ -18,7 +18,8 @@
 //! - `lane`: a gyro and a receiver on their copy of the ship, merged in time order;
 //! - [`ship`]: legs and eased turns, autopilot wander, wave yaw, speed, position;
 //! - [`gyro`]: the paper's heading-dependent error (Table 2), drift with latitude (Fig. 3) and time
-//!   (Fig. 2), diurnal term, first-order lag, 0.1° quantisation, the power cut; the second gyro;
+//!   (Fig. 2), diurnal term, pure delay and first-order lag, the error's settling after turns,
+//!   0.1° quantisation, the power cut; the second gyro;
 //! - [`gps`]: the attitude receiver (0.05° noise, latency, three formats, GGA and VTG), and the
 //!   second one's +0.84° antenna offset;
 //! - [`outages`]: its coverage at 68°S (29 gaps over a minute a day, 6 over ten, 43 % good
@@ -233,6 +234,14 @@ mod tests {
             },
             SimConfig {
                 start: 0,
+                ..SimConfig::default()
+            },
+            SimConfig {
+                gyro_delay_s: -0.1,
+                ..SimConfig::default()
+            },
+            SimConfig {
+                gyro_settle_s: f64::NAN,
                 ..SimConfig::default()
             },
         ] {

@@ -461,6 +461,13 @@ impl Ship {
         }
     }
 
+    /// The true heading (wave yaw included) at `t` seconds since the start, as in
+    /// [`Ship::state`], without moving the position on: for a gyro's delayed reading.
+    pub fn heading(&mut self, t: f64) -> f64 {
+        let (course, _, _) = self.motion(t);
+        wrap360(course + self.yaw.at(t))
+    }
+
     /// Largest |d heading/dt| the ship can show, degrees per second: the manoeuvring limit plus
     /// the largest rates of the autopilot wander and of the wave yaw.
     pub fn heading_rate_bound(&self) -> f64 {
