@@ -1,4 +1,5 @@
-//! UTC timestamps as integer microseconds since the Unix epoch, and the log's ISO 8601 form.
+//! UTC timestamps as integer microseconds since the Unix epoch, the log's ISO 8601 form, and
+//! GPS time (UTC plus the leap seconds, [`gps_utc_offset`]).
 //!
 //! The raw-log format (`2014-08-01T00:00:00.183000Z $HEHDT,...`) is parsed on the replay hot path,
 //! millions of times a second, so the fixed layout is parsed by hand here, and first. Other
@@ -28,6 +29,54 @@ pub fn secs(s: f64) -> Micros {
 /// Microseconds to seconds.
 pub fn to_secs(t: Micros) -> f64 {
     t as f64 * 1e-6
+}
+
+/// Unix time of the GPS epoch, 1980-01-06T00:00:00Z, seconds.
+pub const GPS_EPOCH_UNIX_S: i64 = 315_964_800;
+/// Seconds in a GPS week.
+pub const SECONDS_PER_WEEK: i64 = 604_800;
+
+/// GPS − UTC in seconds at `t`: the leap seconds inserted since the GPS epoch (1980-01-06), 18
+/// since 2017-01-01. GPS time has none of its own, so a GPS time of week (Ashtech `$PASHR,ATT`)
+/// runs ahead of UTC by this much.
+///
+/// The table is IERS Bulletin C's (the announcements of each leap second, TAI − UTC from
+/// 19 s in 1980 to 37 s since 2017-01-01; GPS − UTC is TAI − UTC − 19 s). IERS announces a
+/// leap second about six months ahead, in Bulletin C: a new one needs a new entry here, or
+/// GPS times of week after it read one second off (and every latency from them with it).
+pub fn gps_utc_offset(t: Micros) -> i64 {
+    // (Unix time at which the offset took effect, offset)
+    const LEAPS: [(i64, i64); 18] = [
+        (362_793_600, 1),
+        (394_329_600, 2),
+        (425_865_600, 3),
+        (489_024_000, 4),
+        (567_993_600, 5),
+        (631_152_000, 6),
+        (662_688_000, 7),
+        (709_948_800, 8),
+        (741_484_800, 9),
+        (773_020_800, 10),
+        (820_454_400, 11),
+        (867_715_200, 12),
+        (915_148_800, 13),
+        (1_136_073_600, 14),
+        (1_230_768_000, 15),
+        (1_341_100_800, 16),
+        (1_435_708_800, 17),
+        (1_483_228_800, 18),
+    ];
+    let s = t.div_euclid(MICROS_PER_SEC);
+    LEAPS
+        .iter()
+        .rev()
+        .find(|(at, _)| s >= *at)
+        .map_or(0, |l| l.1)
+}
+
+/// GPS time at UTC `t`, microseconds since the GPS epoch (leap seconds added).
+pub fn gps_micros(t: Micros) -> i64 {
+    t + (gps_utc_offset(t) - GPS_EPOCH_UNIX_S) * MICROS_PER_SEC
 }
 
 /// Days since the epoch for a proleptic Gregorian date (H. Hinnant's `days_from_civil`).
@@ -388,6 +437,31 @@ mod tests {
         ] {
             assert_eq!(parse_iso(s), None, "{:?}", String::from_utf8_lossy(s));
         }
+    }
+
+    #[test]
+    fn leap_seconds_follow_bulletin_c() {
+        // Bulletin C: 2016-12-31T23:59:60Z was the last; GPS − UTC went from 17 to 18 s.
+        let new_year_2017 = days_from_civil(2017, 1, 1) * MICROS_PER_DAY;
+        assert_eq!(gps_utc_offset(new_year_2017 - 1), 17);
+        assert_eq!(gps_utc_offset(new_year_2017), 18);
+        assert_eq!(
+            gps_utc_offset(days_from_civil(2026, 12, 21) * MICROS_PER_DAY),
+            18
+        );
+        // 1 s first on 1981-07-01, none before.
+        assert_eq!(
+            gps_utc_offset(days_from_civil(1981, 6, 30) * MICROS_PER_DAY),
+            0
+        );
+        assert_eq!(
+            gps_utc_offset(days_from_civil(1981, 7, 1) * MICROS_PER_DAY),
+            1
+        );
+        // The GPS epoch is GPS time 0, and a week later the week's first second again.
+        let epoch = GPS_EPOCH_UNIX_S * MICROS_PER_SEC;
+        assert_eq!(gps_micros(epoch), 0);
+        assert_eq!(epoch, days_from_civil(1980, 1, 6) * MICROS_PER_DAY);
     }
 
     #[test]

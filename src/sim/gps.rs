@@ -18,7 +18,7 @@ use super::rng::{Rng, Stream};
 use super::ship::ShipState;
 use super::{AttitudeKind, SimConfig};
 use crate::angle::wrap360;
-use crate::time::{Micros, MICROS_PER_SEC};
+use crate::time::{gps_utc_offset, Micros, MICROS_PER_SEC};
 
 /// One sigma of the attitude heading, degrees (the paper's 3DF: 1 mrad).
 pub const HEADING_NOISE: f64 = 0.05;
@@ -27,37 +27,6 @@ pub const HEADING_NOISE: f64 = 0.05;
 pub const SECOND_ANTENNA_OFFSET: f64 = 0.84;
 /// Time one character takes on a 19200-baud line (10 bits), microseconds.
 const CHAR_US: Micros = 521;
-
-/// GPS − UTC in seconds at `t`: the leap seconds since 1980-01-06.
-pub fn gps_utc_offset(t: Micros) -> i64 {
-    // (Unix time at which the offset took effect, offset)
-    const LEAPS: [(i64, i64); 18] = [
-        (362_793_600, 1),
-        (394_329_600, 2),
-        (425_865_600, 3),
-        (489_024_000, 4),
-        (567_993_600, 5),
-        (631_152_000, 6),
-        (662_688_000, 7),
-        (709_948_800, 8),
-        (741_484_800, 9),
-        (773_020_800, 10),
-        (820_454_400, 11),
-        (867_715_200, 12),
-        (915_148_800, 13),
-        (1_136_073_600, 14),
-        (1_230_768_000, 15),
-        (1_341_100_800, 16),
-        (1_435_708_800, 17),
-        (1_483_228_800, 18),
-    ];
-    let s = t.div_euclid(MICROS_PER_SEC);
-    LEAPS
-        .iter()
-        .rev()
-        .find(|(at, _)| s >= *at)
-        .map_or(0, |l| l.1)
-}
 
 /// GPS seconds of the week at UTC `t` (microseconds), as Ashtech prints it.
 pub fn gps_time_of_week(t: Micros) -> f64 {
