@@ -11,8 +11,10 @@
 //!        |         |   | |   | |   |       |     |    |    |    |
 //! $--PAT,hhmmss.ss,lat,N,lon,W,alt,heading,pitch,roll,mrms,brms,flag*hh
 //! ```
-//! - `tow`: GPS seconds of the week, not UTC, so gyrofix times these records by arrival and does
-//!   not read it. PAT's time and position are not read either.
+//! - `tow`: GPS seconds of the week (GPS time: UTC plus the leap seconds), and PAT's `hhmmss.ss`
+//!   (UTC): the record's time tag, read for the receiver's latency only (`engine/latency.rs`);
+//!   gyrofix times the records by arrival. An empty or unreadable tag is `None`, not a reason
+//!   to reject the record. PAT's position is not read.
 //! - heading, pitch, roll: degrees. Pitch or roll is empty on two-antenna units.
 //! - mrms: carrier-phase measurement RMS error, metres; brms: baseline length RMS error, metres.
 //!   UHDAS accepts mrms ≤ 0.015 and brms ≤ 0.2: that screening is the engine's, not the parser's.
@@ -24,8 +26,15 @@
 //!
 //! Numbers carry `+` signs and leading zeros (`+04.22`, `-000.56`).
 
-use super::field::{heading_field, opt_f64, u8_field, Cursor, Fields};
-use super::{AshtechAttitude, AshtechKind, Reject};
+use super::field::{heading_field, opt_f64, u8_field, utc_tag, Cursor, Fields};
+use super::{AshtechAttitude, AshtechKind, Reject, TimeTag};
+
+/// The GPS time of week of a `tow` field, `None` unless it is a number in [0, 604 800] (one
+/// past the week's last second, as a unit may round it).
+fn tow_tag(tow: Option<f64>) -> Option<TimeTag> {
+    tow.filter(|t| (0.0..=604_800.0).contains(t))
+        .map(TimeTag::GpsTow)
+}
 
 /// Parses the data part of a `$PASHR,ATT|3DF|AT2,...` record, starting at the subtype field (the
 /// caller has looked at it to choose this parser; `kind` says what it was).
@@ -40,15 +49,17 @@ pub fn parse_att(kind: AshtechKind, data: &[u8]) -> Result<AshtechAttitude, Reje
 /// [`parse_att`] field by field: what decides, and what says why a record is rejected.
 fn att_by_fields(kind: AshtechKind, data: &[u8]) -> Result<AshtechAttitude, Reject> {
     let mut fields = Fields::new(data);
-    fields.skip_fields(2)?; // subtype, tow
-    attitude(kind, &mut fields)
+    fields.skip_fields(1)?; // subtype
+    let tow = fields.required()?;
+    attitude(kind, tow_tag(opt_f64(tow).ok().flatten()), &mut fields)
 }
 
 /// Parses the data part of a `$--PAT,...` record (after `$--PAT,`).
 pub fn parse_pat(data: &[u8]) -> Result<AshtechAttitude, Reject> {
     let mut fields = Fields::new(data);
-    fields.skip_fields(6)?; // time, lat, N/S, lon, E/W, altitude
-    attitude(AshtechKind::Pat, &mut fields)
+    let time = fields.required()?;
+    fields.skip_fields(5)?; // lat, N/S, lon, E/W, altitude
+    attitude(AshtechKind::Pat, utc_tag(time), &mut fields)
 }
 
 /// [`att_by_fields`] for a record with a heading and every field a number (or empty, where
@@ -58,9 +69,10 @@ pub fn parse_pat(data: &[u8]) -> Result<AshtechAttitude, Reject> {
 fn att_in_one_pass(kind: AshtechKind, data: &[u8]) -> Option<AshtechAttitude> {
     let mut c = Cursor::new(data);
     c.skip()?; // subtype
-    c.skip()?; // tow
+    let time_tag = tow_tag(c.opt_f64()?);
     Some(AshtechAttitude {
         kind,
+        time_tag,
         heading: c.heading()?,
         pitch: c.opt_f64()?,
         roll: c.opt_f64()?,
@@ -70,8 +82,13 @@ fn att_in_one_pass(kind: AshtechKind, data: &[u8]) -> Option<AshtechAttitude> {
     })
 }
 
-/// heading, pitch, roll, mrms, brms, flag: the part all four layouts share.
-fn attitude(kind: AshtechKind, fields: &mut Fields<'_>) -> Result<AshtechAttitude, Reject> {
+/// heading, pitch, roll, mrms, brms, flag: the part all four layouts share (the time tag,
+/// which they do not, read by the caller).
+fn attitude(
+    kind: AshtechKind,
+    time_tag: Option<TimeTag>,
+    fields: &mut Fields<'_>,
+) -> Result<AshtechAttitude, Reject> {
     let heading = fields.next();
     // A no-solution record is recognised even if the unit shortened it.
     let rest: [Option<&[u8]>; 5] = std::array::from_fn(|_| fields.next());
@@ -90,6 +107,7 @@ fn attitude(kind: AshtechKind, fields: &mut Fields<'_>) -> Result<AshtechAttitud
     };
     Ok(AshtechAttitude {
         kind,
+        time_tag,
         heading: heading_field(heading)?,
         pitch: opt_f64(pitch)?,
         roll: opt_f64(roll)?,
@@ -122,6 +140,7 @@ mod tests {
             a,
             AshtechAttitude {
                 kind: AshtechKind::Att,
+                time_tag: Some(TimeTag::GpsTow(88_536.0)),
                 heading: 345.964,
                 pitch: Some(0.039),
                 roll: Some(-0.9052),
@@ -228,6 +247,7 @@ mod tests {
             a,
             AshtechAttitude {
                 kind: AshtechKind::Pat,
+                time_tag: Some(TimeTag::Utc(25.0 * 60.0 + 25.5)),
                 heading: 70.4317,
                 pitch: Some(0.73),
                 roll: Some(-0.56),

@@ -5,7 +5,7 @@
 //! and a `+` sign are common (`+04.22`, `-000.56`, `048.15`). [`f64_field`] reads them without
 //! going through `str::parse` in the usual case, and gives the same `f64`, bit for bit.
 
-use super::Reject;
+use super::{Reject, TimeTag};
 
 /// The comma-separated fields of a sentence's data part (what follows `address,` up to `*`).
 /// A field that is absent (the sentence is shorter) is `None`; one that is present but empty is
@@ -195,6 +195,51 @@ impl<'a> Cursor<'a> {
         self.rest = &self.rest[end..];
         Some(v)
     }
+}
+
+/// Whether a field is a time of day's digits (digits, optionally a point and more digits): what
+/// tells a POS MV `$PASHR` (field 1 a time) from an Ashtech one (field 1 a subtype).
+pub fn is_time(field: &[u8]) -> bool {
+    let (int, frac) = match field.iter().position(|&b| b == b'.') {
+        Some(p) => (&field[..p], &field[p + 1..]),
+        None => (field, &b""[..]),
+    };
+    !int.is_empty() && int.iter().all(u8::is_ascii_digit) && frac.iter().all(u8::is_ascii_digit)
+}
+
+/// Seconds of the day from `hhmmss[.sss]`; `BadField` unless it is a time of day (a leap second,
+/// `ss` = 60, is allowed). Units that drop the hour's leading zero (`83944.821`) are read as
+/// meant.
+pub(crate) fn time_of_day(field: &[u8]) -> Result<f64, Reject> {
+    if !is_time(field) {
+        return Err(Reject::BadField);
+    }
+    let point = field.iter().position(|&b| b == b'.').unwrap_or(field.len());
+    let int = &field[..point];
+    if int.len() > 6 {
+        return Err(Reject::BadField);
+    }
+    let hhmmss = int
+        .iter()
+        .fold(0u32, |acc, &b| acc * 10 + u32::from(b - b'0'));
+    let (hh, mm, ss) = (hhmmss / 10_000, hhmmss / 100 % 100, hhmmss % 100);
+    if hh > 23 || mm > 59 || ss > 60 {
+        return Err(Reject::BadField);
+    }
+    // The fraction is read from its own digits: reading 183944.821 as one number would carry
+    // that number's rounding error into the seconds.
+    let fraction = if point + 1 < field.len() {
+        f64_field(&field[point..])?
+    } else {
+        0.0
+    };
+    Ok(f64::from(hh * 3600 + mm * 60 + ss) + fraction)
+}
+
+/// A UTC time tag from a `hhmmss[.sss]` field; `None` when empty or not a time of day: a tag
+/// is read leniently, and the sentence it came on is used whatever it says.
+pub(crate) fn utc_tag(field: &[u8]) -> Option<TimeTag> {
+    time_of_day(field).ok().map(TimeTag::Utc)
 }
 
 /// An optional number: empty is `None`.

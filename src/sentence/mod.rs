@@ -65,10 +65,26 @@ pub enum AshtechKind {
     Pat,
 }
 
+/// The time a receiver stamped a record with, as it sent it: what the attitude receiver's own
+/// latency is measured from (`engine/latency.rs`). Neither carries a date: the day or the week
+/// is the receipt's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeTag {
+    /// UTC seconds since midnight, fractional (up to 86 401 in a leap second): GGA, RMC, ZDA,
+    /// GST, `$--PAT`, the POS MV `$PASHR`.
+    Utc(f64),
+    /// GPS seconds of the week, [0, 604 800]: Ashtech `$PASHR,ATT` / `3DF` / `AT2`. GPS time,
+    /// which runs ahead of UTC by the leap seconds ([`crate::time::gps_utc_offset`]).
+    GpsTow(f64),
+}
+
 /// Ashtech attitude (`$PASHR,ATT` / `$PASHR,3DF` / `$PASHR,AT2` / `$GPPAT`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AshtechAttitude {
     pub kind: AshtechKind,
+    /// The record's time: the GPS time of week of ATT/3DF/AT2, PAT's UTC; `None` when the field
+    /// is empty or not a time (the heading is used all the same).
+    pub time_tag: Option<TimeTag>,
     pub heading: f64,
     pub pitch: Option<f64>,
     pub roll: Option<f64>,
@@ -127,8 +143,9 @@ pub struct SeapathAttitude {
     pub heave: Option<f64>,
 }
 
-/// What GGA, RMC and VTG tell about the ship's position and motion; fields a sentence does not
-/// carry (or carries empty, or flags void) are `None`.
+/// What GGA, RMC and VTG tell about the ship's position and motion, and GGA, RMC, ZDA and GST
+/// of the time; fields a sentence does not carry (or carries empty, or flags void) are `None`.
+/// ZDA and GST carry nothing but their time.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Navigation {
     /// Degrees, north positive.
@@ -139,6 +156,9 @@ pub struct Navigation {
     pub speed_kn: Option<f64>,
     /// Course over ground, degrees true.
     pub course: Option<f64>,
+    /// The sentence's UTC time ([`TimeTag::Utc`]): not from a GGA without a fix nor a void
+    /// RMC, whose receiver may not know the time yet.
+    pub time_tag: Option<TimeTag>,
 }
 
 /// A sentence that parsed and passed its checksum.
@@ -159,14 +179,14 @@ pub enum Sentence {
     PosMv(PosMvAttitude),
     SeapathQuality(SeapathQuality),
     SeapathAttitude(SeapathAttitude),
-    /// GGA, RMC or VTG.
+    /// GGA, RMC, VTG, ZDA or GST.
     Navigation(Navigation),
     /// gyrofix's own raw-log marker: the PC's clock stepped forward by `seconds` just before
     /// the next line ([`marker`]).
     ClockStep {
         seconds: f64,
     },
-    /// A well-formed sentence that carries no true heading (HDG, HDM, ROT, ZDA, `$PASHR,POS`,
+    /// A well-formed sentence that carries no true heading (HDG, HDM, ROT, `$PASHR,POS`,
     /// `$PSXN,22`, unknown or proprietary types...): skipped without harm.
     Ignored,
 }
@@ -235,10 +255,10 @@ pub struct ParseOptions {
 ///    (proprietary `Pmmm...`). An address longer than 5 that is not proprietary is no type we
 ///    know: `Ignored` (`$HEHRC09476,-004*79`).
 /// 2. Types we neither read nor recognise: `Ok(Ignored)`, checksum unread.
-/// 3. Types we read or recognise (HDT, THS, HDG, HDM, ROT, GGA, RMC, VTG, ZDA, PAT, `$PASHR`,
+/// 3. Types we read or recognise (HDT, THS, HDG, HDM, ROT, GGA, RMC, VTG, ZDA, GST, PAT, `$PASHR`,
 ///    `$PSXN`): a `*` not followed by exactly two hex digits is `Malformed`; a wrong checksum
 ///    `Checksum`; none at all `MissingChecksum` unless [`ParseOptions::allow_missing_checksum`].
-/// 4. HDG, HDM, ROT, ZDA, `$PASHR` subtypes other than ATT/3DF/AT2 or a time (POS, LTN, ...) and
+/// 4. HDG, HDM, ROT, `$PASHR` subtypes other than ATT/3DF/AT2 or a time (POS, LTN, ...) and
 ///    `$PSXN` other than 20 and 23: `Ok(Ignored)`.
 /// 5. The sentence's own parser (see each module): `EmptyHeading`, `EmptyFields`, `BadField`,
 ///    `ManualMode`, `SimulatorMode`, `NotValid`, or `Malformed` for a record with too few fields.
@@ -247,6 +267,9 @@ pub struct ParseOptions {
 /// [`marker::parse`].
 ///
 /// Headings come out in [0, 360) (360 is returned as 0). Never panics, never allocates.
+///
+/// The time tags (GGA, RMC, ZDA, GST, PAT, `$PASHR,ATT`) are read leniently: an empty one, or one
+/// that is no time, is `time_tag: None`, never a rejection; the sentence is used for the rest.
 pub fn parse(line: &[u8], opts: ParseOptions) -> Result<Sentence, Reject> {
     let line = checksum::trim_end(line);
     let rest = match line.split_first() {
@@ -307,6 +330,7 @@ pub fn parse(line: &[u8], opts: ParseOptions) -> Result<Sentence, Reject> {
         Family::Gga => position::parse_gga(data).map(Sentence::Navigation),
         Family::Rmc => position::parse_rmc(data).map(Sentence::Navigation),
         Family::Vtg => position::parse_vtg(data).map(Sentence::Navigation),
+        Family::Zda | Family::Gst => Ok(Sentence::Navigation(position::parse_time_only(data))),
         Family::NoTrueHeading => Ok(Sentence::Ignored),
     }
 }
@@ -322,7 +346,10 @@ enum Family {
     Gga,
     Rmc,
     Vtg,
-    /// Recognised, checked, and skipped: magnetic headings (HDG, HDM), rate of turn, time.
+    /// Time and date, or the position's error statistics: read for their time only.
+    Zda,
+    Gst,
+    /// Recognised, checked, and skipped: magnetic headings (HDG, HDM), rate of turn.
     NoTrueHeading,
 }
 
@@ -352,7 +379,9 @@ fn family(address: &[u8]) -> Result<Option<Family>, Reject> {
         b"GGA" => Some(Family::Gga),
         b"RMC" => Some(Family::Rmc),
         b"VTG" => Some(Family::Vtg),
-        b"HDG" | b"HDM" | b"ROT" | b"ZDA" => Some(Family::NoTrueHeading),
+        b"ZDA" => Some(Family::Zda),
+        b"GST" => Some(Family::Gst),
+        b"HDG" | b"HDM" | b"ROT" => Some(Family::NoTrueHeading),
         _ => None,
     })
 }

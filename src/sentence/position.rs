@@ -1,6 +1,7 @@
-//! Position and motion: GGA, RMC and VTG, read only for what the gyro speed error term of the
-//! paper's eq. 1 needs (latitude, speed, course). All three become [`Navigation`]; what a
-//! sentence does not carry, carries empty or flags as void is `None`.
+//! Position, motion and time: GGA, RMC and VTG, read for what the gyro speed error term of the
+//! paper's eq. 1 needs (latitude, speed, course), and the UTC time of GGA, RMC, ZDA and GST, from
+//! which the attitude receiver's latency is measured (`engine/latency.rs`). All become
+//! [`Navigation`]; what a sentence does not carry, carries empty or flags as void is `None`.
 //!
 //! ```text
 //!        1         2       3 4        5 6 7  8   9   10 11  12 13  14
@@ -27,17 +28,26 @@
 //! VTG: 1 course true, 3 course magnetic, 5 speed in knots, 7 speed in km/h, 9 mode (NMEA 2.3;
 //! `N` = not valid: everything `None`).
 //!
+//! ```text
+//!        1         2  3  4    5  6
+//!        |         |  |  |    |  |
+//! $--ZDA,hhmmss.ss,dd,mm,yyyy,zh,zm*hh
+//! $--GST,hhmmss.ss,rms,sd_major,sd_minor,orientation,sd_lat,sd_lon,sd_alt*hh
+//! ```
+//! ZDA and GST: field 1, the UTC time, is all that is read. A time that is empty or no time of
+//! day is `time_tag: None` (in GGA and RMC too): the tag is read leniently, never a rejection.
+//!
 //! Latitude and longitude come as degrees and decimal minutes; they are returned as decimal
 //! degrees, north and east positive (`2200.110899,S` is −22.001 848 3°). Courses are checked
 //! like headings: outside [0, 360] is `BadField`, 360 is 0.
 
-use super::field::{f64_field, opt_course, opt_f64, opt_u8, Fields};
+use super::field::{f64_field, opt_course, opt_f64, opt_u8, utc_tag, Fields};
 use super::{Navigation, Reject};
 
-/// GGA data part (after `$--GGA,`). Only latitude and longitude are read.
+/// GGA data part (after `$--GGA,`). Only the time, latitude and longitude are read.
 pub fn parse_gga(data: &[u8]) -> Result<Navigation, Reject> {
     let mut f = Fields::new(data);
-    let _time = f.optional();
+    let time = f.optional();
     let (lat, ns, lon, ew) = (f.optional(), f.optional(), f.optional(), f.optional());
     // Without a fix the receiver may still send its last or a default position: not a position.
     if matches!(opt_u8(f.optional())?, None | Some(0)) {
@@ -46,6 +56,7 @@ pub fn parse_gga(data: &[u8]) -> Result<Navigation, Reject> {
     Ok(Navigation {
         latitude: coordinate(lat, ns, 90, b'N', b'S')?,
         longitude: coordinate(lon, ew, 180, b'E', b'W')?,
+        time_tag: utc_tag(time),
         ..Navigation::default()
     })
 }
@@ -53,7 +64,7 @@ pub fn parse_gga(data: &[u8]) -> Result<Navigation, Reject> {
 /// RMC data part (after `$--RMC,`).
 pub fn parse_rmc(data: &[u8]) -> Result<Navigation, Reject> {
     let mut f = Fields::new(data);
-    let _time = f.optional();
+    let time = f.optional();
     if f.optional() != b"A" {
         return Ok(Navigation::default());
     }
@@ -63,7 +74,18 @@ pub fn parse_rmc(data: &[u8]) -> Result<Navigation, Reject> {
         longitude: coordinate(lon, ew, 180, b'E', b'W')?,
         speed_kn: opt_speed(f.optional())?,
         course: opt_course(f.optional())?,
+        time_tag: utc_tag(time),
     })
+}
+
+/// ZDA or GST data part: the time in field 1, nothing else. Never rejected: a ZDA or GST that
+/// is no use carries no tag.
+pub fn parse_time_only(data: &[u8]) -> Navigation {
+    let time = Fields::new(data).optional();
+    Navigation {
+        time_tag: utc_tag(time),
+        ..Navigation::default()
+    }
 }
 
 /// VTG data part (after `$--VTG,`).

@@ -16,46 +16,9 @@
 //!
 //! Fields after the heading that a unit leaves off the end are `None`, like empty ones.
 
-use super::field::{f64_field, heading_field, opt_f64, opt_u8, Fields};
+pub use super::field::is_time;
+use super::field::{heading_field, opt_f64, opt_u8, time_of_day, Fields};
 use super::{PosMvAttitude, Reject};
-
-/// Whether a `$PASHR` field 1 is a time of day (digits, optionally a point and more digits).
-pub fn is_time(field: &[u8]) -> bool {
-    let (int, frac) = match field.iter().position(|&b| b == b'.') {
-        Some(p) => (&field[..p], &field[p + 1..]),
-        None => (field, &b""[..]),
-    };
-    !int.is_empty() && int.iter().all(u8::is_ascii_digit) && frac.iter().all(u8::is_ascii_digit)
-}
-
-/// Seconds of the day from `hhmmss[.sss]`; `BadField` unless it is a time of day (a leap second,
-/// `ss` = 60, is allowed). Units that drop the hour's leading zero (`83944.821`) are read as
-/// meant.
-fn time_of_day(field: &[u8]) -> Result<f64, Reject> {
-    if !is_time(field) {
-        return Err(Reject::BadField);
-    }
-    let point = field.iter().position(|&b| b == b'.').unwrap_or(field.len());
-    let int = &field[..point];
-    if int.len() > 6 {
-        return Err(Reject::BadField);
-    }
-    let hhmmss = int
-        .iter()
-        .fold(0u32, |acc, &b| acc * 10 + u32::from(b - b'0'));
-    let (hh, mm, ss) = (hhmmss / 10_000, hhmmss / 100 % 100, hhmmss % 100);
-    if hh > 23 || mm > 59 || ss > 60 {
-        return Err(Reject::BadField);
-    }
-    // The fraction is read from its own digits: reading 183944.821 as one number would carry
-    // that number's rounding error into the seconds.
-    let fraction = if point + 1 < field.len() {
-        f64_field(&field[point..])?
-    } else {
-        0.0
-    };
-    Ok(f64::from(hh * 3600 + mm * 60 + ss) + fraction)
-}
 
 /// Parses the data part (after `$PASHR,`, before `*`, starting with the time).
 ///

@@ -162,8 +162,9 @@ fn nbp1406_round_trip() {
     }
     assert_eq!(count[&("NBP1406_gyr1-2014-08-01", "hdt")], 5000);
     assert_eq!(count[&("NBP1406_s330-2014-08-01", "hdt")], 625);
-    assert_eq!(count[&("NBP1406_s330-2014-08-01", "navigation")], 625 * 3);
-    assert_eq!(count[&("NBP1406_s330-2014-08-01", "ignored")], 625 * 2);
+    // GGA, VTG, RMC and ZDA (read for its time); `$PSXN,22` is ignored.
+    assert_eq!(count[&("NBP1406_s330-2014-08-01", "navigation")], 625 * 4);
+    assert_eq!(count[&("NBP1406_s330-2014-08-01", "ignored")], 625);
     assert_eq!(count[&("NBP1406_seap-2014-08-01", "psxn23")], 714);
     assert_eq!(count[&("NBP1406_adcp-2014-08-01", "ignored")], 5000);
 }
@@ -264,8 +265,34 @@ fn types_we_recognise_are_checked_then_ignored() {
     assert_eq!(p("$APHDM,218.634,M*38"), Err(Reject::Checksum));
     assert_eq!(p("$HEROT,0.0,A*2B"), Ok(Sentence::Ignored));
     assert_eq!(p("$HEROT,0.0,A"), Err(Reject::MissingChecksum));
-    assert_eq!(p("$INZDA,000000.17,01,08,2014,,*7E"), Ok(Sentence::Ignored));
     assert_eq!(p("$INZDA,000000.17,01,08,2014,,*7F"), Err(Reject::Checksum));
+}
+
+#[test]
+fn zda_and_gst_carry_their_time_only() {
+    use super::{Navigation, TimeTag};
+    let time_only = |tag| {
+        Ok(Sentence::Navigation(Navigation {
+            time_tag: tag,
+            ..Navigation::default()
+        }))
+    };
+    assert_eq!(
+        p("$INZDA,000000.17,01,08,2014,,*7E"),
+        time_only(Some(TimeTag::Utc(0.17)))
+    );
+    // A receiver without time yet, and a time that is none: no tag, and no rejection.
+    let line = |body: &str| format!("${body}*{:02X}", checksum::xor(body.as_bytes()));
+    assert_eq!(p(&line("GPZDA,,,,,,")), time_only(None));
+    assert_eq!(p(&line("GPZDA,256100.00,01,08,2014,,")), time_only(None));
+    // GST is read for its time, so its checksum is checked.
+    let body = "GPGST,082356.00,1.8,,,,1.7,1.3,2.2";
+    assert_eq!(
+        p(&line(body)),
+        time_only(Some(TimeTag::Utc(8.0 * 3600.0 + 23.0 * 60.0 + 56.0)))
+    );
+    let wrong = checksum::xor(body.as_bytes()) ^ 1;
+    assert_eq!(p(&format!("${body}*{wrong:02X}")), Err(Reject::Checksum));
 }
 
 #[test]
