@@ -121,6 +121,7 @@ impl Engine {
                     Lag::Auto => None,
                 },
                 lag_us: (0.0, 0),
+                latency: super::latency::Latency::new(),
             },
             outliers: OutlierRef::new(params.screening.outlier_window),
             window: GpsWindow::new(c.gps_window),
@@ -164,6 +165,12 @@ impl Engine {
             .fixed_lag
             .or(self.pairing.lag.estimate())
             .unwrap_or(0.0)
+    }
+
+    /// The attitude receiver's own latency in use, seconds (`engine/latency.rs`): `None` while
+    /// unknown, or when the PC's clock looks off ([`Status::clock_warning`]).
+    pub fn attitude_latency_s(&self) -> Option<f64> {
+        self.pairing.latency.in_use_s()
     }
 
     /// The lag in use when it is known: fixed by the configuration, or estimated; `None` while
@@ -361,6 +368,7 @@ impl Engine {
         self.pairing.pending.clear();
         self.pairing.lag_pending.clear();
         self.pairing.lag.reset_interval();
+        self.pairing.latency.clear();
         self.window.clear();
         self.outliers.end_run();
         self.gate.clear();
@@ -534,6 +542,9 @@ impl Engine {
             theta_m: latest.map(|m| m.theta_m),
             theta_i: latest.map(|m| m.theta_i),
             fitted_at: self.curve.fitted_at,
+            attitude_latency_s: self.pairing.latency.in_use_s(),
+            attitude_latency_from: self.pairing.latency.in_use_from(),
+            clock_warning: self.pairing.latency.clock_warning(),
         }
     }
 

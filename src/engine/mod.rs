@@ -15,6 +15,7 @@ mod gate;
 pub mod gyro_track;
 mod holdover;
 pub mod lag;
+pub mod latency;
 pub mod model;
 mod outlier;
 mod pairing;
@@ -152,6 +153,15 @@ pub struct Status {
     pub theta_i: Option<f64>,
     /// Time of the last refit.
     pub fitted_at: Option<Micros>,
+    /// The attitude receiver's own latency in use, seconds: how long after their own time tags
+    /// its records reach the PC, which assumes the PC's clock is disciplined (NTP or PTP).
+    /// `None` while unknown, or not trusted ([`Status::clock_warning`]).
+    pub attitude_latency_s: Option<f64>,
+    /// What it was measured from, with it.
+    pub attitude_latency_from: Option<latency::TagSource>,
+    /// The latency measured is negative or too long for any receiver: the PC's clock looks off,
+    /// and the latency is not used.
+    pub clock_warning: Option<latency::ClockWarning>,
 }
 
 /// What survives a restart: saved by the daemon every minute, restored at start.

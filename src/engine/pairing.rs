@@ -1,10 +1,12 @@
 //! The engine's attitude path: each attitude line screened and queued, each record paired with
 //! the gyro at the lag once the gyro has passed its instant, and the records the lag estimator
-//! can judge fed to it. Split from `core.rs`, which dispatches the lines and answers the gyro.
+//! can judge fed to it; every time tag on the line measures the receiver's latency
+//! (`latency.rs`). Split from `core.rs`, which dispatches the lines and answers the gyro.
 
 use super::core::{Engine, Welford};
 use super::fifo::Fifo;
 use super::lag::LagEstimator;
+use super::latency::Latency;
 use super::screen::{attitude_heading, screen};
 use super::{Anchor, Input, Source};
 use crate::angle::diff;
@@ -24,6 +26,8 @@ pub(super) struct Pairing {
     pub(super) fixed_lag: Option<f64>,
     /// `lag_s()` in whole microseconds, worked out again only when the estimate changes.
     pub(super) lag_us: (f64, Micros),
+    /// The attitude receiver's own latency, from the time tags on its line.
+    pub(super) latency: Latency,
 }
 
 impl Engine {
@@ -33,6 +37,8 @@ impl Engine {
     }
 
     pub(super) fn on_attitude(&mut self, t: Micros, s: &Sentence) {
+        // Before any screening: a record flagged or out of format still tells when it was sent.
+        self.pairing.latency.observe(t, s);
         match s {
             Sentence::Navigation(n) => {
                 self.on_navigation(*n);
