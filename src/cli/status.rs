@@ -13,7 +13,8 @@ use std::time::Duration;
 /// its uncertainty, the age of the last good GPS record, each input line's state (open, silent,
 /// reconnecting) with the lines read and rejected by reason, each output's state (open, not
 /// open and retrying, blocked) with what it dropped, the error model (form, Θm, Θi, when last
-/// fitted) and the lag. What is not known yet reads as such (`none yet`, `unknown`), and a
+/// fitted), the lag, and the attitude receiver's own latency from its time tags (which assumes
+/// the PC's clock is disciplined by NTP or PTP; one that says the clock is off is not used). What is not known yet reads as such (`none yet`, `unknown`), and a
 /// heading going out uncorrected (`startup = "pass-through"`) says `emitting UNCORRECTED`.
 ///
 /// The daemon answers on a Unix socket (`[status] socket` in the configuration, default
@@ -213,6 +214,7 @@ pub fn fields(s: &Snapshot) -> Vec<(&'static str, String)> {
         ("GPS", gps),
         ("model", model),
         ("lag", lag),
+        ("latency", latency(s)),
     ];
     if s.gyros.len() > 1 {
         let following = match &s.following {
@@ -229,6 +231,26 @@ pub fn fields(s: &Snapshot) -> Vec<(&'static str, String)> {
         v.push(("following", following));
     }
     v
+}
+
+/// The attitude receiver's own latency, in words: the figure says what it assumes (the PC's
+/// clock disciplined), a warning says plainly that the clock looks off and nothing is used.
+fn latency(s: &Snapshot) -> String {
+    if let Some(w) = &s.clock_warning {
+        return format!("NOT USED: {w}");
+    }
+    let from = match s.attitude_latency_from.as_deref() {
+        Some("records") => "the attitude records' own time tags",
+        Some("navigation") => "the GGA/RMC/ZDA/GST time tags on the attitude line",
+        _ => "their time tags",
+    };
+    match s.attitude_latency_s {
+        Some(l) => format!(
+            "{l:.3} s: the attitude line arrives that long after {from} (assumes the PC's \
+             clock is disciplined by NTP or PTP)"
+        ),
+        None => "unknown (no time tags on the attitude line yet)".to_string(),
+    }
 }
 
 /// One line per gyro and per attitude receiver, without their indent: each gyro's health and
@@ -259,8 +281,13 @@ pub fn unit_lines(s: &Snapshot) -> Vec<String> {
             (_, Some(o)) => format!("{o:+.3}° from the primary"),
             (_, None) => "offset from the primary not known yet".to_string(),
         };
+        let latency = match (r.latency_s, r.clock_off) {
+            (_, true) => ", latency NOT USED (the PC's clock looks off)".to_string(),
+            (Some(l), false) => format!(", latency {l:.3} s"),
+            (None, false) => String::new(),
+        };
         out.push(format!(
-            "attitude {:<6} {}{}, {offset}",
+            "attitude {:<6} {}{}, {offset}{latency}",
             r.name,
             if r.good { "good" } else { "NOT good" },
             if r.in_use { ", in use" } else { "" },
@@ -551,12 +578,16 @@ mod tests {
                     good: false,
                     in_use: false,
                     offset_deg: Some(0.0),
+                    clock_off: true,
+                    ..ReceiverSnapshot::default()
                 },
                 ReceiverSnapshot {
                     name: "seapath2".into(),
                     good: true,
                     in_use: true,
                     offset_deg: Some(0.84),
+                    latency_s: Some(0.117),
+                    ..ReceiverSnapshot::default()
                 },
             ],
             ..Snapshot::default()
@@ -566,8 +597,8 @@ mod tests {
             "following    sperry2; 1 switch since the start, the last 2026-12-21T04:00:00Z gyro sperry failed\n",
             "  gyro sperry     NOT healthy, correction +1.500° ± 0.010° from gps via seapath2\n",
             "  gyro sperry2    healthy, followed, correction +1.500° ± 0.010° from gps via seapath2\n",
-            "  attitude seapath NOT good, the primary\n",
-            "  attitude seapath2 good, in use, +0.840° from the primary\n",
+            "  attitude seapath NOT good, the primary, latency NOT USED (the PC's clock looks off)\n",
+            "  attitude seapath2 good, in use, +0.840° from the primary, latency 0.117 s\n",
         ] {
             assert!(text.contains(want), "{want:?} not in\n{text}");
         }
@@ -578,6 +609,33 @@ mod tests {
         };
         assert!(!render(&one).contains("sensors"));
         assert!(!render(&one).contains("following"));
+    }
+
+    #[test]
+    fn the_latency_says_what_it_assumes_and_a_clock_off_says_it_is_not_used() {
+        let mut s = Snapshot::default();
+        let line = |s: &Snapshot| {
+            fields(s)
+                .into_iter()
+                .find(|(l, _)| *l == "latency")
+                .map(|(_, t)| t)
+                .unwrap()
+        };
+        assert_eq!(line(&s), "unknown (no time tags on the attitude line yet)");
+        s.attitude_latency_s = Some(0.117);
+        s.attitude_latency_from = Some("navigation".into());
+        assert_eq!(
+            line(&s),
+            "0.117 s: the attitude line arrives that long after the GGA/RMC/ZDA/GST time tags \
+             on the attitude line (assumes the PC's clock is disciplined by NTP or PTP)"
+        );
+        s.attitude_latency_s = None;
+        s.clock_warning = Some("the PC's clock looks off".into());
+        assert_eq!(line(&s), "NOT USED: the PC's clock looks off");
+        // And in the JSON, under the names scripts read.
+        let json = serde_json::to_value(&s).unwrap();
+        assert_eq!(json["attitude_latency_s"], serde_json::Value::Null);
+        assert_eq!(json["clock_warning"], "the PC's clock looks off");
     }
 
     #[test]

@@ -60,6 +60,20 @@ pub struct Snapshot {
     /// Lag of the gyro behind the GPS in use, seconds; `None` (null) while `lag = "auto"` has
     /// no estimate yet.
     pub lag_s: Option<f64>,
+    /// The attitude receiver's own latency in use (of the receiver the correction comes
+    /// from), seconds: how long after their own time tags its sentences reach the PC. The
+    /// figure assumes the PC's clock is disciplined by NTP or PTP. `None` (null) while no tag
+    /// has been seen, or when it is not trusted ([`Snapshot::clock_warning`]).
+    #[serde(default)]
+    pub attitude_latency_s: Option<f64>,
+    /// What it was measured from: `records` (the attitude records' own tags) or `navigation`
+    /// (the GGA/RMC/ZDA/GST on the attitude line).
+    #[serde(default)]
+    pub attitude_latency_from: Option<String>,
+    /// Set, in words, when the latency measured is negative or longer than any receiver's:
+    /// the PC's clock looks off, and the latency is not used.
+    #[serde(default)]
+    pub clock_warning: Option<String>,
     pub model: ModelSnapshot,
     pub inputs: Vec<InputSnapshot>,
     pub outputs: Vec<OutputSnapshot>,
@@ -110,6 +124,12 @@ pub struct ReceiverSnapshot {
     /// How much more than the primary it reads (antenna alignment), degrees, learnt while
     /// both are good; none until known. The primary's is 0.
     pub offset_deg: Option<f64>,
+    /// Its own latency in use, seconds (see [`Snapshot::attitude_latency_s`]).
+    #[serde(default)]
+    pub latency_s: Option<f64>,
+    /// True when its latency says the PC's clock looks off (and is not used).
+    #[serde(default)]
+    pub clock_off: bool,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -135,6 +135,8 @@ pub struct EngineTask {
     emitting: bool,
     /// A transition since the last snapshot: publish now rather than at the next tick.
     dirty: bool,
+    /// Each receiver whose latency says the PC's clock is off, as last said in the journal.
+    clock_off: Vec<bool>,
 }
 
 impl EngineTask {
@@ -191,6 +193,7 @@ impl EngineTask {
             last_source: None,
             emitting: false,
             dirty: false,
+            clock_off: Vec::new(),
         };
         task.publish(false);
         task
@@ -234,6 +237,7 @@ impl EngineTask {
                         self.log_status(emitting);
                     }
                     self.watch_attitude(&mut attitude_watch);
+                    self.watch_clock();
                     self.offer_steps();
                     self.publish(emitting);
                 }
@@ -562,6 +566,7 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
     }
 }
 
+mod clock_watch;
 mod looks;
 mod snapshot;
 

@@ -24,7 +24,7 @@ impl EngineTask {
                     v.map_or(none.to_string(), |x| format!("{x:+.d$}"))
                 };
                 s += &format!(
-                    "source={}{} correction={} uncertainty={} gps_age_s={} lag_s={} ",
+                    "source={}{} correction={} uncertainty={} gps_age_s={} lag_s={} attitude_latency_s={} ",
                     source.as_str(),
                     if self.uncorrected_now(self.emitting) {
                         " output=UNCORRECTED"
@@ -36,6 +36,11 @@ impl EngineTask {
                     self.gps_age_now(st.gps_age_s)
                         .map_or("-".into(), |x| format!("{x:.1}")),
                     lag.map_or("unknown".into(), |x| format!("{x:.3}")),
+                    match (st.attitude_latency_s, st.clock_warning) {
+                        (Some(l), _) => format!("{l:.3}"),
+                        (None, Some(_)) => "not_used_clock_off".into(),
+                        (None, None) => "unknown".into(),
+                    },
                 );
                 if st.theta_m.is_none() && st.theta_i.is_none() {
                     s += "model=none_yet ";
@@ -146,6 +151,9 @@ impl EngineTask {
             snap.lag_s = catch_unwind(AssertUnwindSafe(|| self.engine().known_lag_s()))
                 .ok()
                 .flatten();
+            snap.attitude_latency_s = st.attitude_latency_s;
+            snap.attitude_latency_from = st.attitude_latency_from.map(|f| f.as_str().into());
+            snap.clock_warning = st.clock_warning.map(|w| w.words());
             snap.model = ModelSnapshot {
                 form: st.form.into(),
                 theta_m: st.theta_m,
@@ -278,6 +286,9 @@ impl EngineTask {
             let receivers: Vec<ReceiverSnapshot> = (0..f.receivers())
                 .map(|r| ReceiverSnapshot {
                     name: p.receivers[r].name.clone(),
+                    // Every engine of a column sees the receiver's lines: the same latency.
+                    latency_s: f.engine(g, r).attitude_latency_s(),
+                    clock_off: f.engine(g, r).status().clock_warning.is_some(),
                     good: f.engine(g, r).source_at(now) == Source::Gps,
                     in_use: f.chosen(g) == r,
                     // The fleet keeps `primary − receiver` in correction terms: the receiver
