@@ -80,8 +80,8 @@ impl ClockWarning {
             format!("{:.3} s after", self.measured_s)
         };
         format!(
-            "the PC's clock looks off (is NTP or PTP running?): attitude records arrive {how} \
-             their own time tags ({}); the attitude latency is not used",
+            "the PC's clock looks off (is NTP or PTP running?): the attitude receiver's \
+             sentences arrive {how} their own time tags ({}); the attitude latency is not used",
             self.from.words()
         )
     }

@@ -35,7 +35,7 @@ impl EngineTask {
                         receiver = name,
                         measured_s = w.measured_s,
                         from = w.from.as_str(),
-                        "attitude {name}: {}",
+                        "{name}: {}",
                         w.words()
                     );
                     self.clock_off[r] = true;
@@ -44,7 +44,7 @@ impl EngineTask {
                     info!(
                         receiver = name,
                         latency_s = latency,
-                        "attitude {name}: the latency from its time tags is plausible again{}; \
+                        "{name}: the attitude latency from its time tags is plausible again{}; \
                          the PC's clock no longer looks off",
                         latency.map_or(String::new(), |l| format!(" ({l:.3} s)"))
                     );

@@ -250,3 +250,62 @@ async fn a_line_handled_late_is_not_sent_as_fresh() {
     assert!(sent[0].starts_with("$HEHDT,100.1"), "{sent:?}");
     assert_eq!(queue.counters.dropped_stale.load(Relaxed), 1);
 }
+
+/// A GGA on the attitude line stamped `behind_s` before it arrives at `at`.
+fn gga_behind(f: &mut EngineTask, at: Micros, behind_s: f64) {
+    let tod = (at - (behind_s * 1e6) as Micros).rem_euclid(crate::time::MICROS_PER_DAY);
+    let (s, cs) = (tod / MICROS_PER_SEC, tod % MICROS_PER_SEC / 10_000);
+    let body = format!(
+        "GPGGA,{:02}{:02}{:02}.{cs:02},2200.112071,S,01756.360200,W,1,10,0.9,1.04,M,,M,,",
+        s / 3600,
+        s / 60 % 60,
+        s % 60
+    );
+    let line = format!(
+        "${body}*{:02X}",
+        crate::sentence::checksum::xor(body.as_bytes())
+    );
+    feed(f, at, Input::Attitude, line.as_bytes(), Instant::now());
+}
+
+/// A PC clock that looks off (the attitude's GGA 30 s before it arrives) is said once in the
+/// journal however long it stays so, and once when it no longer does; the status says it all
+/// the while, and shows no latency.
+#[test]
+fn a_clock_that_looks_off_is_said_once_and_once_when_it_is_right_again() {
+    let (_guard, log) = crate::daemon::test_log::capture();
+    let clock = OffsetClock::new(SystemClock);
+    let mut f = task_on(&clock, "");
+    let t = clock.utc();
+    for k in 0..40 {
+        gga_behind(&mut f, t + k * MICROS_PER_SEC, 30.0);
+        f.watch_clock();
+    }
+    let snap = f.snapshot(true);
+    assert_eq!(snap.attitude_latency_s, None);
+    let w = snap.clock_warning.expect("a warning in the status");
+    assert!(w.contains("the PC's clock looks off"), "{w}");
+    assert!(f
+        .status_line()
+        .contains("attitude_latency_s=not_used_clock_off "));
+    // Right again: once the window holds more good values than bad.
+    for k in 40..120 {
+        gga_behind(&mut f, t + k * MICROS_PER_SEC, 0.12);
+        f.watch_clock();
+    }
+    let snap = f.snapshot(true);
+    assert_eq!(snap.clock_warning, None);
+    assert!((snap.attitude_latency_s.unwrap() - 0.12).abs() < 0.011);
+    assert_eq!(snap.attitude_latency_from.as_deref(), Some("navigation"));
+    let text = log.text();
+    let off: Vec<&str> = text.lines().filter(|l| l.contains("looks off")).collect();
+    assert_eq!(off.len(), 2, "{text}");
+    assert!(off[0].contains("WARN"), "{}", off[0]);
+    assert!(
+        off[0].contains("the attitude latency is not used"),
+        "{}",
+        off[0]
+    );
+    assert!(off[0].contains("sentences arrive 30.0"), "{}", off[0]);
+    assert!(off[1].contains("no longer looks off"), "{}", off[1]);
+}
