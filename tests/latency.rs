@@ -311,3 +311,40 @@ fn a_posmv_record_is_timed_by_its_own_utc() {
     }
     assert!((e.attitude_latency_s().unwrap() - 0.03).abs() < 1e-3);
 }
+
+#[test]
+fn each_receiver_of_a_fleet_has_its_own_latency() {
+    use gyrofix::engine::fleet::ReceiverUnit;
+    use gyrofix::engine::{Fleet, FleetParams};
+    // R/V Palmer's two Seapaths as the two receivers of one gyro.
+    let mut p = FleetParams::single(Config::default().engine_params());
+    let second = ReceiverUnit {
+        name: "s330".into(),
+        ..p.receivers[0].clone()
+    };
+    p.receivers.push(second);
+    let mut f = Fleet::new(&p);
+    let (seap, s330) = (log("NBP1406_seap-2014-08-01"), log("NBP1406_s330-2014-08-01"));
+    let mut lines: Vec<(i64, usize, &str)> = Vec::new();
+    for (r, text) in [(0, &seap), (1, &s330)] {
+        for l in text.lines() {
+            let (stamp, line) = l.split_once(' ').unwrap();
+            lines.push((parse_iso(stamp.as_bytes()).unwrap(), r, line));
+        }
+    }
+    lines.sort_by_key(|&(t, r, _)| (t, r));
+    for (t, r, line) in lines {
+        f.handle(t, Input::Attitude, r, line.as_bytes());
+    }
+    for (r, text) in [(0, &seap), (1, &s330)] {
+        let got = f.engine(0, r).attitude_latency_s().unwrap();
+        let want = zda_gga_median(text);
+        assert!((got - want).abs() < 0.003, "receiver {r}: {got} vs {want}");
+    }
+    // The gyro's status carries its chosen receiver's.
+    let chosen = f.chosen(0);
+    assert_eq!(
+        f.status(0).attitude_latency_s,
+        f.engine(0, chosen).attitude_latency_s()
+    );
+}
