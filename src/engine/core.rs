@@ -123,6 +123,7 @@ impl Engine {
                     Lag::Auto => None,
                 },
                 lag_us: (0.0, 0),
+                latency: super::latency::Latency::new(),
             },
             outliers: OutlierRef::new(params.screening.outlier_window),
             window: GpsWindow::new(c.gps_window),
@@ -177,10 +178,10 @@ impl Engine {
         Some(self.known_lag_s()? + self.attitude_latency_s().unwrap_or(0.0))
     }
 
-    /// The attitude receiver's own latency, seconds: not measured yet (its time tags are
-    /// read by the branch that follows this commit).
+    /// The attitude receiver's own latency in use, seconds (`engine/latency.rs`): `None` while
+    /// unknown, or when the PC's clock looks off ([`Status::clock_warning`]).
     pub fn attitude_latency_s(&self) -> Option<f64> {
-        None
+        self.pairing.latency.in_use_s()
     }
 
     /// The lag in use when it is known: fixed by the configuration, or estimated; `None` while
@@ -397,6 +398,7 @@ impl Engine {
         self.pairing.pending.clear();
         self.pairing.lag_pending.clear();
         self.pairing.lag.reset_interval();
+        self.pairing.latency.clear();
         self.window.clear();
         self.outliers.end_run();
         self.gate.clear();
@@ -578,6 +580,9 @@ impl Engine {
             theta_m: latest.map(|m| m.theta_m),
             theta_i: latest.map(|m| m.theta_i),
             fitted_at: self.curve.fitted_at,
+            attitude_latency_s: self.pairing.latency.in_use_s(),
+            attitude_latency_from: self.pairing.latency.in_use_from(),
+            clock_warning: self.pairing.latency.clock_warning(),
         }
     }
 
