@@ -36,7 +36,12 @@ fn days_of_box_survey_in_flat_memory_still_tracking_the_truth() {
     };
     let before = live();
     let sim = Simulator::new(cfg).unwrap();
-    let mut engine = Engine::new(&Config::default().engine_params());
+    // The correction's tracking over days is what is scored, so without the lead (tests/lead.rs
+    // has its own figures): what the lead takes off the wave yaw varies with each day's sea
+    // and would hide the drift this looks for.
+    let mut cfg_engine = Config::default();
+    cfg_engine.correction.lead = gyrofix::config::LeadMode::Off;
+    let mut engine = Engine::new(&cfg_engine.engine_params());
     let mut heap_at_day_end = Vec::new();
     let mut day = 0;
     // Day 1 (from the start) and the last day, each scored against the truth.

@@ -471,7 +471,7 @@ impl Engine {
             .log(acc, observed, obs.is_some(), anchor, self.nav.latitude);
     }
 
-    fn gps_fresh(&self, t: Micros) -> bool {
+    pub(super) fn gps_fresh(&self, t: Micros) -> bool {
         self.window.fresh(t, self.params.correction.gps_timeout)
     }
 

@@ -25,6 +25,7 @@
 //!
 //! Pure: the engine passes every time in.
 
+use super::lead_fit::{Fit, Score};
 use crate::angle::wrap180;
 use crate::time::Micros;
 
@@ -36,17 +37,20 @@ const RING: usize = 256;
 const K: usize = 12;
 /// The taps, grid points: short ones read the rate, long ones the phase of a wave yaw.
 const TAPS: [i64; K] = [1, 2, 3, 5, 7, 10, 14, 19, 25, 32, 40, 50];
-/// Memory of the least squares and of the out-of-sample scores, seconds.
-const MEMORY_S: f64 = 1800.0;
-/// Samples between solves of the normal equations.
-const SOLVE_EVERY: u32 = 20;
-/// Samples before the first solve.
-const MIN_SAMPLES: u32 = 20;
-/// The weight of the prior (the rate over [`PRIOR_TAP`] times the lag), in samples: it carries
-/// the first minutes, and the data outweigh it soon after.
-const PRIOR_SAMPLES: f64 = 30.0;
 /// The tap whose difference gives the prior's rate (0.5 s: a 0.1° gyro's steps average out).
 const PRIOR_TAP: usize = 3;
+/// With the GPS: the taps, the newest GPS residual, and its change carried to now.
+const KG: usize = K + 2;
+/// GPS residuals kept.
+const RECENT: usize = 4;
+/// GPS records waiting for the gyro to pass their true instant.
+const WAITING: usize = 8;
+/// A GPS residual older than this (from its true instant), or two further apart, say nothing
+/// of the residual now, seconds.
+const GPS_AGE_MAX: Micros = 1_500_000;
+/// A GPS record further than this from the gyro at its instant is not the lag's doing
+/// (degrees; the outlier screen's 3°): it teaches nothing and feeds nothing.
+const RESIDUAL_MAX: f64 = 3.0;
 /// With `auto`, no lead for a lag behind real time shorter than this, seconds: below it the
 /// wave yaw's error is under the GPS's own noise.
 pub const LEAD_MIN_S: f64 = 0.1;
@@ -54,8 +58,6 @@ pub const LEAD_MIN_S: f64 = 0.1;
 /// lead's, and goes off above [`GAIN_OFF`].
 const GAIN_ON: f64 = 0.8;
 const GAIN_OFF: f64 = 0.9;
-/// Out-of-sample scores' weight (in samples, about) before the lead may come on.
-const EVAL_MIN: f64 = 30.0;
 
 /// How the lead is set (`[correction] lead`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,8 +101,8 @@ impl Grid {
         Some(y0 + (y1 - y0) * (t - k * DT) as f64 / DT as f64)
     }
 
-    /// The taps' differences at grid point `k`.
-    fn features(&self, k: i64, x: &mut [f64; K]) -> bool {
+    /// The taps' differences at grid point `k`, in the first `K` of `x`.
+    fn features(&self, k: i64, x: &mut [f64]) -> bool {
         let Some(y) = self.get(k) else { return false };
         if k - TAPS[K - 1] < self.first {
             return false;
@@ -112,132 +114,30 @@ impl Grid {
     }
 }
 
-/// Exponentially forgotten least squares of the lead on the taps, and how it scores.
-struct Fit {
-    r: [[f64; K]; K],
-    b: [f64; K],
-    w: [f64; K],
-    trained: bool,
-    samples: u32,
-    /// The samples' weight after forgetting.
-    weight: f64,
-    since_solve: u32,
-    last_t: Option<Micros>,
-}
-
-/// Out-of-sample mean squares, against the GPS at the true instant, of the heading's error with
-/// the lead and without it, exponentially forgotten, and their weight.
-#[derive(Default)]
-struct Score {
-    last_t: Option<Micros>,
-    mse_lead: f64,
-    mse_none: f64,
-    weight: f64,
-}
-
-impl Score {
-    fn add(&mut self, t: Micros, led: f64, unled: f64) {
-        let dt = self.last_t.map_or(0.0, |l| (t - l).max(0) as f64 * 1e-6);
-        self.last_t = Some(t);
-        let w = self.weight * (-dt / MEMORY_S).exp();
-        self.weight = w + 1.0;
-        self.mse_lead = (self.mse_lead * w + led * led) / self.weight;
-        self.mse_none = (self.mse_none * w + unled * unled) / self.weight;
-    }
-
-    /// The lead's mean square error over no lead's, once there is enough to tell.
-    fn gain(&self) -> Option<f64> {
-        (self.weight >= EVAL_MIN && self.mse_none > 0.0).then(|| self.mse_lead / self.mse_none)
-    }
-}
-
-impl Fit {
-    fn new() -> Fit {
-        Fit {
-            r: [[0.0; K]; K],
-            b: [0.0; K],
-            w: [0.0; K],
-            trained: false,
-            samples: 0,
-            weight: 0.0,
-            since_solve: 0,
-            last_t: None,
-        }
-    }
-
-    fn predict(&self, x: &[f64; K]) -> f64 {
-        self.w.iter().zip(x).map(|(w, x)| w * x).sum()
-    }
-
-    /// One sample at time `t`: features `x`, the lead it should have had `target`, for a gyro
-    /// `horizon` seconds late (the prior's).
-    fn add(&mut self, t: Micros, x: &[f64; K], target: f64, horizon: f64) {
-        let dt = self.last_t.map_or(0.0, |l| (t - l).max(0) as f64 * 1e-6);
-        self.last_t = Some(t);
-        let keep = (-dt / MEMORY_S).exp();
-        for i in 0..K {
-            self.b[i] = self.b[i] * keep + x[i] * target;
-            for j in 0..=i {
-                self.r[i][j] = self.r[i][j] * keep + x[i] * x[j];
-            }
-        }
-        self.weight = self.weight * keep + 1.0;
-        self.samples = self.samples.saturating_add(1);
-        self.since_solve += 1;
-        if self.samples >= MIN_SAMPLES && (!self.trained || self.since_solve >= SOLVE_EVERY) {
-            self.since_solve = 0;
-            if let Some(w) = self.solve(horizon) {
-                self.w = w;
-                self.trained = true;
-            }
-        }
-    }
-
-    /// `(R + μI) w = b + μ·w₀` by Cholesky (R is symmetric, its lower triangle kept): least
-    /// squares drawn towards the prior `w₀`, the rate over [`PRIOR_TAP`] times `horizon`, by
-    /// [`PRIOR_SAMPLES`] samples' worth.
-    fn solve(&self, horizon: f64) -> Option<[f64; K]> {
-        let trace: f64 = (0..K).map(|i| self.r[i][i]).sum();
-        let mu = PRIOR_SAMPLES * trace / (K as f64 * self.weight.max(1.0)) + 1e-12;
-        let mut rhs = self.b;
-        rhs[PRIOR_TAP] += mu * horizon.max(0.0) / (TAPS[PRIOR_TAP] * DT) as f64 * 1e6;
-        let mut l = [[0.0; K]; K];
-        for i in 0..K {
-            for j in 0..=i {
-                let mut s = self.r[i][j] + if i == j { mu } else { 0.0 };
-                for (a, b) in l[i][..j].iter().zip(&l[j][..j]) {
-                    s -= a * b;
-                }
-                if i == j {
-                    if s.is_nan() || s <= 0.0 {
-                        return None;
-                    }
-                    l[i][i] = s.sqrt();
-                } else {
-                    l[i][j] = s / l[j][j];
-                }
-            }
-        }
-        let mut z = [0.0; K];
-        for i in 0..K {
-            let s: f64 = (0..i).map(|j| l[i][j] * z[j]).sum();
-            z[i] = (rhs[i] - s) / l[i][i];
-        }
-        let mut w = [0.0; K];
-        for i in (0..K).rev() {
-            let s: f64 = (i + 1..K).map(|j| l[j][i] * w[j]).sum();
-            w[i] = (z[i] - s) / l[i][i];
-        }
-        w.iter().all(|v| v.is_finite()).then_some(w)
-    }
+/// One GPS record's residual: the lead it called for at its true instant.
+#[derive(Clone, Copy)]
+struct Residual {
+    t_true: Micros,
+    arrived: Micros,
+    value: f64,
 }
 
 /// The lead's state for one gyro.
 pub struct Lead {
     mode: LeadMode,
     grid: Grid,
-    fit: Fit,
+    /// From the gyro alone: in GPS gaps, and with a fixed lead.
+    gyro_fit: Fit<K>,
+    /// With the GPS's newest residuals as well, while they are fresh (`auto`).
+    gps_fit: Fit<KG>,
+    /// What the output would have carried, and each predictor alone.
     score: Score,
+    gyro_score: Score,
+    gps_score: Score,
+    recent: [Option<Residual>; RECENT],
+    /// Records whose true instant the gyro's grid has not reached yet: (arrived, true
+    /// instant, heading, lag), oldest first.
+    waiting: Vec<(Micros, Micros, f64, Option<f64>)>,
     /// The predictor at the newest grid point, degrees.
     offset: f64,
     /// `auto`: the lead is worth applying (the hysteresis's state).
@@ -260,8 +160,13 @@ impl Lead {
         Lead {
             mode,
             grid,
-            fit: Fit::new(),
+            gyro_fit: Fit::new(),
+            gps_fit: Fit::new(),
             score: Score::default(),
+            gyro_score: Score::default(),
+            gps_score: Score::default(),
+            recent: [None; RECENT],
+            waiting: Vec::with_capacity(WAITING),
             offset: 0.0,
             helps: false,
             bound,
@@ -271,6 +176,8 @@ impl Lead {
     /// The gyro's history no longer joins up (a gap, a restart, a step of the clock).
     pub fn clear_history(&mut self) {
         self.grid.clear();
+        self.recent = [None; RECENT];
+        self.waiting.clear();
         self.offset = 0.0;
     }
 
@@ -307,6 +214,13 @@ impl Lead {
             self.grid_point(k);
             k += 1;
         }
+        while let Some(&(arrived, t_true, h, lag)) = self.waiting.first() {
+            if t_true.div_euclid(DT) + 1 > self.grid.newest {
+                break;
+            }
+            self.waiting.remove(0);
+            self.learn(arrived, t_true, h, lag);
+        }
     }
 
     /// A new grid point `k`: the fixed lead's own sample, and the prediction from it.
@@ -315,43 +229,107 @@ impl Lead {
         if let LeadMode::Fixed(secs) = self.mode {
             // The gyro's own view `secs` later is what a fixed lead predicts.
             let h = (secs * 1e6 / DT as f64).round() as i64;
-            if h > 0 {
-                if let (true, Some(y)) = (self.grid.features(k - h, &mut x), self.grid.get(k)) {
-                    let target = y - self.grid.get(k - h).expect("features read it");
-                    self.fit.add(k * DT, &x, target, secs);
+            if h > 0 && self.grid.features(k - h, &mut x) {
+                if let (Some(y), Some(y0)) = (self.grid.get(k), self.grid.get(k - h)) {
+                    self.gyro_fit.add(k * DT, &x, y - y0, &prior(secs));
                 }
             }
         }
-        self.offset = if self.fit.trained && self.grid.features(k, &mut x) {
-            self.fit.predict(&x).clamp(-self.bound, self.bound)
-        } else {
-            0.0
-        };
+        self.offset = self.predict(k * DT, k).map_or(0.0, |(p, _, _)| p);
     }
 
-    /// A good GPS heading for the true instant `t_true` (its receipt less the receiver's
-    /// latency), already in the gyro's frame: less the correction and the speed term, for a
-    /// gyro `lag_s` behind real time. With `auto`, the sample the predictor learns from.
-    pub fn gps(&mut self, t_true: Micros, heading: f64, lag_s: Option<f64>) {
-        let mut x = [0.0; K];
-        let (Some(y), true) = (
-            self.grid.at(t_true),
-            self.grid.features(t_true.div_euclid(DT), &mut x),
-        ) else {
+    /// The lead at `t` from the grid point `k`: what the output carries (the GPS's predictor
+    /// where it has fresh residuals and scores the better, else the gyro's), then each alone.
+    fn predict(&self, t: Micros, k: i64) -> Option<(f64, Option<f64>, Option<f64>)> {
+        let mut x = [0.0; KG];
+        if !self.grid.features(k, &mut x) {
+            return None;
+        }
+        let xa: &[f64; K] = x[..K].try_into().expect("K of KG");
+        let a = self
+            .gyro_fit
+            .trained
+            .then(|| self.gyro_fit.predict(xa).clamp(-self.bound, self.bound));
+        let b = (self.gps_fit.trained && self.gps_features(t, &mut x))
+            .then(|| self.gps_fit.predict(&x).clamp(-self.bound, self.bound));
+        let better = match (self.gps_score.gain(), self.gyro_score.gain()) {
+            (Some(_), Some(_)) => self.gps_score.mse_lead < self.gyro_score.mse_lead,
+            _ => false,
+        };
+        let out = if better { b.or(a) } else { a };
+        Some((out.unwrap_or(0.0), a, b))
+    }
+
+    /// The GPS's part of the features at `t`, in the last two of `x`: the newest residual known
+    /// by then, and its change since the one before carried on to `t`.
+    fn gps_features(&self, t: Micros, x: &mut [f64; KG]) -> bool {
+        let mut known = self
+            .recent
+            .iter()
+            .flatten()
+            .filter(|r| r.arrived <= t && r.t_true < t);
+        let (Some(r0), Some(r1)) = (known.next(), known.next()) else {
+            return false;
+        };
+        let (age, span) = (t - r0.t_true, r0.t_true - r1.t_true);
+        if age > GPS_AGE_MAX || span <= 0 || span > GPS_AGE_MAX {
+            return false;
+        }
+        x[K] = r0.value;
+        x[K + 1] = (r0.value - r1.value) * age as f64 / span as f64;
+        true
+    }
+
+    /// A screened GPS heading that arrived at `arrived`, for the true instant `t_true` (its
+    /// receipt less the receiver's latency), already in the gyro's frame: less the correction
+    /// and the speed term; for a gyro `lag_s` behind real time. The sample the predictors learn
+    /// from and are scored on, and, with `auto`, the residual the GPS's predictor reads.
+    pub fn gps(&mut self, arrived: Micros, t_true: Micros, heading: f64, lag_s: Option<f64>) {
+        if t_true.div_euclid(DT) + 1 > self.grid.newest {
+            // The gyro has not passed that instant yet (a 5-Hz gyro, a GPS 0.1 s late).
+            if self.waiting.len() == WAITING {
+                self.waiting.remove(0);
+            }
+            self.waiting.push((arrived, t_true, heading, lag_s));
+            return;
+        }
+        self.learn(arrived, t_true, heading, lag_s);
+    }
+
+    fn learn(&mut self, arrived: Micros, t_true: Micros, heading: f64, lag_s: Option<f64>) {
+        let Some(y) = self.grid.at(t_true) else {
             return;
         };
         let target = wrap180(heading - y);
-        // Scored before it is learnt from: out of sample.
-        if self.fit.trained || self.mode == LeadMode::Off {
-            let predicted = if self.fit.trained {
-                self.fit.predict(&x).clamp(-self.bound, self.bound)
-            } else {
-                0.0
-            };
-            self.score.add(t_true, target - predicted, target);
+        if target.abs() > RESIDUAL_MAX {
+            return;
+        }
+        let k = t_true.div_euclid(DT);
+        // Scored before they learn from it: out of sample.
+        if let Some((out, a, b)) = self.predict(t_true, k) {
+            let out = if self.mode == LeadMode::Off { 0.0 } else { out };
+            if self.gyro_fit.trained || self.mode == LeadMode::Off {
+                self.score.add(t_true, target - out, target);
+            }
+            if let Some(a) = a {
+                self.gyro_score.add(t_true, target - a, target);
+            }
+            if let Some(b) = b {
+                self.gps_score.add(t_true, target - b, target);
+            }
         }
         if self.mode == LeadMode::Auto {
-            self.fit.add(t_true, &x, target, lag_s.unwrap_or(0.0));
+            let mut x = [0.0; KG];
+            if self.grid.features(k, &mut x) {
+                let p = prior(lag_s.unwrap_or(0.0));
+                let xa: &[f64; K] = x[..K].try_into().expect("K of KG");
+                self.gyro_fit.add(t_true, xa, target, &p);
+                if self.gps_features(t_true, &mut x) {
+                    let mut pg = [0.0; KG];
+                    pg[..K].copy_from_slice(&p);
+                    self.gps_fit.add(t_true, &x, target, &pg);
+                }
+            }
             if let Some(g) = self.score.gain() {
                 self.helps = if self.helps {
                     g < GAIN_OFF
@@ -359,6 +337,12 @@ impl Lead {
                     g < GAIN_ON
                 };
             }
+            self.recent.rotate_right(1);
+            self.recent[0] = Some(Residual {
+                t_true,
+                arrived,
+                value: target,
+            });
         }
     }
 
@@ -376,13 +360,13 @@ impl Lead {
     pub fn applies(&self, lag_s: Option<f64>) -> bool {
         match self.mode {
             LeadMode::Off => false,
-            LeadMode::Fixed(_) => self.fit.trained,
+            LeadMode::Fixed(_) => self.gyro_fit.trained,
             LeadMode::Auto => lag_s.is_some_and(|l| l >= LEAD_MIN_S) && self.helps,
         }
     }
 
-    /// Root mean square of the lead's out-of-sample error against the GPS (`auto`, once
-    /// scored), degrees: the GPS's own noise included.
+    /// Root mean square of the heading's out-of-sample error against the GPS with the lead it
+    /// carries, once scored, degrees: the GPS's own noise included.
     pub fn error_rms(&self) -> Option<f64> {
         self.score.gain().map(|_| self.score.mse_lead.sqrt())
     }
@@ -395,6 +379,13 @@ impl Lead {
     pub fn mode(&self) -> LeadMode {
         self.mode
     }
+}
+
+/// The gyro predictor's prior: the rate over [`PRIOR_TAP`] times the lag.
+fn prior(lag_s: f64) -> [f64; K] {
+    let mut p = [0.0; K];
+    p[PRIOR_TAP] = lag_s.max(0.0) / (TAPS[PRIOR_TAP] * DT) as f64 * 1e6;
+    p
 }
 
 #[cfg(test)]
@@ -420,7 +411,7 @@ mod tests {
             let g = (truth(ts - delay) * 100.0).round() / 100.0;
             lead.gyro(t, g, 2 * MICROS_PER_SEC);
             if i % 5 == 0 {
-                lead.gps(t, truth(ts), Some(delay));
+                lead.gps(t, t, truth(ts), Some(delay));
             }
             if ts > (hours - 1.0) * 3600.0 {
                 let e = g + lead.now(Some(delay)) - truth(ts);

@@ -17,6 +17,7 @@ mod holdover;
 pub mod lag;
 pub mod latency;
 pub mod lead;
+mod lead_fit;
 pub mod model;
 mod outlier;
 mod pairing;

@@ -77,6 +77,7 @@ impl Engine {
         }
         self.stats.attitude_records += 1;
         self.advance(t);
+        self.lead_sample(t, heading);
         let p = &mut self.pairing;
         if p.pending.len() >= PENDING_MAX {
             p.pending.pop_front();
@@ -93,6 +94,22 @@ impl Engine {
         if let Some(newest) = self.gyro.newest() {
             self.process_pending(newest);
         }
+    }
+
+    /// A screened GPS heading, on arrival, for the lead (`lead.rs`): at its true instant and
+    /// in the gyro's frame, while the GPS window has a correction to put it there.
+    fn lead_sample(&mut self, t: Micros, heading: f64) {
+        if !self.gps_fresh(t) {
+            return;
+        }
+        let Some((c, _)) = self.window.correction() else {
+            return;
+        };
+        let latency = self.attitude_latency_s().unwrap_or(0.0);
+        let t_true = t - (latency * 1e6).round() as Micros;
+        let lag = self.lag_behind_real_time_s();
+        let h = heading - self.applied_speed_term() - c;
+        self.lead.gps(t, t_true, h, lag);
     }
 
     /// Pairs the records the gyro has now passed (at `gyro_newest`), and feeds the lag
@@ -163,14 +180,6 @@ impl Engine {
         }
         self.window.set_model(self.curve.usable());
         self.window.push(t_att, a, unit);
-        if let Some((c, _)) = self.window.correction() {
-            // What the lead learns from: this heading at its true instant, in the gyro's frame.
-            let latency = self.attitude_latency_s().unwrap_or(0.0);
-            let t_true = t_att - (latency * 1e6).round() as Micros;
-            let lag = self.lag_behind_real_time_s();
-            self.lead
-                .gps(t_true, gps - self.applied_speed_term() - c, lag);
-        }
         if let Some((c, inv_sqrt_n)) = self.window.correction() {
             let (sums, unit) = self.window.heading();
             let sigma = self.params.uncertainty.gps_sd * inv_sqrt_n;
