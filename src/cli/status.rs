@@ -215,6 +215,7 @@ pub fn fields(s: &Snapshot) -> Vec<(&'static str, String)> {
         ("model", model),
         ("lag", lag),
         ("latency", latency(s)),
+        ("lead", lead(s)),
     ];
     if s.gyros.len() > 1 {
         let following = match &s.following {
@@ -250,6 +251,30 @@ fn latency(s: &Snapshot) -> String {
              clock is disciplined by NTP or PTP)"
         ),
         None => "unknown (no time tags on the attitude line yet)".to_string(),
+    }
+}
+
+/// The lead in words: on or off and why, and what it does against the GPS.
+fn lead(s: &Snapshot) -> String {
+    let l = &s.lead;
+    let behind = l
+        .behind_real_time_s
+        .map_or("unknown".to_string(), |b| format!("{b:.3} s"));
+    let state = match (l.mode.as_str(), l.on) {
+        ("off", _) => "off (lead = \"off\")".to_string(),
+        (_, true) => {
+            format!("ON: the heading carried forward by the gyro's {behind} behind real time")
+        }
+        ("auto", false) => format!(
+            "off: the gyro is {behind} behind real time, and a lead has not yet been seen to help"
+        ),
+        (_, false) => "not yet (learning the gyro's own motion)".to_string(),
+    };
+    match (l.rms_with_deg, l.rms_without_deg) {
+        (Some(w), Some(wo)) => format!(
+            "{state}; against the GPS at the same instant {w:.3}° RMS with it, {wo:.3}° without"
+        ),
+        _ => state,
     }
 }
 
@@ -609,6 +634,48 @@ mod tests {
         };
         assert!(!render(&one).contains("sensors"));
         assert!(!render(&one).contains("following"));
+    }
+
+    #[test]
+    fn the_lead_says_whether_it_is_on_why_and_what_it_does() {
+        use crate::daemon::status::LeadSnapshot;
+        let line = |lead: LeadSnapshot| {
+            let s = Snapshot {
+                lead,
+                ..Snapshot::default()
+            };
+            fields(&s)
+                .into_iter()
+                .find(|(l, _)| *l == "lead")
+                .map(|(_, t)| t)
+                .unwrap()
+        };
+        assert_eq!(
+            line(LeadSnapshot {
+                mode: "auto".into(),
+                on: true,
+                behind_real_time_s: Some(1.148),
+                rms_with_deg: Some(0.164),
+                rms_without_deg: Some(0.321),
+            }),
+            "ON: the heading carried forward by the gyro's 1.148 s behind real time; against the \
+             GPS at the same instant 0.164° RMS with it, 0.321° without"
+        );
+        assert_eq!(
+            line(LeadSnapshot {
+                mode: "auto".into(),
+                behind_real_time_s: Some(0.01),
+                ..LeadSnapshot::default()
+            }),
+            "off: the gyro is 0.010 s behind real time, and a lead has not yet been seen to help"
+        );
+        assert_eq!(
+            line(LeadSnapshot {
+                mode: "off".into(),
+                ..LeadSnapshot::default()
+            }),
+            "off (lead = \"off\")"
+        );
     }
 
     #[test]

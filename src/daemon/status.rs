@@ -74,6 +74,11 @@ pub struct Snapshot {
     /// the PC's clock looks off, and the latency is not used.
     #[serde(default)]
     pub clock_warning: Option<String>,
+    /// The lead (`[correction] lead`): how it is set (`auto`, `off`, or seconds), whether the
+    /// heading is carried forward now, by the gyro's lag behind real time (seconds), and the
+    /// heading's RMS error against the GPS at the same instant with it and without (degrees).
+    #[serde(default)]
+    pub lead: LeadSnapshot,
     pub model: ModelSnapshot,
     pub inputs: Vec<InputSnapshot>,
     pub outputs: Vec<OutputSnapshot>,
@@ -95,6 +100,16 @@ pub struct Snapshot {
     /// Every attitude receiver, in priority order.
     #[serde(default)]
     pub receivers: Vec<ReceiverSnapshot>,
+}
+
+/// The lead's part of the status ([`Snapshot::lead`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LeadSnapshot {
+    pub mode: String,
+    pub on: bool,
+    pub behind_real_time_s: Option<f64>,
+    pub rms_with_deg: Option<f64>,
+    pub rms_without_deg: Option<f64>,
 }
 
 /// One gyro's part: its health and its own correction.

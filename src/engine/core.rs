@@ -583,6 +583,10 @@ impl Engine {
             attitude_latency_s: self.pairing.latency.in_use_s(),
             attitude_latency_from: self.pairing.latency.in_use_from(),
             clock_warning: self.pairing.latency.clock_warning(),
+            behind_real_time_s: self.lag_behind_real_time_s(),
+            lead_on: self.lead_on(),
+            lead_mode: self.lead.mode(),
+            lead_scores: self.lead_scores(),
         }
     }
 

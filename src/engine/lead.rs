@@ -60,7 +60,7 @@ const GAIN_ON: f64 = 0.8;
 const GAIN_OFF: f64 = 0.9;
 
 /// How the lead is set (`[correction] lead`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub enum LeadMode {
     /// Learnt against the GPS, applied while it helps.
     Auto,

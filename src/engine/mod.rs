@@ -167,6 +167,15 @@ pub struct Status {
     /// The latency measured is negative or too long for any receiver: the PC's clock looks off,
     /// and the latency is not used.
     pub clock_warning: Option<latency::ClockWarning>,
+    /// The gyro's lag behind real time, seconds (its lag plus the latency), when known.
+    pub behind_real_time_s: Option<f64>,
+    /// The heading is carried forward now ([`lead`]).
+    pub lead_on: bool,
+    /// How the lead is set.
+    pub lead_mode: lead::LeadMode,
+    /// RMS of the heading against the GPS at the same instant, with the lead and without,
+    /// degrees, out of sample, once scored.
+    pub lead_scores: Option<(f64, f64)>,
 }
 
 /// What survives a restart: saved by the daemon every minute, restored at start.

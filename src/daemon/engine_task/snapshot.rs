@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::daemon::status::{GyroUnitSnapshot, ReceiverSnapshot};
+use crate::engine::lead::LeadMode;
 
 impl EngineTask {
     /// The one-line status: source, correction, uncertainty, GPS age, lines read, rejects, drops.
@@ -154,6 +155,17 @@ impl EngineTask {
             snap.attitude_latency_s = st.attitude_latency_s;
             snap.attitude_latency_from = st.attitude_latency_from.map(|f| f.as_str().into());
             snap.clock_warning = st.clock_warning.map(|w| w.words());
+            snap.lead = crate::daemon::status::LeadSnapshot {
+                mode: match st.lead_mode {
+                    LeadMode::Auto => "auto".into(),
+                    LeadMode::Off => "off".into(),
+                    LeadMode::Fixed(s) => format!("{s}s"),
+                },
+                on: st.lead_on,
+                behind_real_time_s: st.behind_real_time_s,
+                rms_with_deg: st.lead_scores.map(|s| s.0),
+                rms_without_deg: st.lead_scores.map(|s| s.1),
+            };
             snap.model = ModelSnapshot {
                 form: st.form.into(),
                 theta_m: st.theta_m,
