@@ -110,4 +110,20 @@ fn the_timing_figure_shows_the_lag_found_and_the_lead_at_work() {
         nums[1]
     );
     assert!(line.contains("the lead is on"), "{line}");
+    // The replay's summary says the same.
+    let key = |k: &str| -> String {
+        err.split_whitespace()
+            .find_map(|kv| kv.strip_prefix(&format!("{k}=")))
+            .unwrap_or_else(|| panic!("{k} in {err}"))
+            .to_string()
+    };
+    assert_eq!(key("lead"), "on");
+    let led: f64 = key("lead_rms").parse().unwrap();
+    let unled: f64 = key("unled_rms").parse().unwrap();
+    assert!(
+        (led - nums[0]).abs() < 6e-4 && (unled - nums[1]).abs() < 6e-4,
+        "{led} {unled} {nums:?}"
+    );
+    let latency: f64 = key("attitude_latency_s").parse().unwrap();
+    assert!((0.10..0.13).contains(&latency), "{latency}");
 }

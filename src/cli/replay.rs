@@ -48,7 +48,10 @@ use std::path::PathBuf;
 ///
 /// The last line on stderr is `summary:` with key=value counts and figures: mean_pair_a_ghdg
 /// and sd_pair_a_ghdg are of the accepted GPS − gyro pairs (degrees, one per attitude record),
-/// mean_csv_correction and sd_csv_correction of the correction column above (one per row).
+/// mean_csv_correction and sd_csv_correction of the correction column above (one per row),
+/// attitude_latency_s the GPS's own latency from its time tags (nan: none usable), lead on or
+/// off at the end, lead_rms and unled_rms the heading's RMS against the GPS at the same instant
+/// with the lead and without (degrees; nan until scored).
 /// With several units, the counts are the primary pair's (the first gyro with the first
 /// receiver), then switches (the output's changes of gyro, after the start) and
 /// rows.NAME per gyro.

@@ -304,6 +304,16 @@ pub fn summary_line(engine: &Engine, counts: &ReplayCounts) -> String {
         s.gyro_lines, s.attitude_lines, s.gyro_accepted, s.attitude_records, s.pairs, s.pairs_accepted, counts.rows, counts.bad_log_lines
     );
     let _ = write!(line, " lag_s={:.3}", engine.lag_s());
+    let opt = |v: Option<f64>, d: usize| v.map_or("nan".to_string(), |v| format!("{v:.d$}"));
+    let scores = engine.lead_scores();
+    let _ = write!(
+        line,
+        " attitude_latency_s={} lead={} lead_rms={} unled_rms={}",
+        opt(engine.attitude_latency_s(), 3),
+        if engine.lead_on() { "on" } else { "off" },
+        opt(scores.map(|s| s.0), 4),
+        opt(scores.map(|s| s.1), 4)
+    );
     let pairs = engine.accepted_mean_sd();
     for (name, figures) in [
         ("pair_a_ghdg", pairs),
