@@ -324,7 +324,10 @@ fn each_receiver_of_a_fleet_has_its_own_latency() {
     };
     p.receivers.push(second);
     let mut f = Fleet::new(&p);
-    let (seap, s330) = (log("NBP1406_seap-2014-08-01"), log("NBP1406_s330-2014-08-01"));
+    let (seap, s330) = (
+        log("NBP1406_seap-2014-08-01"),
+        log("NBP1406_s330-2014-08-01"),
+    );
     let mut lines: Vec<(i64, usize, &str)> = Vec::new();
     for (r, text) in [(0, &seap), (1, &s330)] {
         for l in text.lines() {
