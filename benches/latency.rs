@@ -3,10 +3,13 @@
 //! (`GYROFIX_LATENCY_SECS` to change). In the same run, interleaved, the same measurement through
 //! a plain `socat` relay between two ptys: the floor of two pty hops and one relaying process.
 //!
-//! Then a second daemon, its attitude receiver on udp (127.0.0.1 only), measured quiet and then
-//! while its udp input is flooded at 10 000 datagrams a second (`GYROFIX_LATENCY_FLOOD_RATE`),
-//! a third each valid records, garbage and oversize datagrams: the heading must not wait for the
-//! flood (issue 27: p99 within 2x of quiet). `GYROFIX_LATENCY_FLOOD_RATE=0` skips it.
+//! Then a second daemon, its attitude receiver on udp (127.0.0.1 only), measured in rounds of
+//! 10 s quiet and 10 s while its udp input is flooded at 10 000 datagrams a second
+//! (`GYROFIX_LATENCY_FLOOD_RATE`), a third each valid records, garbage and oversize datagrams;
+//! the order alternates round by round, and each kind is pooled, so both see the same machine.
+//! The heading must not wait for the flood (issue 27: p99 within 2x of quiet). The rounds are
+//! `GYROFIX_LATENCY_SECS / 10`, at least 4 (`GYROFIX_LATENCY_FLOOD_ROUNDS` to change);
+//! `GYROFIX_LATENCY_FLOOD_RATE=0` skips it.
 //!
 //! `cargo bench --bench latency`; `GYROFIX_LATENCY_WEB_CLIENTS=50 cargo bench --bench latency`
 //! with that many live web pages connected (docs/web.md), each reading its event stream and
@@ -219,14 +222,52 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(10_000);
-    if rate > 0 {
-        flood_run(&dir, secs, rate);
+    // Rounds of 10 s quiet and 10 s flooded: as many as make `secs` of each, and at least 4,
+    // so each kind pools 800 samples or more (a p99 of 400 is only their 4th largest).
+    let rounds: u32 = std::env::var("GYROFIX_LATENCY_FLOOD_ROUNDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(((secs / SEGMENT_SECS).ceil() as u32).max(4));
+    if rate > 0 && rounds > 0 {
+        flood_run(&dir, rounds, rate);
     }
 }
 
-/// A daemon with its attitude on udp: the heading latency quiet, then under a flood of `rate`
-/// datagrams a second on that input.
-fn flood_run(dir: &Scratch, secs: f64, rate: u64) {
+/// How long each quiet or flooded segment of the udp measurement lasts: the issue's 10 s flood.
+const SEGMENT_SECS: f64 = 10.0;
+
+/// Whether a segment of the udp measurement runs with the flood on.
+#[derive(Clone, Copy, PartialEq)]
+enum Segment {
+    Quiet,
+    Flooded,
+}
+
+/// What one kind of segment gathered over the run: the latencies pooled, and the daemon's CPU
+/// ticks and wall time while it ran.
+#[derive(Default)]
+struct Pool {
+    samples: Vec<Duration>,
+    ticks: u64,
+    wall: f64,
+    /// Each segment's own p99, for the per-round lines.
+    p99s: Vec<Duration>,
+}
+
+/// The `p`-quantile of `v` (nearest rank on the sorted samples), zero for none.
+fn quantile(v: &[Duration], p: f64) -> Duration {
+    let mut v = v.to_vec();
+    v.sort();
+    v.get(((v.len().max(1) - 1) as f64 * p).round() as usize)
+        .copied()
+        .unwrap_or_default()
+}
+
+/// A daemon with its attitude on udp: the heading latency in `rounds` rounds of a 10 s quiet
+/// segment and a 10 s segment flooded at `rate` datagrams a second on that input, the order
+/// alternating (quiet first, then flooded first), so that both kinds see the same machine; each
+/// kind pooled over the rounds.
+fn flood_run(dir: &Scratch, rounds: u32, rate: u64) {
     let port = UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -257,18 +298,21 @@ fn flood_run(dir: &Scratch, secs: f64, rate: u64) {
     .replace("status.sock", "status2.sock");
     std::fs::write(&cfg, text).unwrap();
     let mut daemon = Daemon::start(&cfg, &dir.path("stderr-udp.log"));
+    let pid = daemon.child.id();
     let daemon_out = line_ends(out.master.try_clone().unwrap());
     std::thread::sleep(Duration::from_millis(1500));
     let att = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut g = gyro.master.try_clone().unwrap();
-    let n = (secs * 20.0) as u32;
-    let mut measure = |t0: f64| {
+    let n = (SEGMENT_SECS * 20.0) as u32;
+    // The gyro's and the receiver's time runs on across the segments: one voyage.
+    let mut t_next = 0.0;
+    let mut measure = || {
         let mut d = Vec::new();
         let start = Instant::now();
         let period = Duration::from_millis(50);
         while daemon_out.try_recv().is_ok() {}
         for i in 0..n {
-            let t = t0 + i as f64 / 20.0;
+            let t = t_next + i as f64 / 20.0;
             let h = gyro_heading(t);
             if i % 2 == 0 {
                 let s = nmea(&format!(
@@ -289,37 +333,87 @@ fn flood_run(dir: &Scratch, secs: f64, rate: u64) {
                 std::thread::sleep(w);
             }
         }
+        t_next += n as f64 / 20.0;
         d
     };
-    let quiet = measure(0.0);
-    let (cpu0, rss0) = cpu_and_rss(daemon.child.id());
-    let stop = Arc::new(AtomicBool::new(false));
-    let flooded = Arc::new(AtomicU64::new(0));
-    let (s, f) = (stop.clone(), flooded.clone());
-    let flooder = std::thread::spawn(move || flood(port, rate, &s, &f));
-    let wall = Instant::now();
-    let loud = measure(secs);
-    stop.store(true, SeqCst);
-    flooder.join().unwrap();
-    let (cpu1, rss1) = cpu_and_rss(daemon.child.id());
-    let cpu = (cpu1 - cpu0) as f64 / 100.0 / wall.elapsed().as_secs_f64() * 100.0;
+    let (mut quiet, mut loud) = (Pool::default(), Pool::default());
+    let mut sent = 0;
+    let rss_start = cpu_and_rss(pid).1;
+    let mut rss_after = Vec::new();
+    for round in 0..rounds {
+        let order = if round % 2 == 0 {
+            [Segment::Quiet, Segment::Flooded]
+        } else {
+            [Segment::Flooded, Segment::Quiet]
+        };
+        for kind in order {
+            // What the last flood left queued is drained before a quiet segment starts.
+            std::thread::sleep(Duration::from_millis(500));
+            let (cpu0, _) = cpu_and_rss(pid);
+            let wall = Instant::now();
+            let (pool, d) = match kind {
+                Segment::Quiet => (&mut quiet, measure()),
+                Segment::Flooded => {
+                    let stop = Arc::new(AtomicBool::new(false));
+                    let flooded = Arc::new(AtomicU64::new(0));
+                    let (s, f) = (stop.clone(), flooded.clone());
+                    let flooder = std::thread::spawn(move || flood(port, rate, &s, &f));
+                    let d = measure();
+                    stop.store(true, SeqCst);
+                    flooder.join().unwrap();
+                    sent += flooded.load(SeqCst);
+                    rss_after.push(cpu_and_rss(pid).1);
+                    (&mut loud, d)
+                }
+            };
+            pool.wall += wall.elapsed().as_secs_f64();
+            pool.ticks += cpu_and_rss(pid).0 - cpu0;
+            pool.p99s.push(quantile(&d, 0.99));
+            pool.samples.extend(d);
+        }
+    }
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
     println!(
-        "attitude on udp, {secs} s quiet then {secs} s flooded at {rate} datagrams/s \
-         ({} sent):",
-        flooded.load(SeqCst)
+        "attitude on udp: {rounds} rounds of {SEGMENT_SECS} s quiet and {SEGMENT_SECS} s flooded \
+         at {rate} datagrams/s (order alternating; {sent} datagrams sent), pooled:"
     );
-    let p99 = |mut v: Vec<Duration>| {
-        v.sort();
-        v.get(((v.len().max(1) - 1) as f64 * 0.99).round() as usize)
-            .copied()
-            .unwrap_or_default()
-    };
-    let ratio = p99(loud.clone()).as_secs_f64() / p99(quiet.clone()).as_secs_f64();
-    report("gyrofix run, udp, quiet", quiet);
-    report("gyrofix run, udp, flooded", loud);
-    println!("p99 flooded / quiet: {ratio:.2} (issue 27: within 2)");
-    println!("gyrofix CPU during the flood: {cpu:.1} % of a core; RSS {rss0} kB -> {rss1} kB");
+    for (i, (q, f)) in quiet.p99s.iter().zip(&loud.p99s).enumerate() {
+        println!(
+            "  round {}: p99 quiet {:.2} ms, flooded {:.2} ms",
+            i + 1,
+            ms(*q),
+            ms(*f)
+        );
+    }
+    let (pq, pf) = (
+        quantile(&quiet.samples, 0.99),
+        quantile(&loud.samples, 0.99),
+    );
+    report("gyrofix run, udp, quiet", quiet.samples.clone());
+    report("gyrofix run, udp, flooded", loud.samples.clone());
+    println!(
+        "p99 flooded / quiet: {:.2} ms / {:.2} ms = {:.2} (issue 27: within 2)",
+        ms(pf),
+        ms(pq),
+        pf.as_secs_f64() / pq.as_secs_f64()
+    );
+    // Linux reports these in USER_HZ, 100 on every architecture gyrofix runs on.
+    let cpu = |p: &Pool| p.ticks as f64 / 100.0 / p.wall.max(1e-9) * 100.0;
+    println!(
+        "gyrofix CPU: quiet {:.1} %, flooded {:.1} % of a core; RSS {rss_start} kB at the start, \
+         after each flood {rss_after:?} kB",
+        cpu(&quiet),
+        cpu(&loud)
+    );
     let _ = daemon.term();
+    // What the flood cost, as the daemon counted it on its way out.
+    let log = daemon.log();
+    if let Some(s) = log.lines().find(|l| l.contains("final status")) {
+        if let Some(a) = s.find("attitude_in") {
+            let rest = &s[a..];
+            println!("{}", &rest[..rest.find('}').map_or(rest.len(), |e| e + 1)]);
+        }
+    }
 }
 
 /// Sends `rate` datagrams a second to 127.0.0.1:`port` in bursts every 10 ms until `stop`: a
