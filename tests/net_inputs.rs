@@ -498,6 +498,112 @@ fn a_flood_on_the_attitude_udp_input_costs_counted_drops_never_a_gyro_heading() 
     assert!(rss1 < rss0 + 16 * 1024, "VmRSS {rss0} kB -> {rss1} kB");
 }
 
+/// The attitude records of the daemon's raw logs whose time of week begins `tow`.
+fn logged_records(rig: &Rig, tow: &str) -> usize {
+    logs(&rig.dir.0, "attitude")
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .map(|l| l.matches(&format!("$PASHR,ATT,{tow}")).count())
+        .sum()
+}
+
+/// docs/network-inputs.md: a network attitude input lets through 200 heading records a second
+/// (at most 40 at once after a pause), ten times a 20 Hz receiver's; the rest are dropped
+/// before they are stamped, counted `over_rate`, and are not in the raw log.
+#[test]
+fn records_past_the_rate_cap_are_counted_not_logged_and_the_replay_still_matches() {
+    let port = free_udp_port();
+    let rig = rig_with_attitude_out(
+        "net-cap",
+        &format!("udp = \"127.0.0.1:{port}\""),
+        &format!("{SERIAL_OUT}baud = 115200\n"),
+    );
+    let (_out, lines) = rig.output();
+    let mut d = rig.daemon_listening();
+    let mut gyro = gyro_only(&rig);
+    // A receiver at 10 Hz, under the cap: every record arrives.
+    let mut udp = UdpAttitude::start(port, |_, rec| format!("{rec}\r\n").into_bytes());
+    wait_for_correction(&lines, &d);
+    let s = snapshot(&rig).unwrap();
+    assert_eq!(input_snapshot(&s, "attitude").over_rate, 0, "{s:?}");
+
+    // 20 records a datagram every 10 ms for 3 s (2000 a second), time of week 301000 on, the
+    // heading the true one: 6000 records, of which the cap lets through about 200 a second.
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let start = Instant::now();
+    let mut flood = 0u64;
+    for burst in 0..300u64 {
+        let mut datagram = String::new();
+        for _ in 0..20 {
+            let t = 1000.0 + flood as f64 * 1e-4;
+            datagram += &format!("{}\r\n", att(t, steady(0.0) + TRUE_CORRECTION));
+            flood += 1;
+        }
+        assert!(datagram.len() <= 1472);
+        sock.send_to(datagram.as_bytes(), ("127.0.0.1", port))
+            .unwrap();
+        if let Some(w) =
+            (start + Duration::from_millis(10 * (burst + 1))).checked_duration_since(Instant::now())
+        {
+            std::thread::sleep(w);
+        }
+    }
+    // `gyrofix status --json` counts them, on the attitude input; once it has every record
+    // framed, none is still on its way.
+    let framed = |s: &gyrofix::daemon::status::Snapshot| {
+        let a = input_snapshot(s, "attitude");
+        a.lines + a.over_rate >= flood + udp.sent.load(SeqCst)
+    };
+    let s = poll_status(&rig, Duration::from_secs(30), framed);
+    let span = start.elapsed().as_secs_f64();
+    assert!(s.is_ok(), "{s:?}");
+    // Back to the receiver alone: its records arrive again (30 in 3 s, the snapshots a second
+    // apart), none over the cap.
+    std::thread::sleep(Duration::from_secs(1));
+    let before = snapshot(&rig).unwrap();
+    std::thread::sleep(Duration::from_secs(3));
+    let after = snapshot(&rig).unwrap();
+    let (b, a) = (
+        input_snapshot(&before, "attitude"),
+        input_snapshot(&after, "attitude"),
+    );
+    assert_eq!(a.over_rate, b.over_rate, "{a:?}");
+    assert!(a.lines >= b.lines + 15, "{b:?} -> {a:?}");
+    udp.stop();
+    gyro.stop();
+    let log = settle_and_stop(&rig, &mut d, &lines, gyro.gyro_sent.load(SeqCst));
+    let over = attitude_counter(&log, "over_rate");
+    let sent = udp.sent.load(SeqCst);
+    // Every record framed is either logged or counted over the cap (none queue-shed here).
+    assert_eq!(attitude_counter(&log, "dropped"), 0, "{log}");
+    assert_eq!(attitude_counter(&log, "sentences"), flood + sent, "{log}");
+    let flood_logged = logged_records(&rig, "301");
+    assert_eq!(
+        (flood_logged + logged_records(&rig, "300")) as u64 + over,
+        flood + sent,
+        "{log}"
+    );
+    // What got through the flood is the cap's rate over the time the records arrived in (at
+    // most from the first sent to the last counted), and its burst; and it is not nothing.
+    assert!(
+        (flood_logged as f64) <= 200.0 * span + 40.0,
+        "{flood_logged} in {span} s"
+    );
+    assert!(flood_logged >= 200, "{flood_logged}");
+    // The correction held, and the raw logs (without what the cap dropped) replay to the live
+    // output.
+    assert!(last_corrections(&lines, 20)
+        .iter()
+        .all(|c| (c - TRUE_CORRECTION).abs() < 0.05));
+    let cfg = Config::load(&rig.cfg).unwrap();
+    let replayed = replay(&cfg, &output_format(&cfg.output[0]), &rig.dir.0);
+    assert_eq!(
+        lines.all(),
+        replayed.sentences,
+        "replay differs from the live output"
+    );
+}
+
 /// `gyrofix check-config FILE`: (success, stdout + stderr).
 fn check_config(dir: &Scratch, text: &str) -> (bool, String) {
     let f = dir.path("check.toml");

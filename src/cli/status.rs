@@ -278,6 +278,7 @@ pub fn input_lines(i: &InputSnapshot) -> [String; 2] {
         ("not allowed", i.not_allowed),
         ("oversize", i.oversize),
         ("bad tag block", i.bad_tag),
+        ("over rate cap", i.over_rate),
     ] {
         if n > 0 {
             net += &format!(", {what} {n}");
@@ -592,6 +593,12 @@ mod tests {
         let l = &input_lines(&i)[1];
         assert!(
             l.contains("queue full 0, not allowed 3, bad tag block 1; opened"),
+            "{l}"
+        );
+        i.over_rate = 2000;
+        let l = &input_lines(&i)[1];
+        assert!(
+            l.contains("bad tag block 1, over rate cap 2000; opened"),
             "{l}"
         );
     }

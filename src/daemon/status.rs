@@ -155,6 +155,10 @@ pub struct InputSnapshot {
     pub oversize: u64,
     #[serde(default)]
     pub bad_tag: u64,
+    /// A network attitude input's sentences over its rate cap (heading records past 200 a
+    /// second, any sentence past 1000), dropped before they were stamped or logged.
+    #[serde(default)]
+    pub over_rate: u64,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

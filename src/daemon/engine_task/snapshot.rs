@@ -179,6 +179,7 @@ impl EngineTask {
                 not_allowed: c.not_allowed.load(Relaxed),
                 oversize: c.oversize.load(Relaxed),
                 bad_tag: c.bad_tag.load(Relaxed),
+                over_rate: c.over_rate.load(Relaxed),
             });
         }
         snap.outputs = self

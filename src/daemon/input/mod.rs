@@ -29,11 +29,13 @@
 //!
 //! [`Framer`]: crate::sentence::framer::Framer
 
+mod cap;
 mod inlet;
 mod task;
 mod tcp;
 mod udp;
 
+pub use cap::{RECORDS_PER_S, SENTENCES_PER_S};
 pub use inlet::{Inlet, STEP_TOLERANCE};
 pub use task::InputTask;
 pub(crate) use task::{open_serial, wait_backoff, Waited};
@@ -111,6 +113,9 @@ pub struct InputCounters {
     pub oversize: AtomicU64,
     /// 61162-450 lines whose tag block was damaged (checksum, cut short), dropped.
     pub bad_tag: AtomicU64,
+    /// A network attitude input's sentences over its rate cap ([`RECORDS_PER_S`],
+    /// [`SENTENCES_PER_S`]), dropped before they were stamped.
+    pub over_rate: AtomicU64,
     /// The line's [`LineState`], for `gyrofix status`.
     pub state: AtomicU8,
 }
@@ -174,6 +179,7 @@ impl InputCounters {
             ("not_allowed", &self.not_allowed),
             ("oversize", &self.oversize),
             ("bad_tag", &self.bad_tag),
+            ("over_rate", &self.over_rate),
         ] {
             let n = n.load(Relaxed);
             if n > 0 {

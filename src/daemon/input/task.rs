@@ -1,12 +1,13 @@
 //! An input line's task: opens its port (with backoff, and at once when a missing device
 //! appears), frames what it reads, hands each sentence to the inlet, and reopens on loss.
 
+use super::cap::RateCap;
 use super::{Inlet, InputCounters, InputSource, LineState};
 use crate::daemon::Shutdown;
 use crate::engine::Input;
 use crate::sentence::framer::Framer;
 use std::sync::atomic::Ordering::Relaxed;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::io::{AsyncRead, AsyncReadExt};
 use tracing::{debug, info, warn};
@@ -72,6 +73,7 @@ impl InputTask {
             counters,
         } = self;
         let name: &str = &name;
+        let network = matches!(source, InputSource::Udp(_) | InputSource::Tcp(_));
         let line = Line {
             input,
             unit,
@@ -79,7 +81,9 @@ impl InputTask {
             timeout,
             inlet: &inlet,
             counters: &counters,
-            shed: matches!(source, InputSource::Udp(_) | InputSource::Tcp(_)),
+            shed: network,
+            cap: (network && input == Input::Attitude)
+                .then(|| Mutex::new(RateCap::new(tokio::time::Instant::now()))),
         };
         let mut framer = Framer::new(max_len);
         let mut buf = vec![0u8; 4096];
@@ -316,11 +320,22 @@ pub(super) struct Line<'a> {
     pub(super) counters: &'a InputCounters,
     /// A network input, which may flood: [`Inlet::submit_or_shed`].
     pub(super) shed: bool,
+    /// A network attitude input's rate cap (cap.rs); a Mutex, never contended, because the
+    /// line is shared across the task's awaits.
+    pub(super) cap: Option<Mutex<RateCap>>,
 }
 
 impl Line<'_> {
-    /// Hands a framed sentence to the inlet.
+    /// Hands a framed sentence to the inlet, unless it is over the input's rate cap (counted
+    /// `over_rate`, and never stamped: neither the engine nor the raw log sees it).
     pub(super) fn submit(&self, s: &[u8]) {
+        if let Some(cap) = &self.cap {
+            let mut cap = cap.lock().unwrap_or_else(|p| p.into_inner());
+            if !cap.admit(s, tokio::time::Instant::now()) {
+                self.counters.over_rate.fetch_add(1, Relaxed);
+                return;
+            }
+        }
         if self.shed {
             self.inlet
                 .submit_or_shed(self.input, self.unit, s, self.counters)
