@@ -7,6 +7,9 @@
 //! 10 s quiet and 10 s while its udp input is flooded at 10 000 datagrams a second
 //! (`GYROFIX_LATENCY_FLOOD_RATE`), a third each valid records, garbage and oversize datagrams;
 //! the order alternates round by round, and each kind is pooled, so both see the same machine.
+//! A gyro sentence not answered within 45 ms counts as 45 ms (and is counted).
+//! `GYROFIX_LATENCY_FLOOD_LOG=1` also prints each segment's samples of 5 ms or more and the
+//! daemon's log.
 //! The heading must not wait for the flood (issue 27: p99 within 2x of quiet). The rounds are
 //! `GYROFIX_LATENCY_SECS / 10`, at least 4 (`GYROFIX_LATENCY_FLOOD_ROUNDS` to change);
 //! `GYROFIX_LATENCY_FLOOD_RATE=0` skips it.
@@ -252,6 +255,8 @@ struct Pool {
     wall: f64,
     /// Each segment's own p99, for the per-round lines.
     p99s: Vec<Duration>,
+    /// Gyro sentences with no answer within 45 ms (counted as 45 ms in the samples).
+    timeouts: u32,
 }
 
 /// The `p`-quantile of `v` (nearest rank on the sorted samples), zero for none.
@@ -306,7 +311,7 @@ fn flood_run(dir: &Scratch, rounds: u32, rate: u64) {
     let n = (SEGMENT_SECS * 20.0) as u32;
     // The gyro's and the receiver's time runs on across the segments: one voyage.
     let mut t_next = 0.0;
-    let mut measure = || {
+    let mut measure = |timeouts: &mut u32| {
         let mut d = Vec::new();
         let start = Instant::now();
         let period = Duration::from_millis(50);
@@ -325,9 +330,21 @@ fn flood_run(dir: &Scratch, rounds: u32, rate: u64) {
             let s = format!("{}\r\n", nmea(&format!("HEHDT,{h:.2},T")));
             g.write_all(s.as_bytes()).unwrap();
             let t0 = Instant::now();
-            if let Ok(t1) = daemon_out.recv_timeout(Duration::from_millis(45)) {
-                d.push(t1.saturating_duration_since(t0));
-            }
+            // A line end from before the write is the last sentence's, late: not this one's.
+            // No answer within the wait is a sample of the wait (at least that late), not a
+            // sample left out: the worst cases are what the p99 is about.
+            let wait = t0 + Duration::from_millis(45);
+            let late = loop {
+                match daemon_out.recv_timeout(wait.saturating_duration_since(Instant::now())) {
+                    Ok(t1) if t1 < t0 => continue,
+                    Ok(t1) => break t1 - t0,
+                    Err(_) => {
+                        *timeouts += 1;
+                        break wait - t0;
+                    }
+                }
+            };
+            d.push(late);
             while daemon_out.try_recv().is_ok() {}
             if let Some(w) = (start + period * (i + 1)).checked_duration_since(Instant::now()) {
                 std::thread::sleep(w);
@@ -351,21 +368,39 @@ fn flood_run(dir: &Scratch, rounds: u32, rate: u64) {
             std::thread::sleep(Duration::from_millis(500));
             let (cpu0, _) = cpu_and_rss(pid);
             let wall = Instant::now();
-            let (pool, d) = match kind {
-                Segment::Quiet => (&mut quiet, measure()),
+            let mut timeouts = 0;
+            let d = match kind {
+                Segment::Quiet => measure(&mut timeouts),
                 Segment::Flooded => {
                     let stop = Arc::new(AtomicBool::new(false));
                     let flooded = Arc::new(AtomicU64::new(0));
                     let (s, f) = (stop.clone(), flooded.clone());
                     let flooder = std::thread::spawn(move || flood(port, rate, &s, &f));
-                    let d = measure();
+                    let d = measure(&mut timeouts);
                     stop.store(true, SeqCst);
                     flooder.join().unwrap();
                     sent += flooded.load(SeqCst);
                     rss_after.push(cpu_and_rss(pid).1);
-                    (&mut loud, d)
+                    d
                 }
             };
+            let pool = match kind {
+                Segment::Quiet => &mut quiet,
+                Segment::Flooded => &mut loud,
+            };
+            pool.timeouts += timeouts;
+            if std::env::var_os("GYROFIX_LATENCY_FLOOD_LOG").is_some() {
+                let slow: Vec<(usize, u128)> = d
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, l)| l.as_millis() >= 5)
+                    .map(|(i, l)| (i, l.as_millis()))
+                    .collect();
+                println!(
+                    "{:?} round {round}: sample, ms >= 5: {slow:?}",
+                    matches!(kind, Segment::Flooded)
+                );
+            }
             pool.wall += wall.elapsed().as_secs_f64();
             pool.ticks += cpu_and_rss(pid).0 - cpu0;
             pool.p99s.push(quantile(&d, 0.99));
@@ -392,10 +427,13 @@ fn flood_run(dir: &Scratch, rounds: u32, rate: u64) {
     report("gyrofix run, udp, quiet", quiet.samples.clone());
     report("gyrofix run, udp, flooded", loud.samples.clone());
     println!(
-        "p99 flooded / quiet: {:.2} ms / {:.2} ms = {:.2} (issue 27: within 2)",
+        "p99 flooded / quiet: {:.2} ms / {:.2} ms = {:.2} (issue 27: within 2); no answer within \
+         45 ms: quiet {}, flooded {}",
         ms(pf),
         ms(pq),
-        pf.as_secs_f64() / pq.as_secs_f64()
+        pf.as_secs_f64() / pq.as_secs_f64(),
+        quiet.timeouts,
+        loud.timeouts
     );
     // Linux reports these in USER_HZ, 100 on every architecture gyrofix runs on.
     let cpu = |p: &Pool| p.ticks as f64 / 100.0 / p.wall.max(1e-9) * 100.0;
@@ -409,15 +447,24 @@ fn flood_run(dir: &Scratch, rounds: u32, rate: u64) {
     // What the flood cost, as the daemon counted it on its way out.
     let log = daemon.log();
     if let Some(s) = log.lines().find(|l| l.contains("final status")) {
-        if let Some(a) = s.find("attitude_in") {
-            let rest = &s[a..];
-            println!("{}", &rest[..rest.find('}').map_or(rest.len(), |e| e + 1)]);
+        for what in ["gyro_in", "attitude_in", "out0"] {
+            if let Some(a) = s.find(what) {
+                let rest = &s[a..];
+                println!("{}", &rest[..rest.find('}').map_or(rest.len(), |e| e + 1)]);
+            }
         }
+    }
+    if std::env::var_os("GYROFIX_LATENCY_FLOOD_LOG").is_some() {
+        println!("{log}");
     }
 }
 
-/// Sends `rate` datagrams a second to 127.0.0.1:`port` in bursts every 10 ms until `stop`: a
-/// third valid Ashtech records, a third garbage, a third oversize (2000 bytes).
+/// Sends `rate` datagrams a second to 127.0.0.1:`port` in bursts every 9.7 ms until `stop`: a
+/// third valid Ashtech records, a third garbage, a third oversize (2000 bytes). Not every 10 ms:
+/// the gyro's sentences go every 50 ms from the same start, and bursts at a divisor of that
+/// would land on every gyro sentence at the same phase (at its write, when the flood starts
+/// with the segment); at 9.7 ms they sweep every phase of it, as a sender that knows nothing of
+/// the gyro's timing does.
 fn flood(port: u16, rate: u64, stop: &AtomicBool, sent: &AtomicU64) {
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
     let valid = format!(
@@ -427,7 +474,8 @@ fn flood(port: u16, rate: u64, stop: &AtomicBool, sent: &AtomicU64) {
     let garbage = b"\xff\xfe garbage, nothing like NMEA \x00\x01".to_vec();
     let oversize = vec![b'$'; 2000];
     let kinds = [valid.into_bytes(), garbage, oversize];
-    let burst = (rate / 100).max(1);
+    let period_us = 9_700;
+    let burst = (rate * period_us / 1_000_000).max(1);
     let start = Instant::now();
     let mut n = 0u64;
     while !stop.load(SeqCst) {
@@ -436,7 +484,7 @@ fn flood(port: u16, rate: u64, stop: &AtomicBool, sent: &AtomicU64) {
             n += 1;
         }
         sent.store(n, SeqCst);
-        let next = start + Duration::from_millis(10 * n / burst);
+        let next = start + Duration::from_micros(period_us * n / burst);
         if let Some(w) = next.checked_duration_since(Instant::now()) {
             std::thread::sleep(w);
         }
