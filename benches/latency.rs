@@ -9,7 +9,8 @@
 //! the order alternates round by round, and each kind is pooled, so both see the same machine.
 //! A gyro sentence not answered within 45 ms counts as 45 ms (and is counted).
 //! `GYROFIX_LATENCY_FLOOD_LOG=1` also prints each segment's samples of 5 ms or more and the
-//! daemon's log.
+//! daemon's log; `GYROFIX_LATENCY_FLOOD_SESSION=1` sends the flood from a child process in a
+//! session of its own (scheduled apart from the bench's, under autogroup).
 //! The heading must not wait for the flood (issue 27: p99 within 2x of quiet). The rounds are
 //! `GYROFIX_LATENCY_SECS / 10`, at least 4 (`GYROFIX_LATENCY_FLOOD_ROUNDS` to change);
 //! `GYROFIX_LATENCY_FLOOD_RATE=0` skips it.
@@ -90,6 +91,9 @@ fn main() {
     if std::env::args().any(|a| a == "--list") {
         println!("latency: bench");
         return;
+    }
+    if let Ok(to) = std::env::var("GYROFIX_LATENCY_FLOOD_CHILD") {
+        return flood_child(&to);
     }
     let secs: f64 = std::env::var("GYROFIX_LATENCY_SECS")
         .ok()
@@ -375,10 +379,18 @@ fn flood_run(dir: &Scratch, rounds: u32, rate: u64) {
                     let stop = Arc::new(AtomicBool::new(false));
                     let flooded = Arc::new(AtomicU64::new(0));
                     let (s, f) = (stop.clone(), flooded.clone());
-                    let flooder = std::thread::spawn(move || flood(port, rate, &s, &f));
-                    let d = measure(&mut timeouts);
-                    stop.store(true, SeqCst);
-                    flooder.join().unwrap();
+                    let d = if std::env::var_os("GYROFIX_LATENCY_FLOOD_SESSION").is_some() {
+                        let child = flood_in_own_session(port, rate);
+                        let d = measure(&mut timeouts);
+                        sent += stop_flood(child);
+                        d
+                    } else {
+                        let flooder = std::thread::spawn(move || flood(port, rate, &s, &f));
+                        let d = measure(&mut timeouts);
+                        stop.store(true, SeqCst);
+                        flooder.join().unwrap();
+                        d
+                    };
                     sent += flooded.load(SeqCst);
                     rss_after.push(cpu_and_rss(pid).1);
                     d
@@ -488,5 +500,68 @@ fn flood(port: u16, rate: u64, stop: &AtomicBool, sent: &AtomicU64) {
         if let Some(w) = next.checked_duration_since(Instant::now()) {
             std::thread::sleep(w);
         }
+    }
+}
+
+/// `GYROFIX_LATENCY_FLOOD_SESSION=1`: the flood sent by a child process in a session of its own,
+/// which the kernel's autogroup scheduling then weighs apart from the bench's session (the
+/// daemon's and the measuring threads'): as from another machine, but for the loopback's
+/// receive path, which the sender pays.
+fn flood_in_own_session(port: u16, rate: u64) -> std::process::Child {
+    use std::os::unix::process::CommandExt;
+    let mut c = std::process::Command::new(std::env::current_exe().unwrap());
+    c.env("GYROFIX_LATENCY_FLOOD_CHILD", format!("{port}:{rate}"))
+        .stdout(std::process::Stdio::piped());
+    // SAFETY: setsid is async-signal-safe, and nothing else runs between fork and exec.
+    unsafe {
+        c.pre_exec(|| {
+            nix::unistd::setsid()
+                .map(|_| ())
+                .map_err(std::io::Error::from)
+        });
+    }
+    c.spawn().expect("flood child")
+}
+
+/// Stops the child's flood (SIGTERM); the datagrams it sent.
+fn stop_flood(mut child: std::process::Child) -> u64 {
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    let _ = nix::sys::signal::kill(pid, nix::sys::signal::SIGTERM);
+    let mut out = String::new();
+    if let Some(mut o) = child.stdout.take() {
+        let _ = o.read_to_string(&mut out);
+    }
+    let _ = child.wait();
+    out.trim().parse().unwrap_or(0)
+}
+
+/// The child's side: floods `PORT:RATE` until SIGTERM, then prints how many it sent.
+fn flood_child(to: &str) {
+    let (port, rate) = to.split_once(':').expect("PORT:RATE");
+    let (port, rate): (u16, u64) = (port.parse().unwrap(), rate.parse().unwrap());
+    let stop = Arc::new(AtomicBool::new(false));
+    let sent = Arc::new(AtomicU64::new(0));
+    signal_hook_stop(&stop);
+    flood(port, rate, &stop, &sent);
+    println!("{}", sent.load(SeqCst));
+}
+
+/// SIGTERM sets `stop`.
+fn signal_hook_stop(stop: &Arc<AtomicBool>) {
+    static STOP: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    let _ = STOP.set(stop.clone());
+    extern "C" fn on_term(_: nix::libc::c_int) {
+        if let Some(s) = STOP.get() {
+            s.store(true, SeqCst);
+        }
+    }
+    let action = nix::sys::signal::SigAction::new(
+        nix::sys::signal::SigHandler::Handler(on_term),
+        nix::sys::signal::SaFlags::empty(),
+        nix::sys::signal::SigSet::empty(),
+    );
+    // SAFETY: the handler only stores into an atomic.
+    unsafe {
+        let _ = nix::sys::signal::sigaction(nix::sys::signal::SIGTERM, &action);
     }
 }
