@@ -265,7 +265,8 @@ pub fn failover_table(f: &Failover, cfg: &crate::config::Config) -> String {
     out
 }
 
-/// The demo's table: raw gyro, gyrofix and holding the last correction against the truth.
+/// The demo's table: raw gyro, gyrofix and holding the last correction against the truth, and
+/// how the uncertainty of each source's rows covers their error.
 pub fn table(s: &Score) -> String {
     use std::fmt::Write;
     let mut out = String::new();
@@ -295,6 +296,14 @@ pub fn table(s: &Score) -> String {
             out,
             "inside GPS gaps gyrofix is {k:.1}× better (RMS) than holding the last correction; the raw gyro is {:.0}× worse than gyrofix overall",
             s.raw.rms_deg / s.corrected.rms_deg.max(1e-9)
+        );
+    }
+    // The σ each sentence carries (status, replay CSV), against the error it had.
+    if s.coverage.iter().any(|c| c.n > 0) {
+        out += &s.coverage_table();
+        let _ = writeln!(
+            out,
+            "(an honest 1σ has about two rows in three within it, 68 % for a normal error, and 95 % within 2σ)"
         );
     }
     out

@@ -3,6 +3,9 @@
 //! With several gyros and receivers (`--gyro NAME=FILE`), every line runs through the fleet as
 //! in `gyrofix replay`, and the table is the primary pair's: the steps of the engine of the
 //! first gyro with the first receiver, the model of that gyro.
+//!
+//! After the table (not with `--csv`): the uncertainty's calibration, each source's share of
+//! rows within 1σ and 2σ of GPS records held back from the engine (`report::calibration`).
 
 use crate::config::{Config, ModelForm};
 use crate::engine::fit::{fit, fit_auto, Coverage, Fit, StepObs};
@@ -229,8 +232,26 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
         Err(e) if super::is_closed_pipe(&e) => return Ok(()),
         Err(e) => return Err(format!("writing to stdout: {}", super::io_reason(&e))),
     }
+    if !args.csv && counts.read_error().is_none() {
+        print_calibration(&cfg, &args.logs.logs(), &read)?;
+    }
     crate::replay::print_warnings(&counts);
     counts.read_error().map_or(Ok(()), Err)
+}
+
+/// The uncertainty's calibration against GPS records held back from the engine
+/// ([`crate::report::calibration`]), after the table, when any record could be scored.
+fn print_calibration(
+    cfg: &Config,
+    logs: &crate::replay::Logs,
+    read: &ReadOptions,
+) -> Result<(), String> {
+    use crate::report::calibration::{held_back_logs, HoldBack};
+    let (cal, _) = held_back_logs(cfg, logs, read, HoldBack::default())?;
+    if cal.by_source.iter().all(|c| c.n == 0) {
+        return Ok(());
+    }
+    super::print(format!("\n{}", cal.table()).as_bytes())
 }
 
 #[cfg(test)]

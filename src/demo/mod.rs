@@ -272,7 +272,7 @@ pub fn replay_score(engine: &mut Engine, sim_cfg: SimConfig) -> Result<Score, St
     for ev in Simulator::new(sim_cfg)? {
         let out = engine.handle(ev.t, ev.input, ev.line.as_bytes());
         if let (Some(c), Some(truth)) = (out, &ev.truth) {
-            scorer.add(truth, c.corrected_heading, c.source);
+            scorer.add_with_sigma(truth, c.corrected_heading, c.source, c.uncertainty);
         }
     }
     Ok(scorer.score())

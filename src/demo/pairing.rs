@@ -182,7 +182,7 @@ impl Pairing {
             }
         }
         let truth = self.pending[g].pop_front().expect("found above");
-        self.score(g, &truth, h, c.source);
+        self.score(g, &truth, h, c.source, c.uncertainty);
     }
 
     /// The gyro, and the place in its queue, of the line `c` answers.
@@ -206,8 +206,8 @@ impl Pairing {
         found
     }
 
-    fn score(&mut self, g: usize, truth: &Truth, sent: f64, source: Source) {
-        self.scorer.add(truth, sent, source);
+    fn score(&mut self, g: usize, truth: &Truth, sent: f64, source: Source, sigma: f64) {
+        self.scorer.add_with_sigma(truth, sent, source, sigma);
         let f = &mut self.failover;
         f.by_gyro[g] += 1;
         if let Some((off, on)) = f.window {

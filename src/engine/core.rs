@@ -335,6 +335,8 @@ impl Engine {
         }
         self.clock.last_gyro_t = Some(t);
         self.stats.gyro_accepted += 1;
+        // The gyro's resolution, for the GPS rows' σ (`engine::sigma::gps_row`).
+        self.window.note_gyro(heading);
         self.advance(t);
         self.gyro.push(t, heading);
         let unit = self.unit.get(heading);
@@ -444,12 +446,14 @@ impl Engine {
     /// window while GPS is fresh, else the hold-over estimate.
     fn estimate(&self, t: Micros, h: (f64, f64)) -> Option<Estimate> {
         if self.gps_fresh(t) {
-            let (c, inv_sqrt_n) = self.window.correction_at(h.1, self.curve.usable())?;
+            let model = self.curve.usable();
+            let (c, _) = self.window.correction_at(h.1, model)?;
             return Some(Estimate {
                 correction: c,
                 source: Source::Gps,
                 data_weight: 1.0,
-                sigma: self.params.uncertainty.gps_sd * inv_sqrt_n,
+                sigma: self.window.sigma(model, self.params.uncertainty.gps_sd),
+                growth: (0.0, 0.0),
             });
         }
         self.holdover

@@ -4,14 +4,24 @@
 //! towards the model at once, not at the end of a step. At each gap step the estimate becomes
 //! the new anchor: the paper's recursion
 //! `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
+//!
+//! Its σ: the GPS correction's, plus growth terms (drift with the GPS's age, the model's error
+//! as the data's weight falls), each scaled by what the estimate was seen to be off by each time
+//! the GPS came back ([`GapCalibration`]: the estimate just before the return against the GPS
+//! correction [`RETURN_CHECK`] after it).
 
 use super::estimator::{blend, datafrac_unit};
 use super::model::ErrorModel;
 use super::params::{EstimatorKind, Params};
+use super::sigma::GapCalibration;
 use super::window::heading_degrees;
 use super::{Anchor, Source};
 use crate::angle::CircularMean;
 use crate::time::Micros;
+
+/// How long after the GPS returns its correction is compared with the estimate just before:
+/// half the default GPS window, enough pairs for its mean to be a fair reference.
+pub(super) const RETURN_CHECK: Micros = 30_000_000;
 
 /// Time constant of the heading smoothing the real-time estimator uses: long enough that wave
 /// yaw does not jitter the correction, short against any course change.
@@ -39,6 +49,9 @@ pub(super) struct Estimate {
     pub(super) data_weight: f64,
     /// One-sigma uncertainty, degrees.
     pub(super) sigma: f64,
+    /// The variances of its growth terms before the calibration's scales: the drift's and the
+    /// model's (0 for GPS rows).
+    pub(super) growth: (f64, f64),
 }
 
 pub(super) struct Holdover {
@@ -59,6 +72,13 @@ pub(super) struct Holdover {
     smooth: Option<(f64, f64)>,
     smooth_t: Micros,
     smooth_alpha: (Micros, f64),
+    /// In a gap: the anchor and its heading's unit vector at the last gyro sentence, and its
+    /// time; the estimate just before the GPS returns is made from them.
+    in_gap: Option<(Anchor, (f64, f64), Micros)>,
+    /// The GPS has returned: that estimate's inputs, the return's time, until [`RETURN_CHECK`].
+    returned: Option<(Anchor, (f64, f64), Micros)>,
+    /// The scale of the growth terms, from the returns seen.
+    calibration: GapCalibration,
 }
 
 impl Holdover {
@@ -74,7 +94,23 @@ impl Holdover {
             smooth: None,
             smooth_t: 0,
             smooth_alpha: (0, 1.0),
+            in_gap: None,
+            returned: None,
+            calibration: GapCalibration::default(),
         }
+    }
+
+    /// The factors the σ's drift and model terms are multiplied by, and the GPS returns
+    /// behind them.
+    pub(super) fn sigma_scales(&self) -> ((f64, f64), u64) {
+        (self.calibration.scales(), self.calibration.gaps())
+    }
+
+    /// The σ from the GPS correction's `gps_sigma` and the growth terms' variances (drift,
+    /// model), scaled by the calibration.
+    fn sigma(&self, gps_sigma: f64, (drift2, model2): (f64, f64)) -> f64 {
+        let (kd, km) = self.calibration.scales();
+        (gps_sigma * gps_sigma + kd * kd * drift2 + km * km * model2).sqrt()
     }
 
     /// Sets the anchor with the unit vector of its heading, which the estimator works with.
@@ -168,35 +204,37 @@ impl Holdover {
                 } else {
                     Source::Estimator
                 };
-                let sigma =
-                    (a.gps_sigma.powi(2) + drift(&a).powi(2) + ((1.0 - w) * model_sd).powi(2))
-                        .sqrt();
+                let growth = (drift(&a).powi(2), ((1.0 - w) * model_sd).powi(2));
                 Some(Estimate {
                     correction: c,
                     source,
                     data_weight: w,
-                    sigma,
+                    sigma: self.sigma(a.gps_sigma, growth),
+                    growth,
                 })
             }
             (Some(a), None) => {
                 // No model yet: hold the last GPS value; a course change makes it less certain.
                 let w = a.data_weight * self.datafrac_from(h);
-                let sigma =
-                    (a.gps_sigma.powi(2) + drift(&a).powi(2) + ((1.0 - w) * u.model_sd).powi(2))
-                        .sqrt();
+                let growth = (drift(&a).powi(2), ((1.0 - w) * u.model_sd).powi(2));
                 Some(Estimate {
                     correction: a.correction,
                     source: Source::Estimator,
                     data_weight: w,
-                    sigma,
+                    sigma: self.sigma(a.gps_sigma, growth),
+                    growth,
                 })
             }
-            (None, Some(m)) => Some(Estimate {
-                correction: m.value_unit(h.1),
-                source: Source::Model,
-                data_weight: 0.0,
-                sigma: (model_sd.powi(2) + 0.5f64.powi(2)).sqrt(),
-            }),
+            (None, Some(m)) => {
+                let growth = (0.0, model_sd.powi(2) + 0.5f64.powi(2));
+                Some(Estimate {
+                    correction: m.value_unit(h.1),
+                    source: Source::Model,
+                    data_weight: 0.0,
+                    sigma: self.sigma(0.0, growth),
+                    growth,
+                })
+            }
             (None, None) => None,
         }
     }
@@ -215,6 +253,7 @@ impl Holdover {
         model_sd: f64,
         p: &Params,
     ) {
+        self.watch_returns(t, fresh, model, model_sd, p);
         if fresh || self.anchor.is_none() {
             self.gap_start = None;
             self.gap_heading = CircularMean::default();
@@ -242,6 +281,55 @@ impl Holdover {
         }
         self.gap_start = Some(t);
         self.gap_heading = CircularMean::default();
+    }
+
+    /// The GPS's return after a gap, for the calibration: at the first fresh sentence the
+    /// gap's last anchor is kept; [`RETURN_CHECK`] later, the estimate it gave at the return
+    /// (at the heading the GPS correction now stands at) is compared with that correction.
+    /// A gap that starts again before the check says nothing.
+    fn watch_returns(
+        &mut self,
+        t: Micros,
+        fresh: bool,
+        model: Option<ErrorModel>,
+        model_sd: f64,
+        p: &Params,
+    ) {
+        if !fresh {
+            self.returned = None;
+            if let Some(a) = self.anchor {
+                self.in_gap = Some((a, self.anchor_unit, t));
+            }
+            return;
+        }
+        if let Some(g) = self.in_gap.take() {
+            self.returned = Some(g);
+        }
+        let Some((a, unit, t_ret)) = self.returned else {
+            return;
+        };
+        if t - t_ret < RETURN_CHECK {
+            return;
+        }
+        self.returned = None;
+        let Some(now) = self.anchor.filter(|n| n.source == Source::Gps) else {
+            return;
+        };
+        // The estimate the gap's anchor gave at the return, made by `estimate` itself: the
+        // anchor swapped in for the moment.
+        let (now_unit, now_sums) = (self.anchor_unit, self.anchor_heading_sums);
+        self.anchor = Some(a);
+        self.anchor_unit = unit;
+        let est = self.estimate(t_ret, now_unit, model, model_sd, p);
+        self.anchor = Some(now);
+        self.anchor_unit = now_unit;
+        self.anchor_heading_sums = now_sums;
+        if let Some(e) = est {
+            let fixed2 = a.gps_sigma.powi(2) + now.gps_sigma.powi(2);
+            let (drift2, model2) = e.growth;
+            self.calibration
+                .gap(e.correction - now.correction, fixed2, drift2, model2);
+        }
     }
 
     /// Takes the gyro heading with unit vector `(s, c)` at `t` into the smoothed heading.
@@ -273,6 +361,15 @@ impl Holdover {
             }
             _ => fallback,
         }
+    }
+}
+
+impl super::Engine {
+    /// The factors the hold-over σ's drift and model terms are multiplied by, learnt from the
+    /// GPS's returns after gaps, and how many returns they rest on
+    /// (`engine::sigma::GapCalibration`).
+    pub fn sigma_scales(&self) -> ((f64, f64), u64) {
+        self.holdover.sigma_scales()
     }
 }
 

@@ -22,6 +22,7 @@ pub mod params;
 pub mod robust;
 mod saved;
 pub mod screen;
+pub mod sigma;
 pub mod speed;
 mod steps;
 mod tally;

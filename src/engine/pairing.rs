@@ -157,9 +157,11 @@ impl Engine {
         }
         self.window.set_model(self.curve.usable());
         self.window.push(t_att, a, unit);
-        if let Some((c, inv_sqrt_n)) = self.window.correction() {
+        if let Some((c, _)) = self.window.correction() {
             let (sums, unit) = self.window.heading();
-            let sigma = self.params.uncertainty.gps_sd * inv_sqrt_n;
+            // The σ of the plain mean the anchor holds: the hold-over's starts from it
+            // (`engine::sigma`).
+            let sigma = self.window.sigma(None, self.params.uncertainty.gps_sd);
             self.holdover.set_gps_anchor(
                 Anchor {
                     correction: c,

@@ -1,8 +1,10 @@
 //! The GPS window: the good pairs of the trailing `gps_window`, whose mean a-ghdg is the
 //! correction while GPS is fresh. Running sums keep that mean, and the mean gyro heading the
-//! hold-over estimate anchors to, cheap to update on every pair.
+//! hold-over estimate anchors to, cheap to update on every pair. The sums of squares give the
+//! scatter of the a-ghdg, which the GPS rows' σ is made from (`engine::sigma::gps_row`).
 
 use super::model::ErrorModel;
+use super::sigma;
 use crate::angle::wrap360;
 use crate::time::Micros;
 use std::collections::VecDeque;
@@ -24,14 +26,30 @@ pub(super) struct GpsWindow {
     /// 1/√n for the n pairs held: the GPS correction's sigma is gps_sd/√n on every sentence.
     inv_sqrt_n: f64,
     sum: f64,
+    /// Σ a², for the scatter.
+    sum2: f64,
     heading: (f64, f64),
     span: Micros,
-    /// The model the residuals are taken from, and their sum.
+    /// The model the residuals are taken from, their sum and the sum of their squares.
     model: Option<ErrorModel>,
     resid: f64,
+    resid2: f64,
     /// Time of the newest good pair: how old the GPS is.
     pub(super) last_pair: Option<Micros>,
+    /// The long-run variance of a new pair about the correction the window gave for it (less
+    /// its share of the mean's own error): the a-ghdg's row-to-row scatter, averaged over
+    /// [`ROW_VAR_PAIRS`] pairs so that subtracting the GPS's noise from it leaves a figure, not
+    /// noise.
+    row_var: Option<f64>,
+    /// The smallest step seen between two gyro headings, degrees: the gyro's resolution.
+    resolution: f64,
+    last_gyro: f64,
 }
+
+/// Pairs the row-to-row scatter is averaged over (an exponential mean): ten minutes at 1 Hz.
+const ROW_VAR_PAIRS: f64 = 600.0;
+/// Pairs the window must hold before a new pair's deviation from it counts.
+const ROW_VAR_MIN_N: usize = 5;
 
 impl GpsWindow {
     /// An empty window of `span`.
@@ -40,22 +58,50 @@ impl GpsWindow {
             pairs: VecDeque::new(),
             inv_sqrt_n: 0.0,
             sum: 0.0,
+            sum2: 0.0,
             heading: (0.0, 0.0),
             span,
             model: None,
             resid: 0.0,
+            resid2: 0.0,
             last_pair: None,
+            row_var: None,
+            resolution: f64::INFINITY,
+            last_gyro: f64::NAN,
         }
+    }
+
+    /// Notes a gyro heading, degrees, for the gyro's resolution: the smallest non-zero step
+    /// between two in a row (a 0.1° gyro steps by 0.1°, 0.2°, ...; a wrap is no step).
+    pub(super) fn note_gyro(&mut self, heading: f64) {
+        let d = (heading - self.last_gyro).abs();
+        if d > 1e-6 && d < self.resolution {
+            self.resolution = d;
+        }
+        self.last_gyro = heading;
     }
 
     /// Adds a pair: its a-ghdg and the unit vector of its gyro heading.
     pub(super) fn push(&mut self, t: Micros, a: f64, (s, c): (f64, f64)) {
+        let n = self.pairs.len();
+        if n >= ROW_VAR_MIN_N {
+            if let Some((before, _)) = self.correction_at(c, self.model) {
+                let e2 = (a - before).powi(2) * n as f64 / (n + 1) as f64;
+                self.row_var = Some(match self.row_var {
+                    Some(v) => v + (e2 - v) / ROW_VAR_PAIRS,
+                    None => e2,
+                });
+            }
+        }
         self.pairs.push_back((t, a, s, c));
         self.sum += a;
+        self.sum2 += a * a;
         self.heading.0 += s;
         self.heading.1 += c;
         if let Some(m) = self.model {
-            self.resid += a - m.value_unit(c);
+            let r = a - m.value_unit(c);
+            self.resid += r;
+            self.resid2 += r * r;
         }
         while let Some(&(t0, a0, s0, c0)) = self.pairs.front() {
             if t - t0 <= self.span {
@@ -63,10 +109,13 @@ impl GpsWindow {
             }
             self.pairs.pop_front();
             self.sum -= a0;
+            self.sum2 -= a0 * a0;
             self.heading.0 -= s0;
             self.heading.1 -= c0;
             if let Some(m) = self.model {
-                self.resid -= a0 - m.value_unit(c0);
+                let r = a0 - m.value_unit(c0);
+                self.resid -= r;
+                self.resid2 -= r * r;
             }
         }
         self.inv_sqrt_n = 1.0 / (self.pairs.len() as f64).sqrt();
@@ -79,9 +128,12 @@ impl GpsWindow {
             return;
         }
         self.model = model;
-        self.resid = match model {
-            Some(m) => self.pairs.iter().map(|p| p.1 - m.value_unit(p.3)).sum(),
-            None => 0.0,
+        (self.resid, self.resid2) = match model {
+            Some(m) => self.pairs.iter().fold((0.0, 0.0), |(s, s2), p| {
+                let r = p.1 - m.value_unit(p.3);
+                (s + r, s2 + r * r)
+            }),
+            None => (0.0, 0.0),
         };
     }
 
@@ -89,8 +141,10 @@ impl GpsWindow {
     pub(super) fn clear(&mut self) {
         self.pairs.clear();
         self.sum = 0.0;
+        self.sum2 = 0.0;
         self.heading = (0.0, 0.0);
         self.resid = 0.0;
+        self.resid2 = 0.0;
         self.last_pair = None;
     }
 
@@ -122,6 +176,35 @@ impl GpsWindow {
         Some((c, inv_sqrt_n))
     }
 
+    /// The 1σ of a GPS row whose correction is [`GpsWindow::correction_at`] for `model`, the
+    /// GPS's own noise being `gps_sd`, by [`sigma::gps_row`]: from the long-run row-to-row
+    /// scatter, the window's own scatter about the mean the correction is (the mean residual
+    /// from the model while that is followed, else the plain mean) and the gyro's resolution.
+    pub(super) fn sigma(&self, model: Option<ErrorModel>, gps_sd: f64) -> f64 {
+        let n = self.pairs.len();
+        if n < 2 {
+            return gps_sd;
+        }
+        let (s, s2) = match (self.model, model) {
+            (Some(w), Some(m)) if w == m => (self.resid, self.resid2),
+            _ => (self.sum, self.sum2),
+        };
+        let nf = n as f64;
+        let window2 = (s2 - s * s / nf) / (nf - 1.0);
+        let resolution = if self.resolution.is_finite() {
+            self.resolution
+        } else {
+            0.0
+        };
+        sigma::gps_row(
+            self.row_var.unwrap_or(window2),
+            window2,
+            n,
+            gps_sd,
+            resolution,
+        )
+    }
+
     /// Circular mean of the gyro headings of the pairs: the sums it is the direction of, and
     /// its unit vector. The estimator works with the unit vector; the heading in degrees
     /// ([`heading_degrees`]) is only wanted when the state is saved, so the arctangent is left
@@ -135,5 +218,70 @@ impl GpsWindow {
             heading_degrees(self.heading).to_radians().sin_cos()
         };
         (self.heading, unit)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::model::Form;
+
+    /// a-ghdg 1.2° plus a saw-tooth of ±0.1° in steps of 0.02° (variance 0.02²·10 = 0.004),
+    /// a second apart, for `n` pairs, the heading turning `rate` degrees a second.
+    fn saw(w: &mut GpsWindow, n: i64, model: Option<ErrorModel>, rate: f64) {
+        for i in 0..n {
+            let h = (i as f64 * rate).to_radians();
+            let base = model.map_or(1.2, |m| m.value_unit(h.cos()));
+            w.push(
+                i * 1_000_000,
+                base + 0.02 * ((i % 11) as f64 - 5.0),
+                h.sin_cos(),
+            );
+        }
+    }
+
+    #[test]
+    fn the_gps_rows_sigma_is_the_scatter_less_the_gps_plus_the_standard_error() {
+        let mut w = GpsWindow::new(60_000_000);
+        assert_eq!(w.sigma(None, 0.05), 0.05);
+        saw(&mut w, 3000, None, 0.5);
+        // √(0.004 − 0.05² + 0.004/61), within the few per cent the 61 pairs' window makes of a
+        // saw-tooth of period 11.
+        let want = (0.004f64 - 0.0025 + 0.004 / 61.0).sqrt();
+        let got = w.sigma(None, 0.05);
+        assert!((got / want - 1.0).abs() < 0.03, "{got} {want}");
+        // A quieter GPS figure: more of the scatter is the gyro's.
+        let got = w.sigma(None, 0.01);
+        let want = (0.004f64 - 0.0001 + 0.004 / 61.0).sqrt();
+        assert!((got / want - 1.0).abs() < 0.03, "{got} {want}");
+        // A gyro of 0.1° steps: a third of its quantisation, 0.1²/36, on top.
+        let before = w.sigma(None, 0.05);
+        for h in [100.0, 100.1, 100.1, 100.3, 359.9, 0.0] {
+            w.note_gyro(h);
+        }
+        let q = w.sigma(None, 0.05);
+        assert!(
+            (q * q - before * before - 0.01 / 36.0).abs() < 1e-9,
+            "{q} {before}"
+        );
+    }
+
+    #[test]
+    fn following_the_model_through_a_turn_its_residuals_make_the_sigma() {
+        let m = ErrorModel {
+            form: Form::Cos,
+            theta_m: 2.0,
+            theta_i: 0.0,
+        };
+        let mut w = GpsWindow::new(60_000_000);
+        w.set_model(Some(m));
+        // The same saw-tooth about a correction that follows the model as the heading turns
+        // 3° a second: the residuals' scatter is the saw-tooth's.
+        saw(&mut w, 3000, Some(m), 3.0);
+        let want = (0.004f64 - 0.0025 + 0.004 / 61.0).sqrt();
+        let got = w.sigma(Some(m), 0.05);
+        assert!((got / want - 1.0).abs() < 0.03, "{got} {want}");
+        // The plain mean's holds the turn's change of correction over the window: wider.
+        assert!(w.sigma(None, 0.05) > 2.0 * got, "{}", w.sigma(None, 0.05));
     }
 }

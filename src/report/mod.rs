@@ -18,6 +18,7 @@
 //! fleet as in `gyrofix replay`; the rows drawn are the output's (the gyro it follows), the
 //! steps, fits, counts and model the primary pair's (the first gyro with the first receiver).
 
+pub mod calibration;
 pub mod heading;
 pub mod html;
 pub mod series;
@@ -297,7 +298,16 @@ pub fn build_logs(
         "table2_daily_fits.html",
         &html::standalone("Daily fits (Table 2)", &table),
     )?;
-    let page = html::index(&c, &days, &fig4, &fig6, xtrack.as_deref(), &table, extra);
+    // The uncertainty against GPS held back from a third pass of the engine.
+    let (cal, _) =
+        calibration::held_back_logs(cfg, logs, &extra.read, calibration::HoldBack::default())?;
+    let mut extra = extra.clone();
+    if cal.by_source.iter().any(|c| c.n > 0) {
+        extra
+            .sections
+            .push(("The uncertainty's calibration".into(), cal.table()));
+    }
+    let page = html::index(&c, &days, &fig4, &fig6, xtrack.as_deref(), &table, &extra);
     write("index.html", &page)?;
     // Either pass may have met the error (a file read twice can fail the second time).
     if let Some(e) = c.counts.read_error().or_else(|| fit_counts.read_error()) {

@@ -8,11 +8,16 @@
 //! smoothed over 30 s (an exponential mean, as any system would smooth 0.05° noise and the gyro's
 //! 0.1° steps), and inside gaps it holds that value. Before the first GPS it passes the gyro.
 //!
+//! The uncertainty's calibration: with [`Scorer::add_with_sigma`], the share of each source's
+//! rows whose |error| is within their 1σ `uncertainty` (and 2σ); an honest σ has about two rows
+//! in three within it.
+//!
 //! Streaming: [`Scorer`] keeps sums, not samples; feed it in time order.
 
 use super::ship::KNOT;
 use super::Truth;
 use crate::angle::wrap180;
+use crate::engine::sigma::{percent, Coverage};
 use crate::engine::Source;
 use crate::time::Micros;
 use std::fmt;
@@ -84,6 +89,24 @@ pub struct Score {
     pub hold_last_gap: ErrorStats,
     /// Corrected heading by the engine's source: gps, estimator, model, none.
     pub by_source: [ErrorStats; 4],
+    /// Rows within 1σ and 2σ by source, in [`COVERAGE_SOURCES`]' order (rows given a σ only).
+    pub coverage: [Coverage; 5],
+}
+
+/// The sources the coverage is counted for, in order.
+pub const COVERAGE_SOURCES: [Source; 5] = [
+    Source::Gps,
+    Source::Estimator,
+    Source::Model,
+    Source::Backup,
+    Source::None,
+];
+
+fn coverage_index(s: Source) -> usize {
+    COVERAGE_SOURCES
+        .iter()
+        .position(|&c| c == s)
+        .expect("every source is listed")
 }
 
 const SOURCES: [Source; 4] = [Source::Gps, Source::Estimator, Source::Model, Source::None];
@@ -102,6 +125,35 @@ impl Score {
     /// Statistics of the corrected heading from one source.
     pub fn source(&self, s: Source) -> &ErrorStats {
         &self.by_source[source_index(s)]
+    }
+
+    /// How the rows from one source are covered by their σ.
+    pub fn coverage(&self, s: Source) -> &Coverage {
+        &self.coverage[coverage_index(s)]
+    }
+
+    /// The calibration lines: per source with rows, `n`, the share within 1σ and within 2σ.
+    pub fn coverage_table(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "{:<36} {:>8} {:>10} {:>10}",
+            "uncertainty against the truth", "n", "within 1σ", "within 2σ"
+        );
+        for (s, c) in COVERAGE_SOURCES.iter().zip(&self.coverage) {
+            if c.n > 0 {
+                let _ = writeln!(
+                    out,
+                    "{:<36} {:>8} {:>10} {:>10}",
+                    format!("  correction from {}", s.as_str()),
+                    c.n,
+                    percent(c.share_1()),
+                    percent(c.share_2())
+                );
+            }
+        }
+        out
     }
 
     /// How many times smaller the RMS error inside gaps is than holding the last correction
@@ -125,6 +177,7 @@ pub struct Scorer {
     hold_last: Acc,
     hold_last_gap: Acc,
     by_source: [Acc; 4],
+    coverage: [Coverage; 5],
     hold: Option<(Micros, f64)>,
 }
 
@@ -134,8 +187,20 @@ impl Scorer {
     }
 
     /// One gyro sentence: its truth, the corrected heading emitted for it, and where the
-    /// correction came from.
+    /// correction came from (no σ: not counted in the coverage).
     pub fn add(&mut self, truth: &Truth, corrected_heading: f64, source: Source) {
+        self.add_with_sigma(truth, corrected_heading, source, f64::NAN);
+    }
+
+    /// [`Scorer::add`] with the row's 1σ `uncertainty`, degrees, which the coverage counts
+    /// (NaN: not counted).
+    pub fn add_with_sigma(
+        &mut self,
+        truth: &Truth,
+        corrected_heading: f64,
+        source: Source,
+        sigma: f64,
+    ) {
         let v = truth.speed_kn;
         let raw = wrap180(truth.gyro_heading - truth.true_heading);
         let err = wrap180(corrected_heading - truth.true_heading);
@@ -147,6 +212,9 @@ impl Scorer {
             self.corrected_gap.add(err, v);
         }
         self.by_source[source_index(source)].add(err, v);
+        if !sigma.is_nan() {
+            self.coverage[coverage_index(source)].add(err, sigma);
+        }
 
         // The naive system: smooth a-ghdg while GPS is there, hold it while it is not.
         if truth.gps_available {
@@ -179,6 +247,7 @@ impl Scorer {
             hold_last: self.hold_last.stats(),
             hold_last_gap: self.hold_last_gap.stats(),
             by_source,
+            coverage: self.coverage,
         }
     }
 }
@@ -227,6 +296,9 @@ impl fmt::Display for Score {
         row(f, "  in GPS gaps", &self.hold_last_gap)?;
         if let Some(k) = self.gap_improvement() {
             writeln!(f, "in GPS gaps the corrected heading is {k:.1}× better than holding the last correction")?;
+        }
+        if self.coverage.iter().any(|c| c.n > 0) {
+            f.write_str(&self.coverage_table())?;
         }
         Ok(())
     }
@@ -321,5 +393,45 @@ mod tests {
         let table = s.to_string();
         assert!(table.contains("hold last GPS correction"), "{table}");
         assert!(table.contains("10.0× better"), "{table}");
+        // No σ given: no coverage.
+        assert!(s.coverage.iter().all(|c| c.n == 0) && !table.contains("within 1σ"));
+    }
+
+    #[test]
+    fn coverage_is_the_share_of_each_source_s_rows_within_their_sigma() {
+        // Errors 0.00, 0.01, ..., 0.09° against σ 0.05° (gps): 0.00–0.05 within 1σ (6 of 10),
+        // all within 2σ; the estimator rows 0.2° off with σ 0.1°: on the 2σ line, inside.
+        let mut sc = Scorer::new();
+        for i in 0..10 {
+            let e = i as f64 * 0.01;
+            sc.add_with_sigma(
+                &truth(i, 100.0, 99.0, true, 8.0),
+                100.0 + e,
+                Source::Gps,
+                0.05 + 1e-9,
+            );
+        }
+        for i in 10..14 {
+            sc.add_with_sigma(
+                &truth(i, 100.0, 99.0, false, 8.0),
+                99.8,
+                Source::Estimator,
+                0.1 + 1e-9,
+            );
+        }
+        sc.add(&truth(20, 100.0, 99.0, false, 8.0), 99.0, Source::Model);
+        let s = sc.score();
+        let g = s.coverage(Source::Gps);
+        assert_eq!((g.n, g.within_1, g.within_2), (10, 6, 10));
+        let e = s.coverage(Source::Estimator);
+        assert_eq!((e.n, e.within_1, e.within_2), (4, 0, 4));
+        assert_eq!(s.coverage(Source::Model).n, 0);
+        let table = s.coverage_table();
+        assert!(table.contains("correction from gps"), "{table}");
+        assert!(
+            table.contains("60 %") && table.contains("100 %") && table.contains("0 %"),
+            "{table}"
+        );
+        assert!(!table.contains("from model"), "{table}");
     }
 }
