@@ -453,7 +453,7 @@ impl Engine {
                 source: Source::Gps,
                 data_weight: 1.0,
                 sigma: self.window.sigma(model, self.params.uncertainty.gps_sd),
-                growth: (0.0, 0.0),
+                growth: [0.0; super::sigma::GROWTH_TERMS],
             });
         }
         self.holdover

@@ -13,7 +13,7 @@
 use super::estimator::{blend, datafrac_unit};
 use super::model::ErrorModel;
 use super::params::{EstimatorKind, Params};
-use super::sigma::GapCalibration;
+use super::sigma::{GapCalibration, GROWTH_TERMS};
 use super::window::heading_degrees;
 use super::{Anchor, Source};
 use crate::angle::CircularMean;
@@ -49,9 +49,9 @@ pub(super) struct Estimate {
     pub(super) data_weight: f64,
     /// One-sigma uncertainty, degrees.
     pub(super) sigma: f64,
-    /// The variances of its growth terms before the calibration's scales: the drift's and the
-    /// model's (0 for GPS rows).
-    pub(super) growth: (f64, f64),
+    /// The variances of its growth terms before the calibration's scales
+    /// (`sigma::GROWTH_TERMS`; 0 for GPS rows).
+    pub(super) growth: [f64; GROWTH_TERMS],
 }
 
 pub(super) struct Holdover {
@@ -100,17 +100,17 @@ impl Holdover {
         }
     }
 
-    /// The factors the σ's drift and model terms are multiplied by, and the GPS returns
-    /// behind them.
-    pub(super) fn sigma_scales(&self) -> ((f64, f64), u64) {
+    /// The factors the σ's growth terms are multiplied by, and the GPS returns behind them.
+    pub(super) fn sigma_scales(&self) -> ([f64; GROWTH_TERMS], u64) {
         (self.calibration.scales(), self.calibration.gaps())
     }
 
-    /// The σ from the GPS correction's `gps_sigma` and the growth terms' variances (drift,
-    /// model), scaled by the calibration.
-    fn sigma(&self, gps_sigma: f64, (drift2, model2): (f64, f64)) -> f64 {
-        let (kd, km) = self.calibration.scales();
-        (gps_sigma * gps_sigma + kd * kd * drift2 + km * km * model2).sqrt()
+    /// The σ from the GPS correction's `gps_sigma` and the growth terms' variances
+    /// (`sigma::GROWTH_TERMS`), scaled by the calibration.
+    fn sigma(&self, gps_sigma: f64, growth: [f64; GROWTH_TERMS]) -> f64 {
+        let k = self.calibration.scales();
+        let grown: f64 = (0..GROWTH_TERMS).map(|i| k[i] * k[i] * growth[i]).sum();
+        (gps_sigma * gps_sigma + grown).sqrt()
     }
 
     /// Sets the anchor with the unit vector of its heading, which the estimator works with.
@@ -186,8 +186,13 @@ impl Holdover {
         p: &Params,
     ) -> Option<Estimate> {
         let u = &p.uncertainty;
-        let drift =
-            |a: &Anchor| u.drift_per_hour * ((t - a.gps_time).max(0) as f64 * (1.0 / 3.6e9));
+        let age_h = |a: &Anchor| (t - a.gps_time).max(0) as f64 * (1.0 / 3.6e9);
+        // The drift's variance, growing linearly, as a random walk and as a bounded swing
+        // (`sigma::GROWTH_TERMS`).
+        let drift = |a: &Anchor| {
+            let (r, h) = (u.drift_per_hour, age_h(a));
+            [(r * h).powi(2), r * r * h, (r * h.min(1.0)).powi(2)]
+        };
         match (self.anchor, model) {
             (Some(a), Some(m)) => {
                 let f = self.datafrac_from(h);
@@ -204,7 +209,9 @@ impl Holdover {
                 } else {
                     Source::Estimator
                 };
-                let growth = (drift(&a).powi(2), ((1.0 - w) * model_sd).powi(2));
+                let [lin, walk, swing] = drift(&a);
+                let model = ((1.0 - w) * model_sd).powi(2);
+                let growth = [lin, walk, swing, model];
                 Some(Estimate {
                     correction: c,
                     source,
@@ -216,7 +223,9 @@ impl Holdover {
             (Some(a), None) => {
                 // No model yet: hold the last GPS value; a course change makes it less certain.
                 let w = a.data_weight * self.datafrac_from(h);
-                let growth = (drift(&a).powi(2), ((1.0 - w) * u.model_sd).powi(2));
+                let [lin, walk, swing] = drift(&a);
+                let model = ((1.0 - w) * u.model_sd).powi(2);
+                let growth = [lin, walk, swing, model];
                 Some(Estimate {
                     correction: a.correction,
                     source: Source::Estimator,
@@ -226,7 +235,7 @@ impl Holdover {
                 })
             }
             (None, Some(m)) => {
-                let growth = (0.0, model_sd.powi(2) + 0.5f64.powi(2));
+                let growth = [0.0, 0.0, 0.0, model_sd.powi(2) + 0.5f64.powi(2)];
                 Some(Estimate {
                     correction: m.value_unit(h.1),
                     source: Source::Model,
@@ -326,9 +335,8 @@ impl Holdover {
         self.anchor_heading_sums = now_sums;
         if let Some(e) = est {
             let fixed2 = a.gps_sigma.powi(2) + now.gps_sigma.powi(2);
-            let (drift2, model2) = e.growth;
             self.calibration
-                .gap(e.correction - now.correction, fixed2, drift2, model2);
+                .gap(e.correction - now.correction, fixed2, e.growth);
         }
     }
 
@@ -365,10 +373,10 @@ impl Holdover {
 }
 
 impl super::Engine {
-    /// The factors the hold-over σ's drift and model terms are multiplied by, learnt from the
-    /// GPS's returns after gaps, and how many returns they rest on
-    /// (`engine::sigma::GapCalibration`).
-    pub fn sigma_scales(&self) -> ((f64, f64), u64) {
+    /// The factors the hold-over σ's growth terms (`engine::sigma::GROWTH_TERMS`: linear,
+    /// random-walk and bounded drift, model) are multiplied by, learnt from the GPS's returns after
+    /// gaps, and how many returns they rest on (`engine::sigma::GapCalibration`).
+    pub fn sigma_scales(&self) -> ([f64; super::sigma::GROWTH_TERMS], u64) {
         self.holdover.sigma_scales()
     }
 }

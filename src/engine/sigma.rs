@@ -73,84 +73,157 @@ pub fn percent(share: Option<f64>) -> String {
     share.map_or("-".into(), |s| format!("{:.0} %", 100.0 * s))
 }
 
-/// Pseudo-gaps of the prior (each scale 1): a single gap moves the scales by at most a
-/// fraction of what it saw.
-const PRIOR_GAPS: f64 = 4.0;
+/// The hold-over's growth terms, in the order of [`GapCalibration::scales`]: the drift growing
+/// linearly with the GPS's age (as configured, `drift_per_hour·age`), the drift as a random
+/// walk (variance `drift_per_hour²·age`, in hours: the same at an hour's age, less after), the
+/// drift as a bounded swing (`drift_per_hour·min(age, 1 h)`: a gyro's drift with time and its
+/// diurnal term come and go, Fig. 2), and the model's error as the data's weight falls.
+pub const GROWTH_TERMS: usize = 4;
+/// Each term's scale before any gap: as configured, linear drift only.
+const PRIOR_SCALE2: [f64; GROWTH_TERMS] = [1.0, 0.0, 0.0, 1.0];
+/// Pseudo-gaps of the prior, for each term: a single gap moves the scales by at most a fraction
+/// of what it saw.
+const PRIOR_GAPS: f64 = 1.0;
 /// One gap's squared error counts at most this many times its predicted variance (a 3σ miss):
 /// a wild one cannot swing the scales either.
 const Z2_MAX: f64 = 9.0;
-/// The scales stay within these.
-const SCALE_BOUNDS: (f64, f64) = (0.5, 4.0);
+/// No scale goes above this.
+const SCALE_MAX: f64 = 4.0;
 
-/// The scales of the hold-over's two growth terms (the drift with the GPS's age, and the model's
-/// error as the data's weight falls), learnt each time the GPS returns after a gap: the
-/// estimate just before the return is off the GPS correction just after by `d`, whose variance
-/// is the fixed part (the GPS rows' σ², both sides) plus `a·D + b·M`, D and M the growth
-/// terms' variances as configured, `a` and `b` the squared scales. Each gap is one equation
-/// `d² − fixed = a·D + b·M`, divided by its predicted variance so that every gap counts alike
-/// and with `d²` clamped at [`Z2_MAX`] times it; `a` and `b` are their least squares with a
-/// prior of [`PRIOR_GAPS`] gaps at 1 each. Deterministic: it changes only when a gap is closed.
+/// The scales of the hold-over's growth terms ([`GROWTH_TERMS`]), learnt each time the GPS
+/// returns after a gap: the estimate just before the return is off the GPS correction just
+/// after by `d`, whose variance is taken as the fixed part (the GPS rows' σ², both sides) plus
+/// `Σ aᵢ·Gᵢ`, `Gᵢ` the growth terms as configured and `aᵢ` their squared scales. Each gap is
+/// one equation `d² − fixed = Σ aᵢ·Gᵢ`, divided by its predicted variance so that every gap
+/// counts alike, with `d²` clamped at [`Z2_MAX`] times it; the `aᵢ` are their non-negative
+/// least squares with a prior of [`PRIOR_GAPS`] gaps at [`PRIOR_SCALE2`]. Deterministic: it
+/// changes only when a gap is closed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GapCalibration {
-    /// The normal equations' sums: Σ D², Σ D·M, Σ M², Σ D·y, Σ M·y (normalised), prior in.
-    dd: f64,
-    dm: f64,
-    mm: f64,
-    dy: f64,
-    my: f64,
+    /// The normal equations' sums Σ x xᵀ, Σ x y and Σ y² (normalised), the prior in.
+    xx: [[f64; GROWTH_TERMS]; GROWTH_TERMS],
+    xy: [f64; GROWTH_TERMS],
+    yy: f64,
     gaps: u64,
+    /// The scales solved from them.
+    scales: [f64; GROWTH_TERMS],
 }
 
 impl Default for GapCalibration {
     fn default() -> Self {
-        GapCalibration {
-            dd: PRIOR_GAPS,
-            dm: 0.0,
-            mm: PRIOR_GAPS,
-            dy: PRIOR_GAPS,
-            my: PRIOR_GAPS,
+        let mut c = GapCalibration {
+            xx: [[0.0; GROWTH_TERMS]; GROWTH_TERMS],
+            xy: [0.0; GROWTH_TERMS],
+            yy: 0.0,
             gaps: 0,
+            scales: PRIOR_SCALE2.map(f64::sqrt),
+        };
+        for (i, p) in PRIOR_SCALE2.iter().enumerate() {
+            c.xx[i][i] = PRIOR_GAPS;
+            c.xy[i] = PRIOR_GAPS * p;
+            c.yy += PRIOR_GAPS * p * p;
         }
+        c
     }
 }
 
 impl GapCalibration {
     /// One gap closed: the estimate was off by `d` against the GPS just after; the fixed part
-    /// of its variance `fixed2`, the growth terms' (unscaled) `drift2` and `model2`.
-    pub fn gap(&mut self, d: f64, fixed2: f64, drift2: f64, model2: f64) {
-        let v = fixed2.max(0.0) + drift2.max(0.0) + model2.max(0.0);
-        if !(d.is_finite() && v.is_finite() && drift2 + model2 > 0.0) {
+    /// of its variance `fixed2` and the growth terms' (unscaled) `growth`.
+    pub fn gap(&mut self, d: f64, fixed2: f64, growth: [f64; GROWTH_TERMS]) {
+        let g = growth.map(|x| x.max(0.0));
+        let v = fixed2.max(0.0) + g.iter().sum::<f64>();
+        if !(d.is_finite() && v.is_finite() && g.iter().sum::<f64>() > 0.0) {
             return;
         }
-        let (x1, x2) = (drift2.max(0.0) / v, model2.max(0.0) / v);
+        let x = g.map(|x| x / v);
         let y = (d * d / v).min(Z2_MAX) - fixed2.max(0.0) / v;
-        self.dd += x1 * x1;
-        self.dm += x1 * x2;
-        self.mm += x2 * x2;
-        self.dy += x1 * y;
-        self.my += x2 * y;
+        for i in 0..GROWTH_TERMS {
+            for j in 0..GROWTH_TERMS {
+                self.xx[i][j] += x[i] * x[j];
+            }
+            self.xy[i] += x[i] * y;
+        }
+        self.yy += y * y;
         self.gaps += 1;
+        self.scales = self.solve().map(|a| a.sqrt().min(SCALE_MAX));
     }
 
-    /// The factors the drift and the model terms are multiplied by.
-    pub fn scales(&self) -> (f64, f64) {
-        let det = self.dd * self.mm - self.dm * self.dm;
-        let (a, b) = if det > 1e-12 {
-            (
-                (self.dy * self.mm - self.my * self.dm) / det,
-                (self.my * self.dd - self.dy * self.dm) / det,
-            )
-        } else {
-            (1.0, 1.0)
-        };
-        let k = |x: f64| x.max(0.0).sqrt().clamp(SCALE_BOUNDS.0, SCALE_BOUNDS.1);
-        (k(a), k(b))
+    /// The non-negative least squares of the sums: of every subset of the terms, the solution
+    /// with no negative scale² whose residual is least (the 15 subsets of four).
+    fn solve(&self) -> [f64; GROWTH_TERMS] {
+        let mut best = ([0.0; GROWTH_TERMS], self.yy);
+        for mask in 1u32..(1 << GROWTH_TERMS) {
+            let idx: Vec<usize> = (0..GROWTH_TERMS).filter(|i| mask & (1 << i) != 0).collect();
+            let Some(sol) = solve_small(&idx, &self.xx, &self.xy) else {
+                continue;
+            };
+            if sol.iter().any(|&a| a < 0.0) {
+                continue;
+            }
+            let mut a = [0.0; GROWTH_TERMS];
+            for (k, &i) in idx.iter().enumerate() {
+                a[i] = sol[k];
+            }
+            // Σ (y − a·x)² = Σy² − 2 a·Σxy + aᵀ Σxxᵀ a.
+            let mut rss = self.yy;
+            for i in 0..GROWTH_TERMS {
+                rss -= 2.0 * a[i] * self.xy[i];
+                for j in 0..GROWTH_TERMS {
+                    rss += a[i] * self.xx[i][j] * a[j];
+                }
+            }
+            if rss < best.1 {
+                best = (a, rss);
+            }
+        }
+        best.0
+    }
+
+    /// The factors the growth terms' σ are multiplied by, in [`GROWTH_TERMS`]' order.
+    pub fn scales(&self) -> [f64; GROWTH_TERMS] {
+        self.scales
     }
 
     /// Gaps that have calibrated it.
     pub fn gaps(&self) -> u64 {
         self.gaps
     }
+}
+
+/// Solves the normal equations restricted to the terms `idx` (Gaussian elimination with
+/// partial pivoting); `None` when singular.
+fn solve_small(
+    idx: &[usize],
+    xx: &[[f64; GROWTH_TERMS]; GROWTH_TERMS],
+    xy: &[f64; GROWTH_TERMS],
+) -> Option<Vec<f64>> {
+    let n = idx.len();
+    let mut m: Vec<Vec<f64>> = idx
+        .iter()
+        .map(|&i| {
+            let mut row: Vec<f64> = idx.iter().map(|&j| xx[i][j]).collect();
+            row.push(xy[i]);
+            row
+        })
+        .collect();
+    for c in 0..n {
+        let p = (c..n).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
+        if m[p][c].abs() < 1e-12 {
+            return None;
+        }
+        m.swap(c, p);
+        let pivot = m[c].clone();
+        for (r, row) in m.iter_mut().enumerate() {
+            if r != c {
+                let f = row[c] / pivot[c];
+                for (x, pv) in row.iter_mut().zip(&pivot).skip(c) {
+                    *x -= f * pv;
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| m[i][n] / m[i][i]).collect())
 }
 
 #[cfg(test)]
@@ -192,38 +265,47 @@ mod tests {
     #[test]
     fn the_gap_scales_move_with_the_gaps_but_no_single_one_swings_them() {
         let mut g = GapCalibration::default();
-        assert_eq!(g.scales(), (1.0, 1.0));
-        // One wild gap, all drift: d² clamped at 9 times its variance; with the prior of four
-        // gaps at 1: a = (4 + 9) / (4 + 1).
-        g.gap(50.0, 0.0, 1.0, 0.0);
-        let (kd, km) = g.scales();
-        assert!(
-            (kd - (13.0f64 / 5.0).sqrt()).abs() < 1e-12 && km == 1.0,
-            "{kd} {km}"
-        );
-        // Many gaps whose drift is twice what the figure says and whose model is right: the
-        // drift's scale towards 2, the model's stays at 1 (each gap d² at its expected value).
+        assert_eq!(g.scales(), [1.0, 0.0, 0.0, 1.0]);
+        // One wild gap, all linear drift: d² clamped at 9 times its variance; with the prior of
+        // a gap at 1: a = (1 + 9) / (1 + 1).
+        g.gap(50.0, 0.0, [1.0, 0.0, 0.0, 0.0]);
+        let k = g.scales();
+        assert!((k[0] - 5.0f64.sqrt()).abs() < 1e-12, "{k:?}");
+        assert_eq!((k[1], k[2], k[3]), (0.0, 0.0, 1.0));
+        // Many gaps whose linear drift is twice what the figure says and whose model is right:
+        // the drift's scale towards 2, the model's stays at 1 (each gap's d² its expected value).
         let mut g = GapCalibration::default();
         for i in 0..400 {
-            let (drift2, model2, fixed2): (f64, f64, f64) = if i % 2 == 0 {
-                (0.01, 0.0, 0.001)
+            let growth = if i % 2 == 0 {
+                [0.01, 0.0, 0.0, 0.0]
             } else {
-                (0.0, 0.02, 0.001)
+                [0.0, 0.0, 0.0, 0.02]
             };
-            let d2 = fixed2 + 4.0 * drift2 + model2;
-            g.gap(d2.sqrt(), fixed2, drift2, model2);
+            let d2: f64 = 0.001 + 4.0 * growth[0] + growth[3];
+            g.gap(d2.sqrt(), 0.001, growth);
         }
-        let (kd, km) = g.scales();
-        assert!(
-            (kd - 2.0).abs() < 0.02 && (km - 1.0).abs() < 0.02,
-            "{kd} {km}"
-        );
+        let k = g.scales();
+        let near = |a: f64, b: f64| (a - b).abs() < 0.02;
+        assert!(near(k[0], 2.0) && near(k[3], 1.0), "{k:?}");
         assert_eq!(g.gaps(), 400);
-        // Errors no larger than the fixed part: down to the bound.
+        // A drift that grows as a random walk, not linearly: long gaps show less than the
+        // linear term says, short ones more; the walk's term takes it over.
+        let mut g = GapCalibration::default();
+        for i in 0..400 {
+            let age_h = [0.1, 0.5, 2.0, 5.0][i % 4];
+            let age_h: f64 = age_h;
+            let bounded = (0.2 * age_h.min(1.0)).powi(2);
+            let growth = [(0.2 * age_h).powi(2), 0.04 * age_h, bounded, 0.0];
+            let d2: f64 = 0.001 + growth[1];
+            g.gap(d2.sqrt(), 0.001, growth);
+        }
+        let k = g.scales();
+        assert!(k[0] < 0.15 && (k[1] - 1.0).abs() < 0.05, "{k:?}");
+        // Errors no larger than the fixed part: every scale down to 0.
         let mut g = GapCalibration::default();
         for _ in 0..400 {
-            g.gap(0.01, 0.01, 0.01, 0.01);
+            g.gap(0.01, 0.01, [0.01; GROWTH_TERMS]);
         }
-        assert_eq!(g.scales(), (0.5, 0.5));
+        assert!(g.scales().iter().all(|&k| k < 0.15), "{:?}", g.scales());
     }
 }

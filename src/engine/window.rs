@@ -40,13 +40,15 @@ pub(super) struct GpsWindow {
     /// its share of the mean's own error): the a-ghdg's row-to-row scatter, averaged over
     /// [`ROW_VAR_PAIRS`] pairs so that subtracting the GPS's noise from it leaves a figure, not
     /// noise.
-    row_var: Option<f64>,
+    row_var: Option<(f64, u64)>,
     /// The smallest step seen between two gyro headings, degrees: the gyro's resolution.
     resolution: f64,
     last_gyro: f64,
 }
 
 /// Pairs the row-to-row scatter is averaged over (an exponential mean): ten minutes at 1 Hz.
+/// Until it has seen as many, the window's own scatter stands in (the first minutes are paired
+/// at a lag still being found, and would weigh on the mean for as long again).
 const ROW_VAR_PAIRS: f64 = 600.0;
 /// Pairs the window must hold before a new pair's deviation from it counts.
 const ROW_VAR_MIN_N: usize = 5;
@@ -88,8 +90,8 @@ impl GpsWindow {
             if let Some((before, _)) = self.correction_at(c, self.model) {
                 let e2 = (a - before).powi(2) * n as f64 / (n + 1) as f64;
                 self.row_var = Some(match self.row_var {
-                    Some(v) => v + (e2 - v) / ROW_VAR_PAIRS,
-                    None => e2,
+                    Some((v, k)) => (v + (e2 - v) / ROW_VAR_PAIRS, k + 1),
+                    None => (e2, 1),
                 });
             }
         }
@@ -196,13 +198,11 @@ impl GpsWindow {
         } else {
             0.0
         };
-        sigma::gps_row(
-            self.row_var.unwrap_or(window2),
-            window2,
-            n,
-            gps_sd,
-            resolution,
-        )
+        let row2 = match self.row_var {
+            Some((v, k)) if k as f64 >= ROW_VAR_PAIRS => v,
+            _ => window2,
+        };
+        sigma::gps_row(row2, window2, n, gps_sd, resolution)
     }
 
     /// Circular mean of the gyro headings of the pairs: the sums it is the direction of, and
