@@ -1,0 +1,311 @@
+//! The correction's one-sigma uncertainty: what a row's σ is made of, in one place, and how
+//! well it covers the error ([`Coverage`], which the simulator's scorer and the held-back
+//! scoring of real logs both fill). See docs/method.md, "The uncertainty".
+//!
+//! - GPS rows ([`gps_row`]): the scatter of the accepted a-ghdg in the window, less the GPS's own
+//!   noise, is what varies from one gyro row to the next (the gyro's noise and quantisation, the
+//!   pairing's timing); the window mean's standard error is what the correction itself is off by.
+//! - Estimator and model rows: that, plus the hold-over's growth terms, scaled by what the
+//!   estimate's error was seen to be each time GPS came back after a gap ([`GapCalibration`]).
+//! - Any further independent term (the prediction of the heading by the gyro's lag) is added in
+//!   quadrature by [`total`], the one place rows are summed.
+
+/// The row's σ from the correction's own σ and a further independent term (0 for none), in
+/// quadrature.
+#[inline]
+pub fn total(sigma_correction: f64, extra: f64) -> f64 {
+    sigma_correction.hypot(extra)
+}
+
+/// σ of a GPS row. `row2`: the variance of one accepted a-ghdg about the correction (long-run);
+/// less the GPS's own `gps_sd²` (never below zero: a GPS better than configured leaves the
+/// gyro's part only, not less), it is what varies from one gyro row to the next (the gyro's noise
+/// and quantisation as the pairs see them, the pairing's timing). `window2` over `n`: the
+/// window mean's standard error (at least the GPS's own). `resolution`: the gyro's step; its
+/// quantisation, uniform over a step (variance `resolution²/12`), is in every row whole but
+/// only two thirds of it in a pair, which interpolates between two readings (`f² + (1 − f)²`,
+/// averaged over the instant `f`), so the last third is added. Before the window holds two
+/// pairs there is no scatter: `gps_sd` alone, as one GPS heading would have.
+pub fn gps_row(row2: f64, window2: f64, n: usize, gps_sd: f64, resolution: f64) -> f64 {
+    if n < 2 || !(row2.is_finite() && window2.is_finite()) {
+        return gps_sd;
+    }
+    let g2 = gps_sd * gps_sd;
+    let quantisation = resolution * resolution / 36.0;
+    ((row2 - g2).max(0.0) + quantisation + window2.max(g2) / n as f64).sqrt()
+}
+
+/// How many of a source's rows lie within 1σ and 2σ of the truth (or of a held-back GPS
+/// heading).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Coverage {
+    pub n: u64,
+    pub within_1: u64,
+    pub within_2: u64,
+}
+
+impl Coverage {
+    /// One row whose error is `err` and whose σ is `sigma`.
+    pub fn add(&mut self, err: f64, sigma: f64) {
+        self.n += 1;
+        let e = err.abs();
+        if e <= sigma {
+            self.within_1 += 1;
+        }
+        if e <= 2.0 * sigma {
+            self.within_2 += 1;
+        }
+    }
+
+    /// Share within 1σ, or `None` without rows.
+    pub fn share_1(&self) -> Option<f64> {
+        (self.n > 0).then(|| self.within_1 as f64 / self.n as f64)
+    }
+
+    /// Share within 2σ.
+    pub fn share_2(&self) -> Option<f64> {
+        (self.n > 0).then(|| self.within_2 as f64 / self.n as f64)
+    }
+}
+
+/// A share as a percentage for the tables (`-` without rows).
+pub fn percent(share: Option<f64>) -> String {
+    share.map_or("-".into(), |s| format!("{:.0} %", 100.0 * s))
+}
+
+/// The hold-over's growth terms, in the order of [`GapCalibration::scales`]: the drift growing
+/// linearly with the GPS's age (as configured, `drift_per_hour·age`), the drift as a random
+/// walk (variance `drift_per_hour²·age`, in hours: the same at an hour's age, less after), the
+/// drift as a bounded swing (`drift_per_hour·min(age, 1 h)`: a gyro's drift with time and its
+/// diurnal term come and go, Fig. 2), and the model's error as the data's weight falls.
+pub const GROWTH_TERMS: usize = 4;
+/// Each term's scale before any gap: as configured, linear drift only.
+const PRIOR_SCALE2: [f64; GROWTH_TERMS] = [1.0, 0.0, 0.0, 1.0];
+/// Pseudo-gaps of the prior, for each term: a single gap moves the scales by at most a fraction
+/// of what it saw.
+const PRIOR_GAPS: f64 = 1.0;
+/// One gap's squared error counts at most this many times its predicted variance (a 3σ miss):
+/// a wild one cannot swing the scales either.
+const Z2_MAX: f64 = 9.0;
+/// No scale goes above this.
+const SCALE_MAX: f64 = 4.0;
+
+/// The scales of the hold-over's growth terms ([`GROWTH_TERMS`]), learnt each time the GPS
+/// returns after a gap: the estimate just before the return is off the GPS correction just
+/// after by `d`, whose variance is taken as the fixed part (the GPS rows' σ², both sides) plus
+/// `Σ aᵢ·Gᵢ`, `Gᵢ` the growth terms as configured and `aᵢ` their squared scales. Each gap is
+/// one equation `d² − fixed = Σ aᵢ·Gᵢ`, divided by its predicted variance so that every gap
+/// counts alike, with `d²` clamped at [`Z2_MAX`] times it; the `aᵢ` are their non-negative
+/// least squares with a prior of [`PRIOR_GAPS`] gaps at [`PRIOR_SCALE2`]. Deterministic: it
+/// changes only when a gap is closed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GapCalibration {
+    /// The normal equations' sums Σ x xᵀ, Σ x y and Σ y² (normalised), the prior in.
+    xx: [[f64; GROWTH_TERMS]; GROWTH_TERMS],
+    xy: [f64; GROWTH_TERMS],
+    yy: f64,
+    gaps: u64,
+    /// The scales solved from them.
+    scales: [f64; GROWTH_TERMS],
+}
+
+impl Default for GapCalibration {
+    fn default() -> Self {
+        let mut c = GapCalibration {
+            xx: [[0.0; GROWTH_TERMS]; GROWTH_TERMS],
+            xy: [0.0; GROWTH_TERMS],
+            yy: 0.0,
+            gaps: 0,
+            scales: PRIOR_SCALE2.map(f64::sqrt),
+        };
+        for (i, p) in PRIOR_SCALE2.iter().enumerate() {
+            c.xx[i][i] = PRIOR_GAPS;
+            c.xy[i] = PRIOR_GAPS * p;
+            c.yy += PRIOR_GAPS * p * p;
+        }
+        c
+    }
+}
+
+impl GapCalibration {
+    /// One gap closed: the estimate was off by `d` against the GPS just after; the fixed part
+    /// of its variance `fixed2` and the growth terms' (unscaled) `growth`.
+    pub fn gap(&mut self, d: f64, fixed2: f64, growth: [f64; GROWTH_TERMS]) {
+        let g = growth.map(|x| x.max(0.0));
+        let v = fixed2.max(0.0) + g.iter().sum::<f64>();
+        if !(d.is_finite() && v.is_finite() && g.iter().sum::<f64>() > 0.0) {
+            return;
+        }
+        let x = g.map(|x| x / v);
+        let y = (d * d / v).min(Z2_MAX) - fixed2.max(0.0) / v;
+        for i in 0..GROWTH_TERMS {
+            for j in 0..GROWTH_TERMS {
+                self.xx[i][j] += x[i] * x[j];
+            }
+            self.xy[i] += x[i] * y;
+        }
+        self.yy += y * y;
+        self.gaps += 1;
+        self.scales = self.solve().map(|a| a.sqrt().min(SCALE_MAX));
+    }
+
+    /// The non-negative least squares of the sums: of every subset of the terms, the solution
+    /// with no negative scale² whose residual is least (the 15 subsets of four).
+    fn solve(&self) -> [f64; GROWTH_TERMS] {
+        let mut best = ([0.0; GROWTH_TERMS], self.yy);
+        for mask in 1u32..(1 << GROWTH_TERMS) {
+            let idx: Vec<usize> = (0..GROWTH_TERMS).filter(|i| mask & (1 << i) != 0).collect();
+            let Some(sol) = solve_small(&idx, &self.xx, &self.xy) else {
+                continue;
+            };
+            if sol.iter().any(|&a| a < 0.0) {
+                continue;
+            }
+            let mut a = [0.0; GROWTH_TERMS];
+            for (k, &i) in idx.iter().enumerate() {
+                a[i] = sol[k];
+            }
+            // Σ (y − a·x)² = Σy² − 2 a·Σxy + aᵀ Σxxᵀ a.
+            let mut rss = self.yy;
+            for i in 0..GROWTH_TERMS {
+                rss -= 2.0 * a[i] * self.xy[i];
+                for j in 0..GROWTH_TERMS {
+                    rss += a[i] * self.xx[i][j] * a[j];
+                }
+            }
+            if rss < best.1 {
+                best = (a, rss);
+            }
+        }
+        best.0
+    }
+
+    /// The factors the growth terms' σ are multiplied by, in [`GROWTH_TERMS`]' order.
+    pub fn scales(&self) -> [f64; GROWTH_TERMS] {
+        self.scales
+    }
+
+    /// Gaps that have calibrated it.
+    pub fn gaps(&self) -> u64 {
+        self.gaps
+    }
+}
+
+/// Solves the normal equations restricted to the terms `idx` (Gaussian elimination with
+/// partial pivoting); `None` when singular.
+fn solve_small(
+    idx: &[usize],
+    xx: &[[f64; GROWTH_TERMS]; GROWTH_TERMS],
+    xy: &[f64; GROWTH_TERMS],
+) -> Option<Vec<f64>> {
+    let n = idx.len();
+    let mut m: Vec<Vec<f64>> = idx
+        .iter()
+        .map(|&i| {
+            let mut row: Vec<f64> = idx.iter().map(|&j| xx[i][j]).collect();
+            row.push(xy[i]);
+            row
+        })
+        .collect();
+    for c in 0..n {
+        let p = (c..n).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
+        if m[p][c].abs() < 1e-12 {
+            return None;
+        }
+        m.swap(c, p);
+        let pivot = m[c].clone();
+        for (r, row) in m.iter_mut().enumerate() {
+            if r != c {
+                let f = row[c] / pivot[c];
+                for (x, pv) in row.iter_mut().zip(&pivot).skip(c) {
+                    *x -= f * pv;
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| m[i][n] / m[i][i]).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gps_row_is_the_scatter_less_the_gps_plus_the_standard_error() {
+        // Scatter 0.062° (0.05° GPS, 0.0367° of gyro), 60 pairs, a gyro of 0.01° steps:
+        // √(0.0367² + 0.01²/36 + 0.062²/60).
+        let s = gps_row(0.062 * 0.062, 0.062 * 0.062, 60, 0.05, 0.01);
+        let want = (0.062f64.powi(2) - 0.0025 + 1e-4 / 36.0 + 0.062f64.powi(2) / 60.0).sqrt();
+        assert!((s - want).abs() < 1e-12 && (s - 0.0378).abs() < 5e-4, "{s}");
+        // The simulator's 0.1° gyro: a third of its quantisation, 0.1/√36 = 0.0167°, on top.
+        let q = gps_row(0.0025, 0.0025, 60, 0.05, 0.1);
+        assert!(
+            (q - (0.01f64 / 36.0 + 0.0025 / 60.0).sqrt()).abs() < 1e-12,
+            "{q}"
+        );
+        // A GPS quieter than configured: only the standard error is left, at the GPS's own.
+        assert!((gps_row(0.0004, 0.0004, 25, 0.05, 0.0) - 0.01).abs() < 1e-12);
+        assert_eq!(gps_row(0.0, 0.0, 1, 0.05, 0.1), 0.05);
+        assert!((total(0.03, 0.04) - 0.05).abs() < 1e-15);
+        assert_eq!(total(0.03, 0.0), 0.03);
+    }
+
+    #[test]
+    fn coverage_counts_within_one_and_two_sigma() {
+        let mut c = Coverage::default();
+        for e in [0.5, -1.0, 1.5, -2.5] {
+            c.add(e, 1.0);
+        }
+        assert_eq!((c.n, c.within_1, c.within_2), (4, 2, 3));
+        assert_eq!(c.share_1(), Some(0.5));
+        assert_eq!(percent(c.share_2()), "75 %");
+        assert_eq!(Coverage::default().share_1(), None);
+    }
+
+    #[test]
+    fn the_gap_scales_move_with_the_gaps_but_no_single_one_swings_them() {
+        let mut g = GapCalibration::default();
+        assert_eq!(g.scales(), [1.0, 0.0, 0.0, 1.0]);
+        // One wild gap, all linear drift: d² clamped at 9 times its variance; with the prior of
+        // a gap at 1: a = (1 + 9) / (1 + 1).
+        g.gap(50.0, 0.0, [1.0, 0.0, 0.0, 0.0]);
+        let k = g.scales();
+        assert!((k[0] - 5.0f64.sqrt()).abs() < 1e-12, "{k:?}");
+        assert_eq!((k[1], k[2], k[3]), (0.0, 0.0, 1.0));
+        // Many gaps whose linear drift is twice what the figure says and whose model is right:
+        // the drift's scale towards 2, the model's stays at 1 (each gap's d² its expected value).
+        let mut g = GapCalibration::default();
+        for i in 0..400 {
+            let growth = if i % 2 == 0 {
+                [0.01, 0.0, 0.0, 0.0]
+            } else {
+                [0.0, 0.0, 0.0, 0.02]
+            };
+            let d2: f64 = 0.001 + 4.0 * growth[0] + growth[3];
+            g.gap(d2.sqrt(), 0.001, growth);
+        }
+        let k = g.scales();
+        let near = |a: f64, b: f64| (a - b).abs() < 0.02;
+        assert!(near(k[0], 2.0) && near(k[3], 1.0), "{k:?}");
+        assert_eq!(g.gaps(), 400);
+        // A drift that grows as a random walk, not linearly: long gaps show less than the
+        // linear term says, short ones more; the walk's term takes it over.
+        let mut g = GapCalibration::default();
+        for i in 0..400 {
+            let age_h = [0.1, 0.5, 2.0, 5.0][i % 4];
+            let age_h: f64 = age_h;
+            let bounded = (0.2 * age_h.min(1.0)).powi(2);
+            let growth = [(0.2 * age_h).powi(2), 0.04 * age_h, bounded, 0.0];
+            let d2: f64 = 0.001 + growth[1];
+            g.gap(d2.sqrt(), 0.001, growth);
+        }
+        let k = g.scales();
+        assert!(k[0] < 0.15 && (k[1] - 1.0).abs() < 0.05, "{k:?}");
+        // Errors no larger than the fixed part: every scale down to 0.
+        let mut g = GapCalibration::default();
+        for _ in 0..400 {
+            g.gap(0.01, 0.01, [0.01; GROWTH_TERMS]);
+        }
+        assert!(g.scales().iter().all(|&k| k < 0.15), "{:?}", g.scales());
+    }
+}
