@@ -91,6 +91,8 @@ pub struct Engine {
     pub(super) curve: Curve,
     pub(super) holdover: Holdover,
     pub(super) lead: Lead,
+    /// The last GPS row's σ, which the timing term is beyond (`correct`).
+    gps_row_sigma: f64,
     pub(super) nav: Navigation,
     /// `speed_error` of `nav`.
     pub(super) speed: Option<f64>,
@@ -138,6 +140,7 @@ impl Engine {
             // No lead beyond what the gyro turns, at the rate pairs are allowed, in the
             // longest lag searched.
             lead: Lead::new(c.lead, c.lag_max_s * params.screening.max_turn_rate),
+            gps_row_sigma: params.uncertainty.gps_sd,
             nav: Navigation::default(),
             speed: None,
             welford: Welford::default(),
@@ -525,10 +528,27 @@ impl Engine {
             None => (0.0, Source::None, NO_CORRECTION_SD),
         };
         // An uncorrected gyro is passed through as it is.
+        let lag = self.lag_behind_real_time_s();
         let lead = if source == Source::None {
             0.0
         } else {
-            self.lead.now(self.lag_behind_real_time_s())
+            self.lead.now(lag)
+        };
+        if source == Source::Gps {
+            self.gps_row_sigma = uncertainty;
+        }
+        let uncertainty = if source == Source::None {
+            uncertainty
+        } else {
+            // What the heading's timing adds (the wave yaw through the gyro's lag, or what the
+            // lead leaves of it), which the lag-aligned pairs behind the GPS rows' σ never see:
+            // the output's error against the GPS at the same instant beyond that σ.
+            let applied = self.lead.applies(lag);
+            let timing2 = self
+                .lead
+                .error_var(applied, self.params.uncertainty.gps_sd)
+                .map_or(0.0, |v| (v - self.gps_row_sigma.powi(2)).max(0.0));
+            super::sigma::total(uncertainty, timing2.sqrt())
         };
         self.last = LastCorrection {
             source,

@@ -371,6 +371,20 @@ impl Lead {
         self.score.gain().map(|_| self.score.mse_lead.sqrt())
     }
 
+    /// The variance of the output heading's own error against the truth at the same instant,
+    /// degrees², with the lead as it is applied now (`applied`) or without: its score against
+    /// the GPS less the GPS's own noise `gps_sd²` (independent of it). What the row's σ must
+    /// hold of timing, once scored.
+    pub fn error_var(&self, applied: bool, gps_sd: f64) -> Option<f64> {
+        self.score.gain()?;
+        let mse = if applied {
+            self.score.mse_lead
+        } else {
+            self.score.mse_none
+        };
+        Some((mse - gps_sd * gps_sd).max(0.0))
+    }
+
     /// The same for no lead at all.
     pub fn unled_rms(&self) -> Option<f64> {
         self.score.gain().map(|_| self.score.mse_none.sqrt())
