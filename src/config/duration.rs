@@ -51,7 +51,7 @@ impl serde::de::Visitor<'_> for DurVisitor {
 
 /// A duration as the file writes it: each number joined to its unit (`"10s"`, `"1h30m"`),
 /// the parts of one duration optionally spaced (`"1h 30min"`).
-fn parse(s: &str) -> Result<Dur, String> {
+pub(super) fn parse(s: &str) -> Result<Dur, String> {
     // humantime reads `M` as months and `y` as years: "5M" for five minutes would be a
     // timeout of five months, accepted without a word. Nothing here is set in those.
     let long = s

@@ -7,6 +7,7 @@
 mod bounds;
 mod duration;
 mod locate;
+mod settling;
 mod sources;
 mod units;
 mod words;
@@ -15,7 +16,7 @@ pub use self::duration::Dur;
 pub(crate) use self::locate::find_key_line;
 pub use self::sources::{InputKeys, Source, UdpSource};
 pub use self::units::NAME_MAX;
-pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, ModelForm};
+pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, ModelForm, Settling};
 
 use self::locate::{key_at_line, line_of, unknown_field};
 use serde::Deserialize;
@@ -253,6 +254,9 @@ pub struct CorrectionConfig {
     pub apply_speed_error: bool,
     /// Never emit a correction larger than this, degrees.
     pub max_correction: f64,
+    /// How a gap's correction follows the gyro's settling after a turn: "auto" (learnt from
+    /// the turns with GPS), "off" (at once) or a time constant ("10min").
+    pub settling: Settling,
 }
 
 impl Default for CorrectionConfig {
@@ -277,6 +281,7 @@ impl Default for CorrectionConfig {
             estimator: EstimatorKind::Paper,
             apply_speed_error: false,
             max_correction: 10.0,
+            settling: Settling::Auto,
         }
     }
 }
@@ -539,6 +544,7 @@ impl Config {
                 estimator: c.estimator,
                 apply_speed_error: c.apply_speed_error,
                 max_correction: c.max_correction,
+                settling: c.settling,
             },
             uncertainty: Uncertainty {
                 gps_sd: u.gps_sd,

@@ -24,6 +24,7 @@ fn saved(at: crate::time::Micros) -> EngineState {
         }),
         lag_s: Some(0.25),
         fits: Vec::new(),
+        settle_s: None,
     }
 }
 

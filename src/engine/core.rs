@@ -424,7 +424,17 @@ impl Engine {
     fn close_step(&mut self, acc: &StepAcc) {
         let c = &self.params.correction;
         let (observed, obs) = acc.observe(self.steps.len, c.min_pairs);
-        if let Some(obs) = obs {
+        // Every step, good or not, shows the gyro's settling; while it settles slowly the fit
+        // takes a good step as the gyro would have shown it settled (`settling.rs`).
+        let model = self.curve.usable();
+        let settled = self.holdover.settling_mut().step(
+            acc.end,
+            acc.gyro_heading.mean(),
+            obs,
+            model,
+            &self.params,
+        );
+        if let Some(obs) = settled {
             self.curve.good_step(obs, c, &mut self.tally);
         }
         let anchor = self.holdover.raw_anchor();

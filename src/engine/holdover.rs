@@ -4,10 +4,15 @@
 //! towards the model at once, not at the end of a step. At each gap step the estimate becomes
 //! the new anchor: the paper's recursion
 //! `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
+//!
+//! A gyro seen to settle slowly after turns (`settling.rs`) is followed instead by the relaxed
+//! model m: `correction = anchor + m(t) − m(t_anchor)`, so that a turn inside a gap moves the
+//! correction at the rate the gyro settles, not at once.
 
 use super::estimator::{blend, datafrac_unit};
 use super::model::ErrorModel;
 use super::params::{EstimatorKind, Params};
+use super::settling::Settling;
 use super::window::heading_degrees;
 use super::{Anchor, Source};
 use crate::angle::CircularMean;
@@ -59,6 +64,10 @@ pub(super) struct Holdover {
     smooth: Option<(f64, f64)>,
     smooth_t: Micros,
     smooth_alpha: (Micros, f64),
+    /// The gyro's settling after turns, and the relaxed model when it settles slowly.
+    settling: Settling,
+    /// The relaxed weights when the anchor was set (`None` while the gyro settles at once).
+    anchor_m: Option<[f64; 2]>,
 }
 
 impl Holdover {
@@ -74,6 +83,8 @@ impl Holdover {
             smooth: None,
             smooth_t: 0,
             smooth_alpha: (0, 1.0),
+            settling: Settling::default(),
+            anchor_m: None,
         }
     }
 
@@ -82,6 +93,7 @@ impl Holdover {
         self.anchor = Some(a);
         self.anchor_unit = unit;
         self.anchor_heading_sums = None;
+        self.anchor_m = self.settling.weights();
     }
 
     /// Sets the anchor from the GPS window: its heading in degrees is left as the window's
@@ -94,6 +106,17 @@ impl Holdover {
     /// Drops the anchor (before a restored one is set).
     pub(super) fn clear_anchor(&mut self) {
         self.anchor = None;
+        self.anchor_m = None;
+    }
+
+    /// The gyro's settling as learnt so far.
+    pub(super) fn settling(&self) -> &Settling {
+        &self.settling
+    }
+
+    /// The gyro's settling, to restore or feed closed steps to.
+    pub(super) fn settling_mut(&mut self) -> &mut Settling {
+        &mut self.settling
     }
 
     /// The anchor as stored: its heading may not be worked out yet (NaN; see
@@ -157,11 +180,16 @@ impl Holdover {
                 let f = self.datafrac_from(h);
                 let w = a.data_weight * f;
                 let here = m.value_unit(h.1);
-                let c = match p.correction.estimator {
-                    EstimatorKind::Paper => blend(f, a.correction, here),
-                    EstimatorKind::Offset => {
-                        a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
-                    }
+                let moved = self.anchor_m.and_then(|w| self.settling.moved_since(w, &m));
+                let c = match moved {
+                    // A slowly settling gyro: the anchor moved by as much as it has settled since.
+                    Some(d) => a.correction + d,
+                    None => match p.correction.estimator {
+                        EstimatorKind::Paper => blend(f, a.correction, here),
+                        EstimatorKind::Offset => {
+                            a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
+                        }
+                    },
                 };
                 let source = if f == 0.0 {
                     Source::Model
@@ -192,7 +220,7 @@ impl Holdover {
                 })
             }
             (None, Some(m)) => Some(Estimate {
-                correction: m.value_unit(h.1),
+                correction: self.settling.value().unwrap_or_else(|| m.value_unit(h.1)),
                 source: Source::Model,
                 data_weight: 0.0,
                 sigma: (model_sd.powi(2) + 0.5f64.powi(2)).sqrt(),
@@ -215,6 +243,14 @@ impl Holdover {
         model_sd: f64,
         p: &Params,
     ) {
+        // Every gyro sentence passes here: the relaxed model follows the gyro's heading, and an
+        // anchor set before it existed (restored, or the settling just learnt) starts from it.
+        self.settling.follow(t, unit.1, model, p);
+        match self.settling.weights() {
+            None => self.anchor_m = None,
+            Some(w) if self.anchor_m.is_none() && self.anchor.is_some() => self.anchor_m = Some(w),
+            Some(_) => {}
+        }
         if fresh || self.anchor.is_none() {
             self.gap_start = None;
             self.gap_heading = CircularMean::default();

@@ -22,6 +22,7 @@ pub mod params;
 pub mod robust;
 mod saved;
 pub mod screen;
+pub mod settling;
 pub mod speed;
 mod steps;
 mod tally;
@@ -172,6 +173,10 @@ pub struct EngineState {
     /// The last fit of each UTC day, newest last.
     #[serde(default)]
     pub fits: Vec<FitRecord>,
+    /// The gyro's settling time constant learnt with `settling = "auto"`, seconds, when it
+    /// settles slowly (absent when at once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_s: Option<f64>,
 }
 
 pub const STATE_VERSION: u32 = 1;

@@ -58,6 +58,20 @@ pub enum EstimatorKind {
     Offset,
 }
 
+/// How the hold-over correction follows the gyro's settling after a course change
+/// (`engine::settling`). Its `Deserialize` is the configuration's, which reads durations.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Settling {
+    /// Learnt from the turns made with GPS present; at once until a slower settling is clearly
+    /// seen.
+    #[default]
+    Auto,
+    /// At once: the correction moves to the model's value at the new heading.
+    Off,
+    /// A time constant, seconds (0: at once).
+    Fixed(f64),
+}
+
 /// Everything the engine is told at its start.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Params {
@@ -139,6 +153,8 @@ pub struct Correction {
     pub apply_speed_error: bool,
     /// Never emit a correction larger than this, degrees.
     pub max_correction: f64,
+    /// How the correction inside a GPS gap follows the gyro's settling after a turn.
+    pub settling: Settling,
 }
 
 /// Growth of the correction's uncertainty away from good GPS.
@@ -196,6 +212,7 @@ impl Default for Correction {
             estimator: EstimatorKind::Paper,
             apply_speed_error: false,
             max_correction: 10.0,
+            settling: Settling::Auto,
         }
     }
 }

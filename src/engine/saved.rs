@@ -25,6 +25,7 @@ impl Engine {
                 .then(|| self.pairing.lag.estimate())
                 .flatten(),
             fits: self.curve.fits.iter().cloned().collect(),
+            settle_s: Some(self.holdover.settling().learnt_s()).filter(|&s| s > 0.0),
         }
     }
 
@@ -57,6 +58,12 @@ impl Engine {
                 return Err("lag out of range".into());
             }
         }
+        let settle_max = super::settling::CANDIDATES_S[super::settling::CANDIDATES_S.len() - 1];
+        if let Some(s) = state.settle_s {
+            if !(s.is_finite() && (0.0..=settle_max).contains(&s)) {
+                return Err("settling time constant out of range".into());
+            }
+        }
         self.holdover.clear_anchor();
         if let Some(a) = state.anchor {
             let heading = wrap360(a.heading);
@@ -78,6 +85,10 @@ impl Engine {
             if self.pairing.fixed_lag.is_none() {
                 self.pairing.lag.seed(l);
             }
+        }
+        // With `auto` only; learnt again from the turns after the restart.
+        if let Some(s) = state.settle_s {
+            self.holdover.settling_mut().seed(s);
         }
         self.curve.fits = state
             .fits
