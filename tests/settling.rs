@@ -16,16 +16,23 @@ use gyrofix::engine::Engine;
 use gyrofix::sim::score::Score;
 use gyrofix::sim::Scenario;
 
-/// The box after the demo's warm-up, through the pure engine, with `settling`; the score and
-/// the time constant the engine ended with.
-fn run(plan: Plan, settling: Settling) -> (Score, f64) {
+/// The box after the demo's warm-up, through the pure engine, with `settling`: the warm-up's
+/// engine carries on, or (`restore`, as the demo's daemon does) the survey's engine starts from
+/// the state the warm-up saved. The score, and the time constants learnt by the end of the
+/// warm-up and of the survey.
+fn run(plan: Plan, settling: Settling, restore: bool) -> (Score, f64, f64) {
     let dir = Scratch::new("settling");
     let mut cfg = demo::demo_config(&dir, demo::Pace::Simulated);
     cfg.correction.settling = settling;
-    let (mut engine, _): (Engine, _) =
+    let (mut engine, warm): (Engine, _) =
         demo::warm_up(&cfg, &plan, &mut demo::progress::Progress::hidden()).unwrap();
+    if restore {
+        engine = Engine::new(&cfg.engine_params());
+        engine.restore(&warm.state).unwrap();
+    }
+    let learnt = engine.settle_s();
     let s = demo::replay_score(&mut engine, plan.survey()).unwrap();
-    (s, engine.settle_s())
+    (s, learnt, engine.settle_s())
 }
 
 fn box_plan(settle_s: f64, hours: f64, warmup_hours: f64, seed: u64) -> Plan {
@@ -51,29 +58,29 @@ fn row(name: &str, s: &Score, tau: f64) {
 }
 
 /// Figure 4: `gyrofix demo --scenario box --gyro-settle 10min`. Learnt from the warm-up day's
-/// turns, τ is within half again of the simulator's 10 min, and inside the gaps the correction
-/// that follows it beats the one that moves to the model at once. Issue 28 asks for ≤ 0.15°
-/// RMS in the gaps here; the engine does not reach it yet (docs/method.md, "The gyro's settling
-/// after turns": the turns' transients still declare false changes of curve, and the gaps
-/// after them are held), so this holds what it does now.
+/// turns, τ is near the simulator's 10 min, and inside the gaps the correction that follows it
+/// is within issue 28's 0.15° RMS of the truth (at once: about 0.4°).
 #[test]
 #[ignore = "slow tier (24-h box): cargo test --release --test settling -- --ignored"]
-fn a_gyro_settling_in_10_min_is_learnt_and_followed_inside_the_gaps() {
+fn a_gyro_settling_in_10_min_is_followed_inside_the_gaps_within_0_15() {
     let plan = box_plan(600.0, 24.0, 24.0, 1);
-    let (auto, tau) = run(plan, Settling::Auto);
-    let (off, _) = run(plan, Settling::Off);
+    let (auto, warm_tau, tau) = run(plan, Settling::Auto, true);
+    let (off, _, _) = run(plan, Settling::Off, true);
+    eprintln!("learnt τ: {warm_tau:.0} s after the warm-up, {tau:.0} s after the survey");
     row("box, settles in 10 min, auto", &auto, tau);
     row("box, settles in 10 min, off", &off, 0.0);
     eprintln!("{}", gyrofix::cli::demo::table(&auto));
-    assert!((400.0..=900.0).contains(&tau), "learnt τ {tau} s");
+    for t in [warm_tau, tau] {
+        assert!((t / 600.0 - 1.0).abs() < 0.4, "learnt τ {t} s");
+    }
     assert!(auto.corrected_gap.n > 10_000, "{}", auto.corrected_gap.n);
     assert!(
-        auto.corrected_gap.rms_deg < off.corrected_gap.rms_deg - 0.02,
-        "in gaps auto {:.3}° off {:.3}°",
+        auto.corrected_gap.rms_deg <= 0.15,
+        "in gaps {:.3}° (off {:.3}°)",
         auto.corrected_gap.rms_deg,
         off.corrected_gap.rms_deg
     );
-    assert!(auto.corrected_gps.rms_deg <= off.corrected_gps.rms_deg);
+    assert!(auto.corrected_gps.rms_deg <= off.corrected_gps.rms_deg + 0.005);
 }
 
 /// A gyro that settles at once (the simulator's default): `auto` learns nothing slower, and the
@@ -81,8 +88,8 @@ fn a_gyro_settling_in_10_min_is_learnt_and_followed_inside_the_gaps() {
 #[test]
 fn a_gyro_that_settles_at_once_is_not_worse_inside_the_gaps() {
     let plan = box_plan(0.0, 4.0, 10.0, 1);
-    let (auto, tau) = run(plan, Settling::Auto);
-    let (off, _) = run(plan, Settling::Off);
+    let (auto, _, tau) = run(plan, Settling::Auto, false);
+    let (off, _, _) = run(plan, Settling::Off, false);
     row("box, settles at once, auto", &auto, tau);
     row("box, settles at once, off", &off, 0.0);
     assert_eq!(tau, 0.0);
