@@ -9,11 +9,16 @@
 //! as the data's weight falls), each scaled by what the estimate was seen to be off by each time
 //! the GPS came back ([`GapCalibration`]: the estimate just before the return against the GPS
 //! correction [`RETURN_CHECK`] after it).
+//!
+//! A gyro seen to settle slowly after turns (`settling.rs`) is followed instead by the relaxed
+//! model m: `correction = anchor + m(t) − m(t_anchor)`, so that a turn inside a gap moves the
+//! correction at the rate the gyro settles, not at once.
 
 use super::estimator::{blend, datafrac_unit};
 use super::model::ErrorModel;
 use super::params::{EstimatorKind, Params};
 use super::sigma::{GapCalibration, GROWTH_TERMS};
+use super::settling::Settling;
 use super::window::heading_degrees;
 use super::{Anchor, Source};
 use crate::angle::CircularMean;
@@ -79,6 +84,10 @@ pub(super) struct Holdover {
     returned: Option<(Anchor, (f64, f64), Micros)>,
     /// The scale of the growth terms, from the returns seen.
     calibration: GapCalibration,
+    /// The gyro's settling after turns, and the relaxed model when it settles slowly.
+    settling: Settling,
+    /// The relaxed weights when the anchor was set (`None` while the gyro settles at once).
+    anchor_m: Option<[f64; 2]>,
 }
 
 impl Holdover {
@@ -97,6 +106,8 @@ impl Holdover {
             in_gap: None,
             returned: None,
             calibration: GapCalibration::default(),
+            settling: Settling::default(),
+            anchor_m: None,
         }
     }
 
@@ -118,6 +129,7 @@ impl Holdover {
         self.anchor = Some(a);
         self.anchor_unit = unit;
         self.anchor_heading_sums = None;
+        self.anchor_m = self.settling.weights();
     }
 
     /// Sets the anchor from the GPS window: its heading in degrees is left as the window's
@@ -130,6 +142,17 @@ impl Holdover {
     /// Drops the anchor (before a restored one is set).
     pub(super) fn clear_anchor(&mut self) {
         self.anchor = None;
+        self.anchor_m = None;
+    }
+
+    /// The gyro's settling as learnt so far.
+    pub(super) fn settling(&self) -> &Settling {
+        &self.settling
+    }
+
+    /// The gyro's settling, to restore or feed closed steps to.
+    pub(super) fn settling_mut(&mut self) -> &mut Settling {
+        &mut self.settling
     }
 
     /// The anchor as stored: its heading may not be worked out yet (NaN; see
@@ -198,11 +221,16 @@ impl Holdover {
                 let f = self.datafrac_from(h);
                 let w = a.data_weight * f;
                 let here = m.value_unit(h.1);
-                let c = match p.correction.estimator {
-                    EstimatorKind::Paper => blend(f, a.correction, here),
-                    EstimatorKind::Offset => {
-                        a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
-                    }
+                let moved = self.anchor_m.and_then(|w| self.settling.moved_since(w, &m));
+                let c = match moved {
+                    // A slowly settling gyro: the anchor moved by as much as it has settled since.
+                    Some(d) => a.correction + d,
+                    None => match p.correction.estimator {
+                        EstimatorKind::Paper => blend(f, a.correction, here),
+                        EstimatorKind::Offset => {
+                            a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
+                        }
+                    },
                 };
                 let source = if f == 0.0 {
                     Source::Model
@@ -237,7 +265,7 @@ impl Holdover {
             (None, Some(m)) => {
                 let growth = [0.0, 0.0, 0.0, model_sd.powi(2) + 0.5f64.powi(2)];
                 Some(Estimate {
-                    correction: m.value_unit(h.1),
+                    correction: self.settling.value().unwrap_or_else(|| m.value_unit(h.1)),
                     source: Source::Model,
                     data_weight: 0.0,
                     sigma: self.sigma(0.0, growth),
@@ -263,6 +291,14 @@ impl Holdover {
         p: &Params,
     ) {
         self.watch_returns(t, fresh, model, model_sd, p);
+        // Every gyro sentence passes here: the relaxed model follows the gyro's heading, and an
+        // anchor set before it existed (restored, or the settling just learnt) starts from it.
+        self.settling.follow(t, unit.1, model, p);
+        match self.settling.weights() {
+            None => self.anchor_m = None,
+            Some(w) if self.anchor_m.is_none() && self.anchor.is_some() => self.anchor_m = Some(w),
+            Some(_) => {}
+        }
         if fresh || self.anchor.is_none() {
             self.gap_start = None;
             self.gap_heading = CircularMean::default();
