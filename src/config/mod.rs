@@ -16,7 +16,9 @@ pub use self::duration::Dur;
 pub(crate) use self::locate::find_key_line;
 pub use self::sources::{InputKeys, Source, UdpSource};
 pub use self::units::NAME_MAX;
-pub use crate::engine::params::{AttitudeFormat, EstimatorKind, Lag, LeadMode, ModelForm, Settling};
+pub use crate::engine::params::{
+    AttitudeFormat, EstimatorKind, Lag, LeadMode, ModelForm, Settling,
+};
 
 use self::locate::{key_at_line, line_of, unknown_field};
 use serde::Deserialize;

@@ -17,8 +17,8 @@
 use super::estimator::{blend, datafrac_unit};
 use super::model::ErrorModel;
 use super::params::{EstimatorKind, Params};
-use super::sigma::{GapCalibration, GROWTH_TERMS};
 use super::settling::Settling;
+use super::sigma::{GapCalibration, GROWTH_TERMS};
 use super::window::heading_degrees;
 use super::{Anchor, Source};
 use crate::angle::CircularMean;

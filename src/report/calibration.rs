@@ -1,7 +1,8 @@
 //! The uncertainty's calibration on real logs, where there is no truth: some GPS attitude
 //! records are **held back** from the engine, and each is compared with the corrected heading
-//! at its own instant (the gyro interpolated at the record's time plus the lag, plus the
-//! correction of that moment). `gyrofix fit` prints it and the report shows it.
+//! sent at its own true instant (its receipt less the receiver's latency, `engine/latency.rs`),
+//! interpolated between the rows either side: the heading's error, timing included, as the
+//! simulator scores against its truth. `gyrofix fit` prints it and the report shows it.
 //!
 //! What is held back ([`HoldBack`]): every heading record of every `every_s`-th second (the
 //! engine keeps the others, so the GPS rows are still GPS rows), and every record of the last
@@ -22,6 +23,10 @@ use crate::sentence;
 use crate::time::{Micros, MICROS_PER_SEC};
 use std::collections::VecDeque;
 use std::path::PathBuf;
+
+/// Output rows kept to find the two either side of a held-back record's instant (3 s of a
+/// 20-Hz gyro; a receiver's latency is well under).
+const RECENT_ROWS: usize = 64;
 
 /// Which attitude records are held back.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -167,7 +172,7 @@ pub fn held_back(
         ..Calibration::default()
     };
     let mut waiting: VecDeque<Held> = VecDeque::new();
-    let mut prev: Option<(Micros, f64)> = None;
+    let mut recent: VecDeque<(Micros, f64)> = VecDeque::with_capacity(RECENT_ROWS);
     let counts = merge.for_each(|t, input, _, line| {
         if input == Input::Attitude && hb.holds(t) {
             let opts = engine.parse_options(Input::Attitude);
@@ -190,19 +195,41 @@ pub fn held_back(
         let Some(c) = engine.handle(t, input, line) else {
             return;
         };
-        let lag = (engine.lag_s() * 1e6).round() as Micros;
+        if recent.len() == RECENT_ROWS {
+            recent.pop_front();
+        }
+        recent.push_back((c.t, c.corrected_heading));
+        // The held-back heading is the ship's at its true instant (receipt less the receiver's
+        // latency): scored against the heading sent at that instant, interpolated between the
+        // rows either side, as the simulator scores against its truth.
+        let latency = engine.attitude_latency_s().unwrap_or(0.0);
+        let latency = (latency * 1e6).round() as Micros;
         while let Some(w) = waiting.front().copied() {
-            let at = w.t + lag;
+            let at = w.t - latency;
             if at > c.t {
                 break;
             }
             waiting.pop_front();
-            let Some((t0, h0)) = prev.filter(|p| p.0 <= at && c.t - p.0 <= sc.max_gyro_gap) else {
+            // The rows either side of the instant (a 5-Hz gyro's last row before the record
+            // arrived may already be past it).
+            let after = recent
+                .iter()
+                .position(|r| r.0 >= at)
+                .unwrap_or(recent.len());
+            let (t1, h1) = recent
+                .get(after)
+                .copied()
+                .unwrap_or((c.t, c.corrected_heading));
+            let Some((t0, h0)) = after
+                .checked_sub(1)
+                .and_then(|i| recent.get(i).copied())
+                .filter(|p| t1 - p.0 <= sc.max_gyro_gap)
+            else {
                 cal.unscored += 1;
                 continue;
             };
-            let span = (c.t - t0) as f64 / 1e6;
-            let step = diff(c.gyro_heading, h0);
+            let span = (t1 - t0) as f64 / 1e6;
+            let step = diff(h1, h0);
             if span > 0.0 && (step / span).abs() > sc.max_turn_rate {
                 cal.unscored += 1;
                 continue;
@@ -212,8 +239,7 @@ pub fn held_back(
             } else {
                 1.0
             };
-            let gyro_at = h0 + frac * step;
-            let err = wrap180(gyro_at + c.correction - w.heading);
+            let err = wrap180(h0 + frac * step - w.heading);
             if err.abs() > sc.outlier {
                 cal.unscored += 1;
                 continue;
@@ -224,7 +250,6 @@ pub fn held_back(
                 .expect("listed");
             cal.by_source[i].add(err, c.uncertainty.hypot(cal.gps_sd));
         }
-        prev = Some((c.t, c.gyro_heading));
     });
     cal.unscored += waiting.len() as u64;
     Ok((cal, counts))
