@@ -47,5 +47,6 @@ fi
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
 # Every test, none skipped (chromium is there, so the rendering test runs).
 cargo test
-# The slow tier: the ten 24-h scenario tests, optimised, as the README's tables were made.
-cargo test --release --test demo -- --ignored
+# The slow tier, optimised, as the README's tables were made: the ten 24-h scenario tests, the
+# σ of every scenario and format, and the settling figure.
+cargo test --release --test demo --test sigma --test settling -- --ignored

@@ -23,7 +23,8 @@ use std::path::PathBuf;
 /// [policy] backup = "attitude", the default: the row is an attitude record's, its heading in
 /// corrected_heading aligned to the primary receiver, gyro_heading and gyro empty).
 ///
-/// uncertainty: degrees, 1σ of the correction; grows with the time since the last good GPS.
+/// uncertainty: degrees, 1σ of the corrected heading (timing included), learnt from the data;
+/// grows with the time since the last good GPS.
 ///
 /// speed_error: degrees, the gyro speed error of paper eq. 1, 0.0635·S·cos C·sec L (S knots,
 /// C course, L latitude, from the logged GGA/RMC/VTG; empty without them). Positive on
