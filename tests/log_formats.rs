@@ -228,9 +228,32 @@ fn a_uhdas_decimal_day_runs_past_the_year_end() {
         times.iter().any(|t| t.starts_with("2015-01-01T00:00:0")),
         "{times:?}"
     );
-    // The same rows but for the time.
-    let want = stdout(&run("replay", &data(GYRO), &data(SEAP), &[], &s));
-    let tail = |t: &str| t.lines().map(|l| l[27..].to_string()).collect::<Vec<_>>();
+    // The same rows but for the time, and but for what hangs on the Seapath's own latency: its
+    // ZDA and GGA still say 00:00, so the moved logs look 30 s off the PC's clock, and the
+    // latency is rightly not used there (the lead, the heading carried forward, and the σ's
+    // timing follow it).
+    let base = run("replay", &data(GYRO), &data(SEAP), &[], &s);
+    let want = stdout(&base);
+    assert!(
+        stderr(&o).contains(" attitude_latency_s=nan "),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&base).contains(" attitude_latency_s=0.117 "),
+        "{}",
+        stderr(&base)
+    );
+    let tail = |t: &str| {
+        t.lines()
+            .skip(1)
+            .map(|l| {
+                let c: Vec<&str> = l[27..].split(',').collect();
+                // gyro_heading, correction, source, speed_error, gyro
+                [c[1], c[2], c[4], c[6], c[7]].join(",")
+            })
+            .collect::<Vec<_>>()
+    };
     assert_eq!(tail(&out), tail(&want));
 }
 

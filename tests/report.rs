@@ -48,6 +48,7 @@ fn report_writes_its_files_and_a_self_contained_page() {
         "fig4_correction_vs_heading.svg",
         "fig6_correction_vs_time.svg",
         "cross_track_error.svg",
+        "timing.svg",
         "table2_daily_fits.html",
     ] {
         let p = out.join(f);
@@ -56,7 +57,7 @@ fn report_writes_its_files_and_a_self_contained_page() {
     }
     let page = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(page.starts_with("<!DOCTYPE html>"));
-    assert_eq!(page.matches("<svg ").count(), 3, "three figures inline");
+    assert_eq!(page.matches("<svg ").count(), 4, "four figures inline");
     assert!(page.contains("Daily fits (Table 2)") && page.contains("<td>334</td>"));
     // Nothing fetched from anywhere: the only URL is the SVG namespace.
     let urls = page.matches("http").count();
@@ -525,7 +526,7 @@ fn chromium_finds_every_mark_inside_its_axes() {
             .parse()
             .unwrap()
     };
-    assert_eq!(field("frames="), 4, "{result}");
+    assert_eq!(field("frames="), 5, "{result}");
     assert!(field("marks=") > 50, "{result}");
     assert_eq!(field("bad="), 0, "{result}");
 }

@@ -547,7 +547,11 @@ impl Engine {
         if source == Source::Gps {
             self.gps_row_sigma = uncertainty;
         }
-        let uncertainty = if source == Source::None {
+        // Only for a gyro late enough for timing to matter (`lead::LEAD_MIN_S`): on time, the
+        // difference of two estimates of the same variance is noise, and its positive part a
+        // bias.
+        let late = lag.is_some_and(|l| l >= super::lead::LEAD_MIN_S);
+        let uncertainty = if source == Source::None || !late {
             uncertainty
         } else {
             // What the heading's timing adds (the wave yaw through the gyro's lag, or what the
