@@ -281,6 +281,12 @@ impl Settling {
             w[k] = mean;
         }
         if let Some(o) = obs {
+            if self.rows.capacity() == 0 {
+                // The fit window's steps at once: a deque that doubles as the window fills
+                // would grow the engine's heap on the day it first holds a whole window.
+                let window = (c.fit_window / c.step.max(1)).max(0) as usize + 2;
+                self.rows.reserve_exact(window.min(ROWS_MAX + 1));
+            }
             self.rows.push_back(Row {
                 end,
                 observed: o.correction,
