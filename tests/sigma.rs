@@ -11,8 +11,9 @@ mod common;
 
 use common::Scratch;
 use gyrofix::demo::{self, Plan};
+use gyrofix::engine::sigma::COVERAGE_SOURCES;
 use gyrofix::engine::{Engine, Source};
-use gyrofix::sim::score::{Score, Scorer, COVERAGE_SOURCES};
+use gyrofix::sim::score::{Score, Scorer};
 use gyrofix::sim::{AttitudeKind, Scenario, SimConfig, Simulator};
 
 /// A source is judged when it has at least this many rows (a minute and a half at 5 Hz): fewer

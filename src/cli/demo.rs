@@ -318,7 +318,7 @@ pub fn table(s: &Score) -> String {
         );
     }
     // The σ each sentence carries (status, replay CSV), against the error it had.
-    if s.coverage.iter().any(|c| c.n > 0) {
+    if s.coverage.any() {
         out += &s.coverage_table();
         let _ = writeln!(
             out,

@@ -248,7 +248,7 @@ fn print_calibration(
 ) -> Result<(), String> {
     use crate::report::calibration::{held_back_logs, HoldBack};
     let (cal, _) = held_back_logs(cfg, logs, read, HoldBack::default())?;
-    if cal.by_source.iter().all(|c| c.n == 0) {
+    if !cal.by_source.any() {
         return Ok(());
     }
     super::print(format!("\n{}", cal.table()).as_bytes())

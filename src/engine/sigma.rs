@@ -10,6 +10,8 @@
 //! - Any further independent term (the prediction of the heading by the gyro's lag) is added in
 //!   quadrature by [`total`], the one place rows are summed.
 
+use super::Source;
+
 /// The row's σ from the correction's own σ and a further independent term (0 for none), in
 /// quadrature.
 #[inline]
@@ -65,6 +67,68 @@ impl Coverage {
     /// Share within 2σ.
     pub fn share_2(&self) -> Option<f64> {
         (self.n > 0).then(|| self.within_2 as f64 / self.n as f64)
+    }
+}
+
+/// The sources coverage is counted for, in the order the tables print them.
+pub const COVERAGE_SOURCES: [Source; 5] = [
+    Source::Gps,
+    Source::Estimator,
+    Source::Model,
+    Source::Backup,
+    Source::None,
+];
+
+/// [`Coverage`] of each source's rows: what the simulator's scorer counts against its truth and
+/// the held-back scoring of real logs against GPS records, printed alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CoverageBySource([Coverage; COVERAGE_SOURCES.len()]);
+
+impl CoverageBySource {
+    fn index(s: Source) -> usize {
+        COVERAGE_SOURCES
+            .iter()
+            .position(|&c| c == s)
+            .expect("every source is listed")
+    }
+
+    /// One row of `source` whose error is `err` and whose σ is `sigma`.
+    pub fn add(&mut self, source: Source, err: f64, sigma: f64) {
+        self.0[Self::index(source)].add(err, sigma);
+    }
+
+    pub fn get(&self, s: Source) -> &Coverage {
+        &self.0[Self::index(s)]
+    }
+
+    /// Whether any row was counted.
+    pub fn any(&self) -> bool {
+        self.0.iter().any(|c| c.n > 0)
+    }
+
+    /// The table's lines: `head` over the columns, then per source with rows `n`, the share
+    /// within 1σ and within 2σ; the first column `width` wide.
+    pub fn table(&self, head: &str, width: usize) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "{head:<width$} {:>8} {:>10} {:>10}",
+            "n", "within 1σ", "within 2σ"
+        );
+        for (s, c) in COVERAGE_SOURCES.iter().zip(&self.0) {
+            if c.n > 0 {
+                let _ = writeln!(
+                    out,
+                    "{:<width$} {:>8} {:>10} {:>10}",
+                    format!("  correction from {}", s.as_str()),
+                    c.n,
+                    percent(c.share_1()),
+                    percent(c.share_2())
+                );
+            }
+        }
+        out
     }
 }
 

@@ -16,7 +16,7 @@
 use crate::angle::{diff, wrap180};
 use crate::config::Config;
 use crate::engine::screen::{attitude_heading, screen};
-use crate::engine::sigma::{percent, Coverage};
+use crate::engine::sigma::{Coverage, CoverageBySource};
 use crate::engine::{Engine, Input, Source};
 use crate::replay::{LogMerge, Logs, ReadOptions, ReplayCounts};
 use crate::sentence;
@@ -63,8 +63,7 @@ impl HoldBack {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Calibration {
     pub hold_back: Option<HoldBack>,
-    /// In [`COVERAGE_ORDER`].
-    pub by_source: [Coverage; 5],
+    pub by_source: CoverageBySource,
     /// Heading records held back, and of them those not scored (screened out, or no gyro).
     pub held: u64,
     pub unscored: u64,
@@ -72,13 +71,9 @@ pub struct Calibration {
     pub gps_sd: f64,
 }
 
-/// The order of [`Calibration::by_source`].
-pub const COVERAGE_ORDER: [Source; 5] = crate::sim::score::COVERAGE_SOURCES;
-
 impl Calibration {
     pub fn coverage(&self, s: Source) -> &Coverage {
-        let i = COVERAGE_ORDER.iter().position(|&c| c == s).expect("listed");
-        &self.by_source[i]
+        self.by_source.get(s)
     }
 
     /// The table: per source with rows, n, within 1σ, within 2σ.
@@ -107,23 +102,7 @@ impl Calibration {
             "uncertainty against GPS held back from the engine ({what}; {} records, {} not scored; σ widened by the GPS's own {:.3}°):",
             self.held, self.unscored, self.gps_sd
         );
-        let _ = writeln!(
-            out,
-            "{:<30} {:>8} {:>10} {:>10}",
-            "source", "n", "within 1σ", "within 2σ"
-        );
-        for (s, c) in COVERAGE_ORDER.iter().zip(&self.by_source) {
-            if c.n > 0 {
-                let _ = writeln!(
-                    out,
-                    "{:<30} {:>8} {:>10} {:>10}",
-                    format!("  correction from {}", s.as_str()),
-                    c.n,
-                    percent(c.share_1()),
-                    percent(c.share_2())
-                );
-            }
-        }
+        out.push_str(&self.by_source.table("source", 30));
         out
     }
 }
@@ -244,11 +223,8 @@ pub fn held_back(
                 cal.unscored += 1;
                 continue;
             }
-            let i = COVERAGE_ORDER
-                .iter()
-                .position(|&s| s == c.source)
-                .expect("listed");
-            cal.by_source[i].add(err, c.uncertainty.hypot(cal.gps_sd));
+            cal.by_source
+                .add(c.source, err, c.uncertainty.hypot(cal.gps_sd));
         }
     });
     cal.unscored += waiting.len() as u64;

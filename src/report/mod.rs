@@ -308,7 +308,7 @@ pub fn build_logs(
     let (cal, _) =
         calibration::held_back_logs(cfg, logs, &extra.read, calibration::HoldBack::default())?;
     let mut extra = extra.clone();
-    if cal.by_source.iter().any(|c| c.n > 0) {
+    if cal.by_source.any() {
         extra
             .sections
             .push(("The uncertainty's calibration".into(), cal.table()));

@@ -17,7 +17,7 @@
 use super::ship::KNOT;
 use super::Truth;
 use crate::angle::wrap180;
-use crate::engine::sigma::{percent, Coverage};
+use crate::engine::sigma::{Coverage, CoverageBySource};
 use crate::engine::Source;
 use crate::time::Micros;
 use std::fmt;
@@ -89,24 +89,8 @@ pub struct Score {
     pub hold_last_gap: ErrorStats,
     /// Corrected heading by the engine's source: gps, estimator, model, none.
     pub by_source: [ErrorStats; 4],
-    /// Rows within 1σ and 2σ by source, in [`COVERAGE_SOURCES`]' order (rows given a σ only).
-    pub coverage: [Coverage; 5],
-}
-
-/// The sources the coverage is counted for, in order.
-pub const COVERAGE_SOURCES: [Source; 5] = [
-    Source::Gps,
-    Source::Estimator,
-    Source::Model,
-    Source::Backup,
-    Source::None,
-];
-
-fn coverage_index(s: Source) -> usize {
-    COVERAGE_SOURCES
-        .iter()
-        .position(|&c| c == s)
-        .expect("every source is listed")
+    /// Rows within 1σ and 2σ by source (rows given a σ only).
+    pub coverage: CoverageBySource,
 }
 
 const SOURCES: [Source; 4] = [Source::Gps, Source::Estimator, Source::Model, Source::None];
@@ -129,31 +113,12 @@ impl Score {
 
     /// How the rows from one source are covered by their σ.
     pub fn coverage(&self, s: Source) -> &Coverage {
-        &self.coverage[coverage_index(s)]
+        self.coverage.get(s)
     }
 
     /// The calibration lines: per source with rows, `n`, the share within 1σ and within 2σ.
     pub fn coverage_table(&self) -> String {
-        use std::fmt::Write;
-        let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "{:<36} {:>8} {:>10} {:>10}",
-            "uncertainty against the truth", "n", "within 1σ", "within 2σ"
-        );
-        for (s, c) in COVERAGE_SOURCES.iter().zip(&self.coverage) {
-            if c.n > 0 {
-                let _ = writeln!(
-                    out,
-                    "{:<36} {:>8} {:>10} {:>10}",
-                    format!("  correction from {}", s.as_str()),
-                    c.n,
-                    percent(c.share_1()),
-                    percent(c.share_2())
-                );
-            }
-        }
-        out
+        self.coverage.table("uncertainty against the truth", 36)
     }
 
     /// How many times smaller the RMS error inside gaps is than holding the last correction
@@ -177,7 +142,7 @@ pub struct Scorer {
     hold_last: Acc,
     hold_last_gap: Acc,
     by_source: [Acc; 4],
-    coverage: [Coverage; 5],
+    coverage: CoverageBySource,
     hold: Option<(Micros, f64)>,
 }
 
@@ -213,7 +178,7 @@ impl Scorer {
         }
         self.by_source[source_index(source)].add(err, v);
         if !sigma.is_nan() {
-            self.coverage[coverage_index(source)].add(err, sigma);
+            self.coverage.add(source, err, sigma);
         }
 
         // The naive system: smooth a-ghdg while GPS is there, hold it while it is not.
@@ -297,7 +262,7 @@ impl fmt::Display for Score {
         if let Some(k) = self.gap_improvement() {
             writeln!(f, "in GPS gaps the corrected heading is {k:.1}× better than holding the last correction")?;
         }
-        if self.coverage.iter().any(|c| c.n > 0) {
+        if self.coverage.any() {
             f.write_str(&self.coverage_table())?;
         }
         Ok(())
@@ -394,7 +359,7 @@ mod tests {
         assert!(table.contains("hold last GPS correction"), "{table}");
         assert!(table.contains("10.0× better"), "{table}");
         // No σ given: no coverage.
-        assert!(s.coverage.iter().all(|c| c.n == 0) && !table.contains("within 1σ"));
+        assert!(!s.coverage.any() && !table.contains("within 1σ"));
     }
 
     #[test]
