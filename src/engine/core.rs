@@ -187,6 +187,12 @@ impl Engine {
         self.pairing.latency.in_use_s()
     }
 
+    /// The instant an attitude record received at `t` describes: its receipt less the
+    /// receiver's latency in use (none where it is unknown or not trusted).
+    pub fn true_instant(&self, t: Micros) -> Micros {
+        t - (self.attitude_latency_s().unwrap_or(0.0) * 1e6).round() as Micros
+    }
+
     /// The lag in use when it is known: fixed by the configuration, or estimated; `None` while
     /// `lag = "auto"` has no estimate yet ([`Engine::lag_s`] then reads 0).
     pub fn known_lag_s(&self) -> Option<f64> {
@@ -539,25 +545,19 @@ impl Engine {
         };
         // An uncorrected gyro is passed through as it is.
         let lag = self.lag_behind_real_time_s();
-        let lead = if source == Source::None {
-            0.0
-        } else {
-            self.lead.now(lag)
-        };
+        let applied = source != Source::None && self.lead.applies(lag);
+        let lead = if applied { self.lead.offset() } else { 0.0 };
         if source == Source::Gps {
             self.gps_row_sigma = uncertainty;
         }
-        // Only for a gyro late enough for timing to matter (`lead::LEAD_MIN_S`): on time, the
-        // difference of two estimates of the same variance is noise, and its positive part a
-        // bias.
-        let late = lag.is_some_and(|l| l >= super::lead::LEAD_MIN_S);
-        let uncertainty = if source == Source::None || !late {
+        // Only for a gyro late enough for timing to matter: on time, the difference of two
+        // estimates of the same variance is noise, and its positive part a bias.
+        let uncertainty = if source == Source::None || !super::lead::late(lag) {
             uncertainty
         } else {
             // What the heading's timing adds (the wave yaw through the gyro's lag, or what the
             // lead leaves of it), which the lag-aligned pairs behind the GPS rows' σ never see:
             // the output's error against the GPS at the same instant beyond that σ.
-            let applied = self.lead.applies(lag);
             let timing2 = self
                 .lead
                 .error_var(applied, self.params.uncertainty.gps_sd)

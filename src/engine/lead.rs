@@ -346,14 +346,9 @@ impl Lead {
         }
     }
 
-    /// The lead to add to a corrected heading now, degrees, for a gyro `lag_s` behind real time
-    /// (`None` while that is unknown).
-    pub fn now(&self, lag_s: Option<f64>) -> f64 {
-        if self.applies(lag_s) {
-            self.offset
-        } else {
-            0.0
-        }
+    /// The predictor's lead at the newest grid point, degrees, applied or not.
+    pub fn offset(&self) -> f64 {
+        self.offset
     }
 
     /// Whether a lead is applied now (it may still be 0.000 on a dead-steady heading).
@@ -361,7 +356,7 @@ impl Lead {
         match self.mode {
             LeadMode::Off => false,
             LeadMode::Fixed(_) => self.gyro_fit.trained,
-            LeadMode::Auto => lag_s.is_some_and(|l| l >= LEAD_MIN_S) && self.helps,
+            LeadMode::Auto => late(lag_s) && self.helps,
         }
     }
 
@@ -393,6 +388,12 @@ impl Lead {
     pub fn mode(&self) -> LeadMode {
         self.mode
     }
+}
+
+/// Whether a gyro `lag_s` behind real time is late enough for its timing to matter
+/// ([`LEAD_MIN_S`]); not while the lag is unknown.
+pub fn late(lag_s: Option<f64>) -> bool {
+    lag_s.is_some_and(|l| l >= LEAD_MIN_S)
 }
 
 /// The gyro predictor's prior: the rate over [`PRIOR_TAP`] times the lag.
@@ -428,7 +429,8 @@ mod tests {
                 lead.gps(t, t, truth(ts), Some(delay));
             }
             if ts > (hours - 1.0) * 3600.0 {
-                let e = g + lead.now(Some(delay)) - truth(ts);
+                let applied = lead.applies(Some(delay));
+                let e = g + if applied { lead.offset() } else { 0.0 } - truth(ts);
                 led += e * e;
                 raw += (g - truth(ts)).powi(2);
                 n += 1.0;

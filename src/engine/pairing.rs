@@ -105,8 +105,7 @@ impl Engine {
         let Some((c, _)) = self.window.correction() else {
             return;
         };
-        let latency = self.attitude_latency_s().unwrap_or(0.0);
-        let t_true = t - (latency * 1e6).round() as Micros;
+        let t_true = self.true_instant(t);
         let lag = self.lag_behind_real_time_s();
         let h = heading - self.applied_speed_term() - c;
         self.lead.gps(t, t_true, h, lag);

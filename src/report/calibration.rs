@@ -181,10 +181,8 @@ pub fn held_back(
         // The held-back heading is the ship's at its true instant (receipt less the receiver's
         // latency): scored against the heading sent at that instant, interpolated between the
         // rows either side, as the simulator scores against its truth.
-        let latency = engine.attitude_latency_s().unwrap_or(0.0);
-        let latency = (latency * 1e6).round() as Micros;
         while let Some(w) = waiting.front().copied() {
-            let at = w.t - latency;
+            let at = engine.true_instant(w.t);
             if at > c.t {
                 break;
             }
