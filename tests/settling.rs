@@ -101,3 +101,43 @@ fn a_gyro_that_settles_at_once_is_not_worse_inside_the_gaps() {
         off.corrected_gap.rms_deg
     );
 }
+
+/// The same gyro, but the survey's engine starts from the state the warm-up saved (as the
+/// demo's daemon does): a τ chosen in the warm-up would be carried into the survey, so the
+/// warm-up must not choose one either.
+#[test]
+fn a_gyro_that_settles_at_once_is_not_worse_after_a_restart() {
+    let plan = box_plan(0.0, 4.0, 10.0, 1);
+    let (auto, warm_tau, tau) = run(plan, Settling::Auto, true);
+    let (off, _, _) = run(plan, Settling::Off, true);
+    row("box, settles at once, restored, auto", &auto, tau);
+    row("box, settles at once, restored, off", &off, 0.0);
+    assert_eq!((warm_tau, tau), (0.0, 0.0));
+    assert!(
+        auto.corrected_gap.rms_deg <= off.corrected_gap.rms_deg,
+        "auto {:.4}° off {:.4}°",
+        auto.corrected_gap.rms_deg,
+        off.corrected_gap.rms_deg
+    );
+}
+
+/// An engine that starts cold on two days of the box with a gyro settling in 10 min: τ is
+/// learnt from the first day's turns and the gaps are better than with `settling = "off"`.
+/// Not figure 4's 0.15°: on the second day's long legs the diurnal term's slow rise looks like
+/// a slower settling and τ wanders up (docs/timing.md).
+#[test]
+#[ignore = "slow tier (48-h box): cargo test --release --test settling -- --ignored"]
+fn a_cold_engine_learns_the_settling_and_beats_off_inside_the_gaps() {
+    let plan = box_plan(600.0, 48.0, 0.0, 1);
+    let (auto, _, tau) = run(plan, Settling::Auto, false);
+    let (off, _, _) = run(plan, Settling::Off, false);
+    row("box 48 h from cold, settles in 10 min, auto", &auto, tau);
+    row("box 48 h from cold, settles in 10 min, off", &off, 0.0);
+    assert!(tau > 0.0, "nothing learnt");
+    assert!(
+        auto.corrected_gap.rms_deg <= off.corrected_gap.rms_deg - 0.03,
+        "auto {:.4}° off {:.4}°",
+        auto.corrected_gap.rms_deg,
+        off.corrected_gap.rms_deg
+    );
+}

@@ -20,9 +20,11 @@
 //! Learning τ (`settling = "auto"`): a bank of candidates ([`CANDIDATES_S`], 0 to 40 min) each
 //! relaxes the weight of both forms over the closed steps (every step, at its mean gyro
 //! heading, so that a turn inside a gap counts too). Over the good steps of the fit window,
-//! each candidate's relaxed weights are fitted to the observed corrections by least squares
-//! (offset and slope: Θi and Θm − Θi), in the form of the engine's model; its score is the sum
-//! of squared residuals. τ = 0 stays in use unless another candidate halves its score, with
+//! the changes of each candidate's relaxed weight over 5, 15 and 30 steps are fitted to the
+//! changes of the observed correction by least squares (the slope is Θm − Θi), in the form of
+//! the engine's model; its score is the sum of squared residuals. Changes, as a gap uses the
+//! model, and because a slow candidate's smooth weights fitted to values took up the drift of
+//! an on-time gyro and were chosen for it. τ = 0 stays in use unless another candidate halves its score, with
 //! two hours of good steps in the window, so a gyro that settles at once is corrected as
 //! before; the best is refined by a parabola through its neighbours' scores in log τ. While a
 //! slower τ is in use, each good step goes to the model's fit as the gyro would have shown it
@@ -42,6 +44,8 @@ const N: usize = CANDIDATES_S.len();
 const MIN_ROWS: usize = 120;
 /// A candidate must bring the score of τ = 0 down by this factor to be chosen.
 const CLEAR: f64 = 0.5;
+/// A neighbour of the τ in use must bring its score down by this factor to move it.
+const NUDGE: f64 = 0.8;
 /// Good steps held for scoring, at most (the fit window's, at one a minute for 12 h).
 const ROWS_MAX: usize = 720;
 
@@ -128,25 +132,31 @@ fn relax_step(w0: Option<[f64; 2]>, target: [f64; 2], len: f64, tau: f64) -> ([f
     }
 }
 
-/// Sum of squared residuals of `y ≈ a + b·x` fitted by least squares.
-fn line_sse(rows: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
-    let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for (x, y) in rows {
-        n += 1.0;
-        sx += x;
-        sy += y;
-        sxx += x * x;
-        sxy += x * y;
-        syy += y * y;
+/// Lags, in good steps, over which the candidates' predicted changes are scored.
+const LAGS: [usize; 3] = [5, 15, 30];
+
+/// A candidate's score: the sum of squared residuals of the observed correction's changes
+/// over [`LAGS`] fitted (through the origin) to the changes of its relaxed weight. Changes,
+/// not values, because that is what a gap asks of it (the last GPS value moved by the model's
+/// change since), and because a slow drift of the gyro's error, which a slow candidate's
+/// smooth weights can mimic over hours, barely moves in half an hour.
+fn change_sse(rows: &VecDeque<Row>, k: usize, form: usize, step: Micros) -> f64 {
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for lag in LAGS {
+        let span = 2 * step * lag as Micros;
+        for (a, b) in rows.iter().zip(rows.iter().skip(lag)) {
+            if b.end - a.end > span {
+                continue;
+            }
+            let dx = b.w[k][form] - a.w[k][form];
+            let dy = b.observed - a.observed;
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
     }
-    if n < 2.0 {
-        return 0.0;
-    }
-    let vxx = sxx - sx * sx / n;
-    let vxy = sxy - sx * sy / n;
-    let vyy = syy - sy * sy / n;
-    let explained = if vxx > 1e-12 { vxy * vxy / vxx } else { 0.0 };
-    (vyy - explained).max(0.0)
+    let explained = if sxx > 1e-12 { sxy * sxy / sxx } else { 0.0 };
+    (syy - explained).max(0.0)
 }
 
 impl Settling {
@@ -305,19 +315,36 @@ impl Settling {
         if obs.is_some() && self.rows.len() >= MIN_ROWS {
             let form = form_index(model.map_or(Form::Cos, |m| m.form));
             for k in 0..N {
-                let pts = self.rows.iter().map(|r| (r.w[k][form], r.observed));
-                self.scores[k] = line_sse(pts);
+                self.scores[k] = change_sse(&self.rows, k, form, c.step);
             }
             self.learnt_s = self.choose();
         }
         settled
     }
 
-    /// τ = 0 unless a slower candidate clearly does better; the best refined in log τ.
+    /// The τ to use from the scores, given the one in use: the best candidate, refined in log τ
+    /// by a parabola through its neighbours, when it is the in-use τ's nearest candidate or one
+    /// of its neighbours (the estimate sharpening as turns accumulate); any other candidate,
+    /// τ = 0 included, only when it halves the in-use τ's score. A gyro that settles at once
+    /// is thus left at once until the evidence is clear, and a learnt τ is not given up when a
+    /// window without turns with GPS present says little either way.
     fn choose(&self) -> f64 {
         let s = &self.scores;
         let best = (0..N).fold(0, |b, i| if s[i] < s[b] { i } else { b });
-        if best == 0 || s[best] >= CLEAR * s[0] {
+        let current = if self.learnt_s > 0.0 {
+            self.nearest(self.learnt_s)
+        } else {
+            0
+        };
+        let near =
+            current > 0 && best > 0 && best.abs_diff(current) <= 1 && s[best] < NUDGE * s[current];
+        if best == current && current == 0 {
+            return 0.0;
+        }
+        if !(best == current || near || s[best] < CLEAR * s[current]) {
+            return self.learnt_s;
+        }
+        if best == 0 {
             return 0.0;
         }
         if best == 1 || best + 1 == N {
