@@ -124,6 +124,36 @@ fn the_state_survives_a_restart_through_toml() {
     assert!(Engine::new(&cfg.engine_params()).restore(&wild).is_err());
 }
 
+/// The hold-over σ's calibration, learnt from the GPS's returns after gaps, is in the state
+/// and comes back from it: a restart at sea does not begin again from the prior.
+#[test]
+fn the_uncertainty_calibration_survives_a_restart() {
+    let mut d = Drive::new(&fixed_lag_cfg());
+    let mut t = DAY334;
+    // Six hours on the box's legs, GPS for the first 20 min of each 45-min leg: every leg
+    // ends in a 25-min gap, and the GPS's return at the next leg calibrates the σ.
+    for k in 0..8 {
+        let h = [0.0, 90.0, 180.0, 90.0][k % 4];
+        t = sail(&mut d, t, 2700.0, &|_| h, &err_of(CURVE334), &|ts| {
+            ts < 1200.0
+        });
+    }
+    let (scales, gaps) = d.engine.sigma_scales();
+    assert!(gaps >= 6, "{gaps} returns");
+    let state = d.engine.state(t);
+    let back: EngineState = toml::from_str(&toml::to_string(&state).unwrap()).unwrap();
+    assert_eq!(back, state);
+    let mut e = Engine::new(&fixed_lag_cfg().engine_params());
+    e.restore(&back).unwrap();
+    assert_eq!(e.sigma_scales(), (scales, gaps));
+    assert_ne!(
+        scales,
+        Engine::new(&fixed_lag_cfg().engine_params())
+            .sigma_scales()
+            .0
+    );
+}
+
 /// Eight legs of the box survey on the day-334 curve, then `gap` without a gyro line (marked as
 /// a step of the PC's clock forward when `marked`, as the daemon writes it into the gyro log),
 /// then three legs on day 335's curve. The detection of a change of curve, which would also get

@@ -25,6 +25,7 @@ fn saved(at: crate::time::Micros) -> EngineState {
         lag_s: Some(0.25),
         fits: Vec::new(),
         settle_s: None,
+        sigma_calibration: None,
     }
 }
 

@@ -116,6 +116,16 @@ impl Holdover {
         (self.calibration.scales(), self.calibration.gaps())
     }
 
+    /// The calibration of the growth terms, to save.
+    pub(super) fn calibration(&self) -> &GapCalibration {
+        &self.calibration
+    }
+
+    /// A saved calibration, restored.
+    pub(super) fn set_calibration(&mut self, c: GapCalibration) {
+        self.calibration = c;
+    }
+
     /// The σ from the GPS correction's `gps_sigma` and the growth terms' variances
     /// (`sigma::GROWTH_TERMS`), scaled by the calibration.
     fn sigma(&self, gps_sigma: f64, growth: [f64; GROWTH_TERMS]) -> f64 {

@@ -202,6 +202,10 @@ pub struct EngineState {
     /// settles slowly (absent when at once).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settle_s: Option<f64>,
+    /// The hold-over σ's calibration from the GPS's returns after gaps (absent before the
+    /// first), so that a restart keeps what months of gaps have taught it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_calibration: Option<sigma::GapCalibration>,
 }
 
 pub const STATE_VERSION: u32 = 1;

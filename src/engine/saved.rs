@@ -26,6 +26,7 @@ impl Engine {
                 .flatten(),
             fits: self.curve.fits.iter().cloned().collect(),
             settle_s: Some(self.holdover.settling().learnt_s()).filter(|&s| s > 0.0),
+            sigma_calibration: Some(*self.holdover.calibration()).filter(|c| c.gaps() > 0),
         }
     }
 
@@ -89,6 +90,9 @@ impl Engine {
         // With `auto` only; learnt again from the turns after the restart.
         if let Some(s) = state.settle_s {
             self.holdover.settling_mut().seed(s);
+        }
+        if let Some(c) = state.sigma_calibration {
+            self.holdover.set_calibration(c);
         }
         self.curve.fits = state
             .fits

@@ -161,8 +161,11 @@ const SCALE_MAX: f64 = 4.0;
 /// one equation `d² − fixed = Σ aᵢ·Gᵢ`, divided by its predicted variance so that every gap
 /// counts alike, with `d²` clamped at [`Z2_MAX`] times it; the `aᵢ` are their non-negative
 /// least squares with a prior of [`PRIOR_GAPS`] gaps at [`PRIOR_SCALE2`]. Deterministic: it
-/// changes only when a gap is closed.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// changes only when a gap is closed. Saved in the engine's state as its sums
+/// ([`GapSums`]), so that a restart does not begin again from the prior; the scales are
+/// solved from them afresh.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "GapSums", try_from = "GapSums")]
 pub struct GapCalibration {
     /// The normal equations' sums Σ x xᵀ, Σ x y and Σ y² (normalised), the prior in.
     xx: [[f64; GROWTH_TERMS]; GROWTH_TERMS],
@@ -188,6 +191,49 @@ impl Default for GapCalibration {
             c.yy += PRIOR_GAPS * p * p;
         }
         c
+    }
+}
+
+/// What the state file holds of a [`GapCalibration`]: the returns it rests on and the normal
+/// equations' sums, the prior in.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GapSums {
+    pub gaps: u64,
+    pub xx: [[f64; GROWTH_TERMS]; GROWTH_TERMS],
+    pub xy: [f64; GROWTH_TERMS],
+    pub yy: f64,
+}
+
+impl From<GapCalibration> for GapSums {
+    fn from(c: GapCalibration) -> Self {
+        GapSums {
+            gaps: c.gaps,
+            xx: c.xx,
+            xy: c.xy,
+            yy: c.yy,
+        }
+    }
+}
+
+impl TryFrom<GapSums> for GapCalibration {
+    type Error = String;
+
+    /// Refuses sums no run of gaps could have made: not finite, or a normal matrix whose
+    /// diagonal is below the prior's.
+    fn try_from(s: GapSums) -> Result<Self, String> {
+        let finite = s.xx.iter().flatten().chain(&s.xy).all(|v| v.is_finite()) && s.yy.is_finite();
+        if !finite || (0..GROWTH_TERMS).any(|i| s.xx[i][i] < PRIOR_GAPS) || s.yy < 0.0 {
+            return Err("the uncertainty's calibration sums are out of range".into());
+        }
+        let mut c = GapCalibration {
+            xx: s.xx,
+            xy: s.xy,
+            yy: s.yy,
+            gaps: s.gaps,
+            scales: [0.0; GROWTH_TERMS],
+        };
+        c.scales = c.solve().map(|a| a.sqrt().min(SCALE_MAX));
+        Ok(c)
     }
 }
 
@@ -371,5 +417,30 @@ mod tests {
             g.gap(0.01, 0.01, [0.01; GROWTH_TERMS]);
         }
         assert!(g.scales().iter().all(|&k| k < 0.15), "{:?}", g.scales());
+    }
+
+    #[test]
+    fn the_calibration_comes_back_from_the_state_file_as_it_was() {
+        let mut g = GapCalibration::default();
+        for i in 0..40 {
+            let age_h = [0.1, 0.5, 2.0, 5.0][i % 4];
+            g.gap(
+                0.08 * (1.0 + i as f64 % 3.0),
+                0.001,
+                [0.01 * age_h, 0.0, 0.0, 0.004],
+            );
+        }
+        #[derive(serde::Serialize, serde::Deserialize)]
+        struct File {
+            c: GapCalibration,
+        }
+        let text = toml::to_string(&File { c: g }).unwrap();
+        let back: File = toml::from_str(&text).unwrap();
+        assert_eq!(back.c, g, "{text}");
+        assert_eq!(back.c.gaps(), 40);
+        // Sums no run of gaps makes are refused, with the reason.
+        let bad = text.replacen("yy = ", "yy = -", 1);
+        let e = toml::from_str::<File>(&bad).err().unwrap().to_string();
+        assert!(e.contains("calibration sums are out of range"), "{e}");
     }
 }
