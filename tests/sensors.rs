@@ -59,9 +59,9 @@ impl Ship {
                     for r in 0..2 {
                         let gh = (h + RX[r]).rem_euclid(360.0);
                         let line = if r_ok[r].load(SeqCst) {
-                            att(t, gh)
+                            att_now(gh)
                         } else {
-                            att_reacquiring(300_000.0 + t, gh)
+                            att_reacquiring(tow_now(), gh)
                         };
                         let _ = rxs[r].write_all(format!("{line}\r\n").as_bytes());
                     }

@@ -64,6 +64,11 @@ pub fn verdict(s: &Snapshot, age_s: f64) -> Verdict {
             None => format!("correction from the {other}: no good GPS attitude yet"),
         }),
     }
+    if s.clock_warning.is_some() {
+        // The heading still goes out corrected, but the attitude's latency is not used: the
+        // lead, and the gyro's lag behind real time shown, may be off by it.
+        degraded.push("the PC's clock looks off (is NTP or PTP running?)".into());
+    }
     if s.engine_panics > 0 {
         degraded.push(format!(
             "engine panics {} (see the journal)",
@@ -189,6 +194,15 @@ mod tests {
         assert_eq!(v.level, Level::Bad);
         assert!(v.text.starts_with("BAD: NOT emitting"), "{}", v.text);
         assert!(v.reasons.contains(&"gyro line silent".to_string()));
+        // The PC's clock looks off: the heading is corrected, but not as a GOOD one.
+        let mut s = good();
+        s.clock_warning = Some("the PC's clock looks off (is NTP or PTP running?): ...".into());
+        let v = verdict(&s, 0.5);
+        assert_eq!(v.level, Level::Degraded);
+        assert_eq!(
+            v.text,
+            "DEGRADED: the PC's clock looks off (is NTP or PTP running?)"
+        );
         let v = verdict(&good(), 7.0);
         assert_eq!(v.level, Level::Bad);
         assert!(

@@ -45,6 +45,22 @@ pub fn att(t: f64, heading: f64) -> String {
     common::pashr_att(&format!("{:.4}", 300_000.0 + t), heading, ATT_TAIL)
 }
 
+/// GPS time of week now, seconds, less 50 ms: what a receiver stamps on the record it sends now
+/// (the PC's clock is the GPS's here, so the daemon measures a 50-ms latency and no clock fault).
+pub fn tow_now() -> f64 {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_micros() as i64;
+    let week = 7 * 86_400 * 1_000_000;
+    gyrofix::time::gps_micros(now - 50_000).rem_euclid(week) as f64 / 1e6
+}
+
+/// The played receiver's record sent now: stamped with [`tow_now`], GPS heading `heading`.
+pub fn att_now(heading: f64) -> String {
+    common::pashr_att(&format!("{:.4}", tow_now()), heading, ATT_TAIL)
+}
+
 /// The same receiver's record at time of week `tow` while it reacquires its ambiguities (flag 1).
 pub fn att_reacquiring(tow: f64, heading: f64) -> String {
     common::pashr_att(
@@ -306,7 +322,7 @@ impl Feeder {
                 if n % 2 == 0 && on.load(SeqCst) {
                     let gh = (h + TRUE_CORRECTION).rem_euclid(360.0);
                     let mut extra = std::mem::take(&mut *ae.lock().unwrap());
-                    extra.extend_from_slice(format!("{}\r\n", att(t, gh)).as_bytes());
+                    extra.extend_from_slice(format!("{}\r\n", att_now(gh)).as_bytes());
                     if let Some(m) = a.lock().unwrap().as_mut() {
                         if m.write_all(&extra).is_ok() {
                             as_.fetch_add(1, SeqCst);
