@@ -21,10 +21,6 @@ use gyrofix::sim::{AttitudeKind, Scenario, SimConfig, Simulator};
 const MIN_ROWS: u64 = 500;
 /// The target share within 1σ.
 const TARGET: (f64, f64) = (0.60, 0.76);
-/// What the hold-over's rows reach today on the day-long steady courses (drake, stationary:
-/// 79–82 %): their σ grows with the GPS's age faster than their error does, which the gap
-/// calibration has not yet learnt to follow. The slow tier holds this until it does.
-const HOLDOVER_TODAY: (f64, f64) = (0.60, 0.85);
 
 /// `warmup_hours` of the scenario's warm-up then `hours` of survey through one engine of the
 /// demo's configuration, every row scored with its σ.
@@ -79,18 +75,14 @@ fn print(label: &str, s: &Score) {
     }
 }
 
-/// Every source with enough rows is within the target (the hold-over's within `holdover`);
-/// returns what failed.
-fn misses_within(label: &str, s: &Score, holdover: (f64, f64)) -> Vec<String> {
+/// Every source with enough rows is within the target; returns what failed.
+fn misses(label: &str, s: &Score) -> Vec<String> {
     COVERAGE_SOURCES
         .iter()
         .filter_map(|&src| {
             let c = s.coverage(src);
             let share = c.share_1()?;
-            let (lo, hi) = match src {
-                Source::Estimator | Source::Model => holdover,
-                _ => TARGET,
-            };
+            let (lo, hi) = TARGET;
             (c.n >= MIN_ROWS && !(lo..=hi).contains(&share)).then(|| {
                 format!(
                     "{label} {}: {:.1} % of {} within 1σ",
@@ -101,11 +93,6 @@ fn misses_within(label: &str, s: &Score, holdover: (f64, f64)) -> Vec<String> {
             })
         })
         .collect()
-}
-
-/// [`misses_within`] the target for every source.
-fn misses(label: &str, s: &Score) -> Vec<String> {
-    misses_within(label, s, TARGET)
 }
 
 /// Three hours of the box after six of warm-up, in the default Ashtech format: GPS rows and
@@ -120,11 +107,10 @@ fn the_box_s_rows_are_within_their_sigma_two_times_in_three() {
     assert!(m.is_empty(), "{m:#?}");
 }
 
-/// Every scenario in every attitude format, a day each after a day of warm-up: GPS rows within
-/// the target, the hold-over's within [`HOLDOVER_TODAY`]. The box with the simulator's slow
-/// gyro (lag 0.8 s) is printed, not judged: wave yaw through the lag is an error of the
-/// heading's timing, which the prediction by the lag (and its own term in σ, through
-/// `engine::sigma::total`) is to carry.
+/// Every scenario in every attitude format, a day each after a day of warm-up: every source
+/// within the target. The box with the simulator's slow gyro (lag 0.8 s) is printed, not
+/// judged: its rows carry the lead's timing term (`engine::sigma::total`), and are 77–81 %
+/// within 1σ, over the target (docs/method.md).
 #[test]
 #[ignore = "slow tier: cargo test --release --test sigma -- --ignored --nocapture"]
 fn every_scenario_and_format_is_within_its_sigma_two_times_in_three() {
@@ -134,7 +120,7 @@ fn every_scenario_and_format_is_within_its_sigma_two_times_in_three() {
             let label = format!("{scenario} | {}", kind.name());
             let s = run(scenario, kind, 24.0, 24.0, 0.0);
             print(&label, &s);
-            all.extend(misses_within(&label, &s, HOLDOVER_TODAY));
+            all.extend(misses(&label, &s));
         }
     }
     let s = run(Scenario::Box, AttitudeKind::Ashtech, 24.0, 24.0, 0.8);

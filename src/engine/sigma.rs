@@ -143,11 +143,20 @@ pub fn percent(share: Option<f64>) -> String {
 /// drift as a bounded swing (`drift_per_hour·min(age, 1 h)`: a gyro's drift with time and its
 /// diurnal term come and go, Fig. 2), and the model's error as the data's weight falls.
 pub const GROWTH_TERMS: usize = 4;
-/// Each term's scale before any gap: as configured, linear drift only.
-const PRIOR_SCALE2: [f64; GROWTH_TERMS] = [1.0, 0.0, 0.0, 1.0];
-/// Pseudo-gaps of the prior, for each term: a single gap moves the scales by at most a fraction
-/// of what it saw.
-const PRIOR_GAPS: f64 = 1.0;
+/// The columns of the calibration's regression: the growth terms, then the fixed part (the GPS
+/// corrections' own σ² at both ends), whose scale is learnt beside them but not applied to rows.
+const COLUMNS: usize = GROWTH_TERMS + 1;
+/// Each column's scale² before any gap: as configured, linear drift and model only, and the
+/// fixed part as the GPS rows' σ² says.
+const PRIOR_SCALE2: [f64; COLUMNS] = [1.0, 0.0, 0.0, 1.0, 1.0];
+/// Pseudo-gaps of the prior, for each column. A gap's equation is normalised by its predicted
+/// variance, so the prior's pseudo-gap is one whose error was exactly as predicted; real gaps
+/// with much less error than predicted carry small values, and a whole pseudo-gap then held
+/// the linear drift near its configured figure and the terms not configured at 0 however flat
+/// the errors ran (stationary: σ 0.28° at 2–4 h for errors of 0.08°). A tenth for the
+/// configured drift, a hundredth for the others; the model's term, whose share of a gap's
+/// variance is tiny, and the fixed part keep a whole one.
+const PRIOR_GAPS: [f64; COLUMNS] = [0.1, 0.01, 0.01, 1.0, 1.0];
 /// One gap's squared error counts at most this many times its predicted variance (a 3σ miss):
 /// a wild one cannot swing the scales either.
 const Z2_MAX: f64 = 9.0;
@@ -156,11 +165,14 @@ const SCALE_MAX: f64 = 4.0;
 
 /// The scales of the hold-over's growth terms ([`GROWTH_TERMS`]), learnt each time the GPS
 /// returns after a gap: the estimate just before the return is off the GPS correction just
-/// after by `d`, whose variance is taken as the fixed part (the GPS rows' σ², both sides) plus
-/// `Σ aᵢ·Gᵢ`, `Gᵢ` the growth terms as configured and `aᵢ` their squared scales. Each gap is
-/// one equation `d² − fixed = Σ aᵢ·Gᵢ`, divided by its predicted variance so that every gap
-/// counts alike, with `d²` clamped at [`Z2_MAX`] times it; the `aᵢ` are their non-negative
-/// least squares with a prior of [`PRIOR_GAPS`] gaps at [`PRIOR_SCALE2`]. Deterministic: it
+/// after by `d`, whose variance is taken as `a₀·F + Σ aᵢ·Gᵢ`: `F` the fixed part (the GPS
+/// rows' σ², both sides), `Gᵢ` the growth terms as configured and `aᵢ` their squared scales.
+/// `a₀` is learnt too, as the difference of two window means does not carry the rows' own
+/// scatter that their σ holds (on the simulator `d` at a minute's gap is a third of `√F`); it
+/// only keeps the fixed part out of the growth terms. Each gap is one equation
+/// `d² = a₀·F + Σ aᵢ·Gᵢ`, divided by its predicted variance so that every gap counts alike,
+/// with `d²` clamped at [`Z2_MAX`] times it; the `aᵢ` are their non-negative least squares
+/// with a prior of [`PRIOR_GAPS`] gaps at [`PRIOR_SCALE2`]. Deterministic: it
 /// changes only when a gap is closed. Saved in the engine's state as its sums
 /// ([`GapSums`]), so that a restart does not begin again from the prior; the scales are
 /// solved from them afresh.
@@ -168,27 +180,27 @@ const SCALE_MAX: f64 = 4.0;
 #[serde(into = "GapSums", try_from = "GapSums")]
 pub struct GapCalibration {
     /// The normal equations' sums Σ x xᵀ, Σ x y and Σ y² (normalised), the prior in.
-    xx: [[f64; GROWTH_TERMS]; GROWTH_TERMS],
-    xy: [f64; GROWTH_TERMS],
+    xx: [[f64; COLUMNS]; COLUMNS],
+    xy: [f64; COLUMNS],
     yy: f64,
     gaps: u64,
-    /// The scales solved from them.
-    scales: [f64; GROWTH_TERMS],
+    /// The scales solved from them (the growth terms', then the fixed part's).
+    scales: [f64; COLUMNS],
 }
 
 impl Default for GapCalibration {
     fn default() -> Self {
         let mut c = GapCalibration {
-            xx: [[0.0; GROWTH_TERMS]; GROWTH_TERMS],
-            xy: [0.0; GROWTH_TERMS],
+            xx: [[0.0; COLUMNS]; COLUMNS],
+            xy: [0.0; COLUMNS],
             yy: 0.0,
             gaps: 0,
             scales: PRIOR_SCALE2.map(f64::sqrt),
         };
         for (i, p) in PRIOR_SCALE2.iter().enumerate() {
-            c.xx[i][i] = PRIOR_GAPS;
-            c.xy[i] = PRIOR_GAPS * p;
-            c.yy += PRIOR_GAPS * p * p;
+            c.xx[i][i] = PRIOR_GAPS[i];
+            c.xy[i] = PRIOR_GAPS[i] * p;
+            c.yy += PRIOR_GAPS[i] * p * p;
         }
         c
     }
@@ -199,8 +211,8 @@ impl Default for GapCalibration {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GapSums {
     pub gaps: u64,
-    pub xx: [[f64; GROWTH_TERMS]; GROWTH_TERMS],
-    pub xy: [f64; GROWTH_TERMS],
+    pub xx: [[f64; COLUMNS]; COLUMNS],
+    pub xy: [f64; COLUMNS],
     pub yy: f64,
 }
 
@@ -222,7 +234,7 @@ impl TryFrom<GapSums> for GapCalibration {
     /// diagonal is below the prior's.
     fn try_from(s: GapSums) -> Result<Self, String> {
         let finite = s.xx.iter().flatten().chain(&s.xy).all(|v| v.is_finite()) && s.yy.is_finite();
-        if !finite || (0..GROWTH_TERMS).any(|i| s.xx[i][i] < PRIOR_GAPS) || s.yy < 0.0 {
+        if !finite || (0..COLUMNS).any(|i| s.xx[i][i] < PRIOR_GAPS[i]) || s.yy < 0.0 {
             return Err("the uncertainty's calibration sums are out of range".into());
         }
         let mut c = GapCalibration {
@@ -230,7 +242,7 @@ impl TryFrom<GapSums> for GapCalibration {
             xy: s.xy,
             yy: s.yy,
             gaps: s.gaps,
-            scales: [0.0; GROWTH_TERMS],
+            scales: [0.0; COLUMNS],
         };
         c.scales = c.solve().map(|a| a.sqrt().min(SCALE_MAX));
         Ok(c)
@@ -242,14 +254,18 @@ impl GapCalibration {
     /// of its variance `fixed2` and the growth terms' (unscaled) `growth`.
     pub fn gap(&mut self, d: f64, fixed2: f64, growth: [f64; GROWTH_TERMS]) {
         let g = growth.map(|x| x.max(0.0));
-        let v = fixed2.max(0.0) + g.iter().sum::<f64>();
+        let f = fixed2.max(0.0);
+        let v = f + g.iter().sum::<f64>();
         if !(d.is_finite() && v.is_finite() && g.iter().sum::<f64>() > 0.0) {
             return;
         }
-        let x = g.map(|x| x / v);
-        let y = (d * d / v).min(Z2_MAX) - fixed2.max(0.0) / v;
+        let mut x = [f / v; COLUMNS];
         for i in 0..GROWTH_TERMS {
-            for j in 0..GROWTH_TERMS {
+            x[i] = g[i] / v;
+        }
+        let y = (d * d / v).min(Z2_MAX);
+        for i in 0..COLUMNS {
+            for j in 0..COLUMNS {
                 self.xx[i][j] += x[i] * x[j];
             }
             self.xy[i] += x[i] * y;
@@ -260,26 +276,26 @@ impl GapCalibration {
     }
 
     /// The non-negative least squares of the sums: of every subset of the terms, the solution
-    /// with no negative scale² whose residual is least (the 15 subsets of four).
-    fn solve(&self) -> [f64; GROWTH_TERMS] {
-        let mut best = ([0.0; GROWTH_TERMS], self.yy);
-        for mask in 1u32..(1 << GROWTH_TERMS) {
-            let idx: Vec<usize> = (0..GROWTH_TERMS).filter(|i| mask & (1 << i) != 0).collect();
+    /// with no negative scale² whose residual is least (the 31 subsets of five).
+    fn solve(&self) -> [f64; COLUMNS] {
+        let mut best = ([0.0; COLUMNS], self.yy);
+        for mask in 1u32..(1 << COLUMNS) {
+            let idx: Vec<usize> = (0..COLUMNS).filter(|i| mask & (1 << i) != 0).collect();
             let Some(sol) = solve_small(&idx, &self.xx, &self.xy) else {
                 continue;
             };
             if sol.iter().any(|&a| a < 0.0) {
                 continue;
             }
-            let mut a = [0.0; GROWTH_TERMS];
+            let mut a = [0.0; COLUMNS];
             for (k, &i) in idx.iter().enumerate() {
                 a[i] = sol[k];
             }
             // Σ (y − a·x)² = Σy² − 2 a·Σxy + aᵀ Σxxᵀ a.
             let mut rss = self.yy;
-            for i in 0..GROWTH_TERMS {
+            for i in 0..COLUMNS {
                 rss -= 2.0 * a[i] * self.xy[i];
-                for j in 0..GROWTH_TERMS {
+                for j in 0..COLUMNS {
                     rss += a[i] * self.xx[i][j] * a[j];
                 }
             }
@@ -292,7 +308,14 @@ impl GapCalibration {
 
     /// The factors the growth terms' σ are multiplied by, in [`GROWTH_TERMS`]' order.
     pub fn scales(&self) -> [f64; GROWTH_TERMS] {
-        self.scales
+        let mut k = [0.0; GROWTH_TERMS];
+        k.copy_from_slice(&self.scales[..GROWTH_TERMS]);
+        k
+    }
+
+    /// The factor the fixed part's σ at a return was seen to be (not applied to rows).
+    pub fn fixed_scale(&self) -> f64 {
+        self.scales[GROWTH_TERMS]
     }
 
     /// Gaps that have calibrated it.
@@ -305,8 +328,8 @@ impl GapCalibration {
 /// partial pivoting); `None` when singular.
 fn solve_small(
     idx: &[usize],
-    xx: &[[f64; GROWTH_TERMS]; GROWTH_TERMS],
-    xy: &[f64; GROWTH_TERMS],
+    xx: &[[f64; COLUMNS]; COLUMNS],
+    xy: &[f64; COLUMNS],
 ) -> Option<Vec<f64>> {
     let n = idx.len();
     let mut m: Vec<Vec<f64>> = idx
@@ -373,14 +396,14 @@ mod tests {
     }
 
     #[test]
-    fn the_gap_scales_move_with_the_gaps_but_no_single_one_swings_them() {
+    fn the_gap_scales_move_with_the_gaps_and_a_wild_one_is_clamped() {
         let mut g = GapCalibration::default();
         assert_eq!(g.scales(), [1.0, 0.0, 0.0, 1.0]);
         // One wild gap, all linear drift: d² clamped at 9 times its variance; with the prior of
-        // a gap at 1: a = (1 + 9) / (1 + 1).
+        // a tenth of a gap at 1: a = (0.1 + 9) / (0.1 + 1).
         g.gap(50.0, 0.0, [1.0, 0.0, 0.0, 0.0]);
         let k = g.scales();
-        assert!((k[0] - 5.0f64.sqrt()).abs() < 1e-12, "{k:?}");
+        assert!((k[0] - (9.1f64 / 1.1).sqrt()).abs() < 1e-12, "{k:?}");
         assert_eq!((k[1], k[2], k[3]), (0.0, 0.0, 1.0));
         // Many gaps whose linear drift is twice what the figure says and whose model is right:
         // the drift's scale towards 2, the model's stays at 1 (each gap's d² its expected value).
@@ -411,12 +434,34 @@ mod tests {
         }
         let k = g.scales();
         assert!(k[0] < 0.15 && (k[1] - 1.0).abs() < 0.05, "{k:?}");
-        // Errors no larger than the fixed part: every scale down to 0.
+        // Errors far smaller than even the fixed part: every scale down to a fifth or less
+        // (the model's, whose prior is a whole gap, the slowest).
         let mut g = GapCalibration::default();
         for _ in 0..400 {
             g.gap(0.01, 0.01, [0.01; GROWTH_TERMS]);
         }
-        assert!(g.scales().iter().all(|&k| k < 0.15), "{:?}", g.scales());
+        assert!(g.scales().iter().all(|&k| k < 0.2), "{:?}", g.scales());
+        assert!(g.fixed_scale() < 0.2, "{}", g.fixed_scale());
+        // Returns a third of the fixed part's σ off, the same short gap each time: the variance
+        // predicted at it comes to what was seen, most of it the fixed part's (the two columns
+        // are alike at one gap length; the priors split them).
+        let mut g = GapCalibration::default();
+        for i in 0..400 {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            g.gap(sign * 0.05 / 3.0, 0.0025, [1e-4, 0.0, 0.0, 0.0]);
+        }
+        let k = g.scales();
+        let predicted = g.fixed_scale().powi(2) * 0.0025 + k[0] * k[0] * 1e-4;
+        let seen = (0.05f64 / 3.0).powi(2);
+        assert!(
+            (predicted / seen - 1.0).abs() < 0.05,
+            "{predicted} {seen} {k:?}"
+        );
+        assert!(
+            g.fixed_scale() < 0.34 && k[0] < 1.0,
+            "{} {k:?}",
+            g.fixed_scale()
+        );
     }
 
     #[test]
