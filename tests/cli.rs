@@ -640,3 +640,63 @@ fn demo_reuses_its_own_directory_and_survives_a_closed_or_full_stdout() {
     assert!(!dir.join("raw/stale.log").exists());
     assert!(dir.join("notes.txt").exists());
 }
+
+/// With two gyros, `replay --state FILE` starts each pair from the file the daemon kept for
+/// it: FILE for the primary, `<stem>-gyro2-s330.toml` beside it for the second gyro's. A pair
+/// without its file starts cold, as the daemon's did; a bad one is an error that names it.
+#[test]
+fn replay_starts_every_pair_from_the_files_the_daemon_kept() {
+    use gyrofix::config::Config;
+    use gyrofix::engine::{Anchor, Engine, EngineState, Source, STATE_VERSION};
+    use gyrofix::replay::Logs;
+    let dir = common::Scratch::new("fleet-state");
+    let state = |c: f64| EngineState {
+        version: STATE_VERSION,
+        saved_at: 1_700_000_000_000_000,
+        anchor: Some(Anchor {
+            correction: c,
+            heading: 90.0,
+            source: Source::Gps,
+            gps_time: 1_700_000_000_000_000,
+            data_weight: 1.0,
+            gps_sigma: 0.02,
+        }),
+        model: None,
+        lag_s: None,
+        fits: Vec::new(),
+        settle_s: None,
+        sigma_calibration: None,
+    };
+    let write = |name: &str, c: f64| {
+        std::fs::write(dir.join(name), toml::to_string(&state(c)).unwrap()).unwrap();
+    };
+    write("state.toml", 1.25);
+    write("state-gyro2-s330.toml", -0.75);
+    let logs = Logs {
+        files: Vec::new(),
+        gyros: vec!["gyro1".into(), "gyro2".into()],
+        receivers: vec!["s330".into()],
+    };
+    let cfg = Config::default();
+    let base = dir.join("state.toml");
+    let fleet = gyrofix::cli::fleet_from(&cfg, &logs, Some(&base)).unwrap();
+    let anchor = |g: usize| fleet.engine(g, 0).state(0).anchor.map(|a| a.correction);
+    assert_eq!((anchor(0), anchor(1)), (Some(1.25), Some(-0.75)));
+    // The second gyro's file gone: that pair starts cold.
+    std::fs::remove_file(dir.join("state-gyro2-s330.toml")).unwrap();
+    let fleet = gyrofix::cli::fleet_from(&cfg, &logs, Some(&base)).unwrap();
+    assert_eq!(fleet.engine(1, 0).state(0).anchor, None);
+    assert_eq!(
+        fleet.engine(1, 0).state(0),
+        Engine::new(&cfg.engine_params()).state(0)
+    );
+    // There but bad: an error naming it.
+    std::fs::write(dir.join("state-gyro2-s330.toml"), "not a state").unwrap();
+    let e = gyrofix::cli::fleet_from(&cfg, &logs, Some(&base))
+        .err()
+        .unwrap();
+    assert!(
+        e.contains("state-gyro2-s330.toml: not a gyrofix state"),
+        "{e}"
+    );
+}

@@ -78,28 +78,45 @@ impl LogArgs {
 }
 
 /// The fleet of `logs`' units for `cfg` ([`crate::replay::fleet_params_for`], the seam to the
-/// configuration's own units), its primary pair's engine started from a saved daemon state when
-/// one is given (a state is one engine's: the other pairs start cold).
+/// configuration's own units), started from a saved daemon state when one is given: `state`
+/// for the primary pair, and for the others the files the daemon keeps beside it
+/// (`<stem>-<gyro>-<receiver>.toml`, [`crate::daemon::restore::pair_state_path`]). A pair
+/// without its file starts cold, as the daemon's did; a file that is there but bad is an error.
 pub fn fleet_from(cfg: &Config, logs: &Logs, state: Option<&Path>) -> Result<Fleet, String> {
     let params = crate::replay::fleet_params_of(cfg, &logs.gyros, &logs.receivers)?;
     let mut fleet = Fleet::new(&params);
-    if state.is_some() {
-        *fleet.engine_mut(0, 0) = engine_from(cfg, state)?;
+    let Some(base) = state else {
+        return Ok(fleet);
+    };
+    for g in 0..fleet.gyros() {
+        for r in 0..fleet.receivers() {
+            let path = crate::daemon::restore::pair_state_path(base, &params, g, r);
+            if (g, r) != (0, 0) && !path.exists() {
+                continue;
+            }
+            *fleet.engine_mut(g, r) = engine_at(&params.engine_params(g, r), &path)?;
+        }
     }
     Ok(fleet)
 }
 
 /// An engine for `cfg`, started from a saved daemon state when one is given.
 pub fn engine_from(cfg: &Config, state: Option<&Path>) -> Result<Engine, String> {
-    let mut engine = Engine::new(&cfg.engine_params());
-    if let Some(p) = state {
-        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-        let state: EngineState = toml::from_str(&text)
-            .map_err(|e| format!("{}: not a gyrofix state: {e}", p.display()))?;
-        engine
-            .restore(&state)
-            .map_err(|e| format!("{}: {e}", p.display()))?;
+    match state {
+        Some(p) => engine_at(&cfg.engine_params(), p),
+        None => Ok(Engine::new(&cfg.engine_params())),
     }
+}
+
+/// An engine of `params` started from the saved state at `p`.
+fn engine_at(params: &crate::engine::Params, p: &Path) -> Result<Engine, String> {
+    let mut engine = Engine::new(params);
+    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    let state: EngineState =
+        toml::from_str(&text).map_err(|e| format!("{}: not a gyrofix state: {e}", p.display()))?;
+    engine
+        .restore(&state)
+        .map_err(|e| format!("{}: {e}", p.display()))?;
     Ok(engine)
 }
 

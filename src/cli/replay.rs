@@ -69,7 +69,9 @@ pub struct ReplayArgs {
     #[command(flatten)]
     pub logs: super::LogArgs,
     /// Start from a saved daemon state (`[state] path`), as the daemon did when it restored it:
-    /// then the replay of its raw logs reproduces its output from a warm start too.
+    /// then the replay of its raw logs reproduces its output from a warm start too. With
+    /// several gyros or receivers, the other pairs' files beside it
+    /// (`<stem>-<gyro>-<receiver>.toml`) are read too.
     #[arg(long)]
     pub state: Option<PathBuf>,
     /// What to write: csv (one row per corrected gyro sentence, on stdout or into --out), or

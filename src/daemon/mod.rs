@@ -46,7 +46,7 @@ pub mod notify;
 pub mod output;
 mod preflight;
 pub mod rawlog;
-mod restore;
+pub mod restore;
 pub mod state;
 pub mod status;
 #[cfg(test)]

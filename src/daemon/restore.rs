@@ -12,9 +12,13 @@ use tracing::info;
 /// primary pair (so a ship with one gyro and one receiver keeps today's file), and beside it
 /// `<stem>-<gyro>-<receiver>.<ext>` for the others.
 pub fn state_path(cfg: &Config, p: &FleetParams, g: usize, r: usize) -> PathBuf {
-    let base = &cfg.state.path;
+    pair_state_path(&cfg.state.path, p, g, r)
+}
+
+/// [`state_path`] with `base` for the primary pair's file: what `replay --state FILE` reads.
+pub fn pair_state_path(base: &Path, p: &FleetParams, g: usize, r: usize) -> PathBuf {
     if (g, r) == (0, 0) {
-        return base.clone();
+        return base.to_path_buf();
     }
     let stem = base
         .file_stem()
