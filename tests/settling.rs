@@ -57,6 +57,26 @@ fn row(name: &str, s: &Score, tau: f64) {
     );
 }
 
+/// `plan` with `settling = "auto"` and with `"off"`, each row printed under `name`: auto's
+/// score, off's, and the τ auto had learnt by the end of the warm-up and of the survey.
+fn auto_and_off(plan: Plan, restore: bool, name: &str) -> (Score, Score, f64, f64) {
+    let (auto, warm_tau, tau) = run(plan, Settling::Auto, restore);
+    let (off, _, _) = run(plan, Settling::Off, restore);
+    row(&format!("{name}, auto"), &auto, tau);
+    row(&format!("{name}, off"), &off, 0.0);
+    (auto, off, warm_tau, tau)
+}
+
+/// Inside the gaps `auto` is at least `by` degrees RMS better than `off`.
+fn assert_gaps_better(auto: &Score, off: &Score, by: f64) {
+    assert!(
+        auto.corrected_gap.rms_deg <= off.corrected_gap.rms_deg - by,
+        "auto {:.4}° off {:.4}°",
+        auto.corrected_gap.rms_deg,
+        off.corrected_gap.rms_deg
+    );
+}
+
 /// Figure 4: `gyrofix demo --scenario box --gyro-settle 10min`. Learnt from the warm-up day's
 /// turns, τ is near the simulator's 10 min, and inside the gaps the correction that follows it
 /// is within issue 28's 0.15° RMS of the truth (at once: about 0.4°).
@@ -64,11 +84,8 @@ fn row(name: &str, s: &Score, tau: f64) {
 #[ignore = "slow tier (24-h box): cargo test --release --test settling -- --ignored"]
 fn a_gyro_settling_in_10_min_is_followed_inside_the_gaps_within_0_15() {
     let plan = box_plan(600.0, 24.0, 24.0, 1);
-    let (auto, warm_tau, tau) = run(plan, Settling::Auto, true);
-    let (off, _, _) = run(plan, Settling::Off, true);
+    let (auto, off, warm_tau, tau) = auto_and_off(plan, true, "box, settles in 10 min");
     eprintln!("learnt τ: {warm_tau:.0} s after the warm-up, {tau:.0} s after the survey");
-    row("box, settles in 10 min, auto", &auto, tau);
-    row("box, settles in 10 min, off", &off, 0.0);
     eprintln!("{}", gyrofix::cli::demo::table(&auto));
     for t in [warm_tau, tau] {
         assert!((t / 600.0 - 1.0).abs() < 0.4, "learnt τ {t} s");
@@ -88,18 +105,10 @@ fn a_gyro_settling_in_10_min_is_followed_inside_the_gaps_within_0_15() {
 #[test]
 fn a_gyro_that_settles_at_once_is_not_worse_inside_the_gaps() {
     let plan = box_plan(0.0, 4.0, 10.0, 1);
-    let (auto, _, tau) = run(plan, Settling::Auto, false);
-    let (off, _, _) = run(plan, Settling::Off, false);
-    row("box, settles at once, auto", &auto, tau);
-    row("box, settles at once, off", &off, 0.0);
+    let (auto, off, _, tau) = auto_and_off(plan, false, "box, settles at once");
     assert_eq!(tau, 0.0);
     assert!(auto.corrected_gap.n > 1000, "{}", auto.corrected_gap.n);
-    assert!(
-        auto.corrected_gap.rms_deg <= off.corrected_gap.rms_deg,
-        "auto {:.4}° off {:.4}°",
-        auto.corrected_gap.rms_deg,
-        off.corrected_gap.rms_deg
-    );
+    assert_gaps_better(&auto, &off, 0.0);
 }
 
 /// The same gyro, but the survey's engine starts from the state the warm-up saved (as the
@@ -108,36 +117,20 @@ fn a_gyro_that_settles_at_once_is_not_worse_inside_the_gaps() {
 #[test]
 fn a_gyro_that_settles_at_once_is_not_worse_after_a_restart() {
     let plan = box_plan(0.0, 4.0, 10.0, 1);
-    let (auto, warm_tau, tau) = run(plan, Settling::Auto, true);
-    let (off, _, _) = run(plan, Settling::Off, true);
-    row("box, settles at once, restored, auto", &auto, tau);
-    row("box, settles at once, restored, off", &off, 0.0);
+    let (auto, off, warm_tau, tau) = auto_and_off(plan, true, "box, settles at once, restored");
     assert_eq!((warm_tau, tau), (0.0, 0.0));
-    assert!(
-        auto.corrected_gap.rms_deg <= off.corrected_gap.rms_deg,
-        "auto {:.4}° off {:.4}°",
-        auto.corrected_gap.rms_deg,
-        off.corrected_gap.rms_deg
-    );
+    assert_gaps_better(&auto, &off, 0.0);
 }
 
 /// An engine that starts cold on two days of the box with a gyro settling in 10 min: τ is
 /// learnt from the first day's turns and the gaps are better than with `settling = "off"`.
 /// Not figure 4's 0.15°: on the second day's long legs the diurnal term's slow rise looks like
-/// a slower settling and τ wanders up (docs/timing.md).
+/// a slower settling and τ wanders up (docs/method.md, "The gyro's settling after turns").
 #[test]
 #[ignore = "slow tier (48-h box): cargo test --release --test settling -- --ignored"]
 fn a_cold_engine_learns_the_settling_and_beats_off_inside_the_gaps() {
     let plan = box_plan(600.0, 48.0, 0.0, 1);
-    let (auto, _, tau) = run(plan, Settling::Auto, false);
-    let (off, _, _) = run(plan, Settling::Off, false);
-    row("box 48 h from cold, settles in 10 min, auto", &auto, tau);
-    row("box 48 h from cold, settles in 10 min, off", &off, 0.0);
+    let (auto, off, _, tau) = auto_and_off(plan, false, "box 48 h from cold, settles in 10 min");
     assert!(tau > 0.0, "nothing learnt");
-    assert!(
-        auto.corrected_gap.rms_deg <= off.corrected_gap.rms_deg - 0.03,
-        "auto {:.4}° off {:.4}°",
-        auto.corrected_gap.rms_deg,
-        off.corrected_gap.rms_deg
-    );
+    assert_gaps_better(&auto, &off, 0.03);
 }
