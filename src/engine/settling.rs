@@ -24,9 +24,11 @@
 //! changes of the observed correction by least squares (the slope is Θm − Θi), in the form of
 //! the engine's model; its score is the sum of squared residuals. Changes, as a gap uses the
 //! model, and because a slow candidate's smooth weights fitted to values took up the drift of
-//! an on-time gyro and were chosen for it. τ = 0 stays in use unless another candidate halves its score, with
-//! two hours of good steps in the window, so a gyro that settles at once is corrected as
-//! before; the best is refined by a parabola through its neighbours' scores in log τ. While a
+//! an on-time gyro and were chosen for it. τ = 0 stays in use until another candidate halves
+//! its score, with two hours of good steps in the window, so a gyro that settles at once is
+//! corrected as before. A τ in use moves to a neighbouring candidate that scores 20 % better
+//! (refined by a parabola through its neighbours' scores in log τ), and to any other, τ = 0
+//! included, only when that one halves its score (`Settling::choose`). While a
 //! slower τ is in use, each good step goes to the model's fit as the gyro would have shown it
 //! settled (`observed + model(h) − m`), so that the turns' transients do not bend the curve
 //! nor look like a change of it. Pure and deterministic: driven by the step and sentence times.
@@ -323,8 +325,9 @@ impl Settling {
     }
 
     /// The τ to use from the scores, given the one in use: the best candidate, refined in log τ
-    /// by a parabola through its neighbours, when it is the in-use τ's nearest candidate or one
-    /// of its neighbours (the estimate sharpening as turns accumulate); any other candidate,
+    /// by a parabola through its neighbours, when it is the in-use τ's nearest candidate, or one
+    /// of that candidate's neighbours scoring [`NUDGE`] of it (the estimate sharpening as turns
+    /// accumulate); any other candidate,
     /// τ = 0 included, only when it halves the in-use τ's score. A gyro that settles at once
     /// is thus left at once until the evidence is clear, and a learnt τ is not given up when a
     /// window without turns with GPS present says little either way.
@@ -338,9 +341,6 @@ impl Settling {
         };
         let near =
             current > 0 && best > 0 && best.abs_diff(current) <= 1 && s[best] < NUDGE * s[current];
-        if best == current && current == 0 {
-            return 0.0;
-        }
         if !(best == current || near || s[best] < CLEAR * s[current]) {
             return self.learnt_s;
         }

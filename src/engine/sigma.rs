@@ -244,7 +244,7 @@ impl TryFrom<GapSums> for GapCalibration {
             gaps: s.gaps,
             scales: [0.0; COLUMNS],
         };
-        c.scales = c.solve().map(|a| a.sqrt().min(SCALE_MAX));
+        c.rescale();
         Ok(c)
     }
 }
@@ -272,6 +272,11 @@ impl GapCalibration {
         }
         self.yy += y * y;
         self.gaps += 1;
+        self.rescale();
+    }
+
+    /// The scales from the sums as they stand (kept, as every hold-over row reads them).
+    fn rescale(&mut self) {
         self.scales = self.solve().map(|a| a.sqrt().min(SCALE_MAX));
     }
 
