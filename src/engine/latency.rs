@@ -63,6 +63,10 @@ impl TagSource {
     }
 }
 
+/// The head of what is said when the latency says the PC's clock is off: the journal's and the
+/// status's words begin with it, and the web page's banner is it.
+pub const CLOCK_LOOKS_OFF: &str = "the PC's clock looks off (is NTP or PTP running?)";
+
 /// The latency measured and not used: the PC's clock looks off.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct ClockWarning {
@@ -80,8 +84,8 @@ impl ClockWarning {
             format!("{:.3} s after", self.measured_s)
         };
         format!(
-            "the PC's clock looks off (is NTP or PTP running?): the attitude receiver's \
-             sentences arrive {how} their own time tags ({}); the attitude latency is not used",
+            "{CLOCK_LOOKS_OFF}: the attitude receiver's sentences arrive {how} their own time \
+             tags ({}); the attitude latency is not used",
             self.from.words()
         )
     }

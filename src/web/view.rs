@@ -67,7 +67,7 @@ pub fn verdict(s: &Snapshot, age_s: f64) -> Verdict {
     if s.clock_warning.is_some() {
         // The heading still goes out corrected, but the attitude's latency is not used: the
         // lead, and the gyro's lag behind real time shown, may be off by it.
-        degraded.push("the PC's clock looks off (is NTP or PTP running?)".into());
+        degraded.push(crate::engine::latency::CLOCK_LOOKS_OFF.into());
     }
     if s.engine_panics > 0 {
         degraded.push(format!(
