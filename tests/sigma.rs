@@ -107,10 +107,9 @@ fn the_box_s_rows_are_within_their_sigma_two_times_in_three() {
     assert!(m.is_empty(), "{m:#?}");
 }
 
-/// Every scenario in every attitude format, a day each after a day of warm-up: every source
-/// within the target. The box with the simulator's slow gyro (lag 0.8 s) is printed, not
-/// judged: its rows carry the lead's timing term (`engine::sigma::total`), and are 77–81 %
-/// within 1σ, over the target (docs/method.md).
+/// Every scenario in every attitude format, a day each after a day of warm-up, and the box with
+/// the simulator's slow gyro (lag 0.8 s, whose rows' own part is the lead's measured error,
+/// `engine::sigma::RowPart::Measured`): every source within the target.
 #[test]
 #[ignore = "slow tier: cargo test --release --test sigma -- --ignored --nocapture"]
 fn every_scenario_and_format_is_within_its_sigma_two_times_in_three() {
@@ -123,8 +122,10 @@ fn every_scenario_and_format_is_within_its_sigma_two_times_in_three() {
             all.extend(misses(&label, &s));
         }
     }
+    let label = "box (gyro lag 0.8 s) | ashtech";
     let s = run(Scenario::Box, AttitudeKind::Ashtech, 24.0, 24.0, 0.8);
-    print("box (gyro lag 0.8 s) | ashtech", &s);
+    print(label, &s);
+    all.extend(misses(label, &s));
     assert!(all.is_empty(), "{all:#?}");
 }
 

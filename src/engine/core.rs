@@ -91,8 +91,6 @@ pub struct Engine {
     pub(super) curve: Curve,
     pub(super) holdover: Holdover,
     pub(super) lead: Lead,
-    /// The last GPS row's σ, which the timing term is beyond (`correct`).
-    gps_row_sigma: f64,
     pub(super) nav: Navigation,
     /// `speed_error` of `nav`.
     pub(super) speed: Option<f64>,
@@ -140,7 +138,6 @@ impl Engine {
             // No lead beyond what the gyro turns, at the rate pairs are allowed, in the
             // longest lag searched.
             lead: Lead::new(c.lead, c.lag_max_s * params.screening.max_turn_rate),
-            gps_row_sigma: params.uncertainty.gps_sd,
             nav: Navigation::default(),
             speed: None,
             welford: Welford::default(),
@@ -510,12 +507,31 @@ impl Engine {
                 correction: c,
                 source: Source::Gps,
                 data_weight: 1.0,
-                sigma: self.window.sigma(model, self.params.uncertainty.gps_sd),
+                sigma: self.window.sigma(
+                    model,
+                    self.params.uncertainty.gps_sd,
+                    self.measured_row_var(false),
+                ),
                 growth: [0.0; super::sigma::GROWTH_TERMS],
             });
         }
         self.holdover
             .estimate(t, h, self.curve.usable(), self.model_sd(), &self.params)
+    }
+
+    /// For a gyro late enough for its timing to matter ([`super::lead::late`]), the heading's
+    /// own mean square error as it is handed on, measured by the lead's score (with the lead
+    /// as it is applied now, or without), for the rows' σ ([`super::sigma::RowPart::Measured`]):
+    /// the pairs, aligned at the lag, do not see it. `gap`: for rows in a GPS gap, whose lead is
+    /// the gyro's predictor alone. On time, `None`: the pairs' scatter is the row's part, and the
+    /// difference of two estimates of the same small variance would be noise.
+    pub(super) fn measured_row_var(&self, gap: bool) -> Option<f64> {
+        let lag = self.lag_behind_real_time_s();
+        if !super::lead::late(lag) {
+            return None;
+        }
+        self.lead
+            .error_var(self.lead.applies(lag), gap, self.params.uncertainty.gps_sd)
     }
 
     fn correct(
@@ -547,23 +563,6 @@ impl Engine {
         let lag = self.lag_behind_real_time_s();
         let applied = source != Source::None && self.lead.applies(lag);
         let lead = if applied { self.lead.offset() } else { 0.0 };
-        if source == Source::Gps {
-            self.gps_row_sigma = uncertainty;
-        }
-        // Only for a gyro late enough for timing to matter: on time, the difference of two
-        // estimates of the same variance is noise, and its positive part a bias.
-        let uncertainty = if source == Source::None || !super::lead::late(lag) {
-            uncertainty
-        } else {
-            // What the heading's timing adds (the wave yaw through the gyro's lag, or what the
-            // lead leaves of it), which the lag-aligned pairs behind the GPS rows' σ never see:
-            // the output's error against the GPS at the same instant beyond that σ.
-            let timing2 = self
-                .lead
-                .error_var(applied, self.params.uncertainty.gps_sd)
-                .map_or(0.0, |v| (v - self.gps_row_sigma.powi(2)).max(0.0));
-            super::sigma::total(uncertainty, timing2.sqrt())
-        };
         self.last = LastCorrection {
             source,
             correction: (source != Source::None).then_some(correction),

@@ -366,16 +366,17 @@ impl Lead {
         self.score.gain().map(|_| self.score.mse_lead.sqrt())
     }
 
-    /// The variance of the output heading's own error against the truth at the same instant,
-    /// degrees², with the lead as it is applied now (`applied`) or without: its score against
-    /// the GPS less the GPS's own noise `gps_sd²` (independent of it). What the row's σ must
-    /// hold of timing, once scored.
-    pub fn error_var(&self, applied: bool, gps_sd: f64) -> Option<f64> {
+    /// The mean square of the output heading's own error against the truth at the same
+    /// instant, degrees², with the lead as it is applied now (`applied`) or without: its score
+    /// against the GPS over the last minutes less the GPS's own noise `gps_sd²` (independent of
+    /// it), once scored. In a GPS gap (`gap`) the lead is the gyro's predictor alone, so its own
+    /// score is the one.
+    pub fn error_var(&self, applied: bool, gap: bool, gps_sd: f64) -> Option<f64> {
         self.score.gain()?;
-        let mse = if applied {
-            self.score.mse_lead
-        } else {
-            self.score.mse_none
+        let mse = match (applied, gap, self.gyro_score.gain()) {
+            (false, _, _) => self.score.recent_none,
+            (true, true, Some(_)) => self.gyro_score.recent_lead,
+            (true, _, _) => self.score.recent_lead,
         };
         Some((mse - gps_sd * gps_sd).max(0.0))
     }

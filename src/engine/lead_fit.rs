@@ -1,13 +1,16 @@
 //! The lead's arithmetic: exponentially forgotten least squares drawn towards a prior (the
 //! normal equations, solved by Cholesky with a ridge every few samples), and the out-of-sample
-//! score that decides whether a lead is worth applying. Written here rather than taken from a
-//! crate: a dozen unknowns, no allocation, and the same bits on every machine, which the
-//! replay's byte-for-byte match with the daemon needs.
+//! score that decides whether a lead is worth applying and what a late gyro's rows' σ carries.
+//! Written here rather than taken from a crate: a dozen unknowns, no allocation, and the same
+//! bits on every machine, which the replay's byte-for-byte match with the daemon needs.
 
 use crate::time::Micros;
 
 /// Memory of the least squares and of the scores, seconds.
 pub const MEMORY_S: f64 = 1800.0;
+/// Memory of the scores the rows' σ is read from, seconds: short enough to let go of a turn
+/// within minutes of it, long enough to hold a few hundred records of a 1-Hz receiver.
+pub const RECENT_MEMORY_S: f64 = 300.0;
 /// Samples between solves of the normal equations.
 const SOLVE_EVERY: u32 = 20;
 /// Samples before the first solve.
@@ -18,11 +21,16 @@ const PRIOR_SAMPLES: f64 = 30.0;
 /// Scores' weight (about, in samples) before they are trusted.
 const EVAL_MIN: f64 = 30.0;
 
-/// `e^(−Δt/MEMORY_S)` since `last`, which becomes `t`.
-fn keep(last: &mut Option<Micros>, t: Micros) -> f64 {
+/// Seconds since `last`, which becomes `t`.
+fn since(last: &mut Option<Micros>, t: Micros) -> f64 {
     let dt = last.map_or(0.0, |l| (t - l).max(0) as f64 * 1e-6);
     *last = Some(t);
-    (-dt / MEMORY_S).exp()
+    dt
+}
+
+/// `e^(−Δt/MEMORY_S)` since `last`, which becomes `t`.
+fn keep(last: &mut Option<Micros>, t: Micros) -> f64 {
+    (-since(last, t) / MEMORY_S).exp()
 }
 
 /// Least squares of a target on `N` features.
@@ -119,21 +127,31 @@ impl<const N: usize> Fit<N> {
 }
 
 /// Out-of-sample mean squares, against the GPS at the true instant, of the heading's error with
-/// a lead and without it, exponentially forgotten, and their weight.
+/// a lead and without it, exponentially forgotten over [`MEMORY_S`] (whether the lead is worth
+/// it) and over [`RECENT_MEMORY_S`] (what a row's σ carries now).
 #[derive(Default)]
 pub struct Score {
     last_t: Option<Micros>,
     pub mse_lead: f64,
     pub mse_none: f64,
     weight: f64,
+    /// The same over the recent memory.
+    pub recent_lead: f64,
+    pub recent_none: f64,
+    recent_weight: f64,
 }
 
 impl Score {
     pub fn add(&mut self, t: Micros, led: f64, unled: f64) {
-        let w = self.weight * keep(&mut self.last_t, t);
+        let dt = since(&mut self.last_t, t);
+        let w = self.weight * (-dt / MEMORY_S).exp();
         self.weight = w + 1.0;
         self.mse_lead = (self.mse_lead * w + led * led) / self.weight;
         self.mse_none = (self.mse_none * w + unled * unled) / self.weight;
+        let w = self.recent_weight * (-dt / RECENT_MEMORY_S).exp();
+        self.recent_weight = w + 1.0;
+        self.recent_lead = (self.recent_lead * w + led * led) / self.recent_weight;
+        self.recent_none = (self.recent_none * w + unled * unled) / self.recent_weight;
     }
 
     /// The lead's mean square error over no lead's, once there is enough to tell.

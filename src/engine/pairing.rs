@@ -182,8 +182,11 @@ impl Engine {
         if let Some((c, _)) = self.window.correction() {
             let (sums, unit) = self.window.heading();
             // The σ of the plain mean the anchor holds: the hold-over's starts from it
-            // (`engine::sigma`).
-            let sigma = self.window.sigma(None, self.params.uncertainty.gps_sd);
+            // (`engine::sigma`), with a late gyro's row part as the gap's own lead leaves it.
+            let measured = self.measured_row_var(true);
+            let sigma = self
+                .window
+                .sigma(None, self.params.uncertainty.gps_sd, measured);
             self.holdover.set_gps_anchor(
                 Anchor {
                     correction: c,

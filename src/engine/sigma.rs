@@ -5,36 +5,58 @@
 //! - GPS rows ([`gps_row`]): the scatter of the accepted a-ghdg in the window, less the GPS's own
 //!   noise, is what varies from one gyro row to the next (the gyro's noise and quantisation, the
 //!   pairing's timing); the window mean's standard error is what the correction itself is off by.
+//! - A gyro late enough for timing to matter ([`RowPart::Measured`]): the pairs are aligned at
+//!   the lag, so their scatter is not what the heading handed on carries (the lead takes most of
+//!   the wave yaw the pairs still show, or, without one, the lag leaves more). The row-to-row
+//!   part is then the heading's own error against the GPS at the same instant, as the lead's
+//!   out-of-sample score measures it, less the GPS's noise.
 //! - Estimator and model rows: that, plus the hold-over's growth terms, scaled by what the
 //!   estimate's error was seen to be each time GPS came back after a gap ([`GapCalibration`]).
-//! - Any further independent term (the prediction of the heading by the gyro's lag) is added in
-//!   quadrature by [`total`], the one place rows are summed.
 
 use super::Source;
 
-/// The row's σ from the correction's own σ and a further independent term (0 for none), in
-/// quadrature.
-#[inline]
-pub fn total(sigma_correction: f64, extra: f64) -> f64 {
-    sigma_correction.hypot(extra)
+/// What a row's error holds beyond the correction's own: one gyro row's part.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RowPart {
+    /// From the pairs: `row2`, the long-run variance of one accepted a-ghdg about the
+    /// correction, and the gyro's `resolution` (its step).
+    Pairs { row2: f64, resolution: f64 },
+    /// Measured on the heading as it is handed on: `v`, its mean square error against the truth
+    /// at the same instant, degrees² (the lead's score against the GPS less the GPS's own
+    /// noise), which holds the correction's error as well; and the gyro's `resolution`.
+    Measured { v: f64, resolution: f64 },
 }
 
-/// σ of a GPS row. `row2`: the variance of one accepted a-ghdg about the correction (long-run);
-/// less the GPS's own `gps_sd²` (never below zero: a GPS better than configured leaves the
-/// gyro's part only, not less), it is what varies from one gyro row to the next (the gyro's noise
-/// and quantisation as the pairs see them, the pairing's timing). `window2` over `n`: the
-/// window mean's standard error (at least the GPS's own). `resolution`: the gyro's step; its
-/// quantisation, uniform over a step (variance `resolution²/12`), is in every row whole but
-/// only two thirds of it in a pair, which interpolates between two readings (`f² + (1 − f)²`,
-/// averaged over the instant `f`), so the last third is added. Before the window holds two
-/// pairs there is no scatter: `gps_sd` alone, as one GPS heading would have.
-pub fn gps_row(row2: f64, window2: f64, n: usize, gps_sd: f64, resolution: f64) -> f64 {
-    if n < 2 || !(row2.is_finite() && window2.is_finite()) {
+/// σ of a GPS row, from its row part and the window: `window2` over `n` is the window mean's
+/// standard error (at least the GPS's own), what the correction itself is off by.
+///
+/// - [`RowPart::Pairs`]: `row2` less the GPS's own `gps_sd²` (never below zero: a GPS better
+///   than configured leaves the gyro's part only, not less) is what varies from one gyro row to
+///   the next (the gyro's noise and quantisation as the pairs see them, the pairing's timing).
+/// - [`RowPart::Measured`]: `v` is already the whole of it but the quantisation's last third,
+///   never below the standard error.
+///
+/// The quantisation, uniform over a step (variance `resolution²/12`), is in every row whole but
+/// only two thirds of it in a pair or a score, which interpolate the gyro between two readings
+/// (`f² + (1 − f)²`, averaged over the instant `f`), so the last third is added.
+///
+/// Before the window holds two pairs there is no scatter: `gps_sd` alone, as one GPS heading
+/// would have.
+pub fn gps_row(part: RowPart, window2: f64, n: usize, gps_sd: f64) -> f64 {
+    if n < 2 || !window2.is_finite() {
         return gps_sd;
     }
     let g2 = gps_sd * gps_sd;
-    let quantisation = resolution * resolution / 36.0;
-    ((row2 - g2).max(0.0) + quantisation + window2.max(g2) / n as f64).sqrt()
+    let se2 = window2.max(g2) / n as f64;
+    match part {
+        RowPart::Pairs { row2, resolution } if row2.is_finite() => {
+            ((row2 - g2).max(0.0) + resolution * resolution / 36.0 + se2).sqrt()
+        }
+        RowPart::Measured { v, resolution } if v.is_finite() => {
+            (v.max(se2) + resolution * resolution / 36.0).sqrt()
+        }
+        _ => gps_sd,
+    }
 }
 
 /// How many of a source's rows lie within 1σ and 2σ of the truth (or of a held-back GPS
@@ -372,20 +394,45 @@ mod tests {
     fn a_gps_row_is_the_scatter_less_the_gps_plus_the_standard_error() {
         // Scatter 0.062° (0.05° GPS, 0.0367° of gyro), 60 pairs, a gyro of 0.01° steps:
         // √(0.0367² + 0.01²/36 + 0.062²/60).
-        let s = gps_row(0.062 * 0.062, 0.062 * 0.062, 60, 0.05, 0.01);
+        let s = gps_row(pairs(0.062 * 0.062, 0.01), 0.062 * 0.062, 60, 0.05);
         let want = (0.062f64.powi(2) - 0.0025 + 1e-4 / 36.0 + 0.062f64.powi(2) / 60.0).sqrt();
         assert!((s - want).abs() < 1e-12 && (s - 0.0378).abs() < 5e-4, "{s}");
         // The simulator's 0.1° gyro: a third of its quantisation, 0.1/√36 = 0.0167°, on top.
-        let q = gps_row(0.0025, 0.0025, 60, 0.05, 0.1);
+        let q = gps_row(pairs(0.0025, 0.1), 0.0025, 60, 0.05);
         assert!(
             (q - (0.01f64 / 36.0 + 0.0025 / 60.0).sqrt()).abs() < 1e-12,
             "{q}"
         );
         // A GPS quieter than configured: only the standard error is left, at the GPS's own.
-        assert!((gps_row(0.0004, 0.0004, 25, 0.05, 0.0) - 0.01).abs() < 1e-12);
-        assert_eq!(gps_row(0.0, 0.0, 1, 0.05, 0.1), 0.05);
-        assert!((total(0.03, 0.04) - 0.05).abs() < 1e-15);
-        assert_eq!(total(0.03, 0.0), 0.03);
+        assert!((gps_row(pairs(0.0004, 0.0), 0.0004, 25, 0.05) - 0.01).abs() < 1e-12);
+        assert_eq!(gps_row(pairs(0.0, 0.1), 0.0, 1, 0.05), 0.05);
+    }
+
+    fn pairs(row2: f64, resolution: f64) -> RowPart {
+        RowPart::Pairs { row2, resolution }
+    }
+
+    #[test]
+    fn a_late_gyro_s_gps_row_is_its_measured_error() {
+        // The lead's score says the heading is off by 0.08° RMS: that is the row's σ, whatever
+        // the pairs' scatter; never below the window mean's standard error.
+        let measured = |v| RowPart::Measured { v, resolution: 0.0 };
+        let m = gps_row(measured(0.0064), 0.0025, 60, 0.05);
+        assert!((m - 0.08).abs() < 1e-12, "{m}");
+        let floor = gps_row(measured(0.0), 0.0036, 9, 0.05);
+        assert!((floor - 0.02).abs() < 1e-12, "{floor}");
+        assert_eq!(gps_row(measured(f64::NAN), 0.0025, 60, 0.05), 0.05);
+        // A 0.1° gyro: the third of its quantisation the score's interpolation hides.
+        let q = gps_row(
+            RowPart::Measured {
+                v: 0.0064,
+                resolution: 0.1,
+            },
+            0.0025,
+            60,
+            0.05,
+        );
+        assert!((q - (0.0064f64 + 0.01 / 36.0).sqrt()).abs() < 1e-12, "{q}");
     }
 
     #[test]

@@ -179,10 +179,17 @@ impl GpsWindow {
     }
 
     /// The 1σ of a GPS row whose correction is [`GpsWindow::correction_at`] for `model`, the
-    /// GPS's own noise being `gps_sd`, by [`sigma::gps_row`]: from the long-run row-to-row
-    /// scatter, the window's own scatter about the mean the correction is (the mean residual
-    /// from the model while that is followed, else the plain mean) and the gyro's resolution.
-    pub(super) fn sigma(&self, model: Option<ErrorModel>, gps_sd: f64) -> f64 {
+    /// GPS's own noise being `gps_sd`, by [`sigma::gps_row`]: the window's own scatter about the
+    /// mean the correction is (the mean residual from the model while that is followed, else
+    /// the plain mean) for its standard error, and for the row's own part the long-run
+    /// row-to-row scatter and the gyro's resolution, or `measured` where the heading's error
+    /// has been measured as it is handed on ([`sigma::RowPart::Measured`], a late gyro).
+    pub(super) fn sigma(
+        &self,
+        model: Option<ErrorModel>,
+        gps_sd: f64,
+        measured: Option<f64>,
+    ) -> f64 {
         let n = self.pairs.len();
         if n < 2 {
             return gps_sd;
@@ -198,11 +205,17 @@ impl GpsWindow {
         } else {
             0.0
         };
-        let row2 = match self.row_var {
-            Some((v, k)) if k as f64 >= ROW_VAR_PAIRS => v,
-            _ => window2,
+        let part = match measured {
+            Some(v) => sigma::RowPart::Measured { v, resolution },
+            None => sigma::RowPart::Pairs {
+                row2: match self.row_var {
+                    Some((v, k)) if k as f64 >= ROW_VAR_PAIRS => v,
+                    _ => window2,
+                },
+                resolution,
+            },
         };
-        sigma::gps_row(row2, window2, n, gps_sd, resolution)
+        sigma::gps_row(part, window2, n, gps_sd)
     }
 
     /// Circular mean of the gyro headings of the pairs: the sums it is the direction of, and
@@ -243,23 +256,23 @@ mod tests {
     #[test]
     fn the_gps_rows_sigma_is_the_scatter_less_the_gps_plus_the_standard_error() {
         let mut w = GpsWindow::new(60_000_000);
-        assert_eq!(w.sigma(None, 0.05), 0.05);
+        assert_eq!(w.sigma(None, 0.05, None), 0.05);
         saw(&mut w, 3000, None, 0.5);
         // √(0.004 − 0.05² + 0.004/61), within the few per cent the 61 pairs' window makes of a
         // saw-tooth of period 11.
         let want = (0.004f64 - 0.0025 + 0.004 / 61.0).sqrt();
-        let got = w.sigma(None, 0.05);
+        let got = w.sigma(None, 0.05, None);
         assert!((got / want - 1.0).abs() < 0.03, "{got} {want}");
         // A quieter GPS figure: more of the scatter is the gyro's.
-        let got = w.sigma(None, 0.01);
+        let got = w.sigma(None, 0.01, None);
         let want = (0.004f64 - 0.0001 + 0.004 / 61.0).sqrt();
         assert!((got / want - 1.0).abs() < 0.03, "{got} {want}");
         // A gyro of 0.1° steps: a third of its quantisation, 0.1²/36, on top.
-        let before = w.sigma(None, 0.05);
+        let before = w.sigma(None, 0.05, None);
         for h in [100.0, 100.1, 100.1, 100.3, 359.9, 0.0] {
             w.note_gyro(h);
         }
-        let q = w.sigma(None, 0.05);
+        let q = w.sigma(None, 0.05, None);
         assert!(
             (q * q - before * before - 0.01 / 36.0).abs() < 1e-9,
             "{q} {before}"
@@ -279,9 +292,13 @@ mod tests {
         // 3° a second: the residuals' scatter is the saw-tooth's.
         saw(&mut w, 3000, Some(m), 3.0);
         let want = (0.004f64 - 0.0025 + 0.004 / 61.0).sqrt();
-        let got = w.sigma(Some(m), 0.05);
+        let got = w.sigma(Some(m), 0.05, None);
         assert!((got / want - 1.0).abs() < 0.03, "{got} {want}");
         // The plain mean's holds the turn's change of correction over the window: wider.
-        assert!(w.sigma(None, 0.05) > 2.0 * got, "{}", w.sigma(None, 0.05));
+        assert!(
+            w.sigma(None, 0.05, None) > 2.0 * got,
+            "{}",
+            w.sigma(None, 0.05, None)
+        );
     }
 }
