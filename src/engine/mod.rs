@@ -19,6 +19,7 @@ pub mod latency;
 pub mod lead;
 mod lead_fit;
 pub mod model;
+mod normal;
 mod outlier;
 mod pairing;
 pub mod params;

@@ -307,16 +307,12 @@ impl GapCalibration {
     fn solve(&self) -> [f64; COLUMNS] {
         let mut best = ([0.0; COLUMNS], self.yy);
         for mask in 1u32..(1 << COLUMNS) {
-            let idx: Vec<usize> = (0..COLUMNS).filter(|i| mask & (1 << i) != 0).collect();
-            let Some(sol) = solve_small(&idx, &self.xx, &self.xy) else {
+            let keep = std::array::from_fn(|i| mask & (1 << i) != 0);
+            let Some(a) = super::normal::solve(&self.xx, &self.xy, keep) else {
                 continue;
             };
-            if sol.iter().any(|&a| a < 0.0) {
+            if a.iter().any(|&a| a < 0.0) {
                 continue;
-            }
-            let mut a = [0.0; COLUMNS];
-            for (k, &i) in idx.iter().enumerate() {
-                a[i] = sol[k];
             }
             // Σ (y − a·x)² = Σy² − 2 a·Σxy + aᵀ Σxxᵀ a.
             let mut rss = self.yy;
@@ -349,41 +345,6 @@ impl GapCalibration {
     pub fn gaps(&self) -> u64 {
         self.gaps
     }
-}
-
-/// Solves the normal equations restricted to the terms `idx` (Gaussian elimination with
-/// partial pivoting); `None` when singular.
-fn solve_small(
-    idx: &[usize],
-    xx: &[[f64; COLUMNS]; COLUMNS],
-    xy: &[f64; COLUMNS],
-) -> Option<Vec<f64>> {
-    let n = idx.len();
-    let mut m: Vec<Vec<f64>> = idx
-        .iter()
-        .map(|&i| {
-            let mut row: Vec<f64> = idx.iter().map(|&j| xx[i][j]).collect();
-            row.push(xy[i]);
-            row
-        })
-        .collect();
-    for c in 0..n {
-        let p = (c..n).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
-        if m[p][c].abs() < 1e-12 {
-            return None;
-        }
-        m.swap(c, p);
-        let pivot = m[c].clone();
-        for (r, row) in m.iter_mut().enumerate() {
-            if r != c {
-                let f = row[c] / pivot[c];
-                for (x, pv) in row.iter_mut().zip(&pivot).skip(c) {
-                    *x -= f * pv;
-                }
-            }
-        }
-    }
-    Some((0..n).map(|i| m[i][n] / m[i][i]).collect())
 }
 
 #[cfg(test)]
