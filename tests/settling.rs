@@ -13,8 +13,8 @@ use common::Scratch;
 use gyrofix::config::Settling;
 use gyrofix::demo::{self, Plan};
 use gyrofix::engine::Engine;
-use gyrofix::sim::score::Score;
-use gyrofix::sim::Scenario;
+use gyrofix::sim::score::{Score, Scorer};
+use gyrofix::sim::{Scenario, Simulator};
 
 /// The box after the demo's warm-up, through the pure engine, with `settling`: the warm-up's
 /// engine carries on, or (`restore`, as the demo's daemon does) the survey's engine starts from
@@ -122,15 +122,49 @@ fn a_gyro_that_settles_at_once_is_not_worse_after_a_restart() {
     assert_gaps_better(&auto, &off, 0.0);
 }
 
-/// An engine that starts cold on two days of the box with a gyro settling in 10 min: τ is
-/// learnt from the first day's turns and the gaps are better than with `settling = "off"`.
-/// Not figure 4's 0.15°: on the second day's long legs the diurnal term's slow rise looks like
-/// a slower settling and τ wanders up (docs/method.md, "The gyro's settling after turns").
+/// An engine that starts cold on two days of the box with a gyro settling in 10 min. The first
+/// day teaches it the curve (until the model is fitted, the gaps are 0.6–0.8° whatever the
+/// settling) and the settling; on the second day the gaps are within figure 4's 0.15° and
+/// better than with `settling = "off"`, and τ is still near 10 min: the diurnal term's slow rise
+/// on the long legs does not pass for a slower settling (`settling::change_sse`'s drift).
 #[test]
 #[ignore = "slow tier (48-h box): cargo test --release --test settling -- --ignored"]
-fn a_cold_engine_learns_the_settling_and_beats_off_inside_the_gaps() {
+fn a_cold_engine_learns_the_settling_and_keeps_it_on_the_second_day() {
     let plan = box_plan(600.0, 48.0, 0.0, 1);
-    let (auto, off, _, tau) = auto_and_off(plan, false, "box 48 h from cold, settles in 10 min");
-    assert!(tau > 0.0, "nothing learnt");
+    let (auto, auto_day2, tau) = cold(plan, Settling::Auto);
+    let (off, off_day2, _) = cold(plan, Settling::Off);
+    let name = "box 48 h from cold, settles in 10 min";
+    row(&format!("{name}, auto"), &auto, tau);
+    row(&format!("{name}, off"), &off, 0.0);
+    row(&format!("{name}, second day, auto"), &auto_day2, tau);
+    row(&format!("{name}, second day, off"), &off_day2, 0.0);
+    assert!((tau / 600.0 - 1.0).abs() < 0.4, "learnt τ {tau} s");
+    assert!(
+        auto_day2.corrected_gap.rms_deg <= 0.15,
+        "{}",
+        auto_day2.corrected_gap.rms_deg
+    );
+    assert_gaps_better(&auto_day2, &off_day2, 0.1);
     assert_gaps_better(&auto, &off, 0.03);
+}
+
+/// `plan`'s survey through an engine that starts cold, with `settling`: the score of the
+/// whole, of its second day, and the τ learnt by the end.
+fn cold(plan: Plan, settling: Settling) -> (Score, Score, f64) {
+    let dir = Scratch::new("settling-cold");
+    let mut cfg = demo::demo_config(&dir, demo::Pace::Simulated);
+    cfg.correction.settling = settling;
+    let mut engine = Engine::new(&cfg.engine_params());
+    let (mut all, mut day2) = (Scorer::new(), Scorer::new());
+    let mut start = None;
+    for ev in Simulator::new(plan.survey()).unwrap() {
+        let out = engine.handle(ev.t, ev.input, ev.line.as_bytes());
+        if let (Some(c), Some(truth)) = (out, &ev.truth) {
+            all.add(truth, c.corrected_heading, c.source);
+            if truth.t - *start.get_or_insert(truth.t) >= 24 * 3_600_000_000 {
+                day2.add(truth, c.corrected_heading, c.source);
+            }
+        }
+    }
+    (all.score(), day2.score(), engine.settle_s())
 }

@@ -138,27 +138,50 @@ fn relax_step(w0: Option<[f64; 2]>, target: [f64; 2], len: f64, tau: f64) -> ([f
 const LAGS: [usize; 3] = [5, 15, 30];
 
 /// A candidate's score: the sum of squared residuals of the observed correction's changes
-/// over [`LAGS`] fitted (through the origin) to the changes of its relaxed weight. Changes,
-/// not values, because that is what a gap asks of it (the last GPS value moved by the model's
+/// over [`LAGS`] fitted to the changes of its relaxed weight and to a drift whose rate moves
+/// linearly over the window (the same two drift columns for every candidate). Changes, not
+/// values, because that is what a gap asks of it (the last GPS value moved by the model's
 /// change since), and because a slow drift of the gyro's error, which a slow candidate's
-/// smooth weights can mimic over hours, barely moves in half an hour.
+/// smooth weights can mimic over hours, barely moves in half an hour. The drift columns take
+/// what it does move: on long legs without turns a slow candidate's tail would otherwise fit
+/// the diurnal term's rise, and τ creep up.
 fn change_sse(rows: &VecDeque<Row>, k: usize, form: usize, step: Micros) -> f64 {
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    // Normal equations of [dw, dt, dt·mid] against the change of correction; hours from the
+    // newest row, for conditioning.
+    let t_ref = rows.back().map_or(0, |r| r.end);
+    let hours = |t: Micros| (t - t_ref) as f64 / 3.6e9;
+    let mut xx = [[0.0; 3]; 3];
+    let mut xy = [0.0; 3];
+    let mut syy = 0.0;
     for lag in LAGS {
         let span = 2 * step * lag as Micros;
         for (a, b) in rows.iter().zip(rows.iter().skip(lag)) {
             if b.end - a.end > span {
                 continue;
             }
-            let dx = b.w[k][form] - a.w[k][form];
+            let dt = hours(b.end) - hours(a.end);
+            let mid = 0.5 * (hours(b.end) + hours(a.end));
+            let x = [b.w[k][form] - a.w[k][form], dt, dt * mid];
             let dy = b.observed - a.observed;
-            sxx += dx * dx;
-            sxy += dx * dy;
+            for i in 0..3 {
+                xy[i] += x[i] * dy;
+                for j in 0..3 {
+                    xx[i][j] += x[i] * x[j];
+                }
+            }
             syy += dy * dy;
         }
     }
-    let explained = if sxx > 1e-12 { sxy * sxy / sxx } else { 0.0 };
-    (syy - explained).max(0.0)
+    (syy - explained(xx, xy)).max(0.0)
+}
+
+/// `b·β` for the least-squares `β` of the normal equations `A β = b`: the sum of squares the
+/// fit explains. A column with nothing in it (a candidate's weight that never moved) is left
+/// out; a singular system explains nothing.
+fn explained(a: [[f64; 3]; 3], b: [f64; 3]) -> f64 {
+    let keep = std::array::from_fn(|i| a[i][i] > 1e-12);
+    super::normal::solve(&a, &b, keep)
+        .map_or(0.0, |beta| beta.iter().zip(&b).map(|(x, y)| x * y).sum())
 }
 
 impl Settling {
