@@ -3,7 +3,9 @@
 //! their mean ± 1 sd, and the model curve fitted to each day's steps (Table 2's row; not the
 //! engine's real-time model, which the summary shows).
 
-use super::svg::{labelled, legend, nice_ticks, padded, Axes, Svg};
+use super::svg::{
+    compass_curve, compass_ticks, labelled, legend, nice_ticks, padded, with_curve, Axes, Svg,
+};
 use super::{Collected, BIN_DEG};
 use crate::cli::fit::DayFit;
 use crate::time::{date_string, day_of_year, MICROS_PER_DAY};
@@ -33,14 +35,8 @@ pub fn figure(c: &Collected, days: &[DayFit]) -> String {
         .keys()
         .filter_map(|d| days.iter().find(|r| r.day == *d))
         .collect();
-    for r in &fitted {
-        if let Some(f) = &r.fit {
-            for k in 0..=72 {
-                let v = f.model.value(k as f64 * 5.0);
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-        }
+    for f in fitted.iter().filter_map(|r| r.fit.as_ref()) {
+        (lo, hi) = with_curve((lo, hi), &f.model);
     }
     let (ymin, ymax) = padded(lo, hi, 0.15, 0.5);
     let ax = Axes {
@@ -53,12 +49,9 @@ pub fn figure(c: &Collected, days: &[DayFit]) -> String {
         ymin,
         ymax,
     };
-    let xt: Vec<(f64, String)> = (0..=12)
-        .map(|k| (k as f64 * 30.0, format!("{}°", k * 30)))
-        .collect();
     ax.frame(
         &mut svg,
-        &xt,
+        &compass_ticks(),
         &labelled(&nice_ticks(ymin, ymax, 6)),
         "gyro heading (degrees true)",
         "correction GPS − gyro (°)",
@@ -109,8 +102,8 @@ pub fn figure(c: &Collected, days: &[DayFit]) -> String {
         items.push((label, colour, true));
         if let Some(r) = days.iter().find(|r| r.day == *day) {
             if let Some(f) = &r.fit {
-                let pts: Vec<(f64, f64)> = (0..=360)
-                    .map(|d| (ax.px(d as f64), ax.py_clamped(f.model.value(d as f64))))
+                let pts: Vec<(f64, f64)> = compass_curve(&f.model, 1)
+                    .map(|(h, v)| (ax.px(h), ax.py_clamped(v)))
                     .collect();
                 svg.polyline(&pts, colour, 2.0, "");
                 items.push((

@@ -1,6 +1,7 @@
 //! A small SVG writer: enough for line and point plots with axes, ticks, labels and a legend.
 //! Coordinates are pixels; [`Axes`] maps data to pixels inside a plot box.
 
+use crate::engine::model::ErrorModel;
 use std::fmt::Write;
 
 /// An SVG document being written.
@@ -325,6 +326,26 @@ pub fn labelled(ticks: &[f64]) -> Vec<(f64, String)> {
         })
         .unwrap_or(6);
     ticks.iter().map(|v| (*v, format!("{v:.dec$}"))).collect()
+}
+
+/// The compass every 30°, labelled: a heading axis's ticks.
+pub fn compass_ticks() -> Vec<(f64, String)> {
+    (0..=12)
+        .map(|k| (k as f64 * 30.0, format!("{}°", k * 30)))
+        .collect()
+}
+
+/// `model` over the compass every `step` degrees: `(gyro heading, correction)`.
+pub fn compass_curve(model: &ErrorModel, step: u32) -> impl Iterator<Item = (f64, f64)> + '_ {
+    (0..=360 / step.max(1)).map(move |k| {
+        let h = (k * step.max(1)) as f64;
+        (h, model.value(h))
+    })
+}
+
+/// `(lo, hi)` widened to hold `model`'s curve.
+pub fn with_curve((lo, hi): (f64, f64), model: &ErrorModel) -> (f64, f64) {
+    compass_curve(model, 5).fold((lo, hi), |(lo, hi), (_, v)| (lo.min(v), hi.max(v)))
 }
 
 /// A range padded by a fraction of its span (a flat range gets ±`min_half`).

@@ -599,11 +599,7 @@ async fn series_doc(shared: &Arc<Shared>, query: &str) -> Response<Body> {
         let snap = s.snapshots.borrow().clone();
         let m = &snap.model;
         let curve: Vec<(f64, f64)> = plot::model(&m.form, m.theta_m, m.theta_i)
-            .map(|model| {
-                (0..=72)
-                    .map(|k| (k as f64 * 5.0, model.value(k as f64 * 5.0)))
-                    .collect()
-            })
+            .map(|model| crate::report::svg::compass_curve(&model, 5).collect())
             .unwrap_or_default();
         let doc = serde_json::json!({
             "bucket_s": series::BUCKET_S,

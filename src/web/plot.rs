@@ -7,7 +7,9 @@ use super::series::{Point, Step};
 use crate::engine::model::{ErrorModel, Form};
 use crate::engine::Source;
 use crate::report::source_colour;
-use crate::report::svg::{labelled, legend, nice_ticks, padded, Axes, Svg};
+use crate::report::svg::{
+    compass_curve, compass_ticks, labelled, legend, nice_ticks, padded, with_curve, Axes, Svg,
+};
 use crate::report::timeline::time_ticks;
 
 /// The plots, by the name in `/plot/NAME.svg`.
@@ -274,11 +276,7 @@ fn fig4(i: &Input) -> String {
         hi = hi.max(s.correction);
     }
     if let Some(m) = &i.model {
-        for k in 0..=72 {
-            let v = m.value(k as f64 * 5.0);
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
+        (lo, hi) = with_curve((lo, hi), m);
     }
     let (ymin, ymax) = padded(lo, hi, 0.15, 0.5);
     let ax = Axes {
@@ -291,12 +289,9 @@ fn fig4(i: &Input) -> String {
         ymin,
         ymax,
     };
-    let xt: Vec<(f64, String)> = (0..=12)
-        .map(|k| (k as f64 * 30.0, format!("{}°", k * 30)))
-        .collect();
     ax.frame(
         &mut svg,
-        &xt,
+        &compass_ticks(),
         &labelled(&nice_ticks(ymin, ymax, 6)),
         "gyro heading (° true)",
         "correction GPS − gyro (°)",
@@ -312,8 +307,8 @@ fn fig4(i: &Input) -> String {
         svg.circle(ax.px(s.heading), ax.py_clamped(s.correction), 3.0, colour);
     }
     if let Some(m) = &i.model {
-        let pts: Vec<(f64, f64)> = (0..=360)
-            .map(|d| (ax.px(d as f64), ax.py_clamped(m.value(d as f64))))
+        let pts: Vec<(f64, f64)> = compass_curve(m, 1)
+            .map(|(h, v)| (ax.px(h), ax.py_clamped(v)))
             .collect();
         svg.polyline(&pts, "#7b3294", 2.0, "");
     }
