@@ -107,6 +107,18 @@ fn the_box_s_rows_are_within_their_sigma_two_times_in_three() {
     assert!(m.is_empty(), "{m:#?}");
 }
 
+/// The same with the simulator's slow gyro (lag 0.8 s): its rows' own part is the lead's
+/// measured error (`engine::sigma::RowPart::Measured`), not the lag-aligned pairs' scatter,
+/// which had put 82 % of the GPS rows and 84 % of the estimator's within 1σ.
+#[test]
+fn a_late_gyro_s_gps_rows_are_within_their_sigma_two_times_in_three() {
+    let s = run(Scenario::Box, AttitudeKind::Ashtech, 3.0, 6.0, 0.8);
+    print("box ashtech 3 h, gyro lag 0.8 s", &s);
+    assert!(s.coverage(Source::Gps).n > 20_000);
+    let m = misses("box ashtech, gyro lag 0.8 s", &s);
+    assert!(m.is_empty(), "{m:#?}");
+}
+
 /// Every scenario in every attitude format, a day each after a day of warm-up, and the box with
 /// the simulator's slow gyro (lag 0.8 s, whose rows' own part is the lead's measured error,
 /// `engine::sigma::RowPart::Measured`): every source within the target.
