@@ -498,8 +498,9 @@ impl Engine {
     }
 
     /// The correction at `t` for the gyro heading with unit vector `h` (sin, cos): from the GPS
-    /// window while GPS is fresh, else the hold-over estimate.
-    fn estimate(&self, t: Micros, h: (f64, f64)) -> Option<Estimate> {
+    /// window while GPS is fresh, else the hold-over estimate; the gyro `lag` behind real time
+    /// for the GPS rows' σ.
+    fn estimate(&self, t: Micros, h: (f64, f64), lag: Option<f64>) -> Option<Estimate> {
         if self.gps_fresh(t) {
             let model = self.curve.usable();
             let (c, _) = self.window.correction_at(h.1, model)?;
@@ -510,7 +511,7 @@ impl Engine {
                 sigma: self.window.sigma(
                     model,
                     self.params.uncertainty.gps_sd,
-                    self.measured_row_var(false),
+                    self.measured_row_var(lag, false),
                 ),
                 growth: [0.0; super::sigma::GROWTH_TERMS],
             });
@@ -524,9 +525,9 @@ impl Engine {
     /// as it is applied now, or without), for the rows' σ ([`super::sigma::RowPart::Measured`]):
     /// the pairs, aligned at the lag, do not see it. `gap`: for rows in a GPS gap, whose lead is
     /// the gyro's predictor alone. On time, `None`: the pairs' scatter is the row's part, and the
-    /// difference of two estimates of the same small variance would be noise.
-    pub(super) fn measured_row_var(&self, gap: bool) -> Option<f64> {
-        let lag = self.lag_behind_real_time_s();
+    /// difference of two estimates of the same small variance would be noise. `lag`: the gyro's
+    /// lag behind real time ([`Engine::lag_behind_real_time_s`]).
+    pub(super) fn measured_row_var(&self, lag: Option<f64>, gap: bool) -> Option<f64> {
         if !super::lead::late(lag) {
             return None;
         }
@@ -548,7 +549,8 @@ impl Engine {
         } else {
             self.holdover.smoothed(unit)
         };
-        let (correction, source, uncertainty) = match self.estimate(t, h) {
+        let lag = self.lag_behind_real_time_s();
+        let (correction, source, uncertainty) = match self.estimate(t, h, lag) {
             Some(e) => {
                 let bound = self.params.correction.max_correction;
                 (
@@ -560,7 +562,6 @@ impl Engine {
             None => (0.0, Source::None, NO_CORRECTION_SD),
         };
         // An uncorrected gyro is passed through as it is.
-        let lag = self.lag_behind_real_time_s();
         let applied = source != Source::None && self.lead.applies(lag);
         let lead = if applied { self.lead.offset() } else { 0.0 };
         self.last = LastCorrection {

@@ -183,7 +183,7 @@ impl Engine {
             let (sums, unit) = self.window.heading();
             // The σ of the plain mean the anchor holds: the hold-over's starts from it
             // (`engine::sigma`), with a late gyro's row part as the gap's own lead leaves it.
-            let measured = self.measured_row_var(true);
+            let measured = self.measured_row_var(self.lag_behind_real_time_s(), true);
             let sigma = self
                 .window
                 .sigma(None, self.params.uncertainty.gps_sd, measured);
