@@ -253,7 +253,7 @@ impl Lead {
         let b = (self.gps_fit.trained && self.gps_features(t, &mut x))
             .then(|| self.gps_fit.predict(&x).clamp(-self.bound, self.bound));
         let better = match (self.gps_score.gain(), self.gyro_score.gain()) {
-            (Some(_), Some(_)) => self.gps_score.mse_lead < self.gyro_score.mse_lead,
+            (Some(_), Some(_)) => self.gps_score.long.lead < self.gyro_score.long.lead,
             _ => false,
         };
         let out = if better { b.or(a) } else { a };
@@ -363,7 +363,7 @@ impl Lead {
     /// Root mean square of the heading's out-of-sample error against the GPS with the lead it
     /// carries, once scored, degrees: the GPS's own noise included.
     pub fn error_rms(&self) -> Option<f64> {
-        self.score.gain().map(|_| self.score.mse_lead.sqrt())
+        self.score.gain().map(|_| self.score.long.lead.sqrt())
     }
 
     /// The mean square of the output heading's own error against the truth at the same
@@ -374,16 +374,16 @@ impl Lead {
     pub fn error_var(&self, applied: bool, gap: bool, gps_sd: f64) -> Option<f64> {
         self.score.gain()?;
         let mse = match (applied, gap, self.gyro_score.gain()) {
-            (false, _, _) => self.score.recent_none,
-            (true, true, Some(_)) => self.gyro_score.recent_lead,
-            (true, _, _) => self.score.recent_lead,
+            (false, _, _) => self.score.recent.none,
+            (true, true, Some(_)) => self.gyro_score.recent.lead,
+            (true, _, _) => self.score.recent.lead,
         };
         Some((mse - gps_sd * gps_sd).max(0.0))
     }
 
     /// The same for no lead at all.
     pub fn unled_rms(&self) -> Option<f64> {
-        self.score.gain().map(|_| self.score.mse_none.sqrt())
+        self.score.gain().map(|_| self.score.long.none.sqrt())
     }
 
     pub fn mode(&self) -> LeadMode {

@@ -126,37 +126,46 @@ impl<const N: usize> Fit<N> {
     }
 }
 
+/// Exponentially forgotten mean squares of the heading's error with a lead and without it,
+/// and the samples' weight after forgetting.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MeanSquares {
+    pub lead: f64,
+    pub none: f64,
+    weight: f64,
+}
+
+impl MeanSquares {
+    /// One sample, the earlier ones kept by `keep`.
+    fn add(&mut self, keep: f64, led: f64, unled: f64) {
+        let w = self.weight * keep;
+        self.weight = w + 1.0;
+        self.lead = (self.lead * w + led * led) / self.weight;
+        self.none = (self.none * w + unled * unled) / self.weight;
+    }
+}
+
 /// Out-of-sample mean squares, against the GPS at the true instant, of the heading's error with
-/// a lead and without it, exponentially forgotten over [`MEMORY_S`] (whether the lead is worth
-/// it) and over [`RECENT_MEMORY_S`] (what a row's σ carries now).
+/// a lead and without it, forgotten over [`MEMORY_S`] (`long`: whether the lead is worth it)
+/// and over [`RECENT_MEMORY_S`] (`recent`: what a row's σ carries now).
 #[derive(Default)]
 pub struct Score {
     last_t: Option<Micros>,
-    pub mse_lead: f64,
-    pub mse_none: f64,
-    weight: f64,
-    /// The same over the recent memory.
-    pub recent_lead: f64,
-    pub recent_none: f64,
-    recent_weight: f64,
+    pub long: MeanSquares,
+    pub recent: MeanSquares,
 }
 
 impl Score {
     pub fn add(&mut self, t: Micros, led: f64, unled: f64) {
         let dt = since(&mut self.last_t, t);
-        let w = self.weight * (-dt / MEMORY_S).exp();
-        self.weight = w + 1.0;
-        self.mse_lead = (self.mse_lead * w + led * led) / self.weight;
-        self.mse_none = (self.mse_none * w + unled * unled) / self.weight;
-        let w = self.recent_weight * (-dt / RECENT_MEMORY_S).exp();
-        self.recent_weight = w + 1.0;
-        self.recent_lead = (self.recent_lead * w + led * led) / self.recent_weight;
-        self.recent_none = (self.recent_none * w + unled * unled) / self.recent_weight;
+        self.long.add((-dt / MEMORY_S).exp(), led, unled);
+        self.recent.add((-dt / RECENT_MEMORY_S).exp(), led, unled);
     }
 
     /// The lead's mean square error over no lead's, once there is enough to tell.
     pub fn gain(&self) -> Option<f64> {
-        (self.weight >= EVAL_MIN && self.mse_none > 0.0).then(|| self.mse_lead / self.mse_none)
+        let l = &self.long;
+        (l.weight >= EVAL_MIN && l.none > 0.0).then(|| l.lead / l.none)
     }
 }
 
