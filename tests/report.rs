@@ -7,7 +7,7 @@ mod common;
 mod report_support;
 
 use common::Scratch;
-use report_support::{chromium, report, report_mid_minute};
+use report_support::{chromium, headless, report, report_mid_minute};
 use std::path::Path;
 use std::process::Command;
 
@@ -54,21 +54,8 @@ fn chromium_renders_the_page() {
     let browser = chromium();
     let dir = Scratch::new("chromium");
     let out = report(&dir.0);
-    let profile = dir.0.join("profile");
-    std::fs::create_dir_all(&profile).unwrap();
     let shot = dir.0.join("out.png");
-    let r = Command::new(&browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-        ])
-        .arg(format!("--user-data-dir={}", profile.display()))
+    let r = headless(&browser, &dir.0.join("profile"))
         .arg(format!("--screenshot={}", shot.display()))
         .arg("--window-size=1280,2000")
         .arg(format!("file://{}", out.join("index.html").display()))

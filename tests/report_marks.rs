@@ -7,9 +7,8 @@ mod common;
 mod report_support;
 
 use common::Scratch;
-use report_support::{chromium, report_mid_minute, report_nbp1406_cut};
+use report_support::{chromium, headless, report_mid_minute, report_nbp1406_cut};
 use std::path::Path;
-use std::process::Command;
 
 /// One element of an SVG: its tag, its attributes, and the `clip-path` of the nearest
 /// enclosing `<g>` that has one.
@@ -280,23 +279,12 @@ fn chromium_finds_every_mark_inside_its_axes() {
         page.replace("</body>", &format!("{MEASURE}</body>")),
     )
     .unwrap();
-    let profile = dir.0.join("profile");
-    std::fs::create_dir_all(&profile).unwrap();
-    let r = Command::new(&browser)
+    let r = headless(&browser, &dir.0.join("profile"))
         .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
             "--run-all-compositor-stages-before-draw",
             "--virtual-time-budget=5000",
             "--dump-dom",
         ])
-        .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("file://{}", probe.display()))
         .output()
         .unwrap();

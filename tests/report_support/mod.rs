@@ -21,19 +21,12 @@ pub fn report(dir: &Path) -> PathBuf {
         &sim,
     )
     .unwrap();
-    let out = dir.join("report");
-    let r = Command::new(env!("CARGO_BIN_EXE_gyrofix"))
-        .arg("report")
-        .arg("--gyro")
-        .arg(sim.join("gyro.log"))
-        .arg("--attitude")
-        .arg(sim.join("attitude.log"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    out
+    report_of(
+        dir,
+        "report",
+        &sim.join("gyro.log"),
+        &sim.join("attitude.log"),
+    )
 }
 
 /// Chromium under any of its names, or the test fails naming Debian's package.
@@ -42,6 +35,25 @@ pub fn chromium() -> PathBuf {
         .into_iter()
         .find_map(common::find_tool)
         .unwrap_or_else(|| common::require_tool("chromium", "chromium"))
+}
+
+/// Headless Chromium with its own profile in `profile` and nothing of its own on the network;
+/// the caller adds what to do with the page.
+pub fn headless(browser: &Path, profile: &Path) -> Command {
+    std::fs::create_dir_all(profile).unwrap();
+    let mut c = Command::new(browser);
+    c.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+    ])
+    .arg(format!("--user-data-dir={}", profile.display()));
+    c
 }
 
 /// `gyrofix report` on `gyro` and `attitude` into `dir/name`.
