@@ -154,6 +154,37 @@ fn the_uncertainty_calibration_survives_a_restart() {
     );
 }
 
+/// A restart is not a gap: the estimator did not run while the daemon was down, so the first
+/// GPS correction after it, against the anchor the state held, says nothing about the
+/// hold-over and must not calibrate its σ. The same hour as a gap while running does. (In the
+/// demo the warm-up's last heading and the survey's first are another ship's: its first return
+/// was a 5σ miss that set the model's scale at 1.8 for the day.)
+#[test]
+fn a_restart_s_downtime_does_not_calibrate_the_uncertainty() {
+    let cfg = fixed_lag_cfg();
+    let mut d = Drive::new(&cfg);
+    let mut t = DAY334;
+    for k in 0..8 {
+        let h = [0.0, 90.0, 180.0, 90.0][k % 4];
+        t = sail(&mut d, t, 1800.0, &|_| h, &err_of(CURVE334), &|_| true);
+    }
+    let before = d.engine.sigma_scales();
+    let state = d.engine.state(t);
+    // The gyro is 1° further off than the curve when it is next seen, on 180°, an hour on.
+    let later = |h: f64| CURVE334.value(h) + 1.0;
+    let mut restarted = Drive::new(&cfg);
+    restarted.engine.restore(&state).unwrap();
+    sail(&mut restarted, t + 3600 * S, 120.0, &|_| 180.0, &later, &|_| true);
+    assert!(restarted.last().source == Source::Gps);
+    assert_eq!(restarted.engine.sigma_scales(), before, "the restart calibrated");
+    // Running through the same hour without GPS: one return, and a 1° miss moves the scales.
+    let t = sail(&mut d, t, 3600.0, &|_| 180.0, &later, &|_| false);
+    sail(&mut d, t, 120.0, &|_| 180.0, &later, &|_| true);
+    let (scales, gaps) = d.engine.sigma_scales();
+    assert_eq!(gaps, before.1 + 1);
+    assert_ne!(scales, before.0);
+}
+
 /// Eight legs of the box survey on the day-334 curve, then `gap` without a gyro line (marked as
 /// a step of the PC's clock forward when `marked`, as the daemon writes it into the gyro log),
 /// then three legs on day 335's curve. The detection of a change of curve, which would also get

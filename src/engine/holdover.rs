@@ -82,6 +82,10 @@ pub(super) struct Holdover {
     in_gap: Option<(Anchor, (f64, f64), Micros)>,
     /// The GPS has returned: that estimate's inputs, the return's time, until [`RETURN_CHECK`].
     returned: Option<(Anchor, (f64, f64), Micros)>,
+    /// The anchor goes back to a saved state, not to this run's GPS: the hold-over since then
+    /// crossed a time the engine did not see (the daemon was down), so its return says nothing
+    /// about the estimator's own hold-over and does not calibrate it.
+    restored: bool,
     /// The scale of the growth terms, from the returns seen.
     calibration: GapCalibration,
     /// The gyro's settling after turns, and the relaxed model when it settles slowly.
@@ -105,6 +109,7 @@ impl Holdover {
             smooth_alpha: (0, 1.0),
             in_gap: None,
             returned: None,
+            restored: false,
             calibration: GapCalibration::default(),
             settling: Settling::default(),
             anchor_m: None,
@@ -147,12 +152,20 @@ impl Holdover {
     pub(super) fn set_gps_anchor(&mut self, a: Anchor, unit: (f64, f64), sums: (f64, f64)) {
         self.set_anchor(a, unit);
         self.anchor_heading_sums = Some(sums);
+        self.restored = false;
+    }
+
+    /// Sets the anchor a saved state holds (see [`Holdover::restored`]).
+    pub(super) fn restore_anchor(&mut self, a: Anchor, unit: (f64, f64)) {
+        self.set_anchor(a, unit);
+        self.restored = true;
     }
 
     /// Drops the anchor (before a restored one is set).
     pub(super) fn clear_anchor(&mut self) {
         self.anchor = None;
         self.anchor_m = None;
+        self.restored = false;
     }
 
     /// The gyro's settling as learnt so far.
@@ -352,7 +365,7 @@ impl Holdover {
     ) {
         if !fresh {
             self.returned = None;
-            if let Some(a) = self.anchor {
+            if let Some(a) = self.anchor.filter(|_| !self.restored) {
                 self.in_gap = Some((a, self.anchor_unit, t));
             }
             return;

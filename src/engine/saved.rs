@@ -69,7 +69,7 @@ impl Engine {
         if let Some(a) = state.anchor {
             let heading = wrap360(a.heading);
             self.holdover
-                .set_anchor(Anchor { heading, ..a }, heading.to_radians().sin_cos());
+                .restore_anchor(Anchor { heading, ..a }, heading.to_radians().sin_cos());
         }
         if let Some(m) = state.model {
             // A form fixed by the configuration wins over a saved one.
