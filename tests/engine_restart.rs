@@ -174,9 +174,20 @@ fn a_restart_s_downtime_does_not_calibrate_the_uncertainty() {
     let later = |h: f64| CURVE334.value(h) + 1.0;
     let mut restarted = Drive::new(&cfg);
     restarted.engine.restore(&state).unwrap();
-    sail(&mut restarted, t + 3600 * S, 120.0, &|_| 180.0, &later, &|_| true);
+    sail(
+        &mut restarted,
+        t + 3600 * S,
+        120.0,
+        &|_| 180.0,
+        &later,
+        &|_| true,
+    );
     assert!(restarted.last().source == Source::Gps);
-    assert_eq!(restarted.engine.sigma_scales(), before, "the restart calibrated");
+    assert_eq!(
+        restarted.engine.sigma_scales(),
+        before,
+        "the restart calibrated"
+    );
     // Running through the same hour without GPS: one return, and a 1° miss moves the scales.
     let t = sail(&mut d, t, 3600.0, &|_| 180.0, &later, &|_| false);
     sail(&mut d, t, 120.0, &|_| 180.0, &later, &|_| true);

@@ -168,3 +168,57 @@ fn cold(plan: Plan, settling: Settling) -> (Score, Score, f64) {
     }
     (all.score(), day2.score(), engine.settle_s())
 }
+
+/// The check of the hold-over at the GPS's return, which calibrates its σ, is made with the
+/// settling the estimate carried: a turn between the gap's last step (every 15 min) and the
+/// return is in the estimate checked. An engine that has learnt τ on ten hours of the box holds
+/// the warm-up's last heading for 40 min with GPS and 35 min without, turns by 180° (3°/s), and
+/// the GPS returns four minutes later, when the gyro has settled a third of the way to the new
+/// heading's error. Checked without the settling since the gap's last step, the estimate was
+/// off by that much and the σ's scales took it for the hold-over's error.
+#[test]
+fn a_turn_late_in_a_gap_is_in_the_estimate_its_return_is_checked_against() {
+    let plan = box_plan(600.0, 1.0, 10.0, 1);
+    let dir = Scratch::new("settling-return");
+    let cfg = demo::demo_config(&dir, demo::Pace::Simulated);
+    let (engine, _) = demo::warm_up(&cfg, &plan, &mut demo::progress::Progress::hidden()).unwrap();
+    assert!(engine.settle_s() > 300.0, "τ {}", engine.settle_s());
+    let m = engine.usable_model().expect("a model after ten hours");
+    let t0 = plan.start;
+    // Carry on from where the warm-up's ship was (another heading would be a turn the engine
+    // takes the gyro to be settling from).
+    let h0 = engine.state(t0).anchor.expect("a GPS anchor").heading;
+    let mut d = common::Drive {
+        engine,
+        out: Vec::new(),
+    };
+    let (turn, back, end) = (4260.0, 4560.0, 4700.0);
+    let heading = |s: f64| h0 + (3.0 * (s - turn)).clamp(0.0, 180.0);
+    // The gyro's error, settled until the turn, then relaxing with the simulator's 10 min
+    // towards its value at the heading it reads.
+    let mut c = m.value(h0);
+    for i in 0..(end * 10.0) as i64 {
+        let s = i as f64 / 10.0;
+        let h = heading(s);
+        c += (m.value(h) - c) * (1.0 - (-0.1f64 / 600.0).exp());
+        let t = t0 + i * common::S / 10;
+        let g = gyrofix::angle::wrap360(h - c);
+        d.gyro(t, &common::hdt("HE", (g * 100.0).round() / 100.0));
+        if i % 5 == 2 && !(2400.0..back).contains(&s) {
+            d.attitude(t + 30_000, &common::att(h));
+        }
+    }
+    let (at, miss) = d.engine.last_return().expect("the return checked");
+    let at_s = (at - t0) as f64 / 1e6;
+    assert!((back..back + 15.0).contains(&at_s), "returned at {at_s} s");
+    let settled =
+        (m.value(h0 + 180.0) - m.value(h0)) * (1.0 - (-(back - turn - 60.0) / 600.0f64).exp());
+    assert!(
+        settled.abs() > 0.4,
+        "the turn settles {settled:.2}° by the return"
+    );
+    assert!(
+        miss.abs() < 0.15,
+        "off by {miss:.3}° at the return, settled {settled:.3}°"
+    );
+}

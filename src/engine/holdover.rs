@@ -59,6 +59,15 @@ pub(super) struct Estimate {
     pub(super) growth: [f64; GROWTH_TERMS],
 }
 
+/// What the estimate at a gap's end is made from: the anchor, its heading's unit vector and the
+/// relaxed weights when it was set (a slowly settling gyro moves the correction on from there).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct GapEnd {
+    anchor: Anchor,
+    unit: (f64, f64),
+    anchor_m: Option<[f64; 2]>,
+}
+
 pub(super) struct Holdover {
     /// The correction the estimator carries on from.
     anchor: Option<Anchor>,
@@ -77,11 +86,13 @@ pub(super) struct Holdover {
     smooth: Option<(f64, f64)>,
     smooth_t: Micros,
     smooth_alpha: (Micros, f64),
-    /// In a gap: the anchor and its heading's unit vector at the last gyro sentence, and its
-    /// time; the estimate just before the GPS returns is made from them.
-    in_gap: Option<(Anchor, (f64, f64), Micros)>,
+    /// In a gap: the anchor at the last gyro sentence, and its time; the estimate just before
+    /// the GPS returns is made from them.
+    in_gap: Option<(GapEnd, Micros)>,
     /// The GPS has returned: that estimate's inputs, the return's time, until [`RETURN_CHECK`].
-    returned: Option<(Anchor, (f64, f64), Micros)>,
+    returned: Option<(GapEnd, Micros)>,
+    /// The last return checked: its time, and how far the estimate was off the GPS correction.
+    last_return: Option<(Micros, f64)>,
     /// The anchor goes back to a saved state, not to this run's GPS: the hold-over since then
     /// crossed a time the engine did not see (the daemon was down), so its return says nothing
     /// about the estimator's own hold-over and does not calibrate it.
@@ -109,6 +120,7 @@ impl Holdover {
             smooth_alpha: (0, 1.0),
             in_gap: None,
             returned: None,
+            last_return: None,
             restored: false,
             calibration: GapCalibration::default(),
             settling: Settling::default(),
@@ -119,6 +131,11 @@ impl Holdover {
     /// The factors the σ's growth terms are multiplied by, and the GPS returns behind them.
     pub(super) fn sigma_scales(&self) -> ([f64; GROWTH_TERMS], u64) {
         (self.calibration.scales(), self.calibration.gaps())
+    }
+
+    /// The last GPS return checked: when, and how far the estimate was off the GPS.
+    pub(super) fn last_return(&self) -> Option<(Micros, f64)> {
+        self.last_return
     }
 
     /// The calibration of the growth terms, to save.
@@ -365,15 +382,20 @@ impl Holdover {
     ) {
         if !fresh {
             self.returned = None;
-            if let Some(a) = self.anchor.filter(|_| !self.restored) {
-                self.in_gap = Some((a, self.anchor_unit, t));
+            if let Some(anchor) = self.anchor.filter(|_| !self.restored) {
+                let end = GapEnd {
+                    anchor,
+                    unit: self.anchor_unit,
+                    anchor_m: self.anchor_m,
+                };
+                self.in_gap = Some((end, t));
             }
             return;
         }
         if let Some(g) = self.in_gap.take() {
             self.returned = Some(g);
         }
-        let Some((a, unit, t_ret)) = self.returned else {
+        let Some((end, t_ret)) = self.returned else {
             return;
         };
         if t - t_ret < RETURN_CHECK {
@@ -384,18 +406,23 @@ impl Holdover {
             return;
         };
         // The estimate the gap's anchor gave at the return, made by `estimate` itself: the
-        // anchor swapped in for the moment.
-        let (now_unit, now_sums) = (self.anchor_unit, self.anchor_heading_sums);
-        self.anchor = Some(a);
-        self.anchor_unit = unit;
+        // gap's end swapped in for the moment, its relaxed weights too (else a turn between
+        // the last gap step and the return would be left out of the settling moved since).
+        let (now_unit, now_sums, now_m) =
+            (self.anchor_unit, self.anchor_heading_sums, self.anchor_m);
+        self.anchor = Some(end.anchor);
+        self.anchor_unit = end.unit;
+        self.anchor_m = end.anchor_m;
         let est = self.estimate(t_ret, now_unit, model, model_sd, p);
         self.anchor = Some(now);
         self.anchor_unit = now_unit;
         self.anchor_heading_sums = now_sums;
+        self.anchor_m = now_m;
         if let Some(e) = est {
-            let fixed2 = a.gps_sigma.powi(2) + now.gps_sigma.powi(2);
-            self.calibration
-                .gap(e.correction - now.correction, fixed2, e.growth);
+            let fixed2 = end.anchor.gps_sigma.powi(2) + now.gps_sigma.powi(2);
+            let miss = e.correction - now.correction;
+            self.last_return = Some((t_ret, miss));
+            self.calibration.gap(miss, fixed2, e.growth);
         }
     }
 
@@ -437,6 +464,13 @@ impl super::Engine {
     /// gaps, and how many returns they rest on (`engine::sigma::GapCalibration`).
     pub fn sigma_scales(&self) -> ([f64; super::sigma::GROWTH_TERMS], u64) {
         self.holdover.sigma_scales()
+    }
+
+    /// The last return of the GPS after a gap that calibrated them: the time the GPS came back,
+    /// and how far the hold-over estimate was then off the GPS correction [`RETURN_CHECK`]
+    /// later, degrees (estimate − GPS).
+    pub fn last_return(&self) -> Option<(Micros, f64)> {
+        self.holdover.last_return()
     }
 }
 
