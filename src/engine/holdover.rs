@@ -230,10 +230,18 @@ impl Holdover {
         self.smooth = None;
     }
 
-    /// `datafrac` of the change from the anchor's heading to the heading `(sh, ch)`.
-    fn datafrac_from(&self, (sh, ch): (f64, f64)) -> f64 {
-        let (sa, ca) = self.anchor_unit;
+    /// `datafrac` of the change from the anchor's heading `(sa, ca)` to the heading `(sh, ch)`.
+    fn datafrac_from((sa, ca): (f64, f64), (sh, ch): (f64, f64)) -> f64 {
         datafrac_unit(sh * ca - ch * sa, ch * ca + sh * sa)
+    }
+
+    /// The anchor as the estimate is made from it.
+    fn gap_end(&self) -> Option<GapEnd> {
+        self.anchor.map(|anchor| GapEnd {
+            anchor,
+            unit: self.anchor_unit,
+            anchor_m: self.anchor_m,
+        })
     }
 
     /// The correction at `t`, GPS being absent, for the gyro heading with unit vector `h`
@@ -248,6 +256,19 @@ impl Holdover {
         model_sd: f64,
         p: &Params,
     ) -> Option<Estimate> {
+        self.estimate_from(self.gap_end(), t, h, model, model_sd, p)
+    }
+
+    /// [`Holdover::estimate`] from the anchor `from` (the current one, or a gap's last).
+    fn estimate_from(
+        &self,
+        from: Option<GapEnd>,
+        t: Micros,
+        h: (f64, f64),
+        model: Option<ErrorModel>,
+        model_sd: f64,
+        p: &Params,
+    ) -> Option<Estimate> {
         let u = &p.uncertainty;
         let age_h = |a: &Anchor| (t - a.gps_time).max(0) as f64 * (1.0 / 3.6e9);
         // The drift's variance, growing linearly, as a random walk and as a bounded swing
@@ -256,19 +277,20 @@ impl Holdover {
             let (r, h) = (u.drift_per_hour, age_h(a));
             [(r * h).powi(2), r * r * h, (r * h.min(1.0)).powi(2)]
         };
-        match (self.anchor, model) {
-            (Some(a), Some(m)) => {
-                let f = self.datafrac_from(h);
+        match (from, model) {
+            (Some(end), Some(m)) => {
+                let a = end.anchor;
+                let f = Self::datafrac_from(end.unit, h);
                 let w = a.data_weight * f;
                 let here = m.value_unit(h.1);
-                let moved = self.anchor_m.and_then(|w| self.settling.moved_since(w, &m));
+                let moved = end.anchor_m.and_then(|w| self.settling.moved_since(w, &m));
                 let c = match moved {
                     // A slowly settling gyro: the anchor moved by as much as it has settled since.
                     Some(d) => a.correction + d,
                     None => match p.correction.estimator {
                         EstimatorKind::Paper => blend(f, a.correction, here),
                         EstimatorKind::Offset => {
-                            a.correction + (1.0 - f) * (here - m.value_unit(self.anchor_unit.1))
+                            a.correction + (1.0 - f) * (here - m.value_unit(end.unit.1))
                         }
                     },
                 };
@@ -288,9 +310,14 @@ impl Holdover {
                     growth,
                 })
             }
-            (Some(a), None) => {
+            (
+                Some(GapEnd {
+                    anchor: a, unit, ..
+                }),
+                None,
+            ) => {
                 // No model yet: hold the last GPS value; a course change makes it less certain.
-                let w = a.data_weight * self.datafrac_from(h);
+                let w = a.data_weight * Self::datafrac_from(unit, h);
                 let [lin, walk, swing] = drift(&a);
                 let model = ((1.0 - w) * u.model_sd).powi(2);
                 let growth = [lin, walk, swing, model];
@@ -382,12 +409,7 @@ impl Holdover {
     ) {
         if !fresh {
             self.returned = None;
-            if let Some(anchor) = self.anchor.filter(|_| !self.restored) {
-                let end = GapEnd {
-                    anchor,
-                    unit: self.anchor_unit,
-                    anchor_m: self.anchor_m,
-                };
+            if let Some(end) = self.gap_end().filter(|_| !self.restored) {
                 self.in_gap = Some((end, t));
             }
             return;
@@ -405,20 +427,11 @@ impl Holdover {
         let Some(now) = self.anchor.filter(|n| n.source == Source::Gps) else {
             return;
         };
-        // The estimate the gap's anchor gave at the return, made by `estimate` itself: the
-        // gap's end swapped in for the moment, its relaxed weights too (else a turn between
-        // the last gap step and the return would be left out of the settling moved since).
-        let (now_unit, now_sums, now_m) =
-            (self.anchor_unit, self.anchor_heading_sums, self.anchor_m);
-        self.anchor = Some(end.anchor);
-        self.anchor_unit = end.unit;
-        self.anchor_m = end.anchor_m;
-        let est = self.estimate(t_ret, now_unit, model, model_sd, p);
-        self.anchor = Some(now);
-        self.anchor_unit = now_unit;
-        self.anchor_heading_sums = now_sums;
-        self.anchor_m = now_m;
-        if let Some(e) = est {
+        // The estimate the gap's end gave at the return (at the heading the GPS correction now
+        // stands at), its relaxed weights with it: else a turn between the last gap step and
+        // the return would be left out of the settling moved since.
+        if let Some(e) = self.estimate_from(Some(end), t_ret, self.anchor_unit, model, model_sd, p)
+        {
             let fixed2 = end.anchor.gps_sigma.powi(2) + now.gps_sigma.powi(2);
             let miss = e.correction - now.correction;
             self.last_return = Some((t_ret, miss));
