@@ -5,6 +5,7 @@
 
 mod common;
 mod report_support;
+mod web_support;
 
 use common::Scratch;
 use report_support::{chromium, headless, report, report_mid_minute};

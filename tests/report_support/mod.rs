@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use crate::common;
+pub use crate::web_support::headless;
 use gyrofix::cli::simulate::write_run;
 use gyrofix::sim::{Scenario, SimConfig};
 use std::path::{Path, PathBuf};
@@ -35,25 +36,6 @@ pub fn chromium() -> PathBuf {
         .into_iter()
         .find_map(common::find_tool)
         .unwrap_or_else(|| common::require_tool("chromium", "chromium"))
-}
-
-/// Headless Chromium with its own profile in `profile` and nothing of its own on the network;
-/// the caller adds what to do with the page.
-pub fn headless(browser: &Path, profile: &Path) -> Command {
-    std::fs::create_dir_all(profile).unwrap();
-    let mut c = Command::new(browser);
-    c.args([
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-    ])
-    .arg(format!("--user-data-dir={}", profile.display()));
-    c
 }
 
 /// `gyrofix report` on `gyro` and `attitude` into `dir/name`.

@@ -153,6 +153,25 @@ pub fn page_client(
     });
 }
 
+/// Headless Chromium with its own profile in `profile` and nothing of its own on the network;
+/// the caller adds what to do with the page.
+pub fn headless(browser: &Path, profile: &Path) -> Command {
+    std::fs::create_dir_all(profile).unwrap();
+    let mut c = Command::new(browser);
+    c.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+    ])
+    .arg(format!("--user-data-dir={}", profile.display()));
+    c
+}
+
 /// Chromium, or None.
 pub fn chromium() -> Option<PathBuf> {
     for name in ["chromium", "chromium-browser", "google-chrome"] {
@@ -184,25 +203,15 @@ impl Browser {
     pub fn launch(browser: &Path, profile: &Path) -> Browser {
         use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd};
         use std::os::unix::process::CommandExt;
-        std::fs::create_dir_all(profile).unwrap();
         let (cmd_r, cmd_w) = nix::unistd::pipe().expect("pipe");
         let (resp_r, resp_w) = nix::unistd::pipe().expect("pipe");
         let (a, b) = (cmd_r.as_raw_fd(), resp_w.as_raw_fd());
-        let mut c = Command::new(browser);
+        let mut c = headless(browser, profile);
         c.args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
             "--hide-scrollbars",
             "--window-size=1200,2200",
             "--remote-debugging-pipe",
         ])
-        .arg(format!("--user-data-dir={}", profile.display()))
         .arg("about:blank")
         .stdin(Stdio::null())
         .stdout(Stdio::null())
