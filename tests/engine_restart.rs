@@ -130,9 +130,10 @@ fn the_state_survives_a_restart_through_toml() {
 fn the_uncertainty_calibration_survives_a_restart() {
     let mut d = Drive::new(&fixed_lag_cfg());
     let mut t = DAY334;
-    // Six hours on the box's legs, GPS for the first 20 min of each 45-min leg: every leg
-    // ends in a 25-min gap, and the GPS's return at the next leg calibrates the σ.
-    for k in 0..8 {
+    // Twelve hours on the box's legs, GPS for the first 20 min of each 45-min leg: every leg
+    // ends in a 25-min gap, and the GPS's return at the next leg calibrates the σ (once the
+    // engine has grown: its model found, and half a fit window since).
+    for k in 0..16 {
         let h = [0.0, 90.0, 180.0, 90.0][k % 4];
         t = sail(&mut d, t, 2700.0, &|_| h, &err_of(CURVE334), &|ts| {
             ts < 1200.0

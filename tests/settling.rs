@@ -12,7 +12,7 @@ mod common;
 use common::Scratch;
 use gyrofix::config::Settling;
 use gyrofix::demo::{self, Plan};
-use gyrofix::engine::Engine;
+use gyrofix::engine::{Engine, Source};
 use gyrofix::sim::score::{Score, Scorer};
 use gyrofix::sim::{Scenario, Simulator};
 
@@ -98,6 +98,17 @@ fn a_gyro_settling_in_10_min_is_followed_inside_the_gaps_within_0_15() {
         off.corrected_gap.rms_deg
     );
     assert!(auto.corrected_gps.rms_deg <= off.corrected_gps.rms_deg + 0.005);
+    // The σ of its hold-over rows (issue 28's 60–76 % within 1σ): the warm-up, a cold day, misses
+    // by a degree at its returns while the model and τ are still learnt; kept, those put 98 %
+    // of the estimator's rows within 1σ (`engine::sigma::GapCalibration`: a grown engine's
+    // returns only). Its model rows, the longest gaps', are still wide (docs/method.md).
+    let est = auto.coverage(Source::Estimator);
+    let share = est.share_1().unwrap();
+    assert!(est.n > 100_000, "{}", est.n);
+    assert!(
+        (0.60..=0.76).contains(&share),
+        "estimator {share:.3} within 1σ"
+    );
 }
 
 /// A gyro that settles at once (the simulator's default): `auto` learns nothing slower, and the

@@ -103,6 +103,9 @@ pub(super) struct Holdover {
     settling: Settling,
     /// The relaxed weights when the anchor was set (`None` while the gyro settles at once).
     anchor_m: Option<[f64; 2]>,
+    /// What the model rested on at its last change: whether there was a usable one, and the
+    /// settling's τ in use (see [`Holdover::watch_shape`]); `None` before the first sentence.
+    shape: Option<(bool, f64)>,
 }
 
 impl Holdover {
@@ -125,6 +128,7 @@ impl Holdover {
             calibration: GapCalibration::default(),
             settling: Settling::default(),
             anchor_m: None,
+            shape: None,
         }
     }
 
@@ -361,6 +365,7 @@ impl Holdover {
         // Every gyro sentence passes here: the relaxed model follows the gyro's heading, and an
         // anchor set before it existed (restored, or the settling just learnt) starts from it.
         self.settling.follow(t, unit.1, model, p);
+        self.watch_shape(t, model.is_some(), p);
         match self.settling.weights() {
             None => self.anchor_m = None,
             Some(w) if self.anchor_m.is_none() && self.anchor.is_some() => self.anchor_m = Some(w),
@@ -393,6 +398,33 @@ impl Holdover {
         }
         self.gap_start = Some(t);
         self.gap_heading = CircularMean::default();
+    }
+
+    /// The engine grows young again when what its model rests on changes: a usable model found
+    /// or lost, a slow settling taken up or given up, or its τ changed twofold (each step in
+    /// the fit window is then one taken otherwise). A nudge of τ is not a change.
+    fn watch_shape(&mut self, t: Micros, usable: bool, p: &Params) {
+        let tau = self.settling.tau_s(p);
+        let changed = match self.shape {
+            None => true,
+            Some((u, tau0)) => {
+                u != usable
+                    || (tau0 > 0.0) != (tau > 0.0)
+                    || (tau0 > 0.0 && !(0.5 * tau0..=2.0 * tau0).contains(&tau))
+            }
+        };
+        if changed {
+            // Young for half the fit window once there is a model (most of the steps then
+            // taken as they now are); without one, until there is.
+            let youth = if usable {
+                p.correction.fit_window / 2
+            } else {
+                Micros::MAX
+            };
+            let first = self.shape.is_none();
+            self.shape = Some((usable, tau));
+            self.calibration.changed(t, youth, first);
+        }
     }
 
     /// The GPS's return after a gap, for the calibration: at the first fresh sentence the
@@ -435,7 +467,8 @@ impl Holdover {
             let fixed2 = end.anchor.gps_sigma.powi(2) + now.gps_sigma.powi(2);
             let miss = e.correction - now.correction;
             self.last_return = Some((t_ret, miss));
-            self.calibration.gap(miss, fixed2, e.growth);
+            let span = (end.anchor.gps_time, t_ret);
+            self.calibration.gap_over(span, miss, fixed2, e.growth);
         }
     }
 

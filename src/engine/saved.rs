@@ -140,3 +140,21 @@ pub mod iso_micros {
         d.deserialize_any(V)
     }
 }
+
+/// An optional time in the state file, as [`iso_micros`] writes and reads one (with
+/// `skip_serializing_if = "Option::is_none"` and `default`, so that absent is `None`).
+pub mod iso_option {
+    use crate::time::Micros;
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(t: &Option<Micros>, s: S) -> Result<S::Ok, S::Error> {
+        match t {
+            Some(t) => super::iso_micros::serialize(t, s),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Micros>, D::Error> {
+        super::iso_micros::deserialize(d).map(Some)
+    }
+}

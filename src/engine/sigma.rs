@@ -14,6 +14,7 @@
 //!   estimate's error was seen to be each time GPS came back after a gap ([`GapCalibration`]).
 
 use super::Source;
+use crate::time::Micros;
 
 /// What a row's error holds beyond the correction's own: one gyro row's part.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -184,6 +185,9 @@ const PRIOR_GAPS: [f64; COLUMNS] = [0.1, 0.01, 0.01, 1.0, 1.0];
 const Z2_MAX: f64 = 9.0;
 /// No scale goes above this.
 const SCALE_MAX: f64 = 4.0;
+/// A grown engine's returns the calibration rests on before its scales replace the young
+/// ones.
+const GROWN_MIN: u64 = 5;
 
 /// The scales of the hold-over's growth terms ([`GROWTH_TERMS`]), learnt each time the GPS
 /// returns after a gap: the estimate just before the return is off the GPS correction just
@@ -198,6 +202,14 @@ const SCALE_MAX: f64 = 4.0;
 /// changes only when a gap is closed. Saved in the engine's state as its sums
 /// ([`GapSums`]), so that a restart does not begin again from the prior; the scales are
 /// solved from them afresh.
+///
+/// Only a grown engine's returns count once it has grown. While the model rests on steps from
+/// before its last change of shape (its first fit, a τ chosen or given up: see
+/// [`GapCalibration::young_until`]) its gaps miss by what the model has still to learn, and
+/// each growth term grows with the GPS's age as that does: the least squares would take a
+/// young model's error for drift and keep it for good. So a young engine's returns calibrate
+/// a young calibration, which the first return of the grown engine replaces by the prior; a
+/// grown calibration ignores the returns of a later youth (a gyro restart, a new τ).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(into = "GapSums", try_from = "GapSums")]
 pub struct GapCalibration {
@@ -206,25 +218,20 @@ pub struct GapCalibration {
     xy: [f64; COLUMNS],
     yy: f64,
     gaps: u64,
+    /// The sums hold only a grown engine's returns (or none).
+    grown: bool,
+    /// The engine is young before this time; [`Micros::MAX`] until it has seen a sentence.
+    young_until: Option<Micros>,
+    /// The young calibration's scales, still in use until the grown one rests on
+    /// [`GROWN_MIN`] returns.
+    young_scales: Option<[f64; COLUMNS]>,
     /// The scales solved from them (the growth terms', then the fixed part's).
     scales: [f64; COLUMNS],
 }
 
 impl Default for GapCalibration {
     fn default() -> Self {
-        let mut c = GapCalibration {
-            xx: [[0.0; COLUMNS]; COLUMNS],
-            xy: [0.0; COLUMNS],
-            yy: 0.0,
-            gaps: 0,
-            scales: PRIOR_SCALE2.map(f64::sqrt),
-        };
-        for (i, p) in PRIOR_SCALE2.iter().enumerate() {
-            c.xx[i][i] = PRIOR_GAPS[i];
-            c.xy[i] = PRIOR_GAPS[i] * p;
-            c.yy += PRIOR_GAPS[i] * p * p;
-        }
-        c
+        GapCalibration::from_prior(PRIOR_SCALE2)
     }
 }
 
@@ -236,6 +243,24 @@ pub struct GapSums {
     pub xx: [[f64; COLUMNS]; COLUMNS],
     pub xy: [f64; COLUMNS],
     pub yy: f64,
+    /// Whether they are a grown engine's (a file of an earlier version: taken as grown, as
+    /// they were used).
+    #[serde(default = "yes")]
+    pub grown: bool,
+    /// Until when the engine that saved them was young (absent: grown).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "super::saved::iso_option"
+    )]
+    pub young_until: Option<Micros>,
+    /// The young calibration's scales, while still in use.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub young_scales: Option<[f64; COLUMNS]>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl From<GapCalibration> for GapSums {
@@ -245,6 +270,11 @@ impl From<GapCalibration> for GapSums {
             xx: c.xx,
             xy: c.xy,
             yy: c.yy,
+            grown: c.grown,
+            // Young until a model is found, or not started: the restored engine's first sentence
+            // says so again.
+            young_until: c.young_until.filter(|&u| u != Micros::MAX),
+            young_scales: c.young_scales,
         }
     }
 }
@@ -255,7 +285,12 @@ impl TryFrom<GapSums> for GapCalibration {
     /// Refuses sums no run of gaps could have made: not finite, or a normal matrix whose
     /// diagonal is below the prior's.
     fn try_from(s: GapSums) -> Result<Self, String> {
-        let finite = s.xx.iter().flatten().chain(&s.xy).all(|v| v.is_finite()) && s.yy.is_finite();
+        let young = s.young_scales.iter().flatten();
+        let finite = s.xx.iter().flatten().chain(&s.xy).all(|v| v.is_finite())
+            && s.yy.is_finite()
+            && young
+                .clone()
+                .all(|k| k.is_finite() && (0.0..=SCALE_MAX).contains(k));
         if !finite || (0..COLUMNS).any(|i| s.xx[i][i] < PRIOR_GAPS[i]) || s.yy < 0.0 {
             return Err("the uncertainty's calibration sums are out of range".into());
         }
@@ -264,6 +299,9 @@ impl TryFrom<GapSums> for GapCalibration {
             xy: s.xy,
             yy: s.yy,
             gaps: s.gaps,
+            grown: s.grown,
+            young_until: s.young_until,
+            young_scales: s.young_scales,
             scales: [0.0; COLUMNS],
         };
         c.rescale();
@@ -272,6 +310,71 @@ impl TryFrom<GapSums> for GapCalibration {
 }
 
 impl GapCalibration {
+    /// No gap yet: the prior's [`PRIOR_GAPS`] pseudo-gaps at the scales² `prior`.
+    fn from_prior(prior: [f64; COLUMNS]) -> Self {
+        let mut c = GapCalibration {
+            xx: [[0.0; COLUMNS]; COLUMNS],
+            xy: [0.0; COLUMNS],
+            yy: 0.0,
+            gaps: 0,
+            grown: false,
+            young_until: Some(Micros::MAX),
+            young_scales: None,
+            scales: prior.map(f64::sqrt),
+        };
+        for (i, p) in prior.iter().enumerate() {
+            c.xx[i][i] = PRIOR_GAPS[i];
+            c.xy[i] = PRIOR_GAPS[i] * p;
+            c.yy += PRIOR_GAPS[i] * p * p;
+        }
+        c
+    }
+
+    /// What the model rests on changed at `t` (or the engine started, `first`): the engine is
+    /// young for `youth` from then ([`Micros::MAX`]: until further notice, as without a
+    /// model). A start with a model counts only for an engine that has not run before: a
+    /// restart keeps the age its state says.
+    pub fn changed(&mut self, t: Micros, youth: Micros, first: bool) {
+        if !first || youth == Micros::MAX || self.young_until == Some(Micros::MAX) {
+            self.young_until = Some(t.saturating_add(youth.max(0)));
+        }
+    }
+
+    /// Whether the engine is young at `t`.
+    pub fn young_at(&self, t: Micros) -> bool {
+        self.young_until.is_some_and(|u| t < u)
+    }
+
+    /// Whether the sums hold only a grown engine's returns.
+    pub fn grown(&self) -> bool {
+        self.grown
+    }
+
+    /// A gap from `start` to the GPS's return at `end`: [`GapCalibration::gap`], in the
+    /// calibration of the engine's age over it, young if it was young at either end (see the
+    /// type's note).
+    pub fn gap_over(
+        &mut self,
+        (start, end): (Micros, Micros),
+        d: f64,
+        fixed2: f64,
+        growth: [f64; GROWTH_TERMS],
+    ) {
+        if self.young_at(start) || self.young_at(end) {
+            if self.grown {
+                return;
+            }
+        } else if !self.grown {
+            *self = GapCalibration {
+                grown: true,
+                young_until: self.young_until,
+                young_scales: Some(self.scales),
+                ..GapCalibration::default()
+            };
+        }
+        self.gap(d, fixed2, growth);
+    }
+
     /// One gap closed: the estimate was off by `d` against the GPS just after; the fixed part
     /// of its variance `fixed2` and the growth terms' (unscaled) `growth`.
     pub fn gap(&mut self, d: f64, fixed2: f64, growth: [f64; GROWTH_TERMS]) {
@@ -299,7 +402,13 @@ impl GapCalibration {
 
     /// The scales from the sums as they stand (kept, as every hold-over row reads them).
     fn rescale(&mut self) {
-        self.scales = self.solve().map(|a| a.sqrt().min(SCALE_MAX));
+        if self.gaps >= GROWN_MIN {
+            self.young_scales = None;
+        }
+        self.scales = match self.young_scales {
+            Some(k) => k,
+            None => self.solve().map(|a| a.sqrt().min(SCALE_MAX)),
+        };
     }
 
     /// The non-negative least squares of the sums: of every subset of the terms, the solution
@@ -478,8 +587,56 @@ mod tests {
     }
 
     #[test]
+    fn a_young_engine_s_returns_give_way_to_a_grown_one_s() {
+        const H: Micros = 3_600_000_000;
+        // Half-hour gaps of linear drift (variance 0.01 unscaled), the fixed part 0.001.
+        let gap = |g: &mut GapCalibration, start: Micros, d: f64| {
+            g.gap_over((start, start + H / 2), d, 0.001, [0.01, 0.0, 0.0, 0.0]);
+        };
+        let mut g = GapCalibration::default();
+        // The first sentence, with no model yet: young until there is one.
+        g.changed(0, Micros::MAX, true);
+        assert!(g.young_at(100 * H));
+        // A young model's returns, each 2.5 times the predicted σ off: the young calibration
+        // takes them.
+        for i in 0..8 {
+            gap(&mut g, i * H, 2.5 * 0.011f64.sqrt());
+        }
+        assert!(
+            !g.grown() && g.gaps() == 8 && g.scales()[0] > 2.0,
+            "{:?}",
+            g.scales()
+        );
+        // The model found at 10 h: young half a fit window (3 h) longer. A gap begun at 12 h
+        // is young; so is one begun before and ended after the 13th hour.
+        g.changed(10 * H, 3 * H, false);
+        gap(&mut g, 12 * H, 0.0);
+        g.gap_over((12 * H, 14 * H), 0.0, 0.001, [0.04, 0.0, 0.0, 0.0]);
+        assert!(!g.grown() && g.gaps() == 10);
+        let young = g.scales();
+        // A restart's first sentence with a model is not a change; without one it is.
+        g.changed(13 * H, 3 * H, true);
+        assert!(!g.young_at(13 * H + 1));
+        // The grown engine's returns, a tenth of the σ predicted off: the young scales stay in
+        // use until GROWN_MIN of them, then theirs alone.
+        for i in 0..GROWN_MIN {
+            assert_eq!(g.scales(), young);
+            gap(&mut g, (14 + i as Micros) * H, 0.1 * 0.011f64.sqrt());
+            assert!(g.grown() && g.gaps() == i + 1);
+        }
+        let grown = g.scales();
+        assert!(grown[0] < 0.5, "{grown:?}");
+        // A later youth (the gyro restarted, the model lost): its returns are not the grown
+        // engine's, and do not move it.
+        g.changed(30 * H, Micros::MAX, false);
+        gap(&mut g, 31 * H, 10.0);
+        assert_eq!((g.scales(), g.gaps()), (grown, GROWN_MIN));
+    }
+
+    #[test]
     fn the_calibration_comes_back_from_the_state_file_as_it_was() {
         let mut g = GapCalibration::default();
+        g.changed(0, 0, true);
         for i in 0..40 {
             let age_h = [0.1, 0.5, 2.0, 5.0][i % 4];
             g.gap(
@@ -496,6 +653,31 @@ mod tests {
         let back: File = toml::from_str(&text).unwrap();
         assert_eq!(back.c, g, "{text}");
         assert_eq!(back.c.gaps(), 40);
+        // Young, and just grown with the young scales still in use: the same.
+        let mut y = GapCalibration::default();
+        y.changed(1_000_000, 3_600_000_000, false);
+        y.gap_over((0, 1), 0.3, 0.001, [0.01, 0.0, 0.0, 0.0]);
+        let young_text = toml::to_string(&File { c: y }).unwrap();
+        assert!(
+            young_text.contains("young_until = \"1970-01-01T01:00:01"),
+            "{young_text}"
+        );
+        assert_eq!(toml::from_str::<File>(&young_text).unwrap().c, y);
+        y.gap_over(
+            (3_700_000_000, 3_800_000_000),
+            0.01,
+            0.001,
+            [0.01, 0.0, 0.0, 0.0],
+        );
+        assert!(y.grown() && y.young_scales.is_some());
+        let grown_text = toml::to_string(&File { c: y }).unwrap();
+        assert_eq!(toml::from_str::<File>(&grown_text).unwrap().c, y);
+        // A file of an earlier version, without the flag: its sums were a grown engine's.
+        let old = text
+            .replace("grown = true\n", "")
+            .replace("grown = false\n", "");
+        assert!(!old.contains("grown"), "{old}");
+        assert!(toml::from_str::<File>(&old).unwrap().c.grown());
         // Sums no run of gaps makes are refused, with the reason.
         let bad = text.replacen("yy = ", "yy = -", 1);
         let e = toml::from_str::<File>(&bad).err().unwrap().to_string();
