@@ -216,7 +216,7 @@ impl Holdover {
 
     /// The clock stepped to `t` from `before`: the gap step restarts, and the GPS behind the
     /// anchor keeps its age, measured from the new clock, since that says how far the
-    /// correction may have drifted since.
+    /// correction may have drifted since; so does the engine's youth.
     pub(super) fn clock_stepped(&mut self, t: Micros, before: Micros) {
         self.gap_start = None;
         if let Some(a) = self.anchor.as_mut() {
@@ -226,6 +226,9 @@ impl Holdover {
                 before.saturating_sub(a.gps_time).max(0)
             };
             a.gps_time = t.saturating_sub(age);
+        }
+        if before != i64::MIN {
+            self.calibration.clock_stepped(t.saturating_sub(before));
         }
     }
 

@@ -340,6 +340,13 @@ impl GapCalibration {
         }
     }
 
+    /// The clock stepped by `d`: the youth keeps what is left of it, on the new clock.
+    pub fn clock_stepped(&mut self, d: Micros) {
+        if let Some(u) = self.young_until.as_mut().filter(|u| **u != Micros::MAX) {
+            *u = u.saturating_add(d);
+        }
+    }
+
     /// Whether the engine is young at `t`.
     pub fn young_at(&self, t: Micros) -> bool {
         self.young_until.is_some_and(|u| t < u)
@@ -617,6 +624,10 @@ mod tests {
         // A restart's first sentence with a model is not a change; without one it is.
         g.changed(13 * H, 3 * H, true);
         assert!(!g.young_at(13 * H + 1));
+        // The clock stepped back a day at 12.5 h: half an hour of youth left, on the new clock.
+        let mut stepped = g;
+        stepped.clock_stepped(-24 * H);
+        assert!(stepped.young_at(-12 * H + H / 2 - 1) && !stepped.young_at(-11 * H));
         // The grown engine's returns, a tenth of the σ predicted off: the young scales stay in
         // use until GROWN_MIN of them, then theirs alone.
         for i in 0..GROWN_MIN {
