@@ -11,6 +11,7 @@ pub mod fit;
 pub mod fleet;
 #[cfg(test)]
 mod fleet_tests;
+mod gap_calibration;
 mod gate;
 pub mod gyro_track;
 mod holdover;

@@ -1,6 +1,6 @@
 //! Small normal equations `A x = b`, a handful of unknowns, solved on the stack by Gauss–Jordan
 //! elimination with partial pivoting, over a chosen subset of the unknowns. Shared by the σ
-//! calibration's non-negative least squares (`sigma.rs`) and the settling's scores
+//! calibration's non-negative least squares (`gap_calibration.rs`) and the settling's scores
 //! (`settling.rs`). Written here: the systems are three to five unknowns, solved at most once a
 //! step, and a linear-algebra crate would bring a dependency tree for thirty lines.
 
