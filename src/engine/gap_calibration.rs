@@ -42,19 +42,20 @@ const GROWN_MIN: u64 = 5;
 /// scatter that their σ holds (on the simulator `d` at a minute's gap is a third of `√F`); it
 /// only keeps the fixed part out of the growth terms. Each gap is one equation
 /// `d² = a₀·F + Σ aᵢ·Gᵢ`, divided by its predicted variance so that every gap counts alike,
-/// with `d²` clamped at [`Z2_MAX`] times it; the `aᵢ` are their non-negative least squares
-/// with a prior of [`PRIOR_GAPS`] gaps at [`PRIOR_SCALE2`]. Deterministic: it
+/// with `d²` clamped at `Z2_MAX` times it; the `aᵢ` are their non-negative least squares
+/// with a prior of `PRIOR_GAPS` gaps at `PRIOR_SCALE2`. Deterministic: it
 /// changes only when a gap is closed. Saved in the engine's state as its sums
 /// ([`GapSums`]), so that a restart does not begin again from the prior; the scales are
 /// solved from them afresh.
 ///
 /// Only a grown engine's returns count once it has grown. While the model rests on steps from
-/// before its last change of shape (its first fit, a τ chosen or given up: see
-/// [`GapCalibration::young_until`]) its gaps miss by what the model has still to learn, and
-/// each growth term grows with the GPS's age as that does: the least squares would take a
-/// young model's error for drift and keep it for good. So a young engine's returns calibrate
-/// a young calibration, which the first return of the grown engine replaces by the prior; a
-/// grown calibration ignores the returns of a later youth (a gyro restart, a new τ).
+/// before its last change of shape (its first fit, a τ chosen or given up: `young_until`), its
+/// gaps miss by what the model has still to learn, and each growth term grows with the GPS's
+/// age as that does: the least squares would take a young model's error for drift and keep it
+/// for good. So a young engine's returns calibrate a young calibration. The first return of the
+/// grown engine starts a grown one from the prior, whose scales replace the young ones once it
+/// rests on five returns (`GROWN_MIN`). A grown calibration ignores the returns of a later
+/// youth (a gyro restart, a new τ).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(into = "GapSums", try_from = "GapSums")]
 pub struct GapCalibration {
