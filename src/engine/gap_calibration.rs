@@ -76,8 +76,25 @@ pub struct GapCalibration {
 }
 
 impl Default for GapCalibration {
+    /// No gap yet: the prior's `PRIOR_GAPS` pseudo-gaps at `PRIOR_SCALE2`, young until the
+    /// first sentence.
     fn default() -> Self {
-        GapCalibration::from_prior(PRIOR_SCALE2)
+        let mut c = GapCalibration {
+            xx: [[0.0; COLUMNS]; COLUMNS],
+            xy: [0.0; COLUMNS],
+            yy: 0.0,
+            gaps: 0,
+            grown: false,
+            young_until: Some(Micros::MAX),
+            young_scales: None,
+            scales: PRIOR_SCALE2.map(f64::sqrt),
+        };
+        for (i, p) in PRIOR_SCALE2.iter().enumerate() {
+            c.xx[i][i] = PRIOR_GAPS[i];
+            c.xy[i] = PRIOR_GAPS[i] * p;
+            c.yy += PRIOR_GAPS[i] * p * p;
+        }
+        c
     }
 }
 
@@ -131,12 +148,12 @@ impl TryFrom<GapSums> for GapCalibration {
     /// Refuses sums no run of gaps could have made: not finite, or a normal matrix whose
     /// diagonal is below the prior's.
     fn try_from(s: GapSums) -> Result<Self, String> {
-        let young = s.young_scales.iter().flatten();
         let finite = s.xx.iter().flatten().chain(&s.xy).all(|v| v.is_finite())
             && s.yy.is_finite()
-            && young
-                .clone()
-                .all(|k| k.is_finite() && (0.0..=SCALE_MAX).contains(k));
+            && s.young_scales
+                .iter()
+                .flatten()
+                .all(|k| (0.0..=SCALE_MAX).contains(k));
         if !finite || (0..COLUMNS).any(|i| s.xx[i][i] < PRIOR_GAPS[i]) || s.yy < 0.0 {
             return Err("the uncertainty's calibration sums are out of range".into());
         }
@@ -156,26 +173,6 @@ impl TryFrom<GapSums> for GapCalibration {
 }
 
 impl GapCalibration {
-    /// No gap yet: the prior's [`PRIOR_GAPS`] pseudo-gaps at the scales² `prior`.
-    fn from_prior(prior: [f64; COLUMNS]) -> Self {
-        let mut c = GapCalibration {
-            xx: [[0.0; COLUMNS]; COLUMNS],
-            xy: [0.0; COLUMNS],
-            yy: 0.0,
-            gaps: 0,
-            grown: false,
-            young_until: Some(Micros::MAX),
-            young_scales: None,
-            scales: prior.map(f64::sqrt),
-        };
-        for (i, p) in prior.iter().enumerate() {
-            c.xx[i][i] = PRIOR_GAPS[i];
-            c.xy[i] = PRIOR_GAPS[i] * p;
-            c.yy += PRIOR_GAPS[i] * p * p;
-        }
-        c
-    }
-
     /// What the model rests on changed at `t` (or the engine started, `first`): the engine is
     /// young for `youth` from then ([`Micros::MAX`]: until further notice, as without a
     /// model). A start with a model counts only for an engine that has not run before: a
