@@ -111,6 +111,63 @@ fn a_gyro_settling_in_10_min_is_followed_inside_the_gaps_within_0_15() {
     );
 }
 
+/// Figure 4 is one day of one seed, and a day holds a handful of long gaps, each a draw of its
+/// own: over the simulator's seeds 1–8 the RMS in the gaps runs 0.09–0.18° and the estimator's
+/// rows within 1σ 70–90 % (docs/method.md). Pooled over the eight, the gaps are within issue
+/// 28's 0.15° (0.137°; 0.173° when seed 7's warm-up took a turn for a change of the curve).
+/// The coverage is printed, not held: pooled, the estimator's rows are 80 % within 1σ, wider
+/// than the target (issue 28 is open for it).
+#[test]
+#[ignore = "slow tier (eight 24-h boxes): cargo test --release --test settling -- --ignored"]
+fn figure_4_pooled_over_eight_seeds_is_within_0_15_in_the_gaps() {
+    let (mut n, mut sq) = (0u64, 0.0);
+    let mut cov = [(0u64, 0u64); 3];
+    let sources = [Source::Gps, Source::Estimator, Source::Model];
+    eprintln!("| seed | in gaps | τ | GPS within 1σ | estimator | model |");
+    for seed in 1..=8 {
+        let (s, _, tau) = run(box_plan(600.0, 24.0, 24.0, seed), Settling::Auto, true);
+        let gap = &s.corrected_gap;
+        n += gap.n;
+        sq += gap.n as f64 * gap.rms_deg * gap.rms_deg;
+        let mut line = format!("| {seed} | {:.3}° | {tau:.0} s |", gap.rms_deg);
+        for (c, src) in cov.iter_mut().zip(sources) {
+            let k = s.coverage(src);
+            (c.0, c.1) = (c.0 + k.n, c.1 + k.within_1);
+            line += &format!(" {} |", gyrofix::engine::sigma::percent(k.share_1()));
+        }
+        eprintln!("{line}");
+    }
+    let rms = (sq / n as f64).sqrt();
+    let pooled: Vec<String> = cov
+        .iter()
+        .map(|&(n, w)| format!("{:.1} %", 100.0 * w as f64 / n as f64))
+        .collect();
+    eprintln!("| pooled | {rms:.3}° | | {} |", pooled.join(" | "));
+    assert!(rms <= 0.15, "pooled in gaps {rms:.3}°");
+}
+
+/// A turn's transient is not a change of the gyro's curve, even before the settling is clear
+/// enough to be learnt. Figure 4's gyro on the simulator's seed 7: for 21 h of the cold warm-up
+/// the turns did not yet halve τ = 0's score, and five one-minute steps after a turn lay more
+/// than `change_threshold` (0.75°) off the model taken at once. They were taken for a change of
+/// the curve (the paper's power failure), which voided the model for the rest of the warm-up and
+/// 4.7 h into the survey, whose first gap then held the last GPS value through two turns and was
+/// off by 1.2° (0.35° RMS in the survey's gaps, against 0.18° now). The slow candidate the
+/// scores favour explains the transient (`Settling::step`), so the model is kept; the paper's
+/// power failure is still found (`tests/engine.rs`).
+#[test]
+#[ignore = "slow tier (24-h box): cargo test --release --test settling -- --ignored"]
+fn a_turn_s_transient_before_the_settling_is_learnt_is_not_a_curve_change() {
+    let plan = box_plan(600.0, 1.0, 24.0, 7);
+    let dir = Scratch::new("settling-transient");
+    let cfg = demo::demo_config(&dir, demo::Pace::Simulated);
+    let (engine, _) = demo::warm_up(&cfg, &plan, &mut demo::progress::Progress::hidden()).unwrap();
+    let rejected = engine.stats().rejected;
+    assert!(!rejected.contains_key("curve change"), "{rejected:?}");
+    assert!(engine.usable_model().is_some());
+    assert!(engine.settle_s() > 300.0, "τ {}", engine.settle_s());
+}
+
 /// A gyro that settles at once (the simulator's default): `auto` learns nothing slower, and the
 /// gaps are as good as with `settling = "off"`, on a few hours of the box after a short warm-up.
 #[test]

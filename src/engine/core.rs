@@ -481,8 +481,9 @@ impl Engine {
             model,
             &self.params,
         );
-        if let Some(obs) = settled {
-            self.curve.good_step(obs, c, &mut self.tally);
+        if let Some(obs) = settled.fit {
+            self.curve
+                .good_step(obs, settled.if_favoured, c, &mut self.tally);
         }
         let anchor = self.holdover.raw_anchor();
         self.steps

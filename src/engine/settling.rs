@@ -134,6 +134,34 @@ fn relax_step(w0: Option<[f64; 2]>, target: [f64; 2], len: f64, tau: f64) -> ([f
     }
 }
 
+/// The observed correction of `o` as the gyro would have shown it settled, its error's curve
+/// term having been at the relaxed weights `mean` over the step instead of at `o`'s heading.
+fn settled_at(o: &StepObs, m: &ErrorModel, mean: [f64; 2]) -> f64 {
+    let i = form_index(m.form);
+    o.correction + (m.theta_m - m.theta_i) * (weights(o.heading)[i] - mean[i])
+}
+
+/// A closed step, for the model's fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Stepped {
+    /// The good step's observation for the fit: as observed, or, while a slower τ is in use
+    /// and the model is known, as the gyro would have shown it settled.
+    pub fit: Option<StepObs>,
+    /// While τ = 0 is in use: the observed correction as the slow candidate the scores favour
+    /// would have shown it settled. A turn's transient, before τ is clear enough to be chosen,
+    /// is then not taken for a change of the gyro's curve (`steps.rs`).
+    pub if_favoured: Option<f64>,
+}
+
+impl Stepped {
+    fn as_observed(fit: Option<StepObs>) -> Self {
+        Stepped {
+            fit,
+            if_favoured: None,
+        }
+    }
+}
+
 /// Lags, in good steps, over which the candidates' predicted changes are scored.
 const LAGS: [usize; 3] = [5, 15, 30];
 
@@ -270,8 +298,7 @@ impl Settling {
 
     /// A step has closed at `end`: each candidate (and the τ in use) relaxes over it towards
     /// the weights of the step's mean gyro heading; a good step is held for scoring, and τ is
-    /// chosen again with `auto`. Returns the observation for the model's fit: as observed, or,
-    /// while a slower τ is in use and `model` is known, as the gyro would have shown it settled.
+    /// chosen again with `auto`. Returns the observation for the model's fit ([`Stepped`]).
     pub(super) fn step(
         &mut self,
         end: Micros,
@@ -279,7 +306,7 @@ impl Settling {
         obs: Option<StepObs>,
         model: Option<ErrorModel>,
         p: &Params,
-    ) -> Option<StepObs> {
+    ) -> Stepped {
         let c = &p.correction;
         let len = (c.step as f64 * 1e-6).max(1e-3);
         let contiguous = self
@@ -291,7 +318,7 @@ impl Settling {
             self.in_use = None;
         }
         let Some(h) = gyro_heading else {
-            return obs;
+            return Stepped::as_observed(obs);
         };
         let target = weights(h);
         let tau_in_use = self.tau_s(p);
@@ -300,14 +327,13 @@ impl Settling {
             let (mean, end_w) = relax_step(self.in_use, target, len, tau_in_use);
             self.in_use = Some(end_w);
             if let (Some(o), Some(m)) = (settled.as_mut(), model) {
-                let i = form_index(m.form);
-                o.correction += (m.theta_m - m.theta_i) * (weights(o.heading)[i] - mean[i]);
+                o.correction = settled_at(o, &m, mean);
             }
         } else {
             self.in_use = None;
         }
         if c.settling != Mode::Auto {
-            return settled;
+            return Stepped::as_observed(settled);
         }
         let mut w = [[0.0; 2]; N];
         for (k, (state, &tau)) in self.bank.iter_mut().zip(&CANDIDATES_S).enumerate() {
@@ -344,7 +370,25 @@ impl Settling {
             }
             self.learnt_s = self.choose();
         }
-        settled
+        // While τ = 0 is in use, the slow candidate the scores favour so far (not yet clearly
+        // enough to be chosen) may still explain a turn's transient.
+        let favoured = (0..N).fold(0, |b, i| {
+            if self.scores[i] < self.scores[b] {
+                i
+            } else {
+                b
+            }
+        });
+        let if_favoured = match (settled, model) {
+            (Some(o), Some(m)) if tau_in_use == 0.0 && favoured > 0 => {
+                Some(settled_at(&o, &m, w[favoured]))
+            }
+            _ => None,
+        };
+        Stepped {
+            fit: settled,
+            if_favoured,
+        }
     }
 
     /// The τ to use from the scores, given the one in use: the best candidate, refined in log τ
@@ -470,6 +514,45 @@ mod tests {
                 s.scores
             );
         }
+    }
+
+    #[test]
+    fn a_turn_s_transient_is_explained_by_the_favoured_settling_before_it_is_chosen() {
+        // A box of a gyro settling in 10 min, its τ then set back to 0 as if not yet chosen;
+        // an hour at 180°, then the first minute at 000°.
+        let p = params(Mode::Auto);
+        let mut s = learn(600.0, 50, 12);
+        let step = |s: &mut Settling, k: i64, h: f64, correction: f64| {
+            s.learnt_s = 0.0;
+            let end = (12 * 60 + k + 1) * 60 * MICROS_PER_SEC;
+            let obs = StepObs {
+                t: end - 30 * MICROS_PER_SEC,
+                heading: h,
+                correction,
+            };
+            s.step(end, Some(h), Some(obs), Some(DAY_334), &p)
+        };
+        for k in 0..60 {
+            step(&mut s, k, 180.0, DAY_334.value(180.0));
+        }
+        // The gyro's error over that minute, still near 180°'s: 1.69° off the model at 000°.
+        let (at_0, at_180) = (DAY_334.value(0.0), DAY_334.value(180.0));
+        let seen = at_0 + (at_180 - at_0) * 10.0 * (1.0 - (-0.1f64).exp());
+        let out = step(&mut s, 60, 0.0, seen);
+        assert!((out.fit.unwrap().correction - at_0).abs() > 1.6);
+        let settled = out.if_favoured.expect("a slow candidate favoured");
+        assert!((settled - at_0).abs() < 0.1, "{settled} {at_0}");
+        // With that τ in use the fit's step is settled instead, and nothing more is offered.
+        let mut chosen = learn(600.0, 50, 12);
+        let end = (12 * 60 + 1) * 60 * MICROS_PER_SEC;
+        let obs = StepObs {
+            t: end - 30 * MICROS_PER_SEC,
+            heading: 0.0,
+            correction: seen,
+        };
+        assert!(chosen.learnt_s() > 0.0);
+        let out = chosen.step(end, Some(0.0), Some(obs), Some(DAY_334), &p);
+        assert_eq!(out.if_favoured, None);
     }
 
     #[test]

@@ -231,12 +231,26 @@ impl Curve {
         }
     }
 
-    /// Takes a good step into the fit window and refits.
-    pub(super) fn good_step(&mut self, obs: StepObs, c: &Correction, tally: &mut Tally) {
+    /// Takes a good step into the fit window and refits. `if_settling`: its correction as a
+    /// slow settling not yet chosen would have shown it (`Settling::step`).
+    pub(super) fn good_step(
+        &mut self,
+        obs: StepObs,
+        if_settling: Option<f64>,
+        c: &Correction,
+        tally: &mut Tally,
+    ) {
         // A run of steps far from the model is a change of the gyro's curve (the paper's power
-        // failure, day 334 → 335): fit from the run alone from then on.
+        // failure, day 334 → 335): fit from the run alone from then on. A step the settling
+        // explains is not far from it.
         if let Some(m) = self.usable() {
-            if (obs.correction - m.value(obs.heading)).abs() > c.change_threshold {
+            let model = m.value(obs.heading);
+            let off = if_settling
+                .into_iter()
+                .chain([obs.correction])
+                .map(|y| (y - model).abs())
+                .fold(f64::INFINITY, f64::min);
+            if off > c.change_threshold {
                 self.change_run.push(obs);
             } else {
                 self.change_run.clear();
