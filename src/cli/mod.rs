@@ -1,7 +1,7 @@
 //! The command line: one module per subcommand, each with its clap arguments and a `run`.
 //! `main.rs` only dispatches.
 //!
-//! Stdout of the offline commands goes through [`print`]: a reader that has gone away (EPIPE,
+//! Stdout of the offline commands goes through [`print()`]: a reader that has gone away (EPIPE,
 //! `| head`) ends the output quietly, any other failure (ENOSPC) is an error. SIGPIPE stays
 //! ignored, as Rust sets it, for every command: `gyrofix run` must outlive a closed stdout
 //! output, and `gyrofix status` writes its request to a socket whose peer may close, which must
@@ -144,7 +144,7 @@ pub fn print(bytes: &[u8]) -> Result<(), String> {
 
 /// True for the error a write gets when the reading end of its pipe or socket is closed.
 /// Stdout for a command whose product streams out as it is made (replay's CSV): it remembers
-/// how a write failed, so the command can end as [`print`] does (quietly for a closed pipe, the
+/// how a write failed, so the command can end as [`print()`] does (quietly for a closed pipe, the
 /// same one-line error otherwise), however deep in it the write failed.
 pub struct PipeOut<W> {
     inner: W,
@@ -160,7 +160,7 @@ impl<W: Write> PipeOut<W> {
     }
 
     /// After the command failed: `Some(Ok)` when the reader closed its end (`| head`, not the
-    /// command's failure), `Some(Err)` with [`print`]'s message for another write error, `None`
+    /// command's failure), `Some(Err)` with [`print()`]'s message for another write error, `None`
     /// when no write failed (the failure was something else).
     pub fn outcome(&self) -> Option<Result<(), String>> {
         self.failed.as_ref().map(|e| {

@@ -20,7 +20,7 @@ use std::path::PathBuf;
 /// source: no unit, where the correction came from: gps (the GPS pairs of the last
 /// gps_window), estimator (in a GPS gap: the last GPS value blended toward the model), model
 /// (the model alone), none (no correction yet: correction 0), backup (no gyro healthy, with
-/// [policy] backup = "attitude", the default: the row is an attitude record's, its heading in
+/// `[policy] backup = "attitude"`, the default: the row is an attitude record's, its heading in
 /// corrected_heading aligned to the primary receiver, gyro_heading and gyro empty).
 ///
 /// uncertainty: degrees, 1σ of the corrected heading (timing included), learnt from the data;
@@ -29,7 +29,7 @@ use std::path::PathBuf;
 /// speed_error: degrees, the gyro speed error of paper eq. 1, 0.0635·S·cos C·sec L (S knots,
 /// C course, L latitude, from the logged GGA/RMC/VTG; empty without them). Positive on
 /// northerly courses, negative on southerly ones: −0.505 at 9 kn on 215° at 22°S. It is added
-/// to correction, as it stands, only with `apply_speed_error = true` in [correction] (for a
+/// to correction, as it stands, only with `apply_speed_error = true` in `[correction]` (for a
 /// gyro whose own speed compensation is off); otherwise it is only reported and correction
 /// does not contain it.
 ///
@@ -37,14 +37,14 @@ use std::path::PathBuf;
 /// (--gyro FILE), otherwise NAME of --gyro NAME=FILE.
 ///
 /// lead: degrees, what the heading was carried forward by, so that it is the ship's at the
-/// sentence's time and not the gyro's late view of it (`lead` in [correction]; 0.000 when none
+/// sentence's time and not the gyro's late view of it (`lead` in `[correction]`; 0.000 when none
 /// is applied).
 ///
 /// Several gyros and receivers: --gyro NAME=FILE and --attitude NAME=FILE, repeatable, the
 /// units in the order their names first come (the first the primary). The rows are those of the
 /// gyro the output follows, as the daemon sends them: the first gyro with an accepted sentence
-/// within [policy] stale_after, a preferred one again once it has been so for [policy] hold.
-/// With a --config of several [[gyro]] or [[attitude]], the names are its entries', given in
+/// within `[policy] stale_after`, a preferred one again once it has been so for `[policy] hold`.
+/// With a --config of several `[[gyro]]` or `[[attitude]]`, the names are its entries', given in
 /// its order.
 ///
 /// The last line on stderr is `summary:` with key=value counts and figures: mean_pair_a_ghdg

@@ -35,7 +35,7 @@ struct Sample {
     slope: f64,
 }
 
-/// The samples live in a [`Fifo`], a contiguous slice, not a `VecDeque`: every lookup walks or
+/// The samples live in a `Fifo`, a contiguous slice, not a `VecDeque`: every lookup walks or
 /// searches them, and a deque's indexing works out the wrap on each access (the lag estimator
 /// reads a hundred instants per attitude record).
 #[derive(Clone, Debug)]

@@ -8,7 +8,7 @@
 //! Its σ: the GPS correction's, plus growth terms (drift with the GPS's age, the model's error
 //! as the data's weight falls), each scaled by what the estimate was seen to be off by each time
 //! the GPS came back ([`GapCalibration`]: the estimate just before the return against the GPS
-//! correction [`RETURN_CHECK`] after it).
+//! correction `RETURN_CHECK` after it).
 //!
 //! A gyro seen to settle slowly after turns (`settling.rs`) is followed instead by the relaxed
 //! model m: `correction = anchor + m(t) − m(t_anchor)`, so that a turn inside a gap moves the
@@ -516,7 +516,7 @@ impl super::Engine {
     }
 
     /// The last return of the GPS after a gap that calibrated them: the time the GPS came back,
-    /// and how far the hold-over estimate was then off the GPS correction [`RETURN_CHECK`]
+    /// and how far the hold-over estimate was then off the GPS correction `RETURN_CHECK`
     /// later, degrees (estimate − GPS).
     pub fn last_return(&self) -> Option<(Micros, f64)> {
         self.holdover.last_return()

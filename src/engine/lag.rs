@@ -109,7 +109,7 @@ impl LagEstimator {
         self.prev_t = None;
     }
 
-    /// Whether a record at `t` would be used: not one less than [`MIN_BASELINE`] after the
+    /// Whether a record at `t` would be used: not one less than `MIN_BASELINE` after the
     /// last one used (a caller may then spare itself screening it).
     pub fn wants(&self, t: Micros) -> bool {
         self.prev_t

@@ -18,8 +18,8 @@
 //!
 //! With `auto` the lead is applied only while it is worth it: the gyro's lag behind real time
 //! (its lag behind the attitude plus the attitude's latency) at least [`LEAD_MIN_S`], and the
-//! predictor's out-of-sample error clearly below no lead at all (hysteresis [`GAIN_ON`],
-//! [`GAIN_OFF`]), so a gyro that is on time gets nothing. The weights are kept through GPS gaps
+//! predictor's out-of-sample error clearly below no lead at all (hysteresis `GAIN_ON`,
+//! `GAIN_OFF`), so a gyro that is on time gets nothing. The weights are kept through GPS gaps
 //! (the gyro's response does not change with the GPS) and are not saved: they are learnt again
 //! within minutes of GPS.
 //!

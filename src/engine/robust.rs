@@ -43,7 +43,7 @@ pub fn robust_mean(values: &mut [f64], floor: f64) -> Option<(f64, usize, f64)> 
 /// A fixed-size ring of the most recent values, kept sorted alongside, for the outlier median:
 /// one insertion and one removal per record instead of a selection over the whole window.
 ///
-/// Both hold [`order_key`]s, not the values: the key's integer order is `f64::total_cmp`'s, and
+/// Both hold `order_key`s, not the values: the key's integer order is `f64::total_cmp`'s, and
 /// the ring's binary search and shifts then compare integers, rather than redo `total_cmp`'s
 /// bit twiddling on every comparison of every attitude record.
 #[derive(Clone, Debug)]

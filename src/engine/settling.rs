@@ -32,7 +32,7 @@
 //! slower τ is in use, each good step goes to the model's fit as the gyro would have shown it
 //! settled (`observed + model(h) − m`), so that the turns' transients do not bend the curve
 //! nor look like a change of it; before one is chosen, the change check also takes the step as
-//! the slow candidate the scores favour would have shown it ([`Stepped::if_favoured`]). Pure and
+//! the slow candidate the scores favour would have shown it (`Stepped::if_favoured`). Pure and
 //! deterministic: driven by the step and sentence times.
 
 use super::fit::StepObs;

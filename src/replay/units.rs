@@ -192,7 +192,7 @@ pub fn fleet_params_for(
 }
 
 /// The fleet a replay of these units runs, as the daemon of `cfg` ran it: the configuration's
-/// own units and rules ([`Config::fleet_params`]: each entry's keys, `stale_after`, `hold`,
+/// own units and rules ([`crate::config::Config::fleet_params`]: each entry's keys, `stale_after`, `hold`,
 /// `backup`), the logs' names matched to its entries. A configuration with one gyro (one
 /// receiver) lends it to every name given; with several, each name must be one of them, given
 /// in their priority order, or the replay would not be the daemon's.
