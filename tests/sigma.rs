@@ -25,11 +25,29 @@ const TARGET: (f64, f64) = (0.60, 0.76);
 /// `warmup_hours` of the scenario's warm-up then `hours` of survey through one engine of the
 /// demo's configuration, every row scored with its σ.
 fn run(scenario: Scenario, kind: AttitudeKind, hours: f64, warmup_hours: f64, lag: f64) -> Score {
+    run_seed(
+        scenario,
+        kind,
+        (hours, warmup_hours),
+        lag,
+        Plan::default().seed,
+    )
+}
+
+/// [`run`] on the simulator's `seed`.
+fn run_seed(
+    scenario: Scenario,
+    kind: AttitudeKind,
+    (hours, warmup_hours): (f64, f64),
+    lag: f64,
+    seed: u64,
+) -> Score {
     let plan = Plan {
         scenario,
         hours,
         warmup_hours,
         gyro_lag_s: lag,
+        seed,
         ..Plan::default()
     };
     let dir = Scratch::new(&format!("sigma-{scenario}-{}", kind.name()));
@@ -139,6 +157,49 @@ fn every_scenario_and_format_is_within_its_sigma_two_times_in_three() {
     print(label, &s);
     all.extend(misses(label, &s));
     assert!(all.is_empty(), "{all:#?}");
+}
+
+/// One seed's day is a handful of long gaps, each a draw of its own: on the box the estimator's
+/// rows are 44–84 % within 1σ from one seed to the next, the model's 22–83 %. Pooled over seeds
+/// 1–8 the GPS and estimator rows are within the target, which this holds; the model's rows are
+/// printed, not held: pooled they are too narrow (docs/method.md, issue 28 open for them).
+#[test]
+#[ignore = "slow tier: cargo test --release --test sigma -- --ignored --nocapture"]
+fn the_box_pooled_over_eight_seeds_is_within_its_sigma_two_times_in_three() {
+    let mut pooled = [(0u64, 0u64); COVERAGE_SOURCES.len()];
+    for seed in 1..=8 {
+        let s = run_seed(
+            Scenario::Box,
+            AttitudeKind::Ashtech,
+            (24.0, 24.0),
+            0.0,
+            seed,
+        );
+        print(&format!("box seed {seed} | ashtech"), &s);
+        for (p, &src) in pooled.iter_mut().zip(&COVERAGE_SOURCES) {
+            let c = s.coverage(src);
+            (p.0, p.1) = (p.0 + c.n, p.1 + c.within_1);
+        }
+    }
+    let share = |src: Source| {
+        let (n, w) = pooled[COVERAGE_SOURCES.iter().position(|&s| s == src).unwrap()];
+        eprintln!(
+            "| box pooled | {} | {n} | {:.1} % |",
+            src.as_str(),
+            100.0 * w as f64 / n as f64
+        );
+        w as f64 / n as f64
+    };
+    let (gps, est, _model) = (
+        share(Source::Gps),
+        share(Source::Estimator),
+        share(Source::Model),
+    );
+    let (lo, hi) = TARGET;
+    assert!(
+        (lo..=hi).contains(&gps) && (lo..=hi).contains(&est),
+        "{gps:.3} {est:.3}"
+    );
 }
 
 /// The real logs of NBP1406 (10 minutes of Seapath at 1 Hz against a 5 Hz gyro): every third
