@@ -374,13 +374,7 @@ impl Settling {
         }
         // While τ = 0 is in use, the slow candidate the scores favour so far (not yet clearly
         // enough to be chosen) may still explain a turn's transient.
-        let favoured = (0..N).fold(0, |b, i| {
-            if self.scores[i] < self.scores[b] {
-                i
-            } else {
-                b
-            }
-        });
+        let favoured = self.best();
         let if_favoured = match (settled, model) {
             (Some(o), Some(m)) if tau_in_use == 0.0 && favoured > 0 => {
                 Some(settled_at(&o, &m, w[favoured]))
@@ -393,6 +387,13 @@ impl Settling {
         }
     }
 
+    /// The candidate whose score is least at the last choice (the first of equals: τ = 0 before
+    /// any).
+    fn best(&self) -> usize {
+        let s = &self.scores;
+        (0..N).fold(0, |b, i| if s[i] < s[b] { i } else { b })
+    }
+
     /// The τ to use from the scores, given the one in use: the best candidate, refined in log τ
     /// by a parabola through its neighbours, when it is the in-use τ's nearest candidate, or one
     /// of that candidate's neighbours scoring [`NUDGE`] of it (the estimate sharpening as turns
@@ -402,7 +403,7 @@ impl Settling {
     /// window without turns with GPS present says little either way.
     fn choose(&self) -> f64 {
         let s = &self.scores;
-        let best = (0..N).fold(0, |b, i| if s[i] < s[b] { i } else { b });
+        let best = self.best();
         let current = if self.learnt_s > 0.0 {
             self.nearest(self.learnt_s)
         } else {
