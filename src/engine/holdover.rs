@@ -219,16 +219,14 @@ impl Holdover {
     /// correction may have drifted since; so does the engine's youth.
     pub(super) fn clock_stepped(&mut self, t: Micros, before: Micros) {
         self.gap_start = None;
+        // `i64::MIN`: no sentence before, so no age to keep.
+        let before = (before != i64::MIN).then_some(before);
         if let Some(a) = self.anchor.as_mut() {
-            let age = if before == i64::MIN {
-                0
-            } else {
-                before.saturating_sub(a.gps_time).max(0)
-            };
+            let age = before.map_or(0, |b| b.saturating_sub(a.gps_time).max(0));
             a.gps_time = t.saturating_sub(age);
         }
-        if before != i64::MIN {
-            self.calibration.clock_stepped(t.saturating_sub(before));
+        if let Some(b) = before {
+            self.calibration.clock_stepped(t.saturating_sub(b));
         }
     }
 

@@ -245,11 +245,8 @@ impl Curve {
         // explains is not far from it.
         if let Some(m) = self.usable() {
             let model = m.value(obs.heading);
-            let off = if_settling
-                .into_iter()
-                .chain([obs.correction])
-                .map(|y| (y - model).abs())
-                .fold(f64::INFINITY, f64::min);
+            let off = (obs.correction - model).abs();
+            let off = if_settling.map_or(off, |y| off.min((y - model).abs()));
             if off > c.change_threshold {
                 self.change_run.push(obs);
             } else {
