@@ -12,6 +12,7 @@ mod common;
 use common::Scratch;
 use gyrofix::config::Settling;
 use gyrofix::demo::{self, Plan};
+use gyrofix::engine::sigma::{percent, Coverage};
 use gyrofix::engine::{Engine, Source};
 use gyrofix::sim::score::{Score, Scorer};
 use gyrofix::sim::{Scenario, Simulator};
@@ -121,8 +122,8 @@ fn a_gyro_settling_in_10_min_is_followed_inside_the_gaps_within_0_15() {
 #[ignore = "slow tier (eight 24-h boxes): cargo test --release --test settling -- --ignored"]
 fn figure_4_pooled_over_eight_seeds_is_within_0_15_in_the_gaps() {
     let (mut n, mut sq) = (0u64, 0.0);
-    let mut cov = [(0u64, 0u64); 3];
     let sources = [Source::Gps, Source::Estimator, Source::Model];
+    let mut cov = [Coverage::default(); 3];
     eprintln!("| seed | in gaps | τ | GPS within 1σ | estimator | model |");
     for seed in 1..=8 {
         let (s, _, tau) = run(box_plan(600.0, 24.0, 24.0, seed), Settling::Auto, true);
@@ -131,16 +132,16 @@ fn figure_4_pooled_over_eight_seeds_is_within_0_15_in_the_gaps() {
         sq += gap.n as f64 * gap.rms_deg * gap.rms_deg;
         let mut line = format!("| {seed} | {:.3}° | {tau:.0} s |", gap.rms_deg);
         for (c, src) in cov.iter_mut().zip(sources) {
-            let k = s.coverage(src);
-            (c.0, c.1) = (c.0 + k.n, c.1 + k.within_1);
-            line += &format!(" {} |", gyrofix::engine::sigma::percent(k.share_1()));
+            let k = *s.coverage(src);
+            *c += k;
+            line += &format!(" {} |", percent(k.share_1()));
         }
         eprintln!("{line}");
     }
     let rms = (sq / n as f64).sqrt();
     let pooled: Vec<String> = cov
         .iter()
-        .map(|&(n, w)| format!("{:.1} %", 100.0 * w as f64 / n as f64))
+        .map(|c| format!("{:.1} %", 100.0 * c.share_1().unwrap()))
         .collect();
     eprintln!("| pooled | {rms:.3}° | | {} |", pooled.join(" | "));
     assert!(rms <= 0.15, "pooled in gaps {rms:.3}°");

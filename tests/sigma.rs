@@ -11,7 +11,7 @@ mod common;
 
 use common::Scratch;
 use gyrofix::demo::{self, Plan};
-use gyrofix::engine::sigma::COVERAGE_SOURCES;
+use gyrofix::engine::sigma::{Coverage, COVERAGE_SOURCES};
 use gyrofix::engine::{Engine, Source};
 use gyrofix::sim::score::{Score, Scorer};
 use gyrofix::sim::{AttitudeKind, Scenario, SimConfig, Simulator};
@@ -160,13 +160,14 @@ fn every_scenario_and_format_is_within_its_sigma_two_times_in_three() {
 }
 
 /// One seed's day is a handful of long gaps, each a draw of its own: on the box the estimator's
-/// rows are 44–84 % within 1σ from one seed to the next, the model's 22–83 %. Pooled over seeds
+/// rows are 43–85 % within 1σ from one seed to the next, the model's 23–86 %. Pooled over seeds
 /// 1–8 the GPS and estimator rows are within the target, which this holds; the model's rows are
 /// printed, not held: pooled they are too narrow (docs/method.md, issue 28 open for them).
 #[test]
 #[ignore = "slow tier: cargo test --release --test sigma -- --ignored --nocapture"]
 fn the_box_pooled_over_eight_seeds_is_within_its_sigma_two_times_in_three() {
-    let mut pooled = [(0u64, 0u64); COVERAGE_SOURCES.len()];
+    let sources = [Source::Gps, Source::Estimator, Source::Model];
+    let mut pooled = [Coverage::default(); 3];
     for seed in 1..=8 {
         let s = run_seed(
             Scenario::Box,
@@ -176,25 +177,19 @@ fn the_box_pooled_over_eight_seeds_is_within_its_sigma_two_times_in_three() {
             seed,
         );
         print(&format!("box seed {seed} | ashtech"), &s);
-        for (p, &src) in pooled.iter_mut().zip(&COVERAGE_SOURCES) {
-            let c = s.coverage(src);
-            (p.0, p.1) = (p.0 + c.n, p.1 + c.within_1);
+        for (p, src) in pooled.iter_mut().zip(sources) {
+            *p += *s.coverage(src);
         }
     }
-    let share = |src: Source| {
-        let (n, w) = pooled[COVERAGE_SOURCES.iter().position(|&s| s == src).unwrap()];
+    for (p, src) in pooled.iter().zip(sources) {
         eprintln!(
-            "| box pooled | {} | {n} | {:.1} % |",
+            "| box pooled | {} | {} | {:.1} % |",
             src.as_str(),
-            100.0 * w as f64 / n as f64
+            p.n,
+            100.0 * p.share_1().unwrap()
         );
-        w as f64 / n as f64
-    };
-    let (gps, est, _model) = (
-        share(Source::Gps),
-        share(Source::Estimator),
-        share(Source::Model),
-    );
+    }
+    let [gps, est, _model] = pooled.map(|p| p.share_1().unwrap());
     let (lo, hi) = TARGET;
     assert!(
         (lo..=hi).contains(&gps) && (lo..=hi).contains(&est),

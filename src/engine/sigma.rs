@@ -93,6 +93,15 @@ impl Coverage {
     }
 }
 
+/// Pools another run's counts into these (several seeds of a scenario, say).
+impl std::ops::AddAssign for Coverage {
+    fn add_assign(&mut self, o: Coverage) {
+        self.n += o.n;
+        self.within_1 += o.within_1;
+        self.within_2 += o.within_2;
+    }
+}
+
 /// The sources coverage is counted for, in the order the tables print them.
 pub const COVERAGE_SOURCES: [Source; 5] = [
     Source::Gps,
@@ -219,5 +228,8 @@ mod tests {
         assert_eq!(c.share_1(), Some(0.5));
         assert_eq!(percent(c.share_2()), "75 %");
         assert_eq!(Coverage::default().share_1(), None);
+        let mut pooled = c;
+        pooled += c;
+        assert_eq!((pooled.n, pooled.within_1, pooled.within_2), (8, 4, 6));
     }
 }
