@@ -116,8 +116,8 @@ fn a_gyro_settling_in_10_min_is_followed_inside_the_gaps_within_0_15() {
 /// own: over the simulator's seeds 1–8 the RMS in the gaps runs 0.09–0.18° and the estimator's
 /// rows within 1σ 70–90 % (docs/method.md). Pooled over the eight, the gaps are within issue
 /// 28's 0.15° (0.137°; 0.173° when seed 7's warm-up took a turn for a change of the curve).
-/// The coverage is printed, not held: pooled, the estimator's rows are 80 % within 1σ, wider
-/// than the target (issue 28 is open for it).
+/// The coverage is printed, not held: pooled, the estimator's rows are 80 % within 1σ and the
+/// model's 83 %, wider than the target (issue 28 is open for it).
 #[test]
 #[ignore = "slow tier (eight 24-h boxes): cargo test --release --test settling -- --ignored"]
 fn figure_4_pooled_over_eight_seeds_is_within_0_15_in_the_gaps() {

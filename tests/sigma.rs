@@ -4,7 +4,7 @@
 //! for every source with at least [`MIN_ROWS`] rows, in every scenario and attitude format.
 //!
 //! The fast tier runs a few simulated hours in a debug build; the whole table (four scenarios,
-//! three formats, a day each, and the slow gyro) is the slow tier:
+//! three formats, a day each, and the slow gyro, each pooled over eight seeds) is the slow tier:
 //! `cargo test --release --test sigma -- --ignored --nocapture` prints it.
 
 mod common;
@@ -137,64 +137,61 @@ fn a_late_gyro_s_gps_rows_are_within_their_sigma_two_times_in_three() {
     assert!(m.is_empty(), "{m:#?}");
 }
 
+/// The seeds a scenario's coverage is pooled over: one seed's day is a handful of long gaps,
+/// each a draw of its own, and on the box the estimator's rows ran 43–85 % within 1σ from one
+/// seed to the next (docs/method.md); eight make a share good to a few points.
+const SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
+
 /// Every scenario in every attitude format, a day each after a day of warm-up, and the box with
 /// the simulator's slow gyro (lag 0.8 s, whose rows' own part is the lead's measured error,
-/// `engine::sigma::RowPart::Measured`): every source within the target.
+/// `engine::sigma::RowPart::Measured`), each pooled over [`SEEDS`]: every source within the
+/// target.
 #[test]
 #[ignore = "slow tier: cargo test --release --test sigma -- --ignored --nocapture"]
-fn every_scenario_and_format_is_within_its_sigma_two_times_in_three() {
-    let mut all = Vec::new();
+fn every_scenario_and_format_pooled_over_eight_seeds_is_within_its_sigma_two_times_in_three() {
+    let mut runs: Vec<(String, Scenario, AttitudeKind, f64)> = Vec::new();
     for scenario in Scenario::ALL {
         for kind in AttitudeKind::ALL {
-            let label = format!("{scenario} | {}", kind.name());
-            let s = run(scenario, kind, 24.0, 24.0, 0.0);
-            print(&label, &s);
-            all.extend(misses(&label, &s));
+            runs.push((format!("{scenario} | {}", kind.name()), scenario, kind, 0.0));
         }
     }
-    let label = "box (gyro lag 0.8 s) | ashtech";
-    let s = run(Scenario::Box, AttitudeKind::Ashtech, 24.0, 24.0, 0.8);
-    print(label, &s);
-    all.extend(misses(label, &s));
+    let slow = (Scenario::Box, AttitudeKind::Ashtech, 0.8);
+    runs.push((
+        "box (gyro lag 0.8 s) | ashtech".into(),
+        slow.0,
+        slow.1,
+        slow.2,
+    ));
+    let mut all = Vec::new();
+    for (label, scenario, kind, lag) in runs {
+        let mut pooled = [Coverage::default(); COVERAGE_SOURCES.len()];
+        for seed in SEEDS {
+            let s = run_seed(scenario, kind, (24.0, 24.0), lag, seed);
+            for (p, src) in pooled.iter_mut().zip(COVERAGE_SOURCES) {
+                *p += *s.coverage(src);
+            }
+        }
+        for (p, src) in pooled.iter().zip(COVERAGE_SOURCES) {
+            let Some(share) = p.share_1() else { continue };
+            eprintln!(
+                "| {label} | {} | {} | {:.1} % | {:.1} % |",
+                src.as_str(),
+                p.n,
+                100.0 * share,
+                100.0 * p.share_2().unwrap()
+            );
+            let (lo, hi) = TARGET;
+            if p.n >= MIN_ROWS && !(lo..=hi).contains(&share) {
+                all.push(format!(
+                    "{label} {}: {:.1} % of {} within 1σ",
+                    src.as_str(),
+                    100.0 * share,
+                    p.n
+                ));
+            }
+        }
+    }
     assert!(all.is_empty(), "{all:#?}");
-}
-
-/// One seed's day is a handful of long gaps, each a draw of its own: on the box the estimator's
-/// rows are 43–85 % within 1σ from one seed to the next, the model's 23–86 %. Pooled over seeds
-/// 1–8 the GPS and estimator rows are within the target, which this holds; the model's rows are
-/// printed, not held: pooled they are too narrow (docs/method.md, issue 28 open for them).
-#[test]
-#[ignore = "slow tier: cargo test --release --test sigma -- --ignored --nocapture"]
-fn the_box_pooled_over_eight_seeds_is_within_its_sigma_two_times_in_three() {
-    let sources = [Source::Gps, Source::Estimator, Source::Model];
-    let mut pooled = [Coverage::default(); 3];
-    for seed in 1..=8 {
-        let s = run_seed(
-            Scenario::Box,
-            AttitudeKind::Ashtech,
-            (24.0, 24.0),
-            0.0,
-            seed,
-        );
-        print(&format!("box seed {seed} | ashtech"), &s);
-        for (p, src) in pooled.iter_mut().zip(sources) {
-            *p += *s.coverage(src);
-        }
-    }
-    for (p, src) in pooled.iter().zip(sources) {
-        eprintln!(
-            "| box pooled | {} | {} | {:.1} % |",
-            src.as_str(),
-            p.n,
-            100.0 * p.share_1().unwrap()
-        );
-    }
-    let [gps, est, _model] = pooled.map(|p| p.share_1().unwrap());
-    let (lo, hi) = TARGET;
-    assert!(
-        (lo..=hi).contains(&gps) && (lo..=hi).contains(&est),
-        "{gps:.3} {est:.3}"
-    );
 }
 
 /// The real logs of NBP1406 (10 minutes of Seapath at 1 Hz against a 5 Hz gyro): every third

@@ -124,6 +124,10 @@ pub(super) fn restored_words(
         (Some(_), _) => w += ", saved lag not used (lag fixed by the configuration)",
         (None, _) => {}
     }
+    // A calibration an earlier version saved is not this one's layout: it starts again.
+    if s.sigma_calibration.is_some_and(|c| c.gaps() == 0) {
+        w += ", the uncertainty's calibration is an earlier version's: relearnt from the gaps";
+    }
     // The engine takes the state as a whole, but a daemon that was down longer than
     // `restart_gap` may find a gyro that restarted (a ship-wide power cut): then, at the first
     // gyro heading, it treats the model as not known until refitted.

@@ -60,4 +60,16 @@ fn the_restored_state_is_told_in_degrees_and_what_becomes_of_it() {
     };
     let w = restored_words(&cfg, &empty, now);
     assert!(w.contains("no correction saved, model none yet"), "{w}");
+    assert!(!w.contains("calibration"), "{w}");
+    // An earlier version's σ calibration: read as the prior, and said so.
+    let earlier = "gaps = 90\nxx = [[1.0, 0.0], [0.0, 1.0]]\nxy = [0.0, 0.0]\nyy = 1.0\n";
+    let older = EngineState {
+        sigma_calibration: Some(toml::from_str(earlier).unwrap()),
+        ..saved(now - 60_000_000)
+    };
+    let w = restored_words(&cfg, &older, now);
+    assert!(
+        w.contains("an earlier version's: relearnt from the gaps"),
+        "{w}"
+    );
 }

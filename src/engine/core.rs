@@ -424,6 +424,7 @@ impl Engine {
         self.clock.last_gyro_t = None;
         if seconds.is_finite() {
             self.curve.shift_steps((seconds * 1e6).round() as Micros);
+            self.holdover.set_stands_at(self.curve.stands_at);
         }
     }
 
@@ -484,6 +485,7 @@ impl Engine {
         if let Some(obs) = settled.fit {
             self.curve
                 .good_step(obs, settled.if_favoured, c, &mut self.tally);
+            self.holdover.set_stands_at(self.curve.stands_at);
         }
         let anchor = self.holdover.raw_anchor();
         self.steps

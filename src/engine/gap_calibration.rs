@@ -9,22 +9,30 @@ use crate::time::Micros;
 /// linearly with the GPS's age (as configured, `drift_per_hour·age`), the drift as a random
 /// walk (variance `drift_per_hour²·age`, in hours: the same at an hour's age, less after), the
 /// drift as a bounded swing (`drift_per_hour·min(age, 1 h)`: a gyro's drift with time and its
-/// diurnal term come and go, Fig. 2), and the model's error as the data's weight falls.
-pub const GROWTH_TERMS: usize = 4;
+/// diurnal term come and go, Fig. 2), the model's error as the data's weight falls, and the
+/// model's staleness: the drift, at `drift_per_hour`, over the hours by which the model's data
+/// at the heading are older than the GPS anchor, in the model's share (`steps::StandsAt`).
+pub const GROWTH_TERMS: usize = 5;
 /// The columns of the calibration's regression: the growth terms, then the fixed part (the GPS
 /// corrections' own σ² at both ends), whose scale is learnt beside them but not applied to rows.
 const COLUMNS: usize = GROWTH_TERMS + 1;
-/// Each column's scale² before any gap: as configured, linear drift and model only, and the
-/// fixed part as the GPS rows' σ² says.
-const PRIOR_SCALE2: [f64; COLUMNS] = [1.0, 0.0, 0.0, 1.0, 1.0];
-/// Pseudo-gaps of the prior, for each column. A gap's equation is normalised by its predicted
-/// variance, so the prior's pseudo-gap is one whose error was exactly as predicted; real gaps
-/// with much less error than predicted carry small values, and a whole pseudo-gap then held
-/// the linear drift near its configured figure and the terms not configured at 0 however flat
-/// the errors ran (stationary: σ 0.28° at 2–4 h for errors of 0.08°). A tenth for the
-/// configured drift, a hundredth for the others; the model's term, whose share of a gap's
-/// variance is tiny, and the fixed part keep a whole one.
-const PRIOR_GAPS: [f64; COLUMNS] = [0.1, 0.01, 0.01, 1.0, 1.0];
+/// Each column's scale² before any gap: as configured, linear drift, model and staleness
+/// only, and the fixed part as the GPS rows' σ² says.
+const PRIOR_SCALE2: [f64; COLUMNS] = [1.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+/// Pseudo-gap-hours of the prior, for each column (a return weighs its gap's hours). A gap's
+/// equation is normalised by its predicted variance, so the prior's pseudo-gap is one whose
+/// error was exactly as predicted; real gaps with much less error than predicted carry small
+/// values, and a whole pseudo-gap then held the linear drift near its configured figure and
+/// the terms not configured at 0 however flat the errors ran (stationary: σ 0.28° at 2–4 h for
+/// errors of 0.08°). A tenth for the configured drift and the staleness (a drift too), a
+/// hundredth for the others; the model's term, whose share of a gap's variance is tiny, and
+/// the fixed part keep a whole one.
+const PRIOR_GAPS: [f64; COLUMNS] = [0.1, 0.01, 0.01, 1.0, 0.1, 1.0];
+/// The least weight of a return, hours: a gap shorter than a minute still stands for its
+/// check.
+const MIN_WEIGHT_H: f64 = 1.0 / 60.0;
+/// The layout of the sums this version saves ([`GapSums::layout`]).
+const LAYOUT: u32 = 2;
 /// One gap's squared error counts at most this many times its predicted variance (a 3σ miss):
 /// a wild one cannot swing the scales either.
 const Z2_MAX: f64 = 9.0;
@@ -41,9 +49,16 @@ const GROWN_MIN: u64 = 5;
 /// `a₀` is learnt too, as the difference of two window means does not carry the rows' own
 /// scatter that their σ holds (on the simulator `d` at a minute's gap is a third of `√F`); it
 /// only keeps the fixed part out of the growth terms. Each gap is one equation
-/// `d² = a₀·F + Σ aᵢ·Gᵢ`, divided by its predicted variance so that every gap counts alike,
-/// with `d²` clamped at `Z2_MAX` times it; the `aᵢ` are their non-negative least squares
-/// with a prior of `PRIOR_GAPS` gaps at `PRIOR_SCALE2`. Deterministic: it
+/// `d² = a₀·F + Σ aᵢ·Gᵢ`, divided by its predicted variance, with `d²` clamped at `Z2_MAX`
+/// times it; the `aᵢ` are their non-negative least squares with a prior of `PRIOR_GAPS`
+/// gap-hours at `PRIOR_SCALE2`.
+///
+/// Each equation weighs the hours of its gap (at least `MIN_WEIGHT_H`): a return stands for
+/// the rows of its gap, and the σ is judged on rows. Counted alike, a day's dozens of
+/// one-minute dropouts outvoted its few long gaps, where nearly all hold-over rows are: the
+/// short gaps' excess (the gyro's short-period wander) chose the random walk, which then grew
+/// too wide over hours (Drake Passage, eight seeds: 84 % of rows within 1σ; weighted, 73 %).
+/// Deterministic: it
 /// changes only when a gap is closed. Saved in the engine's state as its sums
 /// ([`GapSums`]), so that a restart does not begin again from the prior; the scales are
 /// solved from them afresh.
@@ -100,11 +115,16 @@ impl Default for GapCalibration {
 
 /// What the state file holds of a [`GapCalibration`]: the returns it rests on and the normal
 /// equations' sums, the prior in.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GapSums {
+    /// The sums' layout (2: five growth terms, each return weighted by its gap's hours).
+    /// Absent in an earlier version's file (1: four, every return alike), whose sums are not
+    /// this version's: restored as no sums, the prior, with the engine's age kept.
+    #[serde(default = "layout_1")]
+    pub layout: u32,
     pub gaps: u64,
-    pub xx: [[f64; COLUMNS]; COLUMNS],
-    pub xy: [f64; COLUMNS],
+    pub xx: Vec<Vec<f64>>,
+    pub xy: Vec<f64>,
     pub yy: f64,
     /// Whether they are a grown engine's (a file of an earlier version: taken as grown, as
     /// they were used).
@@ -119,25 +139,30 @@ pub struct GapSums {
     pub young_until: Option<Micros>,
     /// The young calibration's scales, while still in use.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub young_scales: Option<[f64; COLUMNS]>,
+    pub young_scales: Option<Vec<f64>>,
 }
 
 fn yes() -> bool {
     true
 }
 
+fn layout_1() -> u32 {
+    1
+}
+
 impl From<GapCalibration> for GapSums {
     fn from(c: GapCalibration) -> Self {
         GapSums {
+            layout: LAYOUT,
             gaps: c.gaps,
-            xx: c.xx,
-            xy: c.xy,
+            xx: c.xx.iter().map(|r| r.to_vec()).collect(),
+            xy: c.xy.to_vec(),
             yy: c.yy,
             grown: c.grown,
             // Young until a model is found, or not started: the restored engine's first sentence
             // says so again.
             young_until: c.young_until.filter(|&u| u != Micros::MAX),
-            young_scales: c.young_scales,
+            young_scales: c.young_scales.map(|k| k.to_vec()),
         }
     }
 }
@@ -145,9 +170,27 @@ impl From<GapCalibration> for GapSums {
 impl TryFrom<GapSums> for GapCalibration {
     type Error = String;
 
-    /// Refuses sums no run of gaps could have made: not finite, or a normal matrix whose
-    /// diagonal is below the prior's.
+    /// Refuses sums no run of gaps could have made: not of the layout's size, not finite, or a
+    /// normal matrix whose diagonal is below the prior's. An earlier layout's sums are not
+    /// refused but left: the prior again, the engine's age kept, no returns
+    /// ([`GapCalibration::gaps`] 0, which the start-up line reports).
     fn try_from(s: GapSums) -> Result<Self, String> {
+        if s.layout < LAYOUT {
+            return Ok(GapCalibration {
+                young_until: s.young_until,
+                ..GapCalibration::default()
+            });
+        }
+        let sized = s.layout == LAYOUT
+            && s.xx.len() == COLUMNS
+            && s.xx.iter().all(|r| r.len() == COLUMNS)
+            && s.xy.len() == COLUMNS
+            && s.young_scales.as_ref().is_none_or(|k| k.len() == COLUMNS);
+        if !sized {
+            return Err(format!(
+                "the uncertainty's calibration sums are not of layout {LAYOUT}'s size"
+            ));
+        }
         let finite = s.xx.iter().flatten().chain(&s.xy).all(|v| v.is_finite())
             && s.yy.is_finite()
             && s.young_scales
@@ -157,14 +200,15 @@ impl TryFrom<GapSums> for GapCalibration {
         if !finite || (0..COLUMNS).any(|i| s.xx[i][i] < PRIOR_GAPS[i]) || s.yy < 0.0 {
             return Err("the uncertainty's calibration sums are out of range".into());
         }
+        let row = |v: &[f64]| -> [f64; COLUMNS] { std::array::from_fn(|i| v[i]) };
         let mut c = GapCalibration {
-            xx: s.xx,
-            xy: s.xy,
+            xx: std::array::from_fn(|i| row(&s.xx[i])),
+            xy: row(&s.xy),
             yy: s.yy,
             gaps: s.gaps,
             grown: s.grown,
             young_until: s.young_until,
-            young_scales: s.young_scales,
+            young_scales: s.young_scales.as_deref().map(row),
             scales: [0.0; COLUMNS],
         };
         c.rescale();
@@ -222,16 +266,18 @@ impl GapCalibration {
                 ..GapCalibration::default()
             };
         }
-        self.gap(d, fixed2, growth);
+        let hours = ((end - start) as f64 / 3.6e9).max(MIN_WEIGHT_H);
+        self.gap(d, fixed2, growth, hours);
     }
 
     /// One gap closed: the estimate was off by `d` against the GPS just after; the fixed part
-    /// of its variance `fixed2` and the growth terms' (unscaled) `growth`.
-    pub fn gap(&mut self, d: f64, fixed2: f64, growth: [f64; GROWTH_TERMS]) {
+    /// of its variance `fixed2`, the growth terms' (unscaled) `growth`, and the equation's
+    /// weight `w` (its gap's hours).
+    pub fn gap(&mut self, d: f64, fixed2: f64, growth: [f64; GROWTH_TERMS], w: f64) {
         let g = growth.map(|x| x.max(0.0));
         let f = fixed2.max(0.0);
         let v = f + g.iter().sum::<f64>();
-        if !(d.is_finite() && v.is_finite() && g.iter().sum::<f64>() > 0.0) {
+        if !(d.is_finite() && v.is_finite() && g.iter().sum::<f64>() > 0.0 && w > 0.0) {
             return;
         }
         let mut x = [f / v; COLUMNS];
@@ -241,11 +287,11 @@ impl GapCalibration {
         let y = (d * d / v).min(Z2_MAX);
         for i in 0..COLUMNS {
             for j in 0..COLUMNS {
-                self.xx[i][j] += x[i] * x[j];
+                self.xx[i][j] += w * x[i] * x[j];
             }
-            self.xy[i] += x[i] * y;
+            self.xy[i] += w * x[i] * y;
         }
-        self.yy += y * y;
+        self.yy += w * y * y;
         self.gaps += 1;
         self.rescale();
     }
@@ -262,7 +308,7 @@ impl GapCalibration {
     }
 
     /// The non-negative least squares of the sums: of every subset of the terms, the solution
-    /// with no negative scale² whose residual is least (the 31 subsets of five).
+    /// with no negative scale² whose residual is least (the 63 subsets of six).
     fn solve(&self) -> [f64; COLUMNS] {
         let mut best = ([0.0; COLUMNS], self.yy);
         for mask in 1u32..(1 << COLUMNS) {
@@ -313,24 +359,24 @@ mod tests {
     #[test]
     fn the_gap_scales_move_with_the_gaps_and_a_wild_one_is_clamped() {
         let mut g = GapCalibration::default();
-        assert_eq!(g.scales(), [1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(g.scales(), [1.0, 0.0, 0.0, 1.0, 1.0]);
         // One wild gap, all linear drift: d² clamped at 9 times its variance; with the prior of
         // a tenth of a gap at 1: a = (0.1 + 9) / (0.1 + 1).
-        g.gap(50.0, 0.0, [1.0, 0.0, 0.0, 0.0]);
+        g.gap(50.0, 0.0, [1.0, 0.0, 0.0, 0.0, 0.0], 1.0);
         let k = g.scales();
         assert!((k[0] - (9.1f64 / 1.1).sqrt()).abs() < 1e-12, "{k:?}");
-        assert_eq!((k[1], k[2], k[3]), (0.0, 0.0, 1.0));
+        assert_eq!((k[1], k[2], k[3], k[4]), (0.0, 0.0, 1.0, 1.0));
         // Many gaps whose linear drift is twice what the figure says and whose model is right:
         // the drift's scale towards 2, the model's stays at 1 (each gap's d² its expected value).
         let mut g = GapCalibration::default();
         for i in 0..400 {
             let growth = if i % 2 == 0 {
-                [0.01, 0.0, 0.0, 0.0]
+                [0.01, 0.0, 0.0, 0.0, 0.0]
             } else {
-                [0.0, 0.0, 0.0, 0.02]
+                [0.0, 0.0, 0.0, 0.02, 0.0]
             };
             let d2: f64 = 0.001 + 4.0 * growth[0] + growth[3];
-            g.gap(d2.sqrt(), 0.001, growth);
+            g.gap(d2.sqrt(), 0.001, growth, 1.0);
         }
         let k = g.scales();
         let near = |a: f64, b: f64| (a - b).abs() < 0.02;
@@ -343,27 +389,27 @@ mod tests {
             let age_h = [0.1, 0.5, 2.0, 5.0][i % 4];
             let age_h: f64 = age_h;
             let bounded = (0.2 * age_h.min(1.0)).powi(2);
-            let growth = [(0.2 * age_h).powi(2), 0.04 * age_h, bounded, 0.0];
+            let growth = [(0.2 * age_h).powi(2), 0.04 * age_h, bounded, 0.0, 0.0];
             let d2: f64 = 0.001 + growth[1];
-            g.gap(d2.sqrt(), 0.001, growth);
+            g.gap(d2.sqrt(), 0.001, growth, 1.0);
         }
         let k = g.scales();
         assert!(k[0] < 0.15 && (k[1] - 1.0).abs() < 0.05, "{k:?}");
-        // Errors far smaller than even the fixed part: every scale down to a fifth or less
+        // Errors far smaller than even the fixed part: every scale down to a quarter or less
         // (the model's, whose prior is a whole gap, the slowest).
         let mut g = GapCalibration::default();
         for _ in 0..400 {
-            g.gap(0.01, 0.01, [0.01; GROWTH_TERMS]);
+            g.gap(0.01, 0.01, [0.01; GROWTH_TERMS], 1.0);
         }
-        assert!(g.scales().iter().all(|&k| k < 0.2), "{:?}", g.scales());
-        assert!(g.fixed_scale() < 0.2, "{}", g.fixed_scale());
+        assert!(g.scales().iter().all(|&k| k < 0.25), "{:?}", g.scales());
+        assert!(g.fixed_scale() < 0.25, "{}", g.fixed_scale());
         // Returns a third of the fixed part's σ off, the same short gap each time: the variance
         // predicted at it comes to what was seen, most of it the fixed part's (the two columns
         // are alike at one gap length; the priors split them).
         let mut g = GapCalibration::default();
         for i in 0..400 {
             let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
-            g.gap(sign * 0.05 / 3.0, 0.0025, [1e-4, 0.0, 0.0, 0.0]);
+            g.gap(sign * 0.05 / 3.0, 0.0025, [1e-4, 0.0, 0.0, 0.0, 0.0], 1.0);
         }
         let k = g.scales();
         let predicted = g.fixed_scale().powi(2) * 0.0025 + k[0] * k[0] * 1e-4;
@@ -384,7 +430,7 @@ mod tests {
         const H: Micros = 3_600_000_000;
         // Half-hour gaps of linear drift (variance 0.01 unscaled), the fixed part 0.001.
         let gap = |g: &mut GapCalibration, start: Micros, d: f64| {
-            g.gap_over((start, start + H / 2), d, 0.001, [0.01, 0.0, 0.0, 0.0]);
+            g.gap_over((start, start + H / 2), d, 0.001, [0.01, 0.0, 0.0, 0.0, 0.0]);
         };
         let mut g = GapCalibration::default();
         // The first sentence, with no model yet: young until there is one.
@@ -404,7 +450,7 @@ mod tests {
         // is young; so is one begun before and ended after the 13th hour.
         g.changed(10 * H, 3 * H, false);
         gap(&mut g, 12 * H, 0.0);
-        g.gap_over((12 * H, 14 * H), 0.0, 0.001, [0.04, 0.0, 0.0, 0.0]);
+        g.gap_over((12 * H, 14 * H), 0.0, 0.001, [0.04, 0.0, 0.0, 0.0, 0.0]);
         assert!(!g.grown() && g.gaps() == 10);
         let young = g.scales();
         // A restart's first sentence with a model is not a change; without one it is.
@@ -439,7 +485,8 @@ mod tests {
             g.gap(
                 0.08 * (1.0 + i as f64 % 3.0),
                 0.001,
-                [0.01 * age_h, 0.0, 0.0, 0.004],
+                [0.01 * age_h, 0.0, 0.0, 0.004, 0.002],
+                1.0,
             );
         }
         #[derive(serde::Serialize, serde::Deserialize)]
@@ -453,7 +500,7 @@ mod tests {
         // Young, and just grown with the young scales still in use: the same.
         let mut y = GapCalibration::default();
         y.changed(1_000_000, 3_600_000_000, false);
-        y.gap_over((0, 1), 0.3, 0.001, [0.01, 0.0, 0.0, 0.0]);
+        y.gap_over((0, 1), 0.3, 0.001, [0.01, 0.0, 0.0, 0.0, 0.0]);
         let young_text = toml::to_string(&File { c: y }).unwrap();
         assert!(
             young_text.contains("young_until = \"1970-01-01T01:00:01"),
@@ -464,7 +511,7 @@ mod tests {
             (3_700_000_000, 3_800_000_000),
             0.01,
             0.001,
-            [0.01, 0.0, 0.0, 0.0],
+            [0.01, 0.0, 0.0, 0.0, 0.0],
         );
         assert!(y.grown() && y.young_scales.is_some());
         let grown_text = toml::to_string(&File { c: y }).unwrap();
@@ -479,5 +526,79 @@ mod tests {
         let bad = text.replacen("yy = ", "yy = -", 1);
         let e = toml::from_str::<File>(&bad).err().unwrap().to_string();
         assert!(e.contains("calibration sums are out of range"), "{e}");
+    }
+
+    #[test]
+    fn a_return_weighs_the_hours_of_its_gap() {
+        const H: Micros = 3_600_000_000;
+        let growth = |age_h: f64| {
+            let r: f64 = 0.2;
+            [
+                (r * age_h).powi(2),
+                r * r * age_h,
+                (r * age_h.min(1.0)).powi(2),
+                0.0,
+                0.0,
+            ]
+        };
+        // Sixty one-minute dropouts and one four-hour gap, as the engine closes them...
+        let mut g = GapCalibration::default();
+        g.changed(0, 0, true);
+        for i in 0..60 {
+            let start = i * H / 10;
+            g.gap_over((start, start + H / 60), 0.02, 1e-4, growth(1.0 / 60.0));
+        }
+        g.gap_over((8 * H, 12 * H), 0.4, 1e-4, growth(4.0));
+        // ... weigh as if the long gap's return had been seen 240 times at a minute's weight;
+        // and a return seconds after its gap began still weighs a minute.
+        let mut by_hand = GapCalibration::default();
+        for _ in 0..60 {
+            by_hand.gap(0.02, 1e-4, growth(1.0 / 60.0), 1.0 / 60.0);
+        }
+        for _ in 0..240 {
+            by_hand.gap(0.4, 1e-4, growth(4.0), 1.0 / 60.0);
+        }
+        let (a, b) = (g.scales(), by_hand.scales());
+        assert!(
+            (0..GROWTH_TERMS).all(|i| (a[i] - b[i]).abs() < 1e-9),
+            "{a:?} {b:?}"
+        );
+        let mut brief = GapCalibration::default();
+        brief.changed(0, 0, true);
+        brief.gap_over((0, 5_000_000), 0.02, 1e-4, growth(1.0 / 60.0));
+        let mut minute = GapCalibration::default();
+        minute.changed(0, 0, true);
+        minute.gap_over((0, H / 60), 0.02, 1e-4, growth(1.0 / 60.0));
+        assert_eq!(
+            (brief.xx, brief.xy, brief.yy),
+            (minute.xx, minute.xy, minute.yy)
+        );
+    }
+
+    #[test]
+    fn an_earlier_layout_s_sums_come_back_as_the_prior_with_the_engine_s_age() {
+        // An earlier version's state (four growth terms, no layout key): not refused, which
+        // would set the whole state aside, but relearnt from the prior; the youth kept.
+        let old = r#"
+[c]
+gaps = 93
+xx = [[1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 0.0, 2.0]]
+xy = [0.1, 0.0, 0.0, 1.0, 1.0]
+yy = 2.5
+grown = true
+young_until = "1970-01-01T02:00:00Z"
+"#;
+        #[derive(serde::Deserialize)]
+        struct File {
+            c: GapCalibration,
+        }
+        let c = toml::from_str::<File>(old).unwrap().c;
+        assert_eq!(c.gaps(), 0);
+        assert_eq!(c.scales(), GapCalibration::default().scales());
+        assert!(c.young_at(3_600_000_000) && !c.young_at(7_200_000_000));
+        // This layout's key with the old size is a damaged file: refused, with the reason.
+        let damaged = old.replace("gaps = 93", "layout = 2\ngaps = 93");
+        let e = toml::from_str::<File>(&damaged).err().unwrap().to_string();
+        assert!(e.contains("not of layout 2's size"), "{e}");
     }
 }

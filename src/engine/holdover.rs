@@ -6,7 +6,8 @@
 //! `correction(n) = datafrac·correction(n−1) + (1 − datafrac)·model(heading(n))`.
 //!
 //! Its σ: the GPS correction's, plus growth terms (drift with the GPS's age, the model's error
-//! as the data's weight falls), each scaled by what the estimate was seen to be off by each time
+//! as the data's weight falls, and the drift since the model's own data at the heading, which
+//! on a box are hours older than the anchor: `steps::StandsAt`), each scaled by what the estimate was seen to be off by each time
 //! the GPS came back ([`GapCalibration`]: the estimate just before the return against the GPS
 //! correction `RETURN_CHECK` after it).
 //!
@@ -19,6 +20,7 @@ use super::model::ErrorModel;
 use super::params::{EstimatorKind, Params};
 use super::settling::Settling;
 use super::sigma::{GapCalibration, GROWTH_TERMS};
+use super::steps::StandsAt;
 use super::window::heading_degrees;
 use super::{Anchor, Source};
 use crate::angle::CircularMean;
@@ -106,6 +108,8 @@ pub(super) struct Holdover {
     /// What the model rested on at its last change: whether there was a usable one, and the
     /// settling's τ in use (see [`Holdover::watch_shape`]); `None` before the first sentence.
     shape: Option<(bool, f64)>,
+    /// When the model stands at each heading (the curve's, copied at each fit).
+    stands_at: StandsAt,
 }
 
 impl Holdover {
@@ -129,6 +133,7 @@ impl Holdover {
             settling: Settling::default(),
             anchor_m: None,
             shape: None,
+            stands_at: StandsAt::default(),
         }
     }
 
@@ -187,6 +192,11 @@ impl Holdover {
         self.anchor = None;
         self.anchor_m = None;
         self.restored = false;
+    }
+
+    /// When the model stands at each heading, as the curve has it now.
+    pub(super) fn set_stands_at(&mut self, s: StandsAt) {
+        self.stands_at = s;
     }
 
     /// The gyro's settling as learnt so far.
@@ -306,7 +316,15 @@ impl Holdover {
                 };
                 let [lin, walk, swing] = drift(&a);
                 let model = ((1.0 - w) * model_sd).powi(2);
-                let growth = [lin, walk, swing, model];
+                // The model's share is as old as its data at this heading, which the GPS anchor
+                // is not: the drift over the hours between them.
+                let ga = age_h(&a);
+                let older = self
+                    .stands_at
+                    .age_h(t, h.1)
+                    .map_or(0.0, |m| (m - ga).max(0.0));
+                let stale = ((1.0 - w) * u.drift_per_hour * older).powi(2);
+                let growth = [lin, walk, swing, model, stale];
                 Some(Estimate {
                     correction: c,
                     source,
@@ -325,7 +343,7 @@ impl Holdover {
                 let w = a.data_weight * Self::datafrac_from(unit, h);
                 let [lin, walk, swing] = drift(&a);
                 let model = ((1.0 - w) * u.model_sd).powi(2);
-                let growth = [lin, walk, swing, model];
+                let growth = [lin, walk, swing, model, 0.0];
                 Some(Estimate {
                     correction: a.correction,
                     source: Source::Estimator,
@@ -335,7 +353,7 @@ impl Holdover {
                 })
             }
             (None, Some(m)) => {
-                let growth = [0.0, 0.0, 0.0, model_sd.powi(2) + 0.5f64.powi(2)];
+                let growth = [0.0, 0.0, 0.0, model_sd.powi(2) + 0.5f64.powi(2), 0.0];
                 Some(Estimate {
                     correction: self.settling.value().unwrap_or_else(|| m.value_unit(h.1)),
                     source: Source::Model,

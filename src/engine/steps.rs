@@ -43,6 +43,22 @@ pub struct StepRecord {
     pub latitude: Option<f64>,
 }
 
+/// When the model stands at each heading, for the hold-over's σ: the error model's fit is a
+/// linear function of the steps' corrections, so the same fit of their times is the time the
+/// model at a heading is as of. A drift since then is in the model's share of an estimate,
+/// not only in the GPS anchor's (on a box the steps at 090° can be hours older than the last
+/// GPS value at 000°). The fit's time origin and the fit of the times (hours from it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct StandsAt(Option<(Micros, ErrorModel)>);
+
+impl StandsAt {
+    /// How old at `t`, hours, the model's data are at the heading whose cosine is `cos_h`.
+    pub(super) fn age_h(&self, t: Micros, cos_h: f64) -> Option<f64> {
+        let (t0, m) = self.0?;
+        Some(((t - t0) as f64 / 3.6e9 - m.value_unit(cos_h)).max(0.0))
+    }
+}
+
 /// The step open now: its pairs and mean headings so far.
 pub(super) struct StepAcc {
     index: i64,
@@ -163,6 +179,8 @@ pub(super) struct Curve {
     pub(super) steps: VecDeque<StepObs>,
     /// The current run of good steps far from the model.
     pub(super) change_run: Vec<StepObs>,
+    /// When the model stands at each heading: the last fit applied to its steps' times.
+    pub(super) stands_at: StandsAt,
     coverage: Coverage,
 }
 
@@ -197,6 +215,7 @@ impl Curve {
             fitted_at: None,
             steps: VecDeque::new(),
             change_run: Vec::new(),
+            stands_at: StandsAt::default(),
             coverage: Coverage {
                 within: c.coverage,
                 steps: c.coverage_steps,
@@ -228,6 +247,9 @@ impl Curve {
     pub(super) fn shift_steps(&mut self, d: Micros) {
         for s in self.steps.iter_mut().chain(self.change_run.iter_mut()) {
             s.t = s.t.saturating_add(d);
+        }
+        if let Some((t0, _)) = self.stands_at.0.as_mut() {
+            *t0 = t0.saturating_add(d);
         }
     }
 
@@ -289,6 +311,16 @@ impl Curve {
         }
         self.form = f.model.form;
         self.latest = Some(f.model);
+        // The same fit of the steps' times (hours before the last) says when the model stands.
+        let times: Vec<StepObs> = steps
+            .iter()
+            .map(|s| StepObs {
+                correction: (s.t - t) as f64 / 3.6e9,
+                ..*s
+            })
+            .collect();
+        self.stands_at =
+            StandsAt(fit(&times, f.model.form, None, self.coverage).map(|ft| (t, ft.model)));
         self.known.0 |= f.m_fitted;
         self.known.1 |= f.i_fitted;
         self.model_rms = (f.steps >= 2 * self.coverage.steps).then_some(f.rms);
@@ -303,5 +335,48 @@ impl Curve {
                 self.fits.push_back(rec);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const H: Micros = 3_600_000_000;
+
+    #[test]
+    fn the_model_stands_at_its_steps_times_fitted_as_the_corrections_are() {
+        // Two hours of steps at 000°, then two at 180°, a minute apart: Θm comes from the first
+        // leg and Θi from the second, so at 5 h the model at 000° is as of the first leg's
+        // middle, 4 h old, at 180° as of the second's, 2 h old, and at 090° (a cosine form's
+        // |cos 45°| = 0.71 of Θm) in between.
+        let c = Correction::default();
+        let mut curve = Curve::new(&c);
+        let mut tally = Tally::default();
+        for i in 0..240 {
+            let t = i * 60_000_000;
+            let heading = if i < 120 { 0.0 } else { 180.0 };
+            curve.good_step(
+                StepObs {
+                    t,
+                    heading,
+                    correction: -1.0,
+                },
+                None,
+                &c,
+                &mut tally,
+            );
+        }
+        let at = |h: f64| curve.stands_at.age_h(5 * H, h.to_radians().cos()).unwrap();
+        assert!((at(0.0) - 4.0).abs() < 0.02, "{}", at(0.0));
+        assert!((at(180.0) - 2.0).abs() < 0.02, "{}", at(180.0));
+        let w = 0.5f64.sqrt();
+        let want = w * 4.0 + (1.0 - w) * 2.0;
+        assert!((at(90.0) - want).abs() < 0.02, "{} {want}", at(90.0));
+        // The clock stepped forward an hour: the same steps, the same ages on the new clock.
+        curve.shift_steps(H);
+        let moved = curve.stands_at.age_h(6 * H, 1.0).unwrap();
+        assert!((moved - 4.0).abs() < 0.02, "{moved}");
+        assert_eq!(StandsAt::default().age_h(H, 1.0), None);
     }
 }
