@@ -20,7 +20,7 @@ use super::outlier::OutlierRef;
 use super::pairing::Pairing;
 use super::params::{Lag, Params};
 use super::speed::speed_error;
-use super::steps::{Curve, StepAcc, StepRecord, Steps};
+use super::steps::{Curve, ModelView, StepAcc, StepRecord, Steps};
 use super::tally::Tally;
 use super::window::GpsWindow;
 use super::{Corrected, FitRecord, Input, Source, Stats, Status};
@@ -388,9 +388,8 @@ impl Engine {
         self.holdover.smooth_heading(t, unit);
         self.process_pending(t);
         let fresh = self.gps_fresh(t);
-        let model_sd = self.model_sd();
-        self.holdover
-            .gap_step(t, unit, fresh, self.curve.usable(), model_sd, &self.params);
+        let view = self.model_view();
+        self.holdover.gap_step(t, unit, fresh, view, &self.params);
         Some(self.correct(t, heading, kind, talker))
     }
 
@@ -424,7 +423,6 @@ impl Engine {
         self.clock.last_gyro_t = None;
         if seconds.is_finite() {
             self.curve.shift_steps((seconds * 1e6).round() as Micros);
-            self.holdover.set_stands_at(self.curve.stands_at);
         }
     }
 
@@ -485,7 +483,6 @@ impl Engine {
         if let Some(obs) = settled.fit {
             self.curve
                 .good_step(obs, settled.if_favoured, c, &mut self.tally);
-            self.holdover.set_stands_at(self.curve.stands_at);
         }
         let anchor = self.holdover.raw_anchor();
         self.steps
@@ -496,8 +493,8 @@ impl Engine {
         self.window.fresh(t, self.params.correction.gps_timeout)
     }
 
-    fn model_sd(&self) -> f64 {
-        self.curve.model_sd(self.params.uncertainty.model_sd)
+    fn model_view(&self) -> ModelView {
+        self.curve.view(self.params.uncertainty.model_sd)
     }
 
     /// The correction at `t` for the gyro heading with unit vector `h` (sin, cos): from the GPS
@@ -520,7 +517,7 @@ impl Engine {
             });
         }
         self.holdover
-            .estimate(t, h, self.curve.usable(), self.model_sd(), &self.params)
+            .estimate(t, h, self.model_view(), &self.params)
     }
 
     /// For a gyro late enough for its timing to matter ([`super::lead::late`]), the heading's

@@ -7,8 +7,8 @@
 //!
 //! Its σ: the GPS correction's, plus growth terms (drift with the GPS's age, the model's error
 //! as the data's weight falls, and the drift since the model's own data at the heading, which
-//! on a box are hours older than the anchor: `steps::StandsAt`), each scaled by what the estimate was seen to be off by each time
-//! the GPS came back ([`GapCalibration`]: the estimate just before the return against the GPS
+//! on a box are hours older than the anchor: `steps::StandsAt`), each scaled by what the
+//! estimate was seen to be off by each time the GPS came back ([`GapCalibration`]: the estimate just before the return against the GPS
 //! correction `RETURN_CHECK` after it).
 //!
 //! A gyro seen to settle slowly after turns (`settling.rs`) is followed instead by the relaxed
@@ -16,11 +16,10 @@
 //! correction at the rate the gyro settles, not at once.
 
 use super::estimator::{blend, datafrac_unit};
-use super::model::ErrorModel;
 use super::params::{EstimatorKind, Params};
 use super::settling::Settling;
 use super::sigma::{GapCalibration, GROWTH_TERMS};
-use super::steps::StandsAt;
+use super::steps::ModelView;
 use super::window::heading_degrees;
 use super::{Anchor, Source};
 use crate::angle::CircularMean;
@@ -108,8 +107,6 @@ pub(super) struct Holdover {
     /// What the model rested on at its last change: whether there was a usable one, and the
     /// settling's τ in use (see [`Holdover::watch_shape`]); `None` before the first sentence.
     shape: Option<(bool, f64)>,
-    /// When the model stands at each heading (the curve's, copied at each fit).
-    stands_at: StandsAt,
 }
 
 impl Holdover {
@@ -133,7 +130,6 @@ impl Holdover {
             settling: Settling::default(),
             anchor_m: None,
             shape: None,
-            stands_at: StandsAt::default(),
         }
     }
 
@@ -192,11 +188,6 @@ impl Holdover {
         self.anchor = None;
         self.anchor_m = None;
         self.restored = false;
-    }
-
-    /// When the model stands at each heading, as the curve has it now.
-    pub(super) fn set_stands_at(&mut self, s: StandsAt) {
-        self.stands_at = s;
     }
 
     /// The gyro's settling as learnt so far.
@@ -260,18 +251,17 @@ impl Holdover {
     }
 
     /// The correction at `t`, GPS being absent, for the gyro heading with unit vector `h`
-    /// (sin, cos), from the anchor and the usable `model` whose error is `model_sd`. Unit
-    /// vectors, not degrees: in a gap this runs on every gyro sentence, and the paper's
-    /// formulas need only the sine and cosine.
+    /// (sin, cos), from the anchor and the curve's `view` (its usable model, that model's error,
+    /// when it stands at each heading). Unit vectors, not degrees: in a gap this runs on every
+    /// gyro sentence, and the paper's formulas need only the sine and cosine.
     pub(super) fn estimate(
         &self,
         t: Micros,
         h: (f64, f64),
-        model: Option<ErrorModel>,
-        model_sd: f64,
+        view: ModelView,
         p: &Params,
     ) -> Option<Estimate> {
-        self.estimate_from(self.gap_end(), t, h, model, model_sd, p)
+        self.estimate_from(self.gap_end(), t, h, view, p)
     }
 
     /// [`Holdover::estimate`] from the anchor `from` (the current one, or a gap's last).
@@ -280,10 +270,14 @@ impl Holdover {
         from: Option<GapEnd>,
         t: Micros,
         h: (f64, f64),
-        model: Option<ErrorModel>,
-        model_sd: f64,
+        view: ModelView,
         p: &Params,
     ) -> Option<Estimate> {
+        let ModelView {
+            model,
+            sd: model_sd,
+            stands_at,
+        } = view;
         let u = &p.uncertainty;
         let age_h = |a: &Anchor| (t - a.gps_time).max(0) as f64 * (1.0 / 3.6e9);
         // The drift's variance, growing linearly, as a random walk and as a bounded swing
@@ -319,10 +313,7 @@ impl Holdover {
                 // The model's share is as old as its data at this heading, which the GPS anchor
                 // is not: the drift over the hours between them.
                 let ga = age_h(&a);
-                let older = self
-                    .stands_at
-                    .age_h(t, h.1)
-                    .map_or(0.0, |m| (m - ga).max(0.0));
+                let older = stands_at.age_h(t, h.1).map_or(0.0, |m| (m - ga).max(0.0));
                 let stale = ((1.0 - w) * u.drift_per_hour * older).powi(2);
                 let growth = [lin, walk, swing, model, stale];
                 Some(Estimate {
@@ -376,15 +367,14 @@ impl Holdover {
         t: Micros,
         unit: (f64, f64),
         fresh: bool,
-        model: Option<ErrorModel>,
-        model_sd: f64,
+        view: ModelView,
         p: &Params,
     ) {
-        self.watch_returns(t, fresh, model, model_sd, p);
+        self.watch_returns(t, fresh, view, p);
         // Every gyro sentence passes here: the relaxed model follows the gyro's heading, and an
         // anchor set before it existed (restored, or the settling just learnt) starts from it.
-        self.settling.follow(t, unit.1, model, p);
-        self.watch_shape(t, model.is_some(), p);
+        self.settling.follow(t, unit.1, view.model, p);
+        self.watch_shape(t, view.model.is_some(), p);
         match self.settling.weights() {
             None => self.anchor_m = None,
             Some(w) if self.anchor_m.is_none() && self.anchor.is_some() => self.anchor_m = Some(w),
@@ -402,7 +392,7 @@ impl Holdover {
         }
         if let (Some(a), Some(h)) = (self.anchor, self.gap_heading.mean()) {
             let unit = h.to_radians().sin_cos();
-            if let Some(e) = self.estimate(t, unit, model, model_sd, p) {
+            if let Some(e) = self.estimate(t, unit, view, p) {
                 self.set_anchor(
                     Anchor {
                         correction: e.correction,
@@ -450,14 +440,7 @@ impl Holdover {
     /// gap's last anchor is kept; [`RETURN_CHECK`] later, the estimate it gave at the return
     /// (at the heading the GPS correction now stands at) is compared with that correction.
     /// A gap that starts again before the check says nothing.
-    fn watch_returns(
-        &mut self,
-        t: Micros,
-        fresh: bool,
-        model: Option<ErrorModel>,
-        model_sd: f64,
-        p: &Params,
-    ) {
+    fn watch_returns(&mut self, t: Micros, fresh: bool, view: ModelView, p: &Params) {
         if !fresh {
             self.returned = None;
             if let Some(end) = self.gap_end().filter(|_| !self.restored) {
@@ -481,8 +464,7 @@ impl Holdover {
         // The estimate the gap's end gave at the return (at the heading the GPS correction now
         // stands at), its relaxed weights with it: else a turn between the last gap step and
         // the return would be left out of the settling moved since.
-        if let Some(e) = self.estimate_from(Some(end), t_ret, self.anchor_unit, model, model_sd, p)
-        {
+        if let Some(e) = self.estimate_from(Some(end), t_ret, self.anchor_unit, view, p) {
             let fixed2 = end.anchor.gps_sigma.powi(2) + now.gps_sigma.powi(2);
             let miss = e.correction - now.correction;
             self.last_return = Some((t_ret, miss));

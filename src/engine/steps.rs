@@ -59,6 +59,15 @@ impl StandsAt {
     }
 }
 
+/// What the hold-over leans on of the curve, read afresh at each sentence: the usable model,
+/// its error where it stands in for data, and when it stands at each heading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct ModelView {
+    pub(super) model: Option<ErrorModel>,
+    pub(super) sd: f64,
+    pub(super) stands_at: StandsAt,
+}
+
 /// The step open now: its pairs and mean headings so far.
 pub(super) struct StepAcc {
     index: i64,
@@ -230,8 +239,17 @@ impl Curve {
 
     /// The model's error where it stands in for data: the fit's RMS once known, else
     /// `configured`; never below 0.05°.
-    pub(super) fn model_sd(&self, configured: f64) -> f64 {
+    fn model_sd(&self, configured: f64) -> f64 {
         self.model_rms.unwrap_or(configured).max(0.05)
+    }
+
+    /// What the hold-over leans on now; `configured_sd`, the model's error before a fit says.
+    pub(super) fn view(&self, configured_sd: f64) -> ModelView {
+        ModelView {
+            model: self.usable(),
+            sd: self.model_sd(configured_sd),
+            stands_at: self.stands_at,
+        }
     }
 
     /// After a gyro restart: fit only from steps after it; what the configuration fixes stays
