@@ -93,12 +93,18 @@ fn print(label: &str, s: &Score) {
     }
 }
 
-/// Every source with enough rows is within the target; returns what failed.
-fn misses(label: &str, s: &Score) -> Vec<String> {
+/// Where `src` is in [`COVERAGE_SOURCES`].
+fn index(src: Source) -> usize {
+    COVERAGE_SOURCES.iter().position(|&s| s == src).unwrap()
+}
+
+/// Every source with enough rows in `coverage` (a run's, or several pooled) is within the
+/// target; returns what failed.
+fn misses(label: &str, coverage: impl Fn(Source) -> Coverage) -> Vec<String> {
     COVERAGE_SOURCES
         .iter()
         .filter_map(|&src| {
-            let c = s.coverage(src);
+            let c = coverage(src);
             let share = c.share_1()?;
             let (lo, hi) = TARGET;
             (c.n >= MIN_ROWS && !(lo..=hi).contains(&share)).then(|| {
@@ -121,7 +127,7 @@ fn the_box_s_rows_are_within_their_sigma_two_times_in_three() {
     print("box ashtech 3 h", &s);
     assert!(s.coverage(Source::Gps).n > 20_000);
     assert!(s.coverage(Source::Estimator).n >= MIN_ROWS);
-    let m = misses("box ashtech", &s);
+    let m = misses("box ashtech", |src| *s.coverage(src));
     assert!(m.is_empty(), "{m:#?}");
 }
 
@@ -133,7 +139,7 @@ fn a_late_gyro_s_gps_rows_are_within_their_sigma_two_times_in_three() {
     let s = run(Scenario::Box, AttitudeKind::Ashtech, 3.0, 6.0, 0.8);
     print("box ashtech 3 h, gyro lag 0.8 s", &s);
     assert!(s.coverage(Source::Gps).n > 20_000);
-    let m = misses("box ashtech, gyro lag 0.8 s", &s);
+    let m = misses("box ashtech, gyro lag 0.8 s", |src| *s.coverage(src));
     assert!(m.is_empty(), "{m:#?}");
 }
 
@@ -155,13 +161,8 @@ fn every_scenario_and_format_pooled_over_eight_seeds_is_within_its_sigma_two_tim
             runs.push((format!("{scenario} | {}", kind.name()), scenario, kind, 0.0));
         }
     }
-    let slow = (Scenario::Box, AttitudeKind::Ashtech, 0.8);
-    runs.push((
-        "box (gyro lag 0.8 s) | ashtech".into(),
-        slow.0,
-        slow.1,
-        slow.2,
-    ));
+    let label = "box (gyro lag 0.8 s) | ashtech".to_string();
+    runs.push((label, Scenario::Box, AttitudeKind::Ashtech, 0.8));
     let mut all = Vec::new();
     for (label, scenario, kind, lag) in runs {
         let mut pooled = [Coverage::default(); COVERAGE_SOURCES.len()];
@@ -180,16 +181,8 @@ fn every_scenario_and_format_pooled_over_eight_seeds_is_within_its_sigma_two_tim
                 100.0 * share,
                 100.0 * p.share_2().unwrap()
             );
-            let (lo, hi) = TARGET;
-            if p.n >= MIN_ROWS && !(lo..=hi).contains(&share) {
-                all.push(format!(
-                    "{label} {}: {:.1} % of {} within 1σ",
-                    src.as_str(),
-                    100.0 * share,
-                    p.n
-                ));
-            }
         }
+        all.extend(misses(&label, |src| pooled[index(src)]));
     }
     assert!(all.is_empty(), "{all:#?}");
 }
